@@ -1,0 +1,50 @@
+cmake_minimum_required(VERSION 3.25)
+project(Interfero VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(INTERFERO_WERROR "Treat warnings as errors" OFF)
+option(INTERFERO_TESTS "Build the tests" ON)
+
+# Everything the tools run lands in one folder: the binary, its shaders and its modes,
+# so that "the folder next to the binary" is a real place in the build tree too.
+set(INTERFERO_BIN_DIR ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${INTERFERO_BIN_DIR})
+set(INTERFERO_MODE_DIR ${INTERFERO_BIN_DIR}/modes)
+set(INTERFERO_SHADER_DIR ${INTERFERO_BIN_DIR}/shaders)
+
+add_library(interfero_warnings INTERFACE)
+target_compile_options(interfero_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-missing-field-initializers)
+if(INTERFERO_WERROR)
+  target_compile_options(interfero_warnings INTERFACE -Werror)
+endif()
+
+find_package(Vulkan REQUIRED)
+find_package(glslang REQUIRED CONFIG)
+find_package(Threads REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PNG REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(OpenEXR REQUIRED)
+find_package(glm REQUIRED)
+
+include(cmake/InterferoMode.cmake)
+
+add_subdirectory(engine)
+add_subdirectory(io)
+add_subdirectory(modes)
+add_subdirectory(tools/interfero)
+
+if(INTERFERO_TESTS)
+  enable_testing()
+  find_package(Catch2 REQUIRED)
+  include(Catch)
+  add_subdirectory(tests)
+endif()

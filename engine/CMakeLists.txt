@@ -1,0 +1,38 @@
+# The engine: GPU layer, frame graph, scene model, plugin loader, CPU optics reference, renderer.
+add_library(interfero_engine STATIC
+  src/core/error.cpp
+  src/core/paths.cpp
+  src/gpu/context.cpp
+  src/gpu/resources.cpp
+  src/gpu/shader_compiler.cpp
+  src/gpu/compute_pipeline.cpp
+  src/graph/frame_graph.cpp
+  src/plugin/mode_registry.cpp
+  src/scene/volume.cpp
+  src/scene/camera.cpp
+  src/scene/transfer_function.cpp
+  src/scene/phantom.cpp
+  src/scene/scene.cpp
+  src/optics/reference_dvr.cpp
+  src/render/volume_texture.cpp
+  src/render/renderer.cpp)
+target_include_directories(interfero_engine PUBLIC include PRIVATE src)
+target_link_libraries(interfero_engine
+  PUBLIC Vulkan::Vulkan glm::glm fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json
+  PRIVATE glslang::glslang glslang::SPIRV glslang::glslang-default-resource-limits ${CMAKE_DL_LIBS} Threads::Threads
+          interfero_warnings)
+target_compile_definitions(interfero_engine PUBLIC GLM_FORCE_XYZW_ONLY)
+
+# Shaders are compiled at run time (so a mode writer's edit needs no rebuild, and errors carry the
+# file and line); the build copies them next to the binary.
+file(GLOB INTERFERO_ENGINE_SHADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/shaders/*)
+set(_copied)
+foreach(s ${INTERFERO_ENGINE_SHADERS})
+  get_filename_component(n ${s} NAME)
+  add_custom_command(OUTPUT ${INTERFERO_SHADER_DIR}/${n}
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different ${s} ${INTERFERO_SHADER_DIR}/${n}
+    DEPENDS ${s} COMMENT "shader ${n}")
+  list(APPEND _copied ${INTERFERO_SHADER_DIR}/${n})
+endforeach()
+add_custom_target(interfero_shaders ALL DEPENDS ${_copied})
+add_dependencies(interfero_engine interfero_shaders)

@@ -1,0 +1,79 @@
+#pragma once
+// A compute pipeline with one descriptor set whose layout is given explicitly, and the per-frame
+// descriptor arena it allocates sets from (reset once per frame, never per dispatch).
+
+#include <vulkan/vulkan.h>
+
+#include <span>
+#include <vector>
+
+namespace interfero::gpu {
+
+class Context;
+
+enum class BindingKind { SampledImage, StorageImage, UniformBuffer };
+
+struct BindingSlot {
+  uint32_t binding = 0;
+  BindingKind kind = BindingKind::SampledImage;
+};
+
+struct BindingValue {
+  uint32_t binding = 0;
+  BindingKind kind = BindingKind::SampledImage;
+  VkImageView view = VK_NULL_HANDLE;
+  VkSampler sampler = VK_NULL_HANDLE;
+  VkImageLayout layout = VK_IMAGE_LAYOUT_GENERAL;
+  VkBuffer buffer = VK_NULL_HANDLE;
+  VkDeviceSize offset = 0;
+  VkDeviceSize range = VK_WHOLE_SIZE;
+};
+
+class DescriptorArena {
+ public:
+  explicit DescriptorArena(Context& ctx);
+  ~DescriptorArena();
+  DescriptorArena(const DescriptorArena&) = delete;
+  DescriptorArena& operator=(const DescriptorArena&) = delete;
+  void reset();
+  VkDescriptorSet allocate(VkDescriptorSetLayout layout);
+
+ private:
+  VkDevice device_;
+  VkDescriptorPool pool_ = VK_NULL_HANDLE;
+};
+
+class ComputePipeline {
+ public:
+  ComputePipeline() = default;
+  static ComputePipeline create(Context& ctx, std::span<const uint32_t> spirv, std::vector<BindingSlot> slots);
+  ~ComputePipeline();
+  ComputePipeline(ComputePipeline&& o) noexcept { swap(o); }
+  ComputePipeline& operator=(ComputePipeline&& o) noexcept {
+    ComputePipeline tmp(std::move(o));
+    swap(tmp);
+    return *this;
+  }
+  ComputePipeline(const ComputePipeline&) = delete;
+  ComputePipeline& operator=(const ComputePipeline&) = delete;
+  explicit operator bool() const { return pipeline_ != VK_NULL_HANDLE; }
+
+  void dispatch(VkCommandBuffer cb, DescriptorArena& arena, std::span<const BindingValue> values, uint32_t gx,
+                uint32_t gy, uint32_t gz) const;
+
+ private:
+  void swap(ComputePipeline& o) noexcept {
+    std::swap(device_, o.device_);
+    std::swap(set_layout_, o.set_layout_);
+    std::swap(layout_, o.layout_);
+    std::swap(pipeline_, o.pipeline_);
+    std::swap(slots_, o.slots_);
+  }
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
+  VkPipelineLayout layout_ = VK_NULL_HANDLE;
+  VkPipeline pipeline_ = VK_NULL_HANDLE;
+  std::vector<BindingSlot> slots_;
+};
+
+}  // namespace interfero::gpu

@@ -1,0 +1,82 @@
+#pragma once
+// One Vulkan instance + device + compute queue. Owns the debug messenger that turns every
+// validation message into a counted error (a validation message is a bug).
+
+#include <vulkan/vulkan.h>
+
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <interfero/core/error.hpp>
+
+namespace interfero::gpu {
+
+struct ContextOptions {
+  bool validation = false;      // Khronos validation layer + messenger
+  std::string device_name;      // substring of the device name; empty = best available
+};
+
+struct DeviceLimits {
+  uint32_t max_image_dimension_3d = 0;
+  uint64_t max_memory_allocation = 0;
+  uint64_t largest_heap = 0;
+};
+
+class Context {
+ public:
+  static Result<std::unique_ptr<Context>> create(const ContextOptions& options);
+  ~Context();
+  Context(const Context&) = delete;
+  Context& operator=(const Context&) = delete;
+
+  VkInstance instance() const { return instance_; }
+  VkPhysicalDevice physical_device() const { return physical_; }
+  VkDevice device() const { return device_; }
+  VkQueue queue() const { return queue_; }
+  uint32_t queue_family() const { return queue_family_; }
+  const std::string& device_name() const { return device_name_; }
+  const DeviceLimits& limits() const { return limits_; }
+  bool validation_enabled() const { return validation_; }
+  float timestamp_period_ns() const { return timestamp_period_ns_; }
+
+  // Records commands into a one-time command buffer, submits and waits on a fence.
+  void submit_and_wait(const std::function<void(VkCommandBuffer)>& record);
+
+  uint32_t find_memory_type(uint32_t type_bits, VkMemoryPropertyFlags props) const;
+
+  // Validation messages of severity warning or error seen so far.
+  size_t validation_message_count() const;
+  std::vector<std::string> validation_messages() const;
+  void clear_validation_messages();
+
+  // Lists the physical devices (name and type) for `--device` help and errors.
+  static std::vector<std::string> list_devices();
+
+ private:
+  Context() = default;
+  static VKAPI_ATTR VkBool32 VKAPI_CALL debug_callback(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
+                                                       VkDebugUtilsMessageTypeFlagsEXT types,
+                                                       const VkDebugUtilsMessengerCallbackDataEXT* data,
+                                                       void* user);
+
+  VkInstance instance_ = VK_NULL_HANDLE;
+  VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
+  VkPhysicalDevice physical_ = VK_NULL_HANDLE;
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkQueue queue_ = VK_NULL_HANDLE;
+  uint32_t queue_family_ = 0;
+  VkCommandPool command_pool_ = VK_NULL_HANDLE;
+  VkFence fence_ = VK_NULL_HANDLE;
+  std::string device_name_;
+  DeviceLimits limits_;
+  VkPhysicalDeviceMemoryProperties memory_props_{};
+  bool validation_ = false;
+  float timestamp_period_ns_ = 1.0f;
+  mutable std::mutex messages_mutex_;
+  std::vector<std::string> messages_;
+};
+
+}  // namespace interfero::gpu

@@ -1,0 +1,125 @@
+#pragma once
+// RAII owners for the Vulkan objects the engine creates. Move-only; destruction never throws.
+
+#include <vulkan/vulkan.h>
+
+#include <cstdint>
+#include <span>
+#include <utility>
+
+namespace interfero::gpu {
+
+class Context;
+
+// A VkBuffer with its own memory. Host-visible buffers stay mapped for their lifetime.
+class Buffer {
+ public:
+  Buffer() = default;
+  static Buffer create(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, bool host_visible);
+  ~Buffer();
+  Buffer(Buffer&& o) noexcept { swap(o); }
+  Buffer& operator=(Buffer&& o) noexcept {
+    Buffer tmp(std::move(o));
+    swap(tmp);
+    return *this;
+  }
+  Buffer(const Buffer&) = delete;
+  Buffer& operator=(const Buffer&) = delete;
+
+  VkBuffer handle() const { return buffer_; }
+  VkDeviceSize size() const { return size_; }
+  void* mapped() const { return mapped_; }
+  explicit operator bool() const { return buffer_ != VK_NULL_HANDLE; }
+
+ private:
+  void swap(Buffer& o) noexcept {
+    std::swap(device_, o.device_);
+    std::swap(buffer_, o.buffer_);
+    std::swap(memory_, o.memory_);
+    std::swap(size_, o.size_);
+    std::swap(mapped_, o.mapped_);
+  }
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkBuffer buffer_ = VK_NULL_HANDLE;
+  VkDeviceMemory memory_ = VK_NULL_HANDLE;
+  VkDeviceSize size_ = 0;
+  void* mapped_ = nullptr;
+};
+
+struct ImageDesc {
+  VkImageType type = VK_IMAGE_TYPE_2D;
+  VkFormat format = VK_FORMAT_R32G32B32A32_SFLOAT;
+  uint32_t width = 1, height = 1, depth = 1;
+  VkImageUsageFlags usage = 0;
+};
+
+// A device-local image with one mip level and one view. Tracks its current layout so that
+// passes can transition it without the caller remembering.
+class Image {
+ public:
+  Image() = default;
+  static Image create(Context& ctx, const ImageDesc& desc);
+  ~Image();
+  Image(Image&& o) noexcept { swap(o); }
+  Image& operator=(Image&& o) noexcept {
+    Image tmp(std::move(o));
+    swap(tmp);
+    return *this;
+  }
+  Image(const Image&) = delete;
+  Image& operator=(const Image&) = delete;
+
+  VkImage handle() const { return image_; }
+  VkImageView view() const { return view_; }
+  const ImageDesc& desc() const { return desc_; }
+  VkImageLayout layout() const { return layout_; }
+  explicit operator bool() const { return image_ != VK_NULL_HANDLE; }
+
+  // Records a barrier moving the whole image to `layout`, ordering all prior work before later work.
+  void transition(VkCommandBuffer cb, VkImageLayout layout);
+
+  // Blocking helpers for uploads and readback through a staging buffer (whole image).
+  void upload(Context& ctx, std::span<const std::byte> bytes, VkImageLayout final_layout);
+  void readback(Context& ctx, std::span<std::byte> out);
+  static uint32_t texel_size(VkFormat f);
+
+ private:
+  void swap(Image& o) noexcept {
+    std::swap(device_, o.device_);
+    std::swap(image_, o.image_);
+    std::swap(memory_, o.memory_);
+    std::swap(view_, o.view_);
+    std::swap(desc_, o.desc_);
+    std::swap(layout_, o.layout_);
+  }
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkImage image_ = VK_NULL_HANDLE;
+  VkDeviceMemory memory_ = VK_NULL_HANDLE;
+  VkImageView view_ = VK_NULL_HANDLE;
+  ImageDesc desc_{};
+  VkImageLayout layout_ = VK_IMAGE_LAYOUT_UNDEFINED;
+};
+
+class Sampler {
+ public:
+  Sampler() = default;
+  // Linear or nearest filtering, clamp to edge on every axis, unnormalised = false.
+  static Sampler create(Context& ctx, VkFilter filter);
+  ~Sampler();
+  Sampler(Sampler&& o) noexcept { std::swap(device_, o.device_), std::swap(sampler_, o.sampler_); }
+  Sampler& operator=(Sampler&& o) noexcept {
+    Sampler tmp(std::move(o));
+    std::swap(device_, tmp.device_);
+    std::swap(sampler_, tmp.sampler_);
+    return *this;
+  }
+  Sampler(const Sampler&) = delete;
+  Sampler& operator=(const Sampler&) = delete;
+  VkSampler handle() const { return sampler_; }
+
+ private:
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkSampler sampler_ = VK_NULL_HANDLE;
+};
+
+}  // namespace interfero::gpu

@@ -1,0 +1,20 @@
+#pragma once
+#include <vulkan/vulkan.h>
+
+#include <interfero/core/error.hpp>
+
+namespace interfero::gpu {
+
+const char* vk_result_name(VkResult r);
+
+}  // namespace interfero::gpu
+
+// A failed Vulkan call is an environment failure (exit code 2), never a user error.
+#define IFO_VK(call)                                                                      \
+  do {                                                                                    \
+    VkResult ifo_vk_r_ = (call);                                                          \
+    if (ifo_vk_r_ != VK_SUCCESS)                                                          \
+      throw ::interfero::Failure(::interfero::internal_error(::fmt::format(               \
+          "Vulkan call {} failed: {} ({}:{})", #call, ::interfero::gpu::vk_result_name(ifo_vk_r_), \
+          __FILE__, __LINE__)));                                                          \
+  } while (0)

@@ -1,0 +1,70 @@
+#pragma once
+// The frame graph: passes declare named inputs and outputs each frame; compile() walks back from
+// the sinks (what is shown or written) and culls every pass nothing reads; execute() runs a
+// surviving pass only when its parameters or any of its inputs changed since it last ran.
+//
+// Resources are names. A resource is produced by exactly one pass, or is external (the volume,
+// the transfer function), in which case its owner bumps its version when it changes.
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <interfero/core/error.hpp>
+
+namespace interfero::graph {
+
+struct PassDesc {
+  std::string name;
+  std::vector<std::string> inputs;
+  std::vector<std::string> outputs;
+  uint64_t param_hash = 0;  // anything besides the inputs that shapes the outputs
+  std::function<void()> execute;
+};
+
+struct PassStats {
+  uint64_t executed = 0;  // times the pass ran
+  uint64_t cached = 0;    // times it was needed but its outputs were still valid
+  uint64_t culled = 0;    // times it was declared but nothing read it
+};
+
+class FrameGraph {
+ public:
+  // Starts declaring a new frame; what passes computed before stays cached.
+  void begin_frame();
+  void add_pass(PassDesc pass);
+  void set_external(const std::string& resource, uint64_t version);
+  // Orders the passes that reach `sinks` and culls the rest.
+  Status compile(const std::vector<std::string>& sinks);
+  // Runs the compiled passes that are stale, in dependency order.
+  void execute();
+  // Forgets every cached result (e.g. after the device images were recreated).
+  void invalidate();
+
+  const std::vector<std::string>& order() const { return order_; }
+  const std::vector<std::string>& culled() const { return culled_; }
+  const std::vector<std::string>& executed_this_frame() const { return executed_this_frame_; }
+  PassStats stats(const std::string& pass) const;
+  uint64_t version(const std::string& resource) const;
+
+ private:
+  struct Record {
+    uint64_t param_hash = 0;
+    std::map<std::string, uint64_t> input_versions;
+    bool valid = false;
+  };
+  std::vector<PassDesc> passes_;
+  std::map<std::string, uint64_t> external_;
+  std::vector<std::string> order_, culled_, executed_this_frame_;
+  std::map<std::string, Record> records_;
+  std::map<std::string, uint64_t> versions_;
+  std::map<std::string, PassStats> stats_;
+  uint64_t clock_ = 0;
+};
+
+// FNV-1a over bytes, for parameter hashes.
+uint64_t hash_bytes(const void* data, size_t size, uint64_t seed = 1469598103934665603ull);
+
+}  // namespace interfero::graph

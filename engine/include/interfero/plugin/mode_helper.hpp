@@ -1,0 +1,184 @@
+#pragma once
+// Mode-side C++ helper: write a mode as a class, export it as the C table with one macro.
+// Every exception is caught here, at the boundary, and turned into an IfoStatus and a message.
+//
+//   class MyMode : public interfero::mode::Mode { ... };
+//   IFO_EXPORT_MODE(MyMode, "mine", "org.example.mine", "What it shows", "1.0")
+
+#include <interfero/plugin/mode_abi.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <cstring>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace interfero::mode {
+
+// A bad parameter: reported to the user as an input error (exit code 1). `what()` starts with the
+// JSON path relative to the mode's object, e.g. "$.wavelength: must be positive".
+struct ParamError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Strict reader over the mode's parameter object: every key must be consumed, or finish() throws.
+class Params {
+ public:
+  explicit Params(const char* json_text) {
+    try {
+      json_ = nlohmann::json::parse(json_text ? json_text : "{}");
+    } catch (const std::exception& e) {
+      throw ParamError(std::string("$: not valid JSON: ") + e.what());
+    }
+    if (!json_.is_object()) throw ParamError("$: mode parameters must be a JSON object");
+  }
+  bool has(const char* key) const { return json_.contains(key); }
+  double number(const char* key, double fallback) {
+    if (!json_.contains(key)) return fallback;
+    used_.insert(key);
+    const auto& v = json_[key];
+    if (!v.is_number()) throw ParamError(std::string("$.") + key + ": must be a number");
+    return v.get<double>();
+  }
+  std::string string(const char* key, const std::string& fallback) {
+    if (!json_.contains(key)) return fallback;
+    used_.insert(key);
+    const auto& v = json_[key];
+    if (!v.is_string()) throw ParamError(std::string("$.") + key + ": must be a string");
+    return v.get<std::string>();
+  }
+  const nlohmann::json& raw(const char* key) {
+    used_.insert(key);
+    return json_.at(key);
+  }
+  void finish() const {
+    for (const auto& [k, v] : json_.items())
+      if (!used_.count(k)) throw ParamError("$." + k + ": unknown parameter");
+  }
+
+ private:
+  nlohmann::json json_;
+  std::set<std::string> used_;
+};
+
+// What a mode sees of the host while planning a frame.
+class Planner {
+ public:
+  Planner(const IfoHostApi* host, IfoPlanBuilder* builder) : host_(host), builder_(builder) {}
+
+  IfoChannelNames request(uint32_t channels, const IfoRegion& region, float shear_right = 0, float shear_down = 0) {
+    IfoChannelRequest r{};
+    r.struct_size = sizeof(r);
+    r.channels = channels;
+    r.region = region;
+    r.shear_right = shear_right;
+    r.shear_down = shear_down;
+    IfoChannelNames names{};
+    if (host_->request_channels(builder_, &r, &names) != IFO_OK) throw std::runtime_error("host refused a channel request");
+    return names;
+  }
+  void add_pass(const IfoPassDesc& pass) {
+    if (host_->add_pass(builder_, &pass) != IFO_OK) throw std::runtime_error(std::string("host refused pass ") + pass.name);
+  }
+  void set_output(const IfoOutputDesc& out) {
+    if (host_->set_output(builder_, &out) != IFO_OK) throw std::runtime_error("host refused the mode's output");
+  }
+  void log(int level, const std::string& message) const { host_->log(level, message.c_str()); }
+
+ private:
+  const IfoHostApi* host_;
+  IfoPlanBuilder* builder_;
+};
+
+class Mode {
+ public:
+  virtual ~Mode() = default;
+  virtual void plan(const IfoFrameInfo& frame, Planner& planner) = 0;
+  // The effective parameters as a JSON object.
+  virtual std::string describe() const = 0;
+
+  const IfoHostApi* host = nullptr;
+  std::string description_cache;
+};
+
+namespace detail {
+
+inline void write_error(IfoError* err, const char* what) {
+  if (!err) return;
+  std::snprintf(err->message, sizeof(err->message), "%s", what);
+}
+
+template <class T>
+struct Exporter {
+  static IfoStatus create(const IfoHostApi* host, const char* params_json, IfoMode** out, IfoError* err) {
+    try {
+      if (!host || host->abi_version != IFO_MODE_ABI_VERSION || host->struct_size < sizeof(IfoHostApi)) {
+        write_error(err, "host ABI does not match the mode's");
+        return IFO_ERROR_INTERNAL;
+      }
+      Params params(params_json);
+      auto* m = new T(params);
+      m->host = host;
+      params.finish();
+      *out = reinterpret_cast<IfoMode*>(static_cast<Mode*>(m));
+      return IFO_OK;
+    } catch (const ParamError& e) {
+      write_error(err, e.what());
+      return IFO_ERROR_INPUT;
+    } catch (const std::exception& e) {
+      write_error(err, e.what());
+      return IFO_ERROR_INTERNAL;
+    } catch (...) {
+      write_error(err, "unknown exception in mode create");
+      return IFO_ERROR_INTERNAL;
+    }
+  }
+  static void destroy(IfoMode* mode) noexcept { delete reinterpret_cast<Mode*>(mode); }
+  static IfoStatus plan(IfoMode* mode, const IfoFrameInfo* frame, IfoPlanBuilder* builder, IfoError* err) {
+    try {
+      auto* m = reinterpret_cast<Mode*>(mode);
+      Planner planner(m->host, builder);
+      m->plan(*frame, planner);
+      return IFO_OK;
+    } catch (const ParamError& e) {
+      write_error(err, e.what());
+      return IFO_ERROR_INPUT;
+    } catch (const std::exception& e) {
+      write_error(err, e.what());
+      return IFO_ERROR_INTERNAL;
+    } catch (...) {
+      write_error(err, "unknown exception in mode plan");
+      return IFO_ERROR_INTERNAL;
+    }
+  }
+  static const char* describe(IfoMode* mode) noexcept {
+    auto* m = reinterpret_cast<Mode*>(mode);
+    try {
+      m->description_cache = m->describe();
+    } catch (...) {
+      m->description_cache = "{}";
+    }
+    return m->description_cache.c_str();
+  }
+};
+
+}  // namespace detail
+}  // namespace interfero::mode
+
+#define IFO_EXPORT_MODE(CLASS, NAME, ID, DESCRIPTION, VERSION)                                            \
+  extern "C" IFO_MODE_EXPORT const IfoModeTable* interfero_mode_entry(uint32_t /*host_abi_version*/) {    \
+    static const IfoModeTable table = {IFO_MODE_ABI_VERSION,                                              \
+                                       sizeof(IfoModeTable),                                              \
+                                       NAME,                                                              \
+                                       ID,                                                                \
+                                       DESCRIPTION,                                                       \
+                                       VERSION,                                                           \
+                                       &::interfero::mode::detail::Exporter<CLASS>::create,               \
+                                       &::interfero::mode::detail::Exporter<CLASS>::destroy,              \
+                                       &::interfero::mode::detail::Exporter<CLASS>::plan,                 \
+                                       &::interfero::mode::detail::Exporter<CLASS>::describe};            \
+    return &table;                                                                                        \
+  }

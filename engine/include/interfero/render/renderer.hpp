@@ -1,0 +1,76 @@
+#pragma once
+// The renderer: turns a scene state into one image per mode. Each frame every mode plans (asks for
+// channels over its region, adds passes, names its image); the renderer merges all channel requests
+// of a region into one ray-cast pass, builds the frame graph, culls, runs what is stale, reads back.
+
+#include <array>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <interfero/core/error.hpp>
+#include <interfero/gpu/compute_pipeline.hpp>
+#include <interfero/gpu/context.hpp>
+#include <interfero/gpu/resources.hpp>
+#include <interfero/gpu/shader_compiler.hpp>
+#include <interfero/graph/frame_graph.hpp>
+#include <interfero/plugin/mode_registry.hpp>
+#include <interfero/render/volume_texture.hpp>
+#include <interfero/scene/camera.hpp>
+#include <interfero/scene/transfer_function.hpp>
+#include <interfero/scene/volume.hpp>
+
+namespace interfero::render {
+
+struct FrameSettings {
+  int width = 640, height = 480;
+  scene::Camera camera;
+  double step_voxels = 1.0;  // in voxels of the smallest spacing
+  std::array<double, 3> background{0, 0, 0};
+  // Front-to-back compositing stops once the accumulated opacity reaches this.
+  double termination_alpha = 0.999;
+};
+
+struct ExtraChannel {
+  std::string name, unit;
+  std::vector<float> values;  // width * height, row-major, rows going down
+};
+
+struct ModeImage {
+  std::string mode;
+  int width = 0, height = 0;
+  std::vector<float> rgba;  // linear, 4 per pixel
+  float display_lo = 0, display_hi = 1;
+  std::vector<ExtraChannel> extra;
+  std::string params_json;  // the mode's effective parameters
+};
+
+class Renderer {
+ public:
+  static Result<std::unique_ptr<Renderer>> create(gpu::Context& ctx);
+  ~Renderer();
+
+  Status set_volume(const scene::Volume& volume, const scene::VolumeStats& stats);
+  void set_transfer_function(const scene::TransferFunction& tf);
+  // Instantiates a mode with its parameter object (JSON text). Input errors name the JSON path
+  // below `$.modes.<name>`.
+  Status add_mode(const plugin::LoadedMode& mode, const std::string& params_json);
+  void clear_modes();
+
+  // Renders every mode added, in the order added.
+  Result<std::vector<ModeImage>> render(const FrameSettings& settings);
+
+  graph::FrameGraph& graph() { return graph_; }
+  gpu::Context& context() { return ctx_; }
+
+  struct Impl;
+
+ private:
+  explicit Renderer(gpu::Context& ctx);
+  gpu::Context& ctx_;
+  graph::FrameGraph graph_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace interfero::render

@@ -1,0 +1,65 @@
+#pragma once
+// The scene file: versioned JSON. Unknown keys and bad values are errors naming the JSON path.
+//
+// {
+//   "interfero_scene": 1,
+//   "volume": {"phantom": "cell", "size": 160}   or   {"file": "specimen.nrrd"},
+//   "nonfinite": "error" | "zero",
+//   "camera": {"projection": "perspective"|"orthographic", "azimuth_deg": 45, "elevation_deg": 30,
+//              "fov_deg": 30}   or   {"view": "+z"},
+//   "transfer_function": [{"t": 0.1, "rgba": [r, g, b, opacity_per_voxel]}, ...],
+//   "background": [r, g, b],
+//   "step_voxels": 1.0,
+//   "size": [640, 480],              (omit: 640x480, or the volume's cross-section for an axis view)
+//   "modes": {"dvr": {}, ...}        (each mode's own parameters)
+// }
+
+#include <array>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include <interfero/core/error.hpp>
+#include <interfero/scene/transfer_function.hpp>
+#include <interfero/scene/volume.hpp>
+
+namespace interfero::scene {
+
+constexpr int kSceneVersion = 1;
+
+struct VolumeSource {
+  std::string file;     // resolved against the scene file's folder
+  std::string phantom;  // or a bundled phantom
+  int64_t phantom_size = 160;
+};
+
+struct CameraSpec {
+  std::string view;  // "+z" etc.: orthographic along an axis; empty = orbit
+  bool orthographic = false;
+  double azimuth_deg = 45, elevation_deg = 30, fov_deg = 30;
+};
+
+struct ModeSpec {
+  std::string name;
+  nlohmann::json params = nlohmann::json::object();
+};
+
+struct Scene {
+  VolumeSource volume{"", "cell", 160};
+  NonFinitePolicy nonfinite = NonFinitePolicy::Error;
+  CameraSpec camera;
+  TransferFunction transfer_function = TransferFunction::default_tf();
+  std::array<double, 3> background{0, 0, 0};
+  double step_voxels = 1.0;
+  std::optional<std::array<int, 2>> size;
+  std::vector<ModeSpec> modes{{"dvr", nlohmann::json::object()}};
+};
+
+Result<Scene> parse_scene(const std::string& json_text, const std::filesystem::path& base_dir);
+Result<Scene> load_scene(const std::filesystem::path& file);
+nlohmann::json scene_to_json(const Scene& s);
+
+}  // namespace interfero::scene

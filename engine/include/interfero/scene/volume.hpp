@@ -1,0 +1,55 @@
+#pragma once
+// The engine's one in-memory volume. Geometry convention: voxel (i,j,k) covers
+// [i,i+1)x[j,j+1)x[k,k+1) in index units, its centre at (i+1/2, j+1/2, k+1/2); the box runs along
+// the voxels' outer faces, so a one-slice volume is one voxel thick. World (length) coordinates are
+// index coordinates times the spacing, the box starting at 0.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <interfero/core/error.hpp>
+
+namespace interfero::scene {
+
+enum class VoxelType { U8, U16, F32 };
+
+const char* voxel_type_name(VoxelType t);
+size_t voxel_type_size(VoxelType t);
+
+struct VolumeStats {
+  double min = 0, max = 0, mean = 0, std = 0;
+  uint64_t nonfinite = 0;  // NaN or Inf voxels (F32 only)
+};
+
+struct Volume {
+  std::array<int64_t, 3> dims{0, 0, 0};
+  std::array<double, 3> spacing{1, 1, 1};  // length units per voxel along x, y, z
+  std::string unit = "voxel";              // the length unit of spacing, OPD and wavelength
+  std::array<double, 3> origin{0, 0, 0};   // informational; rendering puts the box at 0
+  VoxelType type = VoxelType::F32;
+  std::vector<std::byte> data;  // x fastest, then y, then z; native endianness
+
+  uint64_t voxel_count() const { return uint64_t(dims[0]) * uint64_t(dims[1]) * uint64_t(dims[2]); }
+  double value(uint64_t index) const;
+  std::array<double, 3> extent() const {
+    return {dims[0] * spacing[0], dims[1] * spacing[1], dims[2] * spacing[2]};
+  }
+  double min_spacing() const;
+};
+
+Volume make_volume(std::array<int64_t, 3> dims, VoxelType type);
+
+VolumeStats compute_stats(const Volume& v);
+
+enum class NonFinitePolicy { Error, Zero };
+
+// Volume sanity, decided once for every mode: empty/zero-sized volumes and non-positive or
+// non-finite spacing are errors; NaN/Inf voxels are an error naming their count unless the policy
+// replaces them by 0 (with a warning); a constant volume renders (normalised value 0) with a warning.
+// Returns the statistics of the (possibly repaired) data.
+Result<VolumeStats> sanitize_volume(Volume& v, NonFinitePolicy policy, const std::string& what);
+
+}  // namespace interfero::scene

@@ -1,0 +1,122 @@
+#include <interfero/gpu/compute_pipeline.hpp>
+
+#include <interfero/gpu/context.hpp>
+#include <interfero/gpu/vk_check.hpp>
+
+namespace interfero::gpu {
+
+namespace {
+VkDescriptorType descriptor_type(BindingKind k) {
+  switch (k) {
+    case BindingKind::SampledImage: return VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+    case BindingKind::StorageImage: return VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
+    case BindingKind::UniformBuffer: return VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+  }
+  return VK_DESCRIPTOR_TYPE_MAX_ENUM;
+}
+}  // namespace
+
+DescriptorArena::DescriptorArena(Context& ctx) : device_(ctx.device()) {
+  // Sized for a frame of a few dozen passes; a frame that needs more is a bug worth seeing.
+  VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 256},
+                                  {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 256},
+                                  {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 128}};
+  VkDescriptorPoolCreateInfo ci{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+  ci.maxSets = 64;
+  ci.poolSizeCount = 3;
+  ci.pPoolSizes = sizes;
+  IFO_VK(vkCreateDescriptorPool(device_, &ci, nullptr, &pool_));
+}
+
+DescriptorArena::~DescriptorArena() {
+  if (pool_) vkDestroyDescriptorPool(device_, pool_, nullptr);
+}
+
+void DescriptorArena::reset() { IFO_VK(vkResetDescriptorPool(device_, pool_, 0)); }
+
+VkDescriptorSet DescriptorArena::allocate(VkDescriptorSetLayout layout) {
+  VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+  ai.descriptorPool = pool_;
+  ai.descriptorSetCount = 1;
+  ai.pSetLayouts = &layout;
+  VkDescriptorSet set = VK_NULL_HANDLE;
+  IFO_VK(vkAllocateDescriptorSets(device_, &ai, &set));
+  return set;
+}
+
+ComputePipeline ComputePipeline::create(Context& ctx, std::span<const uint32_t> spirv,
+                                        std::vector<BindingSlot> slots) {
+  ComputePipeline p;
+  p.device_ = ctx.device();
+  p.slots_ = std::move(slots);
+  std::vector<VkDescriptorSetLayoutBinding> bindings;
+  for (const auto& s : p.slots_) {
+    VkDescriptorSetLayoutBinding b{};
+    b.binding = s.binding;
+    b.descriptorType = descriptor_type(s.kind);
+    b.descriptorCount = 1;
+    b.stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
+    bindings.push_back(b);
+  }
+  VkDescriptorSetLayoutCreateInfo lci{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+  lci.bindingCount = static_cast<uint32_t>(bindings.size());
+  lci.pBindings = bindings.data();
+  IFO_VK(vkCreateDescriptorSetLayout(p.device_, &lci, nullptr, &p.set_layout_));
+  VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+  pli.setLayoutCount = 1;
+  pli.pSetLayouts = &p.set_layout_;
+  IFO_VK(vkCreatePipelineLayout(p.device_, &pli, nullptr, &p.layout_));
+
+  VkShaderModuleCreateInfo mci{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+  mci.codeSize = spirv.size() * sizeof(uint32_t);
+  mci.pCode = spirv.data();
+  VkShaderModule module = VK_NULL_HANDLE;
+  IFO_VK(vkCreateShaderModule(p.device_, &mci, nullptr, &module));
+  VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+  ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
+  ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+  ci.stage.module = module;
+  ci.stage.pName = "main";
+  ci.layout = p.layout_;
+  VkResult r = vkCreateComputePipelines(p.device_, VK_NULL_HANDLE, 1, &ci, nullptr, &p.pipeline_);
+  vkDestroyShaderModule(p.device_, module, nullptr);
+  IFO_VK(r);
+  return p;
+}
+
+ComputePipeline::~ComputePipeline() {
+  if (!device_) return;
+  if (pipeline_) vkDestroyPipeline(device_, pipeline_, nullptr);
+  if (layout_) vkDestroyPipelineLayout(device_, layout_, nullptr);
+  if (set_layout_) vkDestroyDescriptorSetLayout(device_, set_layout_, nullptr);
+}
+
+void ComputePipeline::dispatch(VkCommandBuffer cb, DescriptorArena& arena, std::span<const BindingValue> values,
+                               uint32_t gx, uint32_t gy, uint32_t gz) const {
+  VkDescriptorSet set = arena.allocate(set_layout_);
+  std::vector<VkWriteDescriptorSet> writes;
+  std::vector<VkDescriptorImageInfo> images(values.size());
+  std::vector<VkDescriptorBufferInfo> buffers(values.size());
+  for (size_t i = 0; i < values.size(); ++i) {
+    const auto& v = values[i];
+    VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+    w.dstSet = set;
+    w.dstBinding = v.binding;
+    w.descriptorCount = 1;
+    w.descriptorType = descriptor_type(v.kind);
+    if (v.kind == BindingKind::UniformBuffer) {
+      buffers[i] = {v.buffer, v.offset, v.range};
+      w.pBufferInfo = &buffers[i];
+    } else {
+      images[i] = {v.sampler, v.view, v.layout};
+      w.pImageInfo = &images[i];
+    }
+    writes.push_back(w);
+  }
+  vkUpdateDescriptorSets(device_, static_cast<uint32_t>(writes.size()), writes.data(), 0, nullptr);
+  vkCmdBindPipeline(cb, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
+  vkCmdBindDescriptorSets(cb, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set, 0, nullptr);
+  vkCmdDispatch(cb, gx, gy, gz);
+}
+
+}  // namespace interfero::gpu

@@ -1,0 +1,289 @@
+#include <interfero/gpu/context.hpp>
+
+#include <interfero/gpu/vk_check.hpp>
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cstring>
+
+namespace interfero::gpu {
+
+const char* vk_result_name(VkResult r) {
+  switch (r) {
+    case VK_SUCCESS: return "VK_SUCCESS";
+    case VK_ERROR_OUT_OF_HOST_MEMORY: return "VK_ERROR_OUT_OF_HOST_MEMORY";
+    case VK_ERROR_OUT_OF_DEVICE_MEMORY: return "VK_ERROR_OUT_OF_DEVICE_MEMORY";
+    case VK_ERROR_INITIALIZATION_FAILED: return "VK_ERROR_INITIALIZATION_FAILED";
+    case VK_ERROR_DEVICE_LOST: return "VK_ERROR_DEVICE_LOST";
+    case VK_ERROR_LAYER_NOT_PRESENT: return "VK_ERROR_LAYER_NOT_PRESENT";
+    case VK_ERROR_EXTENSION_NOT_PRESENT: return "VK_ERROR_EXTENSION_NOT_PRESENT";
+    case VK_ERROR_FEATURE_NOT_PRESENT: return "VK_ERROR_FEATURE_NOT_PRESENT";
+    case VK_ERROR_INCOMPATIBLE_DRIVER: return "VK_ERROR_INCOMPATIBLE_DRIVER";
+    case VK_ERROR_FORMAT_NOT_SUPPORTED: return "VK_ERROR_FORMAT_NOT_SUPPORTED";
+    case VK_TIMEOUT: return "VK_TIMEOUT";
+    default: return "VkResult(other)";
+  }
+}
+
+namespace {
+
+constexpr const char* kValidationLayer = "VK_LAYER_KHRONOS_validation";
+
+bool has_layer(const char* name) {
+  uint32_t n = 0;
+  vkEnumerateInstanceLayerProperties(&n, nullptr);
+  std::vector<VkLayerProperties> layers(n);
+  vkEnumerateInstanceLayerProperties(&n, layers.data());
+  return std::any_of(layers.begin(), layers.end(),
+                     [&](const VkLayerProperties& l) { return std::strcmp(l.layerName, name) == 0; });
+}
+
+// Lower is preferred: a discrete GPU first, then integrated, then virtual, then a CPU device (lavapipe).
+int type_rank(VkPhysicalDeviceType t) {
+  switch (t) {
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return 0;
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return 1;
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return 2;
+    case VK_PHYSICAL_DEVICE_TYPE_CPU: return 3;
+    default: return 4;
+  }
+}
+
+const char* type_name(VkPhysicalDeviceType t) {
+  switch (t) {
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return "discrete";
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return "integrated";
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return "virtual";
+    case VK_PHYSICAL_DEVICE_TYPE_CPU: return "cpu";
+    default: return "other";
+  }
+}
+
+VkInstance make_bare_instance() {
+  VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
+  app.pApplicationName = "interfero";
+  app.apiVersion = VK_API_VERSION_1_3;
+  VkInstanceCreateInfo ci{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
+  ci.pApplicationInfo = &app;
+  VkInstance inst = VK_NULL_HANDLE;
+  if (vkCreateInstance(&ci, nullptr, &inst) != VK_SUCCESS) return VK_NULL_HANDLE;
+  return inst;
+}
+
+}  // namespace
+
+std::vector<std::string> Context::list_devices() {
+  std::vector<std::string> out;
+  VkInstance inst = make_bare_instance();
+  if (!inst) return out;
+  uint32_t n = 0;
+  vkEnumeratePhysicalDevices(inst, &n, nullptr);
+  std::vector<VkPhysicalDevice> devs(n);
+  vkEnumeratePhysicalDevices(inst, &n, devs.data());
+  for (auto d : devs) {
+    VkPhysicalDeviceProperties p;
+    vkGetPhysicalDeviceProperties(d, &p);
+    out.push_back(fmt::format("{} ({})", p.deviceName, type_name(p.deviceType)));
+  }
+  vkDestroyInstance(inst, nullptr);
+  return out;
+}
+
+VKAPI_ATTR VkBool32 VKAPI_CALL Context::debug_callback(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
+                                                       VkDebugUtilsMessageTypeFlagsEXT /*types*/,
+                                                       const VkDebugUtilsMessengerCallbackDataEXT* data,
+                                                       void* user) {
+  auto* self = static_cast<Context*>(user);
+  if (severity >= VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT) {
+    std::string msg = data && data->pMessage ? data->pMessage : "(no message)";
+    spdlog::error("vulkan validation: {}", msg);
+    std::lock_guard lock(self->messages_mutex_);
+    self->messages_.push_back(std::move(msg));
+  }
+  return VK_FALSE;
+}
+
+Result<std::unique_ptr<Context>> Context::create(const ContextOptions& options) {
+  std::unique_ptr<Context> ctx(new Context());
+  ctx->validation_ = options.validation;
+
+  if (options.validation && !has_layer(kValidationLayer))
+    return internal_error(
+        "the Khronos validation layer is not installed (Debian package vulkan-validationlayers)");
+
+  VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
+  app.pApplicationName = "interfero";
+  app.applicationVersion = VK_MAKE_VERSION(0, 1, 0);
+  app.pEngineName = "interfero";
+  app.apiVersion = VK_API_VERSION_1_3;
+
+  std::vector<const char*> layers;
+  std::vector<const char*> extensions;
+  if (options.validation) {
+    layers.push_back(kValidationLayer);
+    extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
+  }
+
+  VkDebugUtilsMessengerCreateInfoEXT dbg{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
+  dbg.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
+  dbg.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
+                    VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
+  dbg.pfnUserCallback = &Context::debug_callback;
+  dbg.pUserData = ctx.get();
+
+  VkInstanceCreateInfo ici{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
+  ici.pApplicationInfo = &app;
+  ici.enabledLayerCount = static_cast<uint32_t>(layers.size());
+  ici.ppEnabledLayerNames = layers.data();
+  ici.enabledExtensionCount = static_cast<uint32_t>(extensions.size());
+  ici.ppEnabledExtensionNames = extensions.data();
+  if (options.validation) ici.pNext = &dbg;
+  if (VkResult r = vkCreateInstance(&ici, nullptr, &ctx->instance_); r != VK_SUCCESS)
+    return internal_error(fmt::format("cannot create a Vulkan instance ({}); is a Vulkan driver installed "
+                                      "(Debian package mesa-vulkan-drivers)?",
+                                      vk_result_name(r)));
+
+  if (options.validation) {
+    auto fn = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
+        vkGetInstanceProcAddr(ctx->instance_, "vkCreateDebugUtilsMessengerEXT"));
+    if (!fn || fn(ctx->instance_, &dbg, nullptr, &ctx->messenger_) != VK_SUCCESS)
+      return internal_error("cannot create the Vulkan debug messenger");
+  }
+
+  uint32_t n = 0;
+  vkEnumeratePhysicalDevices(ctx->instance_, &n, nullptr);
+  std::vector<VkPhysicalDevice> devs(n);
+  vkEnumeratePhysicalDevices(ctx->instance_, &n, devs.data());
+  if (devs.empty()) return internal_error("no Vulkan device found (install mesa-vulkan-drivers for lavapipe)");
+
+  struct Candidate {
+    VkPhysicalDevice dev;
+    VkPhysicalDeviceProperties props;
+    uint32_t family;
+  };
+  std::vector<Candidate> candidates;
+  std::vector<std::string> names;
+  for (auto d : devs) {
+    VkPhysicalDeviceProperties p;
+    vkGetPhysicalDeviceProperties(d, &p);
+    names.push_back(p.deviceName);
+    if (p.apiVersion < VK_API_VERSION_1_2) continue;
+    uint32_t qn = 0;
+    vkGetPhysicalDeviceQueueFamilyProperties(d, &qn, nullptr);
+    std::vector<VkQueueFamilyProperties> qs(qn);
+    vkGetPhysicalDeviceQueueFamilyProperties(d, &qn, qs.data());
+    for (uint32_t i = 0; i < qn; ++i) {
+      if (qs[i].queueFlags & VK_QUEUE_COMPUTE_BIT) {
+        candidates.push_back({d, p, i});
+        break;
+      }
+    }
+  }
+  if (!options.device_name.empty()) {
+    std::erase_if(candidates, [&](const Candidate& c) {
+      return std::string(c.props.deviceName).find(options.device_name) == std::string::npos;
+    });
+    if (candidates.empty())
+      return input_error(fmt::format("no Vulkan device matches --device '{}' (available: {})",
+                                     options.device_name, fmt::join(names, ", ")));
+  }
+  if (candidates.empty()) return internal_error("no Vulkan 1.2 device with a compute queue");
+  std::stable_sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
+    return type_rank(a.props.deviceType) < type_rank(b.props.deviceType);
+  });
+  const Candidate& pick = candidates.front();
+  ctx->physical_ = pick.dev;
+  ctx->queue_family_ = pick.family;
+  ctx->device_name_ = pick.props.deviceName;
+  ctx->timestamp_period_ns_ = pick.props.limits.timestampPeriod;
+  ctx->limits_.max_image_dimension_3d = pick.props.limits.maxImageDimension3D;
+  vkGetPhysicalDeviceMemoryProperties(pick.dev, &ctx->memory_props_);
+  for (uint32_t i = 0; i < ctx->memory_props_.memoryHeapCount; ++i)
+    ctx->limits_.largest_heap = std::max<uint64_t>(ctx->limits_.largest_heap, ctx->memory_props_.memoryHeaps[i].size);
+  VkPhysicalDeviceMaintenance3Properties m3{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
+  VkPhysicalDeviceProperties2 p2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+  p2.pNext = &m3;
+  vkGetPhysicalDeviceProperties2(pick.dev, &p2);
+  ctx->limits_.max_memory_allocation = m3.maxMemoryAllocationSize;
+  spdlog::debug("Vulkan device: {} ({})", ctx->device_name_, type_name(pick.props.deviceType));
+
+  float priority = 1.0f;
+  VkDeviceQueueCreateInfo qci{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
+  qci.queueFamilyIndex = pick.family;
+  qci.queueCount = 1;
+  qci.pQueuePriorities = &priority;
+  VkDeviceCreateInfo dci{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
+  dci.queueCreateInfoCount = 1;
+  dci.pQueueCreateInfos = &qci;
+  if (VkResult r = vkCreateDevice(pick.dev, &dci, nullptr, &ctx->device_); r != VK_SUCCESS)
+    return internal_error(fmt::format("cannot create the Vulkan device on {} ({})", ctx->device_name_, vk_result_name(r)));
+  vkGetDeviceQueue(ctx->device_, pick.family, 0, &ctx->queue_);
+
+  VkCommandPoolCreateInfo pci{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+  pci.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT | VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
+  pci.queueFamilyIndex = pick.family;
+  IFO_VK(vkCreateCommandPool(ctx->device_, &pci, nullptr, &ctx->command_pool_));
+  VkFenceCreateInfo fci{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+  IFO_VK(vkCreateFence(ctx->device_, &fci, nullptr, &ctx->fence_));
+  return ctx;
+}
+
+Context::~Context() {
+  if (device_) {
+    vkDeviceWaitIdle(device_);
+    if (fence_) vkDestroyFence(device_, fence_, nullptr);
+    if (command_pool_) vkDestroyCommandPool(device_, command_pool_, nullptr);
+    vkDestroyDevice(device_, nullptr);
+  }
+  if (messenger_) {
+    auto fn = reinterpret_cast<PFN_vkDestroyDebugUtilsMessengerEXT>(
+        vkGetInstanceProcAddr(instance_, "vkDestroyDebugUtilsMessengerEXT"));
+    if (fn) fn(instance_, messenger_, nullptr);
+  }
+  if (instance_) vkDestroyInstance(instance_, nullptr);
+}
+
+void Context::submit_and_wait(const std::function<void(VkCommandBuffer)>& record) {
+  VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+  ai.commandPool = command_pool_;
+  ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+  ai.commandBufferCount = 1;
+  VkCommandBuffer cb = VK_NULL_HANDLE;
+  IFO_VK(vkAllocateCommandBuffers(device_, &ai, &cb));
+  VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+  bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+  IFO_VK(vkBeginCommandBuffer(cb, &bi));
+  record(cb);
+  IFO_VK(vkEndCommandBuffer(cb));
+  VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+  si.commandBufferCount = 1;
+  si.pCommandBuffers = &cb;
+  IFO_VK(vkQueueSubmit(queue_, 1, &si, fence_));
+  IFO_VK(vkWaitForFences(device_, 1, &fence_, VK_TRUE, UINT64_MAX));
+  IFO_VK(vkResetFences(device_, 1, &fence_));
+  vkFreeCommandBuffers(device_, command_pool_, 1, &cb);
+}
+
+uint32_t Context::find_memory_type(uint32_t type_bits, VkMemoryPropertyFlags props) const {
+  for (uint32_t i = 0; i < memory_props_.memoryTypeCount; ++i)
+    if ((type_bits & (1u << i)) && (memory_props_.memoryTypes[i].propertyFlags & props) == props) return i;
+  throw Failure(internal_error("no Vulkan memory type with the required properties"));
+}
+
+size_t Context::validation_message_count() const {
+  std::lock_guard lock(messages_mutex_);
+  return messages_.size();
+}
+
+std::vector<std::string> Context::validation_messages() const {
+  std::lock_guard lock(messages_mutex_);
+  return messages_;
+}
+
+void Context::clear_validation_messages() {
+  std::lock_guard lock(messages_mutex_);
+  messages_.clear();
+}
+
+}  // namespace interfero::gpu

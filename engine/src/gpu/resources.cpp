@@ -1,0 +1,162 @@
+#include <interfero/gpu/resources.hpp>
+
+#include <interfero/gpu/context.hpp>
+#include <interfero/gpu/vk_check.hpp>
+
+#include <cstring>
+
+namespace interfero::gpu {
+
+Buffer Buffer::create(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, bool host_visible) {
+  Buffer b;
+  b.device_ = ctx.device();
+  b.size_ = size;
+  VkBufferCreateInfo ci{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+  ci.size = size;
+  ci.usage = usage;
+  ci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+  IFO_VK(vkCreateBuffer(b.device_, &ci, nullptr, &b.buffer_));
+  VkMemoryRequirements req;
+  vkGetBufferMemoryRequirements(b.device_, b.buffer_, &req);
+  VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+  ai.allocationSize = req.size;
+  ai.memoryTypeIndex = ctx.find_memory_type(
+      req.memoryTypeBits, host_visible ? (VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT)
+                                       : VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+  IFO_VK(vkAllocateMemory(b.device_, &ai, nullptr, &b.memory_));
+  IFO_VK(vkBindBufferMemory(b.device_, b.buffer_, b.memory_, 0));
+  if (host_visible) IFO_VK(vkMapMemory(b.device_, b.memory_, 0, VK_WHOLE_SIZE, 0, &b.mapped_));
+  return b;
+}
+
+Buffer::~Buffer() {
+  if (!device_) return;
+  if (buffer_) vkDestroyBuffer(device_, buffer_, nullptr);
+  if (memory_) vkFreeMemory(device_, memory_, nullptr);  // unmaps implicitly
+}
+
+uint32_t Image::texel_size(VkFormat f) {
+  switch (f) {
+    case VK_FORMAT_R8_UNORM: return 1;
+    case VK_FORMAT_R16_UNORM: return 2;
+    case VK_FORMAT_R32_SFLOAT: return 4;
+    case VK_FORMAT_R32G32_SFLOAT: return 8;
+    case VK_FORMAT_R8G8B8A8_UNORM: return 4;
+    case VK_FORMAT_R16G16B16A16_SFLOAT: return 8;
+    case VK_FORMAT_R32G32B32A32_SFLOAT: return 16;
+    default: IFO_CHECK(false, "texel_size: unsupported format {}", static_cast<int>(f));
+  }
+  return 0;
+}
+
+Image Image::create(Context& ctx, const ImageDesc& desc) {
+  Image im;
+  im.device_ = ctx.device();
+  im.desc_ = desc;
+  VkImageCreateInfo ci{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
+  ci.imageType = desc.type;
+  ci.format = desc.format;
+  ci.extent = {desc.width, desc.height, desc.depth};
+  ci.mipLevels = 1;
+  ci.arrayLayers = 1;
+  ci.samples = VK_SAMPLE_COUNT_1_BIT;
+  ci.tiling = VK_IMAGE_TILING_OPTIMAL;
+  ci.usage = desc.usage;
+  ci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+  ci.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+  if (VkResult r = vkCreateImage(im.device_, &ci, nullptr, &im.image_); r != VK_SUCCESS)
+    throw Failure(internal_error(fmt::format("cannot create a {}x{}x{} image: {}", desc.width, desc.height,
+                                             desc.depth, vk_result_name(r))));
+  VkMemoryRequirements req;
+  vkGetImageMemoryRequirements(im.device_, im.image_, &req);
+  VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+  ai.allocationSize = req.size;
+  ai.memoryTypeIndex = ctx.find_memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+  if (VkResult r = vkAllocateMemory(im.device_, &ai, nullptr, &im.memory_); r != VK_SUCCESS)
+    throw Failure(internal_error(fmt::format("cannot allocate {} MiB of device memory for an image: {}",
+                                             req.size >> 20, vk_result_name(r))));
+  IFO_VK(vkBindImageMemory(im.device_, im.image_, im.memory_, 0));
+  VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+  vi.image = im.image_;
+  vi.viewType = desc.type == VK_IMAGE_TYPE_3D   ? VK_IMAGE_VIEW_TYPE_3D
+                : desc.type == VK_IMAGE_TYPE_1D ? VK_IMAGE_VIEW_TYPE_1D
+                                                : VK_IMAGE_VIEW_TYPE_2D;
+  vi.format = desc.format;
+  vi.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+  IFO_VK(vkCreateImageView(im.device_, &vi, nullptr, &im.view_));
+  return im;
+}
+
+Image::~Image() {
+  if (!device_) return;
+  if (view_) vkDestroyImageView(device_, view_, nullptr);
+  if (image_) vkDestroyImage(device_, image_, nullptr);
+  if (memory_) vkFreeMemory(device_, memory_, nullptr);
+}
+
+void Image::transition(VkCommandBuffer cb, VkImageLayout layout) {
+  VkImageMemoryBarrier b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
+  b.srcAccessMask = VK_ACCESS_MEMORY_WRITE_BIT;
+  b.dstAccessMask = VK_ACCESS_MEMORY_READ_BIT | VK_ACCESS_MEMORY_WRITE_BIT;
+  b.oldLayout = layout_;
+  b.newLayout = layout;
+  b.srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+  b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+  b.image = image_;
+  b.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+  vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, 0, 0, nullptr, 0,
+                       nullptr, 1, &b);
+  layout_ = layout;
+}
+
+void Image::upload(Context& ctx, std::span<const std::byte> bytes, VkImageLayout final_layout) {
+  const VkDeviceSize size = VkDeviceSize(desc_.width) * desc_.height * desc_.depth * texel_size(desc_.format);
+  IFO_CHECK(bytes.size() == size, "image upload of {} bytes into an image of {}", bytes.size(), size);
+  Buffer staging = Buffer::create(ctx, size, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
+  std::memcpy(staging.mapped(), bytes.data(), size);
+  ctx.submit_and_wait([&](VkCommandBuffer cb) {
+    transition(cb, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
+    VkBufferImageCopy region{};
+    region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    region.imageExtent = {desc_.width, desc_.height, desc_.depth};
+    vkCmdCopyBufferToImage(cb, staging.handle(), image_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
+    transition(cb, final_layout);
+  });
+}
+
+void Image::readback(Context& ctx, std::span<std::byte> out) {
+  const VkDeviceSize size = VkDeviceSize(desc_.width) * desc_.height * desc_.depth * texel_size(desc_.format);
+  IFO_CHECK(out.size() == size, "image readback of {} bytes from an image of {}", out.size(), size);
+  Buffer staging = Buffer::create(ctx, size, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+  const VkImageLayout before = layout_;
+  ctx.submit_and_wait([&](VkCommandBuffer cb) {
+    transition(cb, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+    VkBufferImageCopy region{};
+    region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    region.imageExtent = {desc_.width, desc_.height, desc_.depth};
+    vkCmdCopyImageToBuffer(cb, image_, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, staging.handle(), 1, &region);
+    if (before != VK_IMAGE_LAYOUT_UNDEFINED) transition(cb, before);
+  });
+  std::memcpy(out.data(), staging.mapped(), size);
+}
+
+Sampler Sampler::create(Context& ctx, VkFilter filter) {
+  Sampler s;
+  s.device_ = ctx.device();
+  VkSamplerCreateInfo ci{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
+  ci.magFilter = filter;
+  ci.minFilter = filter;
+  ci.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
+  ci.addressModeU = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+  ci.addressModeV = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+  ci.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+  ci.maxLod = 0.0f;
+  IFO_VK(vkCreateSampler(s.device_, &ci, nullptr, &s.sampler_));
+  return s;
+}
+
+Sampler::~Sampler() {
+  if (device_ && sampler_) vkDestroySampler(device_, sampler_, nullptr);
+}
+
+}  // namespace interfero::gpu

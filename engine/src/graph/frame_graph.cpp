@@ -1,0 +1,117 @@
+#include <interfero/graph/frame_graph.hpp>
+
+#include <set>
+
+namespace interfero::graph {
+
+uint64_t hash_bytes(const void* data, size_t size, uint64_t seed) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  uint64_t h = seed;
+  for (size_t i = 0; i < size; ++i) {
+    h ^= p[i];
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+void FrameGraph::begin_frame() {
+  passes_.clear();
+  order_.clear();
+  culled_.clear();
+  executed_this_frame_.clear();
+}
+
+void FrameGraph::add_pass(PassDesc pass) { passes_.push_back(std::move(pass)); }
+
+void FrameGraph::set_external(const std::string& resource, uint64_t version) {
+  external_[resource] = version;
+  versions_[resource] = version;
+}
+
+Status FrameGraph::compile(const std::vector<std::string>& sinks) {
+  std::map<std::string, size_t> producer;
+  for (size_t i = 0; i < passes_.size(); ++i)
+    for (const auto& out : passes_[i].outputs) {
+      if (producer.count(out) || external_.count(out))
+        return internal_error(fmt::format("frame graph: resource '{}' has two producers", out));
+      producer[out] = i;
+    }
+  // Depth-first from the sinks: post-order is a valid execution order; a grey node seen again is a cycle.
+  std::vector<int> state(passes_.size(), 0);  // 0 unseen, 1 on the stack, 2 done
+  std::vector<size_t> ordered;
+  std::function<Status(const std::string&, const std::string&)> visit = [&](const std::string& res,
+                                                                          const std::string& reader) -> Status {
+    if (external_.count(res)) return Ok{};
+    auto it = producer.find(res);
+    if (it == producer.end())
+      return internal_error(fmt::format("frame graph: '{}' reads '{}', which no pass produces", reader, res));
+    size_t p = it->second;
+    if (state[p] == 2) return Ok{};
+    if (state[p] == 1) return internal_error(fmt::format("frame graph: a cycle through pass '{}'", passes_[p].name));
+    state[p] = 1;
+    for (const auto& in : passes_[p].inputs) IFO_TRY_STATUS(visit(in, passes_[p].name));
+    state[p] = 2;
+    ordered.push_back(p);
+    return Ok{};
+  };
+  for (const auto& s : sinks) IFO_TRY_STATUS(visit(s, "the output"));
+  std::set<size_t> kept(ordered.begin(), ordered.end());
+  for (size_t p : ordered) order_.push_back(passes_[p].name);
+  for (size_t i = 0; i < passes_.size(); ++i)
+    if (!kept.count(i)) {
+      culled_.push_back(passes_[i].name);
+      stats_[passes_[i].name].culled++;
+    }
+  // Keep only the surviving passes, in order.
+  std::vector<PassDesc> sorted;
+  for (size_t p : ordered) sorted.push_back(std::move(passes_[p]));
+  passes_ = std::move(sorted);
+  return Ok{};
+}
+
+void FrameGraph::execute() {
+  for (auto& pass : passes_) {
+    Record& rec = records_[pass.name];
+    bool stale = !rec.valid || rec.param_hash != pass.param_hash || rec.input_versions.size() != pass.inputs.size();
+    for (const auto& in : pass.inputs) {
+      auto it = rec.input_versions.find(in);
+      if (it == rec.input_versions.end() || it->second != versions_[in]) stale = true;
+    }
+    for (const auto& out : pass.outputs)
+      if (!versions_.count(out)) stale = true;
+    if (!stale) {
+      stats_[pass.name].cached++;
+      continue;
+    }
+    pass.execute();
+    stats_[pass.name].executed++;
+    executed_this_frame_.push_back(pass.name);
+    rec.valid = true;
+    rec.param_hash = pass.param_hash;
+    rec.input_versions.clear();
+    for (const auto& in : pass.inputs) rec.input_versions[in] = versions_[in];
+    for (const auto& out : pass.outputs) versions_[out] = ++clock_ + (1ull << 40);
+  }
+}
+
+void FrameGraph::invalidate() {
+  records_.clear();
+  for (auto it = versions_.begin(); it != versions_.end();) {
+    if (external_.count(it->first))
+      ++it;
+    else
+      it = versions_.erase(it);
+  }
+}
+
+PassStats FrameGraph::stats(const std::string& pass) const {
+  auto it = stats_.find(pass);
+  return it == stats_.end() ? PassStats{} : it->second;
+}
+
+uint64_t FrameGraph::version(const std::string& resource) const {
+  auto it = versions_.find(resource);
+  return it == versions_.end() ? 0 : it->second;
+}
+
+}  // namespace interfero::graph

@@ -1,0 +1,552 @@
+#include <interfero/render/renderer.hpp>
+
+#include <interfero/core/paths.hpp>
+#include <interfero/gpu/vk_check.hpp>
+#include <interfero/plugin/mode_abi.h>
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cstring>
+#include <optional>
+
+// The opaque builder a mode plans into.
+struct IfoPlanBuilder {
+  interfero::render::Renderer::Impl* impl = nullptr;
+  std::string mode;
+  struct Channel {
+    uint32_t channels = 0;
+    std::array<int, 4> rect{};  // pixels [x0, x1) x [y0, y1)
+    float shear_right = 0, shear_down = 0;
+  };
+  std::vector<Channel> channels;
+  struct Pass {
+    std::string name, source, source_name;
+    std::vector<std::string> inputs, outputs;
+    std::vector<uint32_t> formats;
+    std::vector<std::byte> params;
+  };
+  std::vector<Pass> passes;
+  struct Output {
+    std::string color;
+    float lo = 0, hi = 1;
+    std::vector<std::string> extra_resources, extra_names, extra_units;
+  };
+  std::optional<Output> output;
+  int width = 0, height = 0;
+};
+
+namespace interfero::render {
+
+namespace {
+
+// std140 mirror of RayParams in raycast.comp.
+struct RayParamsGpu {
+  float o[4], o_dx[4], o_dy[4];
+  float d[4], d_dx[4], d_dy[4];
+  float extent[4];
+  float inv_extent[4];
+  float background[4];
+  float norm[4];
+  int32_t region[4];
+  float tf_base[4];
+  float tf_slope[31][4];
+  float tf_seg[31][4];
+};
+static_assert(scene::TransferFunction::kMaxPoints == 32, "RayParamsGpu holds 31 segments");
+
+void put3(float* dst, const glm::dvec3& v, float w = 0) {
+  dst[0] = float(v.x);
+  dst[1] = float(v.y);
+  dst[2] = float(v.z);
+  dst[3] = w;
+}
+
+std::array<int, 4> region_rect(const IfoRegion& r, int w, int h) {
+  if (r.kind == IFO_REGION_FULL) return {0, 0, w, h};
+  auto clampi = [](int v, int lo, int hi) { return std::min(std::max(v, lo), hi); };
+  return {clampi(int(std::floor(r.x0 * w)), 0, w), clampi(int(std::floor(r.y0 * h)), 0, h),
+          clampi(int(std::ceil(r.x1 * w)), 0, w), clampi(int(std::ceil(r.y1 * h)), 0, h)};
+}
+
+std::string region_key(const std::array<int, 4>& rect, int w, int h) {
+  if (rect == std::array<int, 4>{0, 0, w, h}) return "ray.full";
+  return fmt::format("ray.{}_{}_{}_{}", rect[0], rect[1], rect[2], rect[3]);
+}
+
+constexpr uint32_t kKnownChannels = IFO_CHANNEL_DVR_COLOR;
+
+}  // namespace
+
+struct Renderer::Impl {
+  gpu::Context& ctx;
+  gpu::ShaderCompiler compiler;
+  gpu::DescriptorArena arena;
+  gpu::Sampler linear, nearest;
+  std::optional<VolumeTexture> volume;
+  scene::Volume volume_info;  // dims, spacing, unit (no data)
+  uint64_t volume_version = 0;
+  scene::TransferFunction tf = scene::TransferFunction::default_tf();
+  uint64_t tf_version = 0;
+  std::map<uint64_t, gpu::ComputePipeline> raycast_pipelines;  // by variant (channels, TF segments, step)
+  std::map<uint64_t, gpu::ComputePipeline> pass_pipelines;      // by source hash
+  std::map<std::string, gpu::Image> images;                    // frame-graph resources
+  std::map<std::string, gpu::Buffer> readback;
+  gpu::Buffer uniforms;
+  VkDeviceSize uniform_cursor = 0, uniform_align = 256;
+  VkCommandBuffer cb = VK_NULL_HANDLE;
+  IfoHostApi host{};
+
+  struct ModeInstance {
+    const plugin::LoadedMode* loaded;
+    IfoMode* mode;
+  };
+  std::vector<ModeInstance> modes;
+
+  explicit Impl(gpu::Context& c)
+      : ctx(c), compiler({shader_dir()}), arena(c), linear(gpu::Sampler::create(c, VK_FILTER_LINEAR)),
+        nearest(gpu::Sampler::create(c, VK_FILTER_NEAREST)) {
+    uniforms = gpu::Buffer::create(c, 1 << 16, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true);
+    VkPhysicalDeviceProperties p;
+    vkGetPhysicalDeviceProperties(c.physical_device(), &p);
+    uniform_align = std::max<VkDeviceSize>(p.limits.minUniformBufferOffsetAlignment, 16);
+  }
+
+  ~Impl() {
+    for (auto& m : modes) m.loaded->table().destroy(m.mode);
+  }
+
+  VkDeviceSize push_uniform(const void* data, size_t size) {
+    VkDeviceSize off = (uniform_cursor + uniform_align - 1) / uniform_align * uniform_align;
+    IFO_CHECK(off + size <= uniforms.size(), "uniform ring overflow ({} bytes)", off + size);
+    std::memcpy(static_cast<char*>(uniforms.mapped()) + off, data, size);
+    uniform_cursor = off + size;
+    return off;
+  }
+
+  gpu::Image& image(const std::string& name, VkFormat format, int w, int h) {
+    auto it = images.find(name);
+    if (it != images.end()) {
+      const auto& d = it->second.desc();
+      if (d.format == format && int(d.width) == w && int(d.height) == h) return it->second;
+    }
+    gpu::ImageDesc d;
+    d.format = format;
+    d.width = uint32_t(w);
+    d.height = uint32_t(h);
+    d.usage = VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT |
+              VK_IMAGE_USAGE_TRANSFER_DST_BIT;
+    images[name] = gpu::Image::create(ctx, d);
+    return images[name];
+  }
+
+  // Every graph image lives in GENERAL: storage writes, sampled reads and copies all accept it.
+  void ready(gpu::Image& im) {
+    if (im.layout() != VK_IMAGE_LAYOUT_GENERAL) im.transition(cb, VK_IMAGE_LAYOUT_GENERAL);
+  }
+
+  void barrier() {
+    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT;
+    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                         VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &mb, 0, nullptr,
+                         0, nullptr);
+  }
+
+  Result<gpu::ComputePipeline*> raycast_pipeline(uint32_t channels, int tf_segments, bool step_is_ref) {
+    const uint64_t key = uint64_t(channels) | (uint64_t(tf_segments) << 8) | (uint64_t(step_is_ref) << 16);
+    if (auto it = raycast_pipelines.find(key); it != raycast_pipelines.end()) return &it->second;
+    std::map<std::string, std::string> defines;
+    if (channels & IFO_CHANNEL_DVR_COLOR) defines["CH_DVR_COLOR"] = "1";
+    defines["TF_SEGMENTS"] = std::to_string(tf_segments);
+    if (step_is_ref) defines["STEP_IS_REF"] = "1";
+    auto spirv = compiler.compile_compute_file(shader_dir() / "raycast.comp", defines);
+    if (!spirv) return spirv.error();
+    std::vector<gpu::BindingSlot> slots = {{0, gpu::BindingKind::SampledImage},
+                                           {2, gpu::BindingKind::UniformBuffer}};
+    if (channels & IFO_CHANNEL_DVR_COLOR) slots.push_back({3, gpu::BindingKind::StorageImage});
+    auto [it, _] = raycast_pipelines.emplace(key, gpu::ComputePipeline::create(ctx, spirv.value(), slots));
+    return &it->second;
+  }
+
+  Result<gpu::ComputePipeline*> pass_pipeline(const IfoPlanBuilder::Pass& pass, int w, int h) {
+    uint64_t key = graph::hash_bytes(pass.source.data(), pass.source.size());
+    key = graph::hash_bytes(&w, sizeof w, key);
+    key = graph::hash_bytes(&h, sizeof h, key);
+    key = graph::hash_bytes(pass.inputs.data(), 0, key ^ (pass.inputs.size() * 131 + pass.outputs.size()));
+    if (auto it = pass_pipelines.find(key); it != pass_pipelines.end()) return &it->second;
+    auto spirv = compiler.compile_compute({pass.source_name, pass.source},
+                                          {{"IFO_WIDTH", std::to_string(w)}, {"IFO_HEIGHT", std::to_string(h)}});
+    if (!spirv) return spirv.error();
+    std::vector<gpu::BindingSlot> slots;
+    uint32_t b = 0;
+    for (size_t i = 0; i < pass.inputs.size(); ++i) slots.push_back({b++, gpu::BindingKind::SampledImage});
+    for (size_t i = 0; i < pass.outputs.size(); ++i) slots.push_back({b++, gpu::BindingKind::StorageImage});
+    if (!pass.params.empty()) slots.push_back({15, gpu::BindingKind::UniformBuffer});
+    auto [it, _] = pass_pipelines.emplace(key, gpu::ComputePipeline::create(ctx, spirv.value(), slots));
+    return &it->second;
+  }
+};
+
+namespace {
+
+IfoStatus host_request_channels(IfoPlanBuilder* b, const IfoChannelRequest* req, IfoChannelNames* out) {
+  if (!b || !req || !out || req->struct_size < sizeof(IfoChannelRequest)) return IFO_ERROR_INTERNAL;
+  std::memset(out, 0, sizeof(*out));
+  if (req->channels & ~kKnownChannels) {
+    spdlog::error("mode {} asked for ray-cast channels 0x{:x}; this engine provides 0x{:x}", b->mode, req->channels,
+                  kKnownChannels);
+    return IFO_ERROR_INPUT;
+  }
+  IfoPlanBuilder::Channel ch;
+  ch.channels = req->channels;
+  ch.rect = region_rect(req->region, b->width, b->height);
+  ch.shear_right = req->shear_right;
+  ch.shear_down = req->shear_down;
+  b->channels.push_back(ch);
+  const std::string key = region_key(ch.rect, b->width, b->height);
+  if (req->channels & IFO_CHANNEL_DVR_COLOR) std::snprintf(out->dvr_color, sizeof out->dvr_color, "%s.dvr", key.c_str());
+  return IFO_OK;
+}
+
+IfoStatus host_add_pass(IfoPlanBuilder* b, const IfoPassDesc* p) {
+  if (!b || !p || p->struct_size < sizeof(IfoPassDesc) || !p->name || !p->glsl_source) return IFO_ERROR_INTERNAL;
+  if (p->output_count == 0 || p->input_count > 8 || p->output_count > 6) return IFO_ERROR_INTERNAL;
+  IfoPlanBuilder::Pass pass;
+  pass.name = b->mode + "." + p->name;
+  pass.source = p->glsl_source;
+  pass.source_name = p->source_name ? p->source_name : pass.name;
+  for (uint32_t i = 0; i < p->input_count; ++i) pass.inputs.emplace_back(p->inputs[i]);
+  for (uint32_t i = 0; i < p->output_count; ++i) {
+    pass.outputs.emplace_back(p->outputs[i]);
+    const uint32_t f = p->output_formats ? p->output_formats[i] : uint32_t(IFO_FORMAT_RGBA32F);
+    if (f != IFO_FORMAT_RGBA32F && f != IFO_FORMAT_R32F) return IFO_ERROR_INTERNAL;
+    pass.formats.push_back(f);
+  }
+  if (p->params_size) {
+    const auto* bytes = static_cast<const std::byte*>(p->params);
+    pass.params.assign(bytes, bytes + p->params_size);
+  }
+  b->passes.push_back(std::move(pass));
+  return IFO_OK;
+}
+
+IfoStatus host_set_output(IfoPlanBuilder* b, const IfoOutputDesc* o) {
+  if (!b || !o || o->struct_size < sizeof(IfoOutputDesc) || !o->color_resource) return IFO_ERROR_INTERNAL;
+  IfoPlanBuilder::Output out;
+  out.color = o->color_resource;
+  out.lo = o->display_lo;
+  out.hi = o->display_hi;
+  for (uint32_t i = 0; i < o->extra_count; ++i) {
+    out.extra_resources.emplace_back(o->extra_resources[i]);
+    out.extra_names.emplace_back(o->extra_channel_names[i]);
+    out.extra_units.emplace_back(o->extra_channel_units ? o->extra_channel_units[i] : "");
+  }
+  b->output = std::move(out);
+  return IFO_OK;
+}
+
+void host_log(int level, const char* message) {
+  const char* m = message ? message : "";
+  switch (level) {
+    case 0: spdlog::debug("{}", m); break;
+    case 1: spdlog::info("{}", m); break;
+    case 2: spdlog::warn("{}", m); break;
+    default: spdlog::error("{}", m); break;
+  }
+}
+
+}  // namespace
+
+Renderer::Renderer(gpu::Context& ctx) : ctx_(ctx) {}
+Renderer::~Renderer() = default;
+
+Result<std::unique_ptr<Renderer>> Renderer::create(gpu::Context& ctx) {
+  std::unique_ptr<Renderer> r(new Renderer(ctx));
+  r->impl_ = std::make_unique<Impl>(ctx);
+  r->impl_->host = {IFO_MODE_ABI_VERSION, sizeof(IfoHostApi), &host_request_channels, &host_add_pass,
+                    &host_set_output, &host_log};
+  r->set_transfer_function(scene::TransferFunction::default_tf());
+  return r;
+}
+
+Status Renderer::set_volume(const scene::Volume& volume, const scene::VolumeStats& stats) {
+  auto tex = VolumeTexture::create(ctx_, volume, stats);
+  if (!tex) return tex.error();
+  impl_->volume.emplace(std::move(tex).value());
+  impl_->volume_info.dims = volume.dims;
+  impl_->volume_info.spacing = volume.spacing;
+  impl_->volume_info.unit = volume.unit;
+  impl_->volume_info.type = volume.type;
+  graph_.set_external("volume", ++impl_->volume_version);
+  return Ok{};
+}
+
+void Renderer::set_transfer_function(const scene::TransferFunction& tf) {
+  impl_->tf = tf;
+  graph_.set_external("transfer_function", ++impl_->tf_version);
+}
+
+Status Renderer::add_mode(const plugin::LoadedMode& mode, const std::string& params_json) {
+  IfoMode* instance = nullptr;
+  IfoError err{};
+  IfoStatus st = mode.table().create(&impl_->host, params_json.c_str(), &instance, &err);
+  const std::string name = mode.table().name;
+  if (st != IFO_OK || !instance) {
+    std::string msg = err.message;
+    if (msg.rfind("$", 0) == 0) msg = "$.modes." + name + msg.substr(1);
+    else msg = fmt::format("mode {}: {}", name, msg.empty() ? "could not be created" : msg);
+    return st == IFO_ERROR_INPUT ? input_error(msg) : internal_error(msg);
+  }
+  impl_->modes.push_back({&mode, instance});
+  return Ok{};
+}
+
+void Renderer::clear_modes() {
+  for (auto& m : impl_->modes) m.loaded->table().destroy(m.mode);
+  impl_->modes.clear();
+}
+
+Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
+  Impl& I = *impl_;
+  if (!I.volume) return internal_error("render: no volume was set");
+  if (s.width <= 0 || s.height <= 0 || s.width > 16384 || s.height > 16384)
+    return input_error(fmt::format("image size {}x{} is out of range (1 to 16384 pixels a side)", s.width, s.height));
+  const auto extent = [&] {
+    std::array<double, 3> e;
+    for (int a = 0; a < 3; ++a) e[a] = double(I.volume_info.dims[a]) * I.volume_info.spacing[a];
+    return e;
+  }();
+  const double min_spacing = I.volume_info.min_spacing();
+
+  // 1. Every mode plans its frame.
+  std::vector<IfoPlanBuilder> plans(I.modes.size());
+  for (size_t m = 0; m < I.modes.size(); ++m) {
+    auto& b = plans[m];
+    b.impl = &I;
+    b.mode = I.modes[m].loaded->table().name;
+    b.width = s.width;
+    b.height = s.height;
+    IfoFrameInfo info{};
+    info.struct_size = sizeof(info);
+    info.width = uint32_t(s.width);
+    info.height = uint32_t(s.height);
+    info.region = {IFO_REGION_FULL, 0, 0, 1, 1, 0};
+    for (int a = 0; a < 3; ++a) info.volume_extent[a] = float(extent[a]);
+    info.min_spacing = float(min_spacing);
+    info.length_unit = I.volume_info.unit.c_str();
+    IfoError err{};
+    IfoStatus st = I.modes[m].loaded->table().plan(I.modes[m].mode, &info, &b, &err);
+    if (st != IFO_OK) {
+      std::string msg = err.message;
+      if (msg.rfind("$", 0) == 0) msg = "$.modes." + b.mode + msg.substr(1);
+      else msg = fmt::format("mode {}: {}", b.mode, msg.empty() ? "planning failed" : msg);
+      return st == IFO_ERROR_INPUT ? input_error(msg) : internal_error(msg);
+    }
+    if (!b.output) return internal_error(fmt::format("mode {} named no output image", b.mode));
+  }
+
+  // 2. One ray-cast pass per region, computing the union of the channels asked for there.
+  struct RegionCast {
+    std::array<int, 4> rect;
+    uint32_t channels = 0;
+  };
+  std::map<std::string, RegionCast> casts;
+  for (auto& b : plans)
+    for (auto& ch : b.channels) {
+      auto& rc = casts[region_key(ch.rect, s.width, s.height)];
+      rc.rect = ch.rect;
+      rc.channels |= ch.channels;
+    }
+
+  graph_.begin_frame();
+  const scene::RayBasis basis = s.camera.ray_basis(s.width, s.height);
+  for (auto& [key, rc] : casts) {
+    RayParamsGpu p{};
+    put3(p.o, basis.o);
+    put3(p.o_dx, basis.o_dx);
+    put3(p.o_dy, basis.o_dy);
+    put3(p.d, basis.d);
+    put3(p.d_dx, basis.d_dx);
+    put3(p.d_dy, basis.d_dy);
+    const double step = s.step_voxels * min_spacing;
+    put3(p.extent, glm::dvec3(extent[0], extent[1], extent[2]), float(step));
+    put3(p.inv_extent, glm::dvec3(1.0 / extent[0], 1.0 / extent[1], 1.0 / extent[2]), float(1.0 / min_spacing));
+    put3(p.background, glm::dvec3(s.background[0], s.background[1], s.background[2]), 1.0f);
+    p.norm[0] = float(I.volume->norm().scale);
+    p.norm[1] = float(I.volume->norm().offset);
+    p.norm[2] = float(s.termination_alpha);
+    for (int i = 0; i < 4; ++i) p.region[i] = rc.rect[i];
+    const auto& pts = I.tf.points();
+    for (int c = 0; c < 4; ++c) p.tf_base[c] = float(pts.front().rgba[c]);
+    // Flat segments add nothing to the sum of ramps: leave them out of the shader's loop.
+    int segments = 0;
+    for (size_t i = 0; i + 1 < pts.size(); ++i) {
+      if (pts[i + 1].rgba == pts[i].rgba) continue;
+      const double dt = pts[i + 1].t - pts[i].t;
+      for (int c = 0; c < 4; ++c) p.tf_slope[segments][c] = float(pts[i + 1].rgba[c] - pts[i].rgba[c]);
+      p.tf_seg[segments][0] = float(pts[i].t);
+      p.tf_seg[segments][1] = dt > 0 ? float(1.0 / dt) : 3.0e38f;
+      ++segments;
+    }
+    const bool step_is_ref = s.step_voxels == 1.0;
+
+    graph::PassDesc pass;
+    pass.name = "raycast:" + key;
+    pass.inputs = {"volume", "transfer_function"};
+    if (rc.channels & IFO_CHANNEL_DVR_COLOR) pass.outputs.push_back(key + ".dvr");
+    uint64_t h = graph::hash_bytes(&p, sizeof p);
+    h = graph::hash_bytes(&rc.channels, sizeof rc.channels, h);
+    h = graph::hash_bytes(&s.width, sizeof s.width, h);
+    h = graph::hash_bytes(&s.height, sizeof s.height, h);
+    pass.param_hash = h;
+    auto pipe = I.raycast_pipeline(rc.channels, segments, step_is_ref);
+    if (!pipe) return pipe.error();
+    gpu::ComputePipeline* pipeline = pipe.value();
+    const uint32_t channels = rc.channels;
+    const std::array<int, 4> rect = rc.rect;
+    const int W = s.width, H = s.height;
+    pass.execute = [&I, p, pipeline, channels, rect, key, W, H] {
+      std::vector<gpu::BindingValue> v;
+      v.push_back({0, gpu::BindingKind::SampledImage, I.volume->image().view(), I.linear.handle(),
+                   VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL});
+      const VkDeviceSize off = I.push_uniform(&p, sizeof p);
+      gpu::BindingValue ubo{2, gpu::BindingKind::UniformBuffer};
+      ubo.buffer = I.uniforms.handle();
+      ubo.offset = off;
+      ubo.range = sizeof p;
+      v.push_back(ubo);
+      if (channels & IFO_CHANNEL_DVR_COLOR) {
+        gpu::Image& out = I.image(key + ".dvr", VK_FORMAT_R32G32B32A32_SFLOAT, W, H);
+        I.ready(out);
+        if (rect != std::array<int, 4>{0, 0, W, H}) {
+          VkClearColorValue zero{};
+          VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+          vkCmdClearColorImage(I.cb, out.handle(), VK_IMAGE_LAYOUT_GENERAL, &zero, 1, &range);
+          VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+          mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+          mb.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+          vkCmdPipelineBarrier(I.cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb,
+                               0, nullptr, 0, nullptr);
+        }
+        v.push_back({3, gpu::BindingKind::StorageImage, out.view(), VK_NULL_HANDLE, VK_IMAGE_LAYOUT_GENERAL});
+      }
+      const uint32_t gx = uint32_t(rect[2] - rect[0] + 7) / 8, gy = uint32_t(rect[3] - rect[1] + 7) / 8;
+      if (gx > 0 && gy > 0) pipeline->dispatch(I.cb, I.arena, v, gx, gy, 1);
+      I.barrier();
+    };
+    graph_.add_pass(std::move(pass));
+  }
+
+  // 3. The modes' own passes.
+  for (auto& b : plans)
+    for (auto& mp : b.passes) {
+      auto pipe = I.pass_pipeline(mp, s.width, s.height);
+      if (!pipe) return pipe.error();
+      gpu::ComputePipeline* pipeline = pipe.value();
+      graph::PassDesc pass;
+      pass.name = mp.name;
+      pass.inputs = mp.inputs;
+      pass.outputs = mp.outputs;
+      uint64_t h = graph::hash_bytes(mp.params.data(), mp.params.size());
+      h = graph::hash_bytes(mp.source.data(), mp.source.size(), h);
+      h = graph::hash_bytes(&s.width, sizeof s.width, h);
+      h = graph::hash_bytes(&s.height, sizeof s.height, h);
+      pass.param_hash = h;
+      const int W = s.width, H = s.height;
+      pass.execute = [&I, mp, pipeline, W, H] {
+        std::vector<gpu::BindingValue> v;
+        uint32_t binding = 0;
+        for (const auto& in : mp.inputs) {
+          auto it = I.images.find(in);
+          IFO_CHECK(it != I.images.end(), "pass {} input {} has no image", mp.name, in);
+          I.ready(it->second);
+          v.push_back({binding++, gpu::BindingKind::SampledImage, it->second.view(), I.nearest.handle(),
+                       VK_IMAGE_LAYOUT_GENERAL});
+        }
+        for (size_t o = 0; o < mp.outputs.size(); ++o) {
+          gpu::Image& out = I.image(mp.outputs[o],
+                                    mp.formats[o] == IFO_FORMAT_R32F ? VK_FORMAT_R32_SFLOAT : VK_FORMAT_R32G32B32A32_SFLOAT,
+                                    W, H);
+          I.ready(out);
+          v.push_back({binding++, gpu::BindingKind::StorageImage, out.view(), VK_NULL_HANDLE, VK_IMAGE_LAYOUT_GENERAL});
+        }
+        if (!mp.params.empty()) {
+          gpu::BindingValue ubo{15, gpu::BindingKind::UniformBuffer};
+          ubo.buffer = I.uniforms.handle();
+          ubo.offset = I.push_uniform(mp.params.data(), mp.params.size());
+          ubo.range = mp.params.size();
+          v.push_back(ubo);
+        }
+        pipeline->dispatch(I.cb, I.arena, v, uint32_t(W + 7) / 8, uint32_t(H + 7) / 8, 1);
+        I.barrier();
+      };
+      graph_.add_pass(std::move(pass));
+    }
+
+  // 4. Cull what no output reads, run what is stale, read the outputs back.
+  std::vector<std::string> sinks;
+  for (auto& b : plans) {
+    sinks.push_back(b.output->color);
+    for (auto& e : b.output->extra_resources) sinks.push_back(e);
+  }
+  IFO_TRY_STATUS(graph_.compile(sinks));
+
+  I.arena.reset();
+  I.uniform_cursor = 0;
+  ctx_.submit_and_wait([&](VkCommandBuffer cb) {
+    I.cb = cb;
+    graph_.execute();
+    for (const auto& sink : sinks) {
+      auto it = I.images.find(sink);
+      IFO_CHECK(it != I.images.end(), "output {} was never produced", sink);
+      gpu::Image& im = it->second;
+      const VkDeviceSize bytes = VkDeviceSize(s.width) * s.height * gpu::Image::texel_size(im.desc().format);
+      auto& buf = I.readback[sink];
+      if (!buf || buf.size() != bytes) buf = gpu::Buffer::create(ctx_, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+      // Left in TRANSFER_SRC; the next pass that writes it moves it back to GENERAL.
+      if (im.layout() != VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL) im.transition(cb, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+      VkBufferImageCopy region{};
+      region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+      region.imageExtent = {uint32_t(s.width), uint32_t(s.height), 1};
+      vkCmdCopyImageToBuffer(cb, im.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, buf.handle(), 1, &region);
+    }
+    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0,
+                         nullptr);
+    I.cb = VK_NULL_HANDLE;
+  });
+
+  std::vector<ModeImage> out;
+  for (size_t m = 0; m < plans.size(); ++m) {
+    auto& b = plans[m];
+    ModeImage img;
+    img.mode = b.mode;
+    img.width = s.width;
+    img.height = s.height;
+    img.display_lo = b.output->lo;
+    img.display_hi = b.output->hi;
+    const auto& cbuf = I.readback[b.output->color];
+    const size_t n = size_t(s.width) * s.height;
+    if (I.images[b.output->color].desc().format != VK_FORMAT_R32G32B32A32_SFLOAT)
+      return internal_error(fmt::format("mode {}: its colour output {} is not RGBA32F", b.mode, b.output->color));
+    img.rgba.resize(4 * n);
+    std::memcpy(img.rgba.data(), cbuf.mapped(), 4 * n * sizeof(float));
+    for (size_t e = 0; e < b.output->extra_resources.size(); ++e) {
+      ExtraChannel ch;
+      ch.name = b.output->extra_names[e];
+      ch.unit = b.output->extra_units[e];
+      ch.values.resize(n);
+      std::memcpy(ch.values.data(), I.readback[b.output->extra_resources[e]].mapped(), n * sizeof(float));
+      img.extra.push_back(std::move(ch));
+    }
+    img.params_json = I.modes[m].loaded->table().describe(I.modes[m].mode);
+    out.push_back(std::move(img));
+  }
+  return out;
+}
+
+}  // namespace interfero::render

@@ -1,0 +1,91 @@
+#include <interfero/scene/camera.hpp>
+
+#include <cmath>
+#include <numbers>
+
+namespace interfero::scene {
+
+RayBasis Camera::ray_basis(int width, int height) const {
+  RayBasis b;
+  if (projection == Projection::Perspective) {
+    const double ty = std::tan(0.5 * fov_y_deg * std::numbers::pi / 180.0);
+    const double tx = ty * double(width) / double(height);
+    b.o = position;
+    b.d = forward - tx * right - ty * down;
+    b.d_dx = (2.0 * tx / width) * right;
+    b.d_dy = (2.0 * ty / height) * down;
+  } else {
+    b.o = position - 0.5 * ortho_width * right - 0.5 * ortho_height * down;
+    b.o_dx = (ortho_width / width) * right;
+    b.o_dy = (ortho_height / height) * down;
+    b.d = forward;
+  }
+  return b;
+}
+
+Camera look_at(glm::dvec3 eye, glm::dvec3 target, glm::dvec3 up, double fov_y_deg) {
+  Camera c;
+  c.projection = Projection::Perspective;
+  c.position = eye;
+  c.forward = glm::normalize(target - eye);
+  glm::dvec3 r = glm::cross(c.forward, up);
+  if (glm::length(r) < 1e-12) r = glm::cross(c.forward, glm::dvec3(0, 1, 0));  // looking along up
+  c.right = glm::normalize(r);
+  c.down = glm::cross(c.forward, c.right);
+  c.fov_y_deg = fov_y_deg;
+  return c;
+}
+
+Camera orbit_camera(const std::array<double, 3>& extent, double azimuth_deg, double elevation_deg, double fov_y_deg) {
+  const glm::dvec3 c(extent[0] / 2, extent[1] / 2, extent[2] / 2);
+  const double R = 0.5 * std::sqrt(extent[0] * extent[0] + extent[1] * extent[1] + extent[2] * extent[2]);
+  const double deg = std::numbers::pi / 180.0;
+  const double az = azimuth_deg * deg, el = elevation_deg * deg;
+  const double dist = R / std::sin(0.5 * fov_y_deg * deg);
+  const glm::dvec3 eye = c + dist * glm::dvec3(std::cos(el) * std::sin(az), -std::cos(el) * std::cos(az), std::sin(el));
+  return look_at(eye, c, glm::dvec3(0, 0, 1), fov_y_deg);
+}
+
+namespace {
+struct AxisSpec {
+  int fwd, right, down;
+  double sign;
+};
+bool parse_axis(const std::string& view, AxisSpec& s) {
+  if (view.size() != 2 || (view[0] != '+' && view[0] != '-')) return false;
+  const int a = view[1] == 'x' ? 0 : view[1] == 'y' ? 1 : view[1] == 'z' ? 2 : -1;
+  if (a < 0) return false;
+  s.fwd = a;
+  s.right = (a + 1) % 3;
+  s.down = (a + 2) % 3;
+  s.sign = view[0] == '+' ? 1.0 : -1.0;
+  return true;
+}
+}  // namespace
+
+Result<Camera> axis_view(const std::array<double, 3>& extent, const std::string& view) {
+  AxisSpec s;
+  if (!parse_axis(view, s)) return input_error(fmt::format("--view '{}': expected one of +x -x +y -y +z -z", view));
+  Camera c;
+  c.projection = Projection::Orthographic;
+  c.forward = glm::dvec3(0);
+  c.right = glm::dvec3(0);
+  c.down = glm::dvec3(0);
+  c.forward[s.fwd] = s.sign;
+  c.right[s.right] = s.sign;
+  c.down[s.down] = 1.0;
+  glm::dvec3 centre(extent[0] / 2, extent[1] / 2, extent[2] / 2);
+  // Start the rays one box length before the box; entry/exit are exact, so this only needs to be outside.
+  c.position = centre - c.forward * (extent[s.fwd] + 1.0);
+  c.ortho_width = extent[s.right];
+  c.ortho_height = extent[s.down];
+  return c;
+}
+
+std::array<int64_t, 2> axis_view_size(const std::array<int64_t, 3>& dims, const std::string& view) {
+  AxisSpec s;
+  if (!parse_axis(view, s)) return {0, 0};
+  return {dims[s.right], dims[s.down]};
+}
+
+}  // namespace interfero::scene

@@ -1,0 +1,208 @@
+#include <interfero/scene/scene.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace interfero::scene {
+
+namespace {
+
+using nlohmann::json;
+
+// Reads one JSON object strictly: every key must be consumed, values are type- and range-checked,
+// and every error names the JSON path.
+class ObjectReader {
+ public:
+  ObjectReader(const json& j, std::string path) : j_(j), path_(std::move(path)) {}
+  static Result<ObjectReader> of(const json& j, const std::string& path) {
+    if (!j.is_object()) return input_error(fmt::format("{}: must be an object", path));
+    return ObjectReader(j, path);
+  }
+  bool has(const char* key) const { return j_.contains(key); }
+  std::string path(const char* key) const { return path_ + "." + key; }
+  const json& at(const char* key) {
+    used_.insert(key);
+    return j_.at(key);
+  }
+  Result<double> number(const char* key, double fallback, double lo, double hi) {
+    if (!has(key)) return fallback;
+    const json& v = at(key);
+    if (!v.is_number()) return input_error(fmt::format("{}: must be a number", path(key)));
+    double d = v.get<double>();
+    if (!std::isfinite(d) || d < lo || d > hi)
+      return input_error(fmt::format("{}: {} is out of range [{}, {}]", path(key), d, lo, hi));
+    return d;
+  }
+  Result<std::string> string(const char* key, const std::string& fallback) {
+    if (!has(key)) return fallback;
+    const json& v = at(key);
+    if (!v.is_string()) return input_error(fmt::format("{}: must be a string", path(key)));
+    return v.get<std::string>();
+  }
+  Status finish() const {
+    for (const auto& [k, v] : j_.items())
+      if (!used_.count(k)) return input_error(fmt::format("{}.{}: unknown key", path_, k));
+    return Ok{};
+  }
+
+ private:
+  const json& j_;
+  std::string path_;
+  std::set<std::string> used_;
+};
+
+Result<std::vector<double>> number_array(const json& v, const std::string& path, size_t n, double lo, double hi) {
+  if (!v.is_array() || v.size() != n) return input_error(fmt::format("{}: must be an array of {} numbers", path, n));
+  std::vector<double> out;
+  for (size_t i = 0; i < n; ++i) {
+    if (!v[i].is_number()) return input_error(fmt::format("{}[{}]: must be a number", path, i));
+    double d = v[i].get<double>();
+    if (!std::isfinite(d) || d < lo || d > hi)
+      return input_error(fmt::format("{}[{}]: {} is out of range [{}, {}]", path, i, d, lo, hi));
+    out.push_back(d);
+  }
+  return out;
+}
+
+Status parse_volume(const json& j, const std::filesystem::path& base, Scene& s) {
+  IFO_TRY(r, ObjectReader::of(j, "$.volume"));
+  IFO_TRY(file, r.string("file", ""));
+  IFO_TRY(phantom, r.string("phantom", ""));
+  IFO_TRY(size, r.number("size", 160, 2, 1024));
+  if (file.empty() == phantom.empty())
+    return input_error("$.volume: give exactly one of \"file\" and \"phantom\"");
+  if (!file.empty() && r.has("size")) return input_error("$.volume.size: only a phantom takes a size");
+  if (size != std::floor(size)) return input_error("$.volume.size: must be a whole number of voxels");
+  s.volume.file = file.empty() ? "" : (base / file).lexically_normal().string();
+  s.volume.phantom = phantom;
+  s.volume.phantom_size = int64_t(size);
+  return r.finish();
+}
+
+Status parse_camera(const json& j, Scene& s) {
+  IFO_TRY(r, ObjectReader::of(j, "$.camera"));
+  IFO_TRY(view, r.string("view", ""));
+  IFO_TRY(proj, r.string("projection", "perspective"));
+  IFO_TRY(az, r.number("azimuth_deg", 45, -36000, 36000));
+  IFO_TRY(el, r.number("elevation_deg", 30, -90, 90));
+  IFO_TRY(fov, r.number("fov_deg", 30, 0.01, 179));
+  if (proj != "perspective" && proj != "orthographic")
+    return input_error(fmt::format("$.camera.projection: '{}' is neither \"perspective\" nor \"orthographic\"", proj));
+  static const std::set<std::string> views = {"", "+x", "-x", "+y", "-y", "+z", "-z"};
+  if (!views.count(view)) return input_error(fmt::format("$.camera.view: '{}' is not one of +x -x +y -y +z -z", view));
+  if (!view.empty() && (r.has("azimuth_deg") || r.has("elevation_deg") || r.has("fov_deg") || r.has("projection")))
+    return input_error("$.camera: an axis \"view\" is orthographic and takes no angles or projection");
+  s.camera = {view, proj == "orthographic", az, el, fov};
+  return r.finish();
+}
+
+Status parse_tf(const json& j, Scene& s) {
+  if (!j.is_array()) return input_error("$.transfer_function: must be an array of control points");
+  std::vector<TfPoint> pts;
+  for (size_t i = 0; i < j.size(); ++i) {
+    const std::string path = fmt::format("$.transfer_function[{}]", i);
+    IFO_TRY(r, ObjectReader::of(j[i], path));
+    IFO_TRY(t, r.number("t", 0, 0, 1));
+    if (!r.has("t") || !r.has("rgba")) return input_error(fmt::format("{}: needs \"t\" and \"rgba\"", path));
+    IFO_TRY(rgba, number_array(r.at("rgba"), path + ".rgba", 4, 0, 1));
+    IFO_TRY_STATUS(r.finish());
+    pts.push_back({t, {rgba[0], rgba[1], rgba[2], rgba[3]}});
+  }
+  auto tf = TransferFunction::create(std::move(pts));
+  if (!tf) return input_error("$.transfer_function: " + tf.error().message);
+  s.transfer_function = std::move(tf).value();
+  return Ok{};
+}
+
+}  // namespace
+
+Result<Scene> parse_scene(const std::string& text, const std::filesystem::path& base_dir) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    return input_error(fmt::format("$: not valid JSON: {}", e.what()));
+  }
+  IFO_TRY(r, ObjectReader::of(j, "$"));
+  if (!r.has("interfero_scene")) return input_error("$.interfero_scene: missing (the scene format version, 1)");
+  const json& ver = r.at("interfero_scene");
+  if (!ver.is_number_integer() || ver.get<int>() != kSceneVersion)
+    return input_error(fmt::format("$.interfero_scene: version {} is not supported (this Interfero reads {})",
+                                   ver.dump(), kSceneVersion));
+  Scene s;
+  if (r.has("volume")) IFO_TRY_STATUS(parse_volume(r.at("volume"), base_dir, s));
+  IFO_TRY(nonfinite, r.string("nonfinite", "error"));
+  if (nonfinite != "error" && nonfinite != "zero")
+    return input_error(fmt::format("$.nonfinite: '{}' is neither \"error\" nor \"zero\"", nonfinite));
+  s.nonfinite = nonfinite == "zero" ? NonFinitePolicy::Zero : NonFinitePolicy::Error;
+  if (r.has("camera")) IFO_TRY_STATUS(parse_camera(r.at("camera"), s));
+  if (r.has("transfer_function")) IFO_TRY_STATUS(parse_tf(r.at("transfer_function"), s));
+  if (r.has("background")) {
+    IFO_TRY(bg, number_array(r.at("background"), "$.background", 3, 0, 1));
+    s.background = {bg[0], bg[1], bg[2]};
+  }
+  IFO_TRY(step, r.number("step_voxels", 1.0, 1e-3, 64));
+  s.step_voxels = step;
+  if (r.has("size")) {
+    IFO_TRY(sz, number_array(r.at("size"), "$.size", 2, 1, 16384));
+    if (sz[0] != std::floor(sz[0]) || sz[1] != std::floor(sz[1]))
+      return input_error("$.size: must be whole numbers of pixels");
+    s.size = std::array<int, 2>{int(sz[0]), int(sz[1])};
+  }
+  if (r.has("modes")) {
+    const json& m = r.at("modes");
+    if (!m.is_object() || m.empty())
+      return input_error("$.modes: must be an object naming at least one mode, e.g. {\"dvr\": {}}");
+    s.modes.clear();
+    for (const auto& [name, params] : m.items()) {
+      if (!params.is_object()) return input_error(fmt::format("$.modes.{}: must be an object of parameters", name));
+      s.modes.push_back({name, params});
+    }
+  }
+  IFO_TRY_STATUS(r.finish());
+  return s;
+}
+
+Result<Scene> load_scene(const std::filesystem::path& file) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec))
+    return input_error(fmt::format("{}: is a directory, not a scene file", file.string()));
+  std::ifstream f(file, std::ios::binary);
+  if (!f) return input_error(fmt::format("{}: cannot open the scene file", file.string()));
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  auto s = parse_scene(ss.str(), file.parent_path());
+  if (!s) return input_error(fmt::format("{}: {}", file.string(), s.error().message));
+  return s;
+}
+
+nlohmann::json scene_to_json(const Scene& s) {
+  json j;
+  j["interfero_scene"] = kSceneVersion;
+  if (!s.volume.file.empty())
+    j["volume"] = {{"file", s.volume.file}};
+  else
+    j["volume"] = {{"phantom", s.volume.phantom}, {"size", s.volume.phantom_size}};
+  j["nonfinite"] = s.nonfinite == NonFinitePolicy::Zero ? "zero" : "error";
+  if (!s.camera.view.empty())
+    j["camera"] = {{"view", s.camera.view}};
+  else
+    j["camera"] = {{"projection", s.camera.orthographic ? "orthographic" : "perspective"},
+                   {"azimuth_deg", s.camera.azimuth_deg},
+                   {"elevation_deg", s.camera.elevation_deg},
+                   {"fov_deg", s.camera.fov_deg}};
+  json tf = json::array();
+  for (const auto& p : s.transfer_function.points()) tf.push_back({{"t", p.t}, {"rgba", p.rgba}});
+  j["transfer_function"] = tf;
+  j["background"] = s.background;
+  j["step_voxels"] = s.step_voxels;
+  if (s.size) j["size"] = *s.size;
+  json modes = json::object();
+  for (const auto& m : s.modes) modes[m.name] = m.params;
+  j["modes"] = modes;
+  return j;
+}
+
+}  // namespace interfero::scene

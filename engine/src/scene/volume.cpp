@@ -1,0 +1,133 @@
+#include <interfero/scene/volume.hpp>
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+namespace interfero::scene {
+
+const char* voxel_type_name(VoxelType t) {
+  switch (t) {
+    case VoxelType::U8: return "uint8";
+    case VoxelType::U16: return "uint16";
+    case VoxelType::F32: return "float32";
+  }
+  return "?";
+}
+
+size_t voxel_type_size(VoxelType t) {
+  switch (t) {
+    case VoxelType::U8: return 1;
+    case VoxelType::U16: return 2;
+    case VoxelType::F32: return 4;
+  }
+  return 0;
+}
+
+double Volume::value(uint64_t i) const {
+  switch (type) {
+    case VoxelType::U8: return double(std::to_integer<uint8_t>(data[i]));
+    case VoxelType::U16: {
+      uint16_t v;
+      std::memcpy(&v, data.data() + 2 * i, 2);
+      return v;
+    }
+    case VoxelType::F32: {
+      float v;
+      std::memcpy(&v, data.data() + 4 * i, 4);
+      return v;
+    }
+  }
+  return 0;
+}
+
+double Volume::min_spacing() const { return std::min({spacing[0], spacing[1], spacing[2]}); }
+
+Volume make_volume(std::array<int64_t, 3> dims, VoxelType type) {
+  Volume v;
+  v.dims = dims;
+  v.type = type;
+  v.data.resize(v.voxel_count() * voxel_type_size(type));
+  return v;
+}
+
+namespace {
+template <class T>
+VolumeStats stats_of(const T* p, uint64_t n) {
+  VolumeStats s;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  // Two-level sums keep the mean and variance accurate for billions of voxels.
+  double sum = 0, sum2 = 0;
+  uint64_t finite = 0;
+  constexpr uint64_t kBlock = 1u << 16;
+  for (uint64_t b = 0; b < n; b += kBlock) {
+    double bs = 0, bs2 = 0;
+    const uint64_t e = std::min(n, b + kBlock);
+    for (uint64_t i = b; i < e; ++i) {
+      const double v = double(p[i]);
+      if constexpr (std::is_floating_point_v<T>) {
+        if (!std::isfinite(v)) {
+          ++s.nonfinite;
+          continue;
+        }
+      }
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+      bs += v;
+      bs2 += v * v;
+      ++finite;
+    }
+    sum += bs;
+    sum2 += bs2;
+  }
+  if (finite > 0) {
+    s.min = lo;
+    s.max = hi;
+    s.mean = sum / double(finite);
+    s.std = std::sqrt(std::max(0.0, sum2 / double(finite) - s.mean * s.mean));
+  }
+  return s;
+}
+}  // namespace
+
+VolumeStats compute_stats(const Volume& v) {
+  const uint64_t n = v.voxel_count();
+  switch (v.type) {
+    case VoxelType::U8: return stats_of(reinterpret_cast<const uint8_t*>(v.data.data()), n);
+    case VoxelType::U16: return stats_of(reinterpret_cast<const uint16_t*>(v.data.data()), n);
+    case VoxelType::F32: return stats_of(reinterpret_cast<const float*>(v.data.data()), n);
+  }
+  return {};
+}
+
+Result<VolumeStats> sanitize_volume(Volume& v, NonFinitePolicy policy, const std::string& what) {
+  if (v.dims[0] <= 0 || v.dims[1] <= 0 || v.dims[2] <= 0)
+    return input_error(fmt::format("{}: the volume is empty ({}x{}x{} voxels)", what, v.dims[0], v.dims[1], v.dims[2]));
+  if (v.data.size() != v.voxel_count() * voxel_type_size(v.type))
+    return input_error(fmt::format("{}: holds {} bytes of data, {}x{}x{} {} needs {}", what, v.data.size(), v.dims[0],
+                                   v.dims[1], v.dims[2], voxel_type_name(v.type),
+                                   v.voxel_count() * voxel_type_size(v.type)));
+  for (int a = 0; a < 3; ++a)
+    if (!(v.spacing[a] > 0) || !std::isfinite(v.spacing[a]))
+      return input_error(fmt::format("{}: spacing along {} is {}, it must be a positive finite length", what,
+                                     "xyz"[a], v.spacing[a]));
+  VolumeStats s = compute_stats(v);
+  if (s.nonfinite > 0) {
+    if (policy == NonFinitePolicy::Error)
+      return input_error(fmt::format("{}: {} of {} voxels are NaN or infinite (use --nonfinite zero to replace them by 0)",
+                                     what, s.nonfinite, v.voxel_count()));
+    auto* p = reinterpret_cast<float*>(v.data.data());
+    for (uint64_t i = 0; i < v.voxel_count(); ++i)
+      if (!std::isfinite(p[i])) p[i] = 0.0f;
+    spdlog::warn("{}: replaced {} NaN or infinite voxels by 0", what, s.nonfinite);
+    s = compute_stats(v);
+  }
+  if (s.min == s.max)
+    spdlog::warn("{}: the volume is constant ({}); its normalised value is 0 everywhere", what, s.min);
+  return s;
+}
+
+}  // namespace interfero::scene

@@ -1,0 +1,18 @@
+#pragma once
+// NRRD volumes (http://teem.sourceforge.net/nrrd/format.html): attached (.nrrd) and detached
+// (.nhdr + data file) headers, raw and gzip encodings, little and big endian, 3D scalar data,
+// spacings / space directions. Integer types wider than 16 bits, signed types and doubles are
+// converted to float32 (the device stores uint8/uint16 as R16 and everything else as R32F).
+
+#include <filesystem>
+
+#include <interfero/core/error.hpp>
+#include <interfero/scene/volume.hpp>
+
+namespace interfero::io {
+
+Result<scene::Volume> read_nrrd(const std::filesystem::path& file);
+// Writes an attached NRRD, raw or gzip; refuses to overwrite `protect` (the input's path).
+Status write_nrrd(const std::filesystem::path& file, const scene::Volume& v, bool gzip);
+
+}  // namespace interfero::io

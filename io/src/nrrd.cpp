@@ -1,0 +1,320 @@
+#include <interfero/io/nrrd.hpp>
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+namespace interfero::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string trim(std::string s) {
+  auto b = s.find_first_not_of(" \t\r");
+  auto e = s.find_last_not_of(" \t\r");
+  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
+}
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return s;
+}
+
+struct TypeInfo {
+  int bytes;
+  bool is_float, is_signed;
+};
+
+bool parse_type(const std::string& t, TypeInfo& info) {
+  static const std::map<std::string, TypeInfo> types = {
+      {"uchar", {1, false, false}},  {"unsigned char", {1, false, false}}, {"uint8", {1, false, false}},
+      {"uint8_t", {1, false, false}}, {"signed char", {1, false, true}},  {"int8", {1, false, true}},
+      {"int8_t", {1, false, true}},   {"short", {2, false, true}},        {"short int", {2, false, true}},
+      {"signed short", {2, false, true}}, {"signed short int", {2, false, true}}, {"int16", {2, false, true}},
+      {"int16_t", {2, false, true}},  {"ushort", {2, false, false}},      {"unsigned short", {2, false, false}},
+      {"unsigned short int", {2, false, false}}, {"uint16", {2, false, false}}, {"uint16_t", {2, false, false}},
+      {"int", {4, false, true}},      {"signed int", {4, false, true}},   {"int32", {4, false, true}},
+      {"int32_t", {4, false, true}},  {"uint", {4, false, false}},        {"unsigned int", {4, false, false}},
+      {"uint32", {4, false, false}},  {"uint32_t", {4, false, false}},    {"float", {4, true, true}},
+      {"double", {8, true, true}}};
+  auto it = types.find(lower(t));
+  if (it == types.end()) return false;
+  info = it->second;
+  return true;
+}
+
+Result<std::vector<double>> parse_numbers(const std::string& s, size_t n, const std::string& what) {
+  std::istringstream in(s);
+  std::vector<double> out;
+  double d;
+  while (in >> d) out.push_back(d);
+  if (out.size() != n) return input_error(fmt::format("{} needs {} numbers, got '{}'", what, n, s));
+  return out;
+}
+
+// "(a,b,c) (d,e,f) (g,h,i)" -> the length of each vector.
+Result<std::array<double, 3>> parse_space_directions(const std::string& s) {
+  std::array<double, 3> len{};
+  size_t pos = 0;
+  for (int a = 0; a < 3; ++a) {
+    size_t open = s.find('(', pos), close = s.find(')', open);
+    if (open == std::string::npos || close == std::string::npos)
+      return input_error(fmt::format("space directions '{}' must hold three vectors", s));
+    std::string inner = s.substr(open + 1, close - open - 1);
+    std::replace(inner.begin(), inner.end(), ',', ' ');
+    auto v = parse_numbers(inner, 3, "a space direction");
+    if (!v) return v.error();
+    len[a] = std::sqrt(v.value()[0] * v.value()[0] + v.value()[1] * v.value()[1] + v.value()[2] * v.value()[2]);
+    pos = close + 1;
+  }
+  return len;
+}
+
+Result<std::vector<std::byte>> gunzip(const std::vector<std::byte>& in, uint64_t expected, const std::string& what) {
+  std::vector<std::byte> out(expected);
+  z_stream zs{};
+  if (inflateInit2(&zs, 15 + 32) != Z_OK) return internal_error("zlib init failed");
+  zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(in.data()));
+  zs.avail_in = uInt(std::min<size_t>(in.size(), UINT32_MAX));
+  uint64_t produced = 0;
+  int rc = Z_OK;
+  while (produced < expected) {
+    zs.next_out = reinterpret_cast<Bytef*>(out.data() + produced);
+    const uint64_t chunk = std::min<uint64_t>(expected - produced, 1u << 30);
+    zs.avail_out = uInt(chunk);
+    rc = inflate(&zs, Z_NO_FLUSH);
+    produced += chunk - zs.avail_out;
+    if (rc == Z_STREAM_END) break;
+    if (rc != Z_OK) {
+      inflateEnd(&zs);
+      return input_error(fmt::format("{}: the gzip data is corrupt ({})", what, zs.msg ? zs.msg : "inflate failed"));
+    }
+  }
+  inflateEnd(&zs);
+  if (produced < expected)
+    return input_error(fmt::format("{}: the gzip data holds {} bytes, the header promises {}", what, produced, expected));
+  return out;
+}
+
+}  // namespace
+
+Result<scene::Volume> read_nrrd(const fs::path& file) {
+  const std::string name = file.string();
+  std::ifstream f(file, std::ios::binary);
+  if (!f) return input_error(fmt::format("{}: cannot be opened", name));
+  std::string line;
+  if (!std::getline(f, line) || line.rfind("NRRD000", 0) != 0)
+    return input_error(fmt::format("{}: not a NRRD file (no NRRD000x magic)", name));
+
+  std::map<std::string, std::string> fields;
+  size_t header_lines = 1;
+  bool blank_seen = false;
+  while (std::getline(f, line)) {
+    if (++header_lines > 4096) return input_error(fmt::format("{}: the NRRD header does not end", name));
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) {
+      blank_seen = true;
+      break;
+    }
+    if (line[0] == '#') continue;
+    const auto colon = line.find(": ");
+    if (colon == std::string::npos) {
+      if (line.find(":=") != std::string::npos) continue;  // key/value comments
+      return input_error(fmt::format("{}: header line {} is not 'field: value': '{}'", name, header_lines, line));
+    }
+    fields[lower(trim(line.substr(0, colon)))] = trim(line.substr(colon + 2));
+  }
+  auto need = [&](const char* k) -> Result<std::string> {
+    auto it = fields.find(k);
+    if (it == fields.end()) return input_error(fmt::format("{}: the NRRD header has no '{}' field", name, k));
+    return it->second;
+  };
+  IFO_TRY(type_s, need("type"));
+  IFO_TRY(dim_s, need("dimension"));
+  IFO_TRY(sizes_s, need("sizes"));
+  IFO_TRY(enc_s, need("encoding"));
+  TypeInfo ti{};
+  if (!parse_type(type_s, ti)) return input_error(fmt::format("{}: NRRD type '{}' is not supported", name, type_s));
+  int dim = 0;
+  try {
+    dim = std::stoi(dim_s);
+  } catch (...) {
+    return input_error(fmt::format("{}: dimension '{}' is not a number", name, dim_s));
+  }
+  if (dim != 3) return input_error(fmt::format("{}: a {}-dimensional NRRD; Interfero reads 3D scalar volumes", name, dim));
+  IFO_TRY(sizes, parse_numbers(sizes_s, 3, fmt::format("{}: sizes", name)));
+  std::array<int64_t, 3> dims{};
+  for (int a = 0; a < 3; ++a) {
+    if (!(sizes[a] >= 1) || sizes[a] != std::floor(sizes[a]) || sizes[a] > 1e6)
+      return input_error(fmt::format("{}: size {} along {} is not a valid voxel count", name, sizes[a], "xyz"[a]));
+    dims[a] = int64_t(sizes[a]);
+  }
+  const std::string enc = lower(enc_s);
+  if (enc != "raw" && enc != "gzip" && enc != "gz")
+    return input_error(fmt::format("{}: NRRD encoding '{}' is not supported (raw, gzip)", name, enc_s));
+  bool big_endian = false;
+  if (ti.bytes > 1) {
+    auto it = fields.find("endian");
+    if (it == fields.end()) return input_error(fmt::format("{}: a multi-byte NRRD needs an 'endian' field", name));
+    const std::string e = lower(it->second);
+    if (e != "little" && e != "big") return input_error(fmt::format("{}: endian '{}' is neither little nor big", name, it->second));
+    big_endian = e == "big";
+  }
+
+  scene::Volume v;
+  v.dims = dims;
+  if (auto it = fields.find("spacings"); it != fields.end()) {
+    IFO_TRY(sp, parse_numbers(it->second, 3, fmt::format("{}: spacings", name)));
+    for (int a = 0; a < 3; ++a) v.spacing[a] = sp[a];
+  } else if (auto it2 = fields.find("space directions"); it2 != fields.end()) {
+    auto len = parse_space_directions(it2->second);
+    if (!len) return input_error(fmt::format("{}: {}", name, len.error().message));
+    v.spacing = len.value();
+  }
+  if (auto it = fields.find("space units"); it != fields.end()) {
+    std::string u = it->second;
+    auto q1 = u.find('"'), q2 = q1 == std::string::npos ? q1 : u.find('"', q1 + 1);
+    if (q2 != std::string::npos) v.unit = u.substr(q1 + 1, q2 - q1 - 1);
+  } else if (auto it3 = fields.find("units"); it3 != fields.end()) {
+    std::string u = it3->second;
+    auto q1 = u.find('"'), q2 = q1 == std::string::npos ? q1 : u.find('"', q1 + 1);
+    if (q2 != std::string::npos) v.unit = u.substr(q1 + 1, q2 - q1 - 1);
+  }
+  if (fields.count("spacings") || fields.count("space directions")) {
+    if (v.unit == "voxel") v.unit = "unit";  // spaced, but the file does not say in what
+  }
+  for (int a = 0; a < 3; ++a)
+    if (!(v.spacing[a] > 0) || !std::isfinite(v.spacing[a]))
+      return input_error(fmt::format("{}: spacing {} along {} must be a positive length", name, v.spacing[a], "xyz"[a]));
+
+  const uint64_t count = uint64_t(dims[0]) * uint64_t(dims[1]) * uint64_t(dims[2]);
+  const uint64_t bytes = count * uint64_t(ti.bytes);
+
+  // Locate the data: attached after the blank line, or in a detached file.
+  std::vector<std::byte> raw;
+  fs::path data_path = file;
+  uint64_t data_offset = 0;
+  if (auto it = fields.find("data file"); it != fields.end() || fields.count("datafile")) {
+    std::string df = it != fields.end() ? it->second : fields["datafile"];
+    if (df.rfind("LIST", 0) == 0 || df.find('%') != std::string::npos)
+      return input_error(fmt::format("{}: multi-file NRRD data ('{}') is not supported", name, df));
+    data_path = fs::path(df).is_absolute() ? fs::path(df) : file.parent_path() / df;
+  } else {
+    if (!blank_seen) return input_error(fmt::format("{}: the NRRD header has no data after it", name));
+    data_offset = uint64_t(f.tellg());
+  }
+  std::ifstream d(data_path, std::ios::binary);
+  if (!d) return input_error(fmt::format("{}: its data file {} cannot be opened", name, data_path.string()));
+  d.seekg(0, std::ios::end);
+  const uint64_t file_size = uint64_t(d.tellg());
+  if (file_size < data_offset) return input_error(fmt::format("{}: truncated", name));
+  uint64_t available = file_size - data_offset;
+  if (auto it = fields.find("byte skip"); it != fields.end()) {
+    long long skip = 0;
+    try {
+      skip = std::stoll(it->second);
+    } catch (...) {
+      return input_error(fmt::format("{}: byte skip '{}' is not a number", name, it->second));
+    }
+    if (skip == -1 && enc == "raw") {
+      if (available < bytes) return input_error(fmt::format("{}: truncated: {} data bytes, {} needed", name, available, bytes));
+      data_offset += available - bytes;
+      available = bytes;
+    } else if (skip >= 0 && uint64_t(skip) <= available) {
+      data_offset += uint64_t(skip);
+      available -= uint64_t(skip);
+    } else {
+      return input_error(fmt::format("{}: byte skip {} is beyond the data", name, skip));
+    }
+  }
+  if (enc == "raw" && available < bytes)
+    return input_error(fmt::format("{}: truncated: {} data bytes where {}x{}x{} {} needs {}", name, available, dims[0],
+                                   dims[1], dims[2], type_s, bytes));
+  // Compressed data can expand ~1000x at most with deflate; refuse absurd promises before allocating.
+  if (enc != "raw" && bytes > available * 1100 + (1u << 20))
+    return input_error(fmt::format("{}: the header promises {} bytes from {} compressed bytes; the file is corrupt", name,
+                                   bytes, available));
+  std::vector<std::byte> stored(enc == "raw" ? bytes : available);
+  d.seekg(std::streamoff(data_offset));
+  d.read(reinterpret_cast<char*>(stored.data()), std::streamsize(stored.size()));
+  if (uint64_t(d.gcount()) != stored.size()) return input_error(fmt::format("{}: read failed (truncated?)", name));
+  if (enc == "raw")
+    raw = std::move(stored);
+  else {
+    auto un = gunzip(stored, bytes, name);
+    if (!un) return un.error();
+    raw = std::move(un).value();
+  }
+  const bool swap = (big_endian != (std::endian::native == std::endian::big)) && ti.bytes > 1;
+  if (swap)
+    for (uint64_t i = 0; i < count; ++i) std::reverse(raw.begin() + i * ti.bytes, raw.begin() + (i + 1) * ti.bytes);
+
+  if (!ti.is_float && !ti.is_signed && ti.bytes == 1) {
+    v.type = scene::VoxelType::U8;
+    v.data = std::move(raw);
+  } else if (!ti.is_float && !ti.is_signed && ti.bytes == 2) {
+    v.type = scene::VoxelType::U16;
+    v.data = std::move(raw);
+  } else {
+    v.type = scene::VoxelType::F32;
+    v.data.resize(count * 4);
+    auto* out = reinterpret_cast<float*>(v.data.data());
+    const std::byte* p = raw.data();
+    for (uint64_t i = 0; i < count; ++i, p += ti.bytes) {
+      double val = 0;
+      if (ti.is_float && ti.bytes == 4) { float x; std::memcpy(&x, p, 4); val = x; }
+      else if (ti.is_float) { double x; std::memcpy(&x, p, 8); val = x; }
+      else if (ti.bytes == 1) { int8_t x; std::memcpy(&x, p, 1); val = x; }
+      else if (ti.bytes == 2) { int16_t x; std::memcpy(&x, p, 2); val = x; }
+      else if (ti.is_signed) { int32_t x; std::memcpy(&x, p, 4); val = x; }
+      else { uint32_t x; std::memcpy(&x, p, 4); val = x; }
+      out[i] = float(val);
+    }
+  }
+  return v;
+}
+
+Status write_nrrd(const fs::path& file, const scene::Volume& v, bool gzip) {
+  const fs::path tmp = file.string() + ".part";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) return input_error(fmt::format("{}: cannot be written", file.string()));
+    const char* type = v.type == scene::VoxelType::U8 ? "uchar" : v.type == scene::VoxelType::U16 ? "ushort" : "float";
+    f << "NRRD0004\n# written by interfero\n"
+      << "type: " << type << "\ndimension: 3\nsizes: " << v.dims[0] << " " << v.dims[1] << " " << v.dims[2] << "\n"
+      << fmt::format("spacings: {} {} {}\n", v.spacing[0], v.spacing[1], v.spacing[2]);
+    if (v.unit != "voxel" && v.unit != "unit")
+      f << "space units: \"" << v.unit << "\" \"" << v.unit << "\" \"" << v.unit << "\"\n";
+    f << "endian: " << (std::endian::native == std::endian::little ? "little" : "big") << "\n"
+      << "encoding: " << (gzip ? "gzip" : "raw") << "\n\n";
+    if (!gzip) {
+      f.write(reinterpret_cast<const char*>(v.data.data()), std::streamsize(v.data.size()));
+    } else {
+      uLongf cap = compressBound(uLong(v.data.size()));
+      std::vector<Bytef> out(cap);
+      z_stream zs{};
+      deflateInit2(&zs, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY);
+      zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(v.data.data()));
+      zs.avail_in = uInt(v.data.size());
+      zs.next_out = out.data();
+      zs.avail_out = uInt(out.size());
+      deflate(&zs, Z_FINISH);
+      f.write(reinterpret_cast<const char*>(out.data()), std::streamsize(zs.total_out));
+      deflateEnd(&zs);
+    }
+    if (!f) return input_error(fmt::format("{}: write failed", file.string()));
+  }
+  std::error_code ec;
+  fs::rename(tmp, file, ec);
+  if (ec) return input_error(fmt::format("{}: cannot be written ({})", file.string(), ec.message()));
+  return Ok{};
+}
+
+}  // namespace interfero::io

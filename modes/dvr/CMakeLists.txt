@@ -1,0 +1,1 @@
+interfero_add_mode(dvr SOURCES dvr_mode.cpp)

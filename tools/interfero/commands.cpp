@@ -1,0 +1,140 @@
+#include "commands.hpp"
+
+#include <interfero/io/nrrd.hpp>
+#include <interfero/io/volume_io.hpp>
+#include <interfero/scene/phantom.hpp>
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+
+namespace interfero::tool {
+
+Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir) {
+  IFO_TRY(s, open_session(g, r));
+  IFO_TRY(images, s.renderer->render(s.frame));
+  for (const auto& img : images) {
+    IFO_TRY_STATUS(write_mode_outputs(s, img, out_dir, img.mode));
+    spdlog::info("wrote {}/{}.png and .exr ({}x{})", out_dir, img.mode, img.width, img.height);
+  }
+  return check_validation(s);
+}
+
+Status cmd_info(const std::string& file, bool json) {
+  IFO_TRY(v, io::open_volume(file));
+  const auto st = scene::compute_stats(v);
+  const uint64_t device_bytes = v.voxel_count() * (v.type == scene::VoxelType::F32 ? 4 : 2);
+  if (json) {
+    nlohmann::json j = {{"file", file},
+                        {"dims", v.dims},
+                        {"spacing", v.spacing},
+                        {"unit", v.unit},
+                        {"type", scene::voxel_type_name(v.type)},
+                        {"min", st.min},
+                        {"max", st.max},
+                        {"mean", st.mean},
+                        {"std", st.std},
+                        {"nonfinite", st.nonfinite},
+                        {"device_bytes", device_bytes}};
+    std::printf("%s\n", j.dump(2).c_str());
+  } else {
+    std::printf("file        %s\n", file.c_str());
+    std::printf("dimensions  %lld x %lld x %lld voxels\n", (long long)v.dims[0], (long long)v.dims[1],
+                (long long)v.dims[2]);
+    std::printf("spacing     %g x %g x %g %s\n", v.spacing[0], v.spacing[1], v.spacing[2], v.unit.c_str());
+    std::printf("type        %s\n", scene::voxel_type_name(v.type));
+    std::printf("min/max     %g / %g\n", st.min, st.max);
+    std::printf("mean/std    %g / %g\n", st.mean, st.std);
+    if (st.nonfinite) std::printf("non-finite  %llu voxels\n", (unsigned long long)st.nonfinite);
+    std::printf("on device   %.1f MiB\n", double(device_bytes) / (1 << 20));
+  }
+  return Ok{};
+}
+
+Status cmd_phantom(const std::string& name, int64_t size, const std::string& out) {
+  IFO_TRY(v, scene::make_phantom(name, size));
+  const bool gz = out.size() > 3 && out.compare(out.size() - 3, 3, ".gz") == 0;
+  IFO_TRY_STATUS(io::write_nrrd(out, v, gz));
+  spdlog::info("wrote phantom {} ({}^3 {}) to {}", name, size, scene::voxel_type_name(v.type), out);
+  return Ok{};
+}
+
+namespace {
+double percentile(std::vector<double> v, double p) {
+  std::sort(v.begin(), v.end());
+  if (v.empty()) return 0;
+  const double x = p * double(v.size() - 1);
+  const size_t i = size_t(x);
+  const double w = x - double(i);
+  return i + 1 < v.size() ? v[i] * (1 - w) + v[i + 1] * w : v[i];
+}
+}  // namespace
+
+Result<std::vector<BenchResult>> run_bench(Session& s, const BenchOptions& b) {
+  std::vector<BenchResult> results;
+  const auto all_modes = s.scene.modes;
+  for (const auto& m : all_modes) {
+    // One mode at a time, so each figure is that mode's own frame.
+    s.renderer->clear_modes();
+    IFO_TRY(loaded, s.registry->load(m.name));
+    IFO_TRY_STATUS(s.renderer->add_mode(*loaded, m.params.dump()));
+    std::vector<double> ms;
+    int frame = 0;
+    for (int i = 0; i < b.warmup + b.frames; ++i, ++frame) {
+      s.set_azimuth_offset(double(frame));  // nothing cached is reused
+      const auto t0 = std::chrono::steady_clock::now();
+      IFO_TRY(images, s.renderer->render(s.frame));  // ends with the images read back to the host
+      const auto t1 = std::chrono::steady_clock::now();
+      if (i >= b.warmup) ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    }
+    results.push_back({m.name, percentile(ms, 0.5), percentile(ms, 0.9), b.frames});
+  }
+  s.renderer->clear_modes();
+  s.set_azimuth_offset(0);
+  return results;
+}
+
+Status cmd_bench(const GlobalOptions& g, const RenderOptions& r, const BenchOptions& b) {
+  if (b.frames < 1 || b.frames > 100000) return input_error("--frames must be 1 to 100000");
+  IFO_TRY(s, open_session(g, r));
+  IFO_TRY(results, run_bench(s, b));
+  if (b.json) {
+    nlohmann::json j;
+    j["modes"] = nlohmann::json::object();
+    for (const auto& res : results)
+      j["modes"][res.mode] = {{"median_ms", res.median_ms}, {"p90_ms", res.p90_ms}, {"frames", res.frames}};
+    j["size"] = {s.frame.width, s.frame.height};
+    j["volume"] = s.volume_label;
+    j["device"] = s.ctx->device_name();
+    j["step_voxels"] = s.frame.step_voxels;
+    std::printf("%s\n", j.dump(2).c_str());
+  } else {
+    std::printf("%-10s %10s %10s  (%dx%d, %s, step %g voxel, %d frames, device %s)\n", "mode", "median ms", "p90 ms",
+                s.frame.width, s.frame.height, s.volume_label.c_str(), s.frame.step_voxels, b.frames,
+                s.ctx->device_name().c_str());
+    for (const auto& res : results) std::printf("%-10s %10.2f %10.2f\n", res.mode.c_str(), res.median_ms, res.p90_ms);
+  }
+  return check_validation(s);
+}
+
+Status cmd_demo(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir) {
+  IFO_TRY(s, open_session(g, r));
+  IFO_TRY(images, s.renderer->render(s.frame));
+  for (const auto& img : images) IFO_TRY_STATUS(write_mode_outputs(s, img, out_dir, img.mode));
+  BenchOptions b;
+  b.frames = 10;
+  b.warmup = 2;
+  IFO_TRY(results, run_bench(s, b));
+  std::printf("demo: %s, %dx%d pixels, step %g voxel, on %s\n", s.volume_label.c_str(), s.frame.width, s.frame.height,
+              s.frame.step_voxels, s.ctx->device_name().c_str());
+  std::printf("%-10s %10s %10s  %s\n", "mode", "median ms", "p90 ms", "wrote");
+  for (const auto& res : results)
+    std::printf("%-10s %10.2f %10.2f  %s/%s.png, %s/%s.exr\n", res.mode.c_str(), res.median_ms, res.p90_ms,
+                out_dir.c_str(), res.mode.c_str(), out_dir.c_str(), res.mode.c_str());
+  return check_validation(s);
+}
+
+}  // namespace interfero::tool

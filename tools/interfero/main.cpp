@@ -1,0 +1,110 @@
+// The `interfero` command: render, bench, info, phantom, demo.
+// Exit codes: 0 success; 1 bad input or arguments (one `error:` line on stderr); 2 internal failure.
+#include "commands.hpp"
+
+#include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <cstdlib>
+
+using namespace interfero;
+
+namespace {
+
+int report(const Error& e) {
+  std::fprintf(stderr, "error: %s\n", e.message.c_str());
+  return e.kind == ErrorKind::Input ? 1 : 2;
+}
+
+void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
+  c->add_option("scene", r.scene_file, "Scene file (JSON); default: the bundled cell specimen");
+  c->add_option("--volume", r.volume_file, "Volume file (NRRD), overriding the scene's");
+  c->add_option("--mode", r.modes, "Mode to render (repeatable): dvr")->take_all();
+  c->add_option("--size", r.size, "Output size WxH in pixels (default 640x480; an axis view: the volume's cross-section)");
+  if (with_view)
+    c->add_option("--view", r.view,
+                  "Orthographic view along an axis: +x -x +y -y +z -z (+z: image x along +x, rows down along +y)");
+  c->add_option("--nonfinite", r.nonfinite, "NaN/Inf voxels: error (default) or zero (replace, with a warning)");
+  c->add_option("--step", r.step_voxels, "Ray step in voxels of the smallest spacing (default 1)");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Interfero: volumes seen the way phase-contrast and DIC microscopes see transparent specimens"};
+  app.require_subcommand(1);
+  tool::GlobalOptions g;
+  app.add_flag("--validate", g.validate, "Run with the Khronos validation layer; any message fails the run");
+  app.add_option("--device", g.device, "Vulkan device to use (substring of its name)");
+  app.add_option("--log-level", g.log_level, "trace, debug, info, warn, error, off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
+  app.fallthrough();
+
+  tool::RenderOptions ro;
+  std::string out_dir = "out";
+  auto* render = app.add_subcommand("render", "Render each mode into DIR/<mode>.png and DIR/<mode>.exr");
+  add_render_options(render, ro, true);
+  render->add_option("--out", out_dir, "Output folder (default out)");
+
+  tool::BenchOptions bo;
+  auto* bench = app.add_subcommand("bench", "Median and p90 frame time per mode; the camera turns 1 degree a frame");
+  add_render_options(bench, ro, true);
+  bench->add_option("--frames", bo.frames, "Timed frames per mode (default 20, after 3 warm-up frames)");
+  bench->add_flag("--json", bo.json, "Print one JSON object");
+
+  std::string info_file;
+  bool info_json = false;
+  auto* info = app.add_subcommand("info", "Dimensions, spacing, type and statistics of a volume file");
+  info->add_option("file", info_file, "Volume file")->required();
+  info->add_flag("--json", info_json, "Print JSON");
+
+  std::string phantom_name, phantom_out;
+  int64_t phantom_size = 160;
+  auto* phantom = app.add_subcommand("phantom", "Write a bundled synthetic specimen as NRRD (.nrrd, or .nrrd.gz)");
+  phantom->add_option("name", phantom_name, "cell, blobs or ramp")->required();
+  phantom->add_option("--out", phantom_out, "Output file")->required();
+  phantom->add_option("--size", phantom_size, "Voxels per axis (default 160)");
+
+  std::string demo_out = "out/demo";
+  auto* demo = app.add_subcommand("demo", "Render every mode of the default scene into out/demo with a timing table");
+  add_render_options(demo, ro, false);
+  demo->add_option("--out", demo_out, "Output folder (default out/demo)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+
+  auto logger = spdlog::stderr_color_mt("interfero");
+  spdlog::set_default_logger(logger);
+  spdlog::set_pattern("%^%l%$: %v");
+  spdlog::set_level(spdlog::level::from_str(g.log_level));
+
+  try {
+    Status st = Ok{};
+    if (*render) st = tool::cmd_render(g, ro, out_dir);
+    else if (*bench) st = tool::cmd_bench(g, ro, bo);
+    else if (*info) st = tool::cmd_info(info_file, info_json);
+    else if (*phantom) st = tool::cmd_phantom(phantom_name, phantom_size, phantom_out);
+    else if (*demo) {
+      if (ro.modes.empty()) ro.modes = {"dvr"};
+      st = tool::cmd_demo(g, ro, demo_out);
+    }
+    if (!st) return report(st.error());
+  } catch (const Failure& f) {
+    return report(f.error());
+  } catch (const std::bad_alloc&) {
+    return report(internal_error("out of host memory"));
+  } catch (const std::exception& e) {
+    return report(internal_error(e.what()));
+  }
+  return 0;
+}

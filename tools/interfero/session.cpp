@@ -1,0 +1,179 @@
+#include "session.hpp"
+
+#include <interfero/io/image_io.hpp>
+#include <interfero/io/volume_io.hpp>
+#include <interfero/scene/phantom.hpp>
+
+#include <spdlog/spdlog.h>
+
+#include <regex>
+
+namespace interfero::tool {
+
+Result<std::array<int, 2>> parse_size(const std::string& s) {
+  static const std::regex re(R"(^(\d{1,5})x(\d{1,5})$)");
+  std::smatch m;
+  if (!std::regex_match(s, m, re)) return input_error(fmt::format("--size '{}': expected WxH, e.g. 640x480", s));
+  int w = std::stoi(m[1]), h = std::stoi(m[2]);
+  if (w < 1 || h < 1 || w > 16384 || h > 16384)
+    return input_error(fmt::format("--size '{}': each side must be 1 to 16384 pixels", s));
+  return std::array<int, 2>{w, h};
+}
+
+namespace {
+void apply_camera(Session& s, double az_offset) {
+  const auto& c = s.scene.camera;
+  const auto extent = s.volume.extent();
+  if (!c.view.empty()) {
+    s.frame.camera = scene::axis_view(extent, c.view).take();
+    return;
+  }
+  scene::Camera cam = scene::orbit_camera(extent, c.azimuth_deg + az_offset, c.elevation_deg, c.fov_deg);
+  if (c.orthographic) {
+    const double diag = std::sqrt(extent[0] * extent[0] + extent[1] * extent[1] + extent[2] * extent[2]);
+    cam.projection = scene::Projection::Orthographic;
+    cam.ortho_height = diag;
+    cam.ortho_width = diag * double(s.frame.width) / double(s.frame.height);
+  }
+  s.frame.camera = cam;
+}
+}  // namespace
+
+void Session::set_azimuth_offset(double degrees) { apply_camera(*this, degrees); }
+
+Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r) {
+  Session s;
+  if (!r.scene_file.empty()) {
+    IFO_TRY(sc, scene::load_scene(r.scene_file));
+    s.scene = std::move(sc);
+    s.inputs.push_back(r.scene_file);
+  }
+  if (!r.volume_file.empty()) s.scene.volume = {r.volume_file, "", 0};
+  if (!r.modes.empty()) {
+    const auto from_scene = std::move(s.scene.modes);
+    s.scene.modes.clear();
+    for (const auto& m : r.modes) {
+      scene::ModeSpec spec{m, nlohmann::json::object()};
+      // Keep the scene's parameters for a mode the command line names again.
+      for (const auto& old : from_scene)
+        if (old.name == m) spec.params = old.params;
+      s.scene.modes.push_back(spec);
+    }
+  }
+  if (!r.view.empty()) s.scene.camera = {r.view, false, 45, 30, 30};
+  if (!r.nonfinite.empty()) {
+    if (r.nonfinite != "error" && r.nonfinite != "zero")
+      return input_error(fmt::format("--nonfinite '{}': expected error or zero", r.nonfinite));
+    s.scene.nonfinite = r.nonfinite == "zero" ? scene::NonFinitePolicy::Zero : scene::NonFinitePolicy::Error;
+  }
+  if (r.step_voxels) {
+    if (!(*r.step_voxels >= 1e-3 && *r.step_voxels <= 64))
+      return input_error(fmt::format("--step {}: must lie in [0.001, 64] voxels", *r.step_voxels));
+    s.scene.step_voxels = *r.step_voxels;
+  }
+  if (!s.scene.camera.view.empty()) {
+    auto cam = scene::axis_view({1, 1, 1}, s.scene.camera.view);
+    if (!cam) return cam.error();
+  }
+  std::optional<std::array<int, 2>> size = s.scene.size;
+  if (!r.size.empty()) {
+    IFO_TRY(sz, parse_size(r.size));
+    size = sz;
+  }
+
+  // The volume.
+  if (!s.scene.volume.file.empty()) {
+    IFO_TRY(v, io::open_volume(s.scene.volume.file));
+    s.volume = std::move(v);
+    s.volume_label = s.scene.volume.file;
+    s.inputs.push_back(s.scene.volume.file);
+  } else {
+    IFO_TRY(v, scene::make_phantom(s.scene.volume.phantom, s.scene.volume.phantom_size));
+    s.volume = std::move(v);
+    s.volume_label = fmt::format("phantom {} {}", s.scene.volume.phantom, s.scene.volume.phantom_size);
+  }
+  IFO_TRY(stats, scene::sanitize_volume(s.volume, s.scene.nonfinite, s.volume_label));
+  s.stats = stats;
+
+  if (!size) {
+    if (!s.scene.camera.view.empty()) {
+      auto d = scene::axis_view_size(s.volume.dims, s.scene.camera.view);
+      if (d[0] > 16384 || d[1] > 16384) return input_error("the axis view's default size exceeds 16384 pixels; give --size");
+      size = std::array<int, 2>{int(d[0]), int(d[1])};
+    } else {
+      size = std::array<int, 2>{640, 480};
+    }
+  }
+  s.frame.width = (*size)[0];
+  s.frame.height = (*size)[1];
+  s.frame.step_voxels = s.scene.step_voxels;
+  s.frame.background = s.scene.background;
+  apply_camera(s, 0.0);
+
+  // The device, the modes the scene names (and no others), the renderer.
+  IFO_TRY(ctx, gpu::Context::create({g.validate, g.device}));
+  s.ctx = std::move(ctx);
+  s.registry = std::make_unique<plugin::ModeRegistry>(plugin::ModeRegistry::default_search_dirs());
+  IFO_TRY(renderer, render::Renderer::create(*s.ctx));
+  s.renderer = std::move(renderer);
+  IFO_TRY_STATUS(s.renderer->set_volume(s.volume, s.stats));
+  s.renderer->set_transfer_function(s.scene.transfer_function);
+  for (const auto& m : s.scene.modes) {
+    IFO_TRY(loaded, s.registry->load(m.name));
+    IFO_TRY_STATUS(s.renderer->add_mode(*loaded, m.params.dump()));
+  }
+  spdlog::debug("device {}, volume {} ({}x{}x{} {}), {}x{} pixels", s.ctx->device_name(), s.volume_label,
+                s.volume.dims[0], s.volume.dims[1], s.volume.dims[2], scene::voxel_type_name(s.volume.type),
+                s.frame.width, s.frame.height);
+  return s;
+}
+
+Status check_validation(const Session& s) {
+  if (!s.ctx || !s.ctx->validation_enabled()) return Ok{};
+  const size_t n = s.ctx->validation_message_count();
+  if (n == 0) return Ok{};
+  return internal_error(fmt::format("the Vulkan validation layer reported {} message(s); first: {}", n,
+                                    s.ctx->validation_messages().front()));
+}
+
+Status write_mode_outputs(const Session& s, const render::ModeImage& img, const std::filesystem::path& dir,
+                          const std::string& stem) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return input_error(fmt::format("{}: cannot create the output folder ({})", dir.string(), ec.message()));
+  const std::string scene_json = scene::scene_to_json(s.scene).dump();
+  std::map<std::string, std::string> attrs = {
+      {"interfero.mode", img.mode},
+      {"interfero.mode_params", img.params_json},
+      {"interfero.scene", scene_json},
+      {"interfero.volume", s.volume_label},
+      {"interfero.length_unit", s.volume.unit},
+      {"interfero.device", s.ctx->device_name()},
+      {"interfero.camera", fmt::format("{} pos ({:.6g},{:.6g},{:.6g}) forward ({:.6g},{:.6g},{:.6g}) fov_y_deg {:.6g}",
+                                       s.frame.camera.projection == scene::Projection::Perspective ? "perspective"
+                                                                                                   : "orthographic",
+                                       s.frame.camera.position.x, s.frame.camera.position.y, s.frame.camera.position.z,
+                                       s.frame.camera.forward.x, s.frame.camera.forward.y, s.frame.camera.forward.z,
+                                       s.frame.camera.fov_y_deg)},
+      {"interfero.step_voxels", fmt::format("{}", s.frame.step_voxels)},
+      {"interfero.display_range", fmt::format("{} {}", img.display_lo, img.display_hi)}};
+  const size_t n = size_t(img.width) * img.height;
+  std::vector<io::ImageChannel> chans;
+  const char* names[4] = {"R", "G", "B", "A"};
+  for (int c = 0; c < 4; ++c) {
+    io::ImageChannel ch{names[c], c < 3 ? "linear radiance, relative" : "opacity", {}};
+    ch.values.resize(n);
+    for (size_t i = 0; i < n; ++i) ch.values[i] = img.rgba[4 * i + c];
+    chans.push_back(std::move(ch));
+  }
+  for (const auto& e : img.extra) chans.push_back({e.name, e.unit, e.values});
+  IFO_TRY_STATUS(io::write_exr(dir / (stem + ".exr"), img.width, img.height, chans, attrs, s.inputs));
+  std::map<std::string, std::string> text = {{"Software", "interfero"},
+                                             {"interfero.mode", img.mode},
+                                             {"interfero.display_range", attrs["interfero.display_range"]}};
+  IFO_TRY_STATUS(io::write_png(dir / (stem + ".png"), img.width, img.height, img.rgba, img.display_lo, img.display_hi,
+                               text, s.inputs));
+  return Ok{};
+}
+
+}  // namespace interfero::tool

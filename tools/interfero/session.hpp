@@ -1,0 +1,57 @@
+#pragma once
+// What every subcommand that renders shares: options, the scene with the command line's overrides
+// applied, the device, the loaded modes and the renderer.
+
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <interfero/core/error.hpp>
+#include <interfero/gpu/context.hpp>
+#include <interfero/plugin/mode_registry.hpp>
+#include <interfero/render/renderer.hpp>
+#include <interfero/scene/scene.hpp>
+
+namespace interfero::tool {
+
+struct GlobalOptions {
+  bool validate = false;
+  std::string device;
+  std::string log_level = "info";
+};
+
+struct RenderOptions {
+  std::string scene_file;
+  std::string volume_file;
+  std::vector<std::string> modes;
+  std::string size;  // "WxH"
+  std::string view;  // "+z" etc.
+  std::string nonfinite;  // "", "error", "zero"
+  std::optional<double> step_voxels;
+};
+
+struct Session {
+  scene::Scene scene;
+  scene::Volume volume;
+  scene::VolumeStats stats;
+  std::string volume_label;  // file path or "phantom cell 160"
+  std::vector<std::filesystem::path> inputs;  // files that must never be overwritten
+  std::unique_ptr<gpu::Context> ctx;
+  std::unique_ptr<plugin::ModeRegistry> registry;
+  std::unique_ptr<render::Renderer> renderer;
+  render::FrameSettings frame;
+
+  // Rebuilds the camera for an azimuth offset (bench turns the camera 1 degree a frame).
+  void set_azimuth_offset(double degrees);
+};
+
+Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r);
+// Fails the run when the validation layer said anything (a validation message is a bug).
+Status check_validation(const Session& s);
+Result<std::array<int, 2>> parse_size(const std::string& s);
+Status write_mode_outputs(const Session& s, const render::ModeImage& img, const std::filesystem::path& dir,
+                          const std::string& stem);
+
+}  // namespace interfero::tool
