@@ -19,6 +19,10 @@ set(INTERFERO_SHADER_DIR ${INTERFERO_BIN_DIR}/shaders)
 
 add_library(interfero_warnings INTERFACE)
 target_compile_options(interfero_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-missing-field-initializers)
+# GCC 12's -Wrestrict misfires on std::string concatenation at -O2 (GCC bug 105329).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(interfero_warnings INTERFACE -Wno-restrict)
+endif()
 if(INTERFERO_WERROR)
   target_compile_options(interfero_warnings INTERFACE -Werror)
 endif()

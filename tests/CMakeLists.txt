@@ -1,1 +1,41 @@
-# placeholder, filled below
+# Test plugins: built beside the tests, never into the product's modes folder.
+set(INTERFERO_TEST_PLUGIN_DIR ${CMAKE_BINARY_DIR}/test-plugins)
+foreach(p badabi smalltable noentry culltest)
+  if(p STREQUAL "badabi")
+    set(src plugins/bad_abi_mode.cpp)
+  elseif(p STREQUAL "smalltable")
+    set(src plugins/small_table_mode.cpp)
+  elseif(p STREQUAL "noentry")
+    set(src plugins/no_entry_mode.cpp)
+  else()
+    set(src plugins/culltest_mode.cpp)
+  endif()
+  add_library(ifo-test-mode-${p} MODULE ${src})
+  target_include_directories(ifo-test-mode-${p} PRIVATE ${PROJECT_SOURCE_DIR}/engine/include)
+  target_link_libraries(ifo-test-mode-${p} PRIVATE nlohmann_json::nlohmann_json)
+  set_target_properties(ifo-test-mode-${p} PROPERTIES PREFIX "lib" OUTPUT_NAME "ifo-mode-${p}"
+    LIBRARY_OUTPUT_DIRECTORY ${INTERFERO_TEST_PLUGIN_DIR} CXX_VISIBILITY_PRESET hidden)
+  list(APPEND _test_plugins ifo-test-mode-${p})
+endforeach()
+
+# Each mode folder keeps its own tests; they build into the one test binary.
+file(GLOB INTERFERO_MODE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/modes/*/tests/*.cpp)
+
+add_executable(interfero_tests
+  test_main.cpp render_helpers.cpp
+  test_frame_graph.cpp test_scene.cpp test_volume.cpp test_nrrd.cpp test_plugin.cpp
+  test_shader_compiler.cpp test_renderer.cpp test_golden.cpp test_cli.cpp
+  ${INTERFERO_MODE_TESTS})
+target_include_directories(interfero_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(interfero_tests PRIVATE interfero_io interfero_engine Catch2::Catch2 ZLIB::ZLIB interfero_warnings)
+target_compile_definitions(interfero_tests PRIVATE
+  INTERFERO_TEST_SCRATCH="${CMAKE_BINARY_DIR}/test-scratch"
+  INTERFERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  INTERFERO_TEST_PLUGIN_DIR="${INTERFERO_TEST_PLUGIN_DIR}"
+  INTERFERO_MODE_DIR="${INTERFERO_MODE_DIR}"
+  INTERFERO_BIN="$<TARGET_FILE:interfero>")
+add_dependencies(interfero_tests interfero ${_test_plugins})
+
+catch_discover_tests(interfero_tests
+  PROPERTIES ENVIRONMENT "VK_LOADER_DEBUG=none"
+  EXTRA_ARGS --warn NoAssertions)

@@ -72,6 +72,16 @@ int main(int argc, char** argv) {
   add_render_options(demo, ro, false);
   demo->add_option("--out", demo_out, "Output folder (default out/demo)");
 
+  // Name an unknown command plainly (CLI11 would only say that a subcommand is required).
+  if (argc > 1 && argv[1][0] != '-') {
+    const std::string first = argv[1];
+    bool known = false;
+    for (const auto* sub : app.get_subcommands({})) known = known || sub->get_name() == first;
+    if (!known) {
+      std::fprintf(stderr, "error: unknown command '%s' (commands: render, bench, info, phantom, demo)\n", first.c_str());
+      return 1;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -94,10 +104,7 @@ int main(int argc, char** argv) {
     else if (*bench) st = tool::cmd_bench(g, ro, bo);
     else if (*info) st = tool::cmd_info(info_file, info_json);
     else if (*phantom) st = tool::cmd_phantom(phantom_name, phantom_size, phantom_out);
-    else if (*demo) {
-      if (ro.modes.empty()) ro.modes = {"dvr"};
-      st = tool::cmd_demo(g, ro, demo_out);
-    }
+    else if (*demo) st = tool::cmd_demo(g, ro, demo_out);
     if (!st) return report(st.error());
   } catch (const Failure& f) {
     return report(f.error());

@@ -56,7 +56,7 @@ Volume make_cell(int64_t n) {
         const double dn = (std::sqrt(qn) - 1.0) * nr[2] * h;
         double val = 0;
         if (dc < 0) val = 0.22;                                   // cytoplasm
-        val = std::max(val, 0.75 * smooth_shell(dc, 1.2));        // plasma membrane
+        val = std::max(val, 0.75 * smooth_shell(dc, 2.0));        // plasma membrane
         if (dn < 0) val = std::max(val, 0.45 + 0.05 * std::sin(9 * u[0]) * std::cos(7 * u[1]));  // chromatin texture
         val = std::max(val, 0.85 * smooth_shell(dn, 1.0));        // nuclear envelope
         double dd = 0;
@@ -90,7 +90,7 @@ Volume make_cell(int64_t n) {
   };
 
   // Thin filaments: smooth random walks through the cytoplasm, about one voxel thick.
-  for (int k = 0; k < 48; ++k) {
+  for (int k = 0; k < 90; ++k) {
     double p[3];
     do {
       for (double& c : p) c = rng.range(-0.8, 0.8);
@@ -102,7 +102,7 @@ Volume make_cell(int64_t n) {
       double len = std::sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
       for (int a = 0; a < 3; ++a) p[a] += step * dir[a] / len;
       if (!inside_cytoplasm(p)) break;
-      splat(p, 0.8, 0.62);
+      splat(p, 1.2, 0.66);
       if (s % 8 == 0)
         for (double& c : dir) c += rng.range(-0.25, 0.25);
     }

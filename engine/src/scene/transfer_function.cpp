@@ -25,7 +25,16 @@ Result<TransferFunction> TransferFunction::create(std::vector<TfPoint> points) {
 }
 
 TransferFunction TransferFunction::default_tf() {
-  return create({{0.0, {0.1, 0.2, 1.0, 0.0}}, {0.1, {0.1, 0.2, 1.0, 0.0}}, {1.0, {1.0, 0.9, 0.3, 0.2}}}).take();
+  // Tuned to the bundled cell specimen: medium and noise transparent, cytoplasm a faint haze,
+  // chromatin violet, filaments and vesicles green, membranes gold, the nucleolus red.
+  return create({{0.00, {0.00, 0.00, 0.00, 0.000}},
+                 {0.18, {0.30, 0.40, 0.60, 0.000}},
+                 {0.22, {0.30, 0.40, 0.60, 0.002}},
+                 {0.45, {0.55, 0.30, 0.85, 0.012}},
+                 {0.60, {0.25, 1.00, 0.55, 0.100}},
+                 {0.78, {1.00, 0.80, 0.35, 0.060}},
+                 {1.00, {1.00, 0.25, 0.20, 0.700}}})
+      .take();
 }
 
 std::array<double, 4> TransferFunction::evaluate(double t) const {

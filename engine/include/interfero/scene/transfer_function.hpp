@@ -18,7 +18,7 @@ struct TfPoint {
 class TransferFunction {
  public:
   static Result<TransferFunction> create(std::vector<TfPoint> points);
-  // The default: transparent below 0.1, ramping to the peer's blue-to-yellow colour map.
+  // The default, tuned to the bundled cell specimen.
   static TransferFunction default_tf();
 
   std::array<double, 4> evaluate(double t) const;

@@ -1,0 +1,72 @@
+// A test mode with passes of its own: "invert" (read, so it runs) and "unused" (nothing reads it,
+// so the graph must cull it). Parameter "gain" scales the inverted colour; "throw_in_create" checks
+// that an exception in the mode never crosses the C boundary.
+#include <interfero/plugin/mode_helper.hpp>
+
+#include <stdexcept>
+
+namespace {
+
+const char* kInvert = R"(#version 450
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(set = 0, binding = 0) uniform sampler2D in_color;
+layout(set = 0, binding = 1, rgba32f) uniform writeonly image2D out_color;
+layout(set = 0, binding = 15, std140) uniform Params { vec4 gain; } P;
+void main() {
+  ivec2 px = ivec2(gl_GlobalInvocationID.xy);
+  if (px.x >= IFO_WIDTH || px.y >= IFO_HEIGHT) return;
+  vec4 c = texelFetch(in_color, px, 0);
+  imageStore(out_color, px, vec4(P.gain.x * (1.0 - c.rgb), 1.0));
+}
+)";
+
+class CullTestMode final : public interfero::mode::Mode {
+ public:
+  explicit CullTestMode(interfero::mode::Params& p) {
+    gain_ = float(p.number("gain", 1.0));
+    if (p.has("throw_in_create")) {
+      p.raw("throw_in_create");
+      throw std::runtime_error("culltest was asked to throw");
+    }
+    if (gain_ < 0) throw interfero::mode::ParamError("$.gain: must not be negative");
+  }
+  void plan(const IfoFrameInfo& frame, interfero::mode::Planner& planner) override {
+    IfoChannelNames names = planner.request(IFO_CHANNEL_DVR_COLOR, frame.region);
+    dvr_ = names.dvr_color;
+    for (const char* pass_name : {"invert", "unused"}) {
+      const char* inputs[] = {dvr_.c_str()};
+      std::string out = std::string("culltest.") + pass_name;
+      const char* outputs[] = {out.c_str()};
+      const uint32_t formats[] = {IFO_FORMAT_RGBA32F};
+      float params[4] = {gain_, 0, 0, 0};
+      IfoPassDesc d{};
+      d.struct_size = sizeof(d);
+      d.name = pass_name;
+      d.glsl_source = kInvert;
+      d.source_name = "culltest_invert.comp";
+      d.inputs = inputs;
+      d.input_count = 1;
+      d.outputs = outputs;
+      d.output_formats = formats;
+      d.output_count = 1;
+      d.params = params;
+      d.params_size = sizeof params;
+      planner.add_pass(d);
+    }
+    IfoOutputDesc o{};
+    o.struct_size = sizeof(o);
+    o.color_resource = "culltest.invert";
+    o.display_lo = 0;
+    o.display_hi = 1;
+    planner.set_output(o);
+  }
+  std::string describe() const override { return "{\"gain\": " + std::to_string(gain_) + "}"; }
+
+ private:
+  float gain_ = 1;
+  std::string dvr_;
+};
+
+}  // namespace
+
+IFO_EXPORT_MODE(CullTestMode, "culltest", "org.interfero.test.culltest", "Test mode: inverts DVR", "1.0")

@@ -1,0 +1,136 @@
+// The `interfero` command's exit codes and messages: 0 success; 1 with one `error:` line for bad
+// input or arguments; outputs never overwrite inputs.
+#include "test_support.hpp"
+
+#include <interfero/io/image_io.hpp>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <sys/wait.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Run {
+  int code = -1;
+  std::string out, err;
+};
+
+Run run(const std::string& args, const std::string& name) {
+  const fs::path dir = interfero::test::scratch_dir("cli_" + name);
+  const std::string cmd = std::string(INTERFERO_BIN) + " " + args + " >" + (dir / "stdout").string() + " 2>" +
+                          (dir / "stderr").string();
+  const int status = std::system(cmd.c_str());
+  Run r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  auto slurp = [](const fs::path& p) {
+    std::ifstream f(p);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+  };
+  r.out = slurp(dir / "stdout");
+  r.err = slurp(dir / "stderr");
+  return r;
+}
+
+int count_lines(const std::string& s, const std::string& prefix) {
+  std::istringstream in(s);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) n += line.rfind(prefix, 0) == 0;
+  return n;
+}
+
+void expect_input_error(const std::string& args, const std::string& name, const std::string& contains) {
+  Run r = run(args, name);
+  INFO("interfero " << args << "\nstderr: " << r.err);
+  CHECK(r.code == 1);
+  CHECK(count_lines(r.err, "error: ") == 1);
+  CHECK_THAT(r.err, Catch::Contains(contains));
+}
+
+}  // namespace
+
+TEST_CASE("bad arguments exit 1 with one error line", "[cli]") {
+  expect_input_error("", "none", "error: ");
+  expect_input_error("frobnicate", "unknown_sub", "frobnicate");
+  expect_input_error("render --size 12", "bad_size", "--size '12'");
+  expect_input_error("render --size 0x10", "zero_size", "1 to 16384");
+  expect_input_error("render --mode nosuch --size 8x8", "bad_mode", "unknown mode 'nosuch'");
+  expect_input_error("render --view +q", "bad_view", "+q");
+  expect_input_error("render --volume /nonexistent/v.nrrd", "missing_volume", "/nonexistent/v.nrrd: no such file");
+  expect_input_error("render /nonexistent/scene.json", "missing_scene", "cannot open the scene file");
+  expect_input_error("info /nonexistent.nrrd", "info_missing", "no such file");
+  expect_input_error("phantom nope --out x.nrrd", "bad_phantom", "unknown phantom 'nope'");
+  expect_input_error("render --step 0", "bad_step", "--step 0");
+  expect_input_error("render --nonfinite maybe", "bad_nonfinite", "--nonfinite 'maybe'");
+}
+
+TEST_CASE("phantom, info and render work end to end and exit 0", "[cli][gpu]") {
+  const fs::path dir = interfero::test::scratch_dir("cli_e2e");
+  const std::string vol = (dir / "ramp.nrrd").string();
+  Run p = run("phantom ramp --size 12 --out " + vol, "e2e_phantom");
+  INFO(p.err);
+  REQUIRE(p.code == 0);
+  Run i = run("info --json " + vol, "e2e_info");
+  REQUIRE(i.code == 0);
+  CHECK_THAT(i.out, Catch::Contains("\"dims\"") && Catch::Contains("12"));
+  Run r = run("--validate render --volume " + vol + " --view +z --out " + (dir / "out").string(), "e2e_render");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  REQUIRE(fs::exists(dir / "out/dvr.png"));
+  REQUIRE(fs::exists(dir / "out/dvr.exr"));
+  // --view +z defaults the size to the volume's x-y cross-section: pixel centres on voxel centres.
+  auto exr = interfero::io::read_exr(dir / "out/dvr.exr").take();
+  CHECK(exr.width == 12);
+  CHECK(exr.height == 12);
+  CHECK(exr.channels.count("R") == 1);
+  CHECK(exr.channels.count("A") == 1);
+  CHECK(exr.attributes["interfero.mode"] == "dvr");
+  CHECK_THAT(exr.attributes["interfero.scene"], Catch::Contains("\"step_voxels\""));
+  CHECK(exr.attributes["unit.A"] == "opacity");
+}
+
+TEST_CASE("an output never overwrites an input", "[cli][gpu]") {
+  const fs::path dir = interfero::test::scratch_dir("cli_protect");
+  // A volume file whose name collides with an output: the content says NRRD, the name says PNG.
+  const fs::path vol = dir / "dvr.png";
+  Run p = run("phantom ramp --size 8 --out " + vol.string(), "protect_phantom");
+  REQUIRE(p.code == 0);
+  const auto before = fs::file_size(vol);
+  Run r = run("render --volume " + vol.string() + " --size 8x8 --out " + dir.string(), "protect_render");
+  INFO(r.err);
+  CHECK(r.code == 1);
+  CHECK_THAT(r.err, Catch::Contains("refusing to overwrite an input file"));
+  CHECK(fs::file_size(vol) == before);
+}
+
+TEST_CASE("non-finite voxels: error by default, replaced with --nonfinite zero", "[cli][gpu]") {
+  const fs::path dir = interfero::test::scratch_dir("cli_nan");
+  {
+    std::ofstream f(dir / "nan.nrrd", std::ios::binary);
+    f << "NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nendian: little\nencoding: raw\n\n";
+    const float vals[8] = {0, 1, NAN, 2, 3, INFINITY, 4, 5};
+    f.write(reinterpret_cast<const char*>(vals), sizeof vals);
+  }
+  expect_input_error("render --volume " + (dir / "nan.nrrd").string() + " --size 4x4 --out " + (dir / "o").string(),
+                     "nan_default", "2 of 8 voxels are NaN or infinite");
+  CHECK_FALSE(fs::exists(dir / "o/dvr.png"));  // nothing written
+  Run r = run("render --nonfinite zero --volume " + (dir / "nan.nrrd").string() + " --size 4x4 --out " +
+                  (dir / "o").string(),
+              "nan_zero");
+  INFO(r.err);
+  CHECK(r.code == 0);
+  CHECK_THAT(r.err, Catch::Contains("replaced 2 NaN or infinite voxels by 0"));
+}
+
+TEST_CASE("bench --json prints one object with median and p90 per mode", "[cli][gpu]") {
+  Run r = run("bench --size 32x24 --frames 3 --json", "bench_json");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  CHECK_THAT(r.out, Catch::Contains("\"modes\"") && Catch::Contains("\"dvr\"") && Catch::Contains("\"median_ms\"") &&
+                        Catch::Contains("\"p90_ms\""));
+}

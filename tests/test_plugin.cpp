@@ -1,0 +1,80 @@
+// Plugin loading: the good, the wrong ABI, the missing symbol, the missing file, the misnamed.
+#include "test_support.hpp"
+
+#include <interfero/plugin/mode_registry.hpp>
+
+#include <algorithm>
+#include <fstream>
+
+using namespace interfero;
+namespace fs = std::filesystem;
+
+namespace {
+fs::path test_plugins() { return INTERFERO_TEST_PLUGIN_DIR; }
+fs::path modes_dir() { return INTERFERO_MODE_DIR; }
+}  // namespace
+
+TEST_CASE("a good mode plugin loads and describes itself", "[plugin]") {
+  plugin::ModeRegistry reg({modes_dir()});
+  auto m = reg.load("dvr");
+  REQUIRE(m.ok());
+  CHECK(std::string(m.value()->table().name) == "dvr");
+  CHECK(std::string(m.value()->table().id) == "org.interfero.dvr");
+  CHECK(m.value()->table().abi_version == IFO_MODE_ABI_VERSION);
+  // Loading twice gives the same instance: a library is opened once.
+  auto again = reg.load("dvr");
+  REQUIRE(again.ok());
+  CHECK(again.value() == m.value());
+  auto names = reg.available();
+  CHECK(std::find(names.begin(), names.end(), "dvr") != names.end());
+}
+
+TEST_CASE("incompatible or broken plugins are refused with the file and the reason", "[plugin]") {
+  auto bad = plugin::load_mode_file(test_plugins() / "libifo-mode-badabi.so", "badabi");
+  REQUIRE_FALSE(bad.ok());
+  CHECK_THAT(bad.error().message, Catch::Contains("libifo-mode-badabi.so") &&
+                                      Catch::Contains("built for mode ABI version 99") &&
+                                      Catch::Contains("speaks version 1"));
+
+  auto small = plugin::load_mode_file(test_plugins() / "libifo-mode-smalltable.so", "smalltable");
+  REQUIRE_FALSE(small.ok());
+  CHECK_THAT(small.error().message, Catch::Contains("mode table is 16 bytes"));
+
+  auto nosym = plugin::load_mode_file(test_plugins() / "libifo-mode-noentry.so", "noentry");
+  REQUIRE_FALSE(nosym.ok());
+  CHECK_THAT(nosym.error().message, Catch::Contains("no symbol interfero_mode_entry"));
+
+  auto missing = plugin::load_mode_file(test_plugins() / "libifo-mode-absent.so", "absent");
+  REQUIRE_FALSE(missing.ok());
+  CHECK_THAT(missing.error().message, Catch::Contains("libifo-mode-absent.so: no such file"));
+
+  auto misnamed = plugin::load_mode_file(modes_dir() / "libifo-mode-dvr.so", "pcvr");
+  REQUIRE_FALSE(misnamed.ok());
+  CHECK_THAT(misnamed.error().message, Catch::Contains("provides mode 'dvr', not 'pcvr'"));
+
+  // Not a shared library at all.
+  auto dir = test::scratch_dir("plugin_garbage");
+  { std::ofstream(dir / "libifo-mode-garbage.so") << "this is not ELF"; }
+  auto garbage = plugin::load_mode_file(dir / "libifo-mode-garbage.so", "garbage");
+  REQUIRE_FALSE(garbage.ok());
+  CHECK_THAT(garbage.error().message, Catch::Contains("cannot be loaded"));
+}
+
+TEST_CASE("an unknown mode names where it looked and what is there", "[plugin]") {
+  plugin::ModeRegistry reg({modes_dir()});
+  auto m = reg.load("nosuchmode");
+  REQUIRE_FALSE(m.ok());
+  CHECK_THAT(m.error().message, Catch::Contains("unknown mode 'nosuchmode'") && Catch::Contains("available: ") &&
+                                    Catch::Contains("dvr"));
+  CHECK_FALSE(reg.load("../etc/passwd").ok());
+}
+
+TEST_CASE("INTERFERO_PLUGIN_PATH folders come before the binary's own", "[plugin]") {
+  setenv("INTERFERO_PLUGIN_PATH", (test_plugins().string() + ":/nonexistent").c_str(), 1);
+  auto dirs = plugin::ModeRegistry::default_search_dirs();
+  unsetenv("INTERFERO_PLUGIN_PATH");
+  REQUIRE(dirs.size() == 3);
+  CHECK(dirs[0] == test_plugins());
+  CHECK(dirs[1] == "/nonexistent");
+  CHECK(dirs[2].filename() == "modes");
+}

@@ -1,0 +1,101 @@
+// The renderer's frame graph on the device: a mode's unread pass is culled, a re-render with
+// nothing changed casts no rays, a camera move re-casts, and exceptions stay inside the plugin.
+#include "render_helpers.hpp"
+#include "test_support.hpp"
+
+#include <interfero/scene/phantom.hpp>
+
+using namespace interfero;
+
+namespace {
+std::unique_ptr<render::Renderer> make_renderer(const scene::Volume& v, const scene::VolumeStats& st) {
+  auto r = render::Renderer::create(test::gpu_context()).take();
+  REQUIRE(r->set_volume(v, st).ok());
+  return r;
+}
+}  // namespace
+
+TEST_CASE("a mode's own passes run, its unread pass is culled, unchanged frames are cached", "[graph][gpu]") {
+  auto v = scene::make_phantom("blobs", 24).take();
+  auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "blobs").take();
+  auto r = make_renderer(v, st);
+  auto mode = test::test_registry().load("culltest");
+  REQUIRE(mode.ok());
+  REQUIRE(r->add_mode(*mode.value(), R"({"gain": 0.5})").ok());
+  render::FrameSettings f;
+  f.width = 32;
+  f.height = 24;
+  f.camera = scene::orbit_camera(v.extent(), 45, 30, 30);
+
+  auto first = r->render(f);
+  REQUIRE(first.ok());
+  auto& g = r->graph();
+  CHECK(g.stats("raycast:ray.full").executed == 1);
+  CHECK(g.stats("culltest.invert").executed == 1);
+  CHECK(g.stats("culltest.unused").executed == 0);
+  CHECK(g.stats("culltest.unused").culled == 1);
+  // The mode's pass really ran on the device: background pixels are 0.5 * (1 - 0).
+  CHECK(first->front().rgba[0] == Approx(0.5f));
+
+  auto second = r->render(f);
+  REQUIRE(second.ok());
+  CHECK(g.stats("raycast:ray.full").executed == 1);
+  CHECK(g.stats("raycast:ray.full").cached == 1);
+  CHECK(g.stats("culltest.invert").executed == 1);
+  CHECK(second->front().rgba == first->front().rgba);
+
+  f.camera = scene::orbit_camera(v.extent(), 46, 30, 30);
+  REQUIRE(r->render(f).ok());
+  CHECK(g.stats("raycast:ray.full").executed == 2);
+  CHECK(g.stats("culltest.invert").executed == 2);
+
+  // A new transfer function is an input change: the rays are cast again.
+  r->set_transfer_function(scene::TransferFunction::default_tf());
+  REQUIRE(r->render(f).ok());
+  CHECK(g.stats("raycast:ray.full").executed == 3);
+  REQUIRE_VALIDATION_CLEAN();
+}
+
+TEST_CASE("two modes asking for the same channel share one ray-cast pass", "[graph][gpu]") {
+  auto v = scene::make_phantom("blobs", 16).take();
+  auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "blobs").take();
+  auto r = make_renderer(v, st);
+  REQUIRE(r->add_mode(*test::test_registry().load("dvr").value(), "{}").ok());
+  REQUIRE(r->add_mode(*test::test_registry().load("culltest").value(), "{}").ok());
+  render::FrameSettings f;
+  f.width = 16;
+  f.height = 16;
+  f.camera = scene::orbit_camera(v.extent(), 45, 30, 30);
+  auto images = r->render(f);
+  REQUIRE(images.ok());
+  REQUIRE(images->size() == 2);
+  CHECK(r->graph().order().size() == 2);  // one raycast + invert
+  CHECK(r->graph().stats("raycast:ray.full").executed == 1);
+  // culltest(gain 1) is exactly 1 - dvr colour.
+  const auto& dvr = (*images)[0].rgba;
+  const auto& inv = (*images)[1].rgba;
+  for (size_t i = 0; i < dvr.size(); i += 4) REQUIRE(inv[i] == Approx(1.0f - dvr[i]).margin(1e-6));
+  REQUIRE_VALIDATION_CLEAN();
+}
+
+TEST_CASE("mode parameter errors name the JSON path; exceptions never cross the boundary", "[plugin][gpu]") {
+  auto v = scene::make_phantom("blobs", 8).take();
+  auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "blobs").take();
+  auto r = make_renderer(v, st);
+  auto mode = test::test_registry().load("culltest").value();
+  auto bad = r->add_mode(*mode, R"({"gain": -1})");
+  REQUIRE_FALSE(bad.ok());
+  CHECK(bad.error().kind == ErrorKind::Input);
+  CHECK(bad.error().message == "$.modes.culltest.gain: must not be negative");
+  auto unknown = r->add_mode(*mode, R"({"gian": 1})");
+  REQUIRE_FALSE(unknown.ok());
+  CHECK(unknown.error().message == "$.modes.culltest.gian: unknown parameter");
+  auto thrown = r->add_mode(*mode, R"({"throw_in_create": true})");
+  REQUIRE_FALSE(thrown.ok());
+  CHECK(thrown.error().kind == ErrorKind::Internal);
+  CHECK_THAT(thrown.error().message, Catch::Contains("culltest was asked to throw"));
+  auto dvr_extra = r->add_mode(*test::test_registry().load("dvr").value(), R"({"opacity": 2})");
+  REQUIRE_FALSE(dvr_extra.ok());
+  CHECK(dvr_extra.error().message == "$.modes.dvr.opacity: unknown parameter");
+  REQUIRE_VALIDATION_CLEAN();
+}

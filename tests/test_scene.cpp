@@ -1,0 +1,88 @@
+// Scene files: versioned, strict, every error names its JSON path.
+#include "test_support.hpp"
+
+#include <interfero/scene/scene.hpp>
+
+using namespace interfero;
+
+namespace {
+std::string error_of(const std::string& json) {
+  auto r = scene::parse_scene(json, ".");
+  REQUIRE_FALSE(r.ok());
+  CHECK(r.error().kind == ErrorKind::Input);
+  return r.error().message;
+}
+}  // namespace
+
+TEST_CASE("a minimal scene takes the documented defaults", "[scene]") {
+  auto s = scene::parse_scene(R"({"interfero_scene": 1})", ".");
+  REQUIRE(s.ok());
+  CHECK(s->volume.phantom == "cell");
+  CHECK(s->volume.phantom_size == 160);
+  CHECK(s->step_voxels == 1.0);
+  CHECK(s->modes.size() == 1);
+  CHECK(s->modes[0].name == "dvr");
+  CHECK_FALSE(s->size.has_value());
+}
+
+TEST_CASE("a full scene round-trips through JSON", "[scene]") {
+  const char* text = R"({
+    "interfero_scene": 1,
+    "volume": {"phantom": "blobs", "size": 32},
+    "nonfinite": "zero",
+    "camera": {"projection": "orthographic", "azimuth_deg": 10, "elevation_deg": -20, "fov_deg": 40},
+    "transfer_function": [{"t": 0, "rgba": [0, 0, 0, 0]}, {"t": 1, "rgba": [1, 1, 1, 0.5]}],
+    "background": [0.1, 0.2, 0.3],
+    "step_voxels": 0.5,
+    "size": [64, 32],
+    "modes": {"dvr": {}}
+  })";
+  auto s = scene::parse_scene(text, ".");
+  REQUIRE(s.ok());
+  CHECK(s->camera.orthographic);
+  CHECK(s->camera.elevation_deg == -20);
+  CHECK(s->nonfinite == scene::NonFinitePolicy::Zero);
+  auto again = scene::parse_scene(scene::scene_to_json(*s).dump(), ".");
+  REQUIRE(again.ok());
+  CHECK(scene::scene_to_json(*again) == scene::scene_to_json(*s));
+}
+
+TEST_CASE("scene errors name the JSON path", "[scene]") {
+  CHECK_THAT(error_of("{"), Catch::StartsWith("$: not valid JSON"));
+  CHECK_THAT(error_of("{}"), Catch::Contains("$.interfero_scene: missing"));
+  CHECK_THAT(error_of(R"({"interfero_scene": 2})"), Catch::Contains("$.interfero_scene: version 2 is not supported"));
+  CHECK(error_of(R"({"interfero_scene": 1, "colour": 1})") == "$.colour: unknown key");
+  CHECK(error_of(R"({"interfero_scene": 1, "camera": {"fovv": 3}})") == "$.camera.fovv: unknown key");
+  CHECK_THAT(error_of(R"({"interfero_scene": 1, "camera": {"fov_deg": 0}})"), Catch::StartsWith("$.camera.fov_deg: 0 is out of range"));
+  CHECK_THAT(error_of(R"({"interfero_scene": 1, "camera": {"view": "+w"}})"), Catch::StartsWith("$.camera.view"));
+  CHECK_THAT(error_of(R"({"interfero_scene": 1, "step_voxels": "one"})"), Catch::StartsWith("$.step_voxels: must be a number"));
+  CHECK_THAT(error_of(R"({"interfero_scene": 1, "size": [640]})"), Catch::StartsWith("$.size: must be an array of 2"));
+  CHECK_THAT(error_of(R"({"interfero_scene": 1, "background": [0, 2, 0]})"), Catch::StartsWith("$.background[1]: 2 is out of range"));
+  CHECK_THAT(error_of(R"({"interfero_scene": 1, "volume": {"phantom": "cell", "file": "a.nrrd"}})"),
+             Catch::StartsWith("$.volume: give exactly one"));
+  CHECK_THAT(error_of(R"({"interfero_scene": 1, "transfer_function": [{"t": 0.5, "rgba": [0, 0, 0]}]})"),
+             Catch::StartsWith("$.transfer_function[0].rgba: must be an array of 4"));
+  CHECK_THAT(error_of(R"({"interfero_scene": 1, "transfer_function": [{"t": 0.5, "rgba": [0,0,0,0]}, {"t": 0.2, "rgba": [0,0,0,0]}]})"),
+             Catch::Contains("t must not decrease"));
+  CHECK_THAT(error_of(R"({"interfero_scene": 1, "modes": {}})"), Catch::StartsWith("$.modes: must be an object naming"));
+  CHECK_THAT(error_of(R"({"interfero_scene": 1, "modes": {"dvr": 3}})"), Catch::StartsWith("$.modes.dvr: must be an object"));
+  CHECK_THAT(error_of(R"({"interfero_scene": 1, "nonfinite": "ignore"})"), Catch::StartsWith("$.nonfinite"));
+}
+
+TEST_CASE("scene file paths resolve against the scene's folder", "[scene]") {
+  auto s = scene::parse_scene(R"({"interfero_scene": 1, "volume": {"file": "data/v.nrrd"}})", "/tmp/scenes");
+  REQUIRE(s.ok());
+  CHECK(s->volume.file == "/tmp/scenes/data/v.nrrd");
+  auto missing = scene::load_scene("/nonexistent/scene.json");
+  REQUIRE_FALSE(missing.ok());
+  CHECK_THAT(missing.error().message, Catch::Contains("cannot open the scene file"));
+}
+
+TEST_CASE("the bundled default scene is valid and matches the built-in defaults", "[scene]") {
+  auto s = scene::load_scene(interfero::test::source_dir() / "assets/scenes/default.json");
+  INFO((s.ok() ? "" : s.error().message));
+  REQUIRE(s.ok());
+  scene::Scene builtin;
+  builtin.size = std::array<int, 2>{640, 480};
+  CHECK(scene::scene_to_json(*s) == scene::scene_to_json(builtin));
+}
