@@ -12,6 +12,7 @@
 // Specialisation (defines, one cached pipeline per variant):
 //   CH_DVR_COLOR   write the DVR colour channel
 //   TF_SEGMENTS    number of transfer-function segments (points - 1): the loop over them unrolls
+//   BARE_SAMPLING  benchmark ceiling: sample along the same rays and do nothing else
 //   STEP_IS_REF    step == reference length, so full segments need no pow() (measured: pow costs
 //                  ~20 % of a DVR frame on lavapipe); the short last segment still gets it.
 #extension GL_GOOGLE_include_directive : require
@@ -59,6 +60,11 @@ vec4 classify(float t) {
 // opacity correction of full segments is resolved at compile time. Returns true to stop the ray.
 bool integrate_segment(vec3 p, float L, const bool full, inout vec4 acc) {
   const float v = clamp(textureLod(u_volume, p * P.inv_extent.xyz, 0.0).r * P.norm.x + P.norm.y, 0.0, 1.0);
+#ifdef BARE_SAMPLING
+  // The throughput ceiling `bench` reports beside each mode: the same rays and samples, nothing else.
+  acc += vec4(v, L, 0.0, 0.0);
+  return false;
+#endif
 #ifdef CH_DVR_COLOR
   const vec4 c = classify(v);
   float a = clamp(c.a, 0.0, 1.0);

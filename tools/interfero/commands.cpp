@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 
 namespace interfero::tool {
@@ -73,6 +74,23 @@ double percentile(std::vector<double> v, double p) {
 }
 }  // namespace
 
+namespace {
+// Times `frames` renders after `warmup`, turning the camera 1 degree of azimuth every frame.
+Result<BenchResult> time_frames(Session& s, const std::string& label, const BenchOptions& b,
+                                std::vector<render::ModeImage>* last = nullptr) {
+  std::vector<double> ms;
+  for (int i = 0; i < b.warmup + b.frames; ++i) {
+    s.set_azimuth_offset(double(i));  // nothing cached is reused
+    const auto t0 = std::chrono::steady_clock::now();
+    IFO_TRY(images, s.renderer->render(s.frame));  // ends with the images read back to the host
+    const auto t1 = std::chrono::steady_clock::now();
+    if (i >= b.warmup) ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    if (last && i == b.warmup) *last = std::move(images);
+  }
+  return BenchResult{label, percentile(ms, 0.5), percentile(ms, 0.9), b.frames};
+}
+}  // namespace
+
 Result<std::vector<BenchResult>> run_bench(Session& s, const BenchOptions& b) {
   std::vector<BenchResult> results;
   const auto all_modes = s.scene.modes;
@@ -81,41 +99,68 @@ Result<std::vector<BenchResult>> run_bench(Session& s, const BenchOptions& b) {
     s.renderer->clear_modes();
     IFO_TRY(loaded, s.registry->load(m.name));
     IFO_TRY_STATUS(s.renderer->add_mode(*loaded, m.params.dump()));
-    std::vector<double> ms;
-    int frame = 0;
-    for (int i = 0; i < b.warmup + b.frames; ++i, ++frame) {
-      s.set_azimuth_offset(double(frame));  // nothing cached is reused
-      const auto t0 = std::chrono::steady_clock::now();
-      IFO_TRY(images, s.renderer->render(s.frame));  // ends with the images read back to the host
-      const auto t1 = std::chrono::steady_clock::now();
-      if (i >= b.warmup) ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-    }
-    results.push_back({m.name, percentile(ms, 0.5), percentile(ms, 0.9), b.frames});
+    IFO_TRY(r, time_frames(s, m.name, b));
+    results.push_back(r);
   }
   s.renderer->clear_modes();
   s.set_azimuth_offset(0);
   return results;
 }
 
+Result<Ceiling> run_ceiling(Session& s, const BenchOptions& b) {
+  s.renderer->clear_modes();
+  IFO_TRY(loaded, s.registry->load("dvr"));
+  IFO_TRY_STATUS(s.renderer->add_mode(*loaded, "{}"));
+  s.frame.bare_sampling = true;
+  std::vector<render::ModeImage> first;
+  auto r = time_frames(s, "ceiling", b, &first);
+  s.frame.bare_sampling = false;
+  s.renderer->clear_modes();
+  s.set_azimuth_offset(0);
+  if (!r) return r.error();
+  Ceiling c;
+  c.timing = r.value();
+  // The bare loop writes each ray's path length (length units) into the second channel.
+  const double step = s.frame.step_voxels * s.volume.min_spacing();
+  if (!first.empty())
+    for (size_t i = 1; i < first.front().rgba.size(); i += 4) {
+      const double len = first.front().rgba[i];
+      if (len > 0) c.samples_per_frame += std::ceil(len / step - 1e-6);
+    }
+  return c;
+}
+
 Status cmd_bench(const GlobalOptions& g, const RenderOptions& r, const BenchOptions& b) {
   if (b.frames < 1 || b.frames > 100000) return input_error("--frames must be 1 to 100000");
   IFO_TRY(s, open_session(g, r));
   IFO_TRY(results, run_bench(s, b));
+  IFO_TRY(ceiling, run_ceiling(s, b));
   if (b.json) {
     nlohmann::json j;
     j["modes"] = nlohmann::json::object();
     for (const auto& res : results)
-      j["modes"][res.mode] = {{"median_ms", res.median_ms}, {"p90_ms", res.p90_ms}, {"frames", res.frames}};
+      j["modes"][res.mode] = {{"median_ms", res.median_ms},
+                              {"p90_ms", res.p90_ms},
+                              {"frames", res.frames},
+                              {"ratio_to_ceiling", res.median_ms / ceiling.timing.median_ms}};
+    j["ceiling"] = {{"median_ms", ceiling.timing.median_ms},
+                    {"p90_ms", ceiling.timing.p90_ms},
+                    {"samples_per_frame", ceiling.samples_per_frame},
+                    {"msamples_per_s", ceiling.msamples_per_s()}};
     j["size"] = {s.frame.width, s.frame.height};
     j["volume"] = s.volume_label;
     j["device"] = s.ctx->device_name();
     j["step_voxels"] = s.frame.step_voxels;
     std::printf("%s\n", j.dump(2).c_str());
   } else {
-    std::printf("%-10s %10s %10s  (%dx%d, %s, step %g voxel, %d frames, device %s)\n", "mode", "median ms", "p90 ms",
-                s.frame.width, s.frame.height, s.volume_label.c_str(), s.frame.step_voxels, b.frames,
-                s.ctx->device_name().c_str());
-    for (const auto& res : results) std::printf("%-10s %10.2f %10.2f\n", res.mode.c_str(), res.median_ms, res.p90_ms);
+    std::printf("%dx%d, %s, step %g voxel, %d frames after %d warm-up, device %s\n", s.frame.width, s.frame.height,
+                s.volume_label.c_str(), s.frame.step_voxels, b.frames, b.warmup, s.ctx->device_name().c_str());
+    std::printf("%-10s %10s %10s %12s\n", "mode", "median ms", "p90 ms", "/ ceiling");
+    for (const auto& res : results)
+      std::printf("%-10s %10.2f %10.2f %12.2f\n", res.mode.c_str(), res.median_ms, res.p90_ms,
+                  res.median_ms / ceiling.timing.median_ms);
+    std::printf("%-10s %10.2f %10.2f %12s  bare trilinear sampling of the same rays: %.0f M samples/s\n", "ceiling",
+                ceiling.timing.median_ms, ceiling.timing.p90_ms, "1.00", ceiling.msamples_per_s());
   }
   return check_validation(s);
 }

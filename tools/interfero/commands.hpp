@@ -15,6 +15,14 @@ struct BenchResult {
   int frames = 0;
 };
 
+// The same rays and samples with nothing but the volume reads: lavapipe's (or the GPU's) ceiling.
+struct Ceiling {
+  BenchResult timing;
+  double samples_per_frame = 0;
+  double msamples_per_s() const { return timing.median_ms > 0 ? samples_per_frame / timing.median_ms / 1e3 : 0; }
+};
+Result<Ceiling> run_ceiling(Session& s, const BenchOptions& b);
+
 Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir);
 Status cmd_info(const std::string& file, bool json);
 Status cmd_phantom(const std::string& name, int64_t size, const std::string& out);

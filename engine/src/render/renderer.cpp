@@ -154,13 +154,15 @@ struct Renderer::Impl {
                          0, nullptr);
   }
 
-  Result<gpu::ComputePipeline*> raycast_pipeline(uint32_t channels, int tf_segments, bool step_is_ref) {
-    const uint64_t key = uint64_t(channels) | (uint64_t(tf_segments) << 8) | (uint64_t(step_is_ref) << 16);
+  Result<gpu::ComputePipeline*> raycast_pipeline(uint32_t channels, int tf_segments, bool step_is_ref, bool bare) {
+    const uint64_t key = uint64_t(channels) | (uint64_t(tf_segments) << 8) | (uint64_t(step_is_ref) << 16) |
+                         (uint64_t(bare) << 17);
     if (auto it = raycast_pipelines.find(key); it != raycast_pipelines.end()) return &it->second;
     std::map<std::string, std::string> defines;
     if (channels & IFO_CHANNEL_DVR_COLOR) defines["CH_DVR_COLOR"] = "1";
     defines["TF_SEGMENTS"] = std::to_string(tf_segments);
     if (step_is_ref) defines["STEP_IS_REF"] = "1";
+    if (bare) defines["BARE_SAMPLING"] = "1";
     auto spirv = compiler.compile_compute_file(shader_dir() / "raycast.comp", defines);
     if (!spirv) return spirv.error();
     std::vector<gpu::BindingSlot> slots = {{0, gpu::BindingKind::SampledImage},
@@ -400,8 +402,9 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     h = graph::hash_bytes(&rc.channels, sizeof rc.channels, h);
     h = graph::hash_bytes(&s.width, sizeof s.width, h);
     h = graph::hash_bytes(&s.height, sizeof s.height, h);
+    h = graph::hash_bytes(&s.bare_sampling, sizeof s.bare_sampling, h);
     pass.param_hash = h;
-    auto pipe = I.raycast_pipeline(rc.channels, segments, step_is_ref);
+    auto pipe = I.raycast_pipeline(rc.channels, segments, step_is_ref, s.bare_sampling);
     if (!pipe) return pipe.error();
     gpu::ComputePipeline* pipeline = pipe.value();
     const uint32_t channels = rc.channels;

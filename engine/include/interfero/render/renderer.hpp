@@ -30,6 +30,9 @@ struct FrameSettings {
   std::array<double, 3> background{0, 0, 0};
   // Front-to-back compositing stops once the accumulated opacity reaches this.
   double termination_alpha = 0.999;
+  // Benchmark ceiling: the ray loop only samples the volume (no transfer function, no early
+  // termination); the DVR colour channel then holds (sum of samples, path length, 0, 0).
+  bool bare_sampling = false;
 };
 
 struct ExtraChannel {
