@@ -11,6 +11,7 @@ add_library(interfero_engine STATIC
   src/scene/volume.cpp
   src/scene/camera.cpp
   src/scene/transfer_function.cpp
+  src/scene/index_map.cpp
   src/scene/phantom.cpp
   src/scene/scene.cpp
   src/optics/reference_dvr.cpp

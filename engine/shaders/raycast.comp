@@ -1,27 +1,37 @@
 #version 450
-// The shared ray loop. One dispatch over a screen region computes every channel requested for it
-// (CH_DVR_COLOR today; the OPD channels join this same loop), so a volume sample is read once.
+// The shared ray loop. One dispatch over a screen region computes every channel requested for it,
+// so a volume sample is read once whatever number of modes use it:
+//   CH_DVR_COLOR  emission-absorption colour over the background (RGBA)
+//   CH_OPD        optical path difference d = integral of f(D) ds over the whole ray (length units)
+//   CH_DOPD       sheared-pair differential OPD: integral of f(D(x)) - f(D(x + s)) ds (length units)
 //
-// Discrete model (the CPU reference in engine/optics implements the same):
-//   the ray inside the box, [t0, t1], is cut into floor(len/step) segments of length `step` and one
-//   shorter tail segment (when len is not a whole number of steps);
-//   each segment is sampled once at its midpoint (trilinear, texel centres at i + 1/2);
-//   DVR: the transfer function is evaluated exactly (piecewise linear, no lookup table), and
-//   alpha_seg = 1 - (1 - alpha_tf)^(L / ref_length); front-to-back "over"; stop at `terminate`.
+// Discrete model (the CPU references in engine/optics implement the same, or the exact integral):
+//   a ray's interval inside the box is cut into segments of length `step` plus one shorter tail;
+//   each segment is sampled once at its midpoint (trilinear, texel centres at i + 1/2); DVR uses
+//   alpha_seg = 1 - (1 - alpha_tf)^(L / ref_length) and front-to-back "over", and stops compositing
+//   at `terminate` -- but the OPD channels always integrate to the exit (no early termination).
+//   With the sheared twin, the interval both rays share is the "core" (same midpoints, one segment
+//   grid, so the per-sample difference is taken at identical ray parameters); where only one ray is
+//   inside the box, each ray's part of a segment is sampled at its own midpoint and length.
+//
+// Numerics: OPD and dOPD are summed with compensated (Kahan) summation marked `precise`, so the
+// compiler keeps the compensation (SPIR-V NoContraction); otherwise it folds it into a naive sum.
 //
 // Specialisation (defines, one cached pipeline per variant):
-//   CH_DVR_COLOR   write the DVR colour channel
-//   TF_SEGMENTS    number of transfer-function segments (points - 1): the loop over them unrolls
+//   TF_SEGMENTS / IDX_SEGMENTS  number of transfer-function / index-map ramps (the loops unroll)
+//   STEP_IS_REF    step == reference length: full segments need no pow() (measured ~20 % of a frame)
 //   BARE_SAMPLING  benchmark ceiling: sample along the same rays and do nothing else
-//   STEP_IS_REF    step == reference length, so full segments need no pow() (measured: pow costs
-//                  ~20 % of a DVR frame on lavapipe); the short last segment still gets it.
 #extension GL_GOOGLE_include_directive : require
 #include "ray_common.glsl"
 
 #ifndef TF_SEGMENTS
 #define TF_SEGMENTS 1
 #endif
+#ifndef IDX_SEGMENTS
+#define IDX_SEGMENTS 1
+#endif
 #define TF_MAX_SEGMENTS 31
+#define IDX_MAX_SEGMENTS 15
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
@@ -32,23 +42,44 @@ layout(set = 0, binding = 2, std140) uniform RayParams {
   vec4 extent;      // xyz: box size (length units); w: step (length units)
   vec4 inv_extent;  // xyz: 1 / box size; w: 1 / reference length for opacity (one voxel of the smallest spacing)
   vec4 background;  // rgb, linear
-  vec4 norm;        // x: scale, y: offset (normalised value = texel * scale + offset); z: termination alpha
+  vec4 norm;        // x: scale, y: offset (normalised value = texel * scale + offset); z: termination alpha; w: index-map base
   ivec4 region;     // pixel rectangle [x0, x1) x [y0, y1)
+  vec4 shear;       // xyz: offset of the twin ray, length units (the image-plane shear in world space)
   // Transfer function as a sum of clamped ramps: rgba(t) = base + sum_i slope_i * clamp((t - t_i) * inv_dt_i, 0, 1)
   vec4 tf_base;
   vec4 tf_slope[TF_MAX_SEGMENTS];
   vec4 tf_seg[TF_MAX_SEGMENTS];  // x: t_i, y: 1 / (t_{i+1} - t_i) (a huge number for a jump)
+  // Refractive-index map f(t) (n = 1 + f), same form: base (norm.w) + sum_i z_i * clamp((t - x_i) * y_i, 0, 1)
+  vec4 idx_ramp[IDX_MAX_SEGMENTS];
 } P;
 #ifdef CH_DVR_COLOR
 layout(set = 0, binding = 3, rgba32f) uniform writeonly image2D o_dvr;
 #endif
+#ifdef CH_OPD
+layout(set = 0, binding = 4, r32f) uniform writeonly image2D o_opd;
+#endif
+#ifdef CH_DOPD
+layout(set = 0, binding = 5, r32f) uniform writeonly image2D o_dopd;
+#endif
 
-// The transfer function, copied out of the uniform block once per ray: lavapipe does not hoist
+// What the loops read, copied out of the uniform block once per ray: lavapipe does not hoist
 // uniform-array loads out of the sample loop (measured: 125 ms against 98 ms a frame).
 #define TF_N max(TF_SEGMENTS, 1)
+#define IDX_N max(IDX_SEGMENTS, 1)
 vec4 g_tf_base;
 vec4 g_tf_slope[TF_N];
 vec2 g_tf_seg[TF_N];
+float g_idx_base;
+vec3 g_idx_ramp[IDX_N];
+
+vec4 g_acc = vec4(0.0);  // DVR: premultiplied colour, alpha
+bool g_dvr_done = false;
+precise float g_opd = 0.0, g_opd_c = 0.0;    // Kahan sum and compensation
+precise float g_dopd = 0.0, g_dopd_c = 0.0;
+
+float density(vec3 p) {
+  return clamp(textureLod(u_volume, p * P.inv_extent.xyz, 0.0).r * P.norm.x + P.norm.y, 0.0, 1.0);
+}
 
 vec4 classify(float t) {
   vec4 c = g_tf_base;
@@ -56,15 +87,28 @@ vec4 classify(float t) {
   return c;
 }
 
-// One segment of length L sampled at its midpoint p. `full` is a literal at each call site, so the
-// opacity correction of full segments is resolved at compile time. Returns true to stop the ray.
-bool integrate_segment(vec3 p, float L, const bool full, inout vec4 acc) {
-  const float v = clamp(textureLod(u_volume, p * P.inv_extent.xyz, 0.0).r * P.norm.x + P.norm.y, 0.0, 1.0);
-#ifdef BARE_SAMPLING
-  // The throughput ceiling `bench` reports beside each mode: the same rays and samples, nothing else.
-  acc += vec4(v, L, 0.0, 0.0);
-  return false;
-#endif
+float index_map(float t) {
+  float f = g_idx_base;
+  for (int i = 0; i < IDX_SEGMENTS; ++i) f += g_idx_ramp[i].z * clamp((t - g_idx_ramp[i].x) * g_idx_ramp[i].y, 0.0, 1.0);
+  return f;
+}
+
+void kahan_opd(float x) {
+  precise float y = x - g_opd_c;
+  precise float t = g_opd + y;
+  g_opd_c = (t - g_opd) - y;
+  g_opd = t;
+}
+
+void kahan_dopd(float x) {
+  precise float y = x - g_dopd_c;
+  precise float t = g_dopd + y;
+  g_dopd_c = (t - g_dopd) - y;
+  g_dopd = t;
+}
+
+// DVR compositing of one primary sample. `full` is a literal at each call site.
+void composite(float v, float L, const bool full) {
 #ifdef CH_DVR_COLOR
   const vec4 c = classify(v);
   float a = clamp(c.a, 0.0, 1.0);
@@ -73,42 +117,130 @@ bool integrate_segment(vec3 p, float L, const bool full, inout vec4 acc) {
 #else
   a = 1.0 - pow(1.0 - a, L * P.inv_extent.w);
 #endif
-  acc.rgb += (1.0 - acc.a) * a * c.rgb;
-  acc.a += (1.0 - acc.a) * a;
-  if (acc.a >= P.norm.z) return true;
+  g_acc.rgb += (1.0 - g_acc.a) * a * c.rgb;
+  g_acc.a += (1.0 - g_acc.a) * a;
+  if (g_acc.a >= P.norm.z) g_dvr_done = true;
 #endif
-  return false;
 }
+
+// A segment inside both rays (or the only ray): primary sample at p, twin at p + shear.
+// Returns true when nothing more along this ray can change any channel.
+bool core_segment(vec3 p, float L, const bool full) {
+  const float v = density(p);
+#ifdef BARE_SAMPLING
+  g_acc += vec4(v, L, 0.0, 0.0);
+  return false;
+#else
+#if defined(CH_OPD) || defined(CH_DOPD)
+  const float f = index_map(v);
+#endif
+#ifdef CH_OPD
+  kahan_opd(f * L);
+#endif
+#ifdef CH_DOPD
+  kahan_dopd((f - index_map(density(p + P.shear.xyz))) * L);
+#endif
+#ifdef CH_DVR_COLOR
+#if defined(CH_OPD) || defined(CH_DOPD)
+  if (!g_dvr_done) composite(v, L, full);  // OPD goes on to the exit
+  return false;
+#else
+  composite(v, L, full);
+  return g_dvr_done;
+#endif
+#else
+  return false;
+#endif
+#endif
+}
+
+#ifdef CH_DOPD
+// A segment [a, b] where at most one ray may be inside: each ray's part sampled on its own.
+void edge_segment(vec3 entry, vec3 dir, float tu0, float a, float b, float t0p, float t1p, float t0s, float t1s) {
+  const float ap = max(a, t0p), bp = min(b, t1p);
+  if (bp > ap) {
+    const float L = bp - ap;
+    const float v = density(entry + (0.5 * (ap + bp) - tu0) * dir);
+    const float f = index_map(v);
+#ifdef CH_OPD
+    kahan_opd(f * L);
+#endif
+    kahan_dopd(f * L);
+#ifdef CH_DVR_COLOR
+    if (!g_dvr_done) composite(v, L, false);
+#endif
+  }
+  const float as = max(a, t0s), bs = min(b, t1s);
+  if (bs > as) kahan_dopd(-index_map(density(entry + P.shear.xyz + (0.5 * (as + bs) - tu0) * dir)) * (bs - as));
+}
+#endif
 
 void main() {
   ivec2 px = ivec2(gl_GlobalInvocationID.xy) + P.region.xy;
   if (px.x >= P.region.z || px.y >= P.region.w) return;
   Ray ray = pixel_ray(vec2(px) + 0.5, P.o.xyz, P.o_dx.xyz, P.o_dy.xyz, P.d.xyz, P.d_dx.xyz, P.d_dy.xyz);
-  vec4 acc = vec4(0.0);
   g_tf_base = P.tf_base;
   for (int i = 0; i < TF_SEGMENTS; ++i) {
     g_tf_slope[i] = P.tf_slope[i];
     g_tf_seg[i] = P.tf_seg[i].xy;
   }
-  float t0, t1;
-  if (intersect_box(ray, P.extent.xyz, t0, t1)) {
-    const float step = P.extent.w;
-    const float len = t1 - t0;
+  g_idx_base = P.norm.w;
+  for (int i = 0; i < IDX_SEGMENTS; ++i) g_idx_ramp[i] = P.idx_ramp[i].xyz;
+  const float step = P.extent.w;
+
+  float t0p, t1p;
+  const bool hit_p = intersect_box(ray, P.extent.xyz, t0p, t1p);
+#ifdef CH_DOPD
+  Ray twin = ray;
+  twin.origin += P.shear.xyz;
+  float t0s, t1s;
+  const bool hit_s = intersect_box(twin, P.extent.xyz, t0s, t1s);
+  if (!hit_p) { t0p = 1.0; t1p = 0.0; }
+  if (!hit_s) { t0s = 1.0; t1s = 0.0; }
+  if (hit_p || hit_s) {
+    const float tu0 = min(hit_p ? t0p : t0s, hit_s ? t0s : t0p);
+    const float tu1 = max(hit_p ? t1p : t1s, hit_s ? t1s : t1p);
+    // The core both rays share; empty when they do not overlap.
+    const float tc0 = hit_p && hit_s ? max(t0p, t0s) : tu1;
+    const float tc1 = hit_p && hit_s ? max(tc0, min(t1p, t1s)) : tu1;
+    const vec3 entry = ray.origin + ray.dir * tu0;
+    // Head: [tu0, tc0), one ray inside.
+    for (float a = tu0; a < tc0; a += step) edge_segment(entry, ray.dir, tu0, a, min(a + step, tc0), t0p, t1p, t0s, t1s);
+    // Core: the primary's and the twin's samples at the same ray parameters.
+    const float len = tc1 - tc0;
+    const int n_full = int(floor(len / step));
+    const float tail = len - float(n_full) * step;
+    const vec3 core_entry = entry + ray.dir * (tc0 - tu0);
+    for (int k = 0; k < n_full; ++k) core_segment(core_entry + ray.dir * ((float(k) + 0.5) * step), step, true);
+    if (tail > 0.0) core_segment(core_entry + ray.dir * (float(n_full) * step + 0.5 * tail), tail, false);
+    // Tail: (tc1, tu1], one ray inside.
+    for (float a = tc1; a < tu1; a += step) edge_segment(entry, ray.dir, tu0, a, min(a + step, tu1), t0p, t1p, t0s, t1s);
+  }
+#else
+  if (hit_p) {
+    const float len = t1p - t0p;
     // Full segments first, then the one shorter tail segment outside the loop (a per-sample
     // "is this the last one" test costs ~20 % on lavapipe's SIMD lanes).
     const int n_full = int(floor(len / step));
     const float tail = len - float(n_full) * step;
-    const vec3 entry = ray.origin + ray.dir * t0;
+    const vec3 entry = ray.origin + ray.dir * t0p;
     bool done = false;
     for (int k = 0; k < n_full; ++k) {
-      if (integrate_segment(entry + ray.dir * ((float(k) + 0.5) * step), step, true, acc)) {
+      if (core_segment(entry + ray.dir * ((float(k) + 0.5) * step), step, true)) {
         done = true;
         break;
       }
     }
-    if (!done && tail > 0.0) integrate_segment(entry + ray.dir * (float(n_full) * step + 0.5 * tail), tail, false, acc);
+    if (!done && tail > 0.0) core_segment(entry + ray.dir * (float(n_full) * step + 0.5 * tail), tail, false);
   }
+#endif
 #ifdef CH_DVR_COLOR
-  imageStore(o_dvr, px, vec4(acc.rgb + (1.0 - acc.a) * P.background.rgb, acc.a));
+  imageStore(o_dvr, px, vec4(g_acc.rgb + (1.0 - g_acc.a) * P.background.rgb, g_acc.a));
+#endif
+#ifdef CH_OPD
+  imageStore(o_opd, px, vec4(g_opd - g_opd_c, 0.0, 0.0, 0.0));
+#endif
+#ifdef CH_DOPD
+  imageStore(o_dopd, px, vec4(g_dopd - g_dopd_c, 0.0, 0.0, 0.0));
 #endif
 }

@@ -39,6 +39,15 @@ void apply_camera(Session& s, double az_offset) {
 }
 }  // namespace
 
+Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const scene::VolumeStats& stats) {
+  auto m = spec.points.empty()
+               ? scene::IndexMap::linear(spec.delta_n, spec.lo.value_or(stats.min),
+                                         spec.hi.value_or(stats.max > stats.min ? stats.max : stats.min + 1), stats)
+               : scene::IndexMap::curve(spec.points, stats);
+  if (!m) return input_error("$.index_map: " + m.error().message);
+  return m;
+}
+
 void Session::set_azimuth_offset(double degrees) { apply_camera(*this, degrees); }
 
 Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r) {
@@ -118,6 +127,9 @@ Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r) {
   s.renderer = std::move(renderer);
   IFO_TRY_STATUS(s.renderer->set_volume(s.volume, s.stats));
   s.renderer->set_transfer_function(s.scene.transfer_function);
+  IFO_TRY(index_map, resolve_index_map(s.scene.index_map, s.stats));
+  s.index_map = index_map;
+  s.renderer->set_index_map(s.index_map);
   for (const auto& m : s.scene.modes) {
     IFO_TRY(loaded, s.registry->load(m.name));
     IFO_TRY_STATUS(s.renderer->add_mode(*loaded, m.params.dump()));

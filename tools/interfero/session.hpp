@@ -42,11 +42,14 @@ struct Session {
   std::unique_ptr<plugin::ModeRegistry> registry;
   std::unique_ptr<render::Renderer> renderer;
   render::FrameSettings frame;
+  scene::IndexMap index_map;
 
   // Rebuilds the camera for an azimuth offset (bench turns the camera 1 degree a frame).
   void set_azimuth_offset(double degrees);
 };
 
+// The scene's index map on this volume's data range.
+Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const scene::VolumeStats& stats);
 Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r);
 // Fails the run when the validation layer said anything (a validation message is a bug).
 Status check_validation(const Session& s);

@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <optional>
 
@@ -25,12 +26,14 @@ struct IfoPlanBuilder {
     std::vector<std::string> inputs, outputs;
     std::vector<uint32_t> formats;
     std::vector<std::byte> params;
+    uint32_t out_w = 0, out_h = 0;  // 0 = frame size
   };
   std::vector<Pass> passes;
   struct Output {
     std::string color;
     float lo = 0, hi = 1;
     std::vector<std::string> extra_resources, extra_names, extra_units;
+    std::vector<std::string> scalar_resources, scalar_names;
   };
   std::optional<Output> output;
   int width = 0, height = 0;
@@ -49,10 +52,13 @@ struct RayParamsGpu {
   float background[4];
   float norm[4];
   int32_t region[4];
+  float shear[4];
   float tf_base[4];
   float tf_slope[31][4];
   float tf_seg[31][4];
+  float idx_ramp[15][4];
 };
+static_assert(scene::IndexMap::kMaxPoints == 16, "RayParamsGpu holds 15 index-map segments");
 static_assert(scene::TransferFunction::kMaxPoints == 32, "RayParamsGpu holds 31 segments");
 
 void put3(float* dst, const glm::dvec3& v, float w = 0) {
@@ -69,12 +75,15 @@ std::array<int, 4> region_rect(const IfoRegion& r, int w, int h) {
           clampi(int(std::ceil(r.x1 * w)), 0, w), clampi(int(std::ceil(r.y1 * h)), 0, h)};
 }
 
-std::string region_key(const std::array<int, 4>& rect, int w, int h) {
-  if (rect == std::array<int, 4>{0, 0, w, h}) return "ray.full";
-  return fmt::format("ray.{}_{}_{}_{}", rect[0], rect[1], rect[2], rect[3]);
+// One ray-cast pass per region (and per shear, when the sheared twin is cast).
+std::string cast_key(const std::array<int, 4>& rect, int w, int h, uint32_t channels, float sr, float sd) {
+  std::string k = rect == std::array<int, 4>{0, 0, w, h} ? "ray.full"
+                                                         : fmt::format("ray.{}_{}_{}_{}", rect[0], rect[1], rect[2], rect[3]);
+  if (channels & IFO_CHANNEL_DOPD) k += fmt::format("+shear{:a},{:a}", sr, sd);
+  return k;
 }
 
-constexpr uint32_t kKnownChannels = IFO_CHANNEL_DVR_COLOR;
+constexpr uint32_t kKnownChannels = IFO_CHANNEL_DVR_COLOR | IFO_CHANNEL_OPD | IFO_CHANNEL_DOPD;
 
 }  // namespace
 
@@ -88,6 +97,8 @@ struct Renderer::Impl {
   uint64_t volume_version = 0;
   scene::TransferFunction tf = scene::TransferFunction::default_tf();
   uint64_t tf_version = 0;
+  scene::IndexMap index_map;
+  uint64_t index_version = 0;
   std::map<uint64_t, gpu::ComputePipeline> raycast_pipelines;  // by variant (channels, TF segments, step)
   std::map<uint64_t, gpu::ComputePipeline> pass_pipelines;      // by source hash
   std::map<std::string, gpu::Image> images;                    // frame-graph resources
@@ -145,6 +156,18 @@ struct Renderer::Impl {
     if (im.layout() != VK_IMAGE_LAYOUT_GENERAL) im.transition(cb, VK_IMAGE_LAYOUT_GENERAL);
   }
 
+  // Pixels outside a cast's region hold 0 (the region's mode composites only inside it).
+  void clear(gpu::Image& im) {
+    VkClearColorValue zero{};
+    VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    vkCmdClearColorImage(cb, im.handle(), VK_IMAGE_LAYOUT_GENERAL, &zero, 1, &range);
+    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0,
+                         nullptr, 0, nullptr);
+  }
+
   void barrier() {
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
@@ -154,13 +177,17 @@ struct Renderer::Impl {
                          0, nullptr);
   }
 
-  Result<gpu::ComputePipeline*> raycast_pipeline(uint32_t channels, int tf_segments, bool step_is_ref, bool bare) {
+  Result<gpu::ComputePipeline*> raycast_pipeline(uint32_t channels, int tf_segments, int idx_segments,
+                                                 bool step_is_ref, bool bare) {
     const uint64_t key = uint64_t(channels) | (uint64_t(tf_segments) << 8) | (uint64_t(step_is_ref) << 16) |
-                         (uint64_t(bare) << 17);
+                         (uint64_t(bare) << 17) | (uint64_t(idx_segments) << 24);
     if (auto it = raycast_pipelines.find(key); it != raycast_pipelines.end()) return &it->second;
     std::map<std::string, std::string> defines;
     if (channels & IFO_CHANNEL_DVR_COLOR) defines["CH_DVR_COLOR"] = "1";
+    if (channels & IFO_CHANNEL_OPD) defines["CH_OPD"] = "1";
+    if (channels & IFO_CHANNEL_DOPD) defines["CH_DOPD"] = "1";
     defines["TF_SEGMENTS"] = std::to_string(tf_segments);
+    defines["IDX_SEGMENTS"] = std::to_string(idx_segments);
     if (step_is_ref) defines["STEP_IS_REF"] = "1";
     if (bare) defines["BARE_SAMPLING"] = "1";
     auto spirv = compiler.compile_compute_file(shader_dir() / "raycast.comp", defines);
@@ -168,18 +195,22 @@ struct Renderer::Impl {
     std::vector<gpu::BindingSlot> slots = {{0, gpu::BindingKind::SampledImage},
                                            {2, gpu::BindingKind::UniformBuffer}};
     if (channels & IFO_CHANNEL_DVR_COLOR) slots.push_back({3, gpu::BindingKind::StorageImage});
+    if (channels & IFO_CHANNEL_OPD) slots.push_back({4, gpu::BindingKind::StorageImage});
+    if (channels & IFO_CHANNEL_DOPD) slots.push_back({5, gpu::BindingKind::StorageImage});
     auto [it, _] = raycast_pipelines.emplace(key, gpu::ComputePipeline::create(ctx, spirv.value(), slots));
     return &it->second;
   }
 
-  Result<gpu::ComputePipeline*> pass_pipeline(const IfoPlanBuilder::Pass& pass, int w, int h) {
-    uint64_t key = graph::hash_bytes(pass.source.data(), pass.source.size());
-    key = graph::hash_bytes(&w, sizeof w, key);
-    key = graph::hash_bytes(&h, sizeof h, key);
-    key = graph::hash_bytes(pass.inputs.data(), 0, key ^ (pass.inputs.size() * 131 + pass.outputs.size()));
+  Result<gpu::ComputePipeline*> pass_pipeline(const IfoPlanBuilder::Pass& pass, int w, int h, int ow, int oh) {
+    // The layout depends on the input and output counts, the defines on the sizes.
+    const int shape[6] = {w, h, ow, oh, int(pass.inputs.size()), int(pass.outputs.size() + 100 * !pass.params.empty())};
+    const uint64_t key = graph::hash_bytes(shape, sizeof shape, graph::hash_bytes(pass.source.data(), pass.source.size()));
     if (auto it = pass_pipelines.find(key); it != pass_pipelines.end()) return &it->second;
     auto spirv = compiler.compile_compute({pass.source_name, pass.source},
-                                          {{"IFO_WIDTH", std::to_string(w)}, {"IFO_HEIGHT", std::to_string(h)}});
+                                          {{"IFO_WIDTH", std::to_string(w)},
+                                           {"IFO_HEIGHT", std::to_string(h)},
+                                           {"IFO_OUT_WIDTH", std::to_string(ow)},
+                                           {"IFO_OUT_HEIGHT", std::to_string(oh)}});
     if (!spirv) return spirv.error();
     std::vector<gpu::BindingSlot> slots;
     uint32_t b = 0;
@@ -206,9 +237,16 @@ IfoStatus host_request_channels(IfoPlanBuilder* b, const IfoChannelRequest* req,
   ch.rect = region_rect(req->region, b->width, b->height);
   ch.shear_right = req->shear_right;
   ch.shear_down = req->shear_down;
+  if ((req->channels & IFO_CHANNEL_DOPD) && !(std::isfinite(ch.shear_right) && std::isfinite(ch.shear_down))) {
+    spdlog::error("mode {} asked for a non-finite shear", b->mode);
+    return IFO_ERROR_INPUT;
+  }
   b->channels.push_back(ch);
-  const std::string key = region_key(ch.rect, b->width, b->height);
+  const std::string key = cast_key(ch.rect, b->width, b->height, ch.channels, ch.shear_right, ch.shear_down);
+  if (key.size() + 6 > sizeof out->dvr_color) return IFO_ERROR_INTERNAL;
   if (req->channels & IFO_CHANNEL_DVR_COLOR) std::snprintf(out->dvr_color, sizeof out->dvr_color, "%s.dvr", key.c_str());
+  if (req->channels & IFO_CHANNEL_OPD) std::snprintf(out->opd, sizeof out->opd, "%s.opd", key.c_str());
+  if (req->channels & IFO_CHANNEL_DOPD) std::snprintf(out->dopd, sizeof out->dopd, "%s.dopd", key.c_str());
   return IFO_OK;
 }
 
@@ -227,9 +265,13 @@ IfoStatus host_add_pass(IfoPlanBuilder* b, const IfoPassDesc* p) {
     pass.formats.push_back(f);
   }
   if (p->params_size) {
+    if (p->params_size > 4096) return IFO_ERROR_INTERNAL;
     const auto* bytes = static_cast<const std::byte*>(p->params);
     pass.params.assign(bytes, bytes + p->params_size);
   }
+  pass.out_w = p->output_width;
+  pass.out_h = p->output_height;
+  if (pass.out_w > 16384 || pass.out_h > 16384) return IFO_ERROR_INTERNAL;
   b->passes.push_back(std::move(pass));
   return IFO_OK;
 }
@@ -244,6 +286,10 @@ IfoStatus host_set_output(IfoPlanBuilder* b, const IfoOutputDesc* o) {
     out.extra_resources.emplace_back(o->extra_resources[i]);
     out.extra_names.emplace_back(o->extra_channel_names[i]);
     out.extra_units.emplace_back(o->extra_channel_units ? o->extra_channel_units[i] : "");
+  }
+  for (uint32_t i = 0; i < o->scalar_count; ++i) {
+    out.scalar_resources.emplace_back(o->scalar_resources[i]);
+    out.scalar_names.emplace_back(o->scalar_names[i]);
   }
   b->output = std::move(out);
   return IFO_OK;
@@ -270,6 +316,7 @@ Result<std::unique_ptr<Renderer>> Renderer::create(gpu::Context& ctx) {
   r->impl_->host = {IFO_MODE_ABI_VERSION, sizeof(IfoHostApi), &host_request_channels, &host_add_pass,
                     &host_set_output, &host_log};
   r->set_transfer_function(scene::TransferFunction::default_tf());
+  r->set_index_map(scene::IndexMap());
   return r;
 }
 
@@ -283,6 +330,11 @@ Status Renderer::set_volume(const scene::Volume& volume, const scene::VolumeStat
   impl_->volume_info.type = volume.type;
   graph_.set_external("volume", ++impl_->volume_version);
   return Ok{};
+}
+
+void Renderer::set_index_map(const scene::IndexMap& map) {
+  impl_->index_map = map;
+  graph_.set_external("index_map", ++impl_->index_version);
 }
 
 void Renderer::set_transfer_function(const scene::TransferFunction& tf) {
@@ -309,6 +361,16 @@ void Renderer::clear_modes() {
   for (auto& m : impl_->modes) m.loaded->table().destroy(m.mode);
   impl_->modes.clear();
 }
+
+namespace {
+// Length units per pixel in the plane through the box centre, across the image height.
+double pixel_size(const FrameSettings& s, const std::array<double, 3>& extent) {
+  if (s.camera.projection == scene::Projection::Orthographic) return s.camera.ortho_height / s.height;
+  const glm::dvec3 c(extent[0] / 2, extent[1] / 2, extent[2] / 2);
+  const double depth = glm::dot(c - s.camera.position, s.camera.forward);
+  return 2.0 * std::tan(0.5 * s.camera.fov_y_deg * 3.14159265358979323846 / 180.0) * std::max(depth, 1e-9) / s.height;
+}
+}  // namespace
 
 Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
   Impl& I = *impl_;
@@ -338,6 +400,7 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     for (int a = 0; a < 3; ++a) info.volume_extent[a] = float(extent[a]);
     info.min_spacing = float(min_spacing);
     info.length_unit = I.volume_info.unit.c_str();
+    info.pixel_size = float(pixel_size(s, extent));
     IfoError err{};
     IfoStatus st = I.modes[m].loaded->table().plan(I.modes[m].mode, &info, &b, &err);
     if (st != IFO_OK) {
@@ -353,13 +416,18 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
   struct RegionCast {
     std::array<int, 4> rect;
     uint32_t channels = 0;
+    float shear_right = 0, shear_down = 0;
   };
   std::map<std::string, RegionCast> casts;
   for (auto& b : plans)
     for (auto& ch : b.channels) {
-      auto& rc = casts[region_key(ch.rect, s.width, s.height)];
+      auto& rc = casts[cast_key(ch.rect, s.width, s.height, ch.channels, ch.shear_right, ch.shear_down)];
       rc.rect = ch.rect;
       rc.channels |= ch.channels;
+      if (ch.channels & IFO_CHANNEL_DOPD) {
+        rc.shear_right = ch.shear_right;
+        rc.shear_down = ch.shear_down;
+      }
     }
 
   graph_.begin_frame();
@@ -379,6 +447,19 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     p.norm[0] = float(I.volume->norm().scale);
     p.norm[1] = float(I.volume->norm().offset);
     p.norm[2] = float(s.termination_alpha);
+    const glm::dvec3 shear = double(rc.shear_right) * s.camera.right + double(rc.shear_down) * s.camera.down;
+    put3(p.shear, shear);
+    const auto& ipts = I.index_map.points();
+    p.norm[3] = float(ipts.front().f);
+    int idx_segments = 0;
+    for (size_t i = 0; i + 1 < ipts.size(); ++i) {
+      if (ipts[i + 1].f == ipts[i].f) continue;
+      const double dt = ipts[i + 1].t - ipts[i].t;
+      p.idx_ramp[idx_segments][0] = float(ipts[i].t);
+      p.idx_ramp[idx_segments][1] = dt > 0 ? float(1.0 / dt) : 3.0e38f;
+      p.idx_ramp[idx_segments][2] = float(ipts[i + 1].f - ipts[i].f);
+      ++idx_segments;
+    }
     for (int i = 0; i < 4; ++i) p.region[i] = rc.rect[i];
     const auto& pts = I.tf.points();
     for (int c = 0; c < 4; ++c) p.tf_base[c] = float(pts.front().rgba[c]);
@@ -396,15 +477,17 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
 
     graph::PassDesc pass;
     pass.name = "raycast:" + key;
-    pass.inputs = {"volume", "transfer_function"};
+    pass.inputs = {"volume", "transfer_function", "index_map"};
     if (rc.channels & IFO_CHANNEL_DVR_COLOR) pass.outputs.push_back(key + ".dvr");
+    if (rc.channels & IFO_CHANNEL_OPD) pass.outputs.push_back(key + ".opd");
+    if (rc.channels & IFO_CHANNEL_DOPD) pass.outputs.push_back(key + ".dopd");
     uint64_t h = graph::hash_bytes(&p, sizeof p);
     h = graph::hash_bytes(&rc.channels, sizeof rc.channels, h);
     h = graph::hash_bytes(&s.width, sizeof s.width, h);
     h = graph::hash_bytes(&s.height, sizeof s.height, h);
     h = graph::hash_bytes(&s.bare_sampling, sizeof s.bare_sampling, h);
     pass.param_hash = h;
-    auto pipe = I.raycast_pipeline(rc.channels, segments, step_is_ref, s.bare_sampling);
+    auto pipe = I.raycast_pipeline(rc.channels, segments, idx_segments, step_is_ref, s.bare_sampling);
     if (!pipe) return pipe.error();
     gpu::ComputePipeline* pipeline = pipe.value();
     const uint32_t channels = rc.channels;
@@ -423,17 +506,16 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       if (channels & IFO_CHANNEL_DVR_COLOR) {
         gpu::Image& out = I.image(key + ".dvr", VK_FORMAT_R32G32B32A32_SFLOAT, W, H);
         I.ready(out);
-        if (rect != std::array<int, 4>{0, 0, W, H}) {
-          VkClearColorValue zero{};
-          VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-          vkCmdClearColorImage(I.cb, out.handle(), VK_IMAGE_LAYOUT_GENERAL, &zero, 1, &range);
-          VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-          mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-          mb.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-          vkCmdPipelineBarrier(I.cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb,
-                               0, nullptr, 0, nullptr);
-        }
+        if (rect != std::array<int, 4>{0, 0, W, H}) I.clear(out);
         v.push_back({3, gpu::BindingKind::StorageImage, out.view(), VK_NULL_HANDLE, VK_IMAGE_LAYOUT_GENERAL});
+      }
+      for (uint32_t bit : {uint32_t(IFO_CHANNEL_OPD), uint32_t(IFO_CHANNEL_DOPD)}) {
+        if (!(channels & bit)) continue;
+        gpu::Image& out = I.image(key + (bit == IFO_CHANNEL_OPD ? ".opd" : ".dopd"), VK_FORMAT_R32_SFLOAT, W, H);
+        I.ready(out);
+        if (rect != std::array<int, 4>{0, 0, W, H}) I.clear(out);
+        v.push_back({bit == IFO_CHANNEL_OPD ? 4u : 5u, gpu::BindingKind::StorageImage, out.view(), VK_NULL_HANDLE,
+                     VK_IMAGE_LAYOUT_GENERAL});
       }
       const uint32_t gx = uint32_t(rect[2] - rect[0] + 7) / 8, gy = uint32_t(rect[3] - rect[1] + 7) / 8;
       if (gx > 0 && gy > 0) pipeline->dispatch(I.cb, I.arena, v, gx, gy, 1);
@@ -445,7 +527,8 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
   // 3. The modes' own passes.
   for (auto& b : plans)
     for (auto& mp : b.passes) {
-      auto pipe = I.pass_pipeline(mp, s.width, s.height);
+      const int OW = mp.out_w ? int(mp.out_w) : s.width, OH = mp.out_h ? int(mp.out_h) : s.height;
+      auto pipe = I.pass_pipeline(mp, s.width, s.height, OW, OH);
       if (!pipe) return pipe.error();
       gpu::ComputePipeline* pipeline = pipe.value();
       graph::PassDesc pass;
@@ -456,9 +539,9 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       h = graph::hash_bytes(mp.source.data(), mp.source.size(), h);
       h = graph::hash_bytes(&s.width, sizeof s.width, h);
       h = graph::hash_bytes(&s.height, sizeof s.height, h);
+      h = graph::hash_bytes(&OW, sizeof OW, graph::hash_bytes(&OH, sizeof OH, h));
       pass.param_hash = h;
-      const int W = s.width, H = s.height;
-      pass.execute = [&I, mp, pipeline, W, H] {
+      pass.execute = [&I, mp, pipeline, OW, OH] {
         std::vector<gpu::BindingValue> v;
         uint32_t binding = 0;
         for (const auto& in : mp.inputs) {
@@ -471,7 +554,7 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
         for (size_t o = 0; o < mp.outputs.size(); ++o) {
           gpu::Image& out = I.image(mp.outputs[o],
                                     mp.formats[o] == IFO_FORMAT_R32F ? VK_FORMAT_R32_SFLOAT : VK_FORMAT_R32G32B32A32_SFLOAT,
-                                    W, H);
+                                    OW, OH);
           I.ready(out);
           v.push_back({binding++, gpu::BindingKind::StorageImage, out.view(), VK_NULL_HANDLE, VK_IMAGE_LAYOUT_GENERAL});
         }
@@ -482,7 +565,7 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
           ubo.range = mp.params.size();
           v.push_back(ubo);
         }
-        pipeline->dispatch(I.cb, I.arena, v, uint32_t(W + 7) / 8, uint32_t(H + 7) / 8, 1);
+        pipeline->dispatch(I.cb, I.arena, v, uint32_t(OW + 7) / 8, uint32_t(OH + 7) / 8, 1);
         I.barrier();
       };
       graph_.add_pass(std::move(pass));
@@ -493,7 +576,10 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
   for (auto& b : plans) {
     sinks.push_back(b.output->color);
     for (auto& e : b.output->extra_resources) sinks.push_back(e);
+    for (auto& e : b.output->scalar_resources) sinks.push_back(e);
   }
+  std::sort(sinks.begin(), sinks.end());
+  sinks.erase(std::unique(sinks.begin(), sinks.end()), sinks.end());
   IFO_TRY_STATUS(graph_.compile(sinks));
 
   I.arena.reset();
@@ -505,14 +591,14 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       auto it = I.images.find(sink);
       IFO_CHECK(it != I.images.end(), "output {} was never produced", sink);
       gpu::Image& im = it->second;
-      const VkDeviceSize bytes = VkDeviceSize(s.width) * s.height * gpu::Image::texel_size(im.desc().format);
+      const VkDeviceSize bytes = VkDeviceSize(im.desc().width) * im.desc().height * gpu::Image::texel_size(im.desc().format);
       auto& buf = I.readback[sink];
       if (!buf || buf.size() != bytes) buf = gpu::Buffer::create(ctx_, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
       // Left in TRANSFER_SRC; the next pass that writes it moves it back to GENERAL.
       if (im.layout() != VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL) im.transition(cb, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
       VkBufferImageCopy region{};
       region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-      region.imageExtent = {uint32_t(s.width), uint32_t(s.height), 1};
+      region.imageExtent = {im.desc().width, im.desc().height, 1};
       vkCmdCopyImageToBuffer(cb, im.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, buf.handle(), 1, &region);
     }
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
@@ -538,7 +624,17 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       return internal_error(fmt::format("mode {}: its colour output {} is not RGBA32F", b.mode, b.output->color));
     img.rgba.resize(4 * n);
     std::memcpy(img.rgba.data(), cbuf.mapped(), 4 * n * sizeof(float));
+    for (size_t e = 0; e < b.output->scalar_resources.size(); ++e) {
+      const auto& res = b.output->scalar_resources[e];
+      float value = 0;
+      std::memcpy(&value, I.readback[res].mapped(), sizeof value);
+      img.scalars[b.output->scalar_names[e]] = value;
+    }
     for (size_t e = 0; e < b.output->extra_resources.size(); ++e) {
+      const auto& ex = I.images[b.output->extra_resources[e]].desc();
+      if (ex.format != VK_FORMAT_R32_SFLOAT || int(ex.width) != s.width || int(ex.height) != s.height)
+        return internal_error(fmt::format("mode {}: extra channel {} is not an R32F image of the frame's size", b.mode,
+                                          b.output->extra_resources[e]));
       ExtraChannel ch;
       ch.name = b.output->extra_names[e];
       ch.unit = b.output->extra_units[e];

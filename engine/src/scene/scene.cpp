@@ -116,6 +116,35 @@ Status parse_tf(const json& j, Scene& s) {
   return Ok{};
 }
 
+Status parse_index_map(const json& j, Scene& s) {
+  IFO_TRY(r, ObjectReader::of(j, "$.index_map"));
+  IFO_TRY(dn, r.number("delta_n", 0.03, -10, 10));
+  s.index_map.delta_n = dn;
+  if (r.has("lo")) {
+    IFO_TRY(lo, r.number("lo", 0, -1e300, 1e300));
+    s.index_map.lo = lo;
+  }
+  if (r.has("hi")) {
+    IFO_TRY(hi, r.number("hi", 0, -1e300, 1e300));
+    s.index_map.hi = hi;
+  }
+  if (r.has("points")) {
+    if (r.has("delta_n") || r.has("lo") || r.has("hi"))
+      return input_error("$.index_map: give either \"points\" or \"delta_n\"/\"lo\"/\"hi\", not both");
+    const json& pts = r.at("points");
+    if (!pts.is_array() || pts.empty()) return input_error("$.index_map.points: must be a non-empty array of [D, f] pairs");
+    for (size_t i = 0; i < pts.size(); ++i) {
+      IFO_TRY(pair, number_array(pts[i], fmt::format("$.index_map.points[{}]", i), 2, -1e300, 1e300));
+      if (i > 0 && pair[0] < s.index_map.points.back().first)
+        return input_error(fmt::format("$.index_map.points[{}]: data values must not decrease", i));
+      s.index_map.points.emplace_back(pair[0], pair[1]);
+    }
+  }
+  if (s.index_map.lo && s.index_map.hi && !(*s.index_map.hi > *s.index_map.lo))
+    return input_error("$.index_map.hi: must exceed lo");
+  return r.finish();
+}
+
 }  // namespace
 
 Result<Scene> parse_scene(const std::string& text, const std::filesystem::path& base_dir) {
@@ -139,6 +168,7 @@ Result<Scene> parse_scene(const std::string& text, const std::filesystem::path& 
   s.nonfinite = nonfinite == "zero" ? NonFinitePolicy::Zero : NonFinitePolicy::Error;
   if (r.has("camera")) IFO_TRY_STATUS(parse_camera(r.at("camera"), s));
   if (r.has("transfer_function")) IFO_TRY_STATUS(parse_tf(r.at("transfer_function"), s));
+  if (r.has("index_map")) IFO_TRY_STATUS(parse_index_map(r.at("index_map"), s));
   if (r.has("background")) {
     IFO_TRY(bg, number_array(r.at("background"), "$.background", 3, 0, 1));
     s.background = {bg[0], bg[1], bg[2]};
@@ -196,6 +226,16 @@ nlohmann::json scene_to_json(const Scene& s) {
   json tf = json::array();
   for (const auto& p : s.transfer_function.points()) tf.push_back({{"t", p.t}, {"rgba", p.rgba}});
   j["transfer_function"] = tf;
+  if (!s.index_map.points.empty()) {
+    json pts = json::array();
+    for (const auto& [D, f] : s.index_map.points) pts.push_back({D, f});
+    j["index_map"] = {{"points", pts}};
+  } else {
+    json im = {{"delta_n", s.index_map.delta_n}};
+    if (s.index_map.lo) im["lo"] = *s.index_map.lo;
+    if (s.index_map.hi) im["hi"] = *s.index_map.hi;
+    j["index_map"] = im;
+  }
   j["background"] = s.background;
   j["step_voxels"] = s.step_voxels;
   if (s.size) j["size"] = *s.size;

@@ -88,6 +88,9 @@ typedef struct IfoPassDesc {
   uint32_t output_count;
   const void* params;
   uint32_t params_size;
+  /* Output size in pixels; 0 = the frame's size. A 1x1 output makes a reduction pass (one
+   * workgroup); the host defines IFO_OUT_WIDTH and IFO_OUT_HEIGHT. */
+  uint32_t output_width, output_height;
 } IfoPassDesc;
 
 /* The mode's image: the resource holding final RGBA, the linear range mapped to [0,1] in 8-bit
@@ -100,6 +103,11 @@ typedef struct IfoOutputDesc {
   const char* const* extra_channel_names; /* EXR channel names, e.g. "opd" */
   const char* const* extra_channel_units; /* unit strings, e.g. the volume's length unit */
   uint32_t extra_count;
+  /* 1x1 R32F resources read back as named numbers (logged, and written into image headers),
+   * e.g. the wavelength an automatic rule chose. */
+  const char* const* scalar_resources;
+  const char* const* scalar_names;
+  uint32_t scalar_count;
 } IfoOutputDesc;
 
 typedef struct IfoFrameInfo {
@@ -109,6 +117,7 @@ typedef struct IfoFrameInfo {
   float volume_extent[3];  /* box size, volume length units */
   float min_spacing;       /* smallest voxel spacing, volume length units */
   const char* length_unit; /* e.g. "voxel", "angstrom", "mm" */
+  float pixel_size;        /* length units per pixel in the plane through the box centre */
 } IfoFrameInfo;
 
 typedef struct IfoPlanBuilder IfoPlanBuilder; /* host-owned, opaque */

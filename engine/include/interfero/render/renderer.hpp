@@ -18,6 +18,7 @@
 #include <interfero/plugin/mode_registry.hpp>
 #include <interfero/render/volume_texture.hpp>
 #include <interfero/scene/camera.hpp>
+#include <interfero/scene/index_map.hpp>
 #include <interfero/scene/transfer_function.hpp>
 #include <interfero/scene/volume.hpp>
 
@@ -46,6 +47,7 @@ struct ModeImage {
   std::vector<float> rgba;  // linear, 4 per pixel
   float display_lo = 0, display_hi = 1;
   std::vector<ExtraChannel> extra;
+  std::map<std::string, double> scalars;  // e.g. the wavelength an automatic rule chose
   std::string params_json;  // the mode's effective parameters
 };
 
@@ -56,6 +58,7 @@ class Renderer {
 
   Status set_volume(const scene::Volume& volume, const scene::VolumeStats& stats);
   void set_transfer_function(const scene::TransferFunction& tf);
+  void set_index_map(const scene::IndexMap& map);
   // Instantiates a mode with its parameter object (JSON text). Input errors name the JSON path
   // below `$.modes.<name>`.
   Status add_mode(const plugin::LoadedMode& mode, const std::string& params_json);

@@ -8,6 +8,8 @@
 //   "camera": {"projection": "perspective"|"orthographic", "azimuth_deg": 45, "elevation_deg": 30,
 //              "fov_deg": 30}   or   {"view": "+z"},
 //   "transfer_function": [{"t": 0.1, "rgba": [r, g, b, opacity_per_voxel]}, ...],
+//   "index_map": {"delta_n": 0.03, "lo": D0, "hi": D1}   (lo/hi default: the data range)
+//             or {"points": [[D, f], ...]}            (f = n - 1 of the specimen minus the medium's)
 //   "background": [r, g, b],
 //   "step_voxels": 1.0,
 //   "size": [640, 480],              (omit: 640x480, or the volume's cross-section for an axis view)
@@ -42,6 +44,12 @@ struct CameraSpec {
   double azimuth_deg = 45, elevation_deg = 30, fov_deg = 30;
 };
 
+struct IndexMapSpec {
+  double delta_n = 0.03;  // index difference at hi: cytoplasm vs water is about 0.02-0.05
+  std::optional<double> lo, hi;  // data units; default the data's min and max
+  std::vector<std::pair<double, double>> points;  // a curve (data value, f) instead
+};
+
 struct ModeSpec {
   std::string name;
   nlohmann::json params = nlohmann::json::object();
@@ -52,6 +60,7 @@ struct Scene {
   NonFinitePolicy nonfinite = NonFinitePolicy::Error;
   CameraSpec camera;
   TransferFunction transfer_function = TransferFunction::default_tf();
+  IndexMapSpec index_map;
   std::array<double, 3> background{0, 0, 0};
   double step_voxels = 1.0;
   std::optional<std::array<int, 2>> size;
