@@ -1,9 +1,29 @@
-# interfero_add_mode(NAME SOURCES...): builds modes/<NAME> as the plugin libifo-mode-<NAME>.so in the
-# folder the engine searches next to the binary. A mode sees only the engine's public headers.
+# interfero_add_mode(NAME SOURCES ... [SHADERS ...]): builds modes/<NAME> as the plugin
+# libifo-mode-<NAME>.so in the folder the engine searches next to the binary. A mode sees only the
+# engine's public headers. SHADERS are embedded into the library as strings in the generated header
+# <NAME>_shaders.hpp (namespace <NAME>_shaders, one k_<stem> per file); they may #include the
+# engine's shared shader components (interference.glsl, robust_range.glsl, ...).
+set(INTERFERO_EMBED_SCRIPT ${CMAKE_CURRENT_LIST_DIR}/EmbedShaders.cmake)
 function(interfero_add_mode name)
-  cmake_parse_arguments(ARG "" "" "SOURCES" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;SHADERS" ${ARGN})
   set(target ifo-mode-${name})
   add_library(${target} MODULE ${ARG_SOURCES} ${ARG_UNPARSED_ARGUMENTS})
+  if(ARG_SHADERS)
+    set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/generated)
+    string(MAKE_C_IDENTIFIER ${name} ns)
+    set(header ${gen_dir}/${ns}_shaders.hpp)
+    set(abs_shaders)
+    foreach(s ${ARG_SHADERS})
+      list(APPEND abs_shaders ${CMAKE_CURRENT_SOURCE_DIR}/${s})
+    endforeach()
+    string(REPLACE ";" "\\;" files_arg "${abs_shaders}")
+    add_custom_command(OUTPUT ${header}
+      COMMAND ${CMAKE_COMMAND} -DOUT=${header} -DNAMESPACE=${ns}_shaders "-DFILES=${files_arg}" -P ${INTERFERO_EMBED_SCRIPT}
+      DEPENDS ${abs_shaders} ${INTERFERO_EMBED_SCRIPT}
+      COMMENT "embedding ${name} shaders")
+    target_sources(${target} PRIVATE ${header})
+    target_include_directories(${target} PRIVATE ${gen_dir})
+  endif()
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/engine/include)
   target_link_libraries(${target} PRIVATE nlohmann_json::nlohmann_json interfero_warnings)
   set_target_properties(${target} PROPERTIES

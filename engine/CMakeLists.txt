@@ -15,6 +15,8 @@ add_library(interfero_engine STATIC
   src/scene/phantom.cpp
   src/scene/scene.cpp
   src/optics/reference_dvr.cpp
+  src/optics/reference_opd.cpp
+  src/optics/interference.cpp
   src/render/volume_texture.cpp
   src/render/renderer.cpp)
 target_include_directories(interfero_engine PUBLIC include PRIVATE src)

@@ -1,1 +1,3 @@
 add_subdirectory(dvr)
+add_subdirectory(pcvr)
+add_subdirectory(dicvr)

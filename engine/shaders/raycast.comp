@@ -74,8 +74,9 @@ vec3 g_idx_ramp[IDX_N];
 
 vec4 g_acc = vec4(0.0);  // DVR: premultiplied colour, alpha
 bool g_dvr_done = false;
-precise float g_opd = 0.0, g_opd_c = 0.0;    // Kahan sum and compensation
-precise float g_dopd = 0.0, g_dopd_c = 0.0;
+// Kahan sums and compensations, zeroed in main (a `precise` global with an initializer makes
+// glslang 12 emit invalid SPIR-V, so the precision lives on the temporaries below instead).
+float g_opd, g_opd_c, g_dopd, g_dopd_c;
 
 float density(vec3 p) {
   return clamp(textureLod(u_volume, p * P.inv_extent.xyz, 0.0).r * P.norm.x + P.norm.y, 0.0, 1.0);
@@ -93,17 +94,20 @@ float index_map(float t) {
   return f;
 }
 
+// Every value computed here is `precise`, so no step is reassociated or fused away.
 void kahan_opd(float x) {
   precise float y = x - g_opd_c;
   precise float t = g_opd + y;
-  g_opd_c = (t - g_opd) - y;
+  precise float c = (t - g_opd) - y;
+  g_opd_c = c;
   g_opd = t;
 }
 
 void kahan_dopd(float x) {
   precise float y = x - g_dopd_c;
   precise float t = g_dopd + y;
-  g_dopd_c = (t - g_dopd) - y;
+  precise float c = (t - g_dopd) - y;
+  g_dopd_c = c;
   g_dopd = t;
 }
 
@@ -185,6 +189,10 @@ void main() {
     g_tf_seg[i] = P.tf_seg[i].xy;
   }
   g_idx_base = P.norm.w;
+  g_opd = 0.0;
+  g_opd_c = 0.0;
+  g_dopd = 0.0;
+  g_dopd_c = 0.0;
   for (int i = 0; i < IDX_SEGMENTS; ++i) g_idx_ramp[i] = P.idx_ramp[i].xyz;
   const float step = P.extent.w;
 
@@ -238,9 +246,11 @@ void main() {
   imageStore(o_dvr, px, vec4(g_acc.rgb + (1.0 - g_acc.a) * P.background.rgb, g_acc.a));
 #endif
 #ifdef CH_OPD
-  imageStore(o_opd, px, vec4(g_opd - g_opd_c, 0.0, 0.0, 0.0));
+  precise float opd = g_opd - g_opd_c;
+  imageStore(o_opd, px, vec4(opd, 0.0, 0.0, 0.0));
 #endif
 #ifdef CH_DOPD
-  imageStore(o_dopd, px, vec4(g_dopd - g_dopd_c, 0.0, 0.0, 0.0));
+  precise float dopd = g_dopd - g_dopd_c;
+  imageStore(o_dopd, px, vec4(dopd, 0.0, 0.0, 0.0));
 #endif
 }

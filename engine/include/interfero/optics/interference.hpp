@@ -1,0 +1,25 @@
+#pragma once
+// CPU reference of the interference pass (interfere_pass.glsl) in double precision:
+//   I' = mu (1 + A cos(2 pi d/lambda + phi)) + (1 - mu) I_dvr,  A = sinc_held(dx) sinc_held(dy)
+// with dx, dy central differences of d/lambda (one-sided at the region's edges).
+
+#include <array>
+#include <vector>
+
+namespace interfero::optics {
+
+double sinc_held(double x);
+
+struct InterferenceSettings {
+  double wavelength = 1, phase_rad = 0, modulation = 0.5;
+  bool fringe_filter = true;
+};
+
+// value: width*height (OPD or dOPD); dvr: 4 per pixel or empty (mu = 1). Returns RGBA.
+std::vector<double> reference_interference(const std::vector<double>& value, const std::vector<double>& dvr, int width,
+                                           int height, const InterferenceSettings& s);
+
+// The automatic wavelength rule on exact data: 4 * (P99 - P1) over every `stride`-th pixel.
+double auto_wavelength(const std::vector<double>& value, int width, int height, int stride = 2);
+
+}  // namespace interfero::optics

@@ -1,0 +1,152 @@
+#pragma once
+// Shared pieces for interference modes (PCVR, DICVR and their variants), mode-side and header-only:
+// the optical parameters with their defaults and checks, and the passes that turn an OPD-like image
+// (length units) into the interference image:
+//   [autolambda]  robust_range.glsl: lambda = 4 * (P99 - P1) of the value over the mode's region
+//   interfere     interfere_pass.glsl: I' = 2 mu cos^2(pi d/lambda + phi/2) + (1 - mu) I_dvr
+// Both shaders live in the engine's shader folder and are compiled by the host.
+
+#include <interfero/plugin/mode_helper.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace interfero::mode {
+
+struct InterferenceParams {
+  // Wavelength in the volume's length unit; empty = "auto" (the OPD range spans about lambda/4).
+  std::optional<double> wavelength;
+  // Phase-plate offset phi (rad). Default pi/2, Zernike's quarter-wave plate: the response to a small
+  // OPD is then linear (I = mu (1 - sin(2 pi d/lambda)) + ...), not quadratic as at phi = 0.
+  double phase_rad = 1.5707963267948966;
+  // Modulation mu in [0, 1]: the interference image's weight against the DVR image. Default 0.5:
+  // equal weight, so the fringes carry the phase while the DVR keeps the absorbing structure legible;
+  // at mu = 1 the DVR pass is not needed and the graph culls it.
+  double modulation = 0.5;
+  // Pixel-box fringe attenuation (fringes finer than a pixel fade to their mean instead of aliasing).
+  bool fringe_filter = true;
+
+  static InterferenceParams parse(Params& p) {
+    InterferenceParams ip;
+    if (p.has("wavelength")) {
+      const auto& w = p.raw("wavelength");
+      if (w.is_string() && w.get<std::string>() == "auto") {
+        ip.wavelength.reset();
+      } else if (w.is_number()) {
+        const double l = w.get<double>();
+        if (!(l > 0) || !std::isfinite(l)) throw ParamError("$.wavelength: must be a positive length or \"auto\"");
+        ip.wavelength = l;
+      } else {
+        throw ParamError("$.wavelength: must be a positive length or \"auto\"");
+      }
+    }
+    ip.phase_rad = p.number("phase_rad", ip.phase_rad);
+    if (!std::isfinite(ip.phase_rad)) throw ParamError("$.phase_rad: must be finite");
+    ip.modulation = p.number("modulation", ip.modulation);
+    if (!(ip.modulation >= 0 && ip.modulation <= 1)) throw ParamError("$.modulation: must lie in [0, 1]");
+    if (p.has("fringe_filter")) {
+      const auto& f = p.raw("fringe_filter");
+      if (!f.is_boolean()) throw ParamError("$.fringe_filter: must be true or false");
+      ip.fringe_filter = f.get<bool>();
+    }
+    return ip;
+  }
+
+  nlohmann::json describe() const {
+    nlohmann::json j;
+    if (wavelength)
+      j["wavelength"] = *wavelength;
+    else
+      j["wavelength"] = "auto";
+    j["phase_rad"] = phase_rad;
+    j["modulation"] = modulation;
+    j["fringe_filter"] = fringe_filter;
+    return j;
+  }
+};
+
+// The mode's region in pixels, [x0, x1) x [y0, y1), rounded as the host rounds it.
+inline std::array<int, 4> region_pixels(const IfoFrameInfo& f) {
+  const int w = int(f.width), h = int(f.height);
+  if (f.region.kind == IFO_REGION_FULL) return {0, 0, w, h};
+  auto c = [](int v, int lo, int hi) { return std::min(std::max(v, lo), hi); };
+  return {c(int(std::floor(f.region.x0 * w)), 0, w), c(int(std::floor(f.region.y0 * h)), 0, h),
+          c(int(std::ceil(f.region.x1 * w)), 0, w), c(int(std::ceil(f.region.y1 * h)), 0, h)};
+}
+
+// Declares [autolambda] and interfere. Resource names are `<mode>.lambda` and `<mode>.color`.
+// `dvr` is empty when mu = 1 (no DVR input). The strings must outlive the plan call: keep them in
+// the mode object.
+struct InterferencePasses {
+  std::string color, lambda, source_interfere, source_lambda;
+
+  void add(Planner& planner, const IfoFrameInfo& frame, const std::string& mode, const std::string& value,
+           const std::string& dvr, const InterferenceParams& ip) {
+    const auto rect = region_pixels(frame);
+    color = mode + ".color";
+    lambda = ip.wavelength ? "" : mode + ".lambda";
+    if (!ip.wavelength) {
+      source_lambda = "#version 450\n#extension GL_GOOGLE_include_directive : require\n#include \"robust_range.glsl\"\n";
+      struct {
+        int32_t region[4];
+        float cfg[4];
+      } params = {{rect[0], rect[1], rect[2], rect[3]}, {0.01f, 0.99f, 4.0f, 2.0f}};
+      const char* inputs[] = {value.c_str()};
+      const char* outputs[] = {lambda.c_str()};
+      const uint32_t formats[] = {IFO_FORMAT_R32F};
+      IfoPassDesc d{};
+      d.struct_size = sizeof(d);
+      d.name = "autolambda";
+      d.glsl_source = source_lambda.c_str();
+      d.source_name = "robust_range.glsl";
+      d.inputs = inputs;
+      d.input_count = 1;
+      d.outputs = outputs;
+      d.output_formats = formats;
+      d.output_count = 1;
+      d.params = &params;
+      d.params_size = sizeof(params);
+      d.output_width = 1;
+      d.output_height = 1;
+      planner.add_pass(d);
+    }
+    std::vector<const char*> inputs = {value.c_str()};
+    std::string defines;
+    if (!dvr.empty()) {
+      defines += "#define HAS_DVR 1\n#define B_DVR " + std::to_string(inputs.size()) + "\n";
+      inputs.push_back(dvr.c_str());
+    }
+    if (!ip.wavelength) {
+      defines += "#define AUTO_LAMBDA 1\n#define B_LAMBDA " + std::to_string(inputs.size()) + "\n";
+      inputs.push_back(lambda.c_str());
+    }
+    defines += "#define B_OUT " + std::to_string(inputs.size()) + "\n";
+    source_interfere = "#version 450\n#extension GL_GOOGLE_include_directive : require\n" + defines +
+                       "#include \"interfere_pass.glsl\"\n";
+    struct {
+      float optics[4];
+      int32_t region[4];
+    } params = {{float(ip.wavelength.value_or(0.0)), float(ip.phase_rad), float(ip.modulation), ip.fringe_filter ? 1.0f : 0.0f},
+                {rect[0], rect[1], rect[2], rect[3]}};
+    const char* outputs[] = {color.c_str()};
+    const uint32_t formats[] = {IFO_FORMAT_RGBA32F};
+    IfoPassDesc d{};
+    d.struct_size = sizeof(d);
+    d.name = "interfere";
+    d.glsl_source = source_interfere.c_str();
+    d.source_name = "interfere_pass.glsl";
+    d.inputs = inputs.data();
+    d.input_count = uint32_t(inputs.size());
+    d.outputs = outputs;
+    d.output_formats = formats;
+    d.output_count = 1;
+    d.params = &params;
+    d.params_size = sizeof(params);
+    planner.add_pass(d);
+  }
+};
+
+}  // namespace interfero::mode

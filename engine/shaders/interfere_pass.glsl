@@ -1,0 +1,56 @@
+// The interference pass shared by PCVR and DICVR (and their variants): per pixel
+//   I' = mu * (1 + A * cos(2 pi d / lambda + phi)) + (1 - mu) * I_dvr  =  2 mu cos^2(pi d/lambda + phi/2) + (1 - mu) I_dvr
+// with A the pixel-box fringe attenuation (interference.glsl). Include after `#version 450` with:
+//   HAS_DVR      the DVR colour is an input (mu < 1)
+//   AUTO_LAMBDA  lambda comes from a 1x1 image written by robust_range.glsl
+//   B_DVR, B_LAMBDA, B_OUT   binding numbers (inputs first, in the order declared to the host)
+// Bindings: 0 the value image (OPD or dOPD, length units), then the optional inputs, then the output.
+#extension GL_GOOGLE_include_directive : require
+#include "interference.glsl"
+
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(set = 0, binding = 0) uniform sampler2D in_value;
+#ifdef HAS_DVR
+layout(set = 0, binding = B_DVR) uniform sampler2D in_dvr;
+#endif
+#ifdef AUTO_LAMBDA
+layout(set = 0, binding = B_LAMBDA) uniform sampler2D in_lambda;
+#endif
+layout(set = 0, binding = B_OUT, rgba32f) uniform writeonly image2D out_color;
+layout(set = 0, binding = 15, std140) uniform Params {
+  vec4 optics;   // x: wavelength (length units; unused with AUTO_LAMBDA), y: phase phi (rad), z: modulation mu, w: fringe filter on (> 0.5)
+  ivec4 region;  // pixel rectangle [x0, x1) x [y0, y1) this mode covers
+} P;
+
+float value_at(ivec2 q) { return texelFetch(in_value, q, 0).r; }
+
+void main() {
+  const ivec2 px = ivec2(gl_GlobalInvocationID.xy);
+  if (px.x >= IFO_OUT_WIDTH || px.y >= IFO_OUT_HEIGHT) return;
+  if (any(lessThan(px, P.region.xy)) || any(greaterThanEqual(px, P.region.zw))) {
+    imageStore(out_color, px, vec4(0.0));
+    return;
+  }
+#ifdef AUTO_LAMBDA
+  const float lambda = texelFetch(in_lambda, ivec2(0), 0).r;
+#else
+  const float lambda = P.optics.x;
+#endif
+  const float inv_lambda = 1.0 / lambda;
+  const float u = value_at(px) * inv_lambda;
+  float atten = 1.0;
+  if (P.optics.w > 0.5) {
+    // Per-pixel change of u along each image axis: central differences, one-sided at the region's edge.
+    const int xl = max(px.x - 1, P.region.x), xr = min(px.x + 1, P.region.z - 1);
+    const int yu = max(px.y - 1, P.region.y), yd = min(px.y + 1, P.region.w - 1);
+    const float dx = xr > xl ? (value_at(ivec2(xr, px.y)) - value_at(ivec2(xl, px.y))) * inv_lambda / float(xr - xl) : 0.0;
+    const float dy = yd > yu ? (value_at(ivec2(px.x, yd)) - value_at(ivec2(px.x, yu))) * inv_lambda / float(yd - yu) : 0.0;
+    atten = ifo_sinc_held(dx) * ifo_sinc_held(dy);
+  }
+  const float mu = P.optics.z;
+  vec3 c = vec3(mu * ifo_two_beam(u, P.optics.y, atten));
+#ifdef HAS_DVR
+  c += (1.0 - mu) * texelFetch(in_dvr, px, 0).rgb;
+#endif
+  imageStore(out_color, px, vec4(c, 1.0));
+}

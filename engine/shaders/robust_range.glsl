@@ -1,0 +1,69 @@
+// The automatic wavelength: lambda = span * (P_hi - P_lo) of a scalar image over a region, the
+// method's rule of thumb being that the OPD range spans about lambda/4 (span = 4).
+// One workgroup of 64 invocations: a strided min/max, then a 1024-bin histogram, then the two
+// percentiles read off the cumulative histogram (accurate to 1/1024 of the range).
+// Bindings: 0 input image, 1 output (1x1 R32F), 15 Params. Include after `#version 450`.
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(set = 0, binding = 0) uniform sampler2D in_value;
+layout(set = 0, binding = 1, r32f) uniform writeonly image2D out_lambda;
+layout(set = 0, binding = 15, std140) uniform Params {
+  ivec4 region;  // pixel rectangle [x0, x1) x [y0, y1)
+  vec4 cfg;      // x: lower percentile, y: upper percentile (fractions), z: span, w: pixel stride
+} P;
+
+const int BINS = 1024;
+shared float s_lo[64], s_hi[64];
+shared uint s_hist[BINS];
+
+void main() {
+  const uint tid = gl_LocalInvocationIndex;
+  const int stride = max(int(P.cfg.w), 1);
+  const int w = (P.region.z - P.region.x + stride - 1) / stride, h = (P.region.w - P.region.y + stride - 1) / stride;
+  const int n = max(w, 0) * max(h, 0);
+  float lo = 3.0e38, hi = -3.0e38;
+  for (int i = int(tid); i < n; i += 64) {
+    const float v = texelFetch(in_value, P.region.xy + stride * ivec2(i % w, i / w), 0).r;
+    lo = min(lo, v);
+    hi = max(hi, v);
+  }
+  s_lo[tid] = lo;
+  s_hi[tid] = hi;
+  for (uint b = tid; b < BINS; b += 64) s_hist[b] = 0u;
+  barrier();
+  for (uint s = 32; s > 0; s >>= 1) {
+    if (tid < s) {
+      s_lo[tid] = min(s_lo[tid], s_lo[tid + s]);
+      s_hi[tid] = max(s_hi[tid], s_hi[tid + s]);
+    }
+    barrier();
+  }
+  const float vmin = s_lo[0], vmax = s_hi[0];
+  const float scale = vmax > vmin ? float(BINS) / (vmax - vmin) : 0.0;
+  for (int i = int(tid); i < n; i += 64) {
+    const float v = texelFetch(in_value, P.region.xy + stride * ivec2(i % w, i / w), 0).r;
+    atomicAdd(s_hist[min(int((v - vmin) * scale), BINS - 1)], 1u);
+  }
+  barrier();
+  if (tid == 0u) {
+    const float target_lo = P.cfg.x * float(n), target_hi = P.cfg.y * float(n);
+    float p_lo = vmin, p_hi = vmax;
+    uint cum = 0u;
+    bool found_lo = false;
+    for (int b = 0; b < BINS; ++b) {
+      cum += s_hist[b];
+      const float edge = vmin + float(b + 1) / scale;
+      if (!found_lo && float(cum) >= target_lo) {
+        p_lo = vmin + float(b) / max(scale, 1e-30);
+        found_lo = true;
+      }
+      if (float(cum) >= target_hi) {
+        p_hi = min(edge, vmax);
+        break;
+      }
+    }
+    float lambda = P.cfg.z * (p_hi - p_lo);
+    // No range at all (a constant or empty image): one length unit, so the phase stays defined.
+    if (!(lambda > 0.0) || n == 0) lambda = 1.0;
+    imageStore(out_lambda, ivec2(0), vec4(lambda, 0.0, 0.0, 0.0));
+  }
+}

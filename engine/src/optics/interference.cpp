@@ -1,0 +1,49 @@
+#include <interfero/optics/interference.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace interfero::optics {
+
+double sinc_held(double x) {
+  x = std::abs(x);
+  if (x >= 1.0) return 0.0;
+  if (x < 1e-8) return 1.0;
+  return std::sin(std::numbers::pi * x) / (std::numbers::pi * x);
+}
+
+std::vector<double> reference_interference(const std::vector<double>& value, const std::vector<double>& dvr, int w,
+                                           int h, const InterferenceSettings& s) {
+  std::vector<double> out(size_t(4) * w * h);
+  auto u = [&](int x, int y) { return value[size_t(y) * w + x] / s.wavelength; };
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      double a = 1.0;
+      if (s.fringe_filter) {
+        const int xl = std::max(x - 1, 0), xr = std::min(x + 1, w - 1), yu = std::max(y - 1, 0), yd = std::min(y + 1, h - 1);
+        const double dx = xr > xl ? (u(xr, y) - u(xl, y)) / (xr - xl) : 0.0;
+        const double dy = yd > yu ? (u(x, yd) - u(x, yu)) / (yd - yu) : 0.0;
+        a = sinc_held(dx) * sinc_held(dy);
+      }
+      const double fringe = 1.0 + a * std::cos(2.0 * std::numbers::pi * u(x, y) + s.phase_rad);
+      double* px = &out[size_t(4) * (size_t(y) * w + x)];
+      for (int c = 0; c < 3; ++c)
+        px[c] = s.modulation * fringe + (dvr.empty() ? 0.0 : (1.0 - s.modulation) * dvr[size_t(4) * (size_t(y) * w + x) + c]);
+      px[3] = 1.0;
+    }
+  return out;
+}
+
+double auto_wavelength(const std::vector<double>& value, int w, int h, int stride) {
+  std::vector<double> v;
+  for (int y = 0; y < h; y += stride)
+    for (int x = 0; x < w; x += stride) v.push_back(value[size_t(y) * w + x]);
+  if (v.empty()) return 1.0;
+  std::sort(v.begin(), v.end());
+  auto q = [&](double p) { return v[std::min(v.size() - 1, size_t(p * double(v.size())))]; };
+  const double l = 4.0 * (q(0.99) - q(0.01));
+  return l > 0 ? l : 1.0;
+}
+
+}  // namespace interfero::optics

@@ -1,0 +1,1 @@
+interfero_add_mode(pcvr SOURCES pcvr_mode.cpp)
