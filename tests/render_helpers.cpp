@@ -15,6 +15,7 @@ render::ModeImage render_one(const RenderCase& c, const std::string& mode, const
   auto r = render::Renderer::create(gpu_context()).take();
   REQUIRE(r->set_volume(c.volume, c.stats).ok());
   r->set_transfer_function(c.tf);
+  r->set_index_map(c.index_map);
   auto loaded = test_registry().load(mode);
   REQUIRE(loaded.ok());
   auto st = r->add_mode(*loaded.value(), params);
@@ -25,6 +26,43 @@ render::ModeImage render_one(const RenderCase& c, const std::string& mode, const
   REQUIRE(images.ok());
   REQUIRE(images->size() == 1);
   return std::move(images->front());
+}
+
+RenderCase make_case(scene::Volume v, int width, int height, double delta_n) {
+  RenderCase c;
+  c.volume = std::move(v);
+  c.stats = scene::sanitize_volume(c.volume, scene::NonFinitePolicy::Error, "test").take();
+  c.index_map = scene::IndexMap::linear(delta_n, c.stats.min, c.stats.max > c.stats.min ? c.stats.max : c.stats.min + 1,
+                                        c.stats)
+                    .take();
+  c.frame.width = width;
+  c.frame.height = height;
+  c.frame.camera = scene::orbit_camera(c.volume.extent(), 45, 30, 30);
+  return c;
+}
+
+std::vector<double> to_double(const std::vector<float>& v) { return {v.begin(), v.end()}; }
+
+std::vector<double> channel(const render::ModeImage& img, const std::string& name) {
+  for (const auto& e : img.extra)
+    if (e.name == name) return to_double(e.values);
+  FAIL("mode image has no channel " << name);
+  return {};
+}
+
+FieldError compare_field(const std::vector<double>& got, const std::vector<double>& ref) {
+  REQUIRE(got.size() == ref.size());
+  FieldError e;
+  double s2 = 0, r2 = 0;
+  for (size_t i = 0; i < got.size(); ++i) {
+    const double d = std::abs(got[i] - ref[i]);
+    e.max_abs = std::isnan(d) ? 1e30 : std::max(e.max_abs, d);
+    s2 += d * d;
+    r2 += ref[i] * ref[i];
+  }
+  e.rms = std::sqrt(s2 / double(got.size()));
+  e.ref_rms = std::sqrt(r2 / double(got.size()));
+  return e;
 }
 
 optics::ReferenceSettings reference_settings(const render::FrameSettings& f) {

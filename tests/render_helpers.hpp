@@ -17,10 +17,22 @@ struct RenderCase {
   scene::Volume volume;
   scene::VolumeStats stats;
   scene::TransferFunction tf = scene::TransferFunction::default_tf();
+  scene::IndexMap index_map;
   render::FrameSettings frame;
 };
 
 render::ModeImage render_one(const RenderCase& c, const std::string& mode, const std::string& params = "{}");
+// A case over `v` with the default linear index map (delta_n) and the three-quarter camera.
+RenderCase make_case(scene::Volume v, int width, int height, double delta_n = 0.03);
+// The named extra channel (e.g. "opd") of a mode image, as doubles.
+std::vector<double> channel(const render::ModeImage& img, const std::string& name);
+std::vector<double> to_double(const std::vector<float>& v);
+
+struct FieldError {
+  double max_abs = 0, rms = 0, ref_rms = 0;
+  double rel_rms() const { return ref_rms > 0 ? rms / ref_rms : rms; }
+};
+FieldError compare_field(const std::vector<double>& got, const std::vector<double>& ref);
 optics::ReferenceSettings reference_settings(const render::FrameSettings& f);
 
 struct ImageError {

@@ -19,7 +19,7 @@ TEST_CASE("the engine's ray-cast shader compiles in every variant", "[gpu][shade
   gpu::ShaderCompiler c({shader_dir()});
   for (const char* seg : {"0", "1", "5", "31"})
     for (bool ref : {false, true}) {
-      std::map<std::string, std::string> d = {{"CH_DVR_COLOR", "1"}, {"TF_SEGMENTS", seg}};
+      std::map<std::string, std::string> d = {{"CH_DVR_COLOR", "1"}, {"CH_OPD", "1"}, {"TF_SEGMENTS", seg}};
       if (ref) d["STEP_IS_REF"] = "1";
       auto r = c.compile_compute_file(shader_dir() / "raycast.comp", d);
       INFO("TF_SEGMENTS " << seg << (r.ok() ? "" : ": " + r.error().message));

@@ -18,7 +18,8 @@ layout(set = 0, binding = B_LAMBDA) uniform sampler2D in_lambda;
 #endif
 layout(set = 0, binding = B_OUT, rgba32f) uniform writeonly image2D out_color;
 layout(set = 0, binding = 15, std140) uniform Params {
-  vec4 optics;   // x: wavelength (length units; unused with AUTO_LAMBDA), y: phase phi (rad), z: modulation mu, w: fringe filter on (> 0.5)
+  vec4 optics;   // x: wavelength (length units; unused with AUTO_LAMBDA), y: phase phi (rad), z: modulation mu,
+                 // w: fringe-filter footprint in pixels (0 = off; 1 = the pixel box, what a detector records)
   ivec4 region;  // pixel rectangle [x0, x1) x [y0, y1) this mode covers
 } P;
 
@@ -39,13 +40,13 @@ void main() {
   const float inv_lambda = 1.0 / lambda;
   const float u = value_at(px) * inv_lambda;
   float atten = 1.0;
-  if (P.optics.w > 0.5) {
+  if (P.optics.w > 0.0) {
     // Per-pixel change of u along each image axis: central differences, one-sided at the region's edge.
     const int xl = max(px.x - 1, P.region.x), xr = min(px.x + 1, P.region.z - 1);
     const int yu = max(px.y - 1, P.region.y), yd = min(px.y + 1, P.region.w - 1);
     const float dx = xr > xl ? (value_at(ivec2(xr, px.y)) - value_at(ivec2(xl, px.y))) * inv_lambda / float(xr - xl) : 0.0;
     const float dy = yd > yu ? (value_at(ivec2(px.x, yd)) - value_at(ivec2(px.x, yu))) * inv_lambda / float(yd - yu) : 0.0;
-    atten = ifo_sinc_held(dx) * ifo_sinc_held(dy);
+    atten = ifo_sinc_held(P.optics.w * dx) * ifo_sinc_held(P.optics.w * dy);
   }
   const float mu = P.optics.z;
   vec3 c = vec3(mu * ifo_two_beam(u, P.optics.y, atten));

@@ -35,4 +35,39 @@ bool intersect_box(Ray r, vec3 extent, out float t0, out float t1) {
   return t1 > t0;
 }
 
+#ifdef RAY_SETUP_DOUBLE
+// The same in double precision, for the per-ray setup only (the sample loop stays in float): a
+// float eye several hundred length units from the box rounds every ray's entry by ~3e-5 length
+// units, which floors the OPD's relative error near 1e-5; in double the floor is the float loop's.
+struct RayD {
+  dvec3 origin;
+  dvec3 dir;
+};
+
+RayD pixel_ray(dvec2 c, dvec3 o, dvec3 o_dx, dvec3 o_dy, dvec3 d, dvec3 d_dx, dvec3 d_dy) {
+  RayD r;
+  r.origin = o + c.x * o_dx + c.y * o_dy;
+  r.dir = normalize(d + c.x * d_dx + c.y * d_dy);
+  return r;
+}
+
+bool intersect_box(RayD r, dvec3 extent, out double t0, out double t1) {
+  t0 = -3.0e38;
+  t1 = 3.0e38;
+  for (int a = 0; a < 3; ++a) {
+    if (abs(r.dir[a]) < 1e-12) {
+      if (r.origin[a] < 0.0 || r.origin[a] > extent[a]) return false;
+    } else {
+      double inv = 1.0 / r.dir[a];
+      double ta = (0.0 - r.origin[a]) * inv;
+      double tb = (extent[a] - r.origin[a]) * inv;
+      t0 = max(t0, min(ta, tb));
+      t1 = min(t1, max(ta, tb));
+    }
+  }
+  t0 = max(t0, 0.0);
+  return t1 > t0;
+}
+#endif
+
 #endif

@@ -20,9 +20,20 @@
 // Specialisation (defines, one cached pipeline per variant):
 //   TF_SEGMENTS / IDX_SEGMENTS  number of transfer-function / index-map ramps (the loops unroll)
 //   STEP_IS_REF    step == reference length: full segments need no pow() (measured ~20 % of a frame)
+//   RAY_SETUP_DOUBLE  per-ray setup (ray, box interval, entry point) in double (shaderFloat64)
 //   BARE_SAMPLING  benchmark ceiling: sample along the same rays and do nothing else
 #extension GL_GOOGLE_include_directive : require
 #include "ray_common.glsl"
+
+#ifdef RAY_SETUP_DOUBLE
+#define real double
+#define real3 dvec3
+#define RayR RayD
+#else
+#define real float
+#define real3 vec3
+#define RayR Ray
+#endif
 
 #ifndef TF_SEGMENTS
 #define TF_SEGMENTS 1
@@ -37,6 +48,9 @@ layout(local_size_x = 8, local_size_y = 8) in;
 
 layout(set = 0, binding = 0) uniform sampler3D u_volume;
 layout(set = 0, binding = 2, std140) uniform RayParams {
+  // The camera's ray basis and the shear in double, first so that std140 puts them at offset 0
+  // (read only with RAY_SETUP_DOUBLE, when the device has shaderFloat64).
+  dvec4 o64, o_dx64, o_dy64, d64, d_dx64, d_dy64, shear64;
   vec4 o, o_dx, o_dy;
   vec4 d, d_dx, d_dy;
   vec4 extent;      // xyz: box size (length units); w: step (length units)
@@ -77,6 +91,7 @@ bool g_dvr_done = false;
 // Kahan sums and compensations, zeroed in main (a `precise` global with an initializer makes
 // glslang 12 emit invalid SPIR-V, so the precision lives on the temporaries below instead).
 float g_opd, g_opd_c, g_dopd, g_dopd_c;
+vec3 g_shear;  // the twin's offset in float (the core's per-sample difference)
 
 float density(vec3 p) {
   return clamp(textureLod(u_volume, p * P.inv_extent.xyz, 0.0).r * P.norm.x + P.norm.y, 0.0, 1.0);
@@ -142,7 +157,7 @@ bool core_segment(vec3 p, float L, const bool full) {
   kahan_opd(f * L);
 #endif
 #ifdef CH_DOPD
-  kahan_dopd((f - index_map(density(p + P.shear.xyz))) * L);
+  kahan_dopd((f - index_map(density(p + g_shear))) * L);
 #endif
 #ifdef CH_DVR_COLOR
 #if defined(CH_OPD) || defined(CH_DOPD)
@@ -160,11 +175,12 @@ bool core_segment(vec3 p, float L, const bool full) {
 
 #ifdef CH_DOPD
 // A segment [a, b] where at most one ray may be inside: each ray's part sampled on its own.
-void edge_segment(vec3 entry, vec3 dir, float tu0, float a, float b, float t0p, float t1p, float t0s, float t1s) {
+// Ray parameters here are offsets from the union's entry `entry`.
+void edge_segment(vec3 entry, vec3 dir, vec3 shear, float a, float b, float t0p, float t1p, float t0s, float t1s) {
   const float ap = max(a, t0p), bp = min(b, t1p);
   if (bp > ap) {
     const float L = bp - ap;
-    const float v = density(entry + (0.5 * (ap + bp) - tu0) * dir);
+    const float v = density(entry + (0.5 * (ap + bp)) * dir);
     const float f = index_map(v);
 #ifdef CH_OPD
     kahan_opd(f * L);
@@ -175,14 +191,22 @@ void edge_segment(vec3 entry, vec3 dir, float tu0, float a, float b, float t0p, 
 #endif
   }
   const float as = max(a, t0s), bs = min(b, t1s);
-  if (bs > as) kahan_dopd(-index_map(density(entry + P.shear.xyz + (0.5 * (as + bs) - tu0) * dir)) * (bs - as));
+  if (bs > as) kahan_dopd(-index_map(density(entry + shear + (0.5 * (as + bs)) * dir)) * (bs - as));
 }
 #endif
 
 void main() {
   ivec2 px = ivec2(gl_GlobalInvocationID.xy) + P.region.xy;
   if (px.x >= P.region.z || px.y >= P.region.w) return;
-  Ray ray = pixel_ray(vec2(px) + 0.5, P.o.xyz, P.o_dx.xyz, P.o_dy.xyz, P.d.xyz, P.d_dx.xyz, P.d_dy.xyz);
+#ifdef RAY_SETUP_DOUBLE
+  const RayD ray = pixel_ray(dvec2(px) + 0.5, P.o64.xyz, P.o_dx64.xyz, P.o_dy64.xyz, P.d64.xyz, P.d_dx64.xyz, P.d_dy64.xyz);
+  const dvec3 shear = P.shear64.xyz;
+#else
+  const Ray ray = pixel_ray(vec2(px) + 0.5, P.o.xyz, P.o_dx.xyz, P.o_dy.xyz, P.d.xyz, P.d_dx.xyz, P.d_dy.xyz);
+  const vec3 shear = P.shear.xyz;
+#endif
+  const vec3 dir = vec3(ray.dir);
+  g_shear = vec3(shear);
   g_tf_base = P.tf_base;
   for (int i = 0; i < TF_SEGMENTS; ++i) {
     g_tf_slope[i] = P.tf_slope[i];
@@ -195,51 +219,56 @@ void main() {
   g_dopd_c = 0.0;
   for (int i = 0; i < IDX_SEGMENTS; ++i) g_idx_ramp[i] = P.idx_ramp[i].xyz;
   const float step = P.extent.w;
+  const real3 extent = real3(P.extent.xyz);
 
-  float t0p, t1p;
-  const bool hit_p = intersect_box(ray, P.extent.xyz, t0p, t1p);
+  real t0p, t1p;
+  const bool hit_p = intersect_box(ray, extent, t0p, t1p);
 #ifdef CH_DOPD
-  Ray twin = ray;
-  twin.origin += P.shear.xyz;
-  float t0s, t1s;
-  const bool hit_s = intersect_box(twin, P.extent.xyz, t0s, t1s);
+  RayR twin = ray;
+  twin.origin += shear;
+  real t0s, t1s;
+  const bool hit_s = intersect_box(twin, extent, t0s, t1s);
   if (!hit_p) { t0p = 1.0; t1p = 0.0; }
   if (!hit_s) { t0s = 1.0; t1s = 0.0; }
   if (hit_p || hit_s) {
-    const float tu0 = min(hit_p ? t0p : t0s, hit_s ? t0s : t0p);
-    const float tu1 = max(hit_p ? t1p : t1s, hit_s ? t1s : t1p);
+    const real tu0 = min(hit_p ? t0p : t0s, hit_s ? t0s : t0p);
+    const real tu1 = max(hit_p ? t1p : t1s, hit_s ? t1s : t1p);
     // The core both rays share; empty when they do not overlap.
-    const float tc0 = hit_p && hit_s ? max(t0p, t0s) : tu1;
-    const float tc1 = hit_p && hit_s ? max(tc0, min(t1p, t1s)) : tu1;
-    const vec3 entry = ray.origin + ray.dir * tu0;
-    // Head: [tu0, tc0), one ray inside.
-    for (float a = tu0; a < tc0; a += step) edge_segment(entry, ray.dir, tu0, a, min(a + step, tc0), t0p, t1p, t0s, t1s);
+    const real tc0 = hit_p && hit_s ? max(t0p, t0s) : tu1;
+    const real tc1 = hit_p && hit_s ? max(tc0, min(t1p, t1s)) : tu1;
+    // From here on, ray parameters are float offsets from tu0 (small numbers, full precision).
+    const vec3 entry = vec3(ray.origin + ray.dir * tu0);
+    const float c0 = float(tc0 - tu0), c1 = float(tc1 - tu0), u1 = float(tu1 - tu0);
+    const float p0 = float(t0p - tu0), p1 = float(t1p - tu0), s0 = float(t0s - tu0), s1 = float(t1s - tu0);
+    const vec3 shear_f = vec3(shear);
+    // Head: [0, c0), one ray inside.
+    for (float a = 0.0; a < c0; a += step) edge_segment(entry, dir, shear_f, a, min(a + step, c0), p0, p1, s0, s1);
     // Core: the primary's and the twin's samples at the same ray parameters.
-    const float len = tc1 - tc0;
+    const float len = c1 - c0;
     const int n_full = int(floor(len / step));
     const float tail = len - float(n_full) * step;
-    const vec3 core_entry = entry + ray.dir * (tc0 - tu0);
-    for (int k = 0; k < n_full; ++k) core_segment(core_entry + ray.dir * ((float(k) + 0.5) * step), step, true);
-    if (tail > 0.0) core_segment(core_entry + ray.dir * (float(n_full) * step + 0.5 * tail), tail, false);
-    // Tail: (tc1, tu1], one ray inside.
-    for (float a = tc1; a < tu1; a += step) edge_segment(entry, ray.dir, tu0, a, min(a + step, tu1), t0p, t1p, t0s, t1s);
+    const vec3 core_entry = vec3(ray.origin + ray.dir * tc0);
+    for (int k = 0; k < n_full; ++k) core_segment(core_entry + dir * ((float(k) + 0.5) * step), step, true);
+    if (tail > 0.0) core_segment(core_entry + dir * (float(n_full) * step + 0.5 * tail), tail, false);
+    // Tail: [c1, u1], one ray inside.
+    for (float a = c1; a < u1; a += step) edge_segment(entry, dir, shear_f, a, min(a + step, u1), p0, p1, s0, s1);
   }
 #else
   if (hit_p) {
-    const float len = t1p - t0p;
+    const float len = float(t1p - t0p);
     // Full segments first, then the one shorter tail segment outside the loop (a per-sample
     // "is this the last one" test costs ~20 % on lavapipe's SIMD lanes).
     const int n_full = int(floor(len / step));
     const float tail = len - float(n_full) * step;
-    const vec3 entry = ray.origin + ray.dir * t0p;
+    const vec3 entry = vec3(ray.origin + ray.dir * t0p);
     bool done = false;
     for (int k = 0; k < n_full; ++k) {
-      if (core_segment(entry + ray.dir * ((float(k) + 0.5) * step), step, true)) {
+      if (core_segment(entry + dir * ((float(k) + 0.5) * step), step, true)) {
         done = true;
         break;
       }
     }
-    if (!done && tail > 0.0) core_segment(entry + ray.dir * (float(n_full) * step + 0.5 * tail), tail, false);
+    if (!done && tail > 0.0) core_segment(entry + dir * (float(n_full) * step + 0.5 * tail), tail, false);
   }
 #endif
 #ifdef CH_DVR_COLOR

@@ -213,9 +213,15 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& options) 
   qci.queueFamilyIndex = pick.family;
   qci.queueCount = 1;
   qci.pQueuePriorities = &priority;
+  VkPhysicalDeviceFeatures supported{};
+  vkGetPhysicalDeviceFeatures(pick.dev, &supported);
+  VkPhysicalDeviceFeatures enabled{};
+  enabled.shaderFloat64 = supported.shaderFloat64;
+  ctx->float64_ = supported.shaderFloat64 == VK_TRUE;
   VkDeviceCreateInfo dci{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
   dci.queueCreateInfoCount = 1;
   dci.pQueueCreateInfos = &qci;
+  dci.pEnabledFeatures = &enabled;
   if (VkResult r = vkCreateDevice(pick.dev, &dci, nullptr, &ctx->device_); r != VK_SUCCESS)
     return internal_error(fmt::format("cannot create the Vulkan device on {} ({})", ctx->device_name_, vk_result_name(r)));
   vkGetDeviceQueue(ctx->device_, pick.family, 0, &ctx->queue_);

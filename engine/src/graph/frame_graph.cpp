@@ -109,6 +109,12 @@ PassStats FrameGraph::stats(const std::string& pass) const {
   return it == stats_.end() ? PassStats{} : it->second;
 }
 
+std::vector<std::string> FrameGraph::outputs(const std::string& pass) const {
+  for (const auto& p : passes_)
+    if (p.name == pass) return p.outputs;
+  return {};
+}
+
 uint64_t FrameGraph::version(const std::string& resource) const {
   auto it = versions_.find(resource);
   return it == versions_.end() ? 0 : it->second;

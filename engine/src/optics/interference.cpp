@@ -24,7 +24,7 @@ std::vector<double> reference_interference(const std::vector<double>& value, con
         const int xl = std::max(x - 1, 0), xr = std::min(x + 1, w - 1), yu = std::max(y - 1, 0), yd = std::min(y + 1, h - 1);
         const double dx = xr > xl ? (u(xr, y) - u(xl, y)) / (xr - xl) : 0.0;
         const double dy = yd > yu ? (u(x, yd) - u(x, yu)) / (yd - yu) : 0.0;
-        a = sinc_held(dx) * sinc_held(dy);
+        a = sinc_held(s.fringe_footprint_px * dx) * sinc_held(s.fringe_footprint_px * dy);
       }
       const double fringe = 1.0 + a * std::cos(2.0 * std::numbers::pi * u(x, y) + s.phase_rad);
       double* px = &out[size_t(4) * (size_t(y) * w + x)];

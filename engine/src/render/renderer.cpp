@@ -45,6 +45,7 @@ namespace {
 
 // std140 mirror of RayParams in raycast.comp.
 struct RayParamsGpu {
+  double o64[4], o_dx64[4], o_dy64[4], d64[4], d_dx64[4], d_dy64[4], shear64[4];
   float o[4], o_dx[4], o_dy[4];
   float d[4], d_dx[4], d_dy[4];
   float extent[4];
@@ -60,6 +61,13 @@ struct RayParamsGpu {
 };
 static_assert(scene::IndexMap::kMaxPoints == 16, "RayParamsGpu holds 15 index-map segments");
 static_assert(scene::TransferFunction::kMaxPoints == 32, "RayParamsGpu holds 31 segments");
+
+void put3d(double* dst, const glm::dvec3& v) {
+  dst[0] = v.x;
+  dst[1] = v.y;
+  dst[2] = v.z;
+  dst[3] = 0;
+}
 
 void put3(float* dst, const glm::dvec3& v, float w = 0) {
   dst[0] = float(v.x);
@@ -190,6 +198,7 @@ struct Renderer::Impl {
     defines["IDX_SEGMENTS"] = std::to_string(idx_segments);
     if (step_is_ref) defines["STEP_IS_REF"] = "1";
     if (bare) defines["BARE_SAMPLING"] = "1";
+    if (ctx.has_float64()) defines["RAY_SETUP_DOUBLE"] = "1";
     auto spirv = compiler.compile_compute_file(shader_dir() / "raycast.comp", defines);
     if (!spirv) return spirv.error();
     std::vector<gpu::BindingSlot> slots = {{0, gpu::BindingKind::SampledImage},
@@ -440,6 +449,12 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     put3(p.d, basis.d);
     put3(p.d_dx, basis.d_dx);
     put3(p.d_dy, basis.d_dy);
+    put3d(p.o64, basis.o);
+    put3d(p.o_dx64, basis.o_dx);
+    put3d(p.o_dy64, basis.o_dy);
+    put3d(p.d64, basis.d);
+    put3d(p.d_dx64, basis.d_dx);
+    put3d(p.d_dy64, basis.d_dy);
     const double step = s.step_voxels * min_spacing;
     put3(p.extent, glm::dvec3(extent[0], extent[1], extent[2]), float(step));
     put3(p.inv_extent, glm::dvec3(1.0 / extent[0], 1.0 / extent[1], 1.0 / extent[2]), float(1.0 / min_spacing));
@@ -449,6 +464,7 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     p.norm[2] = float(s.termination_alpha);
     const glm::dvec3 shear = double(rc.shear_right) * s.camera.right + double(rc.shear_down) * s.camera.down;
     put3(p.shear, shear);
+    put3d(p.shear64, shear);
     const auto& ipts = I.index_map.points();
     p.norm[3] = float(ipts.front().f);
     int idx_segments = 0;

@@ -162,6 +162,32 @@ Volume make_blobs(int64_t n) {
   return v;
 }
 
+// Four Gaussian blobs, no noise and no shell: smooth everywhere, for convergence studies.
+Volume make_smooth(int64_t n) {
+  Volume v = make_volume({n, n, n}, VoxelType::F32);
+  auto* out = reinterpret_cast<float*>(v.data.data());
+  struct Blob {
+    double c[3], s, a;
+  };
+  const Blob blobs[] = {{{-0.35, -0.30, -0.20}, 0.30, 1.00},
+                        {{0.40, -0.10, 0.25}, 0.25, 0.85},
+                        {{0.05, 0.40, -0.35}, 0.22, 0.70},
+                        {{-0.10, 0.05, 0.40}, 0.20, 0.95}};
+  for (int64_t z = 0; z < n; ++z)
+    for (int64_t y = 0; y < n; ++y)
+      for (int64_t x = 0; x < n; ++x) {
+        const double u[3] = {(x + 0.5) / (0.5 * n) - 1.0, (y + 0.5) / (0.5 * n) - 1.0, (z + 0.5) / (0.5 * n) - 1.0};
+        double val = 0;
+        for (const auto& b : blobs) {
+          double d2 = 0;
+          for (int a = 0; a < 3; ++a) d2 += (u[a] - b.c[a]) * (u[a] - b.c[a]);
+          val += b.a * std::exp(-d2 / (2 * b.s * b.s));
+        }
+        out[uint64_t((z * n + y) * n + x)] = float(val);
+      }
+  return v;
+}
+
 Volume make_ramp(int64_t n) {
   Volume v = make_volume({n, n, n}, VoxelType::F32);
   auto* out = reinterpret_cast<float*>(v.data.data());
@@ -173,15 +199,16 @@ Volume make_ramp(int64_t n) {
 
 }  // namespace
 
-std::vector<std::string> phantom_names() { return {"cell", "blobs", "ramp"}; }
+std::vector<std::string> phantom_names() { return {"cell", "blobs", "smooth", "ramp"}; }
 
 Result<Volume> make_phantom(const std::string& name, int64_t size) {
   if (size < 2 || size > 1024)
     return input_error(fmt::format("phantom size {} is out of range (2 to 1024 voxels per axis)", size));
   if (name == "cell") return make_cell(size);
   if (name == "blobs") return make_blobs(size);
+  if (name == "smooth") return make_smooth(size);
   if (name == "ramp") return make_ramp(size);
-  return input_error(fmt::format("unknown phantom '{}' (available: cell, blobs, ramp)", name));
+  return input_error(fmt::format("unknown phantom '{}' (available: cell, blobs, smooth, ramp)", name));
 }
 
 }  // namespace interfero::scene

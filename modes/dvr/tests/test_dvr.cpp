@@ -18,15 +18,7 @@ namespace {
 
 constexpr double kMaxTol = 1e-4, kRmsTol = 2e-5;
 
-test::RenderCase make_case(scene::Volume v, int w, int h) {
-  test::RenderCase c;
-  c.volume = std::move(v);
-  c.stats = scene::sanitize_volume(c.volume, scene::NonFinitePolicy::Error, "test").take();
-  c.frame.width = w;
-  c.frame.height = h;
-  c.frame.camera = scene::orbit_camera(c.volume.extent(), 45, 30, 30);
-  return c;
-}
+using test::make_case;
 
 void check_against_reference(const test::RenderCase& c, const char* what) {
   auto img = test::render_one(c, "dvr");

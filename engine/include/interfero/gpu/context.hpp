@@ -41,6 +41,8 @@ class Context {
   const DeviceLimits& limits() const { return limits_; }
   bool validation_enabled() const { return validation_; }
   float timestamp_period_ns() const { return timestamp_period_ns_; }
+  // shaderFloat64 is supported and enabled (the ray loop's per-ray setup then runs in double).
+  bool has_float64() const { return float64_; }
 
   // Records commands into a one-time command buffer, submits and waits on a fence.
   void submit_and_wait(const std::function<void(VkCommandBuffer)>& record);
@@ -74,6 +76,7 @@ class Context {
   DeviceLimits limits_;
   VkPhysicalDeviceMemoryProperties memory_props_{};
   bool validation_ = false;
+  bool float64_ = false;
   float timestamp_period_ns_ = 1.0f;
   mutable std::mutex messages_mutex_;
   std::vector<std::string> messages_;

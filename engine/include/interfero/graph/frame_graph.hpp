@@ -47,6 +47,8 @@ class FrameGraph {
   const std::vector<std::string>& culled() const { return culled_; }
   const std::vector<std::string>& executed_this_frame() const { return executed_this_frame_; }
   PassStats stats(const std::string& pass) const;
+  // The outputs a pass of the compiled frame declares (empty when it is not in the frame).
+  std::vector<std::string> outputs(const std::string& pass) const;
   uint64_t version(const std::string& resource) const;
 
  private:

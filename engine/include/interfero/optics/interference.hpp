@@ -13,6 +13,7 @@ double sinc_held(double x);
 struct InterferenceSettings {
   double wavelength = 1, phase_rad = 0, modulation = 0.5;
   bool fringe_filter = true;
+  double fringe_footprint_px = 1.0;
 };
 
 // value: width*height (OPD or dOPD); dvr: 4 per pixel or empty (mu = 1). Returns RGBA.

@@ -28,6 +28,10 @@ struct InterferenceParams {
   double modulation = 0.5;
   // Pixel-box fringe attenuation (fringes finer than a pixel fade to their mean instead of aliasing).
   bool fringe_filter = true;
+  // The averaging box in pixels. 1 is the detector pixel (the physical model: what a camera with
+  // that pixel size records; fringes between Nyquist and twice Nyquist keep up to 64 % of their
+  // contrast). 2 band-limits at Nyquist: every fringe finer than two pixels fades to its mean.
+  double fringe_footprint_px = 1.0;
 
   static InterferenceParams parse(Params& p) {
     InterferenceParams ip;
@@ -52,6 +56,9 @@ struct InterferenceParams {
       if (!f.is_boolean()) throw ParamError("$.fringe_filter: must be true or false");
       ip.fringe_filter = f.get<bool>();
     }
+    ip.fringe_footprint_px = p.number("fringe_footprint_px", ip.fringe_footprint_px);
+    if (!(ip.fringe_footprint_px > 0 && ip.fringe_footprint_px <= 16))
+      throw ParamError("$.fringe_footprint_px: must lie in (0, 16] pixels");
     return ip;
   }
 
@@ -64,6 +71,7 @@ struct InterferenceParams {
     j["phase_rad"] = phase_rad;
     j["modulation"] = modulation;
     j["fringe_filter"] = fringe_filter;
+    j["fringe_footprint_px"] = fringe_footprint_px;
     return j;
   }
 };
@@ -129,7 +137,7 @@ struct InterferencePasses {
     struct {
       float optics[4];
       int32_t region[4];
-    } params = {{float(ip.wavelength.value_or(0.0)), float(ip.phase_rad), float(ip.modulation), ip.fringe_filter ? 1.0f : 0.0f},
+    } params = {{float(ip.wavelength.value_or(0.0)), float(ip.phase_rad), float(ip.modulation), ip.fringe_filter ? float(ip.fringe_footprint_px) : 0.0f},
                 {rect[0], rect[1], rect[2], rect[3]}};
     const char* outputs[] = {color.c_str()};
     const uint32_t formats[] = {IFO_FORMAT_RGBA32F};

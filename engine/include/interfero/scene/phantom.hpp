@@ -11,6 +11,7 @@ namespace interfero::scene {
 // "cell": a cell-like specimen (plasma membrane, cytoplasm, a denser nucleus with its envelope and a
 //         nucleolus, thin filaments, vesicles, noise), uint16, size^3 voxels. The default specimen.
 // "blobs": four Gaussian blobs, a spherical shell and uniform noise (the VTK peer's phantom shape), float32.
+// "smooth": four broad Gaussian blobs, float32, no noise: smooth everywhere (convergence studies).
 // "ramp":  D = x/(nx) along x, float32: linear along every ray, handy for exact-quadrature checks.
 Result<Volume> make_phantom(const std::string& name, int64_t size);
 std::vector<std::string> phantom_names();
