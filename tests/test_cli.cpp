@@ -134,3 +134,41 @@ TEST_CASE("bench --json prints one object with median and p90 per mode", "[cli][
   CHECK_THAT(r.out, Catch::Contains("\"modes\"") && Catch::Contains("\"dvr\"") && Catch::Contains("\"median_ms\"") &&
                         Catch::Contains("\"p90_ms\""));
 }
+
+TEST_CASE("PCVR and DICVR outputs carry their quantitative channels and the wavelength", "[cli][gpu]") {
+  const fs::path dir = interfero::test::scratch_dir("cli_optics");
+  Run r = run("--validate render --mode pcvr --mode dicvr --size 48x36 --opd-map --shear 0.5,30 --index-contrast 0.04 --out " +
+                  (dir / "out").string(),
+              "optics_render");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  auto pcvr = interfero::io::read_exr(dir / "out/pcvr.exr").take();
+  CHECK(pcvr.channels.count("opd") == 1);
+  CHECK(pcvr.attributes["unit.opd"] == "voxel");
+  CHECK(pcvr.attributes.count("interfero.wavelength") == 1);
+  CHECK_THAT(pcvr.attributes["interfero.mode_params"], Catch::Contains("\"wavelength\":\"auto\""));
+  auto dicvr = interfero::io::read_exr(dir / "out/dicvr.exr").take();
+  CHECK(dicvr.channels.count("dopd") == 1);
+  CHECK_THAT(dicvr.attributes["interfero.mode_params"], Catch::Contains("\"shear_voxels\":0.5") &&
+                                                            Catch::Contains("\"shear_angle_deg\":30.0"));
+  CHECK_THAT(dicvr.attributes["interfero.scene"], Catch::Contains("\"delta_n\":0.04"));
+  CHECK(fs::exists(dir / "out/pcvr-opd.png"));
+  CHECK(fs::exists(dir / "out/dicvr-opd.png"));
+  CHECK_THAT(r.err, Catch::Contains("opd map") && Catch::Contains("spans"));
+  CHECK_THAT(r.err, Catch::Contains("wavelength"));
+  Run fixed = run("render --mode pcvr --size 16x12 --wavelength 0.25 --phase 0 --modulation 1 --out " +
+                      (dir / "fixed").string(),
+                  "optics_fixed");
+  REQUIRE(fixed.code == 0);
+  auto f = interfero::io::read_exr(dir / "fixed/pcvr.exr").take();
+  CHECK_THAT(f.attributes["interfero.mode_params"], Catch::Contains("\"wavelength\":0.25") &&
+                                                        Catch::Contains("\"modulation\":1.0"));
+}
+
+TEST_CASE("bad optics arguments exit 1 with one error line", "[cli]") {
+  expect_input_error("render --mode pcvr --modulation 1.5", "mu_high", "--modulation 1.5: must lie in [0, 1]");
+  expect_input_error("render --mode pcvr --wavelength -2", "lambda_neg", "--wavelength '-2'");
+  expect_input_error("render --mode pcvr --wavelength blue", "lambda_word", "--wavelength 'blue'");
+  expect_input_error("render --mode dicvr --shear 1,2,3", "shear_bad", "--shear '1,2,3'");
+  expect_input_error("render --mode pcvr --index-contrast 99", "dn_big", "--index-contrast");
+}

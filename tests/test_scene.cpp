@@ -67,6 +67,22 @@ TEST_CASE("scene errors name the JSON path", "[scene]") {
   CHECK_THAT(error_of(R"({"interfero_scene": 1, "modes": {}})"), Catch::StartsWith("$.modes: must be an object naming"));
   CHECK_THAT(error_of(R"({"interfero_scene": 1, "modes": {"dvr": 3}})"), Catch::StartsWith("$.modes.dvr: must be an object"));
   CHECK_THAT(error_of(R"({"interfero_scene": 1, "nonfinite": "ignore"})"), Catch::StartsWith("$.nonfinite"));
+  CHECK_THAT(error_of(R"({"interfero_scene": 1, "index_map": {"delta_n": "big"}})"), Catch::StartsWith("$.index_map.delta_n"));
+  CHECK_THAT(error_of(R"({"interfero_scene": 1, "index_map": {"lo": 2, "hi": 1}})"), Catch::StartsWith("$.index_map.hi"));
+  CHECK_THAT(error_of(R"({"interfero_scene": 1, "index_map": {"points": [[0, 0], [1]]}})"),
+             Catch::StartsWith("$.index_map.points[1]"));
+  CHECK_THAT(error_of(R"({"interfero_scene": 1, "index_map": {"points": [[0, 0]], "delta_n": 1}})"),
+             Catch::StartsWith("$.index_map: give either"));
+}
+
+TEST_CASE("modes keep the order the scene file gives", "[scene]") {
+  auto s = scene::parse_scene(R"({"interfero_scene": 1, "modes": {"pcvr": {}, "dvr": {}, "dicvr": {}}})", ".");
+  REQUIRE(s.ok());
+  REQUIRE(s->modes.size() == 3);
+  CHECK(s->modes[0].name == "pcvr");
+  CHECK(s->modes[1].name == "dvr");
+  CHECK(s->modes[2].name == "dicvr");
+  CHECK(scene::scene_to_json(*s)["modes"].begin().key() == "pcvr");
 }
 
 TEST_CASE("scene file paths resolve against the scene's folder", "[scene]") {
@@ -84,5 +100,13 @@ TEST_CASE("the bundled default scene is valid and matches the built-in defaults"
   REQUIRE(s.ok());
   scene::Scene builtin;
   builtin.size = std::array<int, 2>{640, 480};
-  CHECK(scene::scene_to_json(*s) == scene::scene_to_json(builtin));
+  // Everything but the modes is the built-in default; the modes are DVR, PCVR and DICVR, in order.
+  auto got = scene::scene_to_json(*s), want = scene::scene_to_json(builtin);
+  REQUIRE(s->modes.size() == 3);
+  CHECK(s->modes[0].name == "dvr");
+  CHECK(s->modes[1].name == "pcvr");
+  CHECK(s->modes[2].name == "dicvr");
+  got.erase("modes");
+  want.erase("modes");
+  CHECK(got == want);
 }

@@ -14,11 +14,11 @@
 
 namespace interfero::tool {
 
-Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir) {
+Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir, bool opd_map) {
   IFO_TRY(s, open_session(g, r));
   IFO_TRY(images, s.renderer->render(s.frame));
   for (const auto& img : images) {
-    IFO_TRY_STATUS(write_mode_outputs(s, img, out_dir, img.mode));
+    IFO_TRY_STATUS(write_mode_outputs(s, img, out_dir, img.mode, opd_map));
     spdlog::info("wrote {}/{}.png and .exr ({}x{})", out_dir, img.mode, img.width, img.height);
   }
   return check_validation(s);

@@ -23,7 +23,7 @@ struct Ceiling {
 };
 Result<Ceiling> run_ceiling(Session& s, const BenchOptions& b);
 
-Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir);
+Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir, bool opd_map);
 Status cmd_info(const std::string& file, bool json);
 Status cmd_phantom(const std::string& name, int64_t size, const std::string& out);
 Result<std::vector<BenchResult>> run_bench(Session& s, const BenchOptions& b);

@@ -21,13 +21,25 @@ int report(const Error& e) {
 void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
   c->add_option("scene", r.scene_file, "Scene file (JSON); default: the bundled cell specimen");
   c->add_option("--volume", r.volume_file, "Volume file (NRRD), overriding the scene's");
-  c->add_option("--mode", r.modes, "Mode to render (repeatable): dvr")->take_all();
+  c->add_option("--mode", r.modes, "Mode to render (repeatable): dvr, pcvr, dicvr")->take_all();
   c->add_option("--size", r.size, "Output size WxH in pixels (default 640x480; an axis view: the volume's cross-section)");
   if (with_view)
     c->add_option("--view", r.view,
                   "Orthographic view along an axis: +x -x +y -y +z -z (+z: image x along +x, rows down along +y)");
   c->add_option("--nonfinite", r.nonfinite, "NaN/Inf voxels: error (default) or zero (replace, with a warning)");
   c->add_option("--step", r.step_voxels, "Ray step in voxels of the smallest spacing (default 1)");
+  c->add_option("--wavelength", r.wavelength,
+                "PCVR/DICVR wavelength lambda in the volume's length unit (the OPD's unit), or auto (default): "
+                "the image's OPD range (1st to 99th percentile) spans lambda/4");
+  c->add_option("--phase", r.phase_rad, "Phase-plate offset phi in radians (default pi/2, a quarter-wave plate)");
+  c->add_option("--modulation", r.modulation,
+                "Modulation mu in [0, 1]: weight of the interference image against DVR (default 0.5; 1 = no DVR)");
+  c->add_option("--shear", r.shear,
+                "DICVR shear AMOUNT[,ANGLE_DEG]: amount in voxels of the smallest spacing (default 1), angle "
+                "counter-clockwise from the image's +x axis as seen on screen (default 45)");
+  c->add_option("--index-contrast", r.index_contrast,
+                "Index difference delta_n at the top of the data range (n = 1 + f(D), f linear from the data's min; "
+                "default 0.03)");
 }
 
 }  // namespace
@@ -47,6 +59,9 @@ int main(int argc, char** argv) {
   auto* render = app.add_subcommand("render", "Render each mode into DIR/<mode>.png and DIR/<mode>.exr");
   add_render_options(render, ro, true);
   render->add_option("--out", out_dir, "Output folder (default out)");
+  bool opd_map = false;
+  render->add_flag("--opd-map", opd_map,
+                   "Also write DIR/<mode>-opd.png: a false-colour map of the OPD (or dOPD), its range in the PNG text");
 
   tool::BenchOptions bo;
   auto* bench = app.add_subcommand("bench", "Median and p90 frame time per mode; the camera turns 1 degree a frame");
@@ -100,7 +115,7 @@ int main(int argc, char** argv) {
 
   try {
     Status st = Ok{};
-    if (*render) st = tool::cmd_render(g, ro, out_dir);
+    if (*render) st = tool::cmd_render(g, ro, out_dir, opd_map);
     else if (*bench) st = tool::cmd_bench(g, ro, bo);
     else if (*info) st = tool::cmd_info(info_file, info_json);
     else if (*phantom) st = tool::cmd_phantom(phantom_name, phantom_size, phantom_out);

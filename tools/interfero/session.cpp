@@ -6,6 +6,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cmath>
+#include <cstdlib>
 #include <regex>
 
 namespace interfero::tool {
@@ -39,6 +41,60 @@ void apply_camera(Session& s, double az_offset) {
 }
 }  // namespace
 
+namespace {
+bool is_interference_mode(const std::string& m) {
+  return m == "pcvr" || m == "dicvr" || m == "pcvr-mw" || m == "dicvr-mw";
+}
+bool is_dic_mode(const std::string& m) { return m == "dicvr" || m == "dicvr-mw"; }
+}  // namespace
+
+Status apply_optics_overrides(const RenderOptions& r, scene::Scene& sc) {
+  nlohmann::json over = nlohmann::json::object(), shear = nlohmann::json::object();
+  if (!r.wavelength.empty()) {
+    if (r.wavelength == "auto") {
+      over["wavelength"] = "auto";
+    } else {
+      char* end = nullptr;
+      const double l = std::strtod(r.wavelength.c_str(), &end);
+      if (end == r.wavelength.c_str() || *end != '\0' || !(l > 0) || !std::isfinite(l))
+        return input_error(fmt::format("--wavelength '{}': expected a positive length or auto", r.wavelength));
+      over["wavelength"] = l;
+    }
+  }
+  if (r.phase_rad) {
+    if (!std::isfinite(*r.phase_rad)) return input_error("--phase: must be finite");
+    over["phase_rad"] = *r.phase_rad;
+  }
+  if (r.modulation) {
+    if (!(*r.modulation >= 0 && *r.modulation <= 1))
+      return input_error(fmt::format("--modulation {}: must lie in [0, 1]", *r.modulation));
+    over["modulation"] = *r.modulation;
+  }
+  if (!r.shear.empty()) {
+    static const std::regex re(R"(^\s*([-+0-9.eE]+)\s*(,\s*([-+0-9.eE]+)\s*)?$)");
+    std::smatch m;
+    if (!std::regex_match(r.shear, m, re))
+      return input_error(fmt::format("--shear '{}': expected AMOUNT[,ANGLE_DEG], e.g. 0.5,45", r.shear));
+    try {
+      shear["shear_voxels"] = std::stod(m[1]);
+      if (m[3].matched) shear["shear_angle_deg"] = std::stod(m[3]);
+    } catch (...) {
+      return input_error(fmt::format("--shear '{}': not a number", r.shear));
+    }
+  }
+  if (r.index_contrast) {
+    if (!std::isfinite(*r.index_contrast) || std::abs(*r.index_contrast) > 10)
+      return input_error("--index-contrast: must be a finite index difference of at most 10");
+    sc.index_map.points.clear();
+    sc.index_map.delta_n = *r.index_contrast;
+  }
+  for (auto& m : sc.modes) {
+    if (is_interference_mode(m.name)) m.params.update(over);
+    if (is_dic_mode(m.name)) m.params.update(shear);
+  }
+  return Ok{};
+}
+
 Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const scene::VolumeStats& stats) {
   auto m = spec.points.empty()
                ? scene::IndexMap::linear(spec.delta_n, spec.lo.value_or(stats.min),
@@ -70,6 +126,7 @@ Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r) {
     }
   }
   if (!r.view.empty()) s.scene.camera = {r.view, false, 45, 30, 30};
+  IFO_TRY_STATUS(apply_optics_overrides(r, s.scene));
   if (!r.nonfinite.empty()) {
     if (r.nonfinite != "error" && r.nonfinite != "zero")
       return input_error(fmt::format("--nonfinite '{}': expected error or zero", r.nonfinite));
@@ -148,8 +205,24 @@ Status check_validation(const Session& s) {
                                     s.ctx->validation_messages().front()));
 }
 
+namespace {
+// A perceptually ordered map (dark blue - teal - green - yellow), linear between five anchors.
+std::array<float, 3> false_colour(double x) {
+  static const float stops[5][3] = {{0.267f, 0.005f, 0.329f}, {0.231f, 0.322f, 0.545f}, {0.129f, 0.569f, 0.553f},
+                                    {0.365f, 0.788f, 0.384f}, {0.993f, 0.906f, 0.144f}};
+  x = std::clamp(x, 0.0, 1.0) * 4.0;
+  const int i = std::min(int(x), 3);
+  const float w = float(x - i);
+  return {stops[i][0] + w * (stops[i + 1][0] - stops[i][0]), stops[i][1] + w * (stops[i + 1][1] - stops[i][1]),
+          stops[i][2] + w * (stops[i + 1][2] - stops[i][2])};
+}
+
+// The PNG writer sRGB-encodes linear values; this map is defined in sRGB, so decode first.
+float srgb_to_linear(float c) { return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f); }
+}  // namespace
+
 Status write_mode_outputs(const Session& s, const render::ModeImage& img, const std::filesystem::path& dir,
-                          const std::string& stem) {
+                          const std::string& stem, bool opd_map) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) return input_error(fmt::format("{}: cannot create the output folder ({})", dir.string(), ec.message()));
@@ -169,6 +242,12 @@ Status write_mode_outputs(const Session& s, const render::ModeImage& img, const 
                                        s.frame.camera.fov_y_deg)},
       {"interfero.step_voxels", fmt::format("{}", s.frame.step_voxels)},
       {"interfero.display_range", fmt::format("{} {}", img.display_lo, img.display_hi)}};
+  for (const auto& [name, value] : img.scalars) {
+    attrs["interfero." + name] = fmt::format("{:.9g}", value);
+    if (name == "wavelength")
+      spdlog::info("{}: wavelength {:.6g} {} (automatic: the OPD range spans about lambda/4)", img.mode, value,
+                   s.volume.unit);
+  }
   const size_t n = size_t(img.width) * img.height;
   std::vector<io::ImageChannel> chans;
   const char* names[4] = {"R", "G", "B", "A"};
@@ -185,6 +264,35 @@ Status write_mode_outputs(const Session& s, const render::ModeImage& img, const 
                                              {"interfero.display_range", attrs["interfero.display_range"]}};
   IFO_TRY_STATUS(io::write_png(dir / (stem + ".png"), img.width, img.height, img.rgba, img.display_lo, img.display_hi,
                                text, s.inputs));
+  if (opd_map) {
+    const render::ExtraChannel* ch = nullptr;
+    for (const auto& e : img.extra)
+      if (e.name == "opd" || e.name == "dopd") ch = &e;
+    if (!ch) {
+      spdlog::info("{}: no opd channel, no OPD map", img.mode);
+      return Ok{};
+    }
+    double lo = 1e300, hi = -1e300;
+    for (float v : ch->values) {
+      lo = std::min(lo, double(v));
+      hi = std::max(hi, double(v));
+    }
+    std::vector<float> rgba(4 * n);
+    for (size_t i = 0; i < n; ++i) {
+      const auto c = false_colour(hi > lo ? (ch->values[i] - lo) / (hi - lo) : 0.0);
+      for (int k = 0; k < 3; ++k) rgba[4 * i + k] = srgb_to_linear(c[k]);
+      rgba[4 * i + 3] = 1;
+    }
+    const std::string range = fmt::format("{:.9g} {:.9g} {}", lo, hi, ch->unit);
+    std::map<std::string, std::string> map_text = {{"Software", "interfero"},
+                                                   {"interfero.mode", img.mode},
+                                                   {"interfero.channel", ch->name},
+                                                   {"interfero.range", range},
+                                                   {"interfero.colour_map", "dark blue (min) to yellow (max), linear"}};
+    const auto file = dir / (stem + "-opd.png");
+    IFO_TRY_STATUS(io::write_png(file, img.width, img.height, rgba, 0, 1, map_text, s.inputs));
+    spdlog::info("{}: {} map {} spans {:.6g} to {:.6g} {}", img.mode, ch->name, file.string(), lo, hi, ch->unit);
+  }
   return Ok{};
 }
 

@@ -30,6 +30,10 @@ struct RenderOptions {
   std::string view;  // "+z" etc.
   std::string nonfinite;  // "", "error", "zero"
   std::optional<double> step_voxels;
+  // Optics overrides (applied to the interference modes: pcvr, dicvr and their -mw variants).
+  std::string wavelength;  // length units, or "auto"
+  std::optional<double> phase_rad, modulation, index_contrast;
+  std::string shear;  // "AMOUNT[,ANGLE_DEG]", amount in voxels of the smallest spacing
 };
 
 struct Session {
@@ -48,13 +52,17 @@ struct Session {
   void set_azimuth_offset(double degrees);
 };
 
+// Writes --wavelength/--phase/--modulation/--shear/--index-contrast into the scene.
+Status apply_optics_overrides(const RenderOptions& r, scene::Scene& sc);
 // The scene's index map on this volume's data range.
 Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const scene::VolumeStats& stats);
 Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r);
 // Fails the run when the validation layer said anything (a validation message is a bug).
 Status check_validation(const Session& s);
 Result<std::array<int, 2>> parse_size(const std::string& s);
+// DIR/<stem>.png and .exr; with `opd_map`, also DIR/<stem>-opd.png, a false-colour map of the
+// mode's opd (or dopd) channel with its range in the PNG's text and the log.
 Status write_mode_outputs(const Session& s, const render::ModeImage& img, const std::filesystem::path& dir,
-                          const std::string& stem);
+                          const std::string& stem, bool opd_map = false);
 
 }  // namespace interfero::tool

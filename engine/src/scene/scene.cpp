@@ -9,7 +9,8 @@ namespace interfero::scene {
 
 namespace {
 
-using nlohmann::json;
+// Ordered, so that "modes" keeps the order the file gives (lenses stack in it).
+using json = nlohmann::ordered_json;
 
 // Reads one JSON object strictly: every key must be consumed, values are type- and range-checked,
 // and every error names the JSON path.
@@ -188,7 +189,7 @@ Result<Scene> parse_scene(const std::string& text, const std::filesystem::path& 
     s.modes.clear();
     for (const auto& [name, params] : m.items()) {
       if (!params.is_object()) return input_error(fmt::format("$.modes.{}: must be an object of parameters", name));
-      s.modes.push_back({name, params});
+      s.modes.push_back({name, nlohmann::json::parse(params.dump())});
     }
   }
   IFO_TRY_STATUS(r.finish());
@@ -208,8 +209,8 @@ Result<Scene> load_scene(const std::filesystem::path& file) {
   return s;
 }
 
-nlohmann::json scene_to_json(const Scene& s) {
-  json j;
+nlohmann::ordered_json scene_to_json(const Scene& s) {
+  nlohmann::ordered_json j;
   j["interfero_scene"] = kSceneVersion;
   if (!s.volume.file.empty())
     j["volume"] = {{"file", s.volume.file}};
@@ -223,15 +224,15 @@ nlohmann::json scene_to_json(const Scene& s) {
                    {"azimuth_deg", s.camera.azimuth_deg},
                    {"elevation_deg", s.camera.elevation_deg},
                    {"fov_deg", s.camera.fov_deg}};
-  json tf = json::array();
+  nlohmann::json tf = nlohmann::json::array();
   for (const auto& p : s.transfer_function.points()) tf.push_back({{"t", p.t}, {"rgba", p.rgba}});
   j["transfer_function"] = tf;
   if (!s.index_map.points.empty()) {
-    json pts = json::array();
+    nlohmann::json pts = nlohmann::json::array();
     for (const auto& [D, f] : s.index_map.points) pts.push_back({D, f});
     j["index_map"] = {{"points", pts}};
   } else {
-    json im = {{"delta_n", s.index_map.delta_n}};
+    nlohmann::json im = {{"delta_n", s.index_map.delta_n}};
     if (s.index_map.lo) im["lo"] = *s.index_map.lo;
     if (s.index_map.hi) im["hi"] = *s.index_map.hi;
     j["index_map"] = im;
@@ -239,8 +240,8 @@ nlohmann::json scene_to_json(const Scene& s) {
   j["background"] = s.background;
   j["step_voxels"] = s.step_voxels;
   if (s.size) j["size"] = *s.size;
-  json modes = json::object();
-  for (const auto& m : s.modes) modes[m.name] = m.params;
+  nlohmann::ordered_json modes = nlohmann::ordered_json::object();
+  for (const auto& m : s.modes) modes[m.name] = nlohmann::ordered_json::parse(m.params.dump());
   j["modes"] = modes;
   return j;
 }

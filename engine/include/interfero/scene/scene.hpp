@@ -69,6 +69,6 @@ struct Scene {
 
 Result<Scene> parse_scene(const std::string& json_text, const std::filesystem::path& base_dir);
 Result<Scene> load_scene(const std::filesystem::path& file);
-nlohmann::json scene_to_json(const Scene& s);
+nlohmann::ordered_json scene_to_json(const Scene& s);
 
 }  // namespace interfero::scene
