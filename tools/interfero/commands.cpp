@@ -91,6 +91,12 @@ Result<BenchResult> time_frames(Session& s, const std::string& label, const Benc
 }
 }  // namespace
 
+Result<BenchResult> run_bench_current(Session& s, const BenchOptions& b, const std::string& label) {
+  auto r = time_frames(s, label, b);
+  s.set_azimuth_offset(0);
+  return r;
+}
+
 Result<std::vector<BenchResult>> run_bench(Session& s, const BenchOptions& b) {
   std::vector<BenchResult> results;
   const auto all_modes = s.scene.modes;

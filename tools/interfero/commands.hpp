@@ -22,6 +22,9 @@ struct Ceiling {
   double msamples_per_s() const { return timing.median_ms > 0 ? samples_per_frame / timing.median_ms / 1e3 : 0; }
 };
 Result<Ceiling> run_ceiling(Session& s, const BenchOptions& b);
+// Times the modes already added to the session's renderer, as `bench` does.
+Result<BenchResult> run_bench_current(Session& s, const BenchOptions& b, const std::string& label);
+Status cmd_sweep(const GlobalOptions& g, const RenderOptions& r, const BenchOptions& b, const std::string& out_dir);
 
 Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir, bool opd_map);
 Status cmd_info(const std::string& file, bool json);

@@ -68,6 +68,12 @@ int main(int argc, char** argv) {
   add_render_options(bench, ro, true);
   bench->add_option("--frames", bo.frames, "Timed frames per mode (default 20, after 3 warm-up frames)");
   bench->add_flag("--json", bo.json, "Print one JSON object");
+  std::string sweep, bench_out = "out/bench";
+  bench->add_option("--sweep", sweep,
+                    "step: render each mode at steps 2, 1, 0.5, 0.25 voxel; report ms per frame beside the error "
+                    "against the exact reference; write DIR/sweep.csv and DIR/sweep.svg")
+      ->check(CLI::IsMember({"step"}));
+  bench->add_option("--out", bench_out, "Folder for the sweep's CSV and plot (default out/bench)");
 
   std::string info_file;
   bool info_json = false;
@@ -116,6 +122,7 @@ int main(int argc, char** argv) {
   try {
     Status st = Ok{};
     if (*render) st = tool::cmd_render(g, ro, out_dir, opd_map);
+    else if (*bench && !sweep.empty()) st = tool::cmd_sweep(g, ro, bo, bench_out);
     else if (*bench) st = tool::cmd_bench(g, ro, bo);
     else if (*info) st = tool::cmd_info(info_file, info_json);
     else if (*phantom) st = tool::cmd_phantom(phantom_name, phantom_size, phantom_out);
