@@ -107,6 +107,22 @@ Result<std::vector<BenchResult>> run_bench(Session& s, const BenchOptions& b) {
     IFO_TRY_STATUS(s.renderer->add_mode(*loaded, m.params.dump()));
     IFO_TRY(r, time_frames(s, m.name, b));
     results.push_back(r);
+    if (m.name != "pcvr" && m.name != "dicvr") continue;
+    // The same mode when only the wavelength changes between frames (the camera stays): the rays
+    // must not be cast again, only the interference pass runs.
+    std::vector<double> ms;
+    s.set_azimuth_offset(0);
+    for (int i = 0; i < b.warmup + b.frames; ++i) {
+      nlohmann::json p = m.params;
+      p["wavelength"] = 0.5 + 0.001 * i;
+      const auto t0 = std::chrono::steady_clock::now();
+      s.renderer->clear_modes();
+      IFO_TRY_STATUS(s.renderer->add_mode(*loaded, p.dump()));
+      IFO_TRY(images, s.renderer->render(s.frame));
+      const auto t1 = std::chrono::steady_clock::now();
+      if (i >= b.warmup) ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    }
+    results.push_back({m.name + ":lambda", percentile(ms, 0.5), percentile(ms, 0.9), b.frames});
   }
   s.renderer->clear_modes();
   s.set_azimuth_offset(0);

@@ -111,6 +111,7 @@ struct Renderer::Impl {
   std::map<uint64_t, gpu::ComputePipeline> pass_pipelines;      // by source hash
   std::map<std::string, gpu::Image> images;                    // frame-graph resources
   std::map<std::string, gpu::Buffer> readback;
+  std::map<std::string, uint64_t> readback_version;  // the graph version each staging buffer holds
   gpu::Buffer uniforms;
   VkDeviceSize uniform_cursor = 0, uniform_align = 256;
   VkCommandBuffer cb = VK_NULL_HANDLE;
@@ -609,6 +610,10 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       gpu::Image& im = it->second;
       const VkDeviceSize bytes = VkDeviceSize(im.desc().width) * im.desc().height * gpu::Image::texel_size(im.desc().format);
       auto& buf = I.readback[sink];
+      // A sink whose producer did not run still sits in its staging buffer: copy only what changed.
+      const uint64_t version = graph_.version(sink);
+      if (buf && buf.size() == bytes && I.readback_version[sink] == version) continue;
+      I.readback_version[sink] = version;
       if (!buf || buf.size() != bytes) buf = gpu::Buffer::create(ctx_, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
       // Left in TRANSFER_SRC; the next pass that writes it moves it back to GENERAL.
       if (im.layout() != VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL) im.transition(cb, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
