@@ -125,6 +125,11 @@ TEST_CASE("non-finite voxels: error by default, replaced with --nonfinite zero",
   INFO(r.err);
   CHECK(r.code == 0);
   CHECK_THAT(r.err, Catch::Contains("replaced 2 NaN or infinite voxels by 0"));
+  // The same rule holds for every mode: it is decided once, before any mode sees the volume.
+  expect_input_error("render --mode pcvr --mode dicvr --volume " + (dir / "nan.nrrd").string() + " --size 4x4 --out " +
+                         (dir / "o2").string(),
+                     "nan_pcvr", "2 of 8 voxels are NaN or infinite");
+  CHECK_FALSE(fs::exists(dir / "o2/pcvr.png"));
 }
 
 TEST_CASE("bench --json prints one object with median and p90 per mode", "[cli][gpu]") {
