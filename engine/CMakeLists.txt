@@ -12,13 +12,15 @@ add_library(interfero_engine STATIC
   src/scene/camera.cpp
   src/scene/transfer_function.cpp
   src/scene/index_map.cpp
+  src/scene/slicer.cpp
   src/scene/phantom.cpp
   src/scene/scene.cpp
   src/optics/reference_dvr.cpp
   src/optics/reference_opd.cpp
   src/optics/interference.cpp
   src/render/volume_texture.cpp
-  src/render/renderer.cpp)
+  src/render/renderer.cpp
+  src/render/composite.cpp)
 target_include_directories(interfero_engine PUBLIC include PRIVATE src)
 target_link_libraries(interfero_engine
   PUBLIC Vulkan::Vulkan glm::glm fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json

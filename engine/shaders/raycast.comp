@@ -20,6 +20,7 @@
 // Specialisation (defines, one cached pipeline per variant):
 //   TF_SEGMENTS / IDX_SEGMENTS  number of transfer-function / index-map ramps (the loops unroll)
 //   STEP_IS_REF    step == reference length: full segments need no pow() (measured ~20 % of a frame)
+//   SLAB           the specimen slicer: only the slab between two parallel planes is integrated
 //   RAY_SETUP_DOUBLE  per-ray setup (ray, box interval, entry point) in double (shaderFloat64)
 //   BARE_SAMPLING  benchmark ceiling: sample along the same rays and do nothing else
 #extension GL_GOOGLE_include_directive : require
@@ -51,6 +52,7 @@ layout(set = 0, binding = 2, std140) uniform RayParams {
   // The camera's ray basis and the shear in double, first so that std140 puts them at offset 0
   // (read only with RAY_SETUP_DOUBLE, when the device has shaderFloat64).
   dvec4 o64, o_dx64, o_dy64, d64, d_dx64, d_dy64, shear64;
+  dvec4 slab64;     // xyz: slab normal; w: dot(slab centre, normal) (SLAB)
   vec4 o, o_dx, o_dy;
   vec4 d, d_dx, d_dy;
   vec4 extent;      // xyz: box size (length units); w: step (length units)
@@ -59,6 +61,8 @@ layout(set = 0, binding = 2, std140) uniform RayParams {
   vec4 norm;        // x: scale, y: offset (normalised value = texel * scale + offset); z: termination alpha; w: index-map base
   ivec4 region;     // pixel rectangle [x0, x1) x [y0, y1)
   vec4 shear;       // xyz: offset of the twin ray, length units (the image-plane shear in world space)
+  vec4 slab;        // xyz: slab normal; w: dot(slab centre, normal) (SLAB)
+  vec4 slab_half;   // x: half the slab's thickness, length units
   // Transfer function as a sum of clamped ramps: rgba(t) = base + sum_i slope_i * clamp((t - t_i) * inv_dt_i, 0, 1)
   vec4 tf_base;
   vec4 tf_slope[TF_MAX_SEGMENTS];
@@ -195,6 +199,34 @@ void edge_segment(vec3 entry, vec3 dir, vec3 shear, float a, float b, float t0p,
 }
 #endif
 
+#ifdef SLAB
+// Clips [t0, t1] to the slab {p : |dot(p, n) - plane| <= half} (see scene/slicer.cpp).
+bool clip_slab(real3 o, real3 d, vec4 s, real half_t, inout real t0, inout real t1) {
+  const real dn = dot(d, real3(s.xyz)), on = dot(o, real3(s.xyz));
+  if (abs(dn) < 1e-12) {
+    if (abs(on - real(s.w)) > half_t) return false;
+  } else {
+    const real ta = (real(s.w) - half_t - on) / dn, tb = (real(s.w) + half_t - on) / dn;
+    t0 = max(t0, min(ta, tb));
+    t1 = min(t1, max(ta, tb));
+  }
+  return t1 > t0;
+}
+#ifdef RAY_SETUP_DOUBLE
+bool clip_slab(dvec3 o, dvec3 d, dvec4 s, double half_t, inout double t0, inout double t1) {
+  const double dn = dot(d, s.xyz), on = dot(o, s.xyz);
+  if (abs(dn) < 1e-12) {
+    if (abs(on - s.w) > half_t) return false;
+  } else {
+    const double ta = (s.w - half_t - on) / dn, tb = (s.w + half_t - on) / dn;
+    t0 = max(t0, min(ta, tb));
+    t1 = min(t1, max(ta, tb));
+  }
+  return t1 > t0;
+}
+#endif
+#endif
+
 void main() {
   ivec2 px = ivec2(gl_GlobalInvocationID.xy) + P.region.xy;
   if (px.x >= P.region.z || px.y >= P.region.w) return;
@@ -220,14 +252,29 @@ void main() {
   for (int i = 0; i < IDX_SEGMENTS; ++i) g_idx_ramp[i] = P.idx_ramp[i].xyz;
   const float step = P.extent.w;
   const real3 extent = real3(P.extent.xyz);
+#ifdef SLAB
+#ifdef RAY_SETUP_DOUBLE
+  const dvec4 slab = P.slab64;
+#else
+  const vec4 slab = P.slab;
+#endif
+#endif
 
   real t0p, t1p;
+#ifdef SLAB
+  const bool hit_p = intersect_box(ray, extent, t0p, t1p) && clip_slab(ray.origin, ray.dir, slab, real(P.slab_half.x), t0p, t1p);
+#else
   const bool hit_p = intersect_box(ray, extent, t0p, t1p);
+#endif
 #ifdef CH_DOPD
   RayR twin = ray;
   twin.origin += shear;
   real t0s, t1s;
+#ifdef SLAB
+  const bool hit_s = intersect_box(twin, extent, t0s, t1s) && clip_slab(twin.origin, twin.dir, slab, real(P.slab_half.x), t0s, t1s);
+#else
   const bool hit_s = intersect_box(twin, extent, t0s, t1s);
+#endif
   if (!hit_p) { t0p = 1.0; t1p = 0.0; }
   if (!hit_s) { t0s = 1.0; t1s = 0.0; }
   if (hit_p || hit_s) {

@@ -49,7 +49,7 @@ class DicvrMode final : public Mode {
       IfoChannelNames names = planner.request(IFO_CHANNEL_OPD | dvr_bit, frame.region);
       opd_ = names.opd;
       dvr_ = need_dvr ? names.dvr_color : "";
-      value_ = "dicvr.dopd";
+      value_ = std::string(frame.instance) + ".dopd";
       const auto rect = region_pixels(frame);
       struct {
         float shear_px[4];
@@ -72,7 +72,7 @@ class DicvrMode final : public Mode {
       d.params_size = sizeof(params);
       planner.add_pass(d);
     }
-    passes_.add(planner, frame, "dicvr", value_, dvr_, ip_);
+    passes_.add(planner, frame, frame.instance, value_, dvr_, ip_);
     const char* extra[] = {value_.c_str()};
     const char* extra_names[] = {"dopd"};
     const char* extra_units[] = {unit_.c_str()};

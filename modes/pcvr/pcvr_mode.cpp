@@ -23,7 +23,7 @@ class PcvrMode final : public Mode {
     opd_ = names.opd;
     dvr_ = need_dvr ? names.dvr_color : "";
     unit_ = frame.length_unit ? frame.length_unit : "";
-    passes_.add(planner, frame, "pcvr", opd_, dvr_, ip_);
+    passes_.add(planner, frame, frame.instance, opd_, dvr_, ip_);
     const char* extra[] = {opd_.c_str()};
     const char* extra_names[] = {"opd"};
     const char* extra_units[] = {unit_.c_str()};

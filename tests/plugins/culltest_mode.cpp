@@ -35,7 +35,7 @@ class CullTestMode final : public interfero::mode::Mode {
     dvr_ = names.dvr_color;
     for (const char* pass_name : {"invert", "unused"}) {
       const char* inputs[] = {dvr_.c_str()};
-      std::string out = std::string("culltest.") + pass_name;
+      std::string out = std::string(frame.instance) + "." + pass_name;
       const char* outputs[] = {out.c_str()};
       const uint32_t formats[] = {IFO_FORMAT_RGBA32F};
       float params[4] = {gain_, 0, 0, 0};
@@ -55,7 +55,8 @@ class CullTestMode final : public interfero::mode::Mode {
     }
     IfoOutputDesc o{};
     o.struct_size = sizeof(o);
-    o.color_resource = "culltest.invert";
+    invert_ = std::string(frame.instance) + ".invert";
+    o.color_resource = invert_.c_str();
     o.display_lo = 0;
     o.display_hi = 1;
     planner.set_output(o);
@@ -64,7 +65,7 @@ class CullTestMode final : public interfero::mode::Mode {
 
  private:
   float gain_ = 1;
-  std::string dvr_;
+  std::string dvr_, invert_;
 };
 
 }  // namespace

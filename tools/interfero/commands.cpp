@@ -1,5 +1,6 @@
 #include "commands.hpp"
 
+#include <interfero/io/image_io.hpp>
 #include <interfero/io/nrrd.hpp>
 #include <interfero/io/volume_io.hpp>
 #include <interfero/scene/phantom.hpp>
@@ -14,12 +15,37 @@
 
 namespace interfero::tool {
 
-Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir, bool opd_map) {
+Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir, bool opd_map,
+                  int turntable) {
+  if (turntable < 0 || turntable > 3600) return input_error("--turntable: 1 to 3600 frames");
   IFO_TRY(s, open_session(g, r));
+  if (turntable > 0) {
+    // N frames around the volume's vertical axis (+z), PNG only: DIR/<mode>-NNN.png.
+    for (int f = 0; f < turntable; ++f) {
+      s.set_azimuth_offset(360.0 * f / turntable);
+      IFO_TRY(images, s.renderer->render(s.frame));
+      const std::string num = fmt::format("{:03d}", f);
+      std::error_code ec;
+      std::filesystem::create_directories(out_dir, ec);
+      for (const auto& img : images)
+        if (img.region.kind == IFO_REGION_FULL)
+          IFO_TRY_STATUS(io::write_png(std::filesystem::path(out_dir) / (img.mode + "-" + num + ".png"), img.width,
+                                       img.height, img.rgba, img.display_lo, img.display_hi, {{"Software", "interfero"}},
+                                       s.inputs));
+      if (!s.scene.lenses.empty()) IFO_TRY_STATUS(write_composite(s, images, out_dir, "composite-" + num, false));
+    }
+    spdlog::info("wrote {} turntable frames per mode to {}", turntable, out_dir);
+    return check_validation(s);
+  }
   IFO_TRY(images, s.renderer->render(s.frame));
   for (const auto& img : images) {
+    if (img.region.kind != IFO_REGION_FULL) continue;  // lens instances appear in the composite
     IFO_TRY_STATUS(write_mode_outputs(s, img, out_dir, img.mode, opd_map));
     spdlog::info("wrote {}/{}.png and .exr ({}x{})", out_dir, img.mode, img.width, img.height);
+  }
+  if (!s.scene.lenses.empty()) {
+    IFO_TRY_STATUS(write_composite(s, images, out_dir, "composite"));
+    spdlog::info("wrote {}/composite.png and .exr ({} lenses over {})", out_dir, s.scene.lenses.size(), s.context);
   }
   return check_validation(s);
 }

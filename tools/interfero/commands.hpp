@@ -26,7 +26,8 @@ Result<Ceiling> run_ceiling(Session& s, const BenchOptions& b);
 Result<BenchResult> run_bench_current(Session& s, const BenchOptions& b, const std::string& label);
 Status cmd_sweep(const GlobalOptions& g, const RenderOptions& r, const BenchOptions& b, const std::string& out_dir);
 
-Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir, bool opd_map);
+Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir, bool opd_map,
+                  int turntable = 0);
 Status cmd_info(const std::string& file, bool json);
 Status cmd_phantom(const std::string& name, int64_t size, const std::string& out);
 Result<std::vector<BenchResult>> run_bench(Session& s, const BenchOptions& b);

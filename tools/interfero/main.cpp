@@ -37,6 +37,17 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
   c->add_option("--shear", r.shear,
                 "DICVR shear AMOUNT[,ANGLE_DEG]: amount in voxels of the smallest spacing (default 1), angle "
                 "counter-clockwise from the image's +x axis as seen on screen (default 45)");
+  c->add_option("--lens", r.lenses,
+                "A lens (repeatable, later on top): MODE:circle:CX,CY,R or MODE:rect:X,Y,W,H, pixels of the output, "
+                "origin top left; the context is the scene's first mode")
+      ->take_all();
+  c->add_option("--slab", r.slab,
+                "Specimen slicer: CENTER,THICKNESS in length units along the slab normal, CENTER from the volume's "
+                "centre (0 = the middle); only the slab is integrated");
+  c->add_option("--slab-normal", r.slab_normal, "The slicer's normal NX,NY,NZ (default +z; snaps to an axis within 3 deg)");
+  c->add_option("--wavelength-point", r.wavelength_points,
+                "Multi-wavelength control point X,Y,LAMBDA (repeatable): pixels, length units (pcvr-mw, dicvr-mw)")
+      ->take_all();
   c->add_option("--index-contrast", r.index_contrast,
                 "Index difference delta_n at the top of the data range (n = 1 + f(D), f linear from the data's min; "
                 "default 0.03)");
@@ -60,6 +71,8 @@ int main(int argc, char** argv) {
   add_render_options(render, ro, true);
   render->add_option("--out", out_dir, "Output folder (default out)");
   bool opd_map = false;
+  int turntable = 0;
+  render->add_option("--turntable", turntable, "Write N frames around the volume's vertical axis: DIR/<mode>-NNN.png");
   render->add_flag("--opd-map", opd_map,
                    "Also write DIR/<mode>-opd.png: a false-colour map of the OPD (or dOPD), its range in the PNG text");
 
@@ -121,7 +134,7 @@ int main(int argc, char** argv) {
 
   try {
     Status st = Ok{};
-    if (*render) st = tool::cmd_render(g, ro, out_dir, opd_map);
+    if (*render) st = tool::cmd_render(g, ro, out_dir, opd_map, turntable);
     else if (*bench && !sweep.empty()) st = tool::cmd_sweep(g, ro, bo, bench_out);
     else if (*bench) st = tool::cmd_bench(g, ro, bo);
     else if (*info) st = tool::cmd_info(info_file, info_json);

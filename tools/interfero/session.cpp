@@ -1,6 +1,7 @@
 #include "session.hpp"
 
 #include <interfero/io/image_io.hpp>
+#include <interfero/render/composite.hpp>
 #include <interfero/io/volume_io.hpp>
 #include <interfero/scene/phantom.hpp>
 
@@ -47,6 +48,69 @@ bool is_interference_mode(const std::string& m) {
 }
 bool is_dic_mode(const std::string& m) { return m == "dicvr" || m == "dicvr-mw"; }
 }  // namespace
+
+Result<std::vector<double>> parse_numbers(const std::string& text, size_t n, const std::string& flag,
+                                          const std::string& form) {
+  std::vector<double> out;
+  size_t start = 0;
+  while (start <= text.size()) {
+    size_t end = text.find(',', start);
+    if (end == std::string::npos) end = text.size();
+    const std::string item = text.substr(start, end - start);
+    char* stop = nullptr;
+    const double v = std::strtod(item.c_str(), &stop);
+    if (item.empty() || *stop != '\0' || !std::isfinite(v))
+      return input_error(fmt::format("{} '{}': expected {}", flag, text, form));
+    out.push_back(v);
+    start = end + 1;
+  }
+  if (out.size() != n) return input_error(fmt::format("{} '{}': expected {}", flag, text, form));
+  return out;
+}
+
+Status apply_pixel_tools(const RenderOptions& r, scene::Scene& sc, int width, int height) {
+  if (!r.lenses.empty()) {
+    sc.lenses.clear();
+    for (const auto& text : r.lenses) {
+      const auto c1 = text.find(':'), c2 = c1 == std::string::npos ? c1 : text.find(':', c1 + 1);
+      if (c2 == std::string::npos)
+        return input_error(fmt::format("--lens '{}': expected MODE:circle:CX,CY,R or MODE:rect:X,Y,W,H (pixels)", text));
+      scene::LensSpec l;
+      l.mode = text.substr(0, c1);
+      const std::string shape = text.substr(c1 + 1, c2 - c1 - 1), nums = text.substr(c2 + 1);
+      if (shape == "circle") {
+        IFO_TRY(v, parse_numbers(nums, 3, "--lens", "MODE:circle:CX,CY,R in pixels"));
+        if (v[2] < 0) return input_error(fmt::format("--lens '{}': the radius must not be negative", text));
+        l.circle = true;
+        l.cx = v[0] / width, l.cy = v[1] / height, l.r = v[2] / height;
+      } else if (shape == "rect") {
+        IFO_TRY(v, parse_numbers(nums, 4, "--lens", "MODE:rect:X,Y,W,H in pixels"));
+        if (v[2] < 0 || v[3] < 0) return input_error(fmt::format("--lens '{}': the size must not be negative", text));
+        l.circle = false;
+        l.x = v[0] / width, l.y = v[1] / height, l.w = v[2] / width, l.h = v[3] / height;
+      } else {
+        return input_error(fmt::format("--lens '{}': the shape must be circle or rect", text));
+      }
+      // A lens mode the scene also names takes the scene's parameters for it.
+      for (const auto& m : sc.modes)
+        if (m.name == l.mode) l.params = m.params;
+      sc.lenses.push_back(std::move(l));
+    }
+  }
+  if (!r.wavelength_points.empty()) {
+    nlohmann::json pts = nlohmann::json::array();
+    for (const auto& text : r.wavelength_points) {
+      IFO_TRY(v, parse_numbers(text, 3, "--wavelength-point", "X,Y,LAMBDA (pixels, length units)"));
+      if (!(v[2] > 0)) return input_error(fmt::format("--wavelength-point '{}': lambda must be positive", text));
+      pts.push_back({v[0] / width, v[1] / height, v[2]});
+    }
+    for (auto& m : sc.modes)
+      if (m.name == "pcvr-mw" || m.name == "dicvr-mw") m.params["wavelength_points"] = pts;
+    for (auto& l : sc.lenses)
+      if (l.mode == "pcvr-mw" || l.mode == "dicvr-mw") l.params["wavelength_points"] = pts;
+  }
+  return Ok{};
+}
 
 Status apply_optics_overrides(const RenderOptions& r, scene::Scene& sc) {
   nlohmann::json over = nlohmann::json::object(), shear = nlohmann::json::object();
@@ -127,6 +191,23 @@ Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r) {
   }
   if (!r.view.empty()) s.scene.camera = {r.view, false, 45, 30, 30};
   IFO_TRY_STATUS(apply_optics_overrides(r, s.scene));
+  if (!r.slab.empty() || !r.slab_normal.empty()) {
+    scene::SlicerSpec sl = s.scene.slicer.value_or(scene::SlicerSpec{});
+    if (!r.slab.empty()) {
+      IFO_TRY(v, parse_numbers(r.slab, 2, "--slab", "CENTER,THICKNESS"));
+      sl.center = v[0];
+      sl.thickness = v[1];
+    } else if (!s.scene.slicer) {
+      return input_error("--slab-normal needs --slab CENTER,THICKNESS (or a slicer in the scene)");
+    }
+    if (!r.slab_normal.empty()) {
+      IFO_TRY(n, parse_numbers(r.slab_normal, 3, "--slab-normal", "NX,NY,NZ"));
+      sl.normal = glm::dvec3(n[0], n[1], n[2]);
+    } else if (!s.scene.slicer) {
+      sl.normal = glm::dvec3(0, 0, 1);  // the default normal of --slab: +z
+    }
+    s.scene.slicer = sl;
+  }
   if (!r.nonfinite.empty()) {
     if (r.nonfinite != "error" && r.nonfinite != "zero")
       return input_error(fmt::format("--nonfinite '{}': expected error or zero", r.nonfinite));
@@ -172,6 +253,12 @@ Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r) {
   }
   s.frame.width = (*size)[0];
   s.frame.height = (*size)[1];
+  IFO_TRY_STATUS(apply_pixel_tools(r, s.scene, s.frame.width, s.frame.height));
+  if (s.scene.slicer) {
+    auto slab = scene::make_slab(*s.scene.slicer, s.volume.extent());
+    if (!slab) return input_error("$.slicer: " + slab.error().message);
+    s.frame.slab = slab.value();
+  }
   s.frame.step_voxels = s.scene.step_voxels;
   s.frame.background = s.scene.background;
   apply_camera(s, 0.0);
@@ -190,7 +277,18 @@ Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r) {
   for (const auto& m : s.scene.modes) {
     IFO_TRY(loaded, s.registry->load(m.name));
     IFO_TRY_STATUS(s.renderer->add_mode(*loaded, m.params.dump()));
+    s.mode_instances.push_back(m.name);
   }
+  // Each lens is an instance of its mode, ray-cast only inside its region.
+  for (size_t k = 0; k < s.scene.lenses.size(); ++k) {
+    const auto& l = s.scene.lenses[k];
+    IFO_TRY(loaded, s.registry->load(l.mode));
+    const IfoRegion region = l.circle ? render::circle_region(l.cx, l.cy, l.r, l.feather, s.frame.width, s.frame.height)
+                                      : render::rect_region(l.x, l.y, l.w, l.h, l.feather);
+    auto st = s.renderer->add_mode(*loaded, l.params.dump(), region);
+    if (!st) return input_error(fmt::format("$.lenses[{}]: {}", k, st.error().message));
+  }
+  s.context = s.scene.context.empty() ? s.scene.modes.front().name : s.scene.context;
   spdlog::debug("device {}, volume {} ({}x{}x{} {}), {}x{} pixels", s.ctx->device_name(), s.volume_label,
                 s.volume.dims[0], s.volume.dims[1], s.volume.dims[2], scene::voxel_type_name(s.volume.type),
                 s.frame.width, s.frame.height);
@@ -294,6 +392,50 @@ Status write_mode_outputs(const Session& s, const render::ModeImage& img, const 
     spdlog::info("{}: {} map {} spans {:.6g} to {:.6g} {}", img.mode, ch->name, file.string(), lo, hi, ch->unit);
   }
   return Ok{};
+}
+
+}  // namespace interfero::tool
+
+namespace interfero::tool {
+
+Status write_composite(const Session& s, const std::vector<render::ModeImage>& images, const std::filesystem::path& dir,
+                       const std::string& stem, bool exr) {
+  const render::ModeImage* context = nullptr;
+  std::vector<const render::ModeImage*> lenses;
+  for (const auto& img : images) {
+    if (img.region.kind != IFO_REGION_FULL)
+      lenses.push_back(&img);
+    else if (img.mode == s.context && !context)
+      context = &img;
+  }
+  if (!context) return internal_error("composite: the context mode rendered no image");
+  const auto rgba = render::composite_lenses(*context, lenses);
+  std::string lens_list;
+  for (const auto* l : lenses)
+    lens_list += fmt::format("{}{} [{:.4f} {:.4f} {:.4f} {:.4f}] {}", lens_list.empty() ? "" : "; ", l->instance,
+                             l->region.x0, l->region.y0, l->region.x1, l->region.y1,
+                             l->region.kind == IFO_REGION_CIRCLE ? "circle" : "rect");
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  std::map<std::string, std::string> attrs = {{"interfero.mode", "composite"},
+                                              {"interfero.context", s.context},
+                                              {"interfero.lenses", lens_list},
+                                              {"interfero.scene", scene::scene_to_json(s.scene).dump()},
+                                              {"interfero.display_range", "0 1"}};
+  if (exr) {
+    const size_t n = size_t(context->width) * context->height;
+    std::vector<io::ImageChannel> chans;
+    const char* names[4] = {"R", "G", "B", "A"};
+    for (int c = 0; c < 4; ++c) {
+      io::ImageChannel ch{names[c], c < 3 ? "display-normalised linear value (each mode's range mapped to [0, 1])" : "",
+                          std::vector<float>(n)};
+      for (size_t i = 0; i < n; ++i) ch.values[i] = rgba[4 * i + c];
+      chans.push_back(std::move(ch));
+    }
+    IFO_TRY_STATUS(io::write_exr(dir / (stem + ".exr"), context->width, context->height, chans, attrs, s.inputs));
+  }
+  return io::write_png(dir / (stem + ".png"), context->width, context->height, rgba, 0, 1,
+                       {{"Software", "interfero"}, {"interfero.lenses", lens_list}}, s.inputs);
 }
 
 }  // namespace interfero::tool

@@ -34,6 +34,11 @@ struct RenderOptions {
   std::string wavelength;  // length units, or "auto"
   std::optional<double> phase_rad, modulation, index_contrast;
   std::string shear;  // "AMOUNT[,ANGLE_DEG]", amount in voxels of the smallest spacing
+  // Tools, in pixels of the output size (origin top left), overriding the scene's.
+  std::vector<std::string> lenses;             // MODE:circle:CX,CY,R | MODE:rect:X,Y,W,H
+  std::string slab;                            // CENTER,THICKNESS (length units)
+  std::string slab_normal;                     // NX,NY,NZ
+  std::vector<std::string> wavelength_points;  // X,Y,LAMBDA
 };
 
 struct Session {
@@ -47,11 +52,20 @@ struct Session {
   std::unique_ptr<render::Renderer> renderer;
   render::FrameSettings frame;
   scene::IndexMap index_map;
+  std::vector<std::string> mode_instances;  // per rendered image: "dvr", "pcvr@lens1", ...
+  std::string context;                      // the mode under the lenses
 
   // Rebuilds the camera for an azimuth offset (bench turns the camera 1 degree a frame).
   void set_azimuth_offset(double degrees);
 };
 
+Result<std::vector<double>> parse_numbers(const std::string& text, size_t n, const std::string& flag,
+                                          const std::string& form);
+// Writes --lens and --wavelength-point (pixels of the output size) into the scene, normalised.
+Status apply_pixel_tools(const RenderOptions& r, scene::Scene& sc, int width, int height);
+// Writes DIR/composite.png and .exr: the lenses over the context mode.
+Status write_composite(const Session& s, const std::vector<render::ModeImage>& images,
+                       const std::filesystem::path& dir, const std::string& stem, bool exr = true);
 // Writes --wavelength/--phase/--modulation/--shear/--index-contrast into the scene.
 Status apply_optics_overrides(const RenderOptions& r, scene::Scene& sc);
 // The scene's index map on this volume's data range.

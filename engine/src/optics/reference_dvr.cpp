@@ -60,7 +60,7 @@ std::vector<double> reference_dvr(const scene::Volume& v, const scene::VolumeSta
       const glm::dvec3 d = glm::normalize(b.d + ci * b.d_dx + cj * b.d_dy);
       double acc[4] = {0, 0, 0, 0};
       double t0, t1;
-      if (intersect_box(o, d, extent, t0, t1)) {
+      if (intersect_box(o, d, extent, t0, t1) && (!s.slab || s.slab->clip(o, d, t0, t1))) {
         const double len = t1 - t0;
         const int64_t n_full = int64_t(std::floor(len / step));
         const double tail = len - double(n_full) * step;

@@ -60,6 +60,7 @@ double ExactOpd::piece(const glm::dvec3& o, const glm::dvec3& d, double a, doubl
 double ExactOpd::ray(const glm::dvec3& o, const glm::dvec3& d) const {
   double t0, t1;
   if (!intersect_box(o, d, v_.extent(), t0, t1)) return 0.0;
+  if (slab_ && !slab_->clip(o, d, t0, t1)) return 0.0;
   std::vector<double> cuts = {t0, t1};
   for (int ax = 0; ax < 3; ++ax) {
     if (std::abs(d[ax]) < 1e-12) continue;

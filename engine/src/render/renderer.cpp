@@ -45,7 +45,7 @@ namespace {
 
 // std140 mirror of RayParams in raycast.comp.
 struct RayParamsGpu {
-  double o64[4], o_dx64[4], o_dy64[4], d64[4], d_dx64[4], d_dy64[4], shear64[4];
+  double o64[4], o_dx64[4], o_dy64[4], d64[4], d_dx64[4], d_dy64[4], shear64[4], slab64[4];
   float o[4], o_dx[4], o_dy[4];
   float d[4], d_dx[4], d_dy[4];
   float extent[4];
@@ -54,6 +54,8 @@ struct RayParamsGpu {
   float norm[4];
   int32_t region[4];
   float shear[4];
+  float slab[4];
+  float slab_half[4];
   float tf_base[4];
   float tf_slope[31][4];
   float tf_seg[31][4];
@@ -120,6 +122,8 @@ struct Renderer::Impl {
   struct ModeInstance {
     const plugin::LoadedMode* loaded;
     IfoMode* mode;
+    IfoRegion region;
+    std::string instance;
   };
   std::vector<ModeInstance> modes;
 
@@ -187,9 +191,9 @@ struct Renderer::Impl {
   }
 
   Result<gpu::ComputePipeline*> raycast_pipeline(uint32_t channels, int tf_segments, int idx_segments,
-                                                 bool step_is_ref, bool bare) {
+                                                 bool step_is_ref, bool bare, bool slab) {
     const uint64_t key = uint64_t(channels) | (uint64_t(tf_segments) << 8) | (uint64_t(step_is_ref) << 16) |
-                         (uint64_t(bare) << 17) | (uint64_t(idx_segments) << 24);
+                         (uint64_t(bare) << 17) | (uint64_t(slab) << 18) | (uint64_t(idx_segments) << 24);
     if (auto it = raycast_pipelines.find(key); it != raycast_pipelines.end()) return &it->second;
     std::map<std::string, std::string> defines;
     if (channels & IFO_CHANNEL_DVR_COLOR) defines["CH_DVR_COLOR"] = "1";
@@ -199,6 +203,7 @@ struct Renderer::Impl {
     defines["IDX_SEGMENTS"] = std::to_string(idx_segments);
     if (step_is_ref) defines["STEP_IS_REF"] = "1";
     if (bare) defines["BARE_SAMPLING"] = "1";
+    if (slab) defines["SLAB"] = "1";
     if (ctx.has_float64()) defines["RAY_SETUP_DOUBLE"] = "1";
     auto spirv = compiler.compile_compute_file(shader_dir() / "raycast.comp", defines);
     if (!spirv) return spirv.error();
@@ -353,6 +358,10 @@ void Renderer::set_transfer_function(const scene::TransferFunction& tf) {
 }
 
 Status Renderer::add_mode(const plugin::LoadedMode& mode, const std::string& params_json) {
+  return add_mode(mode, params_json, IfoRegion{IFO_REGION_FULL, 0, 0, 1, 1, 0});
+}
+
+Status Renderer::add_mode(const plugin::LoadedMode& mode, const std::string& params_json, const IfoRegion& region) {
   IfoMode* instance = nullptr;
   IfoError err{};
   IfoStatus st = mode.table().create(&impl_->host, params_json.c_str(), &instance, &err);
@@ -363,7 +372,11 @@ Status Renderer::add_mode(const plugin::LoadedMode& mode, const std::string& par
     else msg = fmt::format("mode {}: {}", name, msg.empty() ? "could not be created" : msg);
     return st == IFO_ERROR_INPUT ? input_error(msg) : internal_error(msg);
   }
-  impl_->modes.push_back({&mode, instance});
+  std::string inst = name;
+  for (int k = 1; std::any_of(impl_->modes.begin(), impl_->modes.end(), [&](const auto& m) { return m.instance == inst; });
+       ++k)
+    inst = fmt::format("{}@lens{}", name, k);
+  impl_->modes.push_back({&mode, instance, region, inst});
   return Ok{};
 }
 
@@ -399,14 +412,15 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
   for (size_t m = 0; m < I.modes.size(); ++m) {
     auto& b = plans[m];
     b.impl = &I;
-    b.mode = I.modes[m].loaded->table().name;
+    b.mode = I.modes[m].instance;
     b.width = s.width;
     b.height = s.height;
     IfoFrameInfo info{};
     info.struct_size = sizeof(info);
     info.width = uint32_t(s.width);
     info.height = uint32_t(s.height);
-    info.region = {IFO_REGION_FULL, 0, 0, 1, 1, 0};
+    info.region = I.modes[m].region;
+    info.instance = I.modes[m].instance.c_str();
     for (int a = 0; a < 3; ++a) info.volume_extent[a] = float(extent[a]);
     info.min_spacing = float(min_spacing);
     info.length_unit = I.volume_info.unit.c_str();
@@ -466,6 +480,12 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     const glm::dvec3 shear = double(rc.shear_right) * s.camera.right + double(rc.shear_down) * s.camera.down;
     put3(p.shear, shear);
     put3d(p.shear64, shear);
+    if (s.slab) {
+      put3d(p.slab64, s.slab->normal);
+      p.slab64[3] = s.slab->plane;
+      put3(p.slab, s.slab->normal, float(s.slab->plane));
+      p.slab_half[0] = float(s.slab->half);
+    }
     const auto& ipts = I.index_map.points();
     p.norm[3] = float(ipts.front().f);
     int idx_segments = 0;
@@ -503,8 +523,10 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     h = graph::hash_bytes(&s.width, sizeof s.width, h);
     h = graph::hash_bytes(&s.height, sizeof s.height, h);
     h = graph::hash_bytes(&s.bare_sampling, sizeof s.bare_sampling, h);
+    const bool has_slab = s.slab.has_value();
+    h = graph::hash_bytes(&has_slab, sizeof has_slab, h);
     pass.param_hash = h;
-    auto pipe = I.raycast_pipeline(rc.channels, segments, idx_segments, step_is_ref, s.bare_sampling);
+    auto pipe = I.raycast_pipeline(rc.channels, segments, idx_segments, step_is_ref, s.bare_sampling, s.slab.has_value());
     if (!pipe) return pipe.error();
     gpu::ComputePipeline* pipeline = pipe.value();
     const uint32_t channels = rc.channels;
@@ -634,7 +656,9 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
   for (size_t m = 0; m < plans.size(); ++m) {
     auto& b = plans[m];
     ModeImage img;
-    img.mode = b.mode;
+    img.mode = I.modes[m].loaded->table().name;
+    img.instance = I.modes[m].instance;
+    img.region = I.modes[m].region;
     img.width = s.width;
     img.height = s.height;
     img.display_lo = b.output->lo;

@@ -1,5 +1,6 @@
 #include <interfero/scene/scene.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -146,6 +147,63 @@ Status parse_index_map(const json& j, Scene& s) {
   return r.finish();
 }
 
+Status parse_slicer(const json& j, Scene& s) {
+  IFO_TRY(r, ObjectReader::of(j, "$.slicer"));
+  SlicerSpec sl;
+  if (r.has("rotation_deg")) {
+    IFO_TRY(rot, number_array(r.at("rotation_deg"), "$.slicer.rotation_deg", 3, -3600, 3600));
+    sl.rotation_deg = {rot[0], rot[1], rot[2]};
+  }
+  IFO_TRY(c, r.number("center", 0, -1e12, 1e12));
+  if (!r.has("thickness")) return input_error("$.slicer.thickness: missing (length units)");
+  IFO_TRY(t, r.number("thickness", 0, 1e-12, 1e12));
+  IFO_TRY(snap, r.number("snap_deg", 3, 0, 45));
+  if (r.has("normal")) {
+    IFO_TRY(n, number_array(r.at("normal"), "$.slicer.normal", 3, -1e6, 1e6));
+    if (n[0] == 0 && n[1] == 0 && n[2] == 0) return input_error("$.slicer.normal: must not be zero");
+    sl.normal = glm::dvec3(n[0], n[1], n[2]);
+  }
+  sl.center = c;
+  sl.thickness = t;
+  sl.snap_deg = snap;
+  s.slicer = sl;
+  return r.finish();
+}
+
+Status parse_lenses(const json& j, Scene& s) {
+  if (!j.is_array()) return input_error("$.lenses: must be an array of lenses");
+  for (size_t i = 0; i < j.size(); ++i) {
+    const std::string path = fmt::format("$.lenses[{}]", i);
+    IFO_TRY(r, ObjectReader::of(j[i], path));
+    LensSpec l;
+    IFO_TRY(mode, r.string("mode", ""));
+    if (mode.empty()) return input_error(path + ".mode: missing (the lens's mode, e.g. \"pcvr\")");
+    l.mode = mode;
+    if (r.has("circle") == r.has("rect")) return input_error(path + ": give exactly one of \"circle\" and \"rect\"");
+    if (r.has("circle")) {
+      IFO_TRY(c, number_array(r.at("circle"), path + ".circle", 3, -10, 10));
+      if (c[2] < 0) return input_error(path + ".circle[2]: the radius must not be negative");
+      l.circle = true;
+      l.cx = c[0], l.cy = c[1], l.r = c[2];
+    } else {
+      IFO_TRY(c, number_array(r.at("rect"), path + ".rect", 4, -10, 10));
+      if (c[2] < 0 || c[3] < 0) return input_error(path + ".rect: width and height must not be negative");
+      l.circle = false;
+      l.x = c[0], l.y = c[1], l.w = c[2], l.h = c[3];
+    }
+    IFO_TRY(f, r.number("feather", 0, 0, 1));
+    l.feather = f;
+    if (r.has("params")) {
+      const json& p = r.at("params");
+      if (!p.is_object()) return input_error(path + ".params: must be an object");
+      l.params = nlohmann::json::parse(p.dump());
+    }
+    IFO_TRY_STATUS(r.finish());
+    s.lenses.push_back(std::move(l));
+  }
+  return Ok{};
+}
+
 }  // namespace
 
 Result<Scene> parse_scene(const std::string& text, const std::filesystem::path& base_dir) {
@@ -192,6 +250,12 @@ Result<Scene> parse_scene(const std::string& text, const std::filesystem::path& 
       s.modes.push_back({name, nlohmann::json::parse(params.dump())});
     }
   }
+  if (r.has("slicer")) IFO_TRY_STATUS(parse_slicer(r.at("slicer"), s));
+  if (r.has("lenses")) IFO_TRY_STATUS(parse_lenses(r.at("lenses"), s));
+  IFO_TRY(context, r.string("context", ""));
+  if (!context.empty() && std::none_of(s.modes.begin(), s.modes.end(), [&](const ModeSpec& m) { return m.name == context; }))
+    return input_error(fmt::format("$.context: '{}' is not one of the scene's modes", context));
+  s.context = context;
   IFO_TRY_STATUS(r.finish());
   return s;
 }
@@ -243,6 +307,29 @@ nlohmann::ordered_json scene_to_json(const Scene& s) {
   nlohmann::ordered_json modes = nlohmann::ordered_json::object();
   for (const auto& m : s.modes) modes[m.name] = nlohmann::ordered_json::parse(m.params.dump());
   j["modes"] = modes;
+  if (s.slicer) {
+    j["slicer"] = {{"rotation_deg", s.slicer->rotation_deg},
+                   {"center", s.slicer->center},
+                   {"thickness", s.slicer->thickness},
+                   {"snap_deg", s.slicer->snap_deg}};
+    if (s.slicer->normal) j["slicer"]["normal"] = {s.slicer->normal->x, s.slicer->normal->y, s.slicer->normal->z};
+  }
+  if (!s.lenses.empty()) {
+    nlohmann::ordered_json lenses = nlohmann::ordered_json::array();
+    for (const auto& l : s.lenses) {
+      nlohmann::ordered_json o;
+      o["mode"] = l.mode;
+      if (l.circle)
+        o["circle"] = {l.cx, l.cy, l.r};
+      else
+        o["rect"] = {l.x, l.y, l.w, l.h};
+      o["feather"] = l.feather;
+      o["params"] = nlohmann::ordered_json::parse(l.params.dump());
+      lenses.push_back(o);
+    }
+    j["lenses"] = lenses;
+  }
+  if (!s.context.empty()) j["context"] = s.context;
   return j;
 }
 

@@ -9,6 +9,9 @@
 
 #include <interfero/render/volume_texture.hpp>
 #include <interfero/scene/camera.hpp>
+#include <interfero/scene/slicer.hpp>
+
+#include <optional>
 #include <interfero/scene/transfer_function.hpp>
 #include <interfero/scene/volume.hpp>
 
@@ -20,6 +23,7 @@ struct ReferenceSettings {
   double step_voxels = 1.0;
   std::array<double, 3> background{0, 0, 0};
   double termination_alpha = 0.999;
+  std::optional<scene::Slab> slab;
 };
 
 // Trilinear interpolation of the device's stored texels at position p in index units

@@ -15,6 +15,9 @@
 #include <interfero/render/volume_texture.hpp>
 #include <interfero/scene/camera.hpp>
 #include <interfero/scene/index_map.hpp>
+#include <interfero/scene/slicer.hpp>
+
+#include <optional>
 #include <interfero/scene/volume.hpp>
 
 #include <glm/glm.hpp>
@@ -31,6 +34,8 @@ class ExactOpd {
   std::vector<double> image(const scene::Camera& cam, int width, int height) const;
   std::vector<double> sheared_difference(const scene::Camera& cam, int width, int height, double shear_right,
                                          double shear_down) const;
+  // Integrate only the slicer's slab from now on.
+  void set_slab(const std::optional<scene::Slab>& slab) { slab_ = slab; }
   // f at a world position (the integrand).
   double integrand(const glm::dvec3& p) const;
 
@@ -40,6 +45,7 @@ class ExactOpd {
   render::VolumeNormalisation norm_;
   const scene::IndexMap& f_;
   std::vector<double> kinks_;
+  std::optional<scene::Slab> slab_;
 };
 
 }  // namespace interfero::optics

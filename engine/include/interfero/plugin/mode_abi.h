@@ -83,7 +83,7 @@ typedef struct IfoPassDesc {
   const char* source_name; /* shown in compile errors with the line */
   const char* const* inputs;
   uint32_t input_count;
-  const char* const* outputs; /* the host prefixes nothing: choose "<mode>.<name>" */
+  const char* const* outputs; /* the host prefixes nothing: choose "<frame->instance>.<name>" */
   const uint32_t* output_formats; /* IfoFormat per output */
   uint32_t output_count;
   const void* params;
@@ -118,6 +118,9 @@ typedef struct IfoFrameInfo {
   float min_spacing;       /* smallest voxel spacing, volume length units */
   const char* length_unit; /* e.g. "voxel", "angstrom", "mm" */
   float pixel_size;        /* length units per pixel in the plane through the box centre */
+  /* This instance's name, unique in the frame ("pcvr", or "pcvr@lens1" for a lens): start the names
+   * of your own resources with it, "<instance>.<name>", so two instances never collide. */
+  const char* instance;
 } IfoFrameInfo;
 
 typedef struct IfoPlanBuilder IfoPlanBuilder; /* host-owned, opaque */

@@ -19,6 +19,9 @@
 #include <interfero/render/volume_texture.hpp>
 #include <interfero/scene/camera.hpp>
 #include <interfero/scene/index_map.hpp>
+#include <interfero/scene/slicer.hpp>
+
+#include <optional>
 #include <interfero/scene/transfer_function.hpp>
 #include <interfero/scene/volume.hpp>
 
@@ -34,6 +37,8 @@ struct FrameSettings {
   // Benchmark ceiling: the ray loop only samples the volume (no transfer function, no early
   // termination); the DVR colour channel then holds (sum of samples, path length, 0, 0).
   bool bare_sampling = false;
+  // The specimen slicer: only the slab is integrated, for every channel.
+  std::optional<scene::Slab> slab;
 };
 
 struct ExtraChannel {
@@ -43,6 +48,8 @@ struct ExtraChannel {
 
 struct ModeImage {
   std::string mode;
+  std::string instance;  // unique in the frame: the mode's name, or "<mode>@lens<k>"
+  IfoRegion region{IFO_REGION_FULL, 0, 0, 1, 1, 0};
   int width = 0, height = 0;
   std::vector<float> rgba;  // linear, 4 per pixel
   float display_lo = 0, display_hi = 1;
@@ -62,6 +69,8 @@ class Renderer {
   // Instantiates a mode with its parameter object (JSON text). Input errors name the JSON path
   // below `$.modes.<name>`.
   Status add_mode(const plugin::LoadedMode& mode, const std::string& params_json);
+  // A mode shown only inside a screen region (a lens), normalised image coordinates.
+  Status add_mode(const plugin::LoadedMode& mode, const std::string& params_json, const IfoRegion& region);
   void clear_modes();
 
   // Renders every mode added, in the order added.

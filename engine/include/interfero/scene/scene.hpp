@@ -13,7 +13,12 @@
 //   "background": [r, g, b],
 //   "step_voxels": 1.0,
 //   "size": [640, 480],              (omit: 640x480, or the volume's cross-section for an axis view)
-//   "modes": {"dvr": {}, ...}        (each mode's own parameters)
+//   "modes": {"dvr": {}, ...}        (each mode's own parameters, in order)
+//   "slicer": {"rotation_deg": [rx, ry, rz], "center": 0, "thickness": 20, "snap_deg": 3}
+//   "lenses": [{"mode": "pcvr", "circle": [cx, cy, r]} | {"mode": "dicvr", "rect": [x, y, w, h]},
+//              "feather": 0.01, "params": {...}]   (normalised image coordinates, origin top left;
+//              a circle's radius and the feather are in units of the image height; later lenses on top)
+//   "context": "dvr"                 (the mode under the lenses; default: the first of "modes")
 // }
 
 #include <array>
@@ -25,6 +30,7 @@
 #include <nlohmann/json.hpp>
 
 #include <interfero/core/error.hpp>
+#include <interfero/scene/slicer.hpp>
 #include <interfero/scene/transfer_function.hpp>
 #include <interfero/scene/volume.hpp>
 
@@ -50,6 +56,15 @@ struct IndexMapSpec {
   std::vector<std::pair<double, double>> points;  // a curve (data value, f) instead
 };
 
+struct LensSpec {
+  std::string mode;
+  bool circle = true;
+  double cx = 0.5, cy = 0.5, r = 0.1;       // circle: centre (normalised), radius (image heights)
+  double x = 0, y = 0, w = 0, h = 0;        // rect: top-left corner and size (normalised)
+  double feather = 0;                       // rim width, image heights
+  nlohmann::json params = nlohmann::json::object();
+};
+
 struct ModeSpec {
   std::string name;
   nlohmann::json params = nlohmann::json::object();
@@ -65,6 +80,9 @@ struct Scene {
   double step_voxels = 1.0;
   std::optional<std::array<int, 2>> size;
   std::vector<ModeSpec> modes{{"dvr", nlohmann::json::object()}};
+  std::optional<SlicerSpec> slicer;
+  std::vector<LensSpec> lenses;
+  std::string context;  // empty = the first mode
 };
 
 Result<Scene> parse_scene(const std::string& json_text, const std::filesystem::path& base_dir);
