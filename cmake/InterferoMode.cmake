@@ -1,16 +1,21 @@
 # interfero_add_mode(NAME SOURCES ... [SHADERS ...]): builds modes/<NAME> as the plugin
 # libifo-mode-<NAME>.so in the folder the engine searches next to the binary. A mode sees only the
 # engine's public headers. SHADERS are embedded into the library as strings in the generated header
-# <NAME>_shaders.hpp (namespace <NAME>_shaders, one k_<stem> per file); they may #include the
+# <NAME>_shaders.hpp (namespace <NAME>_shaders, one k_<stem> per file; SHADER_NAMESPACE X names them
+# X_shaders instead, for a variant built from another mode's source); they may #include the
 # engine's shared shader components (interference.glsl, robust_range.glsl, ...).
 set(INTERFERO_EMBED_SCRIPT ${CMAKE_CURRENT_LIST_DIR}/EmbedShaders.cmake)
 function(interfero_add_mode name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;SHADERS" ${ARGN})
+  cmake_parse_arguments(ARG "" "SHADER_NAMESPACE" "SOURCES;SHADERS" ${ARGN})
   set(target ifo-mode-${name})
   add_library(${target} MODULE ${ARG_SOURCES} ${ARG_UNPARSED_ARGUMENTS})
   if(ARG_SHADERS)
     set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/generated)
-    string(MAKE_C_IDENTIFIER ${name} ns)
+    if(ARG_SHADER_NAMESPACE)
+      set(ns ${ARG_SHADER_NAMESPACE})
+    else()
+      string(MAKE_C_IDENTIFIER ${name} ns)
+    endif()
     set(header ${gen_dir}/${ns}_shaders.hpp)
     set(abs_shaders)
     foreach(s ${ARG_SHADERS})

@@ -1,3 +1,5 @@
 add_subdirectory(dvr)
 add_subdirectory(pcvr)
+add_subdirectory(pcvr-mw)
 add_subdirectory(dicvr)
+add_subdirectory(dicvr-mw)

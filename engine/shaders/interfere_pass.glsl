@@ -3,6 +3,7 @@
 // with A the pixel-box fringe attenuation (interference.glsl). Include after `#version 450` with:
 //   HAS_DVR      the DVR colour is an input (mu < 1)
 //   AUTO_LAMBDA  lambda comes from a 1x1 image written by robust_range.glsl
+//   LAMBDA_IMAGE lambda per pixel from the wavelength field (wavelength_field.glsl), at B_LAMBDA
 //   B_DVR, B_LAMBDA, B_OUT   binding numbers (inputs first, in the order declared to the host)
 // Bindings: 0 the value image (OPD or dOPD, length units), then the optional inputs, then the output.
 #extension GL_GOOGLE_include_directive : require
@@ -13,7 +14,7 @@ layout(set = 0, binding = 0) uniform sampler2D in_value;
 #ifdef HAS_DVR
 layout(set = 0, binding = B_DVR) uniform sampler2D in_dvr;
 #endif
-#ifdef AUTO_LAMBDA
+#if defined(AUTO_LAMBDA) || defined(LAMBDA_IMAGE)
 layout(set = 0, binding = B_LAMBDA) uniform sampler2D in_lambda;
 #endif
 layout(set = 0, binding = B_OUT, rgba32f) uniform writeonly image2D out_color;
@@ -25,6 +26,17 @@ layout(set = 0, binding = 15, std140) uniform Params {
 
 float value_at(ivec2 q) { return texelFetch(in_value, q, 0).r; }
 
+// u = d / lambda at a pixel; in the multi-wavelength variants lambda varies over the screen, and the
+// fringe filter's per-pixel change of u includes that variation.
+float g_inv_lambda;
+float u_at(ivec2 q) {
+#ifdef LAMBDA_IMAGE
+  return value_at(q) / texelFetch(in_lambda, q, 0).r;
+#else
+  return value_at(q) * g_inv_lambda;
+#endif
+}
+
 void main() {
   const ivec2 px = ivec2(gl_GlobalInvocationID.xy);
   if (px.x >= IFO_OUT_WIDTH || px.y >= IFO_OUT_HEIGHT) return;
@@ -32,20 +44,19 @@ void main() {
     imageStore(out_color, px, vec4(0.0));
     return;
   }
-#ifdef AUTO_LAMBDA
-  const float lambda = texelFetch(in_lambda, ivec2(0), 0).r;
+#if defined(AUTO_LAMBDA)
+  g_inv_lambda = 1.0 / texelFetch(in_lambda, ivec2(0), 0).r;
 #else
-  const float lambda = P.optics.x;
+  g_inv_lambda = 1.0 / P.optics.x;
 #endif
-  const float inv_lambda = 1.0 / lambda;
-  const float u = value_at(px) * inv_lambda;
+  const float u = u_at(px);
   float atten = 1.0;
   if (P.optics.w > 0.0) {
     // Per-pixel change of u along each image axis: central differences, one-sided at the region's edge.
     const int xl = max(px.x - 1, P.region.x), xr = min(px.x + 1, P.region.z - 1);
     const int yu = max(px.y - 1, P.region.y), yd = min(px.y + 1, P.region.w - 1);
-    const float dx = xr > xl ? (value_at(ivec2(xr, px.y)) - value_at(ivec2(xl, px.y))) * inv_lambda / float(xr - xl) : 0.0;
-    const float dy = yd > yu ? (value_at(ivec2(px.x, yd)) - value_at(ivec2(px.x, yu))) * inv_lambda / float(yd - yu) : 0.0;
+    const float dx = xr > xl ? (u_at(ivec2(xr, px.y)) - u_at(ivec2(xl, px.y))) / float(xr - xl) : 0.0;
+    const float dy = yd > yu ? (u_at(ivec2(px.x, yd)) - u_at(ivec2(px.x, yu))) / float(yd - yu) : 0.0;
     atten = ifo_sinc_held(P.optics.w * dx) * ifo_sinc_held(P.optics.w * dy);
   }
   const float mu = P.optics.z;

@@ -1,1 +1,1 @@
-interfero_add_mode(dicvr SOURCES dicvr_mode.cpp SHADERS shaders/pixel_difference.comp)
+interfero_add_mode(dicvr SOURCES dicvr_mode.cpp dicvr_mode.hpp SHADERS shaders/pixel_difference.comp)

@@ -1,1 +1,1 @@
-interfero_add_mode(pcvr SOURCES pcvr_mode.cpp)
+interfero_add_mode(pcvr SOURCES pcvr_mode.cpp pcvr_mode.hpp)

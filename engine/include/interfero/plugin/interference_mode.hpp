@@ -9,6 +9,7 @@
 #include <interfero/plugin/mode_helper.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <optional>
 #include <string>
@@ -32,10 +33,34 @@ struct InterferenceParams {
   // that pixel size records; fringes between Nyquist and twice Nyquist keep up to 64 % of their
   // contrast). 2 band-limits at Nyquist: every fringe finer than two pixels fades to its mean.
   double fringe_footprint_px = 1.0;
+  // Multi-wavelength variants: control points (x, y normalised image coordinates, lambda length units).
+  bool multi_wavelength = false;
+  std::vector<std::array<double, 3>> wavelength_points;
 
-  static InterferenceParams parse(Params& p) {
+  static InterferenceParams parse(Params& p, bool multi_wavelength = false) {
     InterferenceParams ip;
-    if (p.has("wavelength")) {
+    ip.multi_wavelength = multi_wavelength;
+    if (multi_wavelength) {
+      if (p.has("wavelength"))
+        throw ParamError("$.wavelength: a multi-wavelength mode takes \"wavelength_points\" instead");
+      if (!p.has("wavelength_points"))
+        throw ParamError("$.wavelength_points: needs at least one control point [x, y, lambda] (normalised x, y)");
+      const auto& pts = p.raw("wavelength_points");
+      if (!pts.is_array() || pts.empty())
+        throw ParamError("$.wavelength_points: needs at least one control point [x, y, lambda] (normalised x, y)");
+      if (pts.size() > 32) throw ParamError("$.wavelength_points: at most 32 control points");
+      for (size_t i = 0; i < pts.size(); ++i) {
+        const auto& q = pts[i];
+        const std::string path = "$.wavelength_points[" + std::to_string(i) + "]";
+        if (!q.is_array() || q.size() != 3 || !q[0].is_number() || !q[1].is_number() || !q[2].is_number())
+          throw ParamError(path + ": must be [x, y, lambda]");
+        const double l = q[2].get<double>();
+        if (!(l > 0) || !std::isfinite(l)) throw ParamError(path + ": lambda must be a positive length");
+        ip.wavelength_points.push_back({q[0].get<double>(), q[1].get<double>(), l});
+      }
+      ip.wavelength = 1.0;  // unused: the field gives lambda per pixel
+    }
+    if (!multi_wavelength && p.has("wavelength")) {
       const auto& w = p.raw("wavelength");
       if (w.is_string() && w.get<std::string>() == "auto") {
         ip.wavelength.reset();
@@ -64,7 +89,9 @@ struct InterferenceParams {
 
   nlohmann::json describe() const {
     nlohmann::json j;
-    if (wavelength)
+    if (multi_wavelength) {
+      j["wavelength_points"] = wavelength_points;
+    } else if (wavelength)
       j["wavelength"] = *wavelength;
     else
       j["wavelength"] = "auto";
@@ -89,13 +116,41 @@ inline std::array<int, 4> region_pixels(const IfoFrameInfo& f) {
 // `dvr` is empty when mu = 1 (no DVR input). The strings must outlive the plan call: keep them in
 // the mode object.
 struct InterferencePasses {
-  std::string color, lambda, source_interfere, source_lambda;
+  std::string color, lambda, source_interfere, source_lambda, field, source_field;
 
   void add(Planner& planner, const IfoFrameInfo& frame, const std::string& mode, const std::string& value,
            const std::string& dvr, const InterferenceParams& ip) {
     const auto rect = region_pixels(frame);
     color = mode + ".color";
     lambda = ip.wavelength ? "" : mode + ".lambda";
+    field = ip.multi_wavelength ? mode + ".wavelength" : "";
+    if (ip.multi_wavelength) {
+      // The wavelength image: once per frame, cached while the points and the size stay.
+      source_field = "#version 450\n#extension GL_GOOGLE_include_directive : require\n#include \"wavelength_field.glsl\"\n";
+      struct {
+        int32_t count[4];
+        float points[32][4];
+      } params{};
+      params.count[0] = int32_t(ip.wavelength_points.size());
+      for (size_t i = 0; i < ip.wavelength_points.size(); ++i) {
+        params.points[i][0] = float(ip.wavelength_points[i][0] * frame.width);
+        params.points[i][1] = float(ip.wavelength_points[i][1] * frame.height);
+        params.points[i][2] = float(ip.wavelength_points[i][2]);
+      }
+      const char* outputs[] = {field.c_str()};
+      const uint32_t formats[] = {IFO_FORMAT_R32F};
+      IfoPassDesc d{};
+      d.struct_size = sizeof(d);
+      d.name = "wavelength_field";
+      d.glsl_source = source_field.c_str();
+      d.source_name = "wavelength_field.glsl";
+      d.outputs = outputs;
+      d.output_formats = formats;
+      d.output_count = 1;
+      d.params = &params;
+      d.params_size = sizeof(params);
+      planner.add_pass(d);
+    }
     if (!ip.wavelength) {
       source_lambda = "#version 450\n#extension GL_GOOGLE_include_directive : require\n#include \"robust_range.glsl\"\n";
       struct {
@@ -130,6 +185,9 @@ struct InterferencePasses {
     if (!ip.wavelength) {
       defines += "#define AUTO_LAMBDA 1\n#define B_LAMBDA " + std::to_string(inputs.size()) + "\n";
       inputs.push_back(lambda.c_str());
+    } else if (ip.multi_wavelength) {
+      defines += "#define LAMBDA_IMAGE 1\n#define B_LAMBDA " + std::to_string(inputs.size()) + "\n";
+      inputs.push_back(field.c_str());
     }
     defines += "#define B_OUT " + std::to_string(inputs.size()) + "\n";
     source_interfere = "#version 450\n#extension GL_GOOGLE_include_directive : require\n" + defines +

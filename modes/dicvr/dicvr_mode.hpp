@@ -1,0 +1,114 @@
+#pragma once
+// DICVR and DICVR-MW: differential-interference-contrast volume rendering (Nomarski). This header
+// is both plugins' source; DICVR-MW takes wavelength_points instead of wavelength (see pcvr_mode.hpp).
+//
+//   I' = 2 mu cos^2(pi dd / lambda + phi / 2) + (1 - mu) I_dvr,
+//   dd = integral of f(D(x)) - f(D(x + s)) ds along the ray pair (sheared-pair form, default), or
+//   dd = OPD(x) - OPD(x + s) over the OPD image (the method's pixel-difference form, for comparison).
+//
+// Inputs:  the sheared-pair dOPD channel (or OPD) and, for mu < 1, DVR colour over this region.
+// Outputs: RGBA in [0, 2]; EXR channel `dopd` in the volume's length unit; scalar `wavelength`.
+// Parameters: shear_voxels (amount, voxels of the smallest spacing, default 1), shear_angle_deg
+//             (counter-clockwise from the image's +x axis as seen on screen, default 45), form
+//             ("sheared-pair" | "pixel-difference"), and the interference parameters (wavelength,
+//             phase_rad = the bias, modulation, fringe_filter).
+#include <interfero/plugin/interference_mode.hpp>
+
+#include "dicvr_shaders.hpp"
+
+#include <cmath>
+
+namespace interfero::modes {
+
+using namespace interfero::mode;
+
+template <bool MultiWavelength>
+class DicvrMode final : public Mode {
+ public:
+  explicit DicvrMode(Params& p) : ip_(InterferenceParams::parse(p, MultiWavelength)) {
+    shear_voxels_ = p.number("shear_voxels", 1.0);
+    if (!std::isfinite(shear_voxels_) || std::abs(shear_voxels_) > 1e4)
+      throw ParamError("$.shear_voxels: must be a finite amount of at most 1e4 voxels");
+    angle_deg_ = p.number("shear_angle_deg", 45.0);
+    if (!std::isfinite(angle_deg_)) throw ParamError("$.shear_angle_deg: must be finite");
+    form_ = p.string("form", "sheared-pair");
+    if (form_ != "sheared-pair" && form_ != "pixel-difference")
+      throw ParamError("$.form: must be \"sheared-pair\" or \"pixel-difference\"");
+  }
+
+  void plan(const IfoFrameInfo& frame, Planner& planner) override {
+    const bool need_dvr = ip_.modulation < 1.0;
+    const double a = angle_deg_ * 3.14159265358979323846 / 180.0;
+    const double amount = shear_voxels_ * frame.min_spacing;  // length units
+    // Counter-clockwise on screen, whose rows go down: +angle turns from +x towards screen up (-down).
+    const float right = float(amount * std::cos(a)), down = float(-amount * std::sin(a));
+    const uint32_t dvr_bit = need_dvr ? uint32_t(IFO_CHANNEL_DVR_COLOR) : 0u;
+    unit_ = frame.length_unit ? frame.length_unit : "";
+    if (form_ == "sheared-pair") {
+      IfoChannelNames names = planner.request(IFO_CHANNEL_DOPD | dvr_bit, frame.region, right, down);
+      value_ = names.dopd;
+      dvr_ = need_dvr ? names.dvr_color : "";
+    } else {
+      IfoChannelNames names = planner.request(IFO_CHANNEL_OPD | dvr_bit, frame.region);
+      opd_ = names.opd;
+      dvr_ = need_dvr ? names.dvr_color : "";
+      value_ = std::string(frame.instance) + ".dopd";
+      const auto rect = region_pixels(frame);
+      struct {
+        float shear_px[4];
+        int32_t region[4];
+      } params = {{right / frame.pixel_size, down / frame.pixel_size, 0, 0}, {rect[0], rect[1], rect[2], rect[3]}};
+      const char* inputs[] = {opd_.c_str()};
+      const char* outputs[] = {value_.c_str()};
+      const uint32_t formats[] = {IFO_FORMAT_R32F};
+      IfoPassDesc d{};
+      d.struct_size = sizeof(d);
+      d.name = "pixel_difference";
+      d.glsl_source = dicvr_shaders::k_pixel_difference;
+      d.source_name = dicvr_shaders::k_pixel_difference_name;
+      d.inputs = inputs;
+      d.input_count = 1;
+      d.outputs = outputs;
+      d.output_formats = formats;
+      d.output_count = 1;
+      d.params = &params;
+      d.params_size = sizeof(params);
+      planner.add_pass(d);
+    }
+    passes_.add(planner, frame, frame.instance, value_, dvr_, ip_);
+    const char* extra[] = {value_.c_str(), passes_.field.c_str()};
+    const char* extra_names[] = {"dopd", "wavelength"};
+    const char* extra_units[] = {unit_.c_str(), unit_.c_str()};
+    const char* scalars[] = {passes_.lambda.c_str()};
+    const char* scalar_names[] = {"wavelength"};
+    IfoOutputDesc out{};
+    out.struct_size = sizeof(out);
+    out.color_resource = passes_.color.c_str();
+    out.display_lo = 0.0f;
+    out.display_hi = 2.0f;
+    out.extra_resources = extra;
+    out.extra_channel_names = extra_names;
+    out.extra_channel_units = extra_units;
+    out.extra_count = MultiWavelength ? 2 : 1;
+    out.scalar_resources = scalars;
+    out.scalar_names = scalar_names;
+    out.scalar_count = ip_.wavelength ? 0 : 1;
+    planner.set_output(out);
+  }
+
+  std::string describe() const override {
+    auto j = ip_.describe();
+    j["shear_voxels"] = shear_voxels_;
+    j["shear_angle_deg"] = angle_deg_;
+    j["form"] = form_;
+    return j.dump();
+  }
+
+ private:
+  InterferenceParams ip_;
+  InterferencePasses passes_;
+  double shear_voxels_ = 1.0, angle_deg_ = 45.0;
+  std::string form_, value_, opd_, dvr_, unit_;
+};
+
+}  // namespace interfero::modes

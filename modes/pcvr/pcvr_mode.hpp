@@ -1,0 +1,61 @@
+#pragma once
+// PCVR and PCVR-MW: phase-contrast volume rendering (this header is both plugins' source; the
+// multi-wavelength variant differs only in where lambda comes from).
+//
+//   I' = 2 mu cos^2(pi d / lambda + phi / 2) + (1 - mu) I_dvr,   d = integral of f(D) ds (OPD)
+//
+// Inputs:  channels OPD and (for mu < 1) DVR colour over this mode's region.
+// Outputs: RGBA in [0, 2] (display range [0, 2]); EXR channel `opd` in the volume's length unit;
+//          the wavelength used (chosen by the auto rule or given) as the scalar `wavelength`.
+// Parameters: wavelength (length units, or "auto"), phase_rad, modulation, fringe_filter,
+//             fringe_footprint_px (see interfero/plugin/interference_mode.hpp for units, defaults and why).
+// PCVR-MW: wavelength_points [[x, y, lambda], ...] (normalised image coordinates, length units)
+//          instead of wavelength; lambda(x) is interpolated over the screen with the method's weights
+//          and the EXR carries the `wavelength` channel.
+#include <interfero/plugin/interference_mode.hpp>
+
+namespace interfero::modes {
+
+using namespace interfero::mode;
+
+template <bool MultiWavelength>
+class PcvrMode final : public Mode {
+ public:
+  explicit PcvrMode(Params& p) : ip_(InterferenceParams::parse(p, MultiWavelength)) {}
+
+  void plan(const IfoFrameInfo& frame, Planner& planner) override {
+    const bool need_dvr = ip_.modulation < 1.0;
+    IfoChannelNames names = planner.request(IFO_CHANNEL_OPD | (need_dvr ? uint32_t(IFO_CHANNEL_DVR_COLOR) : 0u), frame.region);
+    opd_ = names.opd;
+    dvr_ = need_dvr ? names.dvr_color : "";
+    unit_ = frame.length_unit ? frame.length_unit : "";
+    passes_.add(planner, frame, frame.instance, opd_, dvr_, ip_);
+    const char* extra[] = {opd_.c_str(), passes_.field.c_str()};
+    const char* extra_names[] = {"opd", "wavelength"};
+    const char* extra_units[] = {unit_.c_str(), unit_.c_str()};
+    const char* scalars[] = {passes_.lambda.c_str()};
+    const char* scalar_names[] = {"wavelength"};
+    IfoOutputDesc out{};
+    out.struct_size = sizeof(out);
+    out.color_resource = passes_.color.c_str();
+    out.display_lo = 0.0f;
+    out.display_hi = 2.0f;
+    out.extra_resources = extra;
+    out.extra_channel_names = extra_names;
+    out.extra_channel_units = extra_units;
+    out.extra_count = MultiWavelength ? 2 : 1;
+    out.scalar_resources = scalars;
+    out.scalar_names = scalar_names;
+    out.scalar_count = ip_.wavelength ? 0 : 1;
+    planner.set_output(out);
+  }
+
+  std::string describe() const override { return ip_.describe().dump(); }
+
+ private:
+  InterferenceParams ip_;
+  InterferencePasses passes_;
+  std::string opd_, dvr_, unit_;
+};
+
+}  // namespace interfero::modes
