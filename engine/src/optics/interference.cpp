@@ -47,3 +47,22 @@ double auto_wavelength(const std::vector<double>& value, int w, int h, int strid
 }
 
 }  // namespace interfero::optics
+
+namespace interfero::optics {
+
+std::vector<double> wavelength_field(const std::vector<std::array<double, 3>>& pts, int w, int h) {
+  std::vector<double> out(size_t(w) * h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      double sw = 0, swl = 0;
+      for (const auto& p : pts) {
+        const double wt = 1.0 / (1.0 + std::hypot(x + 0.5 - p[0], y + 0.5 - p[1]));
+        sw += wt;
+        swl += wt * p[2];
+      }
+      out[size_t(y) * w + x] = swl / sw;
+    }
+  return out;
+}
+
+}  // namespace interfero::optics

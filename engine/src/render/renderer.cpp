@@ -372,10 +372,18 @@ Status Renderer::add_mode(const plugin::LoadedMode& mode, const std::string& par
     else msg = fmt::format("mode {}: {}", name, msg.empty() ? "could not be created" : msg);
     return st == IFO_ERROR_INPUT ? input_error(msg) : internal_error(msg);
   }
+  // A lens is "<mode>@lens<k>", k counting the lenses from 1; a full-image instance is the mode's
+  // name (a second one of the same mode "<mode>@2").
+  auto taken = [&](const std::string& n) {
+    return std::any_of(impl_->modes.begin(), impl_->modes.end(), [&](const auto& m) { return m.instance == n; });
+  };
   std::string inst = name;
-  for (int k = 1; std::any_of(impl_->modes.begin(), impl_->modes.end(), [&](const auto& m) { return m.instance == inst; });
-       ++k)
-    inst = fmt::format("{}@lens{}", name, k);
+  if (region.kind != IFO_REGION_FULL) {
+    const auto lenses = std::count_if(impl_->modes.begin(), impl_->modes.end(),
+                                      [](const auto& m) { return m.region.kind != IFO_REGION_FULL; });
+    inst = fmt::format("{}@lens{}", name, lenses + 1);
+  }
+  for (int k = 2; taken(inst); ++k) inst = fmt::format("{}@{}", name, k);
   impl_->modes.push_back({&mode, instance, region, inst});
   return Ok{};
 }

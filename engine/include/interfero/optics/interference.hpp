@@ -24,3 +24,11 @@ std::vector<double> reference_interference(const std::vector<double>& value, con
 double auto_wavelength(const std::vector<double>& value, int width, int height, int stride = 2);
 
 }  // namespace interfero::optics
+
+namespace interfero::optics {
+
+// The multi-wavelength field in double: lambda(x) = sum w_i lambda_i / sum w_i, w_i = 1/(1 + |x - x_i|),
+// x the pixel centre, points (x_i, y_i) in pixels.
+std::vector<double> wavelength_field(const std::vector<std::array<double, 3>>& points_px, int width, int height);
+
+}  // namespace interfero::optics

@@ -1,0 +1,192 @@
+// The specimen slicer, focus+context lenses and the multi-wavelength field.
+#include "render_helpers.hpp"
+#include "test_support.hpp"
+
+#include <interfero/optics/interference.hpp>
+#include <interfero/optics/reference_opd.hpp>
+#include <interfero/render/composite.hpp>
+#include <interfero/scene/phantom.hpp>
+
+#include <cmath>
+
+using namespace interfero;
+
+namespace {
+
+// Uniform value 1 but for one corner voxel at 0, so the data range (and f = delta_n at 1) is defined.
+scene::Volume uniform_volume(int n) {
+  auto v = scene::make_volume({n, n, n}, scene::VoxelType::F32);
+  auto* p = reinterpret_cast<float*>(v.data.data());
+  for (int i = 0; i < n * n * n; ++i) p[i] = i == 0 ? 0.0f : 1.0f;
+  return v;
+}
+
+scene::Camera ortho_along(const glm::dvec3& n, const std::array<double, 3>& extent, double size) {
+  scene::Camera c = scene::look_at({0, 0, 0}, n, std::abs(n.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0), 30);
+  const glm::dvec3 centre(extent[0] / 2, extent[1] / 2, extent[2] / 2);
+  c.projection = scene::Projection::Orthographic;
+  c.position = centre - c.forward * 1000.0;
+  c.ortho_width = c.ortho_height = size;
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("slicer: through a uniform volume the OPD is thickness x delta_n, axis-aligned and oblique", "[slicer][gpu]") {
+  auto c = test::make_case(uniform_volume(32), 8, 8, 0.05);
+  for (glm::dvec3 n : {glm::dvec3(0, 0, 1), glm::normalize(glm::dvec3(1, 2, 2)), glm::normalize(glm::dvec3(-3, 1, 0.5))}) {
+    scene::SlicerSpec spec;
+    spec.normal = n;
+    spec.thickness = 10.0;
+    spec.center = 1.5;
+    c.frame.slab = scene::make_slab(spec, c.volume.extent()).take();
+    c.frame.camera = ortho_along(c.frame.slab->normal, c.volume.extent(), 6.0);
+    c.frame.step_voxels = 0.37;  // no segment boundary needs to meet the planes
+    auto img = test::render_one(c, "pcvr", R"({"wavelength": 1, "modulation": 1})");
+    double worst = 0;
+    for (double d : test::channel(img, "opd")) worst = std::max(worst, std::abs(d - 10.0 * 0.05) / 0.5);
+    INFO("normal (" << n.x << ", " << n.y << ", " << n.z << "): worst relative OPD error " << worst
+                    << " (tolerance 1e-5, float precision)");
+    CHECK(worst <= 1e-5);
+  }
+  REQUIRE_VALIDATION_CLEAN();
+}
+
+TEST_CASE("slicer: DVR and OPD of the slab match the references", "[slicer][gpu]") {
+  auto c = test::make_case(scene::make_phantom("smooth", 40).take(), 48, 36);
+  scene::SlicerSpec spec;
+  spec.rotation_deg = {20, 35, 0};
+  spec.thickness = 8;
+  spec.center = -3;
+  c.frame.slab = scene::make_slab(spec, c.volume.extent()).take();
+  c.frame.step_voxels = 0.25;
+  auto dvr = test::render_one(c, "dvr");
+  auto rs = test::reference_settings(c.frame);
+  rs.slab = c.frame.slab;
+  auto e = test::compare_rgba(dvr.rgba, optics::reference_dvr(c.volume, c.stats, c.tf, rs));
+  INFO("DVR through the slab: max |error| " << e.max_abs << " (tolerance 1e-4)");
+  CHECK(e.max_abs <= 1e-4);
+  optics::ExactOpd exact(c.volume, c.stats, c.index_map);
+  exact.set_slab(c.frame.slab);
+  auto opd = test::render_one(c, "pcvr", R"({"wavelength": 1})");
+  auto oe = test::compare_field(test::channel(opd, "opd"), exact.image(c.frame.camera, c.frame.width, c.frame.height));
+  INFO("OPD through the slab: relative RMS error " << oe.rel_rms() << " (tolerance 1e-3)");
+  CHECK(oe.ref_rms > 0);
+  CHECK(oe.rel_rms() <= 1e-3);
+  REQUIRE_VALIDATION_CLEAN();
+}
+
+TEST_CASE("slicer: the normal snaps to the nearest axis within the threshold", "[slicer]") {
+  scene::SlicerSpec s;
+  s.rotation_deg = {2, -1, 0};
+  s.snap_deg = 3;
+  auto n = scene::slicer_normal(s);
+  CHECK(n == glm::dvec3(0, 0, 1));
+  s.rotation_deg = {10, 0, 0};
+  n = scene::slicer_normal(s);
+  CHECK(n.z == Approx(std::cos(10 * 3.14159265358979 / 180)));
+  s.rotation_deg = {90, 0, 0};
+  CHECK(scene::slicer_normal(s) == glm::dvec3(0, -1, 0));
+  s.thickness = 0;
+  CHECK_FALSE(scene::make_slab(s, {1, 1, 1}).ok());
+}
+
+TEST_CASE("lenses: inside equals the standalone mode, outside the context, the rim falls monotonically",
+          "[lens][gpu]") {
+  auto c = test::make_case(scene::make_phantom("cell", 40).take(), 96, 72);
+  const std::string p = R"({"wavelength": 0.8, "modulation": 0.7})";
+  auto standalone = test::render_one(c, "pcvr", p);
+  auto context = test::render_one(c, "dvr");
+  auto r = render::Renderer::create(test::gpu_context()).take();
+  REQUIRE(r->set_volume(c.volume, c.stats).ok());
+  r->set_index_map(c.index_map);
+  REQUIRE(r->add_mode(*test::test_registry().load("dvr").value(), "{}").ok());
+  const IfoRegion circle = render::circle_region(0.45, 0.5, 0.3, 0.05, 96, 72);
+  const IfoRegion rect = render::rect_region(0.6, 0.1, 0.5, 0.4, 0.0);  // partly off screen, overlapping
+  const IfoRegion zero = render::circle_region(0.2, 0.2, 0.0, 0.0, 96, 72);
+  REQUIRE(r->add_mode(*test::test_registry().load("pcvr").value(), p, circle).ok());
+  REQUIRE(r->add_mode(*test::test_registry().load("dicvr").value(), R"({"wavelength": 0.3})", rect).ok());
+  REQUIRE(r->add_mode(*test::test_registry().load("pcvr").value(), p, zero).ok());
+  auto images = r->render(c.frame).take();
+  REQUIRE(images.size() == 4);
+  CHECK(images[1].instance == "pcvr@lens1");
+  CHECK(images[2].instance == "dicvr@lens2");
+  CHECK(images[3].instance == "pcvr@lens3");
+  // The lens instance equals the standalone render wherever its fringe filter saw the same
+  // neighbours (two pixels inside the region's rectangle).
+  const auto rect_px = [&](const IfoRegion& g) {
+    return std::array<int, 4>{int(std::floor(g.x0 * 96)), int(std::floor(g.y0 * 72)), int(std::ceil(g.x1 * 96)),
+                              int(std::ceil(g.y1 * 72))};
+  }(circle);
+  size_t compared = 0;
+  for (int y = rect_px[1] + 2; y < rect_px[3] - 2; ++y)
+    for (int x = rect_px[0] + 2; x < rect_px[2] - 2; ++x) {
+      const size_t i = 4 * (size_t(y) * 96 + x);
+      for (int k = 0; k < 3; ++k) REQUIRE(images[1].rgba[i + k] == standalone.rgba[i + k]);
+      ++compared;
+    }
+  CHECK(compared > 500);
+  const auto comp = render::composite_lenses(images[0], {&images[1], &images[2], &images[3]});
+  size_t inside = 0, outside = 0, later = 0;
+  for (int y = 0; y < 72; ++y)
+    for (int x = 0; x < 96; ++x) {
+      const size_t i = size_t(y) * 96 + x;
+      const double wc = render::lens_weight(circle, 96, 72, x + 0.5, y + 0.5);
+      const double wr = render::lens_weight(rect, 96, 72, x + 0.5, y + 0.5);
+      const double dc = render::lens_distance(circle, 96, 72, x + 0.5, y + 0.5);
+      const double dr = render::lens_distance(rect, 96, 72, x + 0.5, y + 0.5);
+      if (std::abs(dc) < 2 || std::abs(dr) < 2) continue;  // the outlines
+      if (wr == 1.0) {  // the later lens wins where they overlap
+        REQUIRE(comp[4 * i] == Approx(std::clamp(images[2].rgba[4 * i] / 2.0, 0.0, 1.0)).margin(1e-6));
+        later += wc > 0;
+      } else if (wc == 1.0) {
+        REQUIRE(comp[4 * i] == Approx(std::clamp(standalone.rgba[4 * i] / 2.0, 0.0, 1.0)).margin(1e-6));
+        ++inside;
+      } else if (wc == 0.0 && wr == 0.0) {
+        REQUIRE(comp[4 * i] == Approx(std::clamp(context.rgba[4 * i], 0.0f, 1.0f)).margin(1e-6));
+        ++outside;
+      }
+    }
+  CHECK(inside > 100);
+  CHECK(outside > 100);
+  CHECK(later > 0);
+  // Across the rim the weight falls monotonically from 1 to 0.
+  double last = 2.0;
+  for (double t = 0.0; t <= 1.5; t += 0.01) {
+    const double px = (0.45 * 96) + t * 0.3 * 72, w = render::lens_weight(circle, 96, 72, px, 0.5 * 72);
+    REQUIRE(w <= last + 1e-12);
+    last = w;
+  }
+  CHECK(render::lens_weight(circle, 96, 72, 0.45 * 96, 36) == 1.0);
+  CHECK(last == 0.0);
+  // A lens of zero size shows nothing.
+  for (int y = 0; y < 72; ++y)
+    for (int x = 0; x < 96; ++x) REQUIRE(render::lens_weight(zero, 96, 72, x + 0.5, y + 0.5) == 0.0);
+  REQUIRE_VALIDATION_CLEAN();
+}
+
+TEST_CASE("multi-wavelength: the wavelength image equals the CPU evaluation of the weights", "[mw][gpu]") {
+  auto c = test::make_case(scene::make_phantom("blobs", 24).take(), 64, 48);
+  auto img = test::render_one(c, "pcvr-mw", R"({"wavelength_points": [[0.1, 0.2, 2.0], [0.8, 0.9, 9.0], [0.5, 0.1, 4.0]]})");
+  const auto gpu = test::channel(img, "wavelength");
+  const auto cpu = optics::wavelength_field({{0.1 * 64, 0.2 * 48, 2.0}, {0.8 * 64, 0.9 * 48, 9.0}, {0.5 * 64, 0.1 * 48, 4.0}}, 64, 48);
+  auto e = test::compare_field(gpu, cpu);
+  INFO("wavelength field: max |error| " << e.max_abs << " (tolerance 1e-5 of lambda ~ 5)");
+  CHECK(e.max_abs <= 5e-5);
+  // One point: a constant lambda, and the same image as PCVR with that lambda.
+  auto one = test::render_one(c, "pcvr-mw", R"({"wavelength_points": [[0.3, 0.3, 1.5]]})");
+  for (double l : test::channel(one, "wavelength")) REQUIRE(l == Approx(1.5).epsilon(1e-6));
+  auto plain = test::render_one(c, "pcvr", R"({"wavelength": 1.5})");
+  auto d = test::compare_rgba(one.rgba, test::to_double(plain.rgba));
+  CHECK(d.max_abs <= 1e-5);
+  auto dic = test::render_one(c, "dicvr-mw", R"({"wavelength_points": [[0.5, 0.5, 0.4]]})");
+  CHECK(test::channel(dic, "wavelength").size() == 64 * 48);
+  // None is an error with a clear message.
+  auto r = render::Renderer::create(test::gpu_context()).take();
+  auto none = r->add_mode(*test::test_registry().load("pcvr-mw").value(), "{}");
+  REQUIRE_FALSE(none.ok());
+  CHECK_THAT(none.error().message, Catch::StartsWith("$.modes.pcvr-mw.wavelength_points: needs at least one control point"));
+  CHECK_FALSE(r->add_mode(*test::test_registry().load("pcvr-mw").value(), R"({"wavelength_points": []})").ok());
+  CHECK_FALSE(r->add_mode(*test::test_registry().load("dicvr-mw").value(), R"({"wavelength_points": [[0, 0, -1]]})").ok());
+  REQUIRE_VALIDATION_CLEAN();
+}
