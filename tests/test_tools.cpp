@@ -113,7 +113,8 @@ TEST_CASE("lenses: inside equals the standalone mode, outside the context, the r
   CHECK(images[2].instance == "dicvr@lens2");
   CHECK(images[3].instance == "pcvr@lens3");
   // The lens instance equals the standalone render wherever its fringe filter saw the same
-  // neighbours (two pixels inside the region's rectangle).
+  // neighbours (two pixels inside the region's rectangle), to float rounding: the lens's cast is
+  // another shader variant (it computes OPD only and takes the DVR colour from the context's cast).
   const auto rect_px = [&](const IfoRegion& g) {
     return std::array<int, 4>{int(std::floor(g.x0 * 96)), int(std::floor(g.y0 * 72)), int(std::ceil(g.x1 * 96)),
                               int(std::ceil(g.y1 * 72))};
@@ -122,7 +123,7 @@ TEST_CASE("lenses: inside equals the standalone mode, outside the context, the r
   for (int y = rect_px[1] + 2; y < rect_px[3] - 2; ++y)
     for (int x = rect_px[0] + 2; x < rect_px[2] - 2; ++x) {
       const size_t i = 4 * (size_t(y) * 96 + x);
-      for (int k = 0; k < 3; ++k) REQUIRE(images[1].rgba[i + k] == standalone.rgba[i + k]);
+      for (int k = 0; k < 3; ++k) REQUIRE(images[1].rgba[i + k] == Approx(standalone.rgba[i + k]).margin(1e-5));
       ++compared;
     }
   CHECK(compared > 500);

@@ -63,6 +63,7 @@ layout(set = 0, binding = 2, std140) uniform RayParams {
   vec4 shear;       // xyz: offset of the twin ray, length units (the image-plane shear in world space)
   vec4 slab;        // xyz: slab normal; w: dot(slab centre, normal) (SLAB)
   vec4 slab_half;   // x: half the slab's thickness, length units
+  vec4 circle;      // a circular lens: xy centre, z radius (pixels, with a margin); w > 0.5 when in use
   // Transfer function as a sum of clamped ramps: rgba(t) = base + sum_i slope_i * clamp((t - t_i) * inv_dt_i, 0, 1)
   vec4 tf_base;
   vec4 tf_slope[TF_MAX_SEGMENTS];
@@ -230,6 +231,10 @@ bool clip_slab(dvec3 o, dvec3 d, dvec4 s, double half_t, inout double t0, inout 
 void main() {
   ivec2 px = ivec2(gl_GlobalInvocationID.xy) + P.region.xy;
   if (px.x >= P.region.z || px.y >= P.region.w) return;
+  if (P.circle.w > 0.5 && distance(vec2(px) + 0.5, P.circle.xy) > P.circle.z) {
+    // Outside a circular lens: nothing here is shown (the image was cleared), no ray is cast.
+    return;
+  }
 #ifdef RAY_SETUP_DOUBLE
   const RayD ray = pixel_ray(dvec2(px) + 0.5, P.o64.xyz, P.o_dx64.xyz, P.o_dy64.xyz, P.d64.xyz, P.d_dx64.xyz, P.d_dy64.xyz);
   const dvec3 shear = P.shear64.xyz;

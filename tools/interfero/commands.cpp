@@ -2,6 +2,7 @@
 
 #include <interfero/io/image_io.hpp>
 #include <interfero/io/nrrd.hpp>
+#include <interfero/render/composite.hpp>
 #include <interfero/io/volume_io.hpp>
 #include <interfero/scene/phantom.hpp>
 
@@ -149,6 +150,41 @@ Result<std::vector<BenchResult>> run_bench(Session& s, const BenchOptions& b) {
       if (i >= b.warmup) ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
     }
     results.push_back({m.name + ":lambda", percentile(ms, 0.5), percentile(ms, 0.9), b.frames});
+  }
+  if (!s.scene.lenses.empty()) {
+    // The composite frame: the context plus every lens, each lens cast only inside its region.
+    auto timed = [&](const std::string& m) {
+      return std::find_if(results.begin(), results.end(), [&](const BenchResult& r) { return r.mode == m; });
+    };
+    double lens_full = 0;
+    for (const auto& l : s.scene.lenses) {
+      if (timed(l.mode) == results.end()) {
+        s.renderer->clear_modes();
+        IFO_TRY(loaded, s.registry->load(l.mode));
+        IFO_TRY_STATUS(s.renderer->add_mode(*loaded, l.params.dump()));
+        IFO_TRY(r, time_frames(s, l.mode, b));
+        results.push_back(r);
+      }
+      lens_full += timed(l.mode)->median_ms;
+    }
+    s.renderer->clear_modes();
+    for (const auto& m : all_modes)
+      if (m.name == s.context) {
+        IFO_TRY(loaded, s.registry->load(m.name));
+        IFO_TRY_STATUS(s.renderer->add_mode(*loaded, m.params.dump()));
+      }
+    for (const auto& l : s.scene.lenses) {
+      IFO_TRY(loaded, s.registry->load(l.mode));
+      const IfoRegion region = l.circle ? render::circle_region(l.cx, l.cy, l.r, l.feather, s.frame.width, s.frame.height)
+                                        : render::rect_region(l.x, l.y, l.w, l.h, l.feather);
+      IFO_TRY_STATUS(s.renderer->add_mode(*loaded, l.params.dump(), region));
+    }
+    IFO_TRY(comp, time_frames(s, "composite", b));
+    results.push_back(comp);
+    const auto ctx = timed(s.context);
+    if (ctx != results.end() && lens_full > 0)
+      spdlog::info("lenses add {:.2f} ms over the context alone: {:.1f} % of what their modes cost over the full image",
+                   comp.median_ms - ctx->median_ms, 100.0 * (comp.median_ms - ctx->median_ms) / lens_full);
   }
   s.renderer->clear_modes();
   s.set_azimuth_offset(0);

@@ -19,6 +19,7 @@ struct IfoPlanBuilder {
     uint32_t channels = 0;
     std::array<int, 4> rect{};  // pixels [x0, x1) x [y0, y1)
     float shear_right = 0, shear_down = 0;
+    IfoRegion region{};
   };
   std::vector<Channel> channels;
   struct Pass {
@@ -56,6 +57,7 @@ struct RayParamsGpu {
   float shear[4];
   float slab[4];
   float slab_half[4];
+  float circle[4];
   float tf_base[4];
   float tf_slope[31][4];
   float tf_seg[31][4];
@@ -250,6 +252,7 @@ IfoStatus host_request_channels(IfoPlanBuilder* b, const IfoChannelRequest* req,
   IfoPlanBuilder::Channel ch;
   ch.channels = req->channels;
   ch.rect = region_rect(req->region, b->width, b->height);
+  ch.region = req->region;
   ch.shear_right = req->shear_right;
   ch.shear_down = req->shear_down;
   if ((req->channels & IFO_CHANNEL_DOPD) && !(std::isfinite(ch.shear_right) && std::isfinite(ch.shear_down))) {
@@ -449,6 +452,7 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     std::array<int, 4> rect;
     uint32_t channels = 0;
     float shear_right = 0, shear_down = 0;
+    IfoRegion region{IFO_REGION_FULL, 0, 0, 1, 1, 0};  // a circle lets the cast skip its rectangle's corners
   };
   std::map<std::string, RegionCast> casts;
   for (auto& b : plans)
@@ -456,11 +460,32 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       auto& rc = casts[cast_key(ch.rect, s.width, s.height, ch.channels, ch.shear_right, ch.shear_down)];
       rc.rect = ch.rect;
       rc.channels |= ch.channels;
+      rc.region = ch.region;
       if (ch.channels & IFO_CHANNEL_DOPD) {
         rc.shear_right = ch.shear_right;
         rc.shear_down = ch.shear_down;
       }
     }
+  // The DVR colour of a pixel is the same whoever asks: when the full image's cast computes it,
+  // lens and sheared casts take it from there instead of compositing it again.
+  std::map<std::string, std::string> alias;
+  if (auto full = casts.find("ray.full"); full != casts.end() && (full->second.channels & IFO_CHANNEL_DVR_COLOR)) {
+    for (auto& [key, rc] : casts)
+      if (key != "ray.full" && (rc.channels & IFO_CHANNEL_DVR_COLOR)) {
+        rc.channels &= ~uint32_t(IFO_CHANNEL_DVR_COLOR);
+        alias[key + ".dvr"] = "ray.full.dvr";
+      }
+    std::erase_if(casts, [](const auto& kv) { return kv.second.channels == 0; });
+  }
+  auto resolve = [&](std::string& name) {
+    if (auto it = alias.find(name); it != alias.end()) name = it->second;
+  };
+  for (auto& b : plans) {
+    for (auto& mp : b.passes)
+      for (auto& in : mp.inputs) resolve(in);
+    resolve(b.output->color);
+    for (auto& e : b.output->extra_resources) resolve(e);
+  }
 
   graph_.begin_frame();
   const scene::RayBasis basis = s.camera.ray_basis(s.width, s.height);
@@ -506,6 +531,13 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       ++idx_segments;
     }
     for (int i = 0; i < 4; ++i) p.region[i] = rc.rect[i];
+    if (rc.region.kind == IFO_REGION_CIRCLE) {
+      // Centre and radius in pixels, plus a margin of two pixels for the fringe filter's neighbours.
+      p.circle[0] = 0.5f * (rc.region.x0 + rc.region.x1) * float(s.width);
+      p.circle[1] = 0.5f * (rc.region.y0 + rc.region.y1) * float(s.height);
+      p.circle[2] = 0.5f * (rc.region.y1 - rc.region.y0) * float(s.height) + 2.0f;
+      p.circle[3] = 1.0f;
+    }
     const auto& pts = I.tf.points();
     for (int c = 0; c < 4; ++c) p.tf_base[c] = float(pts.front().rgba[c]);
     // Flat segments add nothing to the sum of ramps: leave them out of the shader's loop.
