@@ -122,11 +122,12 @@ TEST_CASE("lenses: inside equals the standalone mode, outside the context, the r
   size_t compared = 0;
   for (int y = rect_px[1] + 2; y < rect_px[3] - 2; ++y)
     for (int x = rect_px[0] + 2; x < rect_px[2] - 2; ++x) {
+      if (render::lens_distance(circle, 96, 72, x + 0.5, y + 0.5) > 0) continue;  // the cast skips the corners
       const size_t i = 4 * (size_t(y) * 96 + x);
       for (int k = 0; k < 3; ++k) REQUIRE(images[1].rgba[i + k] == Approx(standalone.rgba[i + k]).margin(1e-5));
       ++compared;
     }
-  CHECK(compared > 500);
+  CHECK(compared > 400);
   const auto comp = render::composite_lenses(images[0], {&images[1], &images[2], &images[3]});
   size_t inside = 0, outside = 0, later = 0;
   for (int y = 0; y < 72; ++y)
