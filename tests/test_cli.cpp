@@ -4,6 +4,7 @@
 
 #include <interfero/io/image_io.hpp>
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -176,4 +177,35 @@ TEST_CASE("bad optics arguments exit 1 with one error line", "[cli]") {
   expect_input_error("render --mode pcvr --wavelength blue", "lambda_word", "--wavelength 'blue'");
   expect_input_error("render --mode dicvr --shear 1,2,3", "shear_bad", "--shear '1,2,3'");
   expect_input_error("render --mode pcvr --index-contrast 99", "dn_big", "--index-contrast");
+}
+
+TEST_CASE("lenses, the slicer, multi-wavelength points and turntables from the command line", "[cli][gpu]") {
+  const fs::path dir = interfero::test::scratch_dir("cli_tools");
+  Run r = run("--validate render --mode dvr --mode pcvr-mw --size 64x48 --lens pcvr:circle:30,20,12 "
+              "--lens dicvr:rect:40,10,30,20 --wavelength-point 10,10,2 --wavelength-point 50,40,5 --slab 0,12 "
+              "--slab-normal 0,1,1 --out " + (dir / "out").string(),
+              "tools_render");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  CHECK(fs::exists(dir / "out/composite.png"));
+  CHECK(fs::exists(dir / "out/dvr.png"));
+  auto comp = interfero::io::read_exr(dir / "out/composite.exr").take();
+  CHECK_THAT(comp.attributes["interfero.lenses"], Catch::Contains("pcvr@lens1") && Catch::Contains("dicvr@lens2"));
+  CHECK_THAT(comp.attributes["interfero.scene"], Catch::Contains("\"slicer\"") && Catch::Contains("\"thickness\":12"));
+  auto mw = interfero::io::read_exr(dir / "out/pcvr-mw.exr").take();
+  REQUIRE(mw.channels.count("wavelength") == 1);
+  const auto& l = mw.channels["wavelength"];
+  CHECK(*std::min_element(l.begin(), l.end()) > 2.0);
+  CHECK(*std::max_element(l.begin(), l.end()) < 5.0);
+  Run t = run("render --size 16x12 --turntable 3 --out " + (dir / "turn").string(), "tools_turntable");
+  INFO(t.err);
+  REQUIRE(t.code == 0);
+  for (const char* f : {"dvr-000.png", "dvr-001.png", "dvr-002.png"}) CHECK(fs::exists(dir / "turn" / f));
+  CHECK_FALSE(fs::exists(dir / "turn/dvr-003.png"));
+  expect_input_error("render --lens pcvr:square:1,2,3", "lens_shape", "the shape must be circle or rect");
+  expect_input_error("render --lens pcvr:circle:1,2", "lens_nums", "MODE:circle:CX,CY,R");
+  expect_input_error("render --slab 0", "slab_nums", "--slab '0'");
+  expect_input_error("render --slab 0,-1", "slab_neg", "thickness -1 must be a positive length");
+  expect_input_error("render --mode pcvr-mw --size 8x8", "mw_none", "wavelength_points: needs at least one control point");
+  expect_input_error("render --wavelength-point 1,2,0 --mode pcvr-mw", "mw_zero", "lambda must be positive");
 }

@@ -100,13 +100,21 @@ TEST_CASE("the bundled default scene is valid and matches the built-in defaults"
   REQUIRE(s.ok());
   scene::Scene builtin;
   builtin.size = std::array<int, 2>{640, 480};
-  // Everything but the modes is the built-in default; the modes are DVR, PCVR and DICVR, in order.
+  // Everything but the modes and the lenses is the built-in default; the modes come in order.
   auto got = scene::scene_to_json(*s), want = scene::scene_to_json(builtin);
-  REQUIRE(s->modes.size() == 3);
+  REQUIRE(s->modes.size() == 5);
   CHECK(s->modes[0].name == "dvr");
   CHECK(s->modes[1].name == "pcvr");
   CHECK(s->modes[2].name == "dicvr");
-  got.erase("modes");
-  want.erase("modes");
+  CHECK(s->modes[3].name == "pcvr-mw");
+  CHECK(s->modes[4].name == "dicvr-mw");
+  REQUIRE(s->lenses.size() == 2);
+  CHECK(s->lenses[0].mode == "pcvr");
+  CHECK(s->lenses[1].mode == "dicvr");
+  CHECK(s->context == "dvr");
+  for (const char* k : {"modes", "lenses", "context"}) {
+    got.erase(k);
+    want.erase(k);
+  }
   CHECK(got == want);
 }

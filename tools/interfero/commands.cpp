@@ -252,7 +252,9 @@ Status cmd_bench(const GlobalOptions& g, const RenderOptions& r, const BenchOpti
 Status cmd_demo(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir) {
   IFO_TRY(s, open_session(g, r));
   IFO_TRY(images, s.renderer->render(s.frame));
-  for (const auto& img : images) IFO_TRY_STATUS(write_mode_outputs(s, img, out_dir, img.mode));
+  for (const auto& img : images)
+    if (img.region.kind == IFO_REGION_FULL) IFO_TRY_STATUS(write_mode_outputs(s, img, out_dir, img.mode));
+  if (!s.scene.lenses.empty()) IFO_TRY_STATUS(write_composite(s, images, out_dir, "composite"));
   BenchOptions b;
   b.frames = 10;
   b.warmup = 2;
@@ -260,9 +262,15 @@ Status cmd_demo(const GlobalOptions& g, const RenderOptions& r, const std::strin
   std::printf("demo: %s, %dx%d pixels, step %g voxel, on %s\n", s.volume_label.c_str(), s.frame.width, s.frame.height,
               s.frame.step_voxels, s.ctx->device_name().c_str());
   std::printf("%-10s %10s %10s  %s\n", "mode", "median ms", "p90 ms", "wrote");
-  for (const auto& res : results)
+  for (const auto& res : results) {
+    if (res.mode.find(':') != std::string::npos) {
+      std::printf("%-10s %10.2f %10.2f  (only the wavelength changes between frames)\n", res.mode.c_str(),
+                  res.median_ms, res.p90_ms);
+      continue;
+    }
     std::printf("%-10s %10.2f %10.2f  %s/%s.png, %s/%s.exr\n", res.mode.c_str(), res.median_ms, res.p90_ms,
                 out_dir.c_str(), res.mode.c_str(), out_dir.c_str(), res.mode.c_str());
+  }
   return check_validation(s);
 }
 
