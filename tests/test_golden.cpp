@@ -97,3 +97,13 @@ TEST_CASE("golden: DVR of the cell specimen along +z", "[golden][dvr][gpu]") {
   check_golden("dvr_cell_plus_z", test::render_one(c, "dvr"));
   REQUIRE_VALIDATION_CLEAN();
 }
+
+TEST_CASE("golden: PCVR and DICVR of the cell specimen, three-quarter view", "[golden][pcvr][dicvr][gpu]") {
+  auto c = cell_case(96, 160, 120);
+  c.index_map = scene::IndexMap::linear(0.03, c.stats.min, c.stats.max, c.stats).take();
+  check_golden("pcvr_cell_threequarter", test::render_one(c, "pcvr", R"({"wavelength": "auto"})"));
+  check_golden("dicvr_cell_threequarter", test::render_one(c, "dicvr", R"({"wavelength": "auto"})"));
+  check_golden("pcvr_mw_cell_threequarter",
+               test::render_one(c, "pcvr-mw", R"({"wavelength_points": [[0.2, 0.2, 1.0], [0.8, 0.8, 4.0]]})"));
+  REQUIRE_VALIDATION_CLEAN();
+}
