@@ -192,3 +192,28 @@ TEST_CASE("multi-wavelength: the wavelength image equals the CPU evaluation of t
   CHECK_FALSE(r->add_mode(*test::test_registry().load("dicvr-mw").value(), R"({"wavelength_points": [[0, 0, -1]]})").ok());
   REQUIRE_VALIDATION_CLEAN();
 }
+
+TEST_CASE("a lens mode's automatic wavelength is taken over the lens's own region", "[lens][gpu]") {
+  auto c = test::make_case(scene::make_phantom("cell", 40).take(), 96, 72);
+  auto r = render::Renderer::create(test::gpu_context()).take();
+  REQUIRE(r->set_volume(c.volume, c.stats).ok());
+  r->set_index_map(c.index_map);
+  const IfoRegion circle = render::circle_region(0.35, 0.45, 0.2, 0.0, 96, 72);
+  REQUIRE(r->add_mode(*test::test_registry().load("pcvr").value(), R"({"wavelength": "auto"})", circle).ok());
+  auto images = r->render(c.frame).take();
+  const auto& img = images.front();
+  const auto opd = test::channel(img, "opd");
+  // The CPU rule over the same pixels: every second pixel of the rectangle, inside the circle.
+  const int x0 = int(std::floor(circle.x0 * 96)), y0 = int(std::floor(circle.y0 * 72));
+  const int x1 = int(std::ceil(circle.x1 * 96)), y1 = int(std::ceil(circle.y1 * 72));
+  std::vector<double> v;
+  for (int y = y0; y < y1; y += 2)
+    for (int x = x0; x < x1; x += 2)
+      if (render::lens_distance(circle, 96, 72, x + 0.5, y + 0.5) <= 0) v.push_back(opd[size_t(y) * 96 + x]);
+  std::sort(v.begin(), v.end());
+  const double cpu = 4.0 * (v[size_t(0.99 * v.size())] - v[size_t(0.01 * v.size())]);
+  const double gpu = img.scalars.at("wavelength");
+  INFO("lens auto wavelength: device " << gpu << ", CPU over the lens " << cpu << " (tolerance 1 %)");
+  CHECK(std::abs(gpu - cpu) <= 0.01 * cpu);
+  REQUIRE_VALIDATION_CLEAN();
+}

@@ -9,11 +9,16 @@ layout(set = 0, binding = 1, r32f) uniform writeonly image2D out_lambda;
 layout(set = 0, binding = 15, std140) uniform Params {
   ivec4 region;  // pixel rectangle [x0, x1) x [y0, y1)
   vec4 cfg;      // x: lower percentile, y: upper percentile (fractions), z: span, w: pixel stride
+  vec4 circle;   // a circular region: xy centre, z radius (pixels); w > 0.5 when in use
 } P;
+
+// Pixels of the region's rectangle outside a circular lens are not part of the lens.
+bool in_region(ivec2 q) { return P.circle.w < 0.5 || distance(vec2(q) + 0.5, P.circle.xy) <= P.circle.z; }
 
 const int BINS = 1024;
 shared float s_lo[64], s_hi[64];
 shared uint s_hist[BINS];
+shared uint s_count[64];
 
 void main() {
   const uint tid = gl_LocalInvocationIndex;
@@ -21,31 +26,40 @@ void main() {
   const int w = (P.region.z - P.region.x + stride - 1) / stride, h = (P.region.w - P.region.y + stride - 1) / stride;
   const int n = max(w, 0) * max(h, 0);
   float lo = 3.0e38, hi = -3.0e38;
+  uint count = 0u;
   for (int i = int(tid); i < n; i += 64) {
-    const float v = texelFetch(in_value, P.region.xy + stride * ivec2(i % w, i / w), 0).r;
+    const ivec2 q = P.region.xy + stride * ivec2(i % w, i / w);
+    if (!in_region(q)) continue;
+    const float v = texelFetch(in_value, q, 0).r;
     lo = min(lo, v);
     hi = max(hi, v);
+    ++count;
   }
   s_lo[tid] = lo;
   s_hi[tid] = hi;
+  s_count[tid] = count;
   for (uint b = tid; b < BINS; b += 64) s_hist[b] = 0u;
   barrier();
   for (uint s = 32; s > 0; s >>= 1) {
     if (tid < s) {
       s_lo[tid] = min(s_lo[tid], s_lo[tid + s]);
       s_hi[tid] = max(s_hi[tid], s_hi[tid + s]);
+      s_count[tid] += s_count[tid + s];
     }
     barrier();
   }
   const float vmin = s_lo[0], vmax = s_hi[0];
   const float scale = vmax > vmin ? float(BINS) / (vmax - vmin) : 0.0;
   for (int i = int(tid); i < n; i += 64) {
-    const float v = texelFetch(in_value, P.region.xy + stride * ivec2(i % w, i / w), 0).r;
+    const ivec2 q = P.region.xy + stride * ivec2(i % w, i / w);
+    if (!in_region(q)) continue;
+    const float v = texelFetch(in_value, q, 0).r;
     atomicAdd(s_hist[min(int((v - vmin) * scale), BINS - 1)], 1u);
   }
   barrier();
   if (tid == 0u) {
-    const float target_lo = P.cfg.x * float(n), target_hi = P.cfg.y * float(n);
+    const float total = float(s_count[0]);
+    const float target_lo = P.cfg.x * total, target_hi = P.cfg.y * total;
     float p_lo = vmin, p_hi = vmax;
     uint cum = 0u;
     bool found_lo = false;
@@ -63,7 +77,7 @@ void main() {
     }
     float lambda = P.cfg.z * (p_hi - p_lo);
     // No range at all (a constant or empty image): one length unit, so the phase stays defined.
-    if (!(lambda > 0.0) || n == 0) lambda = 1.0;
+    if (!(lambda > 0.0) || s_count[0] == 0u) lambda = 1.0;
     imageStore(out_lambda, ivec2(0), vec4(lambda, 0.0, 0.0, 0.0));
   }
 }

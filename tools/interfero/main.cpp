@@ -21,7 +21,7 @@ int report(const Error& e) {
 void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
   c->add_option("scene", r.scene_file, "Scene file (JSON); default: the bundled cell specimen");
   c->add_option("--volume", r.volume_file, "Volume file (NRRD), overriding the scene's");
-  c->add_option("--mode", r.modes, "Mode to render (repeatable): dvr, pcvr, dicvr")->take_all();
+  c->add_option("--mode", r.modes, "Mode to render (repeatable): dvr, pcvr, dicvr, pcvr-mw, dicvr-mw")->take_all();
   c->add_option("--size", r.size, "Output size WxH in pixels (default 640x480; an axis view: the volume's cross-section)");
   if (with_view)
     c->add_option("--view", r.view,

@@ -156,7 +156,14 @@ struct InterferencePasses {
       struct {
         int32_t region[4];
         float cfg[4];
-      } params = {{rect[0], rect[1], rect[2], rect[3]}, {0.01f, 0.99f, 4.0f, 2.0f}};
+        float circle[4];
+      } params = {{rect[0], rect[1], rect[2], rect[3]}, {0.01f, 0.99f, 4.0f, 2.0f}, {0, 0, 0, 0}};
+      if (frame.region.kind == IFO_REGION_CIRCLE) {  // the percentiles over the lens, not its rectangle
+        params.circle[0] = 0.5f * (frame.region.x0 + frame.region.x1) * float(frame.width);
+        params.circle[1] = 0.5f * (frame.region.y0 + frame.region.y1) * float(frame.height);
+        params.circle[2] = 0.5f * (frame.region.y1 - frame.region.y0) * float(frame.height);
+        params.circle[3] = 1.0f;
+      }
       const char* inputs[] = {value.c_str()};
       const char* outputs[] = {lambda.c_str()};
       const uint32_t formats[] = {IFO_FORMAT_R32F};
