@@ -39,15 +39,35 @@ find_package(ZLIB REQUIRED)
 find_package(OpenEXR REQUIRED)
 find_package(glm REQUIRED)
 
+set(INTERFERO_MODE_INCLUDE_DIR ${PROJECT_SOURCE_DIR}/engine/include)
 include(cmake/InterferoMode.cmake)
+
+if(INTERFERO_TESTS)
+  enable_testing()  # before the modes, whose folders may add tests of their own
+endif()
 
 add_subdirectory(engine)
 add_subdirectory(io)
 add_subdirectory(modes)
 add_subdirectory(tools/interfero)
 
+# The SDK: `cmake --install` puts the binary with its modes and shaders under bin/, the public
+# headers under include/ (nothing from any src/), and a CMake package for out-of-tree modes.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS interfero RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${INTERFERO_MODE_DIR}/ DESTINATION ${CMAKE_INSTALL_BINDIR}/modes FILES_MATCHING PATTERN "*.so")
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/engine/shaders/ DESTINATION ${CMAKE_INSTALL_BINDIR}/shaders)
+# A mode needs only the plugin headers (it never links the engine), so those are what the SDK installs.
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/engine/include/interfero/plugin DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/interfero)
+configure_package_config_file(cmake/InterferoConfig.cmake.in ${CMAKE_BINARY_DIR}/InterferoConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Interfero
+  PATH_VARS CMAKE_INSTALL_INCLUDEDIR CMAKE_INSTALL_BINDIR)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/InterferoConfigVersion.cmake COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/InterferoConfig.cmake ${CMAKE_BINARY_DIR}/InterferoConfigVersion.cmake
+  cmake/InterferoMode.cmake cmake/EmbedShaders.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Interfero)
+
 if(INTERFERO_TESTS)
-  enable_testing()
   find_package(Catch2 REQUIRED)
   include(Catch)
   add_subdirectory(tests)

@@ -39,3 +39,9 @@ add_dependencies(interfero_tests interfero ${_test_plugins})
 catch_discover_tests(interfero_tests
   PROPERTIES ENVIRONMENT "VK_LOADER_DEBUG=none"
   EXTRA_ARGS --warn NoAssertions)
+
+# The SDK end to end (issue: writing new modes): install, scaffold outside the tree, build against
+# the prefix, render through INTERFERO_PLUGIN_PATH.
+add_test(NAME sdk_out_of_tree_modes
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sdk_check.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/test-scratch/sdk)
+set_tests_properties(sdk_out_of_tree_modes PROPERTIES TIMEOUT 600)

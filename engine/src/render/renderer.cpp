@@ -63,6 +63,13 @@ struct RayParamsGpu {
   float tf_seg[31][4];
   float idx_ramp[15][4];
 };
+// std140 mirror of IfoFrame in ifo_frame.glsl.
+struct FrameUniformGpu {
+  float o[4], o_dx[4], o_dy[4], d[4], d_dx[4], d_dy[4];
+  float extent[4], inv_extent[4], norm[4], background[4];
+  int32_t size[4];
+};
+
 static_assert(scene::IndexMap::kMaxPoints == 16, "RayParamsGpu holds 15 index-map segments");
 static_assert(scene::TransferFunction::kMaxPoints == 32, "RayParamsGpu holds 31 segments");
 
@@ -233,6 +240,7 @@ struct Renderer::Impl {
     uint32_t b = 0;
     for (size_t i = 0; i < pass.inputs.size(); ++i) slots.push_back({b++, gpu::BindingKind::SampledImage});
     for (size_t i = 0; i < pass.outputs.size(); ++i) slots.push_back({b++, gpu::BindingKind::StorageImage});
+    slots.push_back({14, gpu::BindingKind::UniformBuffer});  // IfoFrame (ifo_frame.glsl)
     if (!pass.params.empty()) slots.push_back({15, gpu::BindingKind::UniformBuffer});
     auto [it, _] = pass_pipelines.emplace(key, gpu::ComputePipeline::create(ctx, spirv.value(), slots));
     return &it->second;
@@ -603,7 +611,23 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     graph_.add_pass(std::move(pass));
   }
 
-  // 3. The modes' own passes.
+  // 3. The modes' own passes. Each sees the frame (ifo_frame.glsl) at binding 14, and an input named
+  // "volume" is the volume itself (sampler3D, trilinear), for modes that bring their own ray loop.
+  FrameUniformGpu fu{};
+  put3(fu.o, basis.o);
+  put3(fu.o_dx, basis.o_dx);
+  put3(fu.o_dy, basis.o_dy);
+  put3(fu.d, basis.d);
+  put3(fu.d_dx, basis.d_dx);
+  put3(fu.d_dy, basis.d_dy);
+  put3(fu.extent, glm::dvec3(extent[0], extent[1], extent[2]), float(s.step_voxels * min_spacing));
+  put3(fu.inv_extent, glm::dvec3(1.0 / extent[0], 1.0 / extent[1], 1.0 / extent[2]), float(1.0 / min_spacing));
+  fu.norm[0] = float(I.volume->norm().scale);
+  fu.norm[1] = float(I.volume->norm().offset);
+  put3(fu.background, glm::dvec3(s.background[0], s.background[1], s.background[2]), 1.0f);
+  fu.size[0] = s.width;
+  fu.size[1] = s.height;
+  const uint64_t frame_hash = graph::hash_bytes(&fu, sizeof fu);
   for (auto& b : plans)
     for (auto& mp : b.passes) {
       const int OW = mp.out_w ? int(mp.out_w) : s.width, OH = mp.out_h ? int(mp.out_h) : s.height;
@@ -619,11 +643,16 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       h = graph::hash_bytes(&s.width, sizeof s.width, h);
       h = graph::hash_bytes(&s.height, sizeof s.height, h);
       h = graph::hash_bytes(&OW, sizeof OW, graph::hash_bytes(&OH, sizeof OH, h));
-      pass.param_hash = h;
-      pass.execute = [&I, mp, pipeline, OW, OH] {
+      pass.param_hash = h ^ frame_hash;
+      pass.execute = [&I, mp, pipeline, OW, OH, fu] {
         std::vector<gpu::BindingValue> v;
         uint32_t binding = 0;
         for (const auto& in : mp.inputs) {
+          if (in == "volume") {
+            v.push_back({binding++, gpu::BindingKind::SampledImage, I.volume->image().view(), I.linear.handle(),
+                         VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL});
+            continue;
+          }
           auto it = I.images.find(in);
           IFO_CHECK(it != I.images.end(), "pass {} input {} has no image", mp.name, in);
           I.ready(it->second);
@@ -637,6 +666,11 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
           I.ready(out);
           v.push_back({binding++, gpu::BindingKind::StorageImage, out.view(), VK_NULL_HANDLE, VK_IMAGE_LAYOUT_GENERAL});
         }
+        gpu::BindingValue frame{14, gpu::BindingKind::UniformBuffer};
+        frame.buffer = I.uniforms.handle();
+        frame.offset = I.push_uniform(&fu, sizeof fu);
+        frame.range = sizeof fu;
+        v.push_back(frame);
         if (!mp.params.empty()) {
           gpu::BindingValue ubo{15, gpu::BindingKind::UniformBuffer};
           ubo.buffer = I.uniforms.handle();

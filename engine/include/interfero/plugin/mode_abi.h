@@ -71,8 +71,11 @@ typedef struct IfoChannelNames {
 } IfoChannelNames;
 
 /* A compute pass of the mode's own. Bindings, in this order, in descriptor set 0:
- *   0 .. input_count-1                       inputs, `uniform sampler2D` (nearest, clamp)
+ *   0 .. input_count-1                       inputs, `uniform sampler2D` (nearest, clamp); an input
+ *                                            named "volume" is the volume, `uniform sampler3D` (trilinear)
  *   input_count .. input_count+output_count-1 outputs, `writeonly image2D` in the declared formats
+ *   14                                       the frame: camera rays, box, step, normalisation
+ *                                            (`#include "ifo_frame.glsl"`, which declares it)
  *   15                                       `uniform Params { ... }` holding params_size bytes (std140)
  * and `layout(local_size_x = 8, local_size_y = 8) in;` over the output size. The host defines
  * IFO_WIDTH and IFO_HEIGHT. Parameters are compared bytewise to decide whether the pass re-runs. */

@@ -1,0 +1,62 @@
+// Gradient: a schlieren-like illustration. Along each ray it integrates the density gradient's
+// component perpendicular to the view (central differences of the trilinear field), then shows its
+// direction in the image plane as hue and its magnitude as brightness — what a schlieren or
+// knife-edge image shows of a refractive specimen, without the knife.
+//
+// Inputs:  the volume. Outputs: RGBA, display range [0, 1].
+// Parameters: gain (brightness per unit of integrated gradient, default 4), step_voxels (default 1).
+#include <interfero/plugin/mode_helper.hpp>
+
+#include "gradient_shaders.hpp"
+
+#include <string>
+
+namespace {
+
+class GradientMode final : public interfero::mode::Mode {
+ public:
+  explicit GradientMode(interfero::mode::Params& p) {
+    gain_ = float(p.number("gain", 4.0));
+    step_ = float(p.number("step_voxels", 1.0));
+    if (!(gain_ > 0)) throw interfero::mode::ParamError("$.gain: must be positive");
+    if (!(step_ > 0.01f && step_ <= 16.0f)) throw interfero::mode::ParamError("$.step_voxels: must lie in (0.01, 16]");
+  }
+  void plan(const IfoFrameInfo& frame, interfero::mode::Planner& planner) override {
+    color_ = std::string(frame.instance) + ".color";
+    const char* inputs[] = {"volume"};
+    const char* outputs[] = {color_.c_str()};
+    const uint32_t formats[] = {IFO_FORMAT_RGBA32F};
+    const float params[4] = {step_ * frame.min_spacing, gain_ / (frame.volume_extent[2] > 0 ? frame.volume_extent[2] : 1.0f),
+                             frame.min_spacing, 0};
+    IfoPassDesc d{};
+    d.struct_size = sizeof(d);
+    d.name = "gradient";
+    d.glsl_source = gradient_shaders::k_gradient;
+    d.source_name = gradient_shaders::k_gradient_name;
+    d.inputs = inputs;
+    d.input_count = 1;
+    d.outputs = outputs;
+    d.output_formats = formats;
+    d.output_count = 1;
+    d.params = params;
+    d.params_size = sizeof(params);
+    planner.add_pass(d);
+    IfoOutputDesc o{};
+    o.struct_size = sizeof(o);
+    o.color_resource = color_.c_str();
+    o.display_lo = 0.0f;
+    o.display_hi = 1.0f;
+    planner.set_output(o);
+  }
+  std::string describe() const override {
+    return "{\"gain\": " + std::to_string(gain_) + ", \"step_voxels\": " + std::to_string(step_) + "}";
+  }
+
+ private:
+  float gain_ = 4, step_ = 1;
+  std::string color_;
+};
+
+}  // namespace
+
+IFO_EXPORT_MODE(GradientMode, "gradient", "org.interfero.example.gradient", "Gradient illustration (SDK example)", "1.0")

@@ -1,0 +1,64 @@
+// MIP: maximum-intensity projection, a mode with its own ray loop (the host's channels do not
+// cover it). Its one pass reads the volume itself (an input named "volume") and the frame's rays
+// (ifo_frame.glsl) and keeps the largest normalised value along each ray.
+//
+// Inputs:  the volume. Outputs: RGBA grey, display range [0, 1]; EXR channel `max` (normalised value).
+// Parameters: step_voxels (sampling step, voxels of the smallest spacing, default 0.5).
+#include <interfero/plugin/mode_helper.hpp>
+
+#include "mip_shaders.hpp"
+
+#include <string>
+
+namespace {
+
+class MipMode final : public interfero::mode::Mode {
+ public:
+  explicit MipMode(interfero::mode::Params& p) {
+    step_ = float(p.number("step_voxels", 0.5));
+    if (!(step_ > 0.01f && step_ <= 16.0f)) throw interfero::mode::ParamError("$.step_voxels: must lie in (0.01, 16]");
+  }
+  void plan(const IfoFrameInfo& frame, interfero::mode::Planner& planner) override {
+    color_ = std::string(frame.instance) + ".color";
+    max_ = std::string(frame.instance) + ".max";
+    const char* inputs[] = {"volume"};
+    const char* outputs[] = {color_.c_str(), max_.c_str()};
+    const uint32_t formats[] = {IFO_FORMAT_RGBA32F, IFO_FORMAT_R32F};
+    const float params[4] = {step_ * frame.min_spacing, 0, 0, 0};
+    IfoPassDesc d{};
+    d.struct_size = sizeof(d);
+    d.name = "mip";
+    d.glsl_source = mip_shaders::k_mip;
+    d.source_name = mip_shaders::k_mip_name;
+    d.inputs = inputs;
+    d.input_count = 1;
+    d.outputs = outputs;
+    d.output_formats = formats;
+    d.output_count = 2;
+    d.params = params;
+    d.params_size = sizeof(params);
+    planner.add_pass(d);
+    const char* extra[] = {max_.c_str()};
+    const char* names[] = {"max"};
+    const char* units[] = {"normalised value"};
+    IfoOutputDesc o{};
+    o.struct_size = sizeof(o);
+    o.color_resource = color_.c_str();
+    o.display_lo = 0.0f;
+    o.display_hi = 1.0f;
+    o.extra_resources = extra;
+    o.extra_channel_names = names;
+    o.extra_channel_units = units;
+    o.extra_count = 1;
+    planner.set_output(o);
+  }
+  std::string describe() const override { return "{\"step_voxels\": " + std::to_string(step_) + "}"; }
+
+ private:
+  float step_ = 0.5f;
+  std::string color_, max_;
+};
+
+}  // namespace
+
+IFO_EXPORT_MODE(MipMode, "mip", "org.interfero.example.mip", "Maximum-intensity projection (SDK example)", "1.0")

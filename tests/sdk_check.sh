@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The SDK, end to end: install this build to a fresh prefix, scaffold a mode in an outside folder,
+# build it and the two SDK examples against the prefix only, and run their lavapipe tests (each
+# renders through INTERFERO_PLUGIN_PATH with the validation layer on).
+# usage: sdk_check.sh BUILD_DIR SOURCE_DIR SCRATCH
+set -euo pipefail
+build="$1" src="$2" scratch="$3"
+rm -rf "$scratch"
+mkdir -p "$scratch"
+start=$(date +%s)
+cmake --install "$build" --prefix "$scratch/prefix" >/dev/null
+# Nothing from any src/ folder may be installed.
+if find "$scratch/prefix" -path '*src*' | grep -q .; then echo "FAIL: src/ leaked into the SDK" >&2; exit 1; fi
+test -f "$scratch/prefix/include/interfero/plugin/mode_abi.h"
+"$src/tools/new-mode" sdk-probe "$scratch/outside" 2>/dev/null
+for dir in "$scratch/outside/sdk-probe" "$src/examples/modes/mip" "$src/examples/modes/gradient"; do
+  name=$(basename "$dir")
+  cmake -S "$dir" -B "$scratch/build-$name" -G Ninja -DCMAKE_PREFIX_PATH="$scratch/prefix" >"$scratch/$name.log" 2>&1 ||
+    { cat "$scratch/$name.log"; exit 1; }
+  cmake --build "$scratch/build-$name" >>"$scratch/$name.log" 2>&1 || { cat "$scratch/$name.log"; exit 1; }
+  ctest --test-dir "$scratch/build-$name" --output-on-failure >>"$scratch/$name.log" 2>&1 || { cat "$scratch/$name.log"; exit 1; }
+  test -f "$scratch/build-$name/test-out/$name.exr"  # the mode rendered its image
+done
+echo "SDK check: install, scaffold, three out-of-tree modes built and rendered in $(( $(date +%s) - start )) s"
