@@ -52,8 +52,20 @@ Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::str
 }
 
 Status cmd_info(const std::string& file, bool json) {
-  IFO_TRY(v, io::open_volume(file));
+  io::VolumeFileInfo fi;
+  IFO_TRY(v, io::open_volume(file, &fi));
   const auto st = scene::compute_stats(v);
+  // Where the format stores statistics, print both and warn when they disagree with the data.
+  std::vector<std::string> disagree;
+  if (fi.header_stats) {
+    const double tol = 1e-3 * std::max(st.max - st.min, 1e-30);
+    const auto& h = *fi.header_stats;
+    if (std::abs(h.dmin - st.min) > tol) disagree.push_back(fmt::format("DMIN {} vs data min {}", h.dmin, st.min));
+    if (std::abs(h.dmax - st.max) > tol) disagree.push_back(fmt::format("DMAX {} vs data max {}", h.dmax, st.max));
+    if (std::abs(h.dmean - st.mean) > tol) disagree.push_back(fmt::format("DMEAN {} vs data mean {}", h.dmean, st.mean));
+    if (h.rms > 0 && std::abs(h.rms - st.std) > tol) disagree.push_back(fmt::format("RMS {} vs data std {}", h.rms, st.std));
+    for (const auto& d : disagree) spdlog::warn("{}: the header's statistics disagree with the data: {}", file, d);
+  }
   const uint64_t device_bytes = v.voxel_count() * (v.type == scene::VoxelType::F32 ? 4 : 2);
   if (json) {
     nlohmann::json j = {{"file", file},
@@ -66,10 +78,19 @@ Status cmd_info(const std::string& file, bool json) {
                         {"mean", st.mean},
                         {"std", st.std},
                         {"nonfinite", st.nonfinite},
-                        {"device_bytes", device_bytes}};
+                        {"device_bytes", device_bytes},
+                        {"format", fi.format},
+                        {"gzip", fi.gzip}};
+    if (fi.header_stats)
+      j["header_stats"] = {{"dmin", fi.header_stats->dmin},
+                           {"dmax", fi.header_stats->dmax},
+                           {"dmean", fi.header_stats->dmean},
+                           {"rms", fi.header_stats->rms},
+                           {"disagree", disagree}};
     std::printf("%s\n", j.dump(2).c_str());
   } else {
     std::printf("file        %s\n", file.c_str());
+    std::printf("format      %s%s\n", fi.format.c_str(), fi.gzip ? " (gzip)" : "");
     std::printf("dimensions  %lld x %lld x %lld voxels\n", (long long)v.dims[0], (long long)v.dims[1],
                 (long long)v.dims[2]);
     std::printf("spacing     %g x %g x %g %s\n", v.spacing[0], v.spacing[1], v.spacing[2], v.unit.c_str());
@@ -77,6 +98,9 @@ Status cmd_info(const std::string& file, bool json) {
     std::printf("min/max     %g / %g\n", st.min, st.max);
     std::printf("mean/std    %g / %g\n", st.mean, st.std);
     if (st.nonfinite) std::printf("non-finite  %llu voxels\n", (unsigned long long)st.nonfinite);
+    if (fi.header_stats)
+      std::printf("header      DMIN %g DMAX %g DMEAN %g RMS %g%s\n", fi.header_stats->dmin, fi.header_stats->dmax,
+                  fi.header_stats->dmean, fi.header_stats->rms, disagree.empty() ? " (agrees with the data)" : " (disagrees: see the warnings)");
     std::printf("on device   %.1f MiB\n", double(device_bytes) / (1 << 20));
   }
   return Ok{};

@@ -1,13 +1,29 @@
 #pragma once
-// One door for every volume the tools read: picks the reader from the content, not only the suffix.
+// One door for every volume the tools read: picks the reader from the content, not the suffix.
+// NRRD (magic "NRRD"), MRC/CCP4 ("MAP " at byte 208), either gzip-compressed, and raw data with a
+// JSON sidecar (the sidecar itself, or a data file with `<file>.json` beside it).
 
 #include <filesystem>
+#include <optional>
+#include <span>
+#include <string>
 
 #include <interfero/core/error.hpp>
+#include <interfero/io/mrc.hpp>
 #include <interfero/scene/volume.hpp>
 
 namespace interfero::io {
 
-Result<scene::Volume> open_volume(const std::filesystem::path& file);
+struct VolumeFileInfo {
+  std::string format;                    // "NRRD", "MRC", "raw"
+  bool gzip = false;
+  std::optional<MrcHeaderStats> header_stats;  // what the file says of its data (MRC)
+};
+
+Result<scene::Volume> open_volume(const std::filesystem::path& file, VolumeFileInfo* info = nullptr);
+
+// Inflates a gzip stream, refusing to produce more than `limit` bytes (a small file must not make
+// the program allocate without bound).
+Result<std::vector<std::byte>> gunzip_bounded(std::span<const std::byte> in, uint64_t limit, const std::string& name);
 
 }  // namespace interfero::io

@@ -1,0 +1,35 @@
+#pragma once
+// MRC/CCP4 maps and tomograms (MRC2014; read by hand, the format is small): modes 0 (int8),
+// 1 (int16), 2 (float32), 6 (uint16) and 12 (float16); MAPC/MAPR/MAPS axis orders (a permuted file
+// comes out in x, y, z order); NXSTART/NYSTART/NZSTART; the extended header (NSYMBT, EXTTYP);
+// MACHST endianness; spacing from CELLA / MX.. in angstrom. Readers work on bytes in memory (the
+// caller decompresses .gz), so the fuzzer sees exactly what a file would give.
+
+#include <cstddef>
+#include <optional>
+#include <span>
+#include <string>
+
+#include <interfero/core/error.hpp>
+#include <interfero/scene/volume.hpp>
+
+namespace interfero::io {
+
+struct MrcHeaderStats {
+  double dmin = 0, dmax = 0, dmean = 0, rms = 0;
+};
+
+struct MrcInfo {
+  int mode = 0;
+  std::array<int, 3> start{0, 0, 0};  // NXSTART, NYSTART, NZSTART
+  std::array<int, 3> axis_order{1, 2, 3};  // MAPC, MAPR, MAPS
+  int extended_header_bytes = 0;
+  std::string exttyp;
+  bool big_endian = false;
+  MrcHeaderStats stats;
+};
+
+Result<scene::Volume> read_mrc(std::span<const std::byte> bytes, const std::string& name, MrcInfo* info = nullptr);
+bool looks_like_mrc(std::span<const std::byte> bytes);
+
+}  // namespace interfero::io

@@ -1,0 +1,163 @@
+#include <interfero/io/mrc.hpp>
+
+#include <bit>
+#include <cmath>
+#include <cstring>
+
+namespace interfero::io {
+
+namespace {
+
+// std::byteswap is C++23.
+uint16_t bswap(uint16_t v) { return __builtin_bswap16(v); }
+uint32_t bswap(uint32_t v) { return __builtin_bswap32(v); }
+
+struct Reader {
+  std::span<const std::byte> b;
+  bool swap = false;
+  uint32_t u32(size_t word) const {  // 1-based word index, as the format's documentation counts
+    uint32_t v;
+    std::memcpy(&v, b.data() + 4 * (word - 1), 4);
+    return swap ? bswap(v) : v;
+  }
+  int32_t i32(size_t word) const { return int32_t(u32(word)); }
+  float f32(size_t word) const { return std::bit_cast<float>(u32(word)); }
+};
+
+double half_to_double(uint16_t h) {
+  const int s = h >> 15, e = (h >> 10) & 0x1f, m = h & 0x3ff;
+  double v;
+  if (e == 0) v = std::ldexp(double(m), -24);
+  else if (e == 31) v = m ? std::nan("") : INFINITY;
+  else v = std::ldexp(double(m | 0x400), e - 25);
+  return s ? -v : v;
+}
+
+}  // namespace
+
+bool looks_like_mrc(std::span<const std::byte> bytes) {
+  return bytes.size() >= 1024 && std::memcmp(bytes.data() + 208, "MAP", 3) == 0;
+}
+
+Result<scene::Volume> read_mrc(std::span<const std::byte> bytes, const std::string& name, MrcInfo* info_out) {
+  if (bytes.size() < 1024)
+    return input_error(fmt::format("{}: {} bytes, shorter than the 1024-byte MRC header", name, bytes.size()));
+  Reader r{bytes};
+  // MACHST: 0x44 0x44 (or 0x44 0x41) little endian, 0x11 0x11 big endian. Files without it are
+  // judged by whether MODE and the dimensions make sense either way.
+  const auto m0 = std::to_integer<uint8_t>(bytes[212]);
+  bool big = m0 == 0x11;
+  if (m0 != 0x44 && m0 != 0x11) {
+    const uint32_t mode_le = r.u32(4);
+    big = mode_le > 16;
+  }
+  r.swap = big != (std::endian::native == std::endian::big);
+  MrcInfo info;
+  info.big_endian = big;
+  const int64_t n[3] = {r.i32(1), r.i32(2), r.i32(3)};
+  info.mode = r.i32(4);
+  info.start = {r.i32(5), r.i32(6), r.i32(7)};
+  const int64_t grid[3] = {r.i32(8), r.i32(9), r.i32(10)};
+  const double cell[3] = {r.f32(11), r.f32(12), r.f32(13)};
+  info.axis_order = {r.i32(17), r.i32(18), r.i32(19)};
+  info.stats = {r.f32(20), r.f32(21), r.f32(22), r.f32(55)};
+  info.extended_header_bytes = r.i32(24);
+  info.exttyp = std::string(reinterpret_cast<const char*>(bytes.data()) + 104, 4);
+  for (int a = 0; a < 3; ++a)
+    if (n[a] < 1 || n[a] > 1000000)
+      return input_error(fmt::format("{}: dimension {} along axis {} is not a valid voxel count", name, n[a], a + 1));
+  int voxel_bytes = 0;
+  switch (info.mode) {
+    case 0: voxel_bytes = 1; break;
+    case 1: voxel_bytes = 2; break;
+    case 2: voxel_bytes = 4; break;
+    case 6: voxel_bytes = 2; break;
+    case 12: voxel_bytes = 2; break;
+    case 3: case 4: return input_error(fmt::format("{}: MRC mode {} (complex data) is not a density map", name, info.mode));
+    default: return input_error(fmt::format("{}: MRC mode {} is not supported (0, 1, 2, 6, 12)", name, info.mode));
+  }
+  // MAPC/MAPR/MAPS must be a permutation of 1, 2, 3 (0 0 0 in old files means the standard order).
+  auto order = info.axis_order;
+  if (order == std::array<int, 3>{0, 0, 0}) order = {1, 2, 3};
+  {
+    bool seen[4] = {};
+    for (int a : order) {
+      if (a < 1 || a > 3 || seen[a])
+        return input_error(fmt::format("{}: MAPC/MAPR/MAPS = {} {} {} is not an axis order", name, order[0], order[1],
+                                       order[2]));
+      seen[a] = true;
+    }
+  }
+  info.axis_order = order;
+  if (info.extended_header_bytes < 0 || uint64_t(info.extended_header_bytes) > bytes.size() - 1024)
+    return input_error(fmt::format("{}: the extended header (NSYMBT = {}) runs past the end of the file", name,
+                                   info.extended_header_bytes));
+  const uint64_t count = uint64_t(n[0]) * uint64_t(n[1]) * uint64_t(n[2]);
+  const uint64_t offset = 1024 + uint64_t(info.extended_header_bytes);
+  const uint64_t need = count * uint64_t(voxel_bytes);
+  if (bytes.size() - offset < need)
+    return input_error(fmt::format("{}: truncated: {} data bytes where {}x{}x{} mode {} needs {}", name,
+                                   bytes.size() - offset, n[0], n[1], n[2], info.mode, need));
+
+  // File axis k (0 = columns, 1 = rows, 2 = sections) is volume axis order[k] - 1.
+  scene::Volume v;
+  for (int k = 0; k < 3; ++k) v.dims[order[k] - 1] = n[k];
+  const bool as_u16 = info.mode == 6;
+  v.type = as_u16 ? scene::VoxelType::U16 : scene::VoxelType::F32;
+  v.data.resize(count * (as_u16 ? 2 : 4));
+  const std::byte* src = bytes.data() + offset;
+  const int64_t stride[3] = {1, v.dims[0], v.dims[0] * v.dims[1]};
+  const int64_t step[3] = {stride[order[0] - 1], stride[order[1] - 1], stride[order[2] - 1]};
+  uint64_t i = 0;
+  for (int64_t s = 0; s < n[2]; ++s)
+    for (int64_t row = 0; row < n[1]; ++row) {
+      int64_t dst = s * step[2] + row * step[1];
+      for (int64_t c = 0; c < n[0]; ++c, ++i, dst += step[0]) {
+        const std::byte* p = src + i * voxel_bytes;
+        if (as_u16) {
+          uint16_t x;
+          std::memcpy(&x, p, 2);
+          if (r.swap) x = bswap(x);
+          std::memcpy(v.data.data() + 2 * dst, &x, 2);
+          continue;
+        }
+        double val = 0;
+        switch (info.mode) {
+          case 0: val = double(std::bit_cast<int8_t>(std::to_integer<uint8_t>(*p))); break;
+          case 1: {
+            uint16_t x;
+            std::memcpy(&x, p, 2);
+            val = double(std::bit_cast<int16_t>(r.swap ? bswap(x) : x));
+            break;
+          }
+          case 2: {
+            uint32_t x;
+            std::memcpy(&x, p, 4);
+            val = std::bit_cast<float>(r.swap ? bswap(x) : x);
+            break;
+          }
+          case 12: {
+            uint16_t x;
+            std::memcpy(&x, p, 2);
+            val = half_to_double(r.swap ? bswap(x) : x);
+            break;
+          }
+        }
+        const float f = float(val);
+        std::memcpy(v.data.data() + 4 * dst, &f, 4);
+      }
+    }
+  // Spacing: the cell edge over the grid sampling, along each volume axis (angstrom).
+  for (int a = 0; a < 3; ++a) {
+    const double sp = grid[a] > 0 && cell[a] > 0 && std::isfinite(cell[a]) ? cell[a] / double(grid[a]) : 1.0;
+    v.spacing[a] = sp;
+  }
+  const bool has_cell = grid[0] > 0 && cell[0] > 0;
+  v.unit = has_cell ? "angstrom" : "voxel";
+  // NXSTART.. count along the file's columns, rows and sections.
+  for (int k = 0; k < 3; ++k) v.origin[order[k] - 1] = double(info.start[k]) * v.spacing[order[k] - 1];
+  if (info_out) *info_out = info;
+  return v;
+}
+
+}  // namespace interfero::io

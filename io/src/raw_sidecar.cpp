@@ -1,0 +1,102 @@
+#include <interfero/io/raw_sidecar.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <map>
+
+namespace interfero::io {
+
+Result<std::filesystem::path> sidecar_data_file(const std::string& text, const std::filesystem::path& sidecar) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const std::exception& e) {
+    return input_error(fmt::format("{}: the sidecar is not valid JSON: {}", sidecar.string(), e.what()));
+  }
+  if (!j.is_object() || !j.contains("raw")) return std::filesystem::path();
+  if (!j["raw"].is_string()) return input_error(fmt::format("{}: $.raw must be a file name", sidecar.string()));
+  return sidecar.parent_path() / j["raw"].get<std::string>();
+}
+
+Result<scene::Volume> read_raw(const std::string& text, std::span<const std::byte> data, const std::string& name) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const std::exception& e) {
+    return input_error(fmt::format("{}: the sidecar is not valid JSON: {}", name, e.what()));
+  }
+  if (!j.is_object()) return input_error(fmt::format("{}: the sidecar must be a JSON object", name));
+  for (const auto& [k, v] : j.items())
+    if (k != "raw" && k != "dims" && k != "type" && k != "endian" && k != "spacing" && k != "unit" && k != "header_bytes")
+      return input_error(fmt::format("{}: $.{}: unknown key in the sidecar", name, k));
+  if (!j.contains("dims") || !j["dims"].is_array() || j["dims"].size() != 3)
+    return input_error(fmt::format("{}: $.dims must be [nx, ny, nz]", name));
+  scene::Volume v;
+  for (int a = 0; a < 3; ++a) {
+    const auto& d = j["dims"][a];
+    if (!d.is_number_integer() || d.get<int64_t>() < 1 || d.get<int64_t>() > 1000000)
+      return input_error(fmt::format("{}: $.dims[{}] must be a voxel count from 1 to 1000000", name, a));
+    v.dims[a] = d.get<int64_t>();
+  }
+  static const std::map<std::string, std::pair<int, char>> types = {
+      {"uint8", {1, 'u'}}, {"int8", {1, 'i'}},  {"uint16", {2, 'u'}},  {"int16", {2, 'i'}},
+      {"uint32", {4, 'u'}}, {"int32", {4, 'i'}}, {"float32", {4, 'f'}}, {"float64", {8, 'f'}}};
+  const std::string type = j.value("type", std::string());
+  const auto t = types.find(type);
+  if (t == types.end())
+    return input_error(fmt::format("{}: $.type '{}' is not one of uint8 int8 uint16 int16 uint32 int32 float32 float64",
+                                   name, type));
+  const std::string endian = j.value("endian", std::string("little"));
+  if (endian != "little" && endian != "big") return input_error(fmt::format("{}: $.endian must be little or big", name));
+  if (j.contains("spacing")) {
+    const auto& s = j["spacing"];
+    if (!s.is_array() || s.size() != 3) return input_error(fmt::format("{}: $.spacing must be [sx, sy, sz]", name));
+    for (int a = 0; a < 3; ++a) {
+      if (!s[a].is_number() || !(s[a].get<double>() > 0) || !std::isfinite(s[a].get<double>()))
+        return input_error(fmt::format("{}: $.spacing[{}] must be a positive length", name, a));
+      v.spacing[a] = s[a].get<double>();
+    }
+  }
+  v.unit = j.value("unit", std::string(j.contains("spacing") ? "unit" : "voxel"));
+  const auto hb = j.value("header_bytes", int64_t(0));
+  if (hb < 0 || uint64_t(hb) > data.size()) return input_error(fmt::format("{}: $.header_bytes is beyond the data", name));
+  const auto [bytes, kind] = t->second;
+  const uint64_t count = uint64_t(v.dims[0]) * uint64_t(v.dims[1]) * uint64_t(v.dims[2]);
+  if (data.size() - uint64_t(hb) < count * uint64_t(bytes))
+    return input_error(fmt::format("{}: {} data bytes, {}x{}x{} {} needs {}", name, data.size() - uint64_t(hb), v.dims[0],
+                                   v.dims[1], v.dims[2], type, count * uint64_t(bytes)));
+  const bool swap = (endian == "big") != (std::endian::native == std::endian::big);
+  const std::byte* p = data.data() + hb;
+  auto load = [&](uint64_t i, void* out) {
+    std::byte tmp[8];
+    std::memcpy(tmp, p + i * bytes, bytes);
+    if (swap) std::reverse(tmp, tmp + bytes);
+    std::memcpy(out, tmp, bytes);
+  };
+  if (kind == 'u' && bytes <= 2) {
+    v.type = bytes == 1 ? scene::VoxelType::U8 : scene::VoxelType::U16;
+    v.data.resize(count * bytes);
+    for (uint64_t i = 0; i < count; ++i) load(i, v.data.data() + i * bytes);
+    return v;
+  }
+  v.type = scene::VoxelType::F32;
+  v.data.resize(count * 4);
+  auto* out = reinterpret_cast<float*>(v.data.data());
+  for (uint64_t i = 0; i < count; ++i) {
+    double val = 0;
+    if (kind == 'f' && bytes == 4) { float x; load(i, &x); val = x; }
+    else if (kind == 'f') { double x; load(i, &x); val = x; }
+    else if (kind == 'i' && bytes == 1) { int8_t x; load(i, &x); val = x; }
+    else if (kind == 'i' && bytes == 2) { int16_t x; load(i, &x); val = x; }
+    else if (kind == 'i') { int32_t x; load(i, &x); val = x; }
+    else { uint32_t x; load(i, &x); val = x; }
+    out[i] = float(val);
+  }
+  return v;
+}
+
+}  // namespace interfero::io
