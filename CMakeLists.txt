@@ -9,6 +9,16 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(INTERFERO_WERROR "Treat warnings as errors" OFF)
 option(INTERFERO_TESTS "Build the tests" ON)
+option(INTERFERO_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(INTERFERO_FUZZ "Build only the engine, the readers and their libFuzzer targets (clang)" OFF)
+
+if(INTERFERO_SANITIZE OR INTERFERO_FUZZ)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(INTERFERO_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)  # coverage for the code under test
+endif()
 
 # Everything the tools run lands in one folder: the binary, its shaders and its modes,
 # so that "the folder next to the binary" is a real place in the build tree too.
@@ -48,6 +58,10 @@ endif()
 
 add_subdirectory(engine)
 add_subdirectory(io)
+if(INTERFERO_FUZZ)
+  add_subdirectory(fuzz)
+  return()
+endif()
 add_subdirectory(modes)
 add_subdirectory(tools/interfero)
 

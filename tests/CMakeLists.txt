@@ -45,3 +45,11 @@ catch_discover_tests(interfero_tests
 add_test(NAME sdk_out_of_tree_modes
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sdk_check.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/test-scratch/sdk)
 set_tests_properties(sdk_out_of_tree_modes PROPERTIES TIMEOUT 600)
+
+# The reader and scene tests alone (no device needed): what the sanitizer build runs.
+add_executable(interfero_reader_tests test_main.cpp test_readers.cpp test_nrrd.cpp test_volume.cpp test_scene.cpp)
+target_include_directories(interfero_reader_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(interfero_reader_tests PRIVATE interfero_io interfero_engine Catch2::Catch2 ZLIB::ZLIB)
+target_compile_definitions(interfero_reader_tests PRIVATE
+  INTERFERO_TEST_SCRATCH="${CMAKE_BINARY_DIR}/test-scratch-readers"
+  INTERFERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

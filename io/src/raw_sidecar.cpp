@@ -64,7 +64,8 @@ Result<scene::Volume> read_raw(const std::string& text, std::span<const std::byt
   v.unit = j.value("unit", std::string(j.contains("spacing") ? "unit" : "voxel"));
   const auto hb = j.value("header_bytes", int64_t(0));
   if (hb < 0 || uint64_t(hb) > data.size()) return input_error(fmt::format("{}: $.header_bytes is beyond the data", name));
-  const auto [bytes, kind] = t->second;
+  const int bytes = t->second.first;  // (no structured binding: clang 14 cannot capture one)
+  const char kind = t->second.second;
   const uint64_t count = uint64_t(v.dims[0]) * uint64_t(v.dims[1]) * uint64_t(v.dims[2]);
   if (data.size() - uint64_t(hb) < count * uint64_t(bytes))
     return input_error(fmt::format("{}: {} data bytes, {}x{}x{} {} needs {}", name, data.size() - uint64_t(hb), v.dims[0],

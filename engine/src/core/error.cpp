@@ -2,9 +2,8 @@
 
 namespace interfero {
 
-void check_failed(const char* expr, const std::string& message, std::source_location where) {
-  throw Failure(internal_error(fmt::format("internal check failed: {} ({}) at {}:{}", message, expr,
-                                           where.file_name(), where.line())));
+void check_failed(const char* expr, const std::string& message, const char* file, int line) {
+  throw Failure(internal_error(fmt::format("internal check failed: {} ({}) at {}:{}", message, expr, file, line)));
 }
 
 }  // namespace interfero

@@ -497,7 +497,8 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
 
   graph_.begin_frame();
   const scene::RayBasis basis = s.camera.ray_basis(s.width, s.height);
-  for (auto& [key, rc] : casts) {
+  for (auto& [cast_name, rc] : casts) {
+    const std::string key = cast_name;  // (clang 14 cannot capture a structured binding)
     RayParamsGpu p{};
     put3(p.o, basis.o);
     put3(p.o_dx, basis.o_dx);

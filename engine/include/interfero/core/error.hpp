@@ -2,7 +2,6 @@
 // Two error channels (STYLE.md §5): IFO_CHECK for contract violations inside the engine,
 // Result<T> for what the user or the environment can get wrong (files, scenes, plugins, devices).
 
-#include <source_location>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -64,14 +63,15 @@ class [[nodiscard]] Result {
 struct Ok {};
 using Status = Result<Ok>;
 
-[[noreturn]] void check_failed(const char* expr, const std::string& message, std::source_location where);
+// (File and line, not std::source_location: clang 14 cannot build libstdc++ 12's.)
+[[noreturn]] void check_failed(const char* expr, const std::string& message, const char* file, int line);
 
 }  // namespace interfero
 
 // Contract violation: a bug in Interfero, never a user error.
 #define IFO_CHECK(cond, ...)                                                                            \
   do {                                                                                                   \
-    if (!(cond)) ::interfero::check_failed(#cond, ::fmt::format(__VA_ARGS__), std::source_location::current()); \
+    if (!(cond)) ::interfero::check_failed(#cond, ::fmt::format(__VA_ARGS__), __FILE__, __LINE__); \
   } while (0)
 
 // Propagate an error from an expression returning Result<...>.
