@@ -178,6 +178,11 @@ TEST_CASE("open_volume picks MRC, gzip-compressed MRC and raw+sidecar by content
   CHECK_THAT(io::open_volume(dir / "bad.json").error().message, Catch::Contains("needs 128"));
   { std::ofstream(dir / "typo.json") << R"({"raw": "vol.raw", "dims": [2, 2, 2], "type": "uint16", "spacng": [1, 1, 1]})"; }
   CHECK_THAT(io::open_volume(dir / "typo.json").error().message, Catch::Contains("$.spacng: unknown key"));
+  // Found by the fuzzer: a value of the wrong type is an error, not an exception.
+  { std::ofstream(dir / "wrongtype.json") << R"({"raw": "vol.raw", "dims": [2, 2, 2], "type": 5})"; }
+  CHECK_THAT(io::open_volume(dir / "wrongtype.json").error().message, Catch::Contains("$.type must be a string"));
+  { std::ofstream(dir / "wronghb.json") << R"({"raw": "vol.raw", "dims": [2, 2, 2], "type": "uint8", "header_bytes": "x"})"; }
+  CHECK_THAT(io::open_volume(dir / "wronghb.json").error().message, Catch::Contains("$.header_bytes must be"));
   // A gzip bomb guard: a stream claiming more than the bound is refused, not allocated.
   auto bomb = io::gunzip_bounded(std::vector<std::byte>(b.bytes.begin(), b.bytes.end()), 10, "x");
   CHECK_FALSE(bomb.ok());

@@ -45,12 +45,18 @@ Result<scene::Volume> read_raw(const std::string& text, std::span<const std::byt
   static const std::map<std::string, std::pair<int, char>> types = {
       {"uint8", {1, 'u'}}, {"int8", {1, 'i'}},  {"uint16", {2, 'u'}},  {"int16", {2, 'i'}},
       {"uint32", {4, 'u'}}, {"int32", {4, 'i'}}, {"float32", {4, 'f'}}, {"float64", {8, 'f'}}};
-  const std::string type = j.value("type", std::string());
+  // Every value is type-checked before it is read (the fuzzer found `"type": 5` throwing).
+  auto string_or = [&](const char* key, const std::string& fallback) -> Result<std::string> {
+    if (!j.contains(key)) return fallback;
+    if (!j[key].is_string()) return input_error(fmt::format("{}: $.{} must be a string", name, key));
+    return j[key].get<std::string>();
+  };
+  IFO_TRY(type, string_or("type", ""));
   const auto t = types.find(type);
   if (t == types.end())
     return input_error(fmt::format("{}: $.type '{}' is not one of uint8 int8 uint16 int16 uint32 int32 float32 float64",
                                    name, type));
-  const std::string endian = j.value("endian", std::string("little"));
+  IFO_TRY(endian, string_or("endian", "little"));
   if (endian != "little" && endian != "big") return input_error(fmt::format("{}: $.endian must be little or big", name));
   if (j.contains("spacing")) {
     const auto& s = j["spacing"];
@@ -61,8 +67,11 @@ Result<scene::Volume> read_raw(const std::string& text, std::span<const std::byt
       v.spacing[a] = s[a].get<double>();
     }
   }
-  v.unit = j.value("unit", std::string(j.contains("spacing") ? "unit" : "voxel"));
-  const auto hb = j.value("header_bytes", int64_t(0));
+  IFO_TRY(unit, string_or("unit", j.contains("spacing") ? "unit" : "voxel"));
+  v.unit = unit;
+  if (j.contains("header_bytes") && !j["header_bytes"].is_number_integer())
+    return input_error(fmt::format("{}: $.header_bytes must be a whole number of bytes", name));
+  const int64_t hb = j.contains("header_bytes") ? j["header_bytes"].get<int64_t>() : 0;
   if (hb < 0 || uint64_t(hb) > data.size()) return input_error(fmt::format("{}: $.header_bytes is beyond the data", name));
   const int bytes = t->second.first;  // (no structured binding: clang 14 cannot capture one)
   const char kind = t->second.second;
