@@ -30,24 +30,7 @@ class PcvrMode final : public Mode {
     dvr_ = need_dvr ? names.dvr_color : "";
     unit_ = frame.length_unit ? frame.length_unit : "";
     passes_.add(planner, frame, frame.instance, opd_, dvr_, ip_);
-    const char* extra[] = {opd_.c_str(), passes_.field.c_str()};
-    const char* extra_names[] = {"opd", "wavelength"};
-    const char* extra_units[] = {unit_.c_str(), unit_.c_str()};
-    const char* scalars[] = {passes_.lambda.c_str()};
-    const char* scalar_names[] = {"wavelength"};
-    IfoOutputDesc out{};
-    out.struct_size = sizeof(out);
-    out.color_resource = passes_.color.c_str();
-    out.display_lo = 0.0f;
-    out.display_hi = 2.0f;
-    out.extra_resources = extra;
-    out.extra_channel_names = extra_names;
-    out.extra_channel_units = extra_units;
-    out.extra_count = MultiWavelength ? 2 : 1;
-    out.scalar_resources = scalars;
-    out.scalar_names = scalar_names;
-    out.scalar_count = ip_.wavelength ? 0 : 1;
-    planner.set_output(out);
+    passes_.set_output(planner, ip_, opd_, "opd", unit_);
   }
 
   std::string describe() const override { return ip_.describe().dump(); }
