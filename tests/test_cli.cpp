@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <sys/wait.h>
@@ -208,4 +209,37 @@ TEST_CASE("lenses, the slicer, multi-wavelength points and turntables from the c
   expect_input_error("render --slab 0,-1", "slab_neg", "thickness -1 must be a positive length");
   expect_input_error("render --mode pcvr-mw --size 8x8", "mw_none", "wavelength_points: needs at least one control point");
   expect_input_error("render --wavelength-point 1,2,0 --mode pcvr-mw", "mw_zero", "lambda must be positive");
+}
+
+TEST_CASE("a cryo-EM map's length unit carries through to the OPD channel", "[cli][mrc][gpu]") {
+  const fs::path dir = interfero::test::scratch_dir("cli_mrc");
+  // A 6x6x6 float MRC map at 1.5 angstrom per voxel.
+  std::vector<char> bytes(1024);
+  auto word = [&](int w, int32_t v) { std::memcpy(bytes.data() + 4 * (w - 1), &v, 4); };
+  auto wordf = [&](int w, float v) { std::memcpy(bytes.data() + 4 * (w - 1), &v, 4); };
+  for (int w : {1, 2, 3, 8, 9, 10}) word(w, 6);
+  word(4, 2);
+  for (int w : {11, 12, 13}) wordf(w, 9.0f);
+  word(17, 1), word(18, 2), word(19, 3);
+  std::memcpy(bytes.data() + 208, "MAP ", 4);
+  bytes[212] = 0x44, bytes[213] = 0x44;
+  for (int i = 0; i < 216; ++i) {
+    const float v = float((i * 7) % 11) / 10.0f;
+    const char* p = reinterpret_cast<const char*>(&v);
+    bytes.insert(bytes.end(), p, p + 4);
+  }
+  { std::ofstream(dir / "map.mrc", std::ios::binary).write(bytes.data(), std::streamsize(bytes.size())); }
+  Run r = run("--validate render --volume " + (dir / "map.mrc").string() + " --mode pcvr --view +z --out " +
+                  (dir / "out").string(),
+              "mrc_render");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  auto exr = interfero::io::read_exr(dir / "out/pcvr.exr").take();
+  CHECK(exr.attributes["unit.opd"] == "angstrom");
+  CHECK(exr.attributes["interfero.length_unit"] == "angstrom");
+  CHECK(exr.width == 6);
+  Run info = run("info " + (dir / "map.mrc").string(), "mrc_info");
+  CHECK(info.code == 0);
+  CHECK_THAT(info.out, Catch::Contains("MRC") && Catch::Contains("1.5 x 1.5 x 1.5 angstrom"));
+  CHECK_THAT(info.err, Catch::Contains("the header's statistics disagree"));  // DMIN.. were left 0
 }
