@@ -58,22 +58,10 @@ class DicvrMode final : public Mode {
         float shear_px[4];
         int32_t region[4];
       } params = {{right / frame.pixel_size, down / frame.pixel_size, 0, 0}, {rect[0], rect[1], rect[2], rect[3]}};
-      const char* inputs[] = {opd_.c_str()};
-      const char* outputs[] = {value_.c_str()};
-      const uint32_t formats[] = {IFO_FORMAT_R32F};
-      IfoPassDesc d{};
-      d.struct_size = sizeof(d);
-      d.name = "pixel_difference";
-      d.glsl_source = dicvr_shaders::k_pixel_difference;
-      d.source_name = dicvr_shaders::k_pixel_difference_name;
-      d.inputs = inputs;
-      d.input_count = 1;
-      d.outputs = outputs;
-      d.output_formats = formats;
-      d.output_count = 1;
-      d.params = &params;
-      d.params_size = sizeof(params);
-      planner.add_pass(d);
+      planner.add_pass(Pass("pixel_difference", dicvr_shaders::k_pixel_difference, dicvr_shaders::k_pixel_difference_name)
+                           .input(opd_)
+                           .output(value_, IFO_FORMAT_R32F)
+                           .params(params));
     }
     passes_.add(planner, frame, frame.instance, value_, dvr_, ip_);
     passes_.set_output(planner, ip_, value_, "dopd", unit_);

@@ -34,24 +34,12 @@ class CullTestMode final : public interfero::mode::Mode {
     IfoChannelNames names = planner.request(IFO_CHANNEL_DVR_COLOR, frame.region);
     dvr_ = names.dvr_color;
     for (const char* pass_name : {"invert", "unused"}) {
-      const char* inputs[] = {dvr_.c_str()};
-      std::string out = std::string(frame.instance) + "." + pass_name;
-      const char* outputs[] = {out.c_str()};
-      const uint32_t formats[] = {IFO_FORMAT_RGBA32F};
+      const std::string out = std::string(frame.instance) + "." + pass_name;
       float params[4] = {gain_, 0, 0, 0};
-      IfoPassDesc d{};
-      d.struct_size = sizeof(d);
-      d.name = pass_name;
-      d.glsl_source = kInvert;
-      d.source_name = "culltest_invert.comp";
-      d.inputs = inputs;
-      d.input_count = 1;
-      d.outputs = outputs;
-      d.output_formats = formats;
-      d.output_count = 1;
-      d.params = params;
-      d.params_size = sizeof params;
-      planner.add_pass(d);
+      planner.add_pass(interfero::mode::Pass(pass_name, kInvert, "culltest_invert.comp")
+                           .input(dvr_)
+                           .output(out, IFO_FORMAT_RGBA32F)
+                           .params(params));
     }
     IfoOutputDesc o{};
     o.struct_size = sizeof(o);

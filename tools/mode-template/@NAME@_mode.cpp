@@ -34,23 +34,11 @@ class Mode final : public interfero::mode::Mode {
     IfoChannelNames names = planner.request(IFO_CHANNEL_DVR_COLOR, frame.region);
     dvr_ = names.dvr_color;
     out_ = std::string(frame.instance) + ".color";  // every resource starts with the instance name
-    const char* inputs[] = {dvr_.c_str()};
-    const char* outputs[] = {out_.c_str()};
-    const uint32_t formats[] = {IFO_FORMAT_RGBA32F};
     const float params[4] = {tint_[0], tint_[1], tint_[2], 0.0f};
-    IfoPassDesc d{};
-    d.struct_size = sizeof(d);
-    d.name = "tint";
-    d.glsl_source = @ID@_shaders::k_@ID@;
-    d.source_name = @ID@_shaders::k_@ID@_name;
-    d.inputs = inputs;
-    d.input_count = 1;
-    d.outputs = outputs;
-    d.output_formats = formats;
-    d.output_count = 1;
-    d.params = params;
-    d.params_size = sizeof(params);
-    planner.add_pass(d);
+    planner.add_pass(interfero::mode::Pass("tint", @ID@_shaders::k_@ID@, @ID@_shaders::k_@ID@_name)
+                         .input(dvr_)
+                         .output(out_, IFO_FORMAT_RGBA32F)
+                         .params(params));
     IfoOutputDesc o{};
     o.struct_size = sizeof(o);
     o.color_resource = out_.c_str();

@@ -23,24 +23,12 @@ class GradientMode final : public interfero::mode::Mode {
   }
   void plan(const IfoFrameInfo& frame, interfero::mode::Planner& planner) override {
     color_ = std::string(frame.instance) + ".color";
-    const char* inputs[] = {"volume"};
-    const char* outputs[] = {color_.c_str()};
-    const uint32_t formats[] = {IFO_FORMAT_RGBA32F};
     const float params[4] = {step_ * frame.min_spacing, gain_ / (frame.volume_extent[2] > 0 ? frame.volume_extent[2] : 1.0f),
                              frame.min_spacing, 0};
-    IfoPassDesc d{};
-    d.struct_size = sizeof(d);
-    d.name = "gradient";
-    d.glsl_source = gradient_shaders::k_gradient;
-    d.source_name = gradient_shaders::k_gradient_name;
-    d.inputs = inputs;
-    d.input_count = 1;
-    d.outputs = outputs;
-    d.output_formats = formats;
-    d.output_count = 1;
-    d.params = params;
-    d.params_size = sizeof(params);
-    planner.add_pass(d);
+    planner.add_pass(interfero::mode::Pass("gradient", gradient_shaders::k_gradient, gradient_shaders::k_gradient_name)
+                         .input("volume")
+                         .output(color_, IFO_FORMAT_RGBA32F)
+                         .params(params));
     IfoOutputDesc o{};
     o.struct_size = sizeof(o);
     o.color_resource = color_.c_str();

@@ -21,23 +21,12 @@ class MipMode final : public interfero::mode::Mode {
   void plan(const IfoFrameInfo& frame, interfero::mode::Planner& planner) override {
     color_ = std::string(frame.instance) + ".color";
     max_ = std::string(frame.instance) + ".max";
-    const char* inputs[] = {"volume"};
-    const char* outputs[] = {color_.c_str(), max_.c_str()};
-    const uint32_t formats[] = {IFO_FORMAT_RGBA32F, IFO_FORMAT_R32F};
     const float params[4] = {step_ * frame.min_spacing, 0, 0, 0};
-    IfoPassDesc d{};
-    d.struct_size = sizeof(d);
-    d.name = "mip";
-    d.glsl_source = mip_shaders::k_mip;
-    d.source_name = mip_shaders::k_mip_name;
-    d.inputs = inputs;
-    d.input_count = 1;
-    d.outputs = outputs;
-    d.output_formats = formats;
-    d.output_count = 2;
-    d.params = params;
-    d.params_size = sizeof(params);
-    planner.add_pass(d);
+    planner.add_pass(interfero::mode::Pass("mip", mip_shaders::k_mip, mip_shaders::k_mip_name)
+                         .input("volume")  // the volume itself: a sampler3D
+                         .output(color_, IFO_FORMAT_RGBA32F)
+                         .output(max_, IFO_FORMAT_R32F)
+                         .params(params));
     const char* extra[] = {max_.c_str()};
     const char* names[] = {"max"};
     const char* units[] = {"normalised value"};

@@ -137,19 +137,9 @@ struct InterferencePasses {
         params.points[i][1] = float(ip.wavelength_points[i][1] * frame.height);
         params.points[i][2] = float(ip.wavelength_points[i][2]);
       }
-      const char* outputs[] = {field.c_str()};
-      const uint32_t formats[] = {IFO_FORMAT_R32F};
-      IfoPassDesc d{};
-      d.struct_size = sizeof(d);
-      d.name = "wavelength_field";
-      d.glsl_source = source_field.c_str();
-      d.source_name = "wavelength_field.glsl";
-      d.outputs = outputs;
-      d.output_formats = formats;
-      d.output_count = 1;
-      d.params = &params;
-      d.params_size = sizeof(params);
-      planner.add_pass(d);
+      planner.add_pass(Pass("wavelength_field", source_field.c_str(), "wavelength_field.glsl")
+                           .output(field, IFO_FORMAT_R32F)
+                           .params(params));
     }
     if (!ip.wavelength) {
       source_lambda = "#version 450\n#extension GL_GOOGLE_include_directive : require\n#include \"robust_range.glsl\"\n";
@@ -164,37 +154,24 @@ struct InterferencePasses {
         params.circle[2] = 0.5f * (frame.region.y1 - frame.region.y0) * float(frame.height);
         params.circle[3] = 1.0f;
       }
-      const char* inputs[] = {value.c_str()};
-      const char* outputs[] = {lambda.c_str()};
-      const uint32_t formats[] = {IFO_FORMAT_R32F};
-      IfoPassDesc d{};
-      d.struct_size = sizeof(d);
-      d.name = "autolambda";
-      d.glsl_source = source_lambda.c_str();
-      d.source_name = "robust_range.glsl";
-      d.inputs = inputs;
-      d.input_count = 1;
-      d.outputs = outputs;
-      d.output_formats = formats;
-      d.output_count = 1;
-      d.params = &params;
-      d.params_size = sizeof(params);
-      d.output_width = 1;
-      d.output_height = 1;
-      planner.add_pass(d);
+      planner.add_pass(Pass("autolambda", source_lambda.c_str(), "robust_range.glsl")
+                           .input(value)
+                           .output(lambda, IFO_FORMAT_R32F)
+                           .params(params)
+                           .size(1, 1));
     }
-    std::vector<const char*> inputs = {value.c_str()};
+    std::vector<std::string> inputs = {value};
     std::string defines;
     if (!dvr.empty()) {
       defines += "#define HAS_DVR 1\n#define B_DVR " + std::to_string(inputs.size()) + "\n";
-      inputs.push_back(dvr.c_str());
+      inputs.push_back(dvr);
     }
     if (!ip.wavelength) {
       defines += "#define AUTO_LAMBDA 1\n#define B_LAMBDA " + std::to_string(inputs.size()) + "\n";
-      inputs.push_back(lambda.c_str());
+      inputs.push_back(lambda);
     } else if (ip.multi_wavelength) {
       defines += "#define LAMBDA_IMAGE 1\n#define B_LAMBDA " + std::to_string(inputs.size()) + "\n";
-      inputs.push_back(field.c_str());
+      inputs.push_back(field);
     }
     defines += "#define B_OUT " + std::to_string(inputs.size()) + "\n";
     source_interfere = "#version 450\n#extension GL_GOOGLE_include_directive : require\n" + defines +
@@ -204,21 +181,9 @@ struct InterferencePasses {
       int32_t region[4];
     } params = {{float(ip.wavelength.value_or(0.0)), float(ip.phase_rad), float(ip.modulation), ip.fringe_filter ? float(ip.fringe_footprint_px) : 0.0f},
                 {rect[0], rect[1], rect[2], rect[3]}};
-    const char* outputs[] = {color.c_str()};
-    const uint32_t formats[] = {IFO_FORMAT_RGBA32F};
-    IfoPassDesc d{};
-    d.struct_size = sizeof(d);
-    d.name = "interfere";
-    d.glsl_source = source_interfere.c_str();
-    d.source_name = "interfere_pass.glsl";
-    d.inputs = inputs.data();
-    d.input_count = uint32_t(inputs.size());
-    d.outputs = outputs;
-    d.output_formats = formats;
-    d.output_count = 1;
-    d.params = &params;
-    d.params_size = sizeof(params);
-    planner.add_pass(d);
+    Pass pass("interfere", source_interfere.c_str(), "interfere_pass.glsl");
+    for (const auto& in : inputs) pass.input(in);
+    planner.add_pass(pass.output(color, IFO_FORMAT_RGBA32F).params(params));
   }
 
   // The interference image as the mode's output: display range [0, 2]; the value (OPD or dOPD) as

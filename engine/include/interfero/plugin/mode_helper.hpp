@@ -64,6 +64,69 @@ class Params {
   std::set<std::string> used_;
 };
 
+// Describes one compute pass of a mode's own; owns the strings and bytes the C descriptor points at.
+//   planner.add_pass(Pass("tint", shaders::k_tint, shaders::k_tint_name)
+//                        .input(dvr).output(out, IFO_FORMAT_RGBA32F).params(p));
+class Pass {
+ public:
+  Pass(std::string name, const char* glsl_source, std::string source_name)
+      : name_(std::move(name)), source_(glsl_source), source_name_(std::move(source_name)) {}
+  Pass& input(const std::string& resource) {
+    inputs_.push_back(resource);
+    return *this;
+  }
+  Pass& output(const std::string& resource, IfoFormat format) {
+    outputs_.push_back(resource);
+    formats_.push_back(uint32_t(format));
+    return *this;
+  }
+  // The Params block at binding 15: a std140-compatible struct.
+  template <class T>
+  Pass& params(const T& block) {
+    const auto* p = reinterpret_cast<const unsigned char*>(&block);
+    params_.assign(p, p + sizeof(T));
+    return *this;
+  }
+  // Output size in pixels (default: the frame's); 1x1 makes a one-workgroup reduction.
+  Pass& size(uint32_t width, uint32_t height) {
+    width_ = width;
+    height_ = height;
+    return *this;
+  }
+  // The C descriptor, valid while this Pass lives.
+  IfoPassDesc desc() {
+    in_ptrs_.clear();
+    out_ptrs_.clear();
+    for (const auto& s : inputs_) in_ptrs_.push_back(s.c_str());
+    for (const auto& s : outputs_) out_ptrs_.push_back(s.c_str());
+    IfoPassDesc d{};
+    d.struct_size = sizeof(d);
+    d.name = name_.c_str();
+    d.glsl_source = source_;
+    d.source_name = source_name_.c_str();
+    d.inputs = in_ptrs_.data();
+    d.input_count = uint32_t(in_ptrs_.size());
+    d.outputs = out_ptrs_.data();
+    d.output_formats = formats_.data();
+    d.output_count = uint32_t(out_ptrs_.size());
+    d.params = params_.empty() ? nullptr : params_.data();
+    d.params_size = uint32_t(params_.size());
+    d.output_width = width_;
+    d.output_height = height_;
+    return d;
+  }
+
+ private:
+  std::string name_;
+  const char* source_;
+  std::string source_name_;
+  std::vector<std::string> inputs_, outputs_;
+  std::vector<uint32_t> formats_;
+  std::vector<unsigned char> params_;
+  std::vector<const char*> in_ptrs_, out_ptrs_;
+  uint32_t width_ = 0, height_ = 0;
+};
+
 // What a mode sees of the host while planning a frame.
 class Planner {
  public:
@@ -83,6 +146,8 @@ class Planner {
   void add_pass(const IfoPassDesc& pass) {
     if (host_->add_pass(builder_, &pass) != IFO_OK) throw std::runtime_error(std::string("host refused pass ") + pass.name);
   }
+  void add_pass(Pass& pass) { add_pass(pass.desc()); }
+  void add_pass(Pass&& pass) { add_pass(pass.desc()); }
   void set_output(const IfoOutputDesc& out) {
     if (host_->set_output(builder_, &out) != IFO_OK) throw std::runtime_error("host refused the mode's output");
   }
