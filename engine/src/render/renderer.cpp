@@ -87,6 +87,24 @@ void put3(float* dst, const glm::dvec3& v, float w = 0) {
   dst[3] = w;
 }
 
+// The fields the ray-cast block and the frame block share: the ray basis, the box, the opacity
+// reference, the normalisation and the background (both structs name them alike).
+template <class Block>
+void put_frame_common(Block& p, const scene::RayBasis& basis, const std::array<double, 3>& extent, double step,
+                      double min_spacing, const VolumeNormalisation& norm, const std::array<double, 3>& background) {
+  put3(p.o, basis.o);
+  put3(p.o_dx, basis.o_dx);
+  put3(p.o_dy, basis.o_dy);
+  put3(p.d, basis.d);
+  put3(p.d_dx, basis.d_dx);
+  put3(p.d_dy, basis.d_dy);
+  put3(p.extent, glm::dvec3(extent[0], extent[1], extent[2]), float(step));
+  put3(p.inv_extent, glm::dvec3(1.0 / extent[0], 1.0 / extent[1], 1.0 / extent[2]), float(1.0 / min_spacing));
+  put3(p.background, glm::dvec3(background[0], background[1], background[2]), 1.0f);
+  p.norm[0] = float(norm.scale);
+  p.norm[1] = float(norm.offset);
+}
+
 std::array<int, 4> region_rect(const IfoRegion& r, int w, int h) {
   if (r.kind == IFO_REGION_FULL) return {0, 0, w, h};
   auto clampi = [](int v, int lo, int hi) { return std::min(std::max(v, lo), hi); };
@@ -500,24 +518,13 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
   for (auto& [cast_name, rc] : casts) {
     const std::string key = cast_name;  // (clang 14 cannot capture a structured binding)
     RayParamsGpu p{};
-    put3(p.o, basis.o);
-    put3(p.o_dx, basis.o_dx);
-    put3(p.o_dy, basis.o_dy);
-    put3(p.d, basis.d);
-    put3(p.d_dx, basis.d_dx);
-    put3(p.d_dy, basis.d_dy);
+    put_frame_common(p, basis, extent, s.step_voxels * min_spacing, min_spacing, I.volume->norm(), s.background);
     put3d(p.o64, basis.o);
     put3d(p.o_dx64, basis.o_dx);
     put3d(p.o_dy64, basis.o_dy);
     put3d(p.d64, basis.d);
     put3d(p.d_dx64, basis.d_dx);
     put3d(p.d_dy64, basis.d_dy);
-    const double step = s.step_voxels * min_spacing;
-    put3(p.extent, glm::dvec3(extent[0], extent[1], extent[2]), float(step));
-    put3(p.inv_extent, glm::dvec3(1.0 / extent[0], 1.0 / extent[1], 1.0 / extent[2]), float(1.0 / min_spacing));
-    put3(p.background, glm::dvec3(s.background[0], s.background[1], s.background[2]), 1.0f);
-    p.norm[0] = float(I.volume->norm().scale);
-    p.norm[1] = float(I.volume->norm().offset);
     p.norm[2] = float(s.termination_alpha);
     const glm::dvec3 shear = double(rc.shear_right) * s.camera.right + double(rc.shear_down) * s.camera.down;
     put3(p.shear, shear);
@@ -615,17 +622,7 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
   // 3. The modes' own passes. Each sees the frame (ifo_frame.glsl) at binding 14, and an input named
   // "volume" is the volume itself (sampler3D, trilinear), for modes that bring their own ray loop.
   FrameUniformGpu fu{};
-  put3(fu.o, basis.o);
-  put3(fu.o_dx, basis.o_dx);
-  put3(fu.o_dy, basis.o_dy);
-  put3(fu.d, basis.d);
-  put3(fu.d_dx, basis.d_dx);
-  put3(fu.d_dy, basis.d_dy);
-  put3(fu.extent, glm::dvec3(extent[0], extent[1], extent[2]), float(s.step_voxels * min_spacing));
-  put3(fu.inv_extent, glm::dvec3(1.0 / extent[0], 1.0 / extent[1], 1.0 / extent[2]), float(1.0 / min_spacing));
-  fu.norm[0] = float(I.volume->norm().scale);
-  fu.norm[1] = float(I.volume->norm().offset);
-  put3(fu.background, glm::dvec3(s.background[0], s.background[1], s.background[2]), 1.0f);
+  put_frame_common(fu, basis, extent, s.step_voxels * min_spacing, min_spacing, I.volume->norm(), s.background);
   fu.size[0] = s.width;
   fu.size[1] = s.height;
   const uint64_t frame_hash = graph::hash_bytes(&fu, sizeof fu);
