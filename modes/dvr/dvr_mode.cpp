@@ -15,12 +15,7 @@ class DvrMode final : public interfero::mode::Mode {
   void plan(const IfoFrameInfo& frame, interfero::mode::Planner& planner) override {
     IfoChannelNames names = planner.request(IFO_CHANNEL_DVR_COLOR, frame.region);
     color_ = names.dvr_color;
-    IfoOutputDesc out{};
-    out.struct_size = sizeof(out);
-    out.color_resource = color_.c_str();
-    out.display_lo = 0.0f;
-    out.display_hi = 1.0f;
-    planner.set_output(out);
+    planner.set_output(interfero::mode::Output(color_, 0.0f, 1.0f));
   }
 
   std::string describe() const override { return "{}"; }

@@ -41,19 +41,13 @@ class CullTestMode final : public interfero::mode::Mode {
                            .output(out, IFO_FORMAT_RGBA32F)
                            .params(params));
     }
-    IfoOutputDesc o{};
-    o.struct_size = sizeof(o);
-    invert_ = std::string(frame.instance) + ".invert";
-    o.color_resource = invert_.c_str();
-    o.display_lo = 0;
-    o.display_hi = 1;
-    planner.set_output(o);
+    planner.set_output(interfero::mode::Output(std::string(frame.instance) + ".invert", 0, 1));
   }
   std::string describe() const override { return "{\"gain\": " + std::to_string(gain_) + "}"; }
 
  private:
   float gain_ = 1;
-  std::string dvr_, invert_;
+  std::string dvr_;
 };
 
 }  // namespace

@@ -39,12 +39,7 @@ class Mode final : public interfero::mode::Mode {
                          .input(dvr_)
                          .output(out_, IFO_FORMAT_RGBA32F)
                          .params(params));
-    IfoOutputDesc o{};
-    o.struct_size = sizeof(o);
-    o.color_resource = out_.c_str();
-    o.display_lo = 0.0f;
-    o.display_hi = 1.0f;
-    planner.set_output(o);
+    planner.set_output(interfero::mode::Output(out_, 0.0f, 1.0f));
   }
 
   std::string describe() const override {

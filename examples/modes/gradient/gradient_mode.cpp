@@ -29,12 +29,7 @@ class GradientMode final : public interfero::mode::Mode {
                          .input("volume")
                          .output(color_, IFO_FORMAT_RGBA32F)
                          .params(params));
-    IfoOutputDesc o{};
-    o.struct_size = sizeof(o);
-    o.color_resource = color_.c_str();
-    o.display_lo = 0.0f;
-    o.display_hi = 1.0f;
-    planner.set_output(o);
+    planner.set_output(interfero::mode::Output(color_, 0.0f, 1.0f));
   }
   std::string describe() const override {
     return "{\"gain\": " + std::to_string(gain_) + ", \"step_voxels\": " + std::to_string(step_) + "}";

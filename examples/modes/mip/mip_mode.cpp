@@ -27,19 +27,7 @@ class MipMode final : public interfero::mode::Mode {
                          .output(color_, IFO_FORMAT_RGBA32F)
                          .output(max_, IFO_FORMAT_R32F)
                          .params(params));
-    const char* extra[] = {max_.c_str()};
-    const char* names[] = {"max"};
-    const char* units[] = {"normalised value"};
-    IfoOutputDesc o{};
-    o.struct_size = sizeof(o);
-    o.color_resource = color_.c_str();
-    o.display_lo = 0.0f;
-    o.display_hi = 1.0f;
-    o.extra_resources = extra;
-    o.extra_channel_names = names;
-    o.extra_channel_units = units;
-    o.extra_count = 1;
-    planner.set_output(o);
+    planner.set_output(interfero::mode::Output(color_, 0.0f, 1.0f).extra(max_, "max", "normalised value"));
   }
   std::string describe() const override { return "{\"step_voxels\": " + std::to_string(step_) + "}"; }
 

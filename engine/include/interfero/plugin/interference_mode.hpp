@@ -191,23 +191,10 @@ struct InterferencePasses {
   // multi-wavelength variants, and the automatic wavelength as the scalar `wavelength`.
   void set_output(Planner& planner, const InterferenceParams& ip, const std::string& value, const char* value_name,
                   const std::string& unit) const {
-    const char* extra[] = {value.c_str(), field.c_str()};
-    const char* extra_names[] = {value_name, "wavelength"};
-    const char* extra_units[] = {unit.c_str(), unit.c_str()};
-    const char* scalars[] = {lambda.c_str()};
-    const char* scalar_names[] = {"wavelength"};
-    IfoOutputDesc out{};
-    out.struct_size = sizeof(out);
-    out.color_resource = color.c_str();
-    out.display_lo = 0.0f;
-    out.display_hi = 2.0f;
-    out.extra_resources = extra;
-    out.extra_channel_names = extra_names;
-    out.extra_channel_units = extra_units;
-    out.extra_count = ip.multi_wavelength ? 2 : 1;
-    out.scalar_resources = scalars;
-    out.scalar_names = scalar_names;
-    out.scalar_count = ip.wavelength ? 0 : 1;
+    Output out(color, 0.0f, 2.0f);
+    out.extra(value, value_name, unit);
+    if (ip.multi_wavelength) out.extra(field, "wavelength", unit);
+    if (!ip.wavelength) out.scalar(lambda, "wavelength");
     planner.set_output(out);
   }
 };

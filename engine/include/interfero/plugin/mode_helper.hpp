@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <cstdio>
 #include <cstring>
 #include <set>
@@ -127,6 +128,49 @@ class Pass {
   uint32_t width_ = 0, height_ = 0;
 };
 
+// Describes a mode's image; owns what the C descriptor points at.
+//   planner.set_output(Output(color, 0, 2).extra(opd, "opd", unit).scalar(lambda, "wavelength"));
+class Output {
+ public:
+  // `color`: the RGBA32F resource; [lo, hi] its display range (mapped to the PNG's [0, 1]).
+  Output(std::string color, float lo, float hi) : color_(std::move(color)), lo_(lo), hi_(hi) {}
+  // An R32F resource of the frame's size, written into the EXR as channel `name` in `unit`.
+  Output& extra(const std::string& resource, const std::string& name, const std::string& unit) {
+    extra_.push_back({resource, name, unit});
+    return *this;
+  }
+  // A 1x1 R32F resource read back as the number `name` (logged and written into the header).
+  Output& scalar(const std::string& resource, const std::string& name) {
+    scalars_.push_back({resource, name});
+    return *this;
+  }
+  IfoOutputDesc desc() {
+    res_.clear(), names_.clear(), units_.clear(), sres_.clear(), snames_.clear();
+    for (const auto& e : extra_) res_.push_back(e[0].c_str()), names_.push_back(e[1].c_str()), units_.push_back(e[2].c_str());
+    for (const auto& e : scalars_) sres_.push_back(e[0].c_str()), snames_.push_back(e[1].c_str());
+    IfoOutputDesc o{};
+    o.struct_size = sizeof(o);
+    o.color_resource = color_.c_str();
+    o.display_lo = lo_;
+    o.display_hi = hi_;
+    o.extra_resources = res_.data();
+    o.extra_channel_names = names_.data();
+    o.extra_channel_units = units_.data();
+    o.extra_count = uint32_t(res_.size());
+    o.scalar_resources = sres_.data();
+    o.scalar_names = snames_.data();
+    o.scalar_count = uint32_t(sres_.size());
+    return o;
+  }
+
+ private:
+  std::string color_;
+  float lo_, hi_;
+  std::vector<std::array<std::string, 3>> extra_;
+  std::vector<std::array<std::string, 2>> scalars_;
+  std::vector<const char*> res_, names_, units_, sres_, snames_;
+};
+
 // What a mode sees of the host while planning a frame.
 class Planner {
  public:
@@ -151,6 +195,8 @@ class Planner {
   void set_output(const IfoOutputDesc& out) {
     if (host_->set_output(builder_, &out) != IFO_OK) throw std::runtime_error("host refused the mode's output");
   }
+  void set_output(Output& out) { set_output(out.desc()); }
+  void set_output(Output&& out) { set_output(out.desc()); }
   void log(int level, const std::string& message) const { host_->log(level, message.c_str()); }
 
  private:
