@@ -197,8 +197,9 @@ struct Renderer::Impl {
   }
 
   // Pixels outside a cast's region hold 0 (the region's mode composites only inside it).
-  void clear(gpu::Image& im) {
+  void clear(gpu::Image& im, const std::array<float, 4>& value = {0, 0, 0, 0}) {
     VkClearColorValue zero{};
+    for (int c = 0; c < 4; ++c) zero.float32[c] = value[c];
     VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
     vkCmdClearColorImage(cb, im.handle(), VK_IMAGE_LAYOUT_GENERAL, &zero, 1, &range);
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
@@ -423,6 +424,41 @@ void Renderer::clear_modes() {
 }
 
 namespace {
+std::array<int, 4> intersect_rects(const std::array<int, 4>& a, const std::array<int, 4>& b) {
+  std::array<int, 4> r = {std::max(a[0], b[0]), std::max(a[1], b[1]), std::min(a[2], b[2]), std::min(a[3], b[3])};
+  if (r[2] < r[0]) r[2] = r[0];
+  if (r[3] < r[1]) r[3] = r[1];
+  return r;
+}
+
+// The pixel rectangle the box (and its copy moved by `shift`, the sheared twin's) projects into,
+// with a pixel's margin; the whole image when a corner lies behind a perspective camera.
+std::array<int, 4> projected_box(const FrameSettings& s, const std::array<double, 3>& e, const glm::dvec3& shift) {
+  const std::array<int, 4> full = {0, 0, s.width, s.height};
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  const auto& c = s.camera;
+  const double ty = std::tan(0.5 * c.fov_y_deg * 3.14159265358979323846 / 180.0), tx = ty * s.width / s.height;
+  for (int k = 0; k < 16; ++k) {
+    glm::dvec3 p((k & 1) ? e[0] : 0.0, (k & 2) ? e[1] : 0.0, (k & 4) ? e[2] : 0.0);
+    if (k & 8) p += shift;
+    const glm::dvec3 v = p - c.position;
+    double u, w;
+    if (c.projection == scene::Projection::Perspective) {
+      const double z = glm::dot(v, c.forward);
+      if (!(z > 1e-9)) return full;
+      u = (glm::dot(v, c.right) / (z * tx) + 1.0) * 0.5 * s.width;
+      w = (glm::dot(v, c.down) / (z * ty) + 1.0) * 0.5 * s.height;
+    } else {
+      u = (glm::dot(v, c.right) / c.ortho_width + 0.5) * s.width;
+      w = (glm::dot(v, c.down) / c.ortho_height + 0.5) * s.height;
+    }
+    x0 = std::min(x0, u), x1 = std::max(x1, u), y0 = std::min(y0, w), y1 = std::max(y1, w);
+  }
+  auto clampi = [](double v, int lo, int hi) { return int(std::clamp(v, double(lo), double(hi))); };
+  return {clampi(std::floor(x0) - 1, 0, s.width), clampi(std::floor(y0) - 1, 0, s.height),
+          clampi(std::ceil(x1) + 1, 0, s.width), clampi(std::ceil(y1) + 1, 0, s.height)};
+}
+
 // Length units per pixel in the plane through the box centre, across the image height.
 double pixel_size(const FrameSettings& s, const std::array<double, 3>& extent) {
   if (s.camera.projection == scene::Projection::Orthographic) return s.camera.ortho_height / s.height;
@@ -546,6 +582,10 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       p.idx_ramp[idx_segments][2] = float(ipts[i + 1].f - ipts[i].f);
       ++idx_segments;
     }
+    // Only the pixels whose rays can meet the box (or the twin's box) are cast; the rest are cleared to
+    // what a missing ray leaves: the background for DVR, 0 for the OPDs.
+    const glm::dvec3 twin_shift = double(rc.shear_right) * s.camera.right + double(rc.shear_down) * s.camera.down;
+    rc.rect = intersect_rects(rc.rect, projected_box(s, extent, twin_shift));
     for (int i = 0; i < 4; ++i) p.region[i] = rc.rect[i];
     if (rc.region.kind == IFO_REGION_CIRCLE) {
       // Centre and radius in pixels, plus a margin of two pixels for the fringe filter's neighbours.
@@ -587,8 +627,9 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     gpu::ComputePipeline* pipeline = pipe.value();
     const uint32_t channels = rc.channels;
     const std::array<int, 4> rect = rc.rect;
+    const std::array<float, 4> background = {float(s.background[0]), float(s.background[1]), float(s.background[2]), 0.0f};
     const int W = s.width, H = s.height;
-    pass.execute = [&I, p, pipeline, channels, rect, key, W, H] {
+    pass.execute = [&I, p, pipeline, channels, rect, key, W, H, background] {
       std::vector<gpu::BindingValue> v;
       v.push_back({0, gpu::BindingKind::SampledImage, I.volume->image().view(), I.linear.handle(),
                    VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL});
@@ -601,7 +642,7 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       if (channels & IFO_CHANNEL_DVR_COLOR) {
         gpu::Image& out = I.image(key + ".dvr", VK_FORMAT_R32G32B32A32_SFLOAT, W, H);
         I.ready(out);
-        if (rect != std::array<int, 4>{0, 0, W, H}) I.clear(out);
+        if (rect != std::array<int, 4>{0, 0, W, H}) I.clear(out, background);
         v.push_back({3, gpu::BindingKind::StorageImage, out.view(), VK_NULL_HANDLE, VK_IMAGE_LAYOUT_GENERAL});
       }
       for (uint32_t bit : {uint32_t(IFO_CHANNEL_OPD), uint32_t(IFO_CHANNEL_DOPD)}) {
