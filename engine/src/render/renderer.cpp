@@ -584,8 +584,7 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     }
     // Only the pixels whose rays can meet the box (or the twin's box) are cast; the rest are cleared to
     // what a missing ray leaves: the background for DVR, 0 for the OPDs.
-    const glm::dvec3 twin_shift = double(rc.shear_right) * s.camera.right + double(rc.shear_down) * s.camera.down;
-    rc.rect = intersect_rects(rc.rect, projected_box(s, extent, twin_shift));
+    rc.rect = intersect_rects(rc.rect, projected_box(s, extent, shear));
     for (int i = 0; i < 4; ++i) p.region[i] = rc.rect[i];
     if (rc.region.kind == IFO_REGION_CIRCLE) {
       // Centre and radius in pixels, plus a margin of two pixels for the fringe filter's neighbours.
