@@ -131,12 +131,24 @@ Volume make_cell(int64_t n) {
   return v;
 }
 
+// A Gaussian blob in normalised coordinates: centre, width sigma, amplitude.
+struct Blob {
+  double c[3], s, a;
+};
+
+double blob_sum(const Blob (&blobs)[4], const double* u) {
+  double val = 0;
+  for (const auto& b : blobs) {
+    double d2 = 0;
+    for (int a = 0; a < 3; ++a) d2 += (u[a] - b.c[a]) * (u[a] - b.c[a]);
+    val += b.a * std::exp(-d2 / (2 * b.s * b.s));
+  }
+  return val;
+}
+
 Volume make_blobs(int64_t n) {
   Volume v = make_volume({n, n, n}, VoxelType::F32);
   auto* out = reinterpret_cast<float*>(v.data.data());
-  struct Blob {
-    double c[3], s, a;
-  };
   const Blob blobs[] = {{{-0.35, -0.30, -0.20}, 0.22, 1.00},
                         {{0.40, -0.10, 0.25}, 0.18, 0.85},
                         {{0.05, 0.40, -0.35}, 0.15, 0.70},
@@ -147,12 +159,7 @@ Volume make_blobs(int64_t n) {
         // Same sampling as the peer's linspace(-1, 1, n): first and last voxel centres at -1 and 1.
         const double u[3] = {n > 1 ? -1.0 + 2.0 * x / (n - 1) : 0.0, n > 1 ? -1.0 + 2.0 * y / (n - 1) : 0.0,
                              n > 1 ? -1.0 + 2.0 * z / (n - 1) : 0.0};
-        double val = 0;
-        for (const auto& b : blobs) {
-          double d2 = 0;
-          for (int a = 0; a < 3; ++a) d2 += (u[a] - b.c[a]) * (u[a] - b.c[a]);
-          val += b.a * std::exp(-d2 / (2 * b.s * b.s));
-        }
+        double val = blob_sum(blobs, u);
         const double r = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
         val += 0.6 * std::exp(-((r - 0.75) / 0.04) * ((r - 0.75) / 0.04));
         const uint64_t i = uint64_t((z * n + y) * n + x);
@@ -166,9 +173,6 @@ Volume make_blobs(int64_t n) {
 Volume make_smooth(int64_t n) {
   Volume v = make_volume({n, n, n}, VoxelType::F32);
   auto* out = reinterpret_cast<float*>(v.data.data());
-  struct Blob {
-    double c[3], s, a;
-  };
   const Blob blobs[] = {{{-0.35, -0.30, -0.20}, 0.30, 1.00},
                         {{0.40, -0.10, 0.25}, 0.25, 0.85},
                         {{0.05, 0.40, -0.35}, 0.22, 0.70},
@@ -177,12 +181,7 @@ Volume make_smooth(int64_t n) {
     for (int64_t y = 0; y < n; ++y)
       for (int64_t x = 0; x < n; ++x) {
         const double u[3] = {(x + 0.5) / (0.5 * n) - 1.0, (y + 0.5) / (0.5 * n) - 1.0, (z + 0.5) / (0.5 * n) - 1.0};
-        double val = 0;
-        for (const auto& b : blobs) {
-          double d2 = 0;
-          for (int a = 0; a < 3; ++a) d2 += (u[a] - b.c[a]) * (u[a] - b.c[a]);
-          val += b.a * std::exp(-d2 / (2 * b.s * b.s));
-        }
+        double val = blob_sum(blobs, u);
         out[uint64_t((z * n + y) * n + x)] = float(val);
       }
   return v;
