@@ -48,6 +48,13 @@ find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(OpenEXR REQUIRED)
 find_package(glm REQUIRED)
+find_package(TIFF REQUIRED)
+find_package(GDCM REQUIRED CONFIG)
+find_library(NIFTI2_LIBRARY nifti2 REQUIRED)
+find_library(ZNZ_LIBRARY znz REQUIRED)
+find_path(NIFTI_INCLUDE_DIR nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
+# The file-format libraries, for io/ and for the tests that write files with them.
+set(INTERFERO_FORMAT_LIBS TIFF::TIFF gdcmMSFF ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY})
 
 set(INTERFERO_MODE_INCLUDE_DIR ${PROJECT_SOURCE_DIR}/engine/include)
 include(cmake/InterferoMode.cmake)

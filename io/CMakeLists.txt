@@ -1,4 +1,8 @@
 # Volume readers and image writers. Produces the engine's public volume type.
-add_library(interfero_io STATIC src/nrrd.cpp src/mrc.cpp src/raw_sidecar.cpp src/volume_io.cpp src/image_io.cpp)
+add_library(interfero_io STATIC src/nrrd.cpp src/mrc.cpp src/raw_sidecar.cpp src/volume_io.cpp src/image_io.cpp src/nifti.cpp
+            src/tiff.cpp src/dicom.cpp)
 target_include_directories(interfero_io PUBLIC include)
-target_link_libraries(interfero_io PUBLIC interfero_engine PRIVATE PNG::PNG ZLIB::ZLIB OpenEXR::OpenEXR interfero_warnings)
+target_link_libraries(interfero_io PUBLIC interfero_engine PRIVATE PNG::PNG ZLIB::ZLIB OpenEXR::OpenEXR ${INTERFERO_FORMAT_LIBS}
+                      interfero_warnings)
+# Third-party headers are system headers: their warnings are not ours to fix under -Werror.
+target_include_directories(interfero_io SYSTEM PRIVATE ${NIFTI_INCLUDE_DIR} ${GDCM_INCLUDE_DIRS})

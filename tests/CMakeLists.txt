@@ -25,9 +25,12 @@ add_executable(interfero_tests
   test_main.cpp render_helpers.cpp
   test_frame_graph.cpp test_scene.cpp test_volume.cpp test_nrrd.cpp test_plugin.cpp
   test_shader_compiler.cpp test_renderer.cpp test_golden.cpp test_cli.cpp test_tools.cpp test_readers.cpp
+  test_formats.cpp
   ${INTERFERO_MODE_TESTS})
 target_include_directories(interfero_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(interfero_tests PRIVATE interfero_io interfero_engine Catch2::Catch2 ZLIB::ZLIB interfero_warnings)
+target_link_libraries(interfero_tests PRIVATE interfero_io interfero_engine Catch2::Catch2 ZLIB::ZLIB interfero_warnings
+                      ${INTERFERO_FORMAT_LIBS})
+target_include_directories(interfero_tests SYSTEM PRIVATE ${NIFTI_INCLUDE_DIR} ${GDCM_INCLUDE_DIRS})
 target_compile_definitions(interfero_tests PRIVATE
   INTERFERO_TEST_SCRATCH="${CMAKE_BINARY_DIR}/test-scratch"
   INTERFERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -47,9 +50,12 @@ add_test(NAME sdk_out_of_tree_modes
 set_tests_properties(sdk_out_of_tree_modes PROPERTIES TIMEOUT 600)
 
 # The reader and scene tests alone (no device needed): what the sanitizer build runs.
-add_executable(interfero_reader_tests test_main.cpp test_readers.cpp test_nrrd.cpp test_volume.cpp test_scene.cpp)
+add_executable(interfero_reader_tests test_main.cpp test_readers.cpp test_formats.cpp test_nrrd.cpp test_volume.cpp
+  test_scene.cpp)
 target_include_directories(interfero_reader_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(interfero_reader_tests PRIVATE interfero_io interfero_engine Catch2::Catch2 ZLIB::ZLIB)
+target_link_libraries(interfero_reader_tests PRIVATE interfero_io interfero_engine Catch2::Catch2 ZLIB::ZLIB
+                      ${INTERFERO_FORMAT_LIBS})
+target_include_directories(interfero_reader_tests SYSTEM PRIVATE ${NIFTI_INCLUDE_DIR} ${GDCM_INCLUDE_DIRS})
 target_compile_definitions(interfero_reader_tests PRIVATE
   INTERFERO_TEST_SCRATCH="${CMAKE_BINARY_DIR}/test-scratch-readers"
   INTERFERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

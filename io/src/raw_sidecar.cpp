@@ -2,6 +2,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "samples.hpp"
+
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -42,9 +44,10 @@ Result<scene::Volume> read_raw(const std::string& text, std::span<const std::byt
       return input_error(fmt::format("{}: $.dims[{}] must be a voxel count from 1 to 1000000", name, a));
     v.dims[a] = d.get<int64_t>();
   }
-  static const std::map<std::string, std::pair<int, char>> types = {
-      {"uint8", {1, 'u'}}, {"int8", {1, 'i'}},  {"uint16", {2, 'u'}},  {"int16", {2, 'i'}},
-      {"uint32", {4, 'u'}}, {"int32", {4, 'i'}}, {"float32", {4, 'f'}}, {"float64", {8, 'f'}}};
+  static const std::map<std::string, detail::Sample> types = {
+      {"uint8", detail::Sample::U8},   {"int8", detail::Sample::I8},   {"uint16", detail::Sample::U16},
+      {"int16", detail::Sample::I16},  {"uint32", detail::Sample::U32}, {"int32", detail::Sample::I32},
+      {"float32", detail::Sample::F32}, {"float64", detail::Sample::F64}};
   // Every value is type-checked before it is read (the fuzzer found `"type": 5` throwing).
   auto string_or = [&](const char* key, const std::string& fallback) -> Result<std::string> {
     if (!j.contains(key)) return fallback;
@@ -73,39 +76,16 @@ Result<scene::Volume> read_raw(const std::string& text, std::span<const std::byt
     return input_error(fmt::format("{}: $.header_bytes must be a whole number of bytes", name));
   const int64_t hb = j.contains("header_bytes") ? j["header_bytes"].get<int64_t>() : 0;
   if (hb < 0 || uint64_t(hb) > data.size()) return input_error(fmt::format("{}: $.header_bytes is beyond the data", name));
-  const int bytes = t->second.first;  // (no structured binding: clang 14 cannot capture one)
-  const char kind = t->second.second;
+  const detail::Sample sample = t->second;
+  const int bytes = detail::sample_bytes(sample);
   const uint64_t count = uint64_t(v.dims[0]) * uint64_t(v.dims[1]) * uint64_t(v.dims[2]);
   if (data.size() - uint64_t(hb) < count * uint64_t(bytes))
     return input_error(fmt::format("{}: {} data bytes, {}x{}x{} {} needs {}", name, data.size() - uint64_t(hb), v.dims[0],
                                    v.dims[1], v.dims[2], type, count * uint64_t(bytes)));
   const bool swap = (endian == "big") != (std::endian::native == std::endian::big);
-  const std::byte* p = data.data() + hb;
-  auto load = [&](uint64_t i, void* out) {
-    std::byte tmp[8];
-    std::memcpy(tmp, p + i * bytes, bytes);
-    if (swap) std::reverse(tmp, tmp + bytes);
-    std::memcpy(out, tmp, bytes);
-  };
-  if (kind == 'u' && bytes <= 2) {
-    v.type = bytes == 1 ? scene::VoxelType::U8 : scene::VoxelType::U16;
-    v.data.resize(count * bytes);
-    for (uint64_t i = 0; i < count; ++i) load(i, v.data.data() + i * bytes);
-    return v;
-  }
-  v.type = scene::VoxelType::F32;
-  v.data.resize(count * 4);
-  auto* out = reinterpret_cast<float*>(v.data.data());
-  for (uint64_t i = 0; i < count; ++i) {
-    double val = 0;
-    if (kind == 'f' && bytes == 4) { float x; load(i, &x); val = x; }
-    else if (kind == 'f') { double x; load(i, &x); val = x; }
-    else if (kind == 'i' && bytes == 1) { int8_t x; load(i, &x); val = x; }
-    else if (kind == 'i' && bytes == 2) { int16_t x; load(i, &x); val = x; }
-    else if (kind == 'i') { int32_t x; load(i, &x); val = x; }
-    else { uint32_t x; load(i, &x); val = x; }
-    out[i] = float(val);
-  }
+  v.type = detail::voxel_type_for(sample, {});
+  v.data.resize(count * scene::voxel_type_size(v.type));
+  detail::decode_samples(v, 0, data.data() + hb, count, sample, swap, {});
   return v;
 }
 

@@ -1,10 +1,16 @@
 #include <interfero/io/volume_io.hpp>
 
+#include <interfero/io/dicom.hpp>
+#include <interfero/io/nifti.hpp>
 #include <interfero/io/nrrd.hpp>
 #include <interfero/io/raw_sidecar.hpp>
+#include <interfero/io/tiff.hpp>
 
 #include <zlib.h>
 
+#include <algorithm>
+#include <cctype>
+#include <cstring>
 #include <fstream>
 
 namespace interfero::io {
@@ -55,26 +61,97 @@ Result<std::vector<std::byte>> read_all(const fs::path& file) {
   return bytes;
 }
 std::string as_text(const std::vector<std::byte>& b) { return std::string(reinterpret_cast<const char*>(b.data()), b.size()); }
+
+bool is_gzip(const std::vector<std::byte>& b) {
+  return b.size() >= 2 && std::to_integer<uint8_t>(b[0]) == 0x1f && std::to_integer<uint8_t>(b[1]) == 0x8b;
+}
+
+bool nifti_is_pair(const std::vector<std::byte>& b) {
+  // "ni1" at 344 (NIfTI-1) or "ni2" at 4 (NIfTI-2).
+  return (b.size() >= 348 && std::memcmp(b.data() + 344, "ni1", 3) == 0) ||
+         (b.size() >= 540 && std::memcmp(b.data() + 4, "ni2", 3) == 0);
+}
+
+// Natural order: "slice2" before "slice10".
+bool natural_less(const std::string& a, const std::string& b) {
+  size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    if (std::isdigit(static_cast<unsigned char>(a[i])) && std::isdigit(static_cast<unsigned char>(b[j]))) {
+      size_t i2 = i, j2 = j;
+      while (i2 < a.size() && std::isdigit(static_cast<unsigned char>(a[i2]))) ++i2;
+      while (j2 < b.size() && std::isdigit(static_cast<unsigned char>(b[j2]))) ++j2;
+      std::string na = a.substr(i, i2 - i), nb = b.substr(j, j2 - j);
+      na.erase(0, std::min(na.find_first_not_of('0'), na.size()));
+      nb.erase(0, std::min(nb.find_first_not_of('0'), nb.size()));
+      if (na.size() != nb.size()) return na.size() < nb.size();
+      if (na != nb) return na < nb;
+      i = i2, j = j2;
+    } else {
+      if (a[i] != b[j]) return a[i] < b[j];
+      ++i, ++j;
+    }
+  }
+  return a.size() - i < b.size() - j;
+}
+
+// A folder: a DICOM series, or TIFF slices in natural name order. Hidden files and files of other
+// kinds (a DICOMDIR, notes) are left out; mixing DICOM and TIFF is an error.
+Result<scene::Volume> open_folder(const fs::path& dir, VolumeFileInfo& fi) {
+  const std::string name = dir.string();
+  std::vector<fs::path> paths;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (e.is_regular_file(ec) && e.path().filename().string().front() != '.') paths.push_back(e.path());
+  if (ec) return input_error(fmt::format("{}: the folder cannot be listed ({})", name, ec.message()));
+  std::sort(paths.begin(), paths.end(),
+            [](const fs::path& a, const fs::path& b) { return natural_less(a.filename().string(), b.filename().string()); });
+  std::vector<std::vector<std::byte>> contents;
+  std::vector<std::string> names;
+  int dicom = 0, tiff = 0;
+  for (const auto& p : paths) {
+    if (p.filename() == "DICOMDIR") continue;
+    IFO_TRY(bytes, read_all(p));
+    if (looks_like_dicom(bytes)) ++dicom;
+    else if (looks_like_tiff(bytes)) ++tiff;
+    else continue;
+    contents.push_back(std::move(bytes));
+    names.push_back(p.string());
+  }
+  if (dicom && tiff) return input_error(fmt::format("{}: the folder mixes DICOM and TIFF files", name));
+  if (dicom) {
+    fi.format = "DICOM";
+    std::vector<DicomFile> files;
+    for (size_t i = 0; i < contents.size(); ++i) files.push_back({names[i], contents[i]});
+    return read_dicom_series(files, name);
+  }
+  if (tiff) {
+    fi.format = "TIFF";
+    std::vector<TiffFile> files;
+    for (size_t i = 0; i < contents.size(); ++i) files.push_back({names[i], contents[i]});
+    return read_tiff_stack(files, name);
+  }
+  return input_error(fmt::format("{}: is a folder without DICOM or TIFF slices", name));
+}
 }  // namespace
 
 Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info) {
   const std::string name = file.string();
   std::error_code ec;
   if (!fs::exists(file, ec)) return input_error(fmt::format("{}: no such file", name));
-  if (fs::is_directory(file, ec)) return input_error(fmt::format("{}: is a directory, not a volume file", name));
+  VolumeFileInfo local;
+  VolumeFileInfo& fi = info ? *info : local;
+  if (fs::is_directory(file, ec)) return open_folder(file, fi);
   std::ifstream probe(file, std::ios::binary);
   if (!probe) return input_error(fmt::format("{}: cannot be opened (permission?)", name));
   char magic[4] = {};
   probe.read(magic, sizeof magic);
   if (probe.gcount() == 0) return input_error(fmt::format("{}: the file is empty", name));
-  VolumeFileInfo local;
-  VolumeFileInfo& fi = info ? *info : local;
   if (std::string(magic, 4) == "NRRD") {
     fi.format = "NRRD";
     return read_nrrd(file);
   }
   IFO_TRY(bytes, read_all(file));
-  if (bytes.size() >= 2 && std::to_integer<uint8_t>(bytes[0]) == 0x1f && std::to_integer<uint8_t>(bytes[1]) == 0x8b) {
+  if (is_gzip(bytes)) {
     // Deflate expands at most ~1032:1.
     IFO_TRY(plain, gunzip_bounded(bytes, uint64_t(bytes.size()) * 1100 + (1u << 20), name));
     bytes = std::move(plain);
@@ -86,6 +163,37 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info) {
     auto v = read_mrc(bytes, name, &mi);
     if (v) fi.header_stats = mi.stats;
     return v;
+  }
+  if (looks_like_nifti(bytes)) {
+    fi.format = "NIfTI";
+    NiftiInfo ni;
+    std::vector<std::byte> image;
+    // A .hdr/.img pair: the data sits beside the header (possibly gzip-compressed).
+    if (nifti_is_pair(bytes)) {
+      fs::path img = file;
+      if (img.extension() == ".gz") img.replace_extension();
+      img.replace_extension(".img");
+      if (!fs::exists(img, ec) && fs::exists(img.string() + ".gz", ec)) img += ".gz";
+      if (!fs::exists(img, ec))
+        return input_error(fmt::format("{}: a NIfTI .hdr whose data file {} does not exist", name, img.string()));
+      IFO_TRY(raw, read_all(img));
+      if (is_gzip(raw)) {
+        IFO_TRY(plain, gunzip_bounded(raw, uint64_t(raw.size()) * 1100 + (1u << 20), img.string()));
+        raw = std::move(plain);
+      }
+      image = std::move(raw);
+    }
+    auto v = read_nifti(bytes, name, image, &ni);
+    if (v) fi.nifti = ni;
+    return v;
+  }
+  if (looks_like_tiff(bytes)) {
+    fi.format = "TIFF";
+    return read_tiff_stack({TiffFile{name, bytes}}, name);
+  }
+  if (looks_like_dicom(bytes)) {
+    fi.format = "DICOM";
+    return read_dicom_series({DicomFile{name, bytes}}, name);
   }
   if (!bytes.empty() && std::to_integer<char>(bytes[0]) == '{') {
     // A sidecar opened directly.
@@ -105,8 +213,8 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info) {
     fi.format = "raw";
     return read_raw(as_text(side), bytes, name);
   }
-  return input_error(fmt::format("{}: not a volume format Interfero reads (NRRD, MRC/CCP4, raw with a JSON sidecar "
-                                 "named {}.json)",
+  return input_error(fmt::format("{}: not a volume format Interfero reads (NRRD, MRC/CCP4, NIfTI, TIFF, DICOM, raw "
+                                 "with a JSON sidecar named {}.json)",
                                  name, file.filename().string()));
 }
 

@@ -1,7 +1,9 @@
 #pragma once
 // One door for every volume the tools read: picks the reader from the content, not the suffix.
-// NRRD (magic "NRRD"), MRC/CCP4 ("MAP " at byte 208), either gzip-compressed, and raw data with a
-// JSON sidecar (the sidecar itself, or a data file with `<file>.json` beside it).
+// NRRD (magic "NRRD"), MRC/CCP4 ("MAP " at byte 208), NIfTI-1/2 (header size and magic), a TIFF
+// (byte-order mark), one DICOM file ("DICM" at 128), any of them but TIFF/DICOM gzip-compressed;
+// a folder of DICOM files or TIFF slices; raw data with a JSON sidecar (the sidecar itself, or a
+// data file with `<file>.json` beside it).
 
 #include <filesystem>
 #include <optional>
@@ -10,14 +12,16 @@
 
 #include <interfero/core/error.hpp>
 #include <interfero/io/mrc.hpp>
+#include <interfero/io/nifti.hpp>
 #include <interfero/scene/volume.hpp>
 
 namespace interfero::io {
 
 struct VolumeFileInfo {
-  std::string format;                    // "NRRD", "MRC", "raw"
+  std::string format;                    // "NRRD", "MRC", "NIfTI", "TIFF", "DICOM", "raw"
   bool gzip = false;
   std::optional<MrcHeaderStats> header_stats;  // what the file says of its data (MRC)
+  std::optional<NiftiInfo> nifti;
 };
 
 Result<scene::Volume> open_volume(const std::filesystem::path& file, VolumeFileInfo* info = nullptr);

@@ -1,0 +1,27 @@
+#pragma once
+// DICOM series with GDCM: the files of a folder (or one multi-frame file), one image each, sorted
+// by their position along the slice normal (ImagePositionPatient projected on the cross product
+// of ImageOrientationPatient's row and column directions). Rescale slope/intercept are applied
+// per slice (data becomes float32 then, e.g. Hounsfield units); spacing in mm from PixelSpacing
+// and the slices' positions (SliceThickness only for a single slice). Files are parsed from memory.
+
+#include <cstddef>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <interfero/core/error.hpp>
+#include <interfero/scene/volume.hpp>
+
+namespace interfero::io {
+
+struct DicomFile {
+  std::string name;
+  std::span<const std::byte> bytes;
+};
+
+// The "DICM" marker after the 128-byte preamble.
+bool looks_like_dicom(std::span<const std::byte> bytes);
+Result<scene::Volume> read_dicom_series(const std::vector<DicomFile>& files, const std::string& name);
+
+}  // namespace interfero::io

@@ -1,0 +1,32 @@
+#pragma once
+// NIfTI-1 and NIfTI-2 (.nii, .nii.gz; .hdr/.img pairs), through Debian's niftilib for the header
+// semantics (pixdim, units, scaling) after the header's sizes and offsets were checked here, so the
+// library never sees an inconsistent header. The data is decoded from memory, so the fuzzer sees
+// exactly what a file would give. Spacing comes from pixdim in the header's xyz unit (mm when the
+// header leaves it unknown, the NIfTI convention for scanners); scl_slope/scl_inter are applied
+// (data becomes float32 then). Only the first 3D volume of a 4D+ file is read, with a warning.
+
+#include <cstddef>
+#include <span>
+#include <string>
+
+#include <interfero/core/error.hpp>
+#include <interfero/scene/volume.hpp>
+
+namespace interfero::io {
+
+struct NiftiInfo {
+  int version = 1;        // 1 or 2
+  bool pair = false;      // header with a separate .img
+  int datatype = 0;       // DT_* code
+  double scl_slope = 1, scl_inter = 0;
+  int64_t volumes = 1;    // dim[4] and above multiplied
+};
+
+// NIfTI-1 or -2 magic in a header of the right size (either byte order).
+bool looks_like_nifti(std::span<const std::byte> bytes);
+// `bytes` is the whole .nii (or the .hdr); `image` the .img of a pair (empty for a single file).
+Result<scene::Volume> read_nifti(std::span<const std::byte> bytes, const std::string& name,
+                                 std::span<const std::byte> image = {}, NiftiInfo* info = nullptr);
+
+}  // namespace interfero::io

@@ -1,0 +1,28 @@
+#pragma once
+// TIFF stacks with libtiff: one multi-page file, or a folder of single-page slices (sorted by the
+// caller), 8/16/32-bit unsigned, signed or float grey samples, stripped or tiled, any compression
+// libtiff decodes. Pages must agree in size and sample format. Spacing: ImageJ's description
+// (unit=, spacing=) with XResolution/YResolution; otherwise the resolution tags in mm (inch or
+// centimetre units), z taken equal to x with a warning; no resolution: voxel units.
+// Files are read from memory, so the fuzzer sees exactly what a file would give.
+
+#include <cstddef>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <interfero/core/error.hpp>
+#include <interfero/scene/volume.hpp>
+
+namespace interfero::io {
+
+struct TiffFile {
+  std::string name;
+  std::span<const std::byte> bytes;
+};
+
+bool looks_like_tiff(std::span<const std::byte> bytes);
+// Every page of every file, in order, becomes one z slice.
+Result<scene::Volume> read_tiff_stack(const std::vector<TiffFile>& files, const std::string& name);
+
+}  // namespace interfero::io

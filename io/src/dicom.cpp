@@ -1,0 +1,401 @@
+#include <interfero/io/dicom.hpp>
+
+#include <gdcmImage.h>
+#include <gdcmImageReader.h>
+#include <gdcmReader.h>
+#include <gdcmTrace.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <sstream>
+#include <streambuf>
+
+#include "samples.hpp"
+
+namespace interfero::io {
+
+namespace {
+
+// A read-only stream over bytes in memory (GDCM reads from a std::istream).
+struct MemBuf : std::streambuf {
+  explicit MemBuf(std::span<const std::byte> b) {
+    char* p = const_cast<char*>(reinterpret_cast<const char*>(b.data()));
+    setg(p, p, p + b.size());
+  }
+  pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode) override {
+    char* target = (dir == std::ios_base::beg ? eback() : dir == std::ios_base::cur ? gptr() : egptr()) + off;
+    if (target < eback() || target > egptr()) return pos_type(off_type(-1));
+    setg(eback(), target, egptr());
+    return pos_type(target - eback());
+  }
+  pos_type seekpos(pos_type pos, std::ios_base::openmode m) override { return seekoff(off_type(pos), std::ios_base::beg, m); }
+};
+
+struct Slice {
+  std::string name;
+  unsigned dims[3] = {0, 0, 1};
+  detail::Sample sample = detail::Sample::U8;
+  detail::Rescale rescale;
+  double spacing[3] = {1, 1, 1};
+  double origin[3] = {0, 0, 0};
+  double cosines[6] = {1, 0, 0, 0, 1, 0};
+  double position = 0;  // along the slice normal
+  std::vector<std::byte> pixels;
+};
+
+Result<detail::Sample> sample_for(const gdcm::PixelFormat& pf, const std::string& name) {
+  using S = detail::Sample;
+  if (pf.GetSamplesPerPixel() != 1)
+    return input_error(fmt::format("{}: {} samples per pixel; Interfero reads grey-level images", name,
+                                   pf.GetSamplesPerPixel()));
+  switch (pf.GetScalarType()) {
+    case gdcm::PixelFormat::UINT8: return S::U8;
+    case gdcm::PixelFormat::INT8: return S::I8;
+    case gdcm::PixelFormat::UINT12:
+    case gdcm::PixelFormat::UINT16: return S::U16;
+    case gdcm::PixelFormat::INT12:
+    case gdcm::PixelFormat::INT16: return S::I16;
+    case gdcm::PixelFormat::UINT32: return S::U32;
+    case gdcm::PixelFormat::INT32: return S::I32;
+    case gdcm::PixelFormat::FLOAT32: return S::F32;
+    case gdcm::PixelFormat::FLOAT64: return S::F64;
+    default:
+      return input_error(fmt::format("{}: pixel format {} is not supported", name, pf.GetScalarTypeAsString()));
+  }
+}
+
+// The element structure walked before GDCM sees the bytes: Debian's GDCM trusts declared lengths
+// (a 1 KB file declaring a 2.9 GB element makes it allocate that) and asserts on malformed file
+// meta information (both found by fuzzing). Every defined length must fit inside its parent, every
+// VR be a DICOM VR, undefined lengths only where the standard allows them, nesting bounded.
+class ElementWalker {
+ public:
+  explicit ElementWalker(std::span<const std::byte> b, std::string name) : b_(b), name_(std::move(name)) {}
+
+  Status walk_file() {
+    size_t pos = 132;
+    // File meta information: group 0002, explicit VR little endian.
+    // GDCM reads the group by its declared length (0002,0000): it must end where the elements do.
+    std::string ts;
+    uint64_t group_end = 0;
+    while (pos + 8 <= b_.size() && u16(pos, false) == 0x0002) {
+      const uint16_t elem = u16(pos + 2, false);
+      IFO_TRY(len, element_header(pos, true, false));
+      if (len.length == kUndefined) return bad("a file meta element of undefined length");
+      // GDCM's meta reader asserts on VRs the standard never gives group 0002.
+      const std::string vr{char(b_[pos - (len.long_form ? 8 : 4)]), char(b_[pos - (len.long_form ? 7 : 3)])};
+      if (vr != "UL" && vr != "OB" && vr != "UI" && vr != "SH" && vr != "AE" && vr != "UR" && vr != "LO")
+        return bad("a " + vr + " element in the file meta information");
+      if (elem == 0x0000) {
+        if (len.length != 4) return bad("a malformed meta group length");
+        group_end = pos + 4 + uint64_t(u32(pos, false));
+      }
+      if (elem == 0x0010) ts = std::string(reinterpret_cast<const char*>(b_.data() + pos), len.length);
+      pos += len.length;
+    }
+    if (group_end != 0 && group_end != pos) return bad("the file meta group length disagrees with its elements");
+    if (pos >= b_.size()) return bad("no data set after the file meta information");
+    while (!ts.empty() && (ts.back() == '\0' || ts.back() == ' ')) ts.pop_back();
+    if (ts == "1.2.840.10008.1.2.1.99") return input_error(fmt::format("{}: deflated DICOM is not supported", name_));
+    const bool explicit_vr = ts != "1.2.840.10008.1.2";
+    const bool big = ts == "1.2.840.10008.1.2.2";
+    return walk(pos, b_.size(), explicit_vr, big, 0, false, false);
+  }
+
+ private:
+  static constexpr uint32_t kUndefined = 0xffffffffu;
+  struct Header {
+    uint32_t length = 0;
+    bool sequence = false;   // SQ (or undefined length in implicit VR)
+    bool long_form = false;  // explicit VR with the 4-byte length
+  };
+  std::span<const std::byte> b_;
+  std::string name_;
+
+  uint16_t u16(size_t at, bool big) const {
+    uint16_t v;
+    std::memcpy(&v, b_.data() + at, 2);
+    return big ? __builtin_bswap16(v) : v;
+  }
+  uint32_t u32(size_t at, bool big) const {
+    uint32_t v;
+    std::memcpy(&v, b_.data() + at, 4);
+    return big ? __builtin_bswap32(v) : v;
+  }
+  Error bad(const std::string& what) const {
+    return input_error(fmt::format("{}: not a well-formed DICOM file ({})", name_, what));
+  }
+
+  // Reads the tag/VR/length header at pos, moves pos to the value, checks the length fits.
+  Result<Header> element_header(size_t& pos, bool explicit_vr, bool big) const {
+    if (b_.size() - pos < 8) return bad("truncated element header");
+    Header h;
+    if (!explicit_vr) {
+      h.length = u32(pos + 4, big);
+      pos += 8;
+      h.sequence = h.length == kUndefined;
+    } else {
+      const char v0 = char(b_[pos + 4]), v1 = char(b_[pos + 5]);
+      static const char* const kVrs[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FL", "FD", "IS", "LO",
+                                         "LT", "OB", "OD", "OF", "OL", "OV", "OW", "PN", "SH", "SL", "SQ",
+                                         "SS", "ST", "SV", "TM", "UC", "UI", "UL", "UN", "UR", "US", "UT", "UV"};
+      static const char* const kLong[] = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ", "SV", "UC", "UN", "UR", "UT", "UV"};
+      const std::string vr{v0, v1};
+      if (std::find(std::begin(kVrs), std::end(kVrs), vr) == std::end(kVrs)) return bad("an unknown VR");
+      if (std::find(std::begin(kLong), std::end(kLong), vr) != std::end(kLong)) {
+        if (b_.size() - pos < 12) return bad("truncated element header");
+        h.length = u32(pos + 8, big);
+        h.long_form = true;
+        pos += 12;
+      } else {
+        h.length = u16(pos + 6, big);
+        pos += 8;
+      }
+      h.sequence = vr == "SQ" || (h.length == kUndefined && vr == "UN");
+      if (h.length == kUndefined && vr != "SQ" && vr != "UN" && vr != "OB" && vr != "OW")
+        return bad("undefined length on a " + vr + " element");
+    }
+    if (h.length != kUndefined && h.length > b_.size() - pos) return bad("an element longer than the file");
+    return h;
+  }
+
+  // Elements in [pos, end); with `until_delim`, stops after a sequence/item delimiter.
+  // `fragments`: the items are encapsulated pixel data, skipped by length.
+  Status walk(size_t& pos, size_t end, bool explicit_vr, bool big, int depth, bool until_delim, bool fragments) const {
+    if (depth > 16) return bad("sequences nested deeper than 16");
+    while (pos < end) {
+      if (end - pos < 8) return bad("truncated element");
+      const uint16_t group = u16(pos, big), elem = u16(pos + 2, big);
+      if (group == 0xfffe) {
+        const uint32_t len = u32(pos + 4, big);
+        pos += 8;
+        if (elem == 0xe0dd || elem == 0xe00d) {
+          if (until_delim) return Ok{};
+          return bad("a delimiter outside a sequence");
+        }
+        if (elem != 0xe000) return bad("an unknown item tag");
+        if (len == kUndefined) {
+          if (fragments) return bad("a pixel data fragment of undefined length");
+          IFO_TRY_STATUS(walk(pos, end, explicit_vr, big, depth + 1, true, false));
+          continue;
+        }
+        if (len > end - pos) return bad("an item longer than its sequence");
+        if (!fragments) {
+          size_t inner = pos;
+          IFO_TRY_STATUS(walk(inner, pos + len, explicit_vr, big, depth + 1, false, false));
+        }
+        pos += len;
+        continue;
+      }
+      IFO_TRY(h, element_header(pos, explicit_vr, big));
+      if (h.length == kUndefined) {
+        // A sequence of items, or encapsulated pixel data, up to its delimiter.
+        const bool pixel = group == 0x7fe0 && elem == 0x0010;
+        IFO_TRY_STATUS(walk(pos, end, explicit_vr, big, depth + 1, true, pixel));
+        continue;
+      }
+      if (h.length > end - pos) return bad("an element longer than its parent");
+      if (h.sequence) {
+        size_t inner = pos;
+        IFO_TRY_STATUS(walk(inner, pos + h.length, explicit_vr, big, depth + 1, false, false));
+      }
+      pos += h.length;
+    }
+    if (until_delim) return bad("a sequence without its delimiter");
+    return Ok{};
+  }
+};
+
+// Debian's GDCM is built with assertions: some inconsistent image attributes abort the process
+// inside ImageReader (found by fuzzing: SamplesPerPixel > 4). So the data set is parsed first
+// without interpreting the image, and the attributes the image reader trusts are checked here.
+Status check_image_attributes(const DicomFile& f) {
+  IFO_TRY_STATUS(ElementWalker(f.bytes, f.name).walk_file());
+  MemBuf buf(f.bytes);
+  std::istream in(&buf);
+  gdcm::Reader reader;
+  reader.SetStream(in);
+  if (!reader.Read()) return input_error(fmt::format("{}: GDCM cannot parse it as DICOM", f.name));
+  const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
+  const bool big = reader.GetFile().GetHeader().GetDataSetTransferSyntax() == gdcm::TransferSyntax::ExplicitVRBigEndian;
+  // An unsigned short attribute: absent (-1), or its value; a malformed one is an error.
+  auto us = [&](uint16_t g, uint16_t e, const char* what) -> Result<int> {
+    const gdcm::Tag tag(g, e);
+    if (!ds.FindDataElement(tag)) return -1;
+    const gdcm::ByteValue* bv = ds.GetDataElement(tag).GetByteValue();
+    if (!bv || bv->GetLength() != 2 || !bv->GetPointer())
+      return input_error(fmt::format("{}: {} is malformed", f.name, what));
+    uint16_t v;
+    std::memcpy(&v, bv->GetPointer(), 2);
+    return int(big ? __builtin_bswap16(v) : v);
+  };
+  IFO_TRY(spp, us(0x0028, 0x0002, "SamplesPerPixel"));
+  IFO_TRY(rows, us(0x0028, 0x0010, "Rows"));
+  IFO_TRY(cols, us(0x0028, 0x0011, "Columns"));
+  IFO_TRY(alloc, us(0x0028, 0x0100, "BitsAllocated"));
+  IFO_TRY(stored, us(0x0028, 0x0101, "BitsStored"));
+  IFO_TRY(high, us(0x0028, 0x0102, "HighBit"));
+  IFO_TRY(repr, us(0x0028, 0x0103, "PixelRepresentation"));
+  IFO_TRY(planar, us(0x0028, 0x0006, "PlanarConfiguration"));
+  if (spp != -1 && spp != 1)
+    return input_error(fmt::format("{}: {} samples per pixel; Interfero reads grey-level images", f.name, spp));
+  if (rows == 0 || cols == 0 || rows == -1 || cols == -1)
+    return input_error(fmt::format("{}: no image (Rows {} Columns {})", f.name, rows, cols));
+  if (alloc != -1 && alloc != 8 && alloc != 16 && alloc != 32 && alloc != 64)
+    return input_error(fmt::format("{}: BitsAllocated {} is not supported (8, 16, 32, 64)", f.name, alloc));
+  const int a = alloc == -1 ? 16 : alloc;
+  if (stored != -1 && (stored < 1 || stored > a))
+    return input_error(fmt::format("{}: BitsStored {} does not fit BitsAllocated {}", f.name, stored, a));
+  if (high != -1 && (high >= a || (stored != -1 && high + 1 < stored)))
+    return input_error(fmt::format("{}: HighBit {} does not fit BitsAllocated {} / BitsStored {}", f.name, high, a, stored));
+  if (repr != -1 && repr != 0 && repr != 1)
+    return input_error(fmt::format("{}: PixelRepresentation {} is neither 0 nor 1", f.name, repr));
+  if (planar != -1 && planar != 0 && planar != 1)
+    return input_error(fmt::format("{}: PlanarConfiguration {} is neither 0 nor 1", f.name, planar));
+  // Rescale slope and intercept (DS): GDCM asserts a slope of 0.
+  for (const auto& [tag, what] : {std::pair{gdcm::Tag(0x0028, 0x1053), "RescaleSlope"},
+                                  std::pair{gdcm::Tag(0x0028, 0x1052), "RescaleIntercept"}}) {
+    if (!ds.FindDataElement(tag)) continue;
+    const gdcm::ByteValue* bv = ds.GetDataElement(tag).GetByteValue();
+    std::string text = bv && bv->GetPointer() ? std::string(bv->GetPointer(), bv->GetLength()) : "";
+    const auto first = text.find_first_not_of(' ');
+    text = first == std::string::npos ? "" : text.substr(first);
+    char* end = nullptr;
+    const double x = std::strtod(text.c_str(), &end);
+    if (text.empty() || end == text.c_str() || !std::isfinite(x) || (tag.GetElement() == 0x1053 && x == 0.0))
+      return input_error(fmt::format("{}: {} '{}' is not usable", f.name, what, text));
+  }
+  // The retired RecognitionCode: GDCM asserts it names ACR-NEMA when present.
+  const gdcm::Tag recognition(0x0008, 0x0010);
+  if (ds.FindDataElement(recognition)) {
+    const gdcm::ByteValue* bv = ds.GetDataElement(recognition).GetByteValue();
+    const std::string text = bv && bv->GetPointer() ? std::string(bv->GetPointer(), bv->GetLength()) : "";
+    if (text.rfind("ACR-NEMA", 0) != 0 && text.rfind("ACRNEMA", 0) != 0 && text.rfind("MIPS 2.0", 0) != 0)
+      return input_error(fmt::format("{}: RecognitionCode (0008,0010) '{}' is not ACR-NEMA", f.name, text));
+  }
+  const gdcm::Tag frames_tag(0x0028, 0x0008);
+  if (ds.FindDataElement(frames_tag)) {
+    const gdcm::ByteValue* bv = ds.GetDataElement(frames_tag).GetByteValue();
+    const std::string text = bv && bv->GetPointer() ? std::string(bv->GetPointer(), bv->GetLength()) : "";
+    char* end = nullptr;
+    const long n = std::strtol(text.c_str(), &end, 10);
+    if (text.empty() || n < 1 || n > 100000)
+      return input_error(fmt::format("{}: NumberOfFrames '{}' is not a frame count", f.name, text));
+  }
+  return Ok{};
+}
+
+Result<Slice> read_slice(const DicomFile& f) {
+  if (!looks_like_dicom(f.bytes)) return input_error(fmt::format("{}: not a DICOM file (no DICM marker)", f.name));
+  IFO_TRY_STATUS(check_image_attributes(f));
+  MemBuf buf(f.bytes);
+  std::istream in(&buf);
+  gdcm::ImageReader reader;
+  reader.SetStream(in);
+  if (!reader.Read()) return input_error(fmt::format("{}: GDCM cannot read a DICOM image from it", f.name));
+  const gdcm::Image& im = reader.GetImage();
+  Slice s;
+  s.name = f.name;
+  const unsigned nd = im.GetNumberOfDimensions();
+  const unsigned* d = im.GetDimensions();
+  if (nd < 2 || nd > 3 || !d) return input_error(fmt::format("{}: a {}-dimensional image", f.name, nd));
+  for (unsigned a = 0; a < nd; ++a) s.dims[a] = d[a];
+  for (int a = 0; a < 3; ++a)
+    if (s.dims[a] < 1 || s.dims[a] > 1000000)
+      return input_error(fmt::format("{}: image size {}x{}x{} is not valid", f.name, s.dims[0], s.dims[1], s.dims[2]));
+  IFO_TRY(sample, sample_for(im.GetPixelFormat(), f.name));
+  s.sample = sample;
+  const uint64_t need = uint64_t(s.dims[0]) * s.dims[1] * s.dims[2] * detail::sample_bytes(sample);
+  // Compressed pixel data expands at most ~1000:1 (JPEG-LS/RLE of a constant image): a small file
+  // claiming a huge image is corrupt.
+  if (need > uint64_t(f.bytes.size()) * 1100 + (1u << 20) || im.GetBufferLength() != need)
+    return input_error(fmt::format("{}: the header claims {}x{}x{} pixels, more than the file holds", f.name, s.dims[0],
+                                   s.dims[1], s.dims[2]));
+  s.pixels.resize(need);
+  if (!im.GetBuffer(reinterpret_cast<char*>(s.pixels.data())))
+    return input_error(fmt::format("{}: the pixel data cannot be decoded", f.name));
+  s.rescale = {im.GetSlope(), im.GetIntercept()};
+  if (!std::isfinite(s.rescale.slope) || !std::isfinite(s.rescale.intercept) || s.rescale.slope == 0)
+    return input_error(fmt::format("{}: rescale slope {} / intercept {} are not usable", f.name, s.rescale.slope,
+                                   s.rescale.intercept));
+  for (int a = 0; a < 3; ++a) {
+    s.spacing[a] = im.GetSpacing(a);
+    s.origin[a] = im.GetOrigin(a);
+  }
+  for (int i = 0; i < 6; ++i) s.cosines[i] = im.GetDirectionCosines(i);
+  for (double x : s.spacing)
+    if (!(x > 0) || !std::isfinite(x)) return input_error(fmt::format("{}: pixel spacing is not a positive length", f.name));
+  for (double x : s.origin)
+    if (!std::isfinite(x)) return input_error(fmt::format("{}: ImagePositionPatient is not finite", f.name));
+  const double* r = s.cosines;
+  const double n[3] = {r[1] * r[5] - r[2] * r[4], r[2] * r[3] - r[0] * r[5], r[0] * r[4] - r[1] * r[3]};
+  s.position = n[0] * s.origin[0] + n[1] * s.origin[1] + n[2] * s.origin[2];
+  if (!std::isfinite(s.position)) return input_error(fmt::format("{}: ImageOrientationPatient is not usable", f.name));
+  return s;
+}
+
+}  // namespace
+
+bool looks_like_dicom(std::span<const std::byte> b) {
+  return b.size() >= 132 && std::memcmp(b.data() + 128, "DICM", 4) == 0;
+}
+
+Result<scene::Volume> read_dicom_series(const std::vector<DicomFile>& files, const std::string& name) {
+  if (files.empty()) return input_error(fmt::format("{}: no DICOM files", name));
+  gdcm::Trace::SetWarning(false);
+  gdcm::Trace::SetError(false);
+  gdcm::Trace::SetDebug(false);
+  std::vector<Slice> slices;
+  for (const auto& f : files) {
+    IFO_TRY(s, read_slice(f));
+    if (!slices.empty()) {
+      const Slice& a = slices.front();
+      if (s.dims[0] != a.dims[0] || s.dims[1] != a.dims[1] || s.sample != a.sample)
+        return input_error(fmt::format("{}: {}x{} pixels of another type than {} ({}x{})", s.name, s.dims[0], s.dims[1],
+                                       a.name, a.dims[0], a.dims[1]));
+      if (s.dims[2] != 1 || a.dims[2] != 1)
+        return input_error(fmt::format("{}: a multi-frame file in a series of several files", name));
+    }
+    slices.push_back(std::move(s));
+  }
+  std::stable_sort(slices.begin(), slices.end(), [](const Slice& a, const Slice& b) { return a.position < b.position; });
+  double dz = slices.front().spacing[2];
+  if (slices.size() > 1) {
+    std::vector<double> gaps;
+    for (size_t i = 1; i < slices.size(); ++i) gaps.push_back(slices[i].position - slices[i - 1].position);
+    for (size_t i = 0; i < gaps.size(); ++i)
+      if (!(gaps[i] > 1e-6))
+        return input_error(fmt::format("{}: {} and {} lie at the same position ({} mm along the normal)", name,
+                                       slices[i].name, slices[i + 1].name, slices[i].position));
+    std::vector<double> sorted = gaps;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    dz = sorted[sorted.size() / 2];
+    const auto [lo, hi] = std::minmax_element(gaps.begin(), gaps.end());
+    if (*hi - *lo > 0.01 * dz)
+      spdlog::warn("{}: slice gaps vary from {} to {} mm; rendering with the median {} mm (missing slices?)", name, *lo,
+                   *hi, dz);
+  }
+  const Slice& first = slices.front();
+  bool rescaled = false;
+  for (const auto& s : slices) rescaled |= !s.rescale.identity();
+  scene::Volume v;
+  v.dims = {int64_t(first.dims[0]), int64_t(first.dims[1]), int64_t(first.dims[2] * slices.size())};
+  v.spacing = {first.spacing[0], first.spacing[1], dz};
+  v.unit = "mm";
+  for (int a = 0; a < 3; ++a) v.origin[a] = first.origin[a];
+  // One type for the whole series: float32 as soon as any slice is rescaled.
+  v.type = rescaled ? scene::VoxelType::F32 : detail::voxel_type_for(first.sample, {});
+  v.data.resize(v.voxel_count() * scene::voxel_type_size(v.type));
+  const uint64_t per_file = uint64_t(first.dims[0]) * first.dims[1] * first.dims[2];
+  for (size_t k = 0; k < slices.size(); ++k) {
+    // (decode_samples converts whenever the volume is float32, so unscaled slices of a rescaled series too)
+    detail::decode_samples(v, k * per_file, slices[k].pixels.data(), per_file, slices[k].sample, false,
+                           slices[k].rescale);
+  }
+  return v;
+}
+
+}  // namespace interfero::io

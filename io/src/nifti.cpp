@@ -1,0 +1,170 @@
+#include <interfero/io/nifti.hpp>
+
+#include <nifti2_io.h>
+#include <spdlog/spdlog.h>
+
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <memory>
+
+#include "samples.hpp"
+
+namespace interfero::io {
+
+namespace {
+
+int32_t read_i32(std::span<const std::byte> b, size_t off) {
+  int32_t v;
+  std::memcpy(&v, b.data() + off, 4);
+  return v;
+}
+
+// 0: not NIfTI; 1 or 2: the version. `swapped` when the header is in the other byte order.
+int nifti_version(std::span<const std::byte> b, bool* swapped) {
+  auto is = [&](size_t off, const char* magic, size_t n) { return std::memcmp(b.data() + off, magic, n) == 0; };
+  if (b.size() >= 348) {
+    const int32_t s = read_i32(b, 0);
+    if ((s == 348 || int32_t(__builtin_bswap32(uint32_t(s))) == 348) &&
+        (is(344, "n+1\0", 4) || is(344, "ni1\0", 4))) {
+      if (swapped) *swapped = s != 348;
+      return 1;
+    }
+  }
+  if (b.size() >= 540) {
+    const int32_t s = read_i32(b, 0);
+    if ((s == 540 || int32_t(__builtin_bswap32(uint32_t(s))) == 540) && (is(4, "n+2\0", 4) || is(4, "ni2\0", 4))) {
+      if (swapped) *swapped = s != 540;
+      return 2;
+    }
+  }
+  return 0;
+}
+
+bool sample_for(int dt, detail::Sample* s) {
+  switch (dt) {
+    case DT_UINT8: *s = detail::Sample::U8; return true;
+    case DT_INT8: *s = detail::Sample::I8; return true;
+    case DT_UINT16: *s = detail::Sample::U16; return true;
+    case DT_INT16: *s = detail::Sample::I16; return true;
+    case DT_UINT32: *s = detail::Sample::U32; return true;
+    case DT_INT32: *s = detail::Sample::I32; return true;
+    case DT_FLOAT32: *s = detail::Sample::F32; return true;
+    case DT_FLOAT64: *s = detail::Sample::F64; return true;
+    default: return false;
+  }
+}
+
+std::string unit_name(int xyz_units) {
+  switch (xyz_units) {
+    case NIFTI_UNITS_METER: return "m";
+    case NIFTI_UNITS_MM: return "mm";
+    case NIFTI_UNITS_MICRON: return "um";
+    default: return "mm";
+  }
+}
+
+struct NimDeleter {
+  void operator()(nifti_image* p) const { nifti_image_free(p); }
+};
+
+}  // namespace
+
+bool looks_like_nifti(std::span<const std::byte> bytes) { return nifti_version(bytes, nullptr) != 0; }
+
+Result<scene::Volume> read_nifti(std::span<const std::byte> bytes, const std::string& name,
+                                 std::span<const std::byte> image, NiftiInfo* info_out) {
+  bool swapped = false;
+  const int version = nifti_version(bytes, &swapped);
+  if (version == 0) return input_error(fmt::format("{}: not a NIfTI-1 or NIfTI-2 header", name));
+  NiftiInfo info;
+  info.version = version;
+  // The fields checked here, in the header's own types, before niftilib interprets anything.
+  int64_t dim[8];
+  int datatype, bitpix;
+  double pixdim[8], vox_offset;
+  nifti_1_header h1{};
+  nifti_2_header h2{};
+  static_assert(sizeof(nifti_1_header) == 348 && sizeof(nifti_2_header) == 540, "NIfTI header layout");
+  if (version == 1) {
+    std::memcpy(&h1, bytes.data(), sizeof h1);
+    if (swapped) nifti_swap_as_nifti1(&h1);
+    for (int i = 0; i < 8; ++i) dim[i] = h1.dim[i], pixdim[i] = h1.pixdim[i];
+    datatype = h1.datatype;
+    bitpix = h1.bitpix;
+    vox_offset = h1.vox_offset;
+    info.pair = std::memcmp(h1.magic, "ni1", 3) == 0;
+  } else {
+    std::memcpy(&h2, bytes.data(), sizeof h2);
+    if (swapped) nifti_swap_as_nifti2(&h2);
+    for (int i = 0; i < 8; ++i) dim[i] = h2.dim[i], pixdim[i] = h2.pixdim[i];
+    datatype = h2.datatype;
+    bitpix = h2.bitpix;
+    vox_offset = double(h2.vox_offset);
+    info.pair = std::memcmp(h2.magic, "ni2", 3) == 0;
+  }
+  info.datatype = datatype;
+  if (dim[0] < 1 || dim[0] > 7) return input_error(fmt::format("{}: dim[0] = {} is not a dimension count (1-7)", name, dim[0]));
+  for (int a = 1; a <= 3; ++a) {
+    if (a > dim[0]) dim[a] = 1;
+    if (dim[a] < 1 || dim[a] > 1000000)
+      return input_error(fmt::format("{}: dim[{}] = {} is not a valid voxel count", name, a, dim[a]));
+  }
+  for (int a = 4; a <= dim[0]; ++a) {
+    if (dim[a] < 1 || dim[a] > 1000000)
+      return input_error(fmt::format("{}: dim[{}] = {} is not a valid count", name, a, dim[a]));
+    info.volumes *= dim[a];
+    if (info.volumes > 1000000) return input_error(fmt::format("{}: more than a million volumes", name));
+  }
+  detail::Sample sample;
+  if (!sample_for(datatype, &sample))
+    return input_error(fmt::format("{}: NIfTI datatype {} ({}) is not supported (uint8 int8 uint16 int16 uint32 int32 "
+                                   "float32 float64)",
+                                   name, datatype, nifti_datatype_string(datatype)));
+  if (bitpix != 8 * detail::sample_bytes(sample))
+    return input_error(fmt::format("{}: bitpix {} does not match datatype {}", name, bitpix, nifti_datatype_string(datatype)));
+  for (int a = 1; a <= 3; ++a)
+    if (!std::isfinite(pixdim[a])) return input_error(fmt::format("{}: pixdim[{}] is not a finite number", name, a));
+  if (!std::isfinite(vox_offset) || vox_offset < 0 || (!info.pair && vox_offset < double(version == 1 ? 348 : 540)))
+    return input_error(fmt::format("{}: vox_offset {} is not an offset past the header", name, vox_offset));
+  const std::span<const std::byte> data = info.pair ? image : bytes;
+  if (info.pair && image.empty())
+    return input_error(fmt::format("{}: a NIfTI header of a .hdr/.img pair; open the .hdr beside its .img", name));
+  const uint64_t count = uint64_t(dim[1]) * uint64_t(dim[2]) * uint64_t(dim[3]);
+  const uint64_t need = count * uint64_t(detail::sample_bytes(sample));
+  const uint64_t offset = uint64_t(vox_offset);
+  if (offset > data.size() || data.size() - offset < need)
+    return input_error(fmt::format("{}: truncated: {} data bytes after offset {} where {}x{}x{} {} needs {}", name,
+                                   data.size() > offset ? data.size() - offset : 0, offset, dim[1], dim[2], dim[3],
+                                   nifti_datatype_string(datatype), need));
+
+  // The header is consistent: let niftilib interpret it (pixdim signs, units, scaling rules).
+  nifti_set_debug_level(0);
+  std::unique_ptr<nifti_image, NimDeleter> nim(version == 1 ? nifti_convert_n1hdr2nim(h1, nullptr)
+                                                            : nifti_convert_n2hdr2nim(h2, nullptr));
+  if (!nim) return input_error(fmt::format("{}: niftilib rejects the header", name));
+  detail::Rescale rescale;
+  // scl_slope 0 means "no scaling" (NIfTI-1 standard).
+  if (std::isfinite(nim->scl_slope) && nim->scl_slope != 0.0 && std::isfinite(nim->scl_inter)) {
+    rescale.slope = nim->scl_slope;
+    rescale.intercept = nim->scl_inter;
+  }
+  info.scl_slope = rescale.slope;
+  info.scl_inter = rescale.intercept;
+  if (info.volumes > 1)
+    spdlog::warn("{}: {} volumes (dim[4..] > 1); reading the first", name, info.volumes);
+  scene::Volume v;
+  v.dims = {dim[1], dim[2], dim[3]};
+  const double d[3] = {std::fabs(double(nim->dx)), std::fabs(double(nim->dy)), std::fabs(double(nim->dz))};
+  const bool spaced = d[0] > 0 && d[1] > 0 && d[2] > 0;
+  for (int a = 0; a < 3; ++a) v.spacing[a] = spaced ? d[a] : 1.0;
+  v.unit = spaced ? unit_name(nim->xyz_units) : "voxel";
+  if (spaced && nim->xyz_units == NIFTI_UNITS_UNKNOWN) spdlog::warn("{}: xyz_units unknown; spacing taken as mm", name);
+  v.type = detail::voxel_type_for(sample, rescale);
+  v.data.resize(count * scene::voxel_type_size(v.type));
+  detail::decode_samples(v, 0, data.data() + offset, count, sample, swapped, rescale);
+  if (info_out) *info_out = info;
+  return v;
+}
+
+}  // namespace interfero::io

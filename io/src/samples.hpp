@@ -1,0 +1,72 @@
+#pragma once
+// Decoding stored samples into the engine's voxel types, shared by every reader: 8- and 16-bit
+// unsigned data stay as they are (the device stores them losslessly as R16); everything else, and
+// any data with a rescale (slope/intercept), becomes float32. Private to io/.
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <string>
+
+#include <interfero/scene/volume.hpp>
+
+namespace interfero::io::detail {
+
+enum class Sample { U8, I8, U16, I16, U32, I32, F32, F64 };
+
+inline int sample_bytes(Sample s) {
+  switch (s) {
+    case Sample::U8: case Sample::I8: return 1;
+    case Sample::U16: case Sample::I16: return 2;
+    case Sample::U32: case Sample::I32: case Sample::F32: return 4;
+    case Sample::F64: return 8;
+  }
+  return 1;
+}
+
+// value = stored * slope + intercept (identity: 1, 0).
+struct Rescale {
+  double slope = 1, intercept = 0;
+  bool identity() const { return slope == 1.0 && intercept == 0.0; }
+};
+
+inline scene::VoxelType voxel_type_for(Sample s, const Rescale& r) {
+  if (r.identity() && s == Sample::U8) return scene::VoxelType::U8;
+  if (r.identity() && s == Sample::U16) return scene::VoxelType::U16;
+  return scene::VoxelType::F32;
+}
+
+// Decodes `count` samples from `src` into voxels [first, first + count) of `v`, whose type must be
+// voxel_type_for(s, r) and whose data is already sized.
+inline void decode_samples(scene::Volume& v, uint64_t first, const std::byte* src, uint64_t count, Sample s, bool swap,
+                           const Rescale& r) {
+  const int n = sample_bytes(s);
+  auto load = [&](uint64_t i, void* out) {
+    std::byte tmp[8];
+    std::memcpy(tmp, src + i * uint64_t(n), size_t(n));
+    if (swap) std::reverse(tmp, tmp + n);
+    std::memcpy(out, tmp, size_t(n));
+  };
+  if (v.type != scene::VoxelType::F32) {
+    for (uint64_t i = 0; i < count; ++i) load(i, v.data.data() + (first + i) * uint64_t(n));
+    return;
+  }
+  auto* out = reinterpret_cast<float*>(v.data.data()) + first;
+  for (uint64_t i = 0; i < count; ++i) {
+    double val = 0;
+    switch (s) {
+      case Sample::U8: { uint8_t x; load(i, &x); val = x; break; }
+      case Sample::I8: { int8_t x; load(i, &x); val = x; break; }
+      case Sample::U16: { uint16_t x; load(i, &x); val = x; break; }
+      case Sample::I16: { int16_t x; load(i, &x); val = x; break; }
+      case Sample::U32: { uint32_t x; load(i, &x); val = x; break; }
+      case Sample::I32: { int32_t x; load(i, &x); val = x; break; }
+      case Sample::F32: { float x; load(i, &x); val = x; break; }
+      case Sample::F64: { double x; load(i, &x); val = x; break; }
+    }
+    out[i] = float(val * r.slope + r.intercept);
+  }
+}
+
+}  // namespace interfero::io::detail
