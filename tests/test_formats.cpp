@@ -205,7 +205,7 @@ TEST_CASE("NIfTI-1 and -2: dims, pixdim spacing in mm, scl_slope/inter, byte ord
 
 TEST_CASE("NIfTI: bad headers are one clear error", "[nifti]") {
   auto b = nifti1(3, 4, 5);
-  auto t = io::read_nifti(std::span(b).first(600), "t.nii");
+  auto t = io::read_nifti(std::span(b).first(400), "t.nii");
   REQUIRE_FALSE(t.ok());
   CHECK_THAT(t.error().message, Catch::Contains("truncated"));
   auto huge = b;

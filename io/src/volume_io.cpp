@@ -130,7 +130,7 @@ Result<scene::Volume> open_folder(const fs::path& dir, VolumeFileInfo& fi) {
     for (size_t i = 0; i < contents.size(); ++i) files.push_back({names[i], contents[i]});
     return read_tiff_stack(files, name);
   }
-  return input_error(fmt::format("{}: is a folder without DICOM or TIFF slices", name));
+  return input_error(fmt::format("{}: is a directory without DICOM or TIFF slices", name));
 }
 }  // namespace
 
