@@ -130,6 +130,9 @@ Result<scene::Volume> read_nifti(std::span<const std::byte> bytes, const std::st
   const std::span<const std::byte> data = info.pair ? image : bytes;
   if (info.pair && image.empty())
     return input_error(fmt::format("{}: a NIfTI header of a .hdr/.img pair; open the .hdr beside its .img", name));
+  if (vox_offset > double(data.size()))  // (before the conversion: a huge double does not fit uint64)
+    return input_error(fmt::format("{}: vox_offset {} lies past the end of the data ({} bytes)", name, vox_offset,
+                                   data.size()));
   const uint64_t count = uint64_t(dim[1]) * uint64_t(dim[2]) * uint64_t(dim[3]);
   const uint64_t need = count * uint64_t(detail::sample_bytes(sample));
   const uint64_t offset = uint64_t(vox_offset);
