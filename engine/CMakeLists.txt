@@ -13,6 +13,7 @@ add_library(interfero_engine STATIC
   src/scene/transfer_function.cpp
   src/scene/index_map.cpp
   src/scene/slicer.cpp
+  src/scene/brick_layout.cpp
   src/scene/phantom.cpp
   src/scene/scene.cpp
   src/optics/reference_dvr.cpp

@@ -23,6 +23,15 @@
 //   SLAB           the specimen slicer: only the slab between two parallel planes is integrated
 //   RAY_SETUP_DOUBLE  per-ray setup (ray, box interval, entry point) in double (shaderFloat64)
 //   BARE_SAMPLING  benchmark ceiling: sample along the same rays and do nothing else
+//   BRICK_AXIS     a bricked volume (render/volume_texture.hpp): this dispatch reads one brick, cut
+//                  across axis BRICK_AXIS, and adds the samples the brick owns to what the earlier
+//                  bricks left in the output images. Every dispatch walks the same global segment
+//                  grid (same midpoints, same lengths), and each sample point -- primary and twin
+//                  separately -- is owned by exactly one brick, so the sums are the single image's.
+//                  A ray meets the bricks in index order or its reverse: the renderer sweeps them
+//                  both ways when rays of both directions exist, and a pixel joins only the sweep
+//                  of its own direction, so DVR compositing (and its termination) stays front to
+//                  back, continuing from the stored colour and opacity.
 #extension GL_GOOGLE_include_directive : require
 #include "ray_common.glsl"
 
@@ -70,15 +79,26 @@ layout(set = 0, binding = 2, std140) uniform RayParams {
   vec4 tf_seg[TF_MAX_SEGMENTS];  // x: t_i, y: 1 / (t_{i+1} - t_i) (a huge number for a jump)
   // Refractive-index map f(t) (n = 1 + f), same form: base (norm.w) + sum_i z_i * clamp((t - x_i) * y_i, 0, 1)
   vec4 idx_ramp[IDX_MAX_SEGMENTS];
+  // BRICK_AXIS: x, y: owned range along the axis [lo, hi) (length units, +-huge at the volume's
+  // faces); z: where the brick's image starts along the axis, w: 1 / its length (length units).
+  vec4 brick;
+  // x: the sweep this dispatch belongs to (+1 increasing, -1 decreasing, 0 every pixel);
+  // y > 0.5: last dispatch of the sweep (add the background).
+  vec4 brick_sweep;
 } P;
+#ifdef BRICK_AXIS
+#define OUT_ACCESS  // read (what the earlier bricks summed) and written
+#else
+#define OUT_ACCESS writeonly
+#endif
 #ifdef CH_DVR_COLOR
-layout(set = 0, binding = 3, rgba32f) uniform writeonly image2D o_dvr;
+layout(set = 0, binding = 3, rgba32f) uniform OUT_ACCESS image2D o_dvr;
 #endif
 #ifdef CH_OPD
-layout(set = 0, binding = 4, r32f) uniform writeonly image2D o_opd;
+layout(set = 0, binding = 4, r32f) uniform OUT_ACCESS image2D o_opd;
 #endif
 #ifdef CH_DOPD
-layout(set = 0, binding = 5, r32f) uniform writeonly image2D o_dopd;
+layout(set = 0, binding = 5, r32f) uniform OUT_ACCESS image2D o_dopd;
 #endif
 
 // What the loops read, copied out of the uniform block once per ray: lavapipe does not hoist
@@ -99,8 +119,16 @@ float g_opd, g_opd_c, g_dopd, g_dopd_c;
 vec3 g_shear;  // the twin's offset in float (the core's per-sample difference)
 
 float density(vec3 p) {
-  return clamp(textureLod(u_volume, p * P.inv_extent.xyz, 0.0).r * P.norm.x + P.norm.y, 0.0, 1.0);
+  vec3 c = p * P.inv_extent.xyz;
+#ifdef BRICK_AXIS
+  c[BRICK_AXIS] = (p[BRICK_AXIS] - P.brick.z) * P.brick.w;
+#endif
+  return clamp(textureLod(u_volume, c, 0.0).r * P.norm.x + P.norm.y, 0.0, 1.0);
 }
+
+#ifdef BRICK_AXIS
+bool owned(vec3 p) { return p[BRICK_AXIS] >= P.brick.x && p[BRICK_AXIS] < P.brick.y; }
+#endif
 
 vec4 classify(float t) {
   vec4 c = g_tf_base;
@@ -150,6 +178,30 @@ void composite(float v, float L, const bool full) {
 // A segment inside both rays (or the only ray): primary sample at p, twin at p + shear.
 // Returns true when nothing more along this ray can change any channel.
 bool core_segment(vec3 p, float L, const bool full) {
+#ifdef BRICK_AXIS
+  // Each point is summed by the brick that owns it; a pair split by a cut is summed as two terms.
+  const bool own_p = owned(p);
+#ifdef CH_DOPD
+  const bool own_s = owned(p + g_shear);
+  if (own_p != own_s) {
+    if (own_p) {
+      const float v1 = density(p);
+      const float f1 = index_map(v1);
+#ifdef CH_OPD
+      kahan_opd(f1 * L);
+#endif
+      kahan_dopd(f1 * L);
+#ifdef CH_DVR_COLOR
+      if (!g_dvr_done) composite(v1, L, full);
+#endif
+    } else {
+      kahan_dopd(-index_map(density(p + g_shear)) * L);
+    }
+    return false;
+  }
+#endif
+  if (!own_p) return false;
+#endif
   const float v = density(p);
 #ifdef BARE_SAMPLING
   g_acc += vec4(v, L, 0.0, 0.0);
@@ -183,7 +235,11 @@ bool core_segment(vec3 p, float L, const bool full) {
 // Ray parameters here are offsets from the union's entry `entry`.
 void edge_segment(vec3 entry, vec3 dir, vec3 shear, float a, float b, float t0p, float t1p, float t0s, float t1s) {
   const float ap = max(a, t0p), bp = min(b, t1p);
+#ifdef BRICK_AXIS
+  if (bp > ap && owned(entry + (0.5 * (ap + bp)) * dir)) {
+#else
   if (bp > ap) {
+#endif
     const float L = bp - ap;
     const float v = density(entry + (0.5 * (ap + bp)) * dir);
     const float f = index_map(v);
@@ -196,7 +252,12 @@ void edge_segment(vec3 entry, vec3 dir, vec3 shear, float a, float b, float t0p,
 #endif
   }
   const float as = max(a, t0s), bs = min(b, t1s);
-  if (bs > as) kahan_dopd(-index_map(density(entry + shear + (0.5 * (as + bs)) * dir)) * (bs - as));
+#ifdef BRICK_AXIS
+  if (bs > as && owned(entry + shear + (0.5 * (as + bs)) * dir))
+#else
+  if (bs > as)
+#endif
+    kahan_dopd(-index_map(density(entry + shear + (0.5 * (as + bs)) * dir)) * (bs - as));
 }
 #endif
 
@@ -228,6 +289,27 @@ bool clip_slab(dvec3 o, dvec3 d, dvec4 s, double half_t, inout double t0, inout 
 #endif
 #endif
 
+#ifdef BRICK_AXIS
+// The segments [ka, kb) of a ray (midpoints e + d (k + 1/2) step along the axis) that can lie in
+// this brick, or have a twin there: a loop bound only -- ownership is decided per point.
+void brick_segments(float e, float d, float step, float margin, int n, out int ka, out int kb) {
+  ka = 0;
+  kb = n;
+  if (abs(d) < 1e-20) {
+    if (e < P.brick.x - margin || e >= P.brick.y + margin) kb = 0;
+    return;
+  }
+  float ta = (P.brick.x - margin - e) / d, tb = (P.brick.y + margin - e) / d;
+  if (ta > tb) {
+    const float x = ta;
+    ta = tb;
+    tb = x;
+  }
+  ka = int(clamp(floor(ta / step) - 1.0, 0.0, float(n)));
+  kb = int(clamp(ceil(tb / step) + 1.0, 0.0, float(n)));
+}
+#endif
+
 void main() {
   ivec2 px = ivec2(gl_GlobalInvocationID.xy) + P.region.xy;
   if (px.x >= P.region.z || px.y >= P.region.w) return;
@@ -255,6 +337,23 @@ void main() {
   g_dopd = 0.0;
   g_dopd_c = 0.0;
   for (int i = 0; i < IDX_SEGMENTS; ++i) g_idx_ramp[i] = P.idx_ramp[i].xyz;
+#ifdef BRICK_AXIS
+  {
+    // Only the sweep of this ray's direction along the cut axis (see the header).
+    const float dax = float(ray.dir[BRICK_AXIS]);
+    if ((P.brick_sweep.x > 0.5 && !(dax >= 0.0)) || (P.brick_sweep.x < -0.5 && !(dax < 0.0))) return;
+  }
+#ifdef CH_DVR_COLOR
+  g_acc = imageLoad(o_dvr, px);
+  g_dvr_done = g_acc.a >= P.norm.z;
+#endif
+#ifdef CH_OPD
+  g_opd = imageLoad(o_opd, px).r;
+#endif
+#ifdef CH_DOPD
+  g_dopd = imageLoad(o_dopd, px).r;
+#endif
+#endif
   const float step = P.extent.w;
   const real3 extent = real3(P.extent.xyz);
 #ifdef SLAB
@@ -300,7 +399,13 @@ void main() {
     const int n_full = int(floor(len / step));
     const float tail = len - float(n_full) * step;
     const vec3 core_entry = vec3(ray.origin + ray.dir * tc0);
+#ifdef BRICK_AXIS
+    int ka, kb;
+    brick_segments(core_entry[BRICK_AXIS], dir[BRICK_AXIS], step, abs(shear_f[BRICK_AXIS]) + step, n_full, ka, kb);
+    for (int k = ka; k < kb; ++k) core_segment(core_entry + dir * ((float(k) + 0.5) * step), step, true);
+#else
     for (int k = 0; k < n_full; ++k) core_segment(core_entry + dir * ((float(k) + 0.5) * step), step, true);
+#endif
     if (tail > 0.0) core_segment(core_entry + dir * (float(n_full) * step + 0.5 * tail), tail, false);
     // Tail: [c1, u1], one ray inside.
     for (float a = c1; a < u1; a += step) edge_segment(entry, dir, shear_f, a, min(a + step, u1), p0, p1, s0, s1);
@@ -313,8 +418,19 @@ void main() {
     const int n_full = int(floor(len / step));
     const float tail = len - float(n_full) * step;
     const vec3 entry = vec3(ray.origin + ray.dir * t0p);
+#ifdef BRICK_AXIS
+    int ka, kb;
+    brick_segments(entry[BRICK_AXIS], dir[BRICK_AXIS], step, step, n_full, ka, kb);
+#if defined(CH_DVR_COLOR) && !defined(CH_OPD)
+    bool done = g_dvr_done;  // an earlier brick already terminated the ray
+#else
+    bool done = false;
+#endif
+    for (int k = ka; k < kb && !done; ++k) {
+#else
     bool done = false;
     for (int k = 0; k < n_full; ++k) {
+#endif
       if (core_segment(entry + dir * ((float(k) + 0.5) * step), step, true)) {
         done = true;
         break;
@@ -324,7 +440,12 @@ void main() {
   }
 #endif
 #ifdef CH_DVR_COLOR
+#ifdef BRICK_AXIS
+  // Premultiplied colour and opacity until the sweep's last brick, which adds the background.
+  imageStore(o_dvr, px, P.brick_sweep.y > 0.5 ? vec4(g_acc.rgb + (1.0 - g_acc.a) * P.background.rgb, g_acc.a) : g_acc);
+#else
   imageStore(o_dvr, px, vec4(g_acc.rgb + (1.0 - g_acc.a) * P.background.rgb, g_acc.a));
+#endif
 #endif
 #ifdef CH_OPD
   precise float opd = g_opd - g_opd_c;

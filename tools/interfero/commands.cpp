@@ -2,7 +2,9 @@
 
 #include <interfero/io/image_io.hpp>
 #include <interfero/io/nrrd.hpp>
+#include <interfero/gpu/context.hpp>
 #include <interfero/render/composite.hpp>
+#include <interfero/render/volume_texture.hpp>
 #include <interfero/io/volume_io.hpp>
 #include <interfero/scene/phantom.hpp>
 
@@ -66,7 +68,22 @@ Status cmd_info(const std::string& file, bool json) {
     if (h.rms > 0 && std::abs(h.rms - st.std) > tol) disagree.push_back(fmt::format("RMS {} vs data std {}", h.rms, st.std));
     for (const auto& d : disagree) spdlog::warn("{}: the header's statistics disagree with the data: {}", file, d);
   }
-  const uint64_t device_bytes = v.voxel_count() * (v.type == scene::VoxelType::F32 ? 4 : 2);
+  // What rendering it will take: the device's limits decide single image or bricks.
+  gpu::DeviceLimits limits{4096, 1ull << 31, 1ull << 31};  // lavapipe's, when no device can be opened
+  bool assumed = true;
+  if (auto ctx = gpu::Context::create({false, ""}); ctx) {
+    limits = ctx.value()->limits();
+    assumed = false;
+  }
+  IFO_TRY(plan, render::plan_device_volume(limits, v, {}));
+  const uint64_t device_bytes = plan.texel_bytes;
+  const std::string memory =
+      plan.layout.pieces() == 1
+          ? fmt::format("{:.1f} MiB, one 3D image", double(plan.texel_bytes) / (1 << 20))
+          : fmt::format("{:.1f} MiB of texels in {} bricks along {}; {} ({:.1f} MiB resident){}",
+                        double(plan.texel_bytes) / (1 << 20), plan.layout.pieces(), "xyz"[plan.layout.axis],
+                        plan.streamed ? fmt::format("streamed through {} slot(s)", plan.slots) : "all resident",
+                        double(plan.resident_bytes) / (1 << 20), assumed ? " [assumed device limits]" : "");
   if (json) {
     nlohmann::json j = {{"file", file},
                         {"dims", v.dims},
@@ -79,6 +96,10 @@ Status cmd_info(const std::string& file, bool json) {
                         {"std", st.std},
                         {"nonfinite", st.nonfinite},
                         {"device_bytes", device_bytes},
+                        {"bricks", plan.layout.pieces()},
+                        {"streamed", plan.streamed},
+                        {"resident_bytes", plan.resident_bytes},
+                        {"host_bytes", v.data.size() + (plan.streamed ? plan.texel_bytes : 0)},
                         {"format", fi.format},
                         {"gzip", fi.gzip}};
     if (fi.header_stats)
@@ -101,7 +122,9 @@ Status cmd_info(const std::string& file, bool json) {
     if (fi.header_stats)
       std::printf("header      DMIN %g DMAX %g DMEAN %g RMS %g%s\n", fi.header_stats->dmin, fi.header_stats->dmax,
                   fi.header_stats->dmean, fi.header_stats->rms, disagree.empty() ? " (agrees with the data)" : " (disagrees: see the warnings)");
-    std::printf("on device   %.1f MiB\n", double(device_bytes) / (1 << 20));
+    std::printf("on device   %s\n", memory.c_str());
+    std::printf("in memory   %.1f MiB%s\n", double(v.data.size() + (plan.streamed ? plan.texel_bytes : 0)) / (1 << 20),
+                plan.streamed ? " (the volume, and its texels for streaming)" : "");
   }
   return Ok{};
 }

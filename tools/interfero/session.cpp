@@ -235,9 +235,13 @@ Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r) {
     s.volume_label = s.scene.volume.file;
     s.inputs.push_back(s.scene.volume.file);
   } else {
-    IFO_TRY(v, scene::make_phantom(s.scene.volume.phantom, s.scene.volume.phantom_size));
-    s.volume = std::move(v);
-    s.volume_label = fmt::format("phantom {} {}", s.scene.volume.phantom, s.scene.volume.phantom_size);
+    const auto& pd = s.scene.volume.phantom_dims;
+    auto v = pd[0] > 0 ? scene::make_phantom(s.scene.volume.phantom, pd)
+                       : scene::make_phantom(s.scene.volume.phantom, s.scene.volume.phantom_size);
+    if (!v) return v.error();
+    s.volume = std::move(v).value();
+    s.volume_label = pd[0] > 0 ? fmt::format("phantom {} {}x{}x{}", s.scene.volume.phantom, pd[0], pd[1], pd[2])
+                               : fmt::format("phantom {} {}", s.scene.volume.phantom, s.scene.volume.phantom_size);
   }
   IFO_TRY(stats, scene::sanitize_volume(s.volume, s.scene.nonfinite, s.volume_label));
   s.stats = stats;

@@ -16,8 +16,10 @@ VkDescriptorType descriptor_type(BindingKind k) {
 }
 }  // namespace
 
-DescriptorArena::DescriptorArena(Context& ctx) : device_(ctx.device()) {
-  // Sized for a frame of a few dozen passes; a frame that needs more is a bug worth seeing.
+DescriptorArena::DescriptorArena(Context& ctx) : device_(ctx.device()) { pools_.push_back(make_pool()); }
+
+VkDescriptorPool DescriptorArena::make_pool() {
+  // A pool holds a frame of a few dozen passes; a bricked volume's frame chains more pools.
   VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 256},
                                   {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 256},
                                   {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 128}};
@@ -25,23 +27,32 @@ DescriptorArena::DescriptorArena(Context& ctx) : device_(ctx.device()) {
   ci.maxSets = 64;
   ci.poolSizeCount = 3;
   ci.pPoolSizes = sizes;
-  IFO_VK(vkCreateDescriptorPool(device_, &ci, nullptr, &pool_));
+  VkDescriptorPool pool = VK_NULL_HANDLE;
+  IFO_VK(vkCreateDescriptorPool(device_, &ci, nullptr, &pool));
+  return pool;
 }
 
 DescriptorArena::~DescriptorArena() {
-  if (pool_) vkDestroyDescriptorPool(device_, pool_, nullptr);
+  for (auto p : pools_) vkDestroyDescriptorPool(device_, p, nullptr);
 }
 
-void DescriptorArena::reset() { IFO_VK(vkResetDescriptorPool(device_, pool_, 0)); }
+void DescriptorArena::reset() {
+  for (auto p : pools_) IFO_VK(vkResetDescriptorPool(device_, p, 0));
+  current_ = 0;
+}
 
 VkDescriptorSet DescriptorArena::allocate(VkDescriptorSetLayout layout) {
-  VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-  ai.descriptorPool = pool_;
-  ai.descriptorSetCount = 1;
-  ai.pSetLayouts = &layout;
-  VkDescriptorSet set = VK_NULL_HANDLE;
-  IFO_VK(vkAllocateDescriptorSets(device_, &ai, &set));
-  return set;
+  for (;;) {
+    VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+    ai.descriptorPool = pools_[current_];
+    ai.descriptorSetCount = 1;
+    ai.pSetLayouts = &layout;
+    VkDescriptorSet set = VK_NULL_HANDLE;
+    const VkResult r = vkAllocateDescriptorSets(device_, &ai, &set);
+    if (r == VK_SUCCESS) return set;
+    if (r != VK_ERROR_OUT_OF_POOL_MEMORY && r != VK_ERROR_FRAGMENTED_POOL) IFO_VK(r);
+    if (++current_ == pools_.size()) pools_.push_back(make_pool());
+  }
 }
 
 ComputePipeline ComputePipeline::create(Context& ctx, std::span<const uint32_t> spirv,

@@ -250,7 +250,7 @@ Context::~Context() {
   if (instance_) vkDestroyInstance(instance_, nullptr);
 }
 
-void Context::submit_and_wait(const std::function<void(VkCommandBuffer)>& record) {
+VkCommandBuffer Context::begin_commands() {
   VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
   ai.commandPool = command_pool_;
   ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
@@ -260,7 +260,10 @@ void Context::submit_and_wait(const std::function<void(VkCommandBuffer)>& record
   VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
   bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
   IFO_VK(vkBeginCommandBuffer(cb, &bi));
-  record(cb);
+  return cb;
+}
+
+void Context::submit_and_wait(VkCommandBuffer cb) {
   IFO_VK(vkEndCommandBuffer(cb));
   VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
   si.commandBufferCount = 1;
@@ -269,6 +272,12 @@ void Context::submit_and_wait(const std::function<void(VkCommandBuffer)>& record
   IFO_VK(vkWaitForFences(device_, 1, &fence_, VK_TRUE, UINT64_MAX));
   IFO_VK(vkResetFences(device_, 1, &fence_));
   vkFreeCommandBuffers(device_, command_pool_, 1, &cb);
+}
+
+void Context::submit_and_wait(const std::function<void(VkCommandBuffer)>& record) {
+  VkCommandBuffer cb = begin_commands();
+  record(cb);
+  submit_and_wait(cb);
 }
 
 uint32_t Context::find_memory_type(uint32_t type_bits, VkMemoryPropertyFlags props) const {

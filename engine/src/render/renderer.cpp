@@ -62,6 +62,8 @@ struct RayParamsGpu {
   float tf_slope[31][4];
   float tf_seg[31][4];
   float idx_ramp[15][4];
+  float brick[4];
+  float brick_sweep[4];
 };
 // std140 mirror of IfoFrame in ifo_frame.glsl.
 struct FrameUniformGpu {
@@ -120,6 +122,15 @@ std::string cast_key(const std::array<int, 4>& rect, int w, int h, uint32_t chan
   return k;
 }
 
+// One dispatch of a bricked cast (raycast.comp, BRICK_AXIS).
+struct BrickDispatch {
+  size_t brick = 0;
+  int sweep = 0;  // +1, -1, or 0 when a single sweep takes every pixel
+  bool last = false;
+  float owned_lo = 0, owned_hi = 0, tex_lo = 0, tex_inv_len = 0;
+  std::array<int, 4> rect{};
+};
+
 constexpr uint32_t kKnownChannels = IFO_CHANNEL_DVR_COLOR | IFO_CHANNEL_OPD | IFO_CHANNEL_DOPD;
 
 }  // namespace
@@ -130,6 +141,7 @@ struct Renderer::Impl {
   gpu::DescriptorArena arena;
   gpu::Sampler linear, nearest;
   std::optional<VolumeTexture> volume;
+  BrickBudget budget;
   scene::Volume volume_info;  // dims, spacing, unit (no data)
   uint64_t volume_version = 0;
   scene::TransferFunction tf = scene::TransferFunction::default_tf();
@@ -157,7 +169,8 @@ struct Renderer::Impl {
   explicit Impl(gpu::Context& c)
       : ctx(c), compiler({shader_dir()}), arena(c), linear(gpu::Sampler::create(c, VK_FILTER_LINEAR)),
         nearest(gpu::Sampler::create(c, VK_FILTER_NEAREST)) {
-    uniforms = gpu::Buffer::create(c, 1 << 16, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true);
+    // A frame's uniform blocks: a few dozen passes, or (bricks) a pass a brick a sweep.
+    uniforms = gpu::Buffer::create(c, 1 << 20, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true);
     VkPhysicalDeviceProperties p;
     vkGetPhysicalDeviceProperties(c.physical_device(), &p);
     uniform_align = std::max<VkDeviceSize>(p.limits.minUniformBufferOffsetAlignment, 16);
@@ -204,24 +217,33 @@ struct Renderer::Impl {
     vkCmdClearColorImage(cb, im.handle(), VK_IMAGE_LAYOUT_GENERAL, &zero, 1, &range);
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-    mb.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_SHADER_READ_BIT;  // (bricks read what they add to)
     vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0,
                          nullptr, 0, nullptr);
+  }
+
+  // Submits what was recorded and goes on in a new command buffer (a streamed brick's upload
+  // must not overwrite a slot that recorded passes still read).
+  void flush() {
+    ctx.submit_and_wait(cb);
+    cb = ctx.begin_commands();
   }
 
   void barrier() {
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-    mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT;
+    // (writes too: a brick's pass reads and rewrites what the previous brick's pass wrote)
+    mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT;
     vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                          VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &mb, 0, nullptr,
                          0, nullptr);
   }
 
   Result<gpu::ComputePipeline*> raycast_pipeline(uint32_t channels, int tf_segments, int idx_segments,
-                                                 bool step_is_ref, bool bare, bool slab) {
+                                                 bool step_is_ref, bool bare, bool slab, int brick_axis) {
     const uint64_t key = uint64_t(channels) | (uint64_t(tf_segments) << 8) | (uint64_t(step_is_ref) << 16) |
-                         (uint64_t(bare) << 17) | (uint64_t(slab) << 18) | (uint64_t(idx_segments) << 24);
+                         (uint64_t(bare) << 17) | (uint64_t(slab) << 18) | (uint64_t(idx_segments) << 24) |
+                         (uint64_t(brick_axis + 1) << 32);
     if (auto it = raycast_pipelines.find(key); it != raycast_pipelines.end()) return &it->second;
     std::map<std::string, std::string> defines;
     if (channels & IFO_CHANNEL_DVR_COLOR) defines["CH_DVR_COLOR"] = "1";
@@ -232,6 +254,7 @@ struct Renderer::Impl {
     if (step_is_ref) defines["STEP_IS_REF"] = "1";
     if (bare) defines["BARE_SAMPLING"] = "1";
     if (slab) defines["SLAB"] = "1";
+    if (brick_axis >= 0) defines["BRICK_AXIS"] = std::to_string(brick_axis);
     if (ctx.has_float64()) defines["RAY_SETUP_DOUBLE"] = "1";
     auto spirv = compiler.compile_compute_file(shader_dir() / "raycast.comp", defines);
     if (!spirv) return spirv.error();
@@ -365,8 +388,15 @@ Result<std::unique_ptr<Renderer>> Renderer::create(gpu::Context& ctx) {
   return r;
 }
 
+void Renderer::set_brick_budget(const BrickBudget& budget) { impl_->budget = budget; }
+
+const DevicePlan* Renderer::device_plan() const { return impl_->volume ? &impl_->volume->plan() : nullptr; }
+
+uint64_t Renderer::brick_uploads() const { return impl_->volume ? impl_->volume->uploads() : 0; }
+
 Status Renderer::set_volume(const scene::Volume& volume, const scene::VolumeStats& stats) {
-  auto tex = VolumeTexture::create(ctx_, volume, stats);
+  impl_->volume.reset();  // (before the new one is allocated: the budget holds one volume)
+  auto tex = VolumeTexture::create(ctx_, volume, stats, impl_->budget);
   if (!tex) return tex.error();
   impl_->volume.emplace(std::move(tex).value());
   impl_->volume_info.dims = volume.dims;
@@ -433,13 +463,14 @@ std::array<int, 4> intersect_rects(const std::array<int, 4>& a, const std::array
 
 // The pixel rectangle the box (and its copy moved by `shift`, the sheared twin's) projects into,
 // with a pixel's margin; the whole image when a corner lies behind a perspective camera.
-std::array<int, 4> projected_box(const FrameSettings& s, const std::array<double, 3>& e, const glm::dvec3& shift) {
+std::array<int, 4> projected_box(const FrameSettings& s, const glm::dvec3& lo, const glm::dvec3& hi,
+                                 const glm::dvec3& shift) {
   const std::array<int, 4> full = {0, 0, s.width, s.height};
   double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
   const auto& c = s.camera;
   const double ty = std::tan(0.5 * c.fov_y_deg * 3.14159265358979323846 / 180.0), tx = ty * s.width / s.height;
   for (int k = 0; k < 16; ++k) {
-    glm::dvec3 p((k & 1) ? e[0] : 0.0, (k & 2) ? e[1] : 0.0, (k & 4) ? e[2] : 0.0);
+    glm::dvec3 p((k & 1) ? hi.x : lo.x, (k & 2) ? hi.y : lo.y, (k & 4) ? hi.z : lo.z);
     if (k & 8) p += shift;
     const glm::dvec3 v = p - c.position;
     double u, w;
@@ -454,7 +485,7 @@ std::array<int, 4> projected_box(const FrameSettings& s, const std::array<double
     }
     x0 = std::min(x0, u), x1 = std::max(x1, u), y0 = std::min(y0, w), y1 = std::max(y1, w);
   }
-  auto clampi = [](double v, int lo, int hi) { return int(std::clamp(v, double(lo), double(hi))); };
+  auto clampi = [](double v, int a, int b) { return int(std::clamp(v, double(a), double(b))); };
   return {clampi(std::floor(x0) - 1, 0, s.width), clampi(std::floor(y0) - 1, 0, s.height),
           clampi(std::ceil(x1) + 1, 0, s.width), clampi(std::ceil(y1) + 1, 0, s.height)};
 }
@@ -584,7 +615,9 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     }
     // Only the pixels whose rays can meet the box (or the twin's box) are cast; the rest are cleared to
     // what a missing ray leaves: the background for DVR, 0 for the OPDs.
-    rc.rect = intersect_rects(rc.rect, projected_box(s, extent, shear));
+    const glm::dvec3 box_hi(extent[0], extent[1], extent[2]);
+    const std::array<int, 4> region_px = rc.rect;
+    rc.rect = intersect_rects(rc.rect, projected_box(s, glm::dvec3(0.0), box_hi, shear));
     for (int i = 0; i < 4; ++i) p.region[i] = rc.rect[i];
     if (rc.region.kind == IFO_REGION_CIRCLE) {
       // Centre and radius in pixels, plus a margin of two pixels for the fringe filter's neighbours.
@@ -621,40 +654,112 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     const bool has_slab = s.slab.has_value();
     h = graph::hash_bytes(&has_slab, sizeof has_slab, h);
     pass.param_hash = h;
-    auto pipe = I.raycast_pipeline(rc.channels, segments, idx_segments, step_is_ref, s.bare_sampling, s.slab.has_value());
+    const bool bricked = I.volume->bricked();
+    const int brick_axis = bricked ? I.volume->plan().layout.axis : -1;
+    auto pipe = I.raycast_pipeline(rc.channels, segments, idx_segments, step_is_ref, s.bare_sampling, s.slab.has_value(),
+                                   brick_axis);
     if (!pipe) return pipe.error();
     gpu::ComputePipeline* pipeline = pipe.value();
     const uint32_t channels = rc.channels;
     const std::array<int, 4> rect = rc.rect;
     const std::array<float, 4> background = {float(s.background[0]), float(s.background[1]), float(s.background[2]), 0.0f};
     const int W = s.width, H = s.height;
-    pass.execute = [&I, p, pipeline, channels, rect, key, W, H, background] {
+    // A bricked volume: one dispatch a brick a sweep (raycast.comp, BRICK_AXIS), each over the
+    // pixels its brick (and the twin's) projects to; the sweep's last dispatch covers the cast's
+    // whole region, for the background.
+    std::vector<BrickDispatch> brick_passes;
+    if (bricked) {
+      const auto& L = I.volume->plan().layout;
+      const int a = L.axis;
+      const double sp = I.volume_info.spacing[a];
+      // The sign of the rays' direction along the cut axis at the rectangle's corners (it is
+      // affine in the pixel before normalisation, so the corners bound it).
+      double dmin = 1e300, dmax = -1e300;
+      for (int c = 0; c < 4; ++c) {
+        const double x = (c & 1) ? rect[2] - 0.5 : rect[0] + 0.5, y = (c & 2) ? rect[3] - 0.5 : rect[1] + 0.5;
+        const glm::dvec3 d = basis.d + x * basis.d_dx + y * basis.d_dy;
+        dmin = std::min(dmin, d[a] / glm::length(d));
+        dmax = std::max(dmax, d[a] / glm::length(d));
+      }
+      const double eps = 1e-6;
+      std::vector<int> sweeps;
+      if (dmin > eps) sweeps = {1};
+      else if (dmax < -eps) sweeps = {-1};
+      else if (dmin >= -eps && dmax <= eps) sweeps = {0};  // rays along the cuts: each stays in one brick
+      else sweeps = {1, -1};
+      for (int sw : sweeps) {
+        const size_t n = L.pieces();
+        for (size_t i = 0; i < n; ++i) {
+          const size_t k = sw < 0 ? n - 1 - i : i;
+          BrickDispatch bd;
+          bd.brick = k;
+          bd.last = i + 1 == n;
+          bd.sweep = sweeps.size() == 1 ? 0 : sw;
+          glm::dvec3 lo(0.0), hi = box_hi;
+          lo[a] = double(L.cuts[k]) * sp;
+          hi[a] = double(L.cuts[k + 1]) * sp;
+          bd.owned_lo = k == 0 ? -3.0e38f : float(lo[a]);
+          bd.owned_hi = k + 1 == n ? 3.0e38f : float(hi[a]);
+          bd.tex_lo = float(double(L.texture_lo(k)) * sp);
+          bd.tex_inv_len = float(1.0 / (double(L.texture_hi(k) - L.texture_lo(k)) * sp));
+          bd.rect = bd.last ? region_px : intersect_rects(rect, projected_box(s, lo, hi, shear));
+          brick_passes.push_back(bd);
+        }
+      }
+    }
+    pass.execute = [&I, p, pipeline, channels, rect, key, W, H, background, brick_passes] {
       std::vector<gpu::BindingValue> v;
-      v.push_back({0, gpu::BindingKind::SampledImage, I.volume->image().view(), I.linear.handle(),
+      v.push_back({0, gpu::BindingKind::SampledImage, VK_NULL_HANDLE, I.linear.handle(),
                    VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL});
-      const VkDeviceSize off = I.push_uniform(&p, sizeof p);
       gpu::BindingValue ubo{2, gpu::BindingKind::UniformBuffer};
       ubo.buffer = I.uniforms.handle();
-      ubo.offset = off;
       ubo.range = sizeof p;
       v.push_back(ubo);
+      const bool is_bricked = !brick_passes.empty();
+      // Bricks accumulate into the outputs: they start at zero everywhere.
+      const bool partial = rect != std::array<int, 4>{0, 0, W, H};
       if (channels & IFO_CHANNEL_DVR_COLOR) {
         gpu::Image& out = I.image(key + ".dvr", VK_FORMAT_R32G32B32A32_SFLOAT, W, H);
         I.ready(out);
-        if (rect != std::array<int, 4>{0, 0, W, H}) I.clear(out, background);
+        if (is_bricked) I.clear(out);
+        else if (partial) I.clear(out, background);
         v.push_back({3, gpu::BindingKind::StorageImage, out.view(), VK_NULL_HANDLE, VK_IMAGE_LAYOUT_GENERAL});
       }
       for (uint32_t bit : {uint32_t(IFO_CHANNEL_OPD), uint32_t(IFO_CHANNEL_DOPD)}) {
         if (!(channels & bit)) continue;
         gpu::Image& out = I.image(key + (bit == IFO_CHANNEL_OPD ? ".opd" : ".dopd"), VK_FORMAT_R32_SFLOAT, W, H);
         I.ready(out);
-        if (rect != std::array<int, 4>{0, 0, W, H}) I.clear(out);
+        if (is_bricked || partial) I.clear(out);
         v.push_back({bit == IFO_CHANNEL_OPD ? 4u : 5u, gpu::BindingKind::StorageImage, out.view(), VK_NULL_HANDLE,
                      VK_IMAGE_LAYOUT_GENERAL});
       }
-      const uint32_t gx = uint32_t(rect[2] - rect[0] + 7) / 8, gy = uint32_t(rect[3] - rect[1] + 7) / 8;
-      if (gx > 0 && gy > 0) pipeline->dispatch(I.cb, I.arena, v, gx, gy, 1);
-      I.barrier();
+      auto dispatch = [&](const RayParamsGpu& params, const std::array<int, 4>& r, VkImageView volume) {
+        v[0].view = volume;
+        v[1].offset = I.push_uniform(&params, sizeof params);
+        const uint32_t gx = uint32_t(r[2] - r[0] + 7) / 8, gy = uint32_t(r[3] - r[1] + 7) / 8;
+        if (gx > 0 && gy > 0) pipeline->dispatch(I.cb, I.arena, v, gx, gy, 1);
+        I.barrier();
+      };
+      if (!is_bricked) {
+        dispatch(p, rect, I.volume->image().view());
+        return;
+      }
+      for (const auto& bd : brick_passes) {
+        if (!I.volume->resident(bd.brick)) {
+          // Streaming: what was recorded may still read the slot about to be refilled.
+          I.flush();
+          I.volume->make_resident(I.ctx, bd.brick);
+        }
+        RayParamsGpu q = p;
+        q.brick[0] = bd.owned_lo;
+        q.brick[1] = bd.owned_hi;
+        q.brick[2] = bd.tex_lo;
+        q.brick[3] = bd.tex_inv_len;
+        q.brick_sweep[0] = float(bd.sweep);
+        q.brick_sweep[1] = bd.last ? 1.0f : 0.0f;
+        for (int i = 0; i < 4; ++i) q.region[i] = bd.rect[i];
+        dispatch(q, bd.rect, I.volume->image(bd.brick).view());
+      }
     };
     graph_.add_pass(std::move(pass));
   }
@@ -668,6 +773,10 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
   const uint64_t frame_hash = graph::hash_bytes(&fu, sizeof fu);
   for (auto& b : plans)
     for (auto& mp : b.passes) {
+      if (I.volume->bricked() && std::find(mp.inputs.begin(), mp.inputs.end(), "volume") != mp.inputs.end())
+        return input_error(fmt::format("mode {} samples the volume in its own pass, and this volume is bricked ({} "
+                                       "bricks); only the engine's ray cast renders bricked volumes",
+                                       b.mode, I.volume->bricks()));
       const int OW = mp.out_w ? int(mp.out_w) : s.width, OH = mp.out_h ? int(mp.out_h) : s.height;
       auto pipe = I.pass_pipeline(mp, s.width, s.height, OW, OH);
       if (!pipe) return pipe.error();
@@ -687,7 +796,7 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
         uint32_t binding = 0;
         for (const auto& in : mp.inputs) {
           if (in == "volume") {
-            v.push_back({binding++, gpu::BindingKind::SampledImage, I.volume->image().view(), I.linear.handle(),
+            v.push_back({binding++, gpu::BindingKind::SampledImage, I.volume->image(0).view(), I.linear.handle(),
                          VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL});
             continue;
           }
@@ -735,9 +844,10 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
 
   I.arena.reset();
   I.uniform_cursor = 0;
-  ctx_.submit_and_wait([&](VkCommandBuffer cb) {
-    I.cb = cb;
+  {
+    I.cb = ctx_.begin_commands();
     graph_.execute();
+    VkCommandBuffer cb = I.cb;  // (a streamed volume's passes may have moved on to a new one)
     for (const auto& sink : sinks) {
       auto it = I.images.find(sink);
       IFO_CHECK(it != I.images.end(), "output {} was never produced", sink);
@@ -761,8 +871,9 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
     vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0,
                          nullptr);
+    ctx_.submit_and_wait(cb);
     I.cb = VK_NULL_HANDLE;
-  });
+  }
 
   std::vector<ModeImage> out;
   for (size_t m = 0; m < plans.size(); ++m) {

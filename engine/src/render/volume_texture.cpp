@@ -2,6 +2,9 @@
 
 #include <interfero/gpu/context.hpp>
 
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
 #include <cstring>
 
 namespace interfero::render {
@@ -29,37 +32,143 @@ VolumeNormalisation normalisation(const scene::Volume& v, const scene::VolumeSta
   return n;
 }
 
-Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volume& v, const scene::VolumeStats& stats) {
-  const uint32_t lim = ctx.limits().max_image_dimension_3d;
-  for (int a = 0; a < 3; ++a)
-    if (uint64_t(v.dims[a]) > lim)
-      return input_error(fmt::format("the volume is {} voxels along {}, beyond this device's 3D image limit of {}; "
-                                     "bricked volumes are not supported yet",
-                                     v.dims[a], "xyz"[a], lim));
-  const uint64_t bytes = v.voxel_count() * (v.type == scene::VoxelType::F32 ? 4 : 2);
-  if (bytes > ctx.limits().max_memory_allocation && ctx.limits().max_memory_allocation > 0)
-    return input_error(fmt::format("the volume needs {} MiB on the device, beyond its largest allocation of {} MiB; "
-                                   "bricked volumes are not supported yet",
-                                   bytes >> 20, ctx.limits().max_memory_allocation >> 20));
-  VolumeTexture t;
-  t.norm_ = normalisation(v, stats);
-  gpu::ImageDesc d;
-  d.type = VK_IMAGE_TYPE_3D;
-  d.format = storage_format(v.type);
-  d.width = uint32_t(v.dims[0]);
-  d.height = uint32_t(v.dims[1]);
-  d.depth = uint32_t(v.dims[2]);
-  d.usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
-  t.image_ = gpu::Image::create(ctx, d);
-  if (v.type == scene::VoxelType::U8) {
-    std::vector<uint16_t> wide(v.voxel_count());
-    const auto* src = reinterpret_cast<const uint8_t*>(v.data.data());
-    for (uint64_t i = 0; i < wide.size(); ++i) wide[i] = uint16_t(src[i] * 257u);
-    t.image_.upload(ctx, std::as_bytes(std::span(wide)), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+Result<DevicePlan> plan_device_volume(const gpu::DeviceLimits& lim, const scene::Volume& v, const BrickBudget& budget) {
+  DevicePlan p;
+  const uint64_t tex = v.type == scene::VoxelType::F32 ? 4 : 2;
+  p.texel_bytes = v.voxel_count() * tex;
+  uint64_t max_brick = budget.max_brick_bytes ? budget.max_brick_bytes : lim.max_memory_allocation;
+  if (max_brick == 0) max_brick = 1ull << 31;
+  uint64_t resident = budget.resident_bytes ? budget.resident_bytes : lim.largest_heap / 4 * 3;
+  if (resident == 0) resident = 1ull << 31;
+  max_brick = std::min(max_brick, resident);
+  IFO_TRY(layout, scene::plan_bricks(v.dims, tex, lim.max_image_dimension_3d, max_brick));
+  p.layout = layout;
+  uint64_t largest = 0, all = 0;
+  for (size_t k = 0; k < layout.pieces(); ++k) {
+    const auto d = layout.texture_dims(k);
+    const uint64_t b = uint64_t(d[0]) * uint64_t(d[1]) * uint64_t(d[2]) * tex;
+    largest = std::max(largest, b);
+    all += b;
+  }
+  if (all <= resident) {
+    p.slots = layout.pieces();
+    p.resident_bytes = all;
   } else {
-    t.image_.upload(ctx, v.data, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+    p.streamed = true;
+    p.slots = size_t(std::max<uint64_t>(1, resident / largest));
+    p.resident_bytes = p.slots * largest;
+  }
+  return p;
+}
+
+Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volume& v, const scene::VolumeStats& stats,
+                                            const BrickBudget& budget) {
+  VolumeTexture t;
+  IFO_TRY(plan, plan_device_volume(ctx.limits(), v, budget));
+  t.plan_ = plan;
+  t.norm_ = normalisation(v, stats);
+  t.format_ = storage_format(v.type);
+  t.texel_size_ = v.type == scene::VoxelType::F32 ? 4 : 2;
+  // Texels: uint8 widened to uint16 (R16_UNORM: v * 257 / 65535 = v / 255 exactly), others as read.
+  std::vector<std::byte> widened;
+  if (v.type == scene::VoxelType::U8) {
+    widened.resize(v.voxel_count() * 2);
+    const auto* src = reinterpret_cast<const uint8_t*>(v.data.data());
+    auto* dst = reinterpret_cast<uint16_t*>(widened.data());
+    for (uint64_t i = 0; i < v.voxel_count(); ++i) dst[i] = uint16_t(src[i] * 257u);
+  }
+  const std::span<const std::byte> texels = v.type == scene::VoxelType::U8 ? std::span<const std::byte>(widened)
+                                                                           : std::span<const std::byte>(v.data);
+  if (!t.bricked()) {
+    gpu::ImageDesc d;
+    d.type = VK_IMAGE_TYPE_3D;
+    d.format = t.format_;
+    d.width = uint32_t(v.dims[0]);
+    d.height = uint32_t(v.dims[1]);
+    d.depth = uint32_t(v.dims[2]);
+    d.usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
+    t.slots_.push_back(gpu::Image::create(ctx, d));
+    t.slots_[0].upload(ctx, texels, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+    t.slot_brick_ = {0};
+    t.slot_used_ = {0};
+    return t;
+  }
+  const auto& L = t.plan_.layout;
+  spdlog::info("volume {}x{}x{}: {} bricks along {} ({} MiB of texels), {}", v.dims[0], v.dims[1], v.dims[2],
+               L.pieces(), "xyz"[L.axis], t.plan_.texel_bytes >> 20,
+               t.plan_.streamed ? fmt::format("streamed through {} resident slot(s)", t.plan_.slots)
+                                : std::string("all resident"));
+  t.host_.assign(texels.begin(), texels.end());
+  t.slot_brick_.assign(t.plan_.slots, -1);
+  t.slot_used_.assign(t.plan_.slots, 0);
+  // Resident bricks are uploaded now; streamed slots are created at their first use.
+  t.slots_.resize(t.plan_.slots);
+  if (!t.plan_.streamed) {
+    for (size_t k = 0; k < L.pieces(); ++k) t.make_resident(ctx, k);
+    t.host_.clear();
+    t.host_.shrink_to_fit();
   }
   return t;
+}
+
+std::vector<std::byte> VolumeTexture::brick_texels(size_t k) const {
+  const auto& L = plan_.layout;
+  const auto td = L.texture_dims(k);
+  const int64_t lo = L.texture_lo(k);
+  std::vector<std::byte> out(static_cast<uint64_t>(td[0]) * uint64_t(td[1]) * uint64_t(td[2]) * texel_size_);
+  const auto& d = L.dims;
+  const uint64_t ts = texel_size_;
+  // Row by row (x runs), which covers every axis: only the range along L.axis differs.
+  uint64_t o = 0;
+  for (int64_t z = 0; z < td[2]; ++z)
+    for (int64_t y = 0; y < td[1]; ++y) {
+      int64_t sx = 0, sy = y, sz = z;
+      if (L.axis == 0) sx = lo;
+      if (L.axis == 1) sy += lo;
+      if (L.axis == 2) sz += lo;
+      const uint64_t src = ((uint64_t(sz) * uint64_t(d[1]) + uint64_t(sy)) * uint64_t(d[0]) + uint64_t(sx)) * ts;
+      std::memcpy(out.data() + o, host_.data() + src, uint64_t(td[0]) * ts);
+      o += uint64_t(td[0]) * ts;
+    }
+  return out;
+}
+
+gpu::Image& VolumeTexture::image(size_t k) {
+  for (size_t s = 0; s < slot_brick_.size(); ++s)
+    if (slot_brick_[s] == int64_t(k)) {
+      slot_used_[s] = ++clock_;
+      return slots_[s];
+    }
+  IFO_CHECK(false, "brick {} is not resident", k);
+  return slots_[0];
+}
+
+bool VolumeTexture::resident(size_t k) const {
+  return std::find(slot_brick_.begin(), slot_brick_.end(), int64_t(k)) != slot_brick_.end();
+}
+
+void VolumeTexture::make_resident(gpu::Context& ctx, size_t k) {
+  if (resident(k)) return;
+  IFO_CHECK(!host_.empty(), "brick {} was released from the host", k);
+  const size_t s = size_t(std::min_element(slot_used_.begin(), slot_used_.end()) - slot_used_.begin());
+  const auto td = plan_.layout.texture_dims(k);
+  if (!slots_[s] || slots_[s].desc().width != uint32_t(td[0]) || slots_[s].desc().height != uint32_t(td[1]) ||
+      slots_[s].desc().depth != uint32_t(td[2])) {
+    gpu::ImageDesc d;
+    d.type = VK_IMAGE_TYPE_3D;
+    d.format = format_;
+    d.width = uint32_t(td[0]);
+    d.height = uint32_t(td[1]);
+    d.depth = uint32_t(td[2]);
+    d.usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
+    slots_[s] = gpu::Image();  // free before allocating: the budget counts one image a slot
+    slots_[s] = gpu::Image::create(ctx, d);
+  }
+  const auto texels = brick_texels(k);
+  slots_[s].upload(ctx, texels, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+  slot_brick_[s] = int64_t(k);
+  slot_used_[s] = ++clock_;
+  ++uploads_;
 }
 
 }  // namespace interfero::render

@@ -196,18 +196,75 @@ Volume make_ramp(int64_t n) {
   return v;
 }
 
+// A tomogram of a cell's apical surface: the plasma membrane as a sheet near the bottom with
+// microvilli (membrane tubes around a denser actin core) standing on it, packed in a jittered
+// hexagonal-ish grid, plus noise. Float32 like a reconstructed tomogram. Per voxel only cheap
+// arithmetic, so the method's 1747x1742x221 (2.7 GB) builds in seconds.
+Volume make_microvilli(const std::array<int64_t, 3>& d) {
+  Volume v = make_volume(d, VoxelType::F32);
+  auto* out = reinterpret_cast<float*>(v.data.data());
+  const double pitch = 48.0, radius = 15.0, base = 0.18 * double(d[2]);
+  const int64_t cells_x = d[0] / int64_t(pitch) + 2;
+  // Each microvillus: centre (jittered) and height, from its grid cell.
+  auto villus = [&](int64_t cx, int64_t cy, double& x, double& y, double& top) {
+    const uint64_t h = uint64_t((cy + 7) * (cells_x + 3) + cx + 11);
+    x = (double(cx) + 0.5 + 0.25 * (hash_noise(h * 3) - 0.5)) * pitch + (cy % 2) * 0.5 * pitch;
+    y = (double(cy) + 0.5 + 0.25 * (hash_noise(h * 3 + 1) - 0.5)) * pitch;
+    top = base + (0.45 + 0.4 * hash_noise(h * 3 + 2)) * (double(d[2]) - base);
+  };
+  for (int64_t z = 0; z < d[2]; ++z)
+    for (int64_t y = 0; y < d[1]; ++y) {
+      const int64_t cy0 = int64_t(std::floor(double(y) / pitch));
+      for (int64_t x = 0; x < d[0]; ++x) {
+        const double px = x + 0.5, py = y + 0.5, pz = z + 0.5;
+        // Membrane sheet: a Gaussian bilayer profile around z = base; cytoplasm below it.
+        double val = 0.9 * std::exp(-(pz - base) * (pz - base) / 4.0) + (pz < base ? 0.25 : 0.0);
+        double best = 1e30, top = 0;
+        for (int64_t cy = cy0 - 1; cy <= cy0 + 1; ++cy) {
+          const int64_t cx0 = int64_t(std::floor((px - (cy % 2) * 0.5 * pitch) / pitch));
+          for (int64_t cx = cx0 - 1; cx <= cx0 + 1; ++cx) {
+            double vx, vy, vt;
+            villus(cx, cy, vx, vy, vt);
+            const double r2 = (px - vx) * (px - vx) + (py - vy) * (py - vy);
+            if (r2 < best) best = r2, top = vt;
+          }
+        }
+        if (pz > base && pz < top + radius) {
+          // Inside a capped tube: distance to the axis (or to the cap's centre above `top`).
+          const double r = pz < top ? std::sqrt(best) : std::sqrt(best + (pz - top) * (pz - top));
+          val = std::max(val, 0.9 * std::exp(-(r - radius) * (r - radius) / 4.0));
+          if (r < 0.45 * radius) val = std::max(val, 0.45);  // the actin core
+          else if (r < radius) val = std::max(val, 0.15);
+        }
+        const uint64_t i = (uint64_t(z) * uint64_t(d[1]) + uint64_t(y)) * uint64_t(d[0]) + uint64_t(x);
+        out[i] = float(std::clamp(val + 0.04 * (hash_noise(i) - 0.5), 0.0, 1.0));
+      }
+    }
+  return v;
+}
+
 }  // namespace
 
-std::vector<std::string> phantom_names() { return {"cell", "blobs", "smooth", "ramp"}; }
+std::vector<std::string> phantom_names() { return {"cell", "blobs", "smooth", "ramp", "microvilli"}; }
 
 Result<Volume> make_phantom(const std::string& name, int64_t size) {
   if (size < 2 || size > 1024)
     return input_error(fmt::format("phantom size {} is out of range (2 to 1024 voxels per axis)", size));
+  if (name == "microvilli") return make_microvilli({size, size, size});
   if (name == "cell") return make_cell(size);
   if (name == "blobs") return make_blobs(size);
   if (name == "smooth") return make_smooth(size);
   if (name == "ramp") return make_ramp(size);
-  return input_error(fmt::format("unknown phantom '{}' (available: cell, blobs, smooth, ramp)", name));
+  return input_error(fmt::format("unknown phantom '{}' (available: cell, blobs, smooth, ramp, microvilli)", name));
+}
+
+Result<Volume> make_phantom(const std::string& name, const std::array<int64_t, 3>& dims) {
+  for (int a = 0; a < 3; ++a)
+    if (dims[a] < 2 || dims[a] > 8192)
+      return input_error(fmt::format("phantom dimension {} is out of range (2 to 8192 voxels)", dims[a]));
+  if (name == "microvilli") return make_microvilli(dims);
+  if (dims[0] == dims[1] && dims[1] == dims[2]) return make_phantom(name, dims[0]);
+  return input_error(fmt::format("phantom '{}' is cubic; only microvilli takes three dimensions", name));
 }
 
 }  // namespace interfero::scene

@@ -80,6 +80,16 @@ Status parse_volume(const json& j, const std::filesystem::path& base, Scene& s) 
   s.volume.file = file.empty() ? "" : (base / file).lexically_normal().string();
   s.volume.phantom = phantom;
   s.volume.phantom_size = int64_t(size);
+  if (r.has("dims")) {
+    if (!file.empty()) return input_error("$.volume.dims: only a phantom takes dimensions");
+    if (r.has("size")) return input_error("$.volume: give \"size\" or \"dims\", not both");
+    IFO_TRY(d, number_array(r.at("dims"), "$.volume.dims", 3, 2, 8192));
+    for (int a = 0; a < 3; ++a) {
+      if (d[size_t(a)] != std::floor(d[size_t(a)]))
+        return input_error(fmt::format("$.volume.dims[{}]: must be a whole number of voxels", a));
+      s.volume.phantom_dims[size_t(a)] = int64_t(d[size_t(a)]);
+    }
+  }
   return r.finish();
 }
 
@@ -278,6 +288,8 @@ nlohmann::ordered_json scene_to_json(const Scene& s) {
   j["interfero_scene"] = kSceneVersion;
   if (!s.volume.file.empty())
     j["volume"] = {{"file", s.volume.file}};
+  else if (s.volume.phantom_dims[0] > 0)
+    j["volume"] = {{"phantom", s.volume.phantom}, {"dims", s.volume.phantom_dims}};
   else
     j["volume"] = {{"phantom", s.volume.phantom}, {"size", s.volume.phantom_size}};
   j["nonfinite"] = s.nonfinite == NonFinitePolicy::Zero ? "zero" : "error";

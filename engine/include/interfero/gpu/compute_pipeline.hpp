@@ -40,7 +40,9 @@ class DescriptorArena {
 
  private:
   VkDevice device_;
-  VkDescriptorPool pool_ = VK_NULL_HANDLE;
+  std::vector<VkDescriptorPool> pools_;  // a frame of many passes (bricks) takes more than one
+  size_t current_ = 0;
+  VkDescriptorPool make_pool();
 };
 
 class ComputePipeline {

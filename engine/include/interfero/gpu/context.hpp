@@ -46,6 +46,10 @@ class Context {
 
   // Records commands into a one-time command buffer, submits and waits on a fence.
   void submit_and_wait(const std::function<void(VkCommandBuffer)>& record);
+  // The same in two halves, for work recorded across calls: a begun primary command buffer, and
+  // its end, submission, wait and release.
+  VkCommandBuffer begin_commands();
+  void submit_and_wait(VkCommandBuffer cb);
 
   uint32_t find_memory_type(uint32_t type_bits, VkMemoryPropertyFlags props) const;
 

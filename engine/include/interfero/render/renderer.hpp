@@ -63,7 +63,13 @@ class Renderer {
   static Result<std::unique_ptr<Renderer>> create(gpu::Context& ctx);
   ~Renderer();
 
+  // Bricks (render/volume_texture.hpp): the budget applies from the next set_volume on.
+  void set_brick_budget(const BrickBudget& budget);
   Status set_volume(const scene::Volume& volume, const scene::VolumeStats& stats);
+  // How the current volume sits on the device (null before set_volume), and how many brick uploads
+  // streaming has done so far.
+  const DevicePlan* device_plan() const;
+  uint64_t brick_uploads() const;
   void set_transfer_function(const scene::TransferFunction& tf);
   void set_index_map(const scene::IndexMap& map);
   // Instantiates a mode with its parameter object (JSON text). Input errors name the JSON path

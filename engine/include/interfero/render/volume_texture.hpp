@@ -1,10 +1,20 @@
 #pragma once
-// A volume on the device: one 3D image plus the affine map from its texel values to the
-// normalised data value t = (v - lo)/(hi - lo) that the transfer function and index map read.
-// uint8 and uint16 data go to R16_UNORM (lossless, and on lavapipe as fast as R8 while R8's
-// filter rounds to 8 bits, see LAVAPIPE.md); float data to R32_SFLOAT.
+// A volume on the device: one 3D image, or bricks (scene/brick_layout.hpp) when it exceeds the
+// device's 3D image side, its largest allocation or the brick budget; plus the affine map from
+// texel values to the normalised data value t = (v - lo)/(hi - lo) that the transfer function and
+// index map read. uint8 and uint16 data go to R16_UNORM (lossless, and on lavapipe as fast as R8
+// while R8's filter rounds to 8 bits, see LAVAPIPE.md); float data to R32_SFLOAT.
+//
+// Bricks stay resident while they fit the resident budget (3/4 of the device's largest heap by
+// default); beyond it they are streamed: the texels are kept on the host and a brick is uploaded
+// into one of the resident slots when a pass needs it (the renderer submits its work first).
 
+#include <cstdint>
+#include <vector>
+
+#include <interfero/gpu/context.hpp>
 #include <interfero/gpu/resources.hpp>
+#include <interfero/scene/brick_layout.hpp>
 #include <interfero/scene/volume.hpp>
 
 namespace interfero::render {
@@ -13,20 +23,53 @@ struct VolumeNormalisation {
   double scale = 0, offset = 0;  // t = texel * scale + offset
 };
 
+struct BrickBudget {
+  uint64_t max_brick_bytes = 0;  // largest image; 0: the device's largest allocation
+  uint64_t resident_bytes = 0;   // all images together; 0: 3/4 of the device's largest heap
+};
+
 // The texel values the device stores for voxel `i` (what the filter interpolates), and the map.
 VkFormat storage_format(scene::VoxelType t);
 double stored_texel(const scene::Volume& v, uint64_t i);
 VolumeNormalisation normalisation(const scene::Volume& v, const scene::VolumeStats& stats);
 
+// What a volume will take on a device, before anything is allocated (for `info`).
+struct DevicePlan {
+  scene::BrickLayout layout;
+  uint64_t texel_bytes = 0;     // the whole volume as texels
+  uint64_t resident_bytes = 0;  // what stays on the device
+  bool streamed = false;
+  size_t slots = 0;             // resident brick images
+};
+Result<DevicePlan> plan_device_volume(const gpu::DeviceLimits& limits, const scene::Volume& v, const BrickBudget& budget);
+
 class VolumeTexture {
  public:
-  static Result<VolumeTexture> create(gpu::Context& ctx, const scene::Volume& v, const scene::VolumeStats& stats);
-  gpu::Image& image() { return image_; }
+  static Result<VolumeTexture> create(gpu::Context& ctx, const scene::Volume& v, const scene::VolumeStats& stats,
+                                      const BrickBudget& budget = {});
   const VolumeNormalisation& norm() const { return norm_; }
+  const DevicePlan& plan() const { return plan_; }
+  bool bricked() const { return plan_.layout.pieces() > 1; }
+  size_t bricks() const { return plan_.layout.pieces(); }
+  // The single image (not bricked), or brick k's image when it is resident.
+  gpu::Image& image(size_t k = 0);
+  bool resident(size_t k) const;
+  // Uploads brick k into a slot (least recently used). Submits and waits: the caller must have
+  // submitted every command that still reads the slot.
+  void make_resident(gpu::Context& ctx, size_t k);
+  uint64_t uploads() const { return uploads_; }
 
  private:
-  gpu::Image image_;
   VolumeNormalisation norm_;
+  DevicePlan plan_;
+  std::vector<gpu::Image> slots_;
+  std::vector<int64_t> slot_brick_;   // the brick each slot holds, -1 none
+  std::vector<uint64_t> slot_used_;   // last use, for LRU
+  uint64_t clock_ = 0, uploads_ = 0;
+  std::vector<std::byte> host_;       // streamed: every texel, x fastest
+  VkFormat format_ = VK_FORMAT_UNDEFINED;
+  uint32_t texel_size_ = 0;
+  std::vector<std::byte> brick_texels(size_t k) const;
 };
 
 }  // namespace interfero::render

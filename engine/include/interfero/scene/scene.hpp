@@ -42,6 +42,7 @@ struct VolumeSource {
   std::string file;     // resolved against the scene file's folder
   std::string phantom;  // or a bundled phantom
   int64_t phantom_size = 160;
+  std::array<int64_t, 3> phantom_dims{0, 0, 0};  // "dims": a non-cubic phantom (0: use the size)
 };
 
 struct CameraSpec {

@@ -1,0 +1,148 @@
+// Bricked volumes: a volume cut into pieces along one axis (forced here by a small brick budget,
+// so small volumes take the path a 2.7 GB tomogram takes) renders the same DVR colour, OPD and
+// sheared-pair dOPD as one image, resident or streamed through fewer slots than bricks, from
+// views that sweep the bricks one way, both ways, or along the cuts.
+#include "render_helpers.hpp"
+#include "test_support.hpp"
+
+#include <interfero/scene/brick_layout.hpp>
+#include <interfero/scene/phantom.hpp>
+
+#include <cmath>
+
+using namespace interfero;
+
+namespace {
+
+struct Outputs {
+  std::vector<float> dvr;
+  std::vector<double> opd, dopd;
+  size_t bricks = 0;
+  bool streamed = false;
+  uint64_t uploads = 0;
+};
+
+Outputs render_modes(const test::RenderCase& c, const render::BrickBudget& budget) {
+  auto r = render::Renderer::create(test::gpu_context()).take();
+  r->set_brick_budget(budget);
+  REQUIRE(r->set_volume(c.volume, c.stats).ok());
+  r->set_transfer_function(c.tf);
+  r->set_index_map(c.index_map);
+  for (const char* m : {"dvr", "pcvr", "dicvr"}) {
+    auto loaded = test::test_registry().load(m);
+    REQUIRE(loaded.ok());
+    // A shear of 0.7 voxel: many twins land in the neighbouring brick near a cut.
+    REQUIRE(r->add_mode(*loaded.value(), std::string(m) == "dicvr" ? R"({"shear_voxels": 0.7})" : "{}").ok());
+  }
+  auto images = r->render(c.frame);
+  INFO((images.ok() ? "" : images.error().message));
+  REQUIRE(images.ok());
+  Outputs o;
+  o.dvr = (*images)[0].rgba;
+  o.opd = test::channel((*images)[1], "opd");
+  o.dopd = test::channel((*images)[2], "dopd");
+  o.bricks = r->device_plan()->layout.pieces();
+  o.streamed = r->device_plan()->streamed;
+  o.uploads = r->brick_uploads();
+  REQUIRE_VALIDATION_CLEAN();
+  return o;
+}
+
+double max_abs(const std::vector<double>& v) {
+  double m = 0;
+  for (double x : v) m = std::max(m, std::abs(x));
+  return m;
+}
+
+void require_same(const Outputs& one, const Outputs& bricked, const std::string& what) {
+  test::ImageError d = test::compare_rgba(bricked.dvr, test::to_double(one.dvr));
+  const auto eo = test::compare_field(bricked.opd, one.opd);
+  const auto ed = test::compare_field(bricked.dopd, one.dopd);
+  const double opd_scale = max_abs(one.opd), dopd_scale = max_abs(one.dopd);
+  INFO(what << ": " << bricked.bricks << " bricks" << (bricked.streamed ? " (streamed)" : "") << "; DVR max |diff| "
+            << d.max_abs << "; OPD max |diff| " << eo.max_abs << " of max |OPD| " << opd_scale << "; dOPD max |diff| "
+            << ed.max_abs << " of max |dOPD| " << dopd_scale);
+  REQUIRE(bricked.bricks > 1);
+  REQUIRE(opd_scale > 0);
+  REQUIRE(dopd_scale > 0);
+  // Float tolerance: the brick's texture coordinate is formed differently (offset, then scale),
+  // which moves filter weights by ~1 ulp; OPD and dOPD sums then differ in the last digits only.
+  CHECK(d.max_abs <= 2e-5);
+  CHECK(eo.max_abs <= 5e-6 * opd_scale);
+  CHECK(ed.max_abs <= 5e-5 * dopd_scale);
+}
+
+}  // namespace
+
+TEST_CASE("brick layout: cuts in whole cells, one voxel of halo, one axis only", "[bricks]") {
+  auto L = scene::plan_bricks({100, 90, 70}, 4, 4096, 100ull * 90 * 4 * 30).take();
+  REQUIRE(L.axis == 2);
+  REQUIRE(L.pieces() == 5);  // 28 owned + 2 halo slices fit 30: 16 a piece in whole cells
+  CHECK(L.cuts == std::vector<int64_t>{0, 16, 32, 48, 64, 70});
+  CHECK(L.texture_lo(0) == 0);
+  CHECK(L.texture_hi(0) == 17);
+  CHECK(L.texture_lo(2) == 31);
+  CHECK(L.texture_hi(4) == 70);
+  // A side beyond the image limit is the cut axis.
+  auto X = scene::plan_bricks({5000, 10, 10}, 2, 4096, 1ull << 40).take();
+  CHECK(X.axis == 0);
+  CHECK(X.texture_dims(0)[0] <= 4096);
+  CHECK_FALSE(scene::plan_bricks({5000, 5000, 10}, 2, 4096, 1ull << 40).ok());
+  auto one = scene::plan_bricks({10, 10, 10}, 4, 4096, 4000).take();
+  CHECK(one.pieces() == 1);
+  // The method's tomogram on lavapipe's 2 GiB allocation: float32 in two pieces.
+  auto tomo = scene::plan_bricks({1747, 1742, 221}, 4, 4096, 1ull << 31).take();
+  CHECK(tomo.pieces() == 2);
+}
+
+TEST_CASE("device plan: the method's tomogram on lavapipe's limits is streamed in two bricks", "[bricks]") {
+  scene::Volume v;  // (the plan needs only the dimensions and the type)
+  v.dims = {1747, 1742, 221};
+  v.type = scene::VoxelType::F32;
+  const gpu::DeviceLimits lavapipe{4096, 1ull << 31, 1ull << 31};
+  auto p = render::plan_device_volume(lavapipe, v, {}).take();
+  CHECK(p.texel_bytes == 1747ull * 1742 * 221 * 4);
+  CHECK(p.layout.pieces() == 2);
+  CHECK(p.streamed);  // 2.7 GB of texels against a resident budget of 1.5 GiB
+  CHECK(p.slots == 1);
+  CHECK(p.resident_bytes <= (1ull << 31) / 4 * 3);
+  v.dims = {512, 512, 192};
+  auto q = render::plan_device_volume(lavapipe, v, {}).take();
+  CHECK(q.layout.pieces() == 1);
+  CHECK_FALSE(q.streamed);
+}
+
+TEST_CASE("bricked volumes render DVR, OPD and dOPD as one image does", "[bricks][gpu]") {
+  auto c = test::make_case(scene::make_phantom("cell", 56).take(), 96, 72);
+  c.frame.termination_alpha = 0.99;  // termination across a cut must happen where one image's does
+  const uint64_t texels = c.volume.voxel_count() * 2;
+  const Outputs one = render_modes(c, {});
+  REQUIRE(one.bricks == 1);
+  render::BrickBudget resident{texels / 3, 0};
+  render::BrickBudget streamed{texels / 3, texels / 2};  // one slot for four bricks
+  for (const auto& [label, azimuth, elevation] :
+       {std::tuple{"three-quarter view (one sweep)", 45.0, 30.0}, std::tuple{"eye level (both sweeps)", 20.0, 0.0},
+        std::tuple{"from below", 200.0, -50.0}}) {
+    c.frame.camera = scene::orbit_camera(c.volume.extent(), azimuth, elevation, 30);
+    const Outputs ref = render_modes(c, {});
+    require_same(ref, render_modes(c, resident), std::string(label) + ", resident");
+    const Outputs s = render_modes(c, streamed);
+    CHECK(s.streamed);
+    CHECK(s.uploads >= s.bricks);
+    require_same(ref, s, std::string(label) + ", streamed");
+  }
+  // Orthographic along the cuts (+x: every ray stays in one brick) and across them (+z).
+  for (const char* view : {"+x", "+z", "-z"}) {
+    c.frame.camera = scene::axis_view(c.volume.extent(), view).take();
+    const Outputs ref = render_modes(c, {});
+    require_same(ref, render_modes(c, resident), std::string("view ") + view);
+  }
+}
+
+TEST_CASE("bricked float volumes along a non-cell-multiple axis, slab clipped", "[bricks][gpu]") {
+  auto c = test::make_case(scene::make_phantom("smooth", 50).take(), 80, 64);
+  c.frame.slab = scene::Slab{glm::normalize(glm::dvec3(0.3, 0.2, 1.0)), 25.0, 12.0};
+  const uint64_t texels = c.volume.voxel_count() * 4;
+  const Outputs ref = render_modes(c, {});
+  require_same(ref, render_modes(c, {texels / 4, 0}), "float, slab");
+}
