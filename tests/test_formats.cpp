@@ -344,3 +344,17 @@ TEST_CASE("DICOM: duplicate positions, mismatched slices, non-DICOM bytes are on
   std::memcpy(junk.data() + 128, "DICM", 4);
   CHECK_FALSE(io::read_dicom_series({{"junk.dcm", junk}}, "junk").ok());
 }
+
+TEST_CASE("DICOM: the fuzzer's findings are one clear error, not an abort or an overflow", "[dicom]") {
+  // Each aborted inside GDCM (an assertion) or overflowed its raw codec before the checks in
+  // io/src/dicom.cpp, or (regression-2: no transfer syntax, data that looks big-endian) made it
+  // allocate 3.9 GB.
+  for (int k : {1, 2, 3, 4, 5, 6, 7}) {
+    const auto file = test::source_dir() / "fuzz/corpus/dicom" / ("regression-" + std::to_string(k) + ".dcm");
+    auto bytes = read_file(file);
+    REQUIRE(bytes.size() > 132);
+    auto v = io::read_dicom_series({{file.string(), bytes}}, file.string());
+    INFO(file.string() << ": " << (v.ok() ? "read" : v.error().message));
+    CHECK_FALSE(v.ok());
+  }
+}

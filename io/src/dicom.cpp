@@ -100,8 +100,19 @@ class ElementWalker {
     if (pos >= b_.size()) return bad("no data set after the file meta information");
     while (!ts.empty() && (ts.back() == '\0' || ts.back() == ' ')) ts.pop_back();
     if (ts == "1.2.840.10008.1.2.1.99") return input_error(fmt::format("{}: deflated DICOM is not supported", name_));
+    // Without a transfer syntax GDCM guesses the byte order from the data (and then believes
+    // lengths this walk never checked): a file must name one the standard defines.
+    const bool known = ts == "1.2.840.10008.1.2" || ts == "1.2.840.10008.1.2.1" || ts == "1.2.840.10008.1.2.2" ||
+                       ts.rfind("1.2.840.10008.1.2.4.", 0) == 0 || ts == "1.2.840.10008.1.2.5";
+    if (!known) return bad(ts.empty() ? "no transfer syntax" : "an unknown transfer syntax '" + ts + "'");
     const bool explicit_vr = ts != "1.2.840.10008.1.2";
     const bool big = ts == "1.2.840.10008.1.2.2";
+    // GDCM also switches byte order when the first tag looks swapped: it must not.
+    if (b_.size() - pos >= 2) {
+      const uint16_t g = u16(pos, big), swapped = __builtin_bswap16(g);
+      if (g > 0x00ff && swapped <= 0x00ff && g != 0xfffe)
+        return bad("the data set's byte order disagrees with its transfer syntax");
+    }
     return walk(pos, b_.size(), explicit_vr, big, 0, false, false);
   }
 
@@ -255,7 +266,28 @@ Status check_image_attributes(const DicomFile& f) {
     return input_error(fmt::format("{}: PixelRepresentation {} is neither 0 nor 1", f.name, repr));
   if (planar != -1 && planar != 0 && planar != 1)
     return input_error(fmt::format("{}: PlanarConfiguration {} is neither 0 nor 1", f.name, planar));
-  // Rescale slope and intercept (DS): GDCM asserts a slope of 0.
+  // Native (uncompressed) pixel data must hold the whole image: GDCM's raw codec copies
+  // Rows x Columns x frames x BitsAllocated/8 bytes without looking at the element's length (a heap
+  // read overflow, found by fuzzing).
+  const gdcm::Tag pixel_tag(0x7fe0, 0x0010);
+  if (ds.FindDataElement(pixel_tag)) {
+    const gdcm::DataElement& pd = ds.GetDataElement(pixel_tag);
+    if (const gdcm::ByteValue* bv = pd.GetByteValue()) {
+      long frames = 1;
+      if (ds.FindDataElement(gdcm::Tag(0x0028, 0x0008))) {
+        const gdcm::ByteValue* fv = ds.GetDataElement(gdcm::Tag(0x0028, 0x0008)).GetByteValue();
+        if (fv && fv->GetPointer()) frames = std::strtol(std::string(fv->GetPointer(), fv->GetLength()).c_str(), nullptr, 10);
+      }
+      const uint64_t need = uint64_t(rows) * uint64_t(cols) * uint64_t(std::max(frames, 1L)) * uint64_t(a / 8);
+      if (uint64_t(bv->GetLength()) < need)
+        return input_error(fmt::format("{}: the pixel data holds {} bytes where {}x{}x{} {}-bit pixels need {}", f.name,
+                                       uint64_t(bv->GetLength()), cols, rows, frames, a, need));
+    }
+  }
+  // Rescale slope and intercept (DS): GDCM asserts a slope of 0, and takes 0 for a slope that is
+  // missing beside an intercept (found by fuzzing).
+  if (ds.FindDataElement(gdcm::Tag(0x0028, 0x1052)) != ds.FindDataElement(gdcm::Tag(0x0028, 0x1053)))
+    return input_error(fmt::format("{}: RescaleIntercept and RescaleSlope must come together", f.name));
   for (const auto& [tag, what] : {std::pair{gdcm::Tag(0x0028, 0x1053), "RescaleSlope"},
                                   std::pair{gdcm::Tag(0x0028, 0x1052), "RescaleIntercept"}}) {
     if (!ds.FindDataElement(tag)) continue;
@@ -339,11 +371,25 @@ Result<Slice> read_slice(const DicomFile& f) {
 
 }  // namespace
 
+namespace {
+Result<scene::Volume> read_series(const std::vector<DicomFile>& files, const std::string& name);
+}  // namespace
+
 bool looks_like_dicom(std::span<const std::byte> b) {
   return b.size() >= 132 && std::memcmp(b.data() + 128, "DICM", 4) == 0;
 }
 
 Result<scene::Volume> read_dicom_series(const std::vector<DicomFile>& files, const std::string& name) {
+  // GDCM reports some damage by throwing (std::bad_alloc among them, for a length it believed).
+  try {
+    return read_series(files, name);
+  } catch (const std::exception& e) {
+    return input_error(fmt::format("{}: GDCM failed on the file: {}", name, e.what()));
+  }
+}
+
+namespace {
+Result<scene::Volume> read_series(const std::vector<DicomFile>& files, const std::string& name) {
   if (files.empty()) return input_error(fmt::format("{}: no DICOM files", name));
   gdcm::Trace::SetWarning(false);
   gdcm::Trace::SetError(false);
@@ -397,5 +443,7 @@ Result<scene::Volume> read_dicom_series(const std::vector<DicomFile>& files, con
   }
   return v;
 }
+
+}  // namespace
 
 }  // namespace interfero::io

@@ -106,10 +106,13 @@ Result<scene::Volume> read_mrc(std::span<const std::byte> bytes, const std::stri
   v.type = as_u16 ? scene::VoxelType::U16 : scene::VoxelType::F32;
   v.data.resize(count * (as_u16 ? 2 : 4));
   const std::byte* src = bytes.data() + offset;
+  // Stored as the engine keeps it (float32 or uint16, native order, x fastest): one copy.
+  const bool as_stored = order == std::array<int, 3>{1, 2, 3} && !r.swap && (info.mode == 2 || info.mode == 6);
+  if (as_stored) std::memcpy(v.data.data(), src, v.data.size());
   const int64_t stride[3] = {1, v.dims[0], v.dims[0] * v.dims[1]};
   const int64_t step[3] = {stride[order[0] - 1], stride[order[1] - 1], stride[order[2] - 1]};
   uint64_t i = 0;
-  for (int64_t s = 0; s < n[2]; ++s)
+  for (int64_t s = 0; s < (as_stored ? 0 : n[2]); ++s)
     for (int64_t row = 0; row < n[1]; ++row) {
       int64_t dst = s * step[2] + row * step[1];
       for (int64_t c = 0; c < n[0]; ++c, ++i, dst += step[0]) {

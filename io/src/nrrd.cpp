@@ -77,8 +77,8 @@ Result<std::array<double, 3>> parse_space_directions(const std::string& s) {
   return len;
 }
 
-Result<std::vector<std::byte>> gunzip(const std::vector<std::byte>& in, uint64_t expected, const std::string& what) {
-  std::vector<std::byte> out(expected);
+Result<ByteBuffer> gunzip(const ByteBuffer& in, uint64_t expected, const std::string& what) {
+  ByteBuffer out(expected);
   z_stream zs{};
   if (inflateInit2(&zs, 15 + 32) != Z_OK) return internal_error("zlib init failed");
   zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(in.data()));
@@ -198,7 +198,7 @@ Result<scene::Volume> read_nrrd(const fs::path& file) {
   const uint64_t bytes = count * uint64_t(ti.bytes);
 
   // Locate the data: attached after the blank line, or in a detached file.
-  std::vector<std::byte> raw;
+  ByteBuffer raw;
   fs::path data_path = file;
   uint64_t data_offset = 0;
   if (auto it = fields.find("data file"); it != fields.end() || fields.count("datafile")) {
@@ -241,7 +241,7 @@ Result<scene::Volume> read_nrrd(const fs::path& file) {
   if (enc != "raw" && bytes > available * 1100 + (1u << 20))
     return input_error(fmt::format("{}: the header promises {} bytes from {} compressed bytes; the file is corrupt", name,
                                    bytes, available));
-  std::vector<std::byte> stored(enc == "raw" ? bytes : available);
+  ByteBuffer stored(enc == "raw" ? bytes : available);
   d.seekg(std::streamoff(data_offset));
   d.read(reinterpret_cast<char*>(stored.data()), std::streamsize(stored.size()));
   if (uint64_t(d.gcount()) != stored.size()) return input_error(fmt::format("{}: read failed (truncated?)", name));
@@ -261,6 +261,9 @@ Result<scene::Volume> read_nrrd(const fs::path& file) {
     v.data = std::move(raw);
   } else if (!ti.is_float && !ti.is_signed && ti.bytes == 2) {
     v.type = scene::VoxelType::U16;
+    v.data = std::move(raw);
+  } else if (ti.is_float && ti.bytes == 4) {
+    v.type = scene::VoxelType::F32;  // float32 as stored: no conversion pass
     v.data = std::move(raw);
   } else {
     v.type = scene::VoxelType::F32;

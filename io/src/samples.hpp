@@ -42,6 +42,11 @@ inline scene::VoxelType voxel_type_for(Sample s, const Rescale& r) {
 inline void decode_samples(scene::Volume& v, uint64_t first, const std::byte* src, uint64_t count, Sample s, bool swap,
                            const Rescale& r) {
   const int n = sample_bytes(s);
+  // Stored as the engine keeps it: one copy.
+  if (!swap && r.identity() && (v.type != scene::VoxelType::F32 || s == Sample::F32)) {
+    std::memcpy(v.data.data() + first * uint64_t(n), src, count * uint64_t(n));
+    return;
+  }
   auto load = [&](uint64_t i, void* out) {
     std::byte tmp[8];
     std::memcpy(tmp, src + i * uint64_t(n), size_t(n));

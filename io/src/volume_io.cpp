@@ -17,8 +17,8 @@ namespace interfero::io {
 
 namespace fs = std::filesystem;
 
-Result<std::vector<std::byte>> gunzip_bounded(std::span<const std::byte> in, uint64_t limit, const std::string& name) {
-  std::vector<std::byte> out;
+Result<ByteBuffer> gunzip_bounded(std::span<const std::byte> in, uint64_t limit, const std::string& name) {
+  ByteBuffer out;
   z_stream zs{};
   if (inflateInit2(&zs, 15 + 32) != Z_OK) return internal_error("zlib init failed");
   zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(in.data()));
@@ -48,25 +48,25 @@ Result<std::vector<std::byte>> gunzip_bounded(std::span<const std::byte> in, uin
 }
 
 namespace {
-Result<std::vector<std::byte>> read_all(const fs::path& file) {
+Result<ByteBuffer> read_all(const fs::path& file) {
   std::ifstream f(file, std::ios::binary);
   if (!f) return input_error(fmt::format("{}: cannot be opened (permission?)", file.string()));
   f.seekg(0, std::ios::end);
   const auto size = f.tellg();
   if (size < 0) return input_error(fmt::format("{}: cannot be read", file.string()));
-  std::vector<std::byte> bytes(static_cast<size_t>(size));
+  ByteBuffer bytes(static_cast<size_t>(size));
   f.seekg(0);
   f.read(reinterpret_cast<char*>(bytes.data()), size);
   if (f.gcount() != size) return input_error(fmt::format("{}: read failed", file.string()));
   return bytes;
 }
-std::string as_text(const std::vector<std::byte>& b) { return std::string(reinterpret_cast<const char*>(b.data()), b.size()); }
+std::string as_text(const ByteBuffer& b) { return std::string(reinterpret_cast<const char*>(b.data()), b.size()); }
 
-bool is_gzip(const std::vector<std::byte>& b) {
+bool is_gzip(const ByteBuffer& b) {
   return b.size() >= 2 && std::to_integer<uint8_t>(b[0]) == 0x1f && std::to_integer<uint8_t>(b[1]) == 0x8b;
 }
 
-bool nifti_is_pair(const std::vector<std::byte>& b) {
+bool nifti_is_pair(const ByteBuffer& b) {
   // "ni1" at 344 (NIfTI-1) or "ni2" at 4 (NIfTI-2).
   return (b.size() >= 348 && std::memcmp(b.data() + 344, "ni1", 3) == 0) ||
          (b.size() >= 540 && std::memcmp(b.data() + 4, "ni2", 3) == 0);
@@ -105,7 +105,7 @@ Result<scene::Volume> open_folder(const fs::path& dir, VolumeFileInfo& fi) {
   if (ec) return input_error(fmt::format("{}: the folder cannot be listed ({})", name, ec.message()));
   std::sort(paths.begin(), paths.end(),
             [](const fs::path& a, const fs::path& b) { return natural_less(a.filename().string(), b.filename().string()); });
-  std::vector<std::vector<std::byte>> contents;
+  std::vector<ByteBuffer> contents;
   std::vector<std::string> names;
   int dicom = 0, tiff = 0;
   for (const auto& p : paths) {
@@ -167,7 +167,7 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info) {
   if (looks_like_nifti(bytes)) {
     fi.format = "NIfTI";
     NiftiInfo ni;
-    std::vector<std::byte> image;
+    ByteBuffer image;
     // A .hdr/.img pair: the data sits beside the header (possibly gzip-compressed).
     if (nifti_is_pair(bytes)) {
       fs::path img = file;

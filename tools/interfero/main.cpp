@@ -1,5 +1,6 @@
 // The `interfero` command: render, bench, info, phantom, demo.
 // Exit codes: 0 success; 1 bad input or arguments (one `error:` line on stderr); 2 internal failure.
+#include "bench_readers.hpp"
 #include "commands.hpp"
 
 #include <CLI/CLI.hpp>
@@ -87,6 +88,10 @@ int main(int argc, char** argv) {
                     "against the exact reference; write DIR/sweep.csv and DIR/sweep.svg")
       ->check(CLI::IsMember({"step"}));
   bench->add_option("--out", bench_out, "Folder for the sweep's CSV and plot (default out/bench)");
+  bool bench_readers = false;
+  bench->add_flag("--readers", bench_readers,
+                  "Time opening a 512x512x192 float32 file (NRRD, MRC, NIfTI, raw) against reading its bytes; the "
+                  "files go to the --out folder");
 
   std::string info_file;
   bool info_json = false;
@@ -135,6 +140,7 @@ int main(int argc, char** argv) {
   try {
     Status st = Ok{};
     if (*render) st = tool::cmd_render(g, ro, out_dir, opd_map, turntable);
+    else if (*bench && bench_readers) st = tool::cmd_bench_readers(bench_out, std::max(bo.frames / 4, 3), bo.json);
     else if (*bench && !sweep.empty()) st = tool::cmd_sweep(g, ro, bo, bench_out);
     else if (*bench) st = tool::cmd_bench(g, ro, bo);
     else if (*info) st = tool::cmd_info(info_file, info_json);

@@ -59,26 +59,61 @@ template <class T>
 VolumeStats stats_of(const T* p, uint64_t n) {
   VolumeStats s;
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  // Two-level sums keep the mean and variance accurate for billions of voxels.
+  // Two-level sums keep the mean and variance accurate for billions of voxels. Within a block, 8
+  // independent lanes let the compiler vectorise (one pass at about memory speed); a block holding
+  // a NaN or Inf takes the per-voxel path.
   double sum = 0, sum2 = 0;
   uint64_t finite = 0;
   constexpr uint64_t kBlock = 1u << 16;
+  constexpr int kLanes = 8;
   for (uint64_t b = 0; b < n; b += kBlock) {
-    double bs = 0, bs2 = 0;
     const uint64_t e = std::min(n, b + kBlock);
-    for (uint64_t i = b; i < e; ++i) {
-      const double v = double(p[i]);
-      if constexpr (std::is_floating_point_v<T>) {
+    bool clean = true;
+    if constexpr (std::is_floating_point_v<T>) {
+      int bad = 0;
+      for (uint64_t i = b; i < e; ++i) bad |= !(std::abs(p[i]) <= std::numeric_limits<T>::max());
+      clean = bad == 0;
+    }
+    double bs = 0, bs2 = 0;
+    if (clean) {
+      double l[kLanes], h[kLanes], s1[kLanes] = {}, s2[kLanes] = {};
+      for (int j = 0; j < kLanes; ++j) l[j] = lo, h[j] = hi;
+      uint64_t i = b;
+      for (; i + kLanes <= e; i += kLanes)
+        for (int j = 0; j < kLanes; ++j) {
+          const double v = double(p[i + uint64_t(j)]);
+          l[j] = std::min(l[j], v);
+          h[j] = std::max(h[j], v);
+          s1[j] += v;
+          s2[j] += v * v;
+        }
+      for (; i < e; ++i) {
+        const double v = double(p[i]);
+        l[0] = std::min(l[0], v);
+        h[0] = std::max(h[0], v);
+        s1[0] += v;
+        s2[0] += v * v;
+      }
+      for (int j = 0; j < kLanes; ++j) {
+        lo = std::min(lo, l[j]);
+        hi = std::max(hi, h[j]);
+        bs += s1[j];
+        bs2 += s2[j];
+      }
+      finite += e - b;
+    } else {
+      for (uint64_t i = b; i < e; ++i) {
+        const double v = double(p[i]);
         if (!std::isfinite(v)) {
           ++s.nonfinite;
           continue;
         }
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+        bs += v;
+        bs2 += v * v;
+        ++finite;
       }
-      lo = std::min(lo, v);
-      hi = std::max(hi, v);
-      bs += v;
-      bs2 += v * v;
-      ++finite;
     }
     sum += bs;
     sum2 += bs2;

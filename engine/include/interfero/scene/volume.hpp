@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include <interfero/core/byte_buffer.hpp>
 #include <interfero/core/error.hpp>
 
 namespace interfero::scene {
@@ -30,7 +31,7 @@ struct Volume {
   std::string unit = "voxel";              // the length unit of spacing, OPD and wavelength
   std::array<double, 3> origin{0, 0, 0};   // informational; rendering puts the box at 0
   VoxelType type = VoxelType::F32;
-  std::vector<std::byte> data;  // x fastest, then y, then z; native endianness
+  ByteBuffer data;  // x fastest, then y, then z; native endianness (huge pages: core/byte_buffer.hpp)
 
   uint64_t voxel_count() const { return uint64_t(dims[0]) * uint64_t(dims[1]) * uint64_t(dims[2]); }
   double value(uint64_t index) const;

@@ -28,6 +28,6 @@ Result<scene::Volume> open_volume(const std::filesystem::path& file, VolumeFileI
 
 // Inflates a gzip stream, refusing to produce more than `limit` bytes (a small file must not make
 // the program allocate without bound).
-Result<std::vector<std::byte>> gunzip_bounded(std::span<const std::byte> in, uint64_t limit, const std::string& name);
+Result<ByteBuffer> gunzip_bounded(std::span<const std::byte> in, uint64_t limit, const std::string& name);
 
 }  // namespace interfero::io
