@@ -20,6 +20,7 @@ add_library(interfero_engine STATIC
   src/optics/reference_opd.cpp
   src/optics/interference.cpp
   src/render/volume_texture.cpp
+  src/render/occupancy.cpp
   src/render/renderer.cpp
   src/render/composite.cpp)
 target_include_directories(interfero_engine PUBLIC include PRIVATE src)

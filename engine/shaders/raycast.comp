@@ -23,6 +23,11 @@
 //   SLAB           the specimen slicer: only the slab between two parallel planes is integrated
 //   RAY_SETUP_DOUBLE  per-ray setup (ray, box interval, entry point) in double (shaderFloat64)
 //   BARE_SAMPLING  benchmark ceiling: sample along the same rays and do nothing else
+//   SKIP_EMPTY     empty-space skipping: a cell of the occupancy grid (16 voxels a side, the brick
+//                  layout's cells) whose value range can make no sample contribute to any channel
+//                  asked for (opacity 0 for DVR, f = 0 for OPD/dOPD, over the trilinear footprint's
+//                  range) is stepped over, segment grid unchanged: skipped samples would have added
+//                  exactly nothing, so every channel stays what the full loop computes.
 //   BRICK_AXIS     a bricked volume (render/volume_texture.hpp): this dispatch reads one brick, cut
 //                  across axis BRICK_AXIS, and adds the samples the brick owns to what the earlier
 //                  bricks left in the output images. Every dispatch walks the same global segment
@@ -85,7 +90,16 @@ layout(set = 0, binding = 2, std140) uniform RayParams {
   // x: the sweep this dispatch belongs to (+1 increasing, -1 decreasing, 0 every pixel);
   // y > 0.5: last dispatch of the sweep (add the background).
   vec4 brick_sweep;
+  // SKIP_EMPTY: xyz: cells per length unit along each axis; w: the occupancy bits that matter here
+  // (1: opacity > 0 somewhere in the cell, 2: f != 0 somewhere).
+  vec4 cells;
+  ivec4 cell_dims;
 } P;
+#ifdef SKIP_EMPTY
+// One byte a cell, four to a word, x fastest: a buffer load is far cheaper on lavapipe than an
+// image fetch (measured: a cell step through a 3D R8_UINT image cost about two trilinear samples).
+layout(set = 0, binding = 6, std430) readonly buffer Occupancy { uint occupancy[]; };
+#endif
 #ifdef BRICK_AXIS
 #define OUT_ACCESS  // read (what the earlier bricks summed) and written
 #else
@@ -125,6 +139,37 @@ float density(vec3 p) {
 #endif
   return clamp(textureLod(u_volume, c, 0.0).r * P.norm.x + P.norm.y, 0.0, 1.0);
 }
+
+#ifdef SKIP_EMPTY
+ivec3 cell_of(vec3 p) { return clamp(ivec3(floor(p * P.cells.xyz)), ivec3(0), P.cell_dims.xyz - 1); }
+
+bool cell_empty(ivec3 c) {
+  const uint i = uint(c.x + P.cell_dims.x * (c.y + P.cell_dims.y * c.z));
+  return ((occupancy[i >> 2] >> ((i & 3u) * 8u)) & uint(P.cells.w)) == 0u;
+}
+
+// Per ray: 1 / dir (huge along axes the ray runs parallel to) and which face it leaves by.
+vec3 g_inv_dir;
+vec3 g_exit_side;  // 1 where dir > 0 (the cell's upper face), 0 otherwise
+
+void cell_walk_setup(vec3 dir) {
+  for (int a = 0; a < 3; ++a) g_inv_dir[a] = abs(dir[a]) > 1e-12 ? 1.0 / dir[a] : 3.0e38;
+  g_exit_side = vec3(greaterThan(dir, vec3(0.0)));
+}
+
+// Ray parameter (from `origin`) where the ray leaves cell c.
+float cell_exit(ivec3 c, vec3 origin, vec3 dir) {
+  const vec3 face = (vec3(c) + g_exit_side) / P.cells.xyz;
+  const vec3 t = (face - origin) * g_inv_dir;
+  return min(min(abs(g_inv_dir.x) < 1e38 ? t.x : 3.0e38, abs(g_inv_dir.y) < 1e38 ? t.y : 3.0e38),
+             abs(g_inv_dir.z) < 1e38 ? t.z : 3.0e38);
+}
+
+// The first segment at or after k + 1 whose sample may lie outside the cell(s): samples before it
+// sit at least 1 % of a step inside, and a sample that strays a rounding error out still reads only
+// the cell's footprint (its range includes the voxel beyond each face).
+int next_segment(int k, float t_exit, float step) { return max(k + 1, int(floor(t_exit / step - 0.5 - 0.01))); }
+#endif
 
 #ifdef BRICK_AXIS
 bool owned(vec3 p) { return p[BRICK_AXIS] >= P.brick.x && p[BRICK_AXIS] < P.brick.y; }
@@ -326,6 +371,9 @@ void main() {
 #endif
   const vec3 dir = vec3(ray.dir);
   g_shear = vec3(shear);
+#ifdef SKIP_EMPTY
+  cell_walk_setup(dir);
+#endif
   g_tf_base = P.tf_base;
   for (int i = 0; i < TF_SEGMENTS; ++i) {
     g_tf_slope[i] = P.tf_slope[i];
@@ -399,12 +447,29 @@ void main() {
     const int n_full = int(floor(len / step));
     const float tail = len - float(n_full) * step;
     const vec3 core_entry = vec3(ray.origin + ray.dir * tc0);
+    int ka = 0, kb = n_full;
 #ifdef BRICK_AXIS
-    int ka, kb;
     brick_segments(core_entry[BRICK_AXIS], dir[BRICK_AXIS], step, abs(shear_f[BRICK_AXIS]) + step, n_full, ka, kb);
-    for (int k = ka; k < kb; ++k) core_segment(core_entry + dir * ((float(k) + 0.5) * step), step, true);
+#endif
+#ifdef SKIP_EMPTY
+    // One flat loop (SIMD lanes stay in step): at the start of each cell's run of segments, one
+    // occupancy lookup (primary's and twin's cells); a run where both are empty is stepped over.
+    int run_end = ka;
+    for (int k = ka; k < kb;) {
+      const vec3 p = core_entry + dir * ((float(k) + 0.5) * step);
+      if (k >= run_end) {
+        const ivec3 cp = cell_of(p), cs = cell_of(p + shear_f);
+        run_end = min(kb, next_segment(k, min(cell_exit(cp, core_entry, dir), cell_exit(cs, core_entry + shear_f, dir)), step));
+        if (cell_empty(cp) && cell_empty(cs)) {
+          k = run_end;
+          continue;
+        }
+      }
+      core_segment(p, step, true);
+      ++k;
+    }
 #else
-    for (int k = 0; k < n_full; ++k) core_segment(core_entry + dir * ((float(k) + 0.5) * step), step, true);
+    for (int k = ka; k < kb; ++k) core_segment(core_entry + dir * ((float(k) + 0.5) * step), step, true);
 #endif
     if (tail > 0.0) core_segment(core_entry + dir * (float(n_full) * step + 0.5 * tail), tail, false);
     // Tail: [c1, u1], one ray inside.
@@ -418,24 +483,36 @@ void main() {
     const int n_full = int(floor(len / step));
     const float tail = len - float(n_full) * step;
     const vec3 entry = vec3(ray.origin + ray.dir * t0p);
+    int ka = 0, kb = n_full;
 #ifdef BRICK_AXIS
-    int ka, kb;
     brick_segments(entry[BRICK_AXIS], dir[BRICK_AXIS], step, step, n_full, ka, kb);
-#if defined(CH_DVR_COLOR) && !defined(CH_OPD)
+#endif
+#if defined(BRICK_AXIS) && defined(CH_DVR_COLOR) && !defined(CH_OPD)
     bool done = g_dvr_done;  // an earlier brick already terminated the ray
 #else
     bool done = false;
 #endif
-    for (int k = ka; k < kb && !done; ++k) {
-#else
-    bool done = false;
-    for (int k = 0; k < n_full; ++k) {
-#endif
-      if (core_segment(entry + dir * ((float(k) + 0.5) * step), step, true)) {
-        done = true;
-        break;
+#ifdef SKIP_EMPTY
+    // One flat loop (SIMD lanes stay in step): at the start of each cell's run of segments, one
+    // occupancy lookup; an empty cell's run is stepped over.
+    int run_end = ka;
+    for (int k = ka; k < kb && !done;) {
+      const vec3 p = entry + dir * ((float(k) + 0.5) * step);
+      if (k >= run_end) {
+        const ivec3 c = cell_of(p);
+        run_end = min(kb, next_segment(k, cell_exit(c, entry, dir), step));
+        if (cell_empty(c)) {
+          k = run_end;
+          continue;
+        }
       }
+      done = core_segment(p, step, true);
+      ++k;
     }
+#else
+    for (int k = ka; k < kb && !done; ++k)
+      if (core_segment(entry + dir * ((float(k) + 0.5) * step), step, true)) done = true;
+#endif
     if (!done && tail > 0.0) core_segment(entry + dir * (float(n_full) * step + 0.5 * tail), tail, false);
   }
 #endif

@@ -181,6 +181,14 @@ Result<std::vector<BenchResult>> run_bench(Session& s, const BenchOptions& b) {
     IFO_TRY_STATUS(s.renderer->add_mode(*loaded, m.params.dump()));
     IFO_TRY(r, time_frames(s, m.name, b));
     results.push_back(r);
+    if (m.name == "dvr" || m.name == "pcvr") {
+      // The same frames without empty-space skipping (it is exact, so only the time differs).
+      s.frame.skip_empty = false;
+      auto nr = time_frames(s, m.name + ":noskip", b);
+      s.frame.skip_empty = true;
+      if (!nr) return nr.error();
+      results.push_back(nr.value());
+    }
     if (m.name != "pcvr" && m.name != "dicvr") continue;
     // The same mode when only the wavelength changes between frames (the camera stays): the rays
     // must not be cast again, only the interference pass runs.

@@ -11,6 +11,7 @@ VkDescriptorType descriptor_type(BindingKind k) {
     case BindingKind::SampledImage: return VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
     case BindingKind::StorageImage: return VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
     case BindingKind::UniformBuffer: return VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+    case BindingKind::StorageBuffer: return VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
   }
   return VK_DESCRIPTOR_TYPE_MAX_ENUM;
 }
@@ -22,10 +23,11 @@ VkDescriptorPool DescriptorArena::make_pool() {
   // A pool holds a frame of a few dozen passes; a bricked volume's frame chains more pools.
   VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 256},
                                   {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 256},
-                                  {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 128}};
+                                  {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 128},
+                                  {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 64}};
   VkDescriptorPoolCreateInfo ci{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
   ci.maxSets = 64;
-  ci.poolSizeCount = 3;
+  ci.poolSizeCount = 4;
   ci.pPoolSizes = sizes;
   VkDescriptorPool pool = VK_NULL_HANDLE;
   IFO_VK(vkCreateDescriptorPool(device_, &ci, nullptr, &pool));
@@ -115,7 +117,7 @@ void ComputePipeline::dispatch(VkCommandBuffer cb, DescriptorArena& arena, std::
     w.dstBinding = v.binding;
     w.descriptorCount = 1;
     w.descriptorType = descriptor_type(v.kind);
-    if (v.kind == BindingKind::UniformBuffer) {
+    if (v.kind == BindingKind::UniformBuffer || v.kind == BindingKind::StorageBuffer) {
       buffers[i] = {v.buffer, v.offset, v.range};
       w.pBufferInfo = &buffers[i];
     } else {

@@ -37,7 +37,8 @@ Buffer::~Buffer() {
 
 uint32_t Image::texel_size(VkFormat f) {
   switch (f) {
-    case VK_FORMAT_R8_UNORM: return 1;
+    case VK_FORMAT_R8_UNORM:
+    case VK_FORMAT_R8_UINT: return 1;
     case VK_FORMAT_R16_UNORM: return 2;
     case VK_FORMAT_R32_SFLOAT: return 4;
     case VK_FORMAT_R32G32_SFLOAT: return 8;

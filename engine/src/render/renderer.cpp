@@ -64,6 +64,8 @@ struct RayParamsGpu {
   float idx_ramp[15][4];
   float brick[4];
   float brick_sweep[4];
+  float cells[4];
+  int32_t cell_dims[4];
 };
 // std140 mirror of IfoFrame in ifo_frame.glsl.
 struct FrameUniformGpu {
@@ -131,6 +133,10 @@ struct BrickDispatch {
   std::array<int, 4> rect{};
 };
 
+// Below this share of empty cells, skipping's lookups cost more than they save (measured on the
+// default cell scene, which has none: the lookups alone cost ~10-20 % of a frame).
+constexpr double kMinEmptyFraction = 0.05;
+
 constexpr uint32_t kKnownChannels = IFO_CHANNEL_DVR_COLOR | IFO_CHANNEL_OPD | IFO_CHANNEL_DOPD;
 
 }  // namespace
@@ -142,6 +148,10 @@ struct Renderer::Impl {
   gpu::Sampler linear, nearest;
   std::optional<VolumeTexture> volume;
   BrickBudget budget;
+  gpu::Buffer occupancy;  // one byte a cell (render/occupancy.hpp's bits), four to a word
+  std::array<uint64_t, 3> occupancy_for{~0ull, ~0ull, ~0ull};  // volume, TF, index-map versions it holds
+  uint64_t occupancy_builds = 0;
+  std::array<double, 4> empty_fraction{};  // by channel mask (bit 0 opacity, bit 1 index): cells a cast could skip
   scene::Volume volume_info;  // dims, spacing, unit (no data)
   uint64_t volume_version = 0;
   scene::TransferFunction tf = scene::TransferFunction::default_tf();
@@ -222,6 +232,28 @@ struct Renderer::Impl {
                          nullptr, 0, nullptr);
   }
 
+  // The occupancy grid for the current volume, transfer function and index map (classified on the
+  // host, a byte a cell, uploaded when any of the three changed).
+  void update_occupancy() {
+    const std::array<uint64_t, 3> key = {volume_version, tf_version, index_version};
+    if (key == occupancy_for && occupancy) return;
+    const auto& g = volume->ranges();
+    const auto bytes = classify_cells(g, tf, index_map);
+    const VkDeviceSize size = (bytes.size() + 3) / 4 * 4;
+    if (!occupancy || occupancy.size() != size)
+      occupancy = gpu::Buffer::create(ctx, size, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+    // Host-visible: written before the frame's commands are submitted, read by them.
+    std::memset(occupancy.mapped(), 0, size_t(size));
+    std::memcpy(occupancy.mapped(), bytes.data(), bytes.size());
+    occupancy_for = key;
+    ++occupancy_builds;
+    for (uint8_t mask = 1; mask < 4; ++mask)
+      empty_fraction[mask] = double(std::count_if(bytes.begin(), bytes.end(), [&](uint8_t b) { return !(b & mask); })) /
+                             double(bytes.size());
+    spdlog::debug("empty-space grid: {} cells; empty for DVR {:.1f} %, for the OPDs {:.1f} %, for both {:.1f} %",
+                  bytes.size(), 100 * empty_fraction[1], 100 * empty_fraction[2], 100 * empty_fraction[3]);
+  }
+
   // Submits what was recorded and goes on in a new command buffer (a streamed brick's upload
   // must not overwrite a slot that recorded passes still read).
   void flush() {
@@ -240,10 +272,10 @@ struct Renderer::Impl {
   }
 
   Result<gpu::ComputePipeline*> raycast_pipeline(uint32_t channels, int tf_segments, int idx_segments,
-                                                 bool step_is_ref, bool bare, bool slab, int brick_axis) {
+                                                 bool step_is_ref, bool bare, bool slab, int brick_axis, bool skip) {
     const uint64_t key = uint64_t(channels) | (uint64_t(tf_segments) << 8) | (uint64_t(step_is_ref) << 16) |
                          (uint64_t(bare) << 17) | (uint64_t(slab) << 18) | (uint64_t(idx_segments) << 24) |
-                         (uint64_t(brick_axis + 1) << 32);
+                         (uint64_t(brick_axis + 1) << 32) | (uint64_t(skip) << 36);
     if (auto it = raycast_pipelines.find(key); it != raycast_pipelines.end()) return &it->second;
     std::map<std::string, std::string> defines;
     if (channels & IFO_CHANNEL_DVR_COLOR) defines["CH_DVR_COLOR"] = "1";
@@ -255,6 +287,7 @@ struct Renderer::Impl {
     if (bare) defines["BARE_SAMPLING"] = "1";
     if (slab) defines["SLAB"] = "1";
     if (brick_axis >= 0) defines["BRICK_AXIS"] = std::to_string(brick_axis);
+    if (skip) defines["SKIP_EMPTY"] = "1";
     if (ctx.has_float64()) defines["RAY_SETUP_DOUBLE"] = "1";
     auto spirv = compiler.compile_compute_file(shader_dir() / "raycast.comp", defines);
     if (!spirv) return spirv.error();
@@ -263,6 +296,7 @@ struct Renderer::Impl {
     if (channels & IFO_CHANNEL_DVR_COLOR) slots.push_back({3, gpu::BindingKind::StorageImage});
     if (channels & IFO_CHANNEL_OPD) slots.push_back({4, gpu::BindingKind::StorageImage});
     if (channels & IFO_CHANNEL_DOPD) slots.push_back({5, gpu::BindingKind::StorageImage});
+    if (skip) slots.push_back({6, gpu::BindingKind::StorageBuffer});
     auto [it, _] = raycast_pipelines.emplace(key, gpu::ComputePipeline::create(ctx, spirv.value(), slots));
     return &it->second;
   }
@@ -582,6 +616,8 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
 
   graph_.begin_frame();
   const scene::RayBasis basis = s.camera.ray_basis(s.width, s.height);
+  const bool skip = s.skip_empty && !s.bare_sampling;
+  if (skip) I.update_occupancy();
   for (auto& [cast_name, rc] : casts) {
     const std::string key = cast_name;  // (clang 14 cannot capture a structured binding)
     RayParamsGpu p{};
@@ -651,13 +687,26 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     h = graph::hash_bytes(&s.width, sizeof s.width, h);
     h = graph::hash_bytes(&s.height, sizeof s.height, h);
     h = graph::hash_bytes(&s.bare_sampling, sizeof s.bare_sampling, h);
+    h = graph::hash_bytes(&skip, sizeof skip, h);
     const bool has_slab = s.slab.has_value();
     h = graph::hash_bytes(&has_slab, sizeof has_slab, h);
     pass.param_hash = h;
     const bool bricked = I.volume->bricked();
     const int brick_axis = bricked ? I.volume->plan().layout.axis : -1;
+    // Skipping costs a lookup a cell: a cast uses it only where some cells are empty for its channels.
+    const uint8_t mask = uint8_t(((rc.channels & IFO_CHANNEL_DVR_COLOR) ? kOccupiedOpacity : 0) |
+                                 ((rc.channels & (IFO_CHANNEL_OPD | IFO_CHANNEL_DOPD)) ? kOccupiedIndex : 0));
+    const bool skip_cast = skip && mask != 0 && I.empty_fraction[mask] >= kMinEmptyFraction;
+    if (skip_cast) {
+      const auto& g = I.volume->ranges();
+      for (int a = 0; a < 3; ++a) {
+        p.cells[a] = float(1.0 / (double(ValueRangeGrid::kCell) * I.volume_info.spacing[a]));
+        p.cell_dims[a] = int32_t(g.cells[a]);
+      }
+      p.cells[3] = float(mask);
+    }
     auto pipe = I.raycast_pipeline(rc.channels, segments, idx_segments, step_is_ref, s.bare_sampling, s.slab.has_value(),
-                                   brick_axis);
+                                   brick_axis, skip_cast);
     if (!pipe) return pipe.error();
     gpu::ComputePipeline* pipeline = pipe.value();
     const uint32_t channels = rc.channels;
@@ -707,7 +756,7 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
         }
       }
     }
-    pass.execute = [&I, p, pipeline, channels, rect, key, W, H, background, brick_passes] {
+    pass.execute = [&I, p, pipeline, channels, rect, key, W, H, background, brick_passes, skip_cast] {
       std::vector<gpu::BindingValue> v;
       v.push_back({0, gpu::BindingKind::SampledImage, VK_NULL_HANDLE, I.linear.handle(),
                    VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL});
@@ -732,6 +781,12 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
         if (is_bricked || partial) I.clear(out);
         v.push_back({bit == IFO_CHANNEL_OPD ? 4u : 5u, gpu::BindingKind::StorageImage, out.view(), VK_NULL_HANDLE,
                      VK_IMAGE_LAYOUT_GENERAL});
+      }
+      if (skip_cast) {
+        gpu::BindingValue occ{6, gpu::BindingKind::StorageBuffer};
+        occ.buffer = I.occupancy.handle();
+        occ.range = I.occupancy.size();
+        v.push_back(occ);
       }
       auto dispatch = [&](const RayParamsGpu& params, const std::array<int, 4>& r, VkImageView volume) {
         v[0].view = volume;

@@ -79,6 +79,12 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
   }
   const std::span<const std::byte> texels = v.type == scene::VoxelType::U8 ? std::span<const std::byte>(widened)
                                                                            : std::span<const std::byte>(v.data);
+  if (v.type == scene::VoxelType::F32)
+    t.ranges_ = value_ranges_f32({reinterpret_cast<const float*>(texels.data()), v.voxel_count()}, v.dims,
+                                 t.norm_.scale, t.norm_.offset);
+  else
+    t.ranges_ = value_ranges_u16({reinterpret_cast<const uint16_t*>(texels.data()), v.voxel_count()}, v.dims,
+                                 t.norm_.scale, t.norm_.offset);
   if (!t.bricked()) {
     gpu::ImageDesc d;
     d.type = VK_IMAGE_TYPE_3D;

@@ -11,7 +11,7 @@ namespace interfero::gpu {
 
 class Context;
 
-enum class BindingKind { SampledImage, StorageImage, UniformBuffer };
+enum class BindingKind { SampledImage, StorageImage, UniformBuffer, StorageBuffer };
 
 struct BindingSlot {
   uint32_t binding = 0;

@@ -14,6 +14,7 @@
 
 #include <interfero/gpu/context.hpp>
 #include <interfero/gpu/resources.hpp>
+#include <interfero/render/occupancy.hpp>
 #include <interfero/scene/brick_layout.hpp>
 #include <interfero/scene/volume.hpp>
 
@@ -58,10 +59,13 @@ class VolumeTexture {
   // submitted every command that still reads the slot.
   void make_resident(gpu::Context& ctx, size_t k);
   uint64_t uploads() const { return uploads_; }
+  // The empty-space grid's value ranges (cells of the brick layout).
+  const ValueRangeGrid& ranges() const { return ranges_; }
 
  private:
   VolumeNormalisation norm_;
   DevicePlan plan_;
+  ValueRangeGrid ranges_;
   std::vector<gpu::Image> slots_;
   std::vector<int64_t> slot_brick_;   // the brick each slot holds, -1 none
   std::vector<uint64_t> slot_used_;   // last use, for LRU

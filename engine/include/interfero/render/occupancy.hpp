@@ -1,0 +1,40 @@
+#pragma once
+// The empty-space grid: per cell of the brick layout (16 voxels a side), the range of normalised
+// values trilinear samples inside the cell can take (the voxels of its footprint: the cell plus one
+// voxel beyond each face), and from it, for the current transfer function and index map, which
+// cells can contribute to DVR (opacity > 0 somewhere in the range) or to the OPDs (f != 0). The
+// range is computed once per volume; the classification is redone on a transfer-function or
+// index-map change (`interfero bench` reports what that costs).
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <interfero/scene/index_map.hpp>
+#include <interfero/scene/transfer_function.hpp>
+
+namespace interfero::render {
+
+struct ValueRangeGrid {
+  static constexpr int64_t kCell = 16;
+  std::array<int64_t, 3> cells{0, 0, 0};
+  std::vector<float> lo, hi;  // normalised value range per cell, x fastest
+  size_t count() const { return lo.size(); }
+};
+
+// From the texels as the device stores them (uint16 or float32, x fastest) and the map
+// t = clamp(texel * scale + offset, 0, 1).
+ValueRangeGrid value_ranges_u16(std::span<const uint16_t> texels, const std::array<int64_t, 3>& dims, double scale,
+                                double offset);
+ValueRangeGrid value_ranges_f32(std::span<const float> texels, const std::array<int64_t, 3>& dims, double scale,
+                                double offset);
+
+enum : uint8_t { kOccupiedOpacity = 1, kOccupiedIndex = 2 };
+
+// One byte a cell: kOccupiedOpacity | kOccupiedIndex bits. A margin of 1e-6 in t around each range
+// keeps a sample the filter rounds a hair outside it classified with it.
+std::vector<uint8_t> classify_cells(const ValueRangeGrid& g, const scene::TransferFunction& tf,
+                                    const scene::IndexMap& index_map);
+
+}  // namespace interfero::render

@@ -1,0 +1,112 @@
+#include <interfero/render/occupancy.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace interfero::render {
+
+namespace {
+
+// Along one axis, the cells whose footprint holds voxel i: its own, and a neighbour when i lies on a
+// face (the neighbour's samples near that face read it).
+int cells_of(int64_t i, int64_t n_cells, int64_t out[2]) {
+  const int64_t c = i / ValueRangeGrid::kCell, r = i % ValueRangeGrid::kCell;
+  int k = 0;
+  out[k++] = c;
+  if (r == 0 && c > 0) out[k++] = c - 1;
+  if (r == ValueRangeGrid::kCell - 1 && c + 1 < n_cells) out[k++] = c + 1;
+  return k;
+}
+
+template <class T>
+ValueRangeGrid value_ranges(std::span<const T> texels, const std::array<int64_t, 3>& d, double scale, double offset) {
+  constexpr int64_t C = ValueRangeGrid::kCell;
+  ValueRangeGrid g;
+  for (int a = 0; a < 3; ++a) g.cells[a] = (d[a] + C - 1) / C;
+  const size_t n = size_t(g.cells[0] * g.cells[1] * g.cells[2]);
+  std::vector<T> lo(n, std::numeric_limits<T>::max()), hi(n, std::numeric_limits<T>::lowest());
+  std::vector<T> row_lo(size_t(g.cells[0])), row_hi(size_t(g.cells[0]));
+  for (int64_t z = 0; z < d[2]; ++z)
+    for (int64_t y = 0; y < d[1]; ++y) {
+      const T* row = texels.data() + (uint64_t(z) * uint64_t(d[1]) + uint64_t(y)) * uint64_t(d[0]);
+      // The row's footprint range for each cell along x: voxels [16c - 1, 16c + 16].
+      for (int64_t cx = 0; cx < g.cells[0]; ++cx) {
+        const int64_t a = std::max<int64_t>(0, cx * C - 1), b = std::min(d[0], cx * C + C + 1);
+        T l = row[a], h = row[a];
+        for (int64_t x = a + 1; x < b; ++x) {
+          l = std::min(l, row[x]);
+          h = std::max(h, row[x]);
+        }
+        row_lo[size_t(cx)] = l;
+        row_hi[size_t(cx)] = h;
+      }
+      int64_t cy[2], cz[2];
+      const int ny = cells_of(y, g.cells[1], cy), nz = cells_of(z, g.cells[2], cz);
+      for (int iz = 0; iz < nz; ++iz)
+        for (int iy = 0; iy < ny; ++iy) {
+          const size_t base = size_t((cz[iz] * g.cells[1] + cy[iy]) * g.cells[0]);
+          for (int64_t cx = 0; cx < g.cells[0]; ++cx) {
+            lo[base + size_t(cx)] = std::min(lo[base + size_t(cx)], row_lo[size_t(cx)]);
+            hi[base + size_t(cx)] = std::max(hi[base + size_t(cx)], row_hi[size_t(cx)]);
+          }
+        }
+    }
+  g.lo.resize(n);
+  g.hi.resize(n);
+  auto norm = [&](T v) { return float(std::clamp(double(v) * scale + offset, 0.0, 1.0)); };
+  for (size_t i = 0; i < n; ++i) {
+    g.lo[i] = norm(lo[i]);
+    g.hi[i] = norm(hi[i]);
+  }
+  return g;
+}
+
+// max |value(t)| over [a, b] of a piecewise-linear function given by (t, value) points, constant
+// beyond its ends: the maximum sits at an end of the interval or at a point inside it.
+template <class Points, class Value>
+double max_abs_over(const Points& pts, double a, double b, Value value) {
+  auto at = [&](double t) {
+    if (t <= pts.front().t) return value(pts.front());
+    if (t >= pts.back().t) return value(pts.back());
+    for (size_t i = 0; i + 1 < pts.size(); ++i)
+      if (t <= pts[i + 1].t) {
+        const double dt = pts[i + 1].t - pts[i].t;
+        const double w = dt > 0 ? (t - pts[i].t) / dt : 1.0;
+        return value(pts[i]) + w * (value(pts[i + 1]) - value(pts[i]));
+      }
+    return value(pts.back());
+  };
+  double m = std::max(std::abs(at(a)), std::abs(at(b)));
+  for (const auto& p : pts)
+    if (p.t > a && p.t < b) m = std::max(m, std::abs(value(p)));
+  return m;
+}
+
+}  // namespace
+
+ValueRangeGrid value_ranges_u16(std::span<const uint16_t> t, const std::array<int64_t, 3>& d, double scale,
+                                double offset) {
+  return value_ranges(t, d, scale, offset);
+}
+
+ValueRangeGrid value_ranges_f32(std::span<const float> t, const std::array<int64_t, 3>& d, double scale,
+                                double offset) {
+  return value_ranges(t, d, scale, offset);
+}
+
+std::vector<uint8_t> classify_cells(const ValueRangeGrid& g, const scene::TransferFunction& tf,
+                                    const scene::IndexMap& index_map) {
+  std::vector<uint8_t> occ(g.count());
+  const auto& tp = tf.points();
+  const auto& ip = index_map.points();
+  for (size_t i = 0; i < occ.size(); ++i) {
+    const double a = double(g.lo[i]) - 1e-6, b = double(g.hi[i]) + 1e-6;
+    uint8_t o = 0;
+    if (max_abs_over(tp, a, b, [](const scene::TfPoint& p) { return std::max(p.rgba[3], 0.0); }) > 0) o |= kOccupiedOpacity;
+    if (max_abs_over(ip, a, b, [](const scene::IndexPoint& p) { return p.f; }) > 0) o |= kOccupiedIndex;
+    occ[i] = o;
+  }
+  return occ;
+}
+
+}  // namespace interfero::render

@@ -1,0 +1,81 @@
+// Empty-space skipping: exact (every channel equal to the loop that samples everything), cells
+// classified from the footprint's value range (its rebuild cost is in `interfero bench`).
+#include "render_helpers.hpp"
+#include "test_support.hpp"
+
+#include <interfero/render/occupancy.hpp>
+#include <interfero/scene/phantom.hpp>
+
+#include <cmath>
+
+using namespace interfero;
+
+namespace {
+
+struct Channels {
+  std::vector<float> dvr;
+  std::vector<double> opd, dopd;
+};
+
+Channels render_all(const test::RenderCase& c) {
+  auto r = render::Renderer::create(test::gpu_context()).take();
+  REQUIRE(r->set_volume(c.volume, c.stats).ok());
+  r->set_transfer_function(c.tf);
+  r->set_index_map(c.index_map);
+  for (const char* m : {"dvr", "pcvr", "dicvr"}) {
+    auto loaded = test::test_registry().load(m);
+    REQUIRE(loaded.ok());
+    REQUIRE(r->add_mode(*loaded.value(), std::string(m) == "dicvr" ? R"({"shear_voxels": 0.7})" : "{}").ok());
+  }
+  auto images = r->render(c.frame);
+  INFO((images.ok() ? "" : images.error().message));
+  REQUIRE(images.ok());
+  REQUIRE_VALIDATION_CLEAN();
+  return {(*images)[0].rgba, test::channel((*images)[1], "opd"), test::channel((*images)[2], "dopd")};
+}
+
+}  // namespace
+
+TEST_CASE("value ranges cover each cell's trilinear footprint", "[occupancy]") {
+  // One hot voxel at x = 16 (the first voxel of cell 1): cell 0's samples near its face read it too.
+  std::vector<float> t(40 * 4 * 4, 0.0f);
+  t[16] = 1.0f;
+  auto g = render::value_ranges_f32(t, {40, 4, 4}, 1.0, 0.0);
+  REQUIRE(g.cells == std::array<int64_t, 3>{3, 1, 1});
+  CHECK(g.hi[0] == 1.0f);
+  CHECK(g.hi[1] == 1.0f);
+  CHECK(g.hi[2] == 0.0f);
+  // Peer-style transfer function: opacity 0 up to t = 0.1; index map f = 0 there too.
+  auto tf = scene::TransferFunction::create({{0.0, {0, 0, 0, 0}}, {0.1, {0, 0, 0, 0}}, {1.0, {1, 1, 1, 0.2}}}).take();
+  auto im = scene::IndexMap::create({{0.0, 0.0}, {0.1, 0.0}, {1.0, 0.03}}).take();
+  g.hi[2] = 0.1f;  // exactly at the kink: still empty (the margin is below any opacity there)
+  auto occ = render::classify_cells(g, tf, im);
+  CHECK(occ[0] == (render::kOccupiedOpacity | render::kOccupiedIndex));
+  CHECK(occ[2] == (render::kOccupiedOpacity | render::kOccupiedIndex));  // the 1e-6 margin reaches past 0.1
+  g.hi[2] = 0.09f;
+  occ = render::classify_cells(g, tf, im);
+  CHECK(occ[2] == 0);
+}
+
+TEST_CASE("empty-space skipping changes no channel", "[occupancy][gpu]") {
+  // The peer's phantom and transfer function: most of the box is noise below t = 0.1.
+  auto c = test::make_case(scene::make_phantom("blobs", 64).take(), 96, 72);
+  c.tf = scene::TransferFunction::create({{0.0, {0.1, 0.2, 1.0, 0}}, {0.1, {0.1, 0.2, 1.0, 0}},
+                                          {1.0, {1.0, 0.9, 0.3, 0.2}}}).take();
+  c.index_map = scene::IndexMap::create({{0.0, 0.0}, {0.1, 0.0}, {1.0, 0.03}}).take();
+  for (const auto& [az, el] : {std::pair{45.0, 30.0}, std::pair{110.0, -20.0}}) {
+    c.frame.camera = scene::orbit_camera(c.volume.extent(), az, el, 30);
+    c.frame.skip_empty = false;
+    const Channels full = render_all(c);
+    c.frame.skip_empty = true;
+    const Channels skipped = render_all(c);
+    const auto d = test::compare_rgba(skipped.dvr, test::to_double(full.dvr));
+    const auto eo = test::compare_field(skipped.opd, full.opd);
+    const auto ed = test::compare_field(skipped.dopd, full.dopd);
+    INFO("azimuth " << az << ": DVR max |diff| " << d.max_abs << ", OPD " << eo.max_abs << ", dOPD " << ed.max_abs);
+    // Skipped samples add exactly zero; what remains is float noise of the order of 1 ulp.
+    CHECK(d.max_abs <= 1e-6);
+    CHECK(eo.max_abs <= 1e-6);
+    CHECK(ed.max_abs <= 1e-6);
+  }
+}
