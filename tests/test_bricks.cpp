@@ -75,14 +75,18 @@ void require_same(const Outputs& one, const Outputs& bricked, const std::string&
 }  // namespace
 
 TEST_CASE("brick layout: cuts in whole cells, one voxel of halo, one axis only", "[bricks]") {
+  constexpr int64_t C = scene::BrickLayout::kCell;
   auto L = scene::plan_bricks({100, 90, 70}, 4, 4096, 100ull * 90 * 4 * 30).take();
   REQUIRE(L.axis == 2);
-  REQUIRE(L.pieces() == 5);  // 28 owned + 2 halo slices fit 30: 16 a piece in whole cells
-  CHECK(L.cuts == std::vector<int64_t>{0, 16, 32, 48, 64, 70});
+  // 28 owned + 2 halo slices fit 30: pieces of 28 rounded down to whole cells.
+  const int64_t t = 28 - 28 % C;
+  REQUIRE(L.pieces() == size_t((70 + t - 1) / t));
+  for (size_t k = 0; k + 1 < L.pieces(); ++k) CHECK(L.cuts[k + 1] - L.cuts[k] == t);
+  CHECK(L.cuts.back() == 70);
   CHECK(L.texture_lo(0) == 0);
-  CHECK(L.texture_hi(0) == 17);
-  CHECK(L.texture_lo(2) == 31);
-  CHECK(L.texture_hi(4) == 70);
+  CHECK(L.texture_hi(0) == t + 1);
+  CHECK(L.texture_lo(1) == t - 1);
+  CHECK(L.texture_hi(L.pieces() - 1) == 70);
   // A side beyond the image limit is the cut axis.
   auto X = scene::plan_bricks({5000, 10, 10}, 2, 4096, 1ull << 40).take();
   CHECK(X.axis == 0);

@@ -37,24 +37,27 @@ Channels render_all(const test::RenderCase& c) {
 }  // namespace
 
 TEST_CASE("value ranges cover each cell's trilinear footprint", "[occupancy]") {
-  // One hot voxel at x = 16 (the first voxel of cell 1): cell 0's samples near its face read it too.
-  std::vector<float> t(40 * 4 * 4, 0.0f);
-  t[16] = 1.0f;
-  auto g = render::value_ranges_f32(t, {40, 4, 4}, 1.0, 0.0);
-  REQUIRE(g.cells == std::array<int64_t, 3>{3, 1, 1});
-  CHECK(g.hi[0] == 1.0f);
+  // One hot voxel on the first face of cell 2: cell 1's samples near that face read it too.
+  constexpr int64_t C = render::ValueRangeGrid::kCell;
+  std::vector<float> t(size_t(5 * C * 4 * 4), 0.0f);
+  t[size_t(2 * C)] = 1.0f;
+  auto g = render::value_ranges_f32(t, {5 * C, 4, 4}, 1.0, 0.0);
+  REQUIRE(g.cells == std::array<int64_t, 3>{5, 1, 1});
+  CHECK(g.hi[0] == 0.0f);
   CHECK(g.hi[1] == 1.0f);
-  CHECK(g.hi[2] == 0.0f);
+  CHECK(g.hi[2] == 1.0f);
+  CHECK(g.hi[3] == 0.0f);
   // Peer-style transfer function: opacity 0 up to t = 0.1; index map f = 0 there too.
   auto tf = scene::TransferFunction::create({{0.0, {0, 0, 0, 0}}, {0.1, {0, 0, 0, 0}}, {1.0, {1, 1, 1, 0.2}}}).take();
   auto im = scene::IndexMap::create({{0.0, 0.0}, {0.1, 0.0}, {1.0, 0.03}}).take();
-  g.hi[2] = 0.1f;  // exactly at the kink: still empty (the margin is below any opacity there)
+  g.hi[3] = 0.1f;  // exactly at the kink: the 1e-6 margin reaches past it, so occupied
   auto occ = render::classify_cells(g, tf, im);
-  CHECK(occ[0] == (render::kOccupiedOpacity | render::kOccupiedIndex));
-  CHECK(occ[2] == (render::kOccupiedOpacity | render::kOccupiedIndex));  // the 1e-6 margin reaches past 0.1
-  g.hi[2] = 0.09f;
+  CHECK(occ[1] == (render::kOccupiedOpacity | render::kOccupiedIndex));
+  CHECK(occ[3] == (render::kOccupiedOpacity | render::kOccupiedIndex));
+  g.hi[3] = 0.09f;
   occ = render::classify_cells(g, tf, im);
-  CHECK(occ[2] == 0);
+  CHECK(occ[3] == 0);
+  CHECK(occ[0] == 0);
 }
 
 TEST_CASE("empty-space skipping changes no channel", "[occupancy][gpu]") {

@@ -23,11 +23,12 @@
 //   SLAB           the specimen slicer: only the slab between two parallel planes is integrated
 //   RAY_SETUP_DOUBLE  per-ray setup (ray, box interval, entry point) in double (shaderFloat64)
 //   BARE_SAMPLING  benchmark ceiling: sample along the same rays and do nothing else
-//   SKIP_EMPTY     empty-space skipping: a cell of the occupancy grid (16 voxels a side, the brick
+//   SKIP_EMPTY     empty-space skipping: cells of the occupancy grid (8 voxels a side, the brick
 //                  layout's cells) whose value range can make no sample contribute to any channel
 //                  asked for (opacity 0 for DVR, f = 0 for OPD/dOPD, over the trilinear footprint's
-//                  range) is stepped over, segment grid unchanged: skipped samples would have added
-//                  exactly nothing, so every channel stays what the full loop computes.
+//                  range) are stepped over in front of and behind the occupied part of each ray,
+//                  segment grid unchanged: skipped samples would have added exactly nothing, so
+//                  every channel stays what the full loop computes.
 //   BRICK_AXIS     a bricked volume (render/volume_texture.hpp): this dispatch reads one brick, cut
 //                  across axis BRICK_AXIS, and adds the samples the brick owns to what the earlier
 //                  bricks left in the output images. Every dispatch walks the same global segment
@@ -165,10 +166,45 @@ float cell_exit(ivec3 c, vec3 origin, vec3 dir) {
              abs(g_inv_dir.z) < 1e38 ? t.z : 3.0e38);
 }
 
+// Ray parameter (from `origin`) where the ray enters cell c.
+float cell_entry(ivec3 c, vec3 origin, vec3 dir) {
+  const vec3 face = (vec3(c) + (1.0 - g_exit_side)) / P.cells.xyz;
+  const vec3 t = (face - origin) * g_inv_dir;
+  return max(max(abs(g_inv_dir.x) < 1e38 ? t.x : -3.0e38, abs(g_inv_dir.y) < 1e38 ? t.y : -3.0e38),
+             abs(g_inv_dir.z) < 1e38 ? t.z : -3.0e38);
+}
+
 // The first segment at or after k + 1 whose sample may lie outside the cell(s): samples before it
 // sit at least 1 % of a step inside, and a sample that strays a rounding error out still reads only
 // the cell's footprint (its range includes the voxel beyond each face).
 int next_segment(int k, float t_exit, float step) { return max(k + 1, int(floor(t_exit / step - 0.5 - 0.01))); }
+// The last segment at or before k - 1 whose sample may lie before the cell(s) entered at t_entry.
+int prev_segment(int k, float t_entry, float step) { return min(k - 1, int(ceil(t_entry / step - 0.5 + 0.01)) - 1); }
+
+// Narrows the segments [ka, kb) to those from the first to the last sample whose cell (or the
+// twin's, at `shift` from it) is occupied: the empty space in front and behind costs one cheap
+// step a cell and no sample. Skipping inside the occupied span was measured slower twice (per-cell
+// checks in the sample loop: lavapipe runs a masked-off sample anyway, a skip step cost about three
+// samples; alternating skip and sample loops: the SIMD lanes wait for each other, 66 against 47 ms
+// on the VTK peer's scene).
+void occupied_segments(vec3 origin, vec3 dir, float step, vec3 shift, inout int ka, inout int kb) {
+  int k = ka;
+  while (k < kb) {
+    const vec3 p = origin + dir * ((float(k) + 0.5) * step);
+    const ivec3 c = cell_of(p), d = cell_of(p + shift);
+    if (!(cell_empty(c) && cell_empty(d))) break;
+    k = next_segment(k, min(cell_exit(c, origin, dir), cell_exit(d, origin + shift, dir)), step);
+  }
+  ka = min(k, kb);
+  k = kb - 1;
+  while (k >= ka) {
+    const vec3 p = origin + dir * ((float(k) + 0.5) * step);
+    const ivec3 c = cell_of(p), d = cell_of(p + shift);
+    if (!(cell_empty(c) && cell_empty(d))) break;
+    k = prev_segment(k, max(cell_entry(c, origin, dir), cell_entry(d, origin + shift, dir)), step);
+  }
+  kb = max(k + 1, ka);
+}
 #endif
 
 #ifdef BRICK_AXIS
@@ -452,22 +488,8 @@ void main() {
     brick_segments(core_entry[BRICK_AXIS], dir[BRICK_AXIS], step, abs(shear_f[BRICK_AXIS]) + step, n_full, ka, kb);
 #endif
 #ifdef SKIP_EMPTY
-    // One flat loop (SIMD lanes stay in step): at the start of each cell's run of segments, one
-    // occupancy lookup (primary's and twin's cells); a run where both are empty is stepped over.
-    int run_end = ka;
-    for (int k = ka; k < kb;) {
-      const vec3 p = core_entry + dir * ((float(k) + 0.5) * step);
-      if (k >= run_end) {
-        const ivec3 cp = cell_of(p), cs = cell_of(p + shear_f);
-        run_end = min(kb, next_segment(k, min(cell_exit(cp, core_entry, dir), cell_exit(cs, core_entry + shear_f, dir)), step));
-        if (cell_empty(cp) && cell_empty(cs)) {
-          k = run_end;
-          continue;
-        }
-      }
-      core_segment(p, step, true);
-      ++k;
-    }
+    occupied_segments(core_entry, dir, step, shear_f, ka, kb);
+    for (int k = ka; k < kb; ++k) core_segment(core_entry + dir * ((float(k) + 0.5) * step), step, true);
 #else
     for (int k = ka; k < kb; ++k) core_segment(core_entry + dir * ((float(k) + 0.5) * step), step, true);
 #endif
@@ -493,22 +515,9 @@ void main() {
     bool done = false;
 #endif
 #ifdef SKIP_EMPTY
-    // One flat loop (SIMD lanes stay in step): at the start of each cell's run of segments, one
-    // occupancy lookup; an empty cell's run is stepped over.
-    int run_end = ka;
-    for (int k = ka; k < kb && !done;) {
-      const vec3 p = entry + dir * ((float(k) + 0.5) * step);
-      if (k >= run_end) {
-        const ivec3 c = cell_of(p);
-        run_end = min(kb, next_segment(k, cell_exit(c, entry, dir), step));
-        if (cell_empty(c)) {
-          k = run_end;
-          continue;
-        }
-      }
-      done = core_segment(p, step, true);
-      ++k;
-    }
+    occupied_segments(entry, dir, step, vec3(0.0), ka, kb);
+    for (int k = ka; k < kb && !done; ++k)
+      if (core_segment(entry + dir * ((float(k) + 0.5) * step), step, true)) done = true;
 #else
     for (int k = ka; k < kb && !done; ++k)
       if (core_segment(entry + dir * ((float(k) + 0.5) * step), step, true)) done = true;

@@ -1,5 +1,5 @@
 #pragma once
-// The empty-space grid: per cell of the brick layout (16 voxels a side), the range of normalised
+// The empty-space grid: per cell of the brick layout (8 voxels a side; 16 skipped less: 51 against 47 ms on the peer scene), the range of normalised
 // values trilinear samples inside the cell can take (the voxels of its footprint: the cell plus one
 // voxel beyond each face), and from it, for the current transfer function and index map, which
 // cells can contribute to DVR (opacity > 0 somewhere in the range) or to the OPDs (f != 0). The
@@ -11,13 +11,14 @@
 #include <span>
 #include <vector>
 
+#include <interfero/scene/brick_layout.hpp>
 #include <interfero/scene/index_map.hpp>
 #include <interfero/scene/transfer_function.hpp>
 
 namespace interfero::render {
 
 struct ValueRangeGrid {
-  static constexpr int64_t kCell = 16;
+  static constexpr int64_t kCell = scene::BrickLayout::kCell;  // one layout for bricks and skipping
   std::array<int64_t, 3> cells{0, 0, 0};
   std::vector<float> lo, hi;  // normalised value range per cell, x fastest
   size_t count() const { return lo.size(); }

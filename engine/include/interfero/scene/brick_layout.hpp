@@ -14,8 +14,8 @@
 namespace interfero::scene {
 
 struct BrickLayout {
-  static constexpr int64_t kCell = 16;  // voxels a side of the empty-space grid's cells
-  static constexpr int64_t kHalo = 1;   // voxels of overlap on each inner face
+  static constexpr int64_t kCell = 8;  // voxels a side of the empty-space grid's cells
+  static constexpr int64_t kHalo = 1;  // voxels of overlap on each inner face
 
   std::array<int64_t, 3> dims{0, 0, 0};
   int axis = 2;                 // the axis the cuts are across
