@@ -60,6 +60,20 @@ TEST_CASE("value ranges cover each cell's trilinear footprint", "[occupancy]") {
   CHECK(occ[0] == 0);
 }
 
+TEST_CASE("empty-space skipping changes no channel: uint16 cell specimen, default transfer function", "[occupancy][gpu]") {
+  // uint16 data (R16_UNORM): the value ranges must use the texel the filter reads, q / 65535.
+  auto c = test::make_case(scene::make_phantom("cell", 64).take(), 96, 72);
+  c.tf = scene::TransferFunction::default_tf();
+  c.frame.skip_empty = false;
+  const Channels full = render_all(c);
+  c.frame.skip_empty = true;
+  const Channels skipped = render_all(c);
+  const auto d = test::compare_rgba(skipped.dvr, test::to_double(full.dvr));
+  INFO("DVR max |diff| " << d.max_abs);
+  CHECK(d.max_abs <= 1e-6);
+  CHECK(test::compare_field(skipped.opd, full.opd).max_abs <= 1e-6);
+}
+
 TEST_CASE("empty-space skipping changes no channel", "[occupancy][gpu]") {
   // The peer's phantom and transfer function: most of the box is noise below t = 0.1.
   auto c = test::make_case(scene::make_phantom("blobs", 64).take(), 96, 72);

@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 
 namespace interfero::render {
@@ -34,7 +35,7 @@ VolumeNormalisation normalisation(const scene::Volume& v, const scene::VolumeSta
 
 Result<DevicePlan> plan_device_volume(const gpu::DeviceLimits& lim, const scene::Volume& v, const BrickBudget& budget) {
   DevicePlan p;
-  const uint64_t tex = v.type == scene::VoxelType::F32 ? 4 : 2;
+  const uint64_t tex = v.type == scene::VoxelType::F32 && !budget.quantise_float_to_r16 ? 4 : 2;
   p.texel_bytes = v.voxel_count() * tex;
   uint64_t max_brick = budget.max_brick_bytes ? budget.max_brick_bytes : lim.max_memory_allocation;
   if (max_brick == 0) max_brick = 1ull << 31;
@@ -67,24 +68,42 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
   IFO_TRY(plan, plan_device_volume(ctx.limits(), v, budget));
   t.plan_ = plan;
   t.norm_ = normalisation(v, stats);
-  t.format_ = storage_format(v.type);
-  t.texel_size_ = v.type == scene::VoxelType::F32 ? 4 : 2;
-  // Texels: uint8 widened to uint16 (R16_UNORM: v * 257 / 65535 = v / 255 exactly), others as read.
-  std::vector<std::byte> widened;
-  if (v.type == scene::VoxelType::U8) {
+  const bool quantise = v.type == scene::VoxelType::F32 && budget.quantise_float_to_r16;
+  t.format_ = quantise ? VK_FORMAT_R16_UNORM : storage_format(v.type);
+  t.texel_size_ = v.type == scene::VoxelType::F32 && !quantise ? 4 : 2;
+  // Texels: uint8 widened to uint16 (R16_UNORM: v * 257 / 65535 = v / 255 exactly), float
+  // quantised when asked (to t itself, so the map becomes the identity), others as read.
+  ByteBuffer widened;
+  if (quantise) {
+    widened.resize(v.voxel_count() * 2);
+    const auto* src = reinterpret_cast<const float*>(v.data.data());
+    auto* dst = reinterpret_cast<uint16_t*>(widened.data());
+    for (uint64_t i = 0; i < v.voxel_count(); ++i) {
+      const double tt = std::clamp(double(src[i]) * t.norm_.scale + t.norm_.offset, 0.0, 1.0);
+      dst[i] = uint16_t(std::lround(tt * 65535.0));
+    }
+    const double range = stats.max - stats.min;
+    spdlog::warn("float32 data stored as R16 as asked: values quantised to steps of {:.3g} (range / 65535), error "
+                 "at most {:.3g} in the data's units ({:.2g} of its range)",
+                 range / 65535.0, 0.5 * range / 65535.0, 0.5 / 65535.0);
+    t.norm_.scale = 1.0;  // texel (R16_UNORM reads q / 65535) is t
+    t.norm_.offset = 0.0;
+  } else if (v.type == scene::VoxelType::U8) {
     widened.resize(v.voxel_count() * 2);
     const auto* src = reinterpret_cast<const uint8_t*>(v.data.data());
     auto* dst = reinterpret_cast<uint16_t*>(widened.data());
     for (uint64_t i = 0; i < v.voxel_count(); ++i) dst[i] = uint16_t(src[i] * 257u);
   }
-  const std::span<const std::byte> texels = v.type == scene::VoxelType::U8 ? std::span<const std::byte>(widened)
-                                                                           : std::span<const std::byte>(v.data);
-  if (v.type == scene::VoxelType::F32)
+  const bool widened_texels = quantise || v.type == scene::VoxelType::U8;
+  const std::span<const std::byte> texels = widened_texels ? std::span<const std::byte>(widened)
+                                                           : std::span<const std::byte>(v.data);
+  if (v.type == scene::VoxelType::F32 && !quantise)
     t.ranges_ = value_ranges_f32({reinterpret_cast<const float*>(texels.data()), v.voxel_count()}, v.dims,
                                  t.norm_.scale, t.norm_.offset);
   else
+    // (R16_UNORM reads q / 65535: the map t = texel * scale + offset is applied to that)
     t.ranges_ = value_ranges_u16({reinterpret_cast<const uint16_t*>(texels.data()), v.voxel_count()}, v.dims,
-                                 t.norm_.scale, t.norm_.offset);
+                                 t.norm_.scale / 65535.0, t.norm_.offset);
   if (!t.bricked()) {
     gpu::ImageDesc d;
     d.type = VK_IMAGE_TYPE_3D;

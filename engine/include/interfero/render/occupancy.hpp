@@ -24,8 +24,8 @@ struct ValueRangeGrid {
   size_t count() const { return lo.size(); }
 };
 
-// From the texels as the device stores them (uint16 or float32, x fastest) and the map
-// t = clamp(texel * scale + offset, 0, 1).
+// From the texels as stored (uint16 or float32, x fastest) and the map t = clamp(v * scale +
+// offset, 0, 1) of the stored value v (for R16_UNORM, v is the integer: pass scale / 65535).
 ValueRangeGrid value_ranges_u16(std::span<const uint16_t> texels, const std::array<int64_t, 3>& dims, double scale,
                                 double offset);
 ValueRangeGrid value_ranges_f32(std::span<const float> texels, const std::array<int64_t, 3>& dims, double scale,

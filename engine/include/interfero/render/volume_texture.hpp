@@ -27,6 +27,10 @@ struct VolumeNormalisation {
 struct BrickBudget {
   uint64_t max_brick_bytes = 0;  // largest image; 0: the device's largest allocation
   uint64_t resident_bytes = 0;   // all images together; 0: 3/4 of the device's largest heap
+  // Float data as R16_UNORM, quantised over the data range (only when the user asks: the error,
+  // half a step of range/65535, is logged). Halves the bytes; R32F filtering costs 15-65 % more on
+  // lavapipe (LAVAPIPE.md).
+  bool quantise_float_to_r16 = false;
 };
 
 // The texel values the device stores for voxel `i` (what the filter interpolates), and the map.
@@ -70,7 +74,7 @@ class VolumeTexture {
   std::vector<int64_t> slot_brick_;   // the brick each slot holds, -1 none
   std::vector<uint64_t> slot_used_;   // last use, for LRU
   uint64_t clock_ = 0, uploads_ = 0;
-  std::vector<std::byte> host_;       // streamed: every texel, x fastest
+  ByteBuffer host_;                   // streamed: every texel, x fastest
   VkFormat format_ = VK_FORMAT_UNDEFINED;
   uint32_t texel_size_ = 0;
   std::vector<std::byte> brick_texels(size_t k) const;
