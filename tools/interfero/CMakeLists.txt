@@ -1,4 +1,4 @@
-add_executable(interfero main.cpp session.cpp commands.cpp sweep.cpp bench_readers.cpp)
+add_executable(interfero main.cpp session.cpp commands.cpp sweep.cpp bench_readers.cpp bench_table.cpp)
 target_link_libraries(interfero PRIVATE interfero_io interfero_engine CLI11::CLI11 interfero_warnings)
 # Modes are loaded at run time; building the tool builds them too.
 get_property(_modes GLOBAL PROPERTY INTERFERO_MODES)

@@ -1,6 +1,7 @@
 // The `interfero` command: render, bench, info, phantom, demo.
 // Exit codes: 0 success; 1 bad input or arguments (one `error:` line on stderr); 2 internal failure.
 #include "bench_readers.hpp"
+#include "bench_table.hpp"
 #include "commands.hpp"
 
 #include <CLI/CLI.hpp>
@@ -28,6 +29,9 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
     c->add_option("--view", r.view,
                   "Orthographic view along an axis: +x -x +y -y +z -z (+z: image x along +x, rows down along +y)");
   c->add_option("--nonfinite", r.nonfinite, "NaN/Inf voxels: error (default) or zero (replace, with a warning)");
+  c->add_option("--storage", r.storage,
+                "Device storage of float data: auto (R32F, exact) or r16 (quantised over the data range; the "
+                "error is logged)");
   c->add_option("--step", r.step_voxels, "Ray step in voxels of the smallest spacing (default 1)");
   c->add_option("--wavelength", r.wavelength,
                 "PCVR/DICVR wavelength lambda in the volume's length unit (the OPD's unit), or auto (default): "
@@ -88,7 +92,11 @@ int main(int argc, char** argv) {
                     "against the exact reference; write DIR/sweep.csv and DIR/sweep.svg")
       ->check(CLI::IsMember({"step"}));
   bench->add_option("--out", bench_out, "Folder for the sweep's CSV and plot (default out/bench)");
-  bool bench_readers = false;
+  bool bench_readers = false, bench_table = false, bench_table_small = false;
+  bench->add_flag("--table", bench_table,
+                  "The method's timing table: DVR, PCVR, PCVR-MW, DICVR, DICVR-MW on 1747x1742x221, 160^3 and "
+                  "512x512x192 specimens, 640x480, step 1, with each mode's ratio to DVR");
+  bench->add_flag("--table-small", bench_table_small, "The table without the 2.7 GB tomogram");
   bench->add_flag("--readers", bench_readers,
                   "Time opening a 512x512x192 float32 file (NRRD, MRC, NIfTI, raw) against reading its bytes; the "
                   "files go to the --out folder");
@@ -140,6 +148,8 @@ int main(int argc, char** argv) {
   try {
     Status st = Ok{};
     if (*render) st = tool::cmd_render(g, ro, out_dir, opd_map, turntable);
+    else if (*bench && (bench_table || bench_table_small))
+      st = tool::cmd_bench_table(g, bo, bench_out, bench_table_small);
     else if (*bench && bench_readers) st = tool::cmd_bench_readers(bench_out, std::max(bo.frames / 4, 3), bo.json);
     else if (*bench && !sweep.empty()) st = tool::cmd_sweep(g, ro, bo, bench_out);
     else if (*bench) st = tool::cmd_bench(g, ro, bo);

@@ -273,6 +273,11 @@ Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r) {
   s.registry = std::make_unique<plugin::ModeRegistry>(plugin::ModeRegistry::default_search_dirs());
   IFO_TRY(renderer, render::Renderer::create(*s.ctx));
   s.renderer = std::move(renderer);
+  if (!r.storage.empty() && r.storage != "auto" && r.storage != "r16")
+    return input_error(fmt::format("--storage '{}': expected auto or r16", r.storage));
+  render::BrickBudget budget;
+  budget.quantise_float_to_r16 = r.storage == "r16";
+  s.renderer->set_brick_budget(budget);
   IFO_TRY_STATUS(s.renderer->set_volume(s.volume, s.stats));
   s.renderer->set_transfer_function(s.scene.transfer_function);
   IFO_TRY(index_map, resolve_index_map(s.scene.index_map, s.stats));

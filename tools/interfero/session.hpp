@@ -29,6 +29,7 @@ struct RenderOptions {
   std::string size;  // "WxH"
   std::string view;  // "+z" etc.
   std::string nonfinite;  // "", "error", "zero"
+  std::string storage;    // "", "auto", "r16" (float data quantised to R16_UNORM, with its error logged)
   std::optional<double> step_voxels;
   // Optics overrides (applied to the interference modes: pcvr, dicvr and their -mw variants).
   std::string wavelength;  // length units, or "auto"
