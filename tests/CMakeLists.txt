@@ -25,7 +25,7 @@ add_executable(interfero_tests
   test_main.cpp render_helpers.cpp
   test_frame_graph.cpp test_scene.cpp test_volume.cpp test_nrrd.cpp test_plugin.cpp
   test_shader_compiler.cpp test_renderer.cpp test_golden.cpp test_cli.cpp test_tools.cpp test_readers.cpp
-  test_formats.cpp test_bricks.cpp test_occupancy.cpp
+  test_formats.cpp test_bricks.cpp test_occupancy.cpp test_viewer.cpp
   ${INTERFERO_MODE_TESTS})
 target_include_directories(interfero_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(interfero_tests PRIVATE interfero_io interfero_engine Catch2::Catch2 ZLIB::ZLIB interfero_warnings
@@ -48,6 +48,11 @@ catch_discover_tests(interfero_tests
 add_test(NAME sdk_out_of_tree_modes
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sdk_check.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/test-scratch/sdk)
 set_tests_properties(sdk_out_of_tree_modes PROPERTIES TIMEOUT 600)
+
+# The viewer answers real X input (xdotool under Xvfb).
+add_test(NAME viewer_real_mouse_drag_orbits
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/viewer_input.sh $<TARGET_FILE:interfero> ${CMAKE_BINARY_DIR}/test-scratch/viewer-input)
+set_tests_properties(viewer_real_mouse_drag_orbits PROPERTIES TIMEOUT 120)
 
 # The reader and scene tests alone (no device needed): what the sanitizer build runs.
 add_executable(interfero_reader_tests test_main.cpp test_readers.cpp test_formats.cpp test_nrrd.cpp test_volume.cpp

@@ -1,5 +1,14 @@
-add_executable(interfero main.cpp session.cpp commands.cpp sweep.cpp bench_readers.cpp bench_table.cpp)
-target_link_libraries(interfero PRIVATE interfero_io interfero_engine CLI11::CLI11 interfero_warnings)
+# Dear ImGui's GLFW and Vulkan backends, built from the sources Debian ships with libimgui-dev
+# (they are examples there, not part of libimgui.a; nothing of them is copied into this tree).
+set(IMGUI_BACKENDS_DIR /usr/share/doc/libimgui-dev/examples/backends)
+add_library(interfero_imgui_backends STATIC ${IMGUI_BACKENDS_DIR}/imgui_impl_glfw.cpp
+            ${IMGUI_BACKENDS_DIR}/imgui_impl_vulkan.cpp)
+target_include_directories(interfero_imgui_backends SYSTEM PUBLIC /usr/include/imgui PRIVATE /usr/include/imgui/backends)
+target_link_libraries(interfero_imgui_backends PUBLIC ${IMGUI_LIBRARY} ${STB_LIBRARY} glfw Vulkan::Vulkan)
+
+add_executable(interfero main.cpp session.cpp commands.cpp sweep.cpp bench_readers.cpp bench_table.cpp viewer.cpp)
+target_link_libraries(interfero PRIVATE interfero_io interfero_engine CLI11::CLI11 interfero_imgui_backends
+                      interfero_warnings)
 # Modes are loaded at run time; building the tool builds them too.
 get_property(_modes GLOBAL PROPERTY INTERFERO_MODES)
 if(_modes)

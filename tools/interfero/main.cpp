@@ -2,6 +2,7 @@
 // Exit codes: 0 success; 1 bad input or arguments (one `error:` line on stderr); 2 internal failure.
 #include "bench_readers.hpp"
 #include "bench_table.hpp"
+#include "viewer.hpp"
 #include "commands.hpp"
 
 #include <CLI/CLI.hpp>
@@ -101,6 +102,16 @@ int main(int argc, char** argv) {
                   "Time opening a 512x512x192 float32 file (NRRD, MRC, NIfTI, raw) against reading its bytes; the "
                   "files go to the --out folder");
 
+  tool::ViewOptions vo;
+  tool::RenderOptions view_ro;
+  auto* view = app.add_subcommand("view", "The interactive viewer (a window; under Xvfb in tests)");
+  view->add_option("scene", view_ro.scene_file, "Scene file (JSON); default: the bundled cell specimen");
+  view->add_option("--volume", view_ro.volume_file, "Volume file, overriding the scene's");
+  view->add_option("--script", vo.script, "Run the commands of FILE, one a frame (see tools/interfero/viewer.cpp)");
+  view->add_option("--screenshot", vo.screenshot, "With --frames: write the last frame here (PNG and EXR) and exit");
+  view->add_option("--frames", vo.frames, "Exit after N frames (0: when the window closes)");
+  view->add_option("--window", vo.width, "Window width in pixels (default 1024; height 720)");
+
   std::string info_file;
   bool info_json = false;
   auto* info = app.add_subcommand("info", "Dimensions, spacing, type and statistics of a volume file");
@@ -125,7 +136,7 @@ int main(int argc, char** argv) {
     bool known = false;
     for (const auto* sub : app.get_subcommands({})) known = known || sub->get_name() == first;
     if (!known) {
-      std::fprintf(stderr, "error: unknown command '%s' (commands: render, bench, info, phantom, demo)\n", first.c_str());
+      std::fprintf(stderr, "error: unknown command '%s' (commands: render, view, bench, info, phantom, demo)\n", first.c_str());
       return 1;
     }
   }
@@ -148,6 +159,7 @@ int main(int argc, char** argv) {
   try {
     Status st = Ok{};
     if (*render) st = tool::cmd_render(g, ro, out_dir, opd_map, turntable);
+    else if (*view) st = tool::cmd_view(g, view_ro, vo);
     else if (*bench && (bench_table || bench_table_small))
       st = tool::cmd_bench_table(g, bo, bench_out, bench_table_small);
     else if (*bench && bench_readers) st = tool::cmd_bench_readers(bench_out, std::max(bo.frames / 4, 3), bo.json);

@@ -170,7 +170,9 @@ Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const
 
 void Session::set_azimuth_offset(double degrees) { apply_camera(*this, degrees); }
 
-Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r) {
+Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r) { return open_session(g, r, nullptr); }
+
+Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r, std::unique_ptr<gpu::Context> given_ctx) {
   Session s;
   if (!r.scene_file.empty()) {
     IFO_TRY(sc, scene::load_scene(r.scene_file));
@@ -268,8 +270,12 @@ Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r) {
   apply_camera(s, 0.0);
 
   // The device, the modes the scene names (and no others), the renderer.
-  IFO_TRY(ctx, gpu::Context::create({g.validate, g.device}));
-  s.ctx = std::move(ctx);
+  if (given_ctx) {
+    s.ctx = std::move(given_ctx);
+  } else {
+    IFO_TRY(ctx, gpu::Context::create({g.validate, g.device}));
+    s.ctx = std::move(ctx);
+  }
   s.registry = std::make_unique<plugin::ModeRegistry>(plugin::ModeRegistry::default_search_dirs());
   IFO_TRY(renderer, render::Renderer::create(*s.ctx));
   s.renderer = std::move(renderer);

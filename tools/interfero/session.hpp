@@ -72,6 +72,8 @@ Status apply_optics_overrides(const RenderOptions& r, scene::Scene& sc);
 // The scene's index map on this volume's data range.
 Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const scene::VolumeStats& stats);
 Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r);
+// The same on a device the caller made (the viewer's, which presents to a window).
+Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r, std::unique_ptr<gpu::Context> ctx);
 // Fails the run when the validation layer said anything (a validation message is a bug).
 Status check_validation(const Session& s);
 Result<std::array<int, 2>> parse_size(const std::string& s);

@@ -124,6 +124,7 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& options) 
     layers.push_back(kValidationLayer);
     extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
   }
+  for (const auto& e : options.instance_extensions) extensions.push_back(e.c_str());
 
   VkDebugUtilsMessengerCreateInfoEXT dbg{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
   dbg.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
@@ -151,6 +152,11 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& options) 
       return internal_error("cannot create the Vulkan debug messenger");
   }
 
+  if (options.make_surface) {
+    ctx->surface_ = options.make_surface(ctx->instance_);
+    if (!ctx->surface_) return internal_error("cannot create a Vulkan surface for the window");
+  }
+
   uint32_t n = 0;
   vkEnumeratePhysicalDevices(ctx->instance_, &n, nullptr);
   std::vector<VkPhysicalDevice> devs(n);
@@ -174,10 +180,14 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& options) 
     std::vector<VkQueueFamilyProperties> qs(qn);
     vkGetPhysicalDeviceQueueFamilyProperties(d, &qn, qs.data());
     for (uint32_t i = 0; i < qn; ++i) {
-      if (qs[i].queueFlags & VK_QUEUE_COMPUTE_BIT) {
-        candidates.push_back({d, p, i});
-        break;
+      if (!(qs[i].queueFlags & VK_QUEUE_COMPUTE_BIT)) continue;
+      if (ctx->surface_) {
+        VkBool32 present = VK_FALSE;
+        vkGetPhysicalDeviceSurfaceSupportKHR(d, i, ctx->surface_, &present);
+        if (!present || !(qs[i].queueFlags & VK_QUEUE_GRAPHICS_BIT)) continue;
       }
+      candidates.push_back({d, p, i});
+      break;
     }
   }
   if (!options.device_name.empty()) {
@@ -219,6 +229,11 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& options) 
   enabled.shaderFloat64 = supported.shaderFloat64;
   ctx->float64_ = supported.shaderFloat64 == VK_TRUE;
   VkDeviceCreateInfo dci{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
+  const char* swapchain_ext = VK_KHR_SWAPCHAIN_EXTENSION_NAME;
+  if (ctx->surface_) {
+    dci.enabledExtensionCount = 1;
+    dci.ppEnabledExtensionNames = &swapchain_ext;
+  }
   dci.queueCreateInfoCount = 1;
   dci.pQueueCreateInfos = &qci;
   dci.pEnabledFeatures = &enabled;
@@ -247,6 +262,7 @@ Context::~Context() {
         vkGetInstanceProcAddr(instance_, "vkDestroyDebugUtilsMessengerEXT"));
     if (fn) fn(instance_, messenger_, nullptr);
   }
+  if (surface_) vkDestroySurfaceKHR(instance_, surface_, nullptr);
   if (instance_) vkDestroyInstance(instance_, nullptr);
 }
 
@@ -273,6 +289,8 @@ void Context::submit_and_wait(VkCommandBuffer cb) {
   IFO_VK(vkResetFences(device_, 1, &fence_));
   vkFreeCommandBuffers(device_, command_pool_, 1, &cb);
 }
+
+void Context::free_commands(VkCommandBuffer cb) { vkFreeCommandBuffers(device_, command_pool_, 1, &cb); }
 
 void Context::submit_and_wait(const std::function<void(VkCommandBuffer)>& record) {
   VkCommandBuffer cb = begin_commands();

@@ -17,6 +17,11 @@ namespace interfero::gpu {
 struct ContextOptions {
   bool validation = false;      // Khronos validation layer + messenger
   std::string device_name;      // substring of the device name; empty = best available
+  // A window to present to (the viewer): the instance extensions its surface needs, and the
+  // surface's maker, called once the instance exists. The device then needs a queue that computes,
+  // draws and presents, and VK_KHR_swapchain.
+  std::vector<std::string> instance_extensions;
+  std::function<VkSurfaceKHR(VkInstance)> make_surface;
 };
 
 struct DeviceLimits {
@@ -33,6 +38,7 @@ class Context {
   Context& operator=(const Context&) = delete;
 
   VkInstance instance() const { return instance_; }
+  VkSurfaceKHR surface() const { return surface_; }
   VkPhysicalDevice physical_device() const { return physical_; }
   VkDevice device() const { return device_; }
   VkQueue queue() const { return queue_; }
@@ -50,6 +56,8 @@ class Context {
   // its end, submission, wait and release.
   VkCommandBuffer begin_commands();
   void submit_and_wait(VkCommandBuffer cb);
+  // Releases a command buffer from begin_commands that the caller submitted itself.
+  void free_commands(VkCommandBuffer cb);
 
   uint32_t find_memory_type(uint32_t type_bits, VkMemoryPropertyFlags props) const;
 
@@ -69,6 +77,7 @@ class Context {
                                                        void* user);
 
   VkInstance instance_ = VK_NULL_HANDLE;
+  VkSurfaceKHR surface_ = VK_NULL_HANDLE;
   VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
   VkPhysicalDevice physical_ = VK_NULL_HANDLE;
   VkDevice device_ = VK_NULL_HANDLE;

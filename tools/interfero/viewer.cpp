@@ -1,0 +1,922 @@
+#include "viewer.hpp"
+
+#define GLFW_INCLUDE_VULKAN
+#include <GLFW/glfw3.h>
+#include <backends/imgui_impl_glfw.h>
+#include <backends/imgui_impl_vulkan.h>
+#include <imgui.h>
+
+#include <interfero/gpu/vk_check.hpp>
+#include <interfero/io/image_io.hpp>
+#include <interfero/render/composite.hpp>
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace interfero::tool {
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+uint8_t srgb8(float linear) {
+  const double c = std::clamp(double(linear), 0.0, 1.0);
+  const double s = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055;
+  return uint8_t(std::lround(s * 255.0));
+}
+
+// Writes `text` to `file` so that a crash mid-save leaves the old file whole: a sibling temporary,
+// flushed, then renamed over it (rename is atomic on one file system).
+Status save_atomically(const fs::path& file, const std::string& text) {
+  const fs::path part = file.string() + ".part";
+  {
+    std::ofstream f(part, std::ios::binary | std::ios::trunc);
+    f << text;
+    f.flush();
+    if (!f) return input_error(fmt::format("{}: cannot be written", part.string()));
+  }
+  std::error_code ec;
+  fs::rename(part, file, ec);
+  if (ec) return input_error(fmt::format("{}: cannot replace it ({})", file.string(), ec.message()));
+  return Ok{};
+}
+
+class Viewer {
+ public:
+  Viewer(GLFWwindow* w, Session& s, const ViewOptions& o, std::string scene_file)
+      : window_(w), s_(s), opt_(o), scene_file_(std::move(scene_file)) {}
+  ~Viewer();
+  Status init();
+  Status run();
+
+  // Mouse input from GLFW (the callbacks forward here).
+  void on_mouse_button(int button, int action);
+  void on_cursor(double x, double y);
+  void on_scroll(double dy);
+
+ private:
+  GLFWwindow* window_;
+  Session& s_;
+  ViewOptions opt_;
+  std::string scene_file_;
+  VkDevice dev_ = VK_NULL_HANDLE;
+  VkSwapchainKHR swapchain_ = VK_NULL_HANDLE;
+  VkFormat format_ = VK_FORMAT_B8G8R8A8_UNORM;
+  VkExtent2D extent_{};
+  std::vector<VkImage> images_;
+  std::vector<VkImageView> views_;
+  std::vector<VkFramebuffer> framebuffers_;
+  VkRenderPass render_pass_ = VK_NULL_HANDLE;
+  VkDescriptorPool imgui_pool_ = VK_NULL_HANDLE;
+  VkSemaphore acquired_ = VK_NULL_HANDLE, drawn_ = VK_NULL_HANDLE;
+  VkFence fence_ = VK_NULL_HANDLE;
+  gpu::Buffer staging_;      // the composed frame, RGBA8 sRGB
+  gpu::Image frame_image_;   // the same on the device, blitted (scaled) to the swapchain image
+  bool imgui_ready_ = false;
+
+  // What is shown.
+  std::vector<render::ModeImage> images_out_;
+  std::vector<float> composed_;  // linear RGBA, display-normalised
+  int render_w_ = 0, render_h_ = 0;
+  double render_ms_ = 0;
+  bool dirty_ = true;         // the scene changed: render again
+  bool interacting_ = false;  // a drag is under way: render at half resolution
+  Clock::time_point last_input_ = Clock::now();
+  bool low_res_shown_ = false;
+
+  // Mouse state.
+  bool dragging_ = false;
+  int drag_lens_ = -1;
+  double mx_ = 0, my_ = 0;
+  int real_drags_ = 0;  // drags by the window system (a script can wait for one)
+
+  bool show_help_ = false, show_panel_ = true;
+  int frame_ = 0;
+  std::vector<std::string> script_;
+  size_t script_pos_ = 0;
+  int wait_frames_ = 0;
+  Clock::time_point wait_drag_since_{};
+  bool waiting_drag_ = false;
+  bool quit_ = false;
+  int screenshots_ = 0;
+
+  Status create_swapchain();
+  void destroy_swapchain();
+  Status rebuild_modes();
+  Status render_scene();
+  Status present();
+  void draw_ui();
+  Status run_script_line(const std::string& line);
+  Status screenshot(const fs::path& png);
+  Status save_scene(const fs::path& file);
+  std::string title() const;
+  int lens_at(double x, double y) const;
+  bool over_ui(double x, double y) const;
+  static constexpr double kPanelWidth = 330;
+  nlohmann::json* context_params();
+};
+
+Viewer::~Viewer() {
+  if (dev_) vkDeviceWaitIdle(dev_);
+  if (imgui_ready_) {
+    ImGui_ImplVulkan_Shutdown();
+    ImGui_ImplGlfw_Shutdown();
+    ImGui::DestroyContext();
+  }
+  destroy_swapchain();
+  if (render_pass_) vkDestroyRenderPass(dev_, render_pass_, nullptr);
+  if (imgui_pool_) vkDestroyDescriptorPool(dev_, imgui_pool_, nullptr);
+  if (acquired_) vkDestroySemaphore(dev_, acquired_, nullptr);
+  if (drawn_) vkDestroySemaphore(dev_, drawn_, nullptr);
+  if (fence_) vkDestroyFence(dev_, fence_, nullptr);
+}
+
+std::string Viewer::title() const {
+  return fmt::format("Interfero - {} - {}", scene_file_.empty() ? "default cell specimen" : scene_file_, s_.context);
+}
+
+nlohmann::json* Viewer::context_params() {
+  for (auto& m : s_.scene.modes)
+    if (m.name == s_.context) return &m.params;
+  return nullptr;
+}
+
+Status Viewer::init() {
+  dev_ = s_.ctx->device();
+  // Render pass for ImGui over the blitted frame (Dear ImGui 1.86's Vulkan backend needs one).
+  uint32_t nf = 0;
+  vkGetPhysicalDeviceSurfaceFormatsKHR(s_.ctx->physical_device(), s_.ctx->surface(), &nf, nullptr);
+  std::vector<VkSurfaceFormatKHR> formats(nf);
+  vkGetPhysicalDeviceSurfaceFormatsKHR(s_.ctx->physical_device(), s_.ctx->surface(), &nf, formats.data());
+  if (formats.empty()) return internal_error("the window surface offers no formats");
+  format_ = formats[0].format;
+  for (const auto& f : formats)
+    if (f.format == VK_FORMAT_B8G8R8A8_UNORM || f.format == VK_FORMAT_R8G8B8A8_UNORM) format_ = f.format;
+  VkAttachmentDescription att{};
+  att.format = format_;
+  att.samples = VK_SAMPLE_COUNT_1_BIT;
+  att.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
+  att.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+  att.stencilLoadOp = VK_ATTACHMENT_LOAD_OP_DONT_CARE;
+  att.stencilStoreOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+  att.initialLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+  att.finalLayout = VK_IMAGE_LAYOUT_PRESENT_SRC_KHR;
+  VkAttachmentReference ref{0, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL};
+  VkSubpassDescription sub{};
+  sub.pipelineBindPoint = VK_PIPELINE_BIND_POINT_GRAPHICS;
+  sub.colorAttachmentCount = 1;
+  sub.pColorAttachments = &ref;
+  VkSubpassDependency dep{};
+  dep.srcSubpass = VK_SUBPASS_EXTERNAL;
+  dep.dstSubpass = 0;
+  dep.srcStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT;
+  dep.dstStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
+  dep.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+  dep.dstAccessMask = VK_ACCESS_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
+  VkRenderPassCreateInfo rp{VK_STRUCTURE_TYPE_RENDER_PASS_CREATE_INFO};
+  rp.attachmentCount = 1;
+  rp.pAttachments = &att;
+  rp.subpassCount = 1;
+  rp.pSubpasses = &sub;
+  rp.dependencyCount = 1;
+  rp.pDependencies = &dep;
+  IFO_VK(vkCreateRenderPass(dev_, &rp, nullptr, &render_pass_));
+  VkSemaphoreCreateInfo sci{VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO};
+  IFO_VK(vkCreateSemaphore(dev_, &sci, nullptr, &acquired_));
+  IFO_VK(vkCreateSemaphore(dev_, &sci, nullptr, &drawn_));
+  VkFenceCreateInfo fci{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+  IFO_VK(vkCreateFence(dev_, &fci, nullptr, &fence_));
+  IFO_TRY_STATUS(create_swapchain());
+
+  VkDescriptorPoolSize ps{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 16};
+  VkDescriptorPoolCreateInfo dp{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+  dp.flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT;
+  dp.maxSets = 16;
+  dp.poolSizeCount = 1;
+  dp.pPoolSizes = &ps;
+  IFO_VK(vkCreateDescriptorPool(dev_, &dp, nullptr, &imgui_pool_));
+
+  IMGUI_CHECKVERSION();
+  ImGui::CreateContext();
+  ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini beside the user's files
+  ImGui::StyleColorsDark();
+  ImGui_ImplGlfw_InitForVulkan(window_, true);
+  ImGui_ImplVulkan_InitInfo ii{};
+  ii.Instance = s_.ctx->instance();
+  ii.PhysicalDevice = s_.ctx->physical_device();
+  ii.Device = dev_;
+  ii.QueueFamily = s_.ctx->queue_family();
+  ii.Queue = s_.ctx->queue();
+  ii.DescriptorPool = imgui_pool_;
+  ii.MinImageCount = 2;
+  ii.ImageCount = uint32_t(images_.size());
+  ii.MSAASamples = VK_SAMPLE_COUNT_1_BIT;
+  ImGui_ImplVulkan_Init(&ii, render_pass_);
+  s_.ctx->submit_and_wait([](VkCommandBuffer cb) { ImGui_ImplVulkan_CreateFontsTexture(cb); });
+  ImGui_ImplVulkan_DestroyFontUploadObjects();
+  imgui_ready_ = true;
+
+  if (!opt_.script.empty()) {
+    std::ifstream f(opt_.script);
+    if (!f) return input_error(fmt::format("{}: the script cannot be read", opt_.script));
+    std::string line;
+    while (std::getline(f, line)) {
+      const auto h = line.find('#');
+      if (h != std::string::npos) line.resize(h);
+      if (line.find_first_not_of(" \t\r") != std::string::npos) script_.push_back(line);
+    }
+  }
+  glfwSetWindowTitle(window_, title().c_str());
+  return rebuild_modes();
+}
+
+Status Viewer::create_swapchain() {
+  VkSurfaceCapabilitiesKHR caps;
+  IFO_VK(vkGetPhysicalDeviceSurfaceCapabilitiesKHR(s_.ctx->physical_device(), s_.ctx->surface(), &caps));
+  int fw = 0, fh = 0;
+  glfwGetFramebufferSize(window_, &fw, &fh);
+  extent_ = caps.currentExtent.width != UINT32_MAX ? caps.currentExtent : VkExtent2D{uint32_t(fw), uint32_t(fh)};
+  if (extent_.width == 0 || extent_.height == 0) return Ok{};  // minimised
+  VkSwapchainCreateInfoKHR ci{VK_STRUCTURE_TYPE_SWAPCHAIN_CREATE_INFO_KHR};
+  ci.surface = s_.ctx->surface();
+  ci.minImageCount = std::max(2u, caps.minImageCount);
+  if (caps.maxImageCount) ci.minImageCount = std::min(ci.minImageCount, caps.maxImageCount);
+  ci.imageFormat = format_;
+  ci.imageColorSpace = VK_COLOR_SPACE_SRGB_NONLINEAR_KHR;
+  ci.imageExtent = extent_;
+  ci.imageArrayLayers = 1;
+  ci.imageUsage = VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
+  ci.imageSharingMode = VK_SHARING_MODE_EXCLUSIVE;
+  ci.preTransform = caps.currentTransform;
+  ci.compositeAlpha = VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR;
+  ci.presentMode = VK_PRESENT_MODE_FIFO_KHR;  // always available
+  ci.clipped = VK_TRUE;
+  IFO_VK(vkCreateSwapchainKHR(dev_, &ci, nullptr, &swapchain_));
+  uint32_t n = 0;
+  vkGetSwapchainImagesKHR(dev_, swapchain_, &n, nullptr);
+  images_.resize(n);
+  vkGetSwapchainImagesKHR(dev_, swapchain_, &n, images_.data());
+  for (VkImage im : images_) {
+    VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+    vi.image = im;
+    vi.viewType = VK_IMAGE_VIEW_TYPE_2D;
+    vi.format = format_;
+    vi.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    VkImageView v = VK_NULL_HANDLE;
+    IFO_VK(vkCreateImageView(dev_, &vi, nullptr, &v));
+    views_.push_back(v);
+    VkFramebufferCreateInfo fb{VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO};
+    fb.renderPass = render_pass_;
+    fb.attachmentCount = 1;
+    fb.pAttachments = &v;
+    fb.width = extent_.width;
+    fb.height = extent_.height;
+    fb.layers = 1;
+    VkFramebuffer f = VK_NULL_HANDLE;
+    IFO_VK(vkCreateFramebuffer(dev_, &fb, nullptr, &f));
+    framebuffers_.push_back(f);
+  }
+  return Ok{};
+}
+
+void Viewer::destroy_swapchain() {
+  if (!dev_) return;
+  vkDeviceWaitIdle(dev_);
+  for (auto f : framebuffers_) vkDestroyFramebuffer(dev_, f, nullptr);
+  for (auto v : views_) vkDestroyImageView(dev_, v, nullptr);
+  framebuffers_.clear();
+  views_.clear();
+  images_.clear();
+  if (swapchain_) vkDestroySwapchainKHR(dev_, swapchain_, nullptr);
+  swapchain_ = VK_NULL_HANDLE;
+}
+
+// The renderer holds the context mode and one instance per lens (lens regions depend on the image
+// size through the circle's aspect, so they are rebuilt with it).
+Status Viewer::rebuild_modes() {
+  s_.renderer->clear_modes();
+  const nlohmann::json* params = context_params();
+  IFO_TRY(loaded, s_.registry->load(s_.context));
+  IFO_TRY_STATUS(s_.renderer->add_mode(*loaded, params ? params->dump() : "{}"));
+  for (const auto& l : s_.scene.lenses) {
+    IFO_TRY(lm, s_.registry->load(l.mode));
+    const IfoRegion region = l.circle ? render::circle_region(l.cx, l.cy, l.r, l.feather, s_.frame.width, s_.frame.height)
+                                      : render::rect_region(l.x, l.y, l.w, l.h, l.feather);
+    IFO_TRY_STATUS(s_.renderer->add_mode(*lm, l.params.dump(), region));
+  }
+  if (s_.scene.slicer) {
+    IFO_TRY(slab, scene::make_slab(*s_.scene.slicer, s_.volume.extent()));
+    s_.frame.slab = slab;
+  } else {
+    s_.frame.slab.reset();
+  }
+  s_.set_azimuth_offset(0);
+  glfwSetWindowTitle(window_, title().c_str());
+  dirty_ = true;
+  return Ok{};
+}
+
+Status Viewer::render_scene() {
+  // Half resolution while the user drags, full once idle (on 2 cores a full frame of an
+  // interference mode takes ~100 ms; a quarter of the pixels keeps dragging above 10 frames/s).
+  const bool low = interacting_;
+  const int w = std::max(16, int(extent_.width) / (low ? 2 : 1)), h = std::max(16, int(extent_.height) / (low ? 2 : 1));
+  if (w != s_.frame.width || h != s_.frame.height) {
+    s_.frame.width = w;
+    s_.frame.height = h;
+    IFO_TRY_STATUS(rebuild_modes());
+  }
+  const auto t0 = Clock::now();
+  IFO_TRY(images, s_.renderer->render(s_.frame));
+  images_out_ = std::move(images);
+  std::vector<const render::ModeImage*> lenses;
+  for (size_t i = 1; i < images_out_.size(); ++i) lenses.push_back(&images_out_[i]);
+  composed_ = render::composite_lenses(images_out_.front(), lenses);
+  render_ms_ = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  render_w_ = w;
+  render_h_ = h;
+  low_res_shown_ = low;
+  dirty_ = false;
+  // Into the staging buffer as 8-bit sRGB, in the swapchain's channel order.
+  const size_t n = size_t(w) * size_t(h);
+  if (!staging_ || staging_.size() < n * 4)
+    staging_ = gpu::Buffer::create(*s_.ctx, n * 4, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
+  auto* px = static_cast<uint8_t*>(staging_.mapped());
+  const bool bgra = format_ == VK_FORMAT_B8G8R8A8_UNORM;
+  for (size_t i = 0; i < n; ++i) {
+    const uint8_t r = srgb8(composed_[4 * i]), g = srgb8(composed_[4 * i + 1]), b = srgb8(composed_[4 * i + 2]);
+    px[4 * i + 0] = bgra ? b : r;
+    px[4 * i + 1] = g;
+    px[4 * i + 2] = bgra ? r : b;
+    px[4 * i + 3] = 255;
+  }
+  if (!frame_image_ || int(frame_image_.desc().width) != w || int(frame_image_.desc().height) != h) {
+    gpu::ImageDesc d;
+    d.format = bgra ? VK_FORMAT_B8G8R8A8_UNORM : VK_FORMAT_R8G8B8A8_UNORM;
+    d.width = uint32_t(w);
+    d.height = uint32_t(h);
+    // (sampled too: gpu::Image gives every image a view, which needs a viewable usage)
+    d.usage = VK_IMAGE_USAGE_TRANSFER_DST_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_SAMPLED_BIT;
+    frame_image_ = gpu::Image::create(*s_.ctx, d);
+  }
+  return Ok{};
+}
+
+Status Viewer::present() {
+  if (!swapchain_) return Ok{};
+  uint32_t index = 0;
+  VkResult r = vkAcquireNextImageKHR(dev_, swapchain_, UINT64_MAX, acquired_, VK_NULL_HANDLE, &index);
+  if (r == VK_ERROR_OUT_OF_DATE_KHR) {
+    destroy_swapchain();
+    return create_swapchain();
+  }
+  VkCommandBuffer cb = s_.ctx->begin_commands();
+  // The frame: staging -> frame image -> (scaled blit) -> swapchain image, then ImGui over it.
+  frame_image_.transition(cb, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
+  VkBufferImageCopy copy{};
+  copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+  copy.imageExtent = {uint32_t(render_w_), uint32_t(render_h_), 1};
+  vkCmdCopyBufferToImage(cb, staging_.handle(), frame_image_.handle(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &copy);
+  frame_image_.transition(cb, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+  VkImageMemoryBarrier to_dst{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
+  to_dst.srcAccessMask = 0;
+  to_dst.dstAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+  to_dst.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+  to_dst.newLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+  to_dst.srcQueueFamilyIndex = to_dst.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+  to_dst.image = images_[index];
+  to_dst.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+  vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0, nullptr, 1,
+                       &to_dst);
+  VkImageBlit blit{};
+  blit.srcSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+  blit.srcOffsets[1] = {render_w_, render_h_, 1};
+  blit.dstSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+  blit.dstOffsets[1] = {int32_t(extent_.width), int32_t(extent_.height), 1};
+  vkCmdBlitImage(cb, frame_image_.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, images_[index],
+                 VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &blit, VK_FILTER_LINEAR);
+  VkImageMemoryBarrier to_att = to_dst;
+  to_att.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+  to_att.dstAccessMask = VK_ACCESS_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
+  to_att.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+  to_att.newLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+  vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, 0, 0, nullptr,
+                       0, nullptr, 1, &to_att);
+  VkRenderPassBeginInfo rb{VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO};
+  rb.renderPass = render_pass_;
+  rb.framebuffer = framebuffers_[index];
+  rb.renderArea.extent = extent_;
+  vkCmdBeginRenderPass(cb, &rb, VK_SUBPASS_CONTENTS_INLINE);
+  ImGui_ImplVulkan_RenderDrawData(ImGui::GetDrawData(), cb);
+  vkCmdEndRenderPass(cb);
+  IFO_VK(vkEndCommandBuffer(cb));
+  const VkPipelineStageFlags wait_stage = VK_PIPELINE_STAGE_TRANSFER_BIT;
+  VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+  si.waitSemaphoreCount = 1;
+  si.pWaitSemaphores = &acquired_;
+  si.pWaitDstStageMask = &wait_stage;
+  si.commandBufferCount = 1;
+  si.pCommandBuffers = &cb;
+  si.signalSemaphoreCount = 1;
+  si.pSignalSemaphores = &drawn_;
+  IFO_VK(vkQueueSubmit(s_.ctx->queue(), 1, &si, fence_));
+  VkPresentInfoKHR pi{VK_STRUCTURE_TYPE_PRESENT_INFO_KHR};
+  pi.waitSemaphoreCount = 1;
+  pi.pWaitSemaphores = &drawn_;
+  pi.swapchainCount = 1;
+  pi.pSwapchains = &swapchain_;
+  pi.pImageIndices = &index;
+  r = vkQueuePresentKHR(s_.ctx->queue(), &pi);
+  IFO_VK(vkWaitForFences(dev_, 1, &fence_, VK_TRUE, UINT64_MAX));
+  IFO_VK(vkResetFences(dev_, 1, &fence_));
+  s_.ctx->free_commands(cb);
+  if (r == VK_ERROR_OUT_OF_DATE_KHR || r == VK_SUBOPTIMAL_KHR) {
+    destroy_swapchain();
+    IFO_TRY_STATUS(create_swapchain());
+    dirty_ = true;
+  }
+  return Ok{};
+}
+
+int Viewer::lens_at(double x, double y) const {
+  const double u = x / std::max(1u, extent_.width), v = y / std::max(1u, extent_.height);
+  for (int i = int(s_.scene.lenses.size()) - 1; i >= 0; --i) {
+    const auto& l = s_.scene.lenses[size_t(i)];
+    if (l.circle) {
+      const double aspect = double(extent_.width) / double(std::max(1u, extent_.height));
+      const double dx = (u - l.cx) * aspect, dy = v - l.cy;
+      if (dx * dx + dy * dy <= l.r * l.r) return i;
+    } else if (u >= l.x && u <= l.x + l.w && v >= l.y && v <= l.y + l.h) {
+      return i;
+    }
+  }
+  return -1;
+}
+
+// Whether the pointer is on the panel now. (ImGui's WantCaptureMouse describes the last frame: a
+// press right after the pointer arrived from the panel would be lost.)
+bool Viewer::over_ui(double x, double) const {
+  return (show_panel_ && x >= double(extent_.width) - kPanelWidth) || show_help_ || ImGui::IsAnyItemActive();
+}
+
+void Viewer::on_mouse_button(int button, int action) {
+  if (button != GLFW_MOUSE_BUTTON_LEFT) return;
+  if (action == GLFW_PRESS) {
+    glfwGetCursorPos(window_, &mx_, &my_);
+    spdlog::debug("mouse press at {:.0f},{:.0f}", mx_, my_);
+    if (over_ui(mx_, my_)) return;
+    dragging_ = true;
+    drag_lens_ = lens_at(mx_, my_);
+  } else if (action == GLFW_RELEASE && dragging_) {
+    dragging_ = false;
+    ++real_drags_;
+  }
+}
+
+void Viewer::on_cursor(double x, double y) {
+  if (!dragging_) return;
+  const double dx = x - mx_, dy = y - my_;
+  mx_ = x;
+  my_ = y;
+  if (dx == 0 && dy == 0) return;
+  interacting_ = true;
+  last_input_ = Clock::now();
+  if (drag_lens_ >= 0) {
+    // Dragging a lens moves it (normalised coordinates, so it keeps its place on a resize).
+    auto& l = s_.scene.lenses[size_t(drag_lens_)];
+    const double du = dx / std::max(1u, extent_.width), dv = dy / std::max(1u, extent_.height);
+    if (l.circle) {
+      l.cx = std::clamp(l.cx + du, 0.0, 1.0);
+      l.cy = std::clamp(l.cy + dv, 0.0, 1.0);
+    } else {
+      l.x = std::clamp(l.x + du, 0.0, 1.0 - l.w);
+      l.y = std::clamp(l.y + dv, 0.0, 1.0 - l.h);
+    }
+    (void)rebuild_modes();
+    return;
+  }
+  // Orbit: 0.4 degree a pixel.
+  auto& c = s_.scene.camera;
+  c.view.clear();
+  c.azimuth_deg -= 0.4 * dx;
+  c.elevation_deg = std::clamp(c.elevation_deg + 0.4 * dy, -89.0, 89.0);
+  s_.set_azimuth_offset(0);
+  dirty_ = true;
+}
+
+void Viewer::on_scroll(double dy) {
+  double x, y;
+  glfwGetCursorPos(window_, &x, &y);
+  if (over_ui(x, y)) return;
+  const int lens = lens_at(x, y);
+  if (lens >= 0 && s_.scene.lenses[size_t(lens)].circle) {
+    auto& l = s_.scene.lenses[size_t(lens)];
+    l.r = std::clamp(l.r * (dy > 0 ? 1.1 : 1 / 1.1), 0.01, 0.5);  // the wheel over a lens resizes it
+    (void)rebuild_modes();
+    return;
+  }
+  auto& c = s_.scene.camera;  // zoom: the view angle
+  c.fov_deg = std::clamp(c.fov_deg * (dy > 0 ? 1 / 1.1 : 1.1), 2.0, 120.0);
+  s_.set_azimuth_offset(0);
+  dirty_ = true;
+}
+
+void Viewer::draw_ui() {
+  ImGui_ImplVulkan_NewFrame();
+  ImGui_ImplGlfw_NewFrame();
+  ImGui::NewFrame();
+  if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Tab))) show_panel_ = !show_panel_;
+  if (glfwGetKey(window_, GLFW_KEY_F1) == GLFW_PRESS) show_help_ = true;
+  if (show_panel_) {
+    ImGui::SetNextWindowPos(ImVec2(float(extent_.width - kPanelWidth), 0.0f), ImGuiCond_Always);
+    ImGui::SetNextWindowSize(ImVec2(float(kPanelWidth), float(extent_.height)), ImGuiCond_Always);
+    ImGui::Begin("Interfero", nullptr, ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize);
+    ImGui::Text("%dx%d%s: %.1f ms", render_w_, render_h_, low_res_shown_ ? " (dragging: half size)" : "", render_ms_);
+    ImGui::Text("F1 keys, Tab panel, F12 screenshot, Ctrl+S save");
+    if (ImGui::CollapsingHeader("Mode", ImGuiTreeNodeFlags_DefaultOpen)) {
+      for (const auto& m : s_.scene.modes)
+        if (ImGui::RadioButton(m.name.c_str(), s_.context == m.name)) {
+          s_.context = m.name;
+          (void)rebuild_modes();
+        }
+      if (nlohmann::json* p = context_params()) {
+        bool changed = false;
+        if (s_.context != "dvr") {
+          bool autol = !p->contains("wavelength") || (*p)["wavelength"].is_string();
+          if (ImGui::Checkbox("automatic wavelength", &autol)) {
+            (*p)["wavelength"] = autol ? nlohmann::json("auto") : nlohmann::json(1.0);
+            changed = true;
+          }
+          if (!autol && (*p)["wavelength"].is_number()) {
+            float lambda = (*p)["wavelength"].get<float>();
+            if (ImGui::SliderFloat("lambda", &lambda, 0.01f, 20.0f, "%.3f", ImGuiSliderFlags_Logarithmic)) {
+              (*p)["wavelength"] = lambda;
+              changed = true;
+            }
+          }
+          float phi = p->value("phase_rad", 1.5707964f), mu = p->value("modulation", 0.5f);
+          if (ImGui::SliderFloat("phi (rad)", &phi, 0.0f, 6.2831853f)) (*p)["phase_rad"] = phi, changed = true;
+          if (ImGui::SliderFloat("mu", &mu, 0.0f, 1.0f)) (*p)["modulation"] = mu, changed = true;
+          if (s_.context.rfind("dicvr", 0) == 0) {
+            float sh = p->value("shear_voxels", 1.0f), ang = p->value("shear_angle_deg", 45.0f);
+            if (ImGui::SliderFloat("shear (voxels)", &sh, 0.01f, 5.0f)) (*p)["shear_voxels"] = sh, changed = true;
+            if (ImGui::SliderFloat("shear angle", &ang, -180.0f, 180.0f)) (*p)["shear_angle_deg"] = ang, changed = true;
+          }
+        }
+        if (changed) (void)rebuild_modes();
+      }
+    }
+    if (ImGui::CollapsingHeader("Camera", ImGuiTreeNodeFlags_DefaultOpen)) {
+      auto& c = s_.scene.camera;
+      bool changed = ImGui::Checkbox("orthographic", &c.orthographic);
+      const char* views[] = {"+x", "-x", "+y", "-y", "+z", "-z"};
+      for (int i = 0; i < 6; ++i) {
+        if (i) ImGui::SameLine();
+        if (ImGui::Button(views[i])) c.view = views[i], changed = true;
+      }
+      if (ImGui::Button("reset")) c = scene::CameraSpec{}, changed = true;
+      if (changed) {
+        s_.set_azimuth_offset(0);
+        dirty_ = true;
+      }
+    }
+    if (ImGui::CollapsingHeader("Lenses", ImGuiTreeNodeFlags_DefaultOpen)) {
+      bool changed = false;
+      for (size_t i = 0; i < s_.scene.lenses.size(); ++i) {
+        auto& l = s_.scene.lenses[i];
+        ImGui::PushID(int(i));
+        ImGui::Text("lens %zu: %s (%s)", i + 1, l.mode.c_str(), l.circle ? "circle" : "rect");
+        for (const auto& m : s_.scene.modes) {
+          ImGui::SameLine();
+          if (ImGui::SmallButton(m.name.c_str())) {
+            l.mode = m.name;
+            l.params = m.params;
+            changed = true;
+          }
+        }
+        if (l.circle) {
+          float r = float(l.r);
+          if (ImGui::SliderFloat("radius", &r, 0.01f, 0.5f)) l.r = r, changed = true;
+        }
+        if (ImGui::Button("remove")) {
+          s_.scene.lenses.erase(s_.scene.lenses.begin() + long(i));
+          changed = true;
+          ImGui::PopID();
+          break;
+        }
+        ImGui::PopID();
+      }
+      if (ImGui::Button("add a lens")) {
+        scene::LensSpec l;
+        l.mode = s_.context == "pcvr" ? "dicvr" : "pcvr";
+        for (const auto& m : s_.scene.modes)
+          if (m.name == l.mode) l.params = m.params;
+        l.r = 0.15;
+        s_.scene.lenses.push_back(l);
+        changed = true;
+      }
+      if (changed) (void)rebuild_modes();
+    }
+    if (ImGui::CollapsingHeader("Specimen slicer")) {
+      bool on = s_.scene.slicer.has_value();
+      bool changed = ImGui::Checkbox("slab", &on);
+      if (changed) {
+        if (on) {
+          scene::SlicerSpec sp;
+          sp.thickness = 0.25 * s_.volume.extent()[2];
+          s_.scene.slicer = sp;
+        } else {
+          s_.scene.slicer.reset();
+        }
+      }
+      if (s_.scene.slicer) {
+        auto& sp = *s_.scene.slicer;
+        const float ext = float(std::max({s_.volume.extent()[0], s_.volume.extent()[1], s_.volume.extent()[2]}));
+        float centre = float(sp.center), thick = float(sp.thickness);
+        float rot[3] = {float(sp.rotation_deg[0]), float(sp.rotation_deg[1]), float(sp.rotation_deg[2])};
+        if (ImGui::SliderFloat("centre", &centre, -0.5f * ext, 0.5f * ext)) sp.center = centre, changed = true;
+        if (ImGui::SliderFloat("thickness", &thick, 0.5f, ext)) sp.thickness = thick, changed = true;
+        if (ImGui::SliderFloat3("rotation", rot, -180.0f, 180.0f)) {
+          sp.rotation_deg = {rot[0], rot[1], rot[2]};
+          changed = true;
+        }
+      }
+      if (changed) (void)rebuild_modes();
+    }
+    ImGui::End();
+  }
+  if (show_help_) {
+    ImGui::Begin("Keys", &show_help_);
+    ImGui::Text("drag: orbit the camera (over a lens: move the lens)");
+    ImGui::Text("wheel: zoom (over a circular lens: resize it)");
+    ImGui::Text("Tab: hide or show the panel   F12: screenshot (PNG and EXR)");
+    ImGui::Text("Ctrl+S: save the scene (atomically)   Esc: quit");
+    ImGui::End();
+  }
+  ImGui::Render();
+}
+
+Status Viewer::screenshot(const fs::path& png) {
+  // The composed frame at full size (a drag's half-size frame is refined first).
+  if (low_res_shown_ || dirty_) {
+    interacting_ = false;
+    IFO_TRY_STATUS(render_scene());
+  }
+  std::error_code ec;
+  if (png.has_parent_path()) fs::create_directories(png.parent_path(), ec);
+  IFO_TRY_STATUS(io::write_png(png, render_w_, render_h_, composed_, 0.0f, 1.0f,
+                               {{"interfero.scene", scene::scene_to_json(s_.scene).dump()}}, s_.inputs));
+  fs::path exr = png;
+  exr.replace_extension(".exr");
+  const size_t n = size_t(render_w_) * size_t(render_h_);
+  std::vector<io::ImageChannel> chans;
+  const char* names[4] = {"R", "G", "B", "A"};
+  for (int c = 0; c < 4; ++c) {
+    io::ImageChannel ch{names[c], "display-normalised linear value", std::vector<float>(n)};
+    for (size_t i = 0; i < n; ++i) ch.values[i] = composed_[4 * i + size_t(c)];
+    chans.push_back(std::move(ch));
+  }
+  IFO_TRY_STATUS(io::write_exr(exr, render_w_, render_h_, chans, {{"interfero.context", s_.context}}, s_.inputs));
+  spdlog::info("screenshot: {} and {}", png.string(), exr.string());
+  return Ok{};
+}
+
+Status Viewer::save_scene(const fs::path& file) {
+  for (const auto& in : s_.inputs)
+    if (io::same_file(in, file) && file.extension() != ".json")
+      return input_error(fmt::format("{}: is an input of this session, not a scene file", file.string()));
+  IFO_TRY_STATUS(save_atomically(file, scene::scene_to_json(s_.scene).dump(2) + "\n"));
+  spdlog::info("saved the scene to {}", file.string());
+  return Ok{};
+}
+
+// Script commands (one a line, `#` starts a comment), each run after a frame is shown:
+//   wait N | wait-drag | mode NAME | lens add MODE CX CY R | lens move I CX CY | lens resize I R |
+//   lens remove I | slab CENTRE THICKNESS | slab off | orbit DAZ DEL | view +x | ortho on|off |
+//   zoom FACTOR | set KEY VALUE (a context-mode parameter) | drag DX DY | screenshot FILE |
+//   save FILE | quit
+Status Viewer::run_script_line(const std::string& line) {
+  std::istringstream in(line);
+  std::string cmd;
+  in >> cmd;
+  auto bad = [&] { return input_error(fmt::format("{}: cannot run '{}'", opt_.script, line)); };
+  if (cmd == "wait") {
+    int n = 0;
+    if (!(in >> n) || n < 0) return bad();
+    wait_frames_ = n;
+  } else if (cmd == "wait-drag") {
+    waiting_drag_ = true;
+    wait_drag_since_ = Clock::now();
+  } else if (cmd == "mode") {
+    std::string m;
+    in >> m;
+    if (std::none_of(s_.scene.modes.begin(), s_.scene.modes.end(), [&](const auto& x) { return x.name == m; }))
+      return input_error(fmt::format("{}: the scene has no mode '{}'", opt_.script, m));
+    s_.context = m;
+    return rebuild_modes();
+  } else if (cmd == "lens") {
+    std::string what;
+    in >> what;
+    if (what == "add") {
+      scene::LensSpec l;
+      if (!(in >> l.mode >> l.cx >> l.cy >> l.r)) return bad();
+      for (const auto& m : s_.scene.modes)
+        if (m.name == l.mode) l.params = m.params;
+      s_.scene.lenses.push_back(l);
+    } else {
+      size_t i = 0;
+      if (!(in >> i) || i >= s_.scene.lenses.size()) return bad();
+      auto& l = s_.scene.lenses[i];
+      if (what == "move" && !(in >> l.cx >> l.cy)) return bad();
+      if (what == "resize" && !(in >> l.r)) return bad();
+      if (what == "remove") s_.scene.lenses.erase(s_.scene.lenses.begin() + long(i));
+      if (what != "move" && what != "resize" && what != "remove") return bad();
+    }
+    return rebuild_modes();
+  } else if (cmd == "slab") {
+    std::string a;
+    in >> a;
+    if (a == "off") {
+      s_.scene.slicer.reset();
+    } else {
+      scene::SlicerSpec sp;
+      try {
+        sp.center = std::stod(a);
+      } catch (...) {
+        return bad();
+      }
+      if (!(in >> sp.thickness)) return bad();
+      s_.scene.slicer = sp;
+    }
+    return rebuild_modes();
+  } else if (cmd == "orbit") {
+    double da = 0, de = 0;
+    if (!(in >> da >> de)) return bad();
+    s_.scene.camera.view.clear();
+    s_.scene.camera.azimuth_deg += da;
+    s_.scene.camera.elevation_deg = std::clamp(s_.scene.camera.elevation_deg + de, -89.0, 89.0);
+    s_.set_azimuth_offset(0);
+    dirty_ = true;
+  } else if (cmd == "view") {
+    in >> s_.scene.camera.view;
+    s_.set_azimuth_offset(0);
+    dirty_ = true;
+  } else if (cmd == "ortho") {
+    std::string a;
+    in >> a;
+    s_.scene.camera.orthographic = a == "on";
+    s_.set_azimuth_offset(0);
+    dirty_ = true;
+  } else if (cmd == "zoom") {
+    double f = 1;
+    if (!(in >> f) || !(f > 0)) return bad();
+    s_.scene.camera.fov_deg = std::clamp(s_.scene.camera.fov_deg / f, 2.0, 120.0);
+    s_.set_azimuth_offset(0);
+    dirty_ = true;
+  } else if (cmd == "set") {
+    std::string key, value;
+    if (!(in >> key >> value)) return bad();
+    nlohmann::json* p = context_params();
+    if (!p) return bad();
+    if (value == "auto") (*p)[key] = "auto";
+    else {
+      try {
+        (*p)[key] = std::stod(value);
+      } catch (...) {
+        return bad();
+      }
+    }
+    return rebuild_modes();
+  } else if (cmd == "drag") {
+    double dx = 0, dy = 0;
+    if (!(in >> dx >> dy)) return bad();
+    dragging_ = true;
+    drag_lens_ = -1;
+    glfwGetCursorPos(window_, &mx_, &my_);
+    on_cursor(mx_ + dx, my_ + dy);
+    dragging_ = false;
+  } else if (cmd == "screenshot") {
+    std::string f;
+    if (!(in >> f)) return bad();
+    return screenshot(f);
+  } else if (cmd == "save") {
+    std::string f;
+    if (!(in >> f)) return bad();
+    return save_scene(f);
+  } else if (cmd == "quit") {
+    quit_ = true;
+  } else {
+    return bad();
+  }
+  return Ok{};
+}
+
+Status Viewer::run() {
+  while (!glfwWindowShouldClose(window_) && !quit_) {
+    glfwPollEvents();
+    if (glfwGetKey(window_, GLFW_KEY_ESCAPE) == GLFW_PRESS) break;
+    int fw = 0, fh = 0;
+    glfwGetFramebufferSize(window_, &fw, &fh);
+    if (fw == 0 || fh == 0) {
+      glfwWaitEvents();
+      continue;
+    }
+    if (uint32_t(fw) != extent_.width || uint32_t(fh) != extent_.height || !swapchain_) {
+      destroy_swapchain();
+      IFO_TRY_STATUS(create_swapchain());
+      dirty_ = true;
+    }
+    // Idle for 0.25 s after a drag: refine to full resolution.
+    if (interacting_ && !dragging_ && Clock::now() - last_input_ > std::chrono::milliseconds(250)) {
+      interacting_ = false;
+      dirty_ = true;
+    }
+    if (!interacting_ && low_res_shown_) dirty_ = true;
+    draw_ui();
+    if (ImGui::GetIO().KeyCtrl && glfwGetKey(window_, GLFW_KEY_S) == GLFW_PRESS)
+      IFO_TRY_STATUS(save_scene(scene_file_.empty() ? fs::path("out/view/scene.json") : fs::path(scene_file_)));
+    if (glfwGetKey(window_, GLFW_KEY_F12) == GLFW_PRESS)
+      IFO_TRY_STATUS(screenshot(fmt::format("out/view/screenshot-{}.png", ++screenshots_)));
+    if (dirty_ || images_out_.empty()) IFO_TRY_STATUS(render_scene());
+    IFO_TRY_STATUS(present());
+    ++frame_;
+    // The script advances one command a frame, unless it waits.
+    if (waiting_drag_) {
+      if (real_drags_ > 0 || Clock::now() - wait_drag_since_ > std::chrono::seconds(30)) waiting_drag_ = false;
+    } else if (wait_frames_ > 0) {
+      --wait_frames_;
+    } else if (script_pos_ < script_.size()) {
+      IFO_TRY_STATUS(run_script_line(script_[script_pos_++]));
+    }
+    if (opt_.frames > 0 && frame_ >= opt_.frames) {
+      if (!opt_.screenshot.empty()) IFO_TRY_STATUS(screenshot(opt_.screenshot));
+      break;
+    }
+    if (!dirty_ && !interacting_ && script_pos_ >= script_.size() && wait_frames_ == 0 && !waiting_drag_ &&
+        opt_.frames == 0)
+      glfwWaitEventsTimeout(0.1);  // nothing to do: sleep until input
+  }
+  return check_validation(s_);
+}
+
+Viewer* g_viewer = nullptr;
+
+}  // namespace
+
+Status cmd_view(const GlobalOptions& g, const RenderOptions& r, const ViewOptions& v) {
+  if (!glfwInit()) return input_error("the viewer cannot open a window (no display? run it under xvfb-run)");
+  struct GlfwGuard {
+    ~GlfwGuard() { glfwTerminate(); }
+  } guard;
+  if (!glfwVulkanSupported()) return internal_error("GLFW finds no Vulkan loader");
+  glfwWindowHint(GLFW_CLIENT_API, GLFW_NO_API);
+  GLFWwindow* window = glfwCreateWindow(v.width, v.height, "Interfero", nullptr, nullptr);
+  if (!window) return input_error("the viewer cannot open a window");
+  struct WindowGuard {
+    GLFWwindow* w;
+    ~WindowGuard() { glfwDestroyWindow(w); }
+  } wguard{window};
+  gpu::ContextOptions co{g.validate, g.device, {}, {}};
+  uint32_t n = 0;
+  const char** ext = glfwGetRequiredInstanceExtensions(&n);
+  for (uint32_t i = 0; i < n; ++i) co.instance_extensions.emplace_back(ext[i]);
+  co.make_surface = [window](VkInstance inst) {
+    VkSurfaceKHR surface = VK_NULL_HANDLE;
+    return glfwCreateWindowSurface(inst, window, nullptr, &surface) == VK_SUCCESS ? surface : VK_NULL_HANDLE;
+  };
+  IFO_TRY(ctx, gpu::Context::create(co));
+  RenderOptions ro = r;
+  // Without a scene, the bundled specimen with every mode to switch between.
+  // (the multi-wavelength modes need control points: a scene gives them)
+  if (ro.scene_file.empty() && ro.modes.empty()) ro.modes = {"dvr", "pcvr", "dicvr"};
+  int fw = 0, fh = 0;
+  glfwGetFramebufferSize(window, &fw, &fh);
+  ro.size = fmt::format("{}x{}", std::max(fw, 16), std::max(fh, 16));
+  IFO_TRY(s, open_session(g, ro, std::move(ctx)));
+  // The viewer shows the context mode and the lenses; lenses keep their normalised place.
+  Viewer viewer(window, s, v, r.scene_file);
+  g_viewer = &viewer;
+  // Installed before ImGui's backend, which chains to them after taking what it needs.
+  glfwSetMouseButtonCallback(window, [](GLFWwindow*, int b, int a, int) {
+    if (g_viewer) g_viewer->on_mouse_button(b, a);
+  });
+  glfwSetCursorPosCallback(window, [](GLFWwindow*, double x, double y) {
+    if (g_viewer) g_viewer->on_cursor(x, y);
+  });
+  glfwSetScrollCallback(window, [](GLFWwindow*, double, double y) {
+    if (g_viewer) g_viewer->on_scroll(y);
+  });
+  Status st = viewer.init();
+  if (st) st = viewer.run();
+  g_viewer = nullptr;
+  return st;
+}
+
+}  // namespace interfero::tool

@@ -1,0 +1,21 @@
+#pragma once
+// `interfero view [SCENE]`: the interactive viewer. A GLFW window with a Vulkan swapchain, the same
+// session (scene, renderer, modes) as `render`, Dear ImGui panels, mouse orbit and zoom, lenses,
+// the slicer, λ/φ/μ and shear editors; reduced resolution while the user drags, full when idle.
+// Scripted sessions (`--script FILE`) drive it in tests under Xvfb.
+#include <string>
+
+#include "session.hpp"
+
+namespace interfero::tool {
+
+struct ViewOptions {
+  std::string script;      // commands, one a line (see viewer.cpp: run_script_line)
+  std::string screenshot;  // with `frames`: write the last frame here (PNG) and exit
+  int frames = 0;          // 0: run until the window closes (or the script says quit)
+  int width = 1024, height = 720;
+};
+
+Status cmd_view(const GlobalOptions& g, const RenderOptions& r, const ViewOptions& v);
+
+}  // namespace interfero::tool
