@@ -125,6 +125,19 @@ void Image::upload(Context& ctx, std::span<const std::byte> bytes, VkImageLayout
   });
 }
 
+void Image::upload_from(Context& ctx, const Buffer& staging, VkImageLayout final_layout) {
+  const VkDeviceSize size = VkDeviceSize(desc_.width) * desc_.height * desc_.depth * texel_size(desc_.format);
+  IFO_CHECK(staging.size() >= size, "image upload of {} bytes from a staging buffer of {}", size, staging.size());
+  ctx.submit_and_wait([&](VkCommandBuffer cb) {
+    transition(cb, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
+    VkBufferImageCopy region{};
+    region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    region.imageExtent = {desc_.width, desc_.height, desc_.depth};
+    vkCmdCopyBufferToImage(cb, staging.handle(), image_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
+    transition(cb, final_layout);
+  });
+}
+
 void Image::readback(Context& ctx, std::span<std::byte> out) {
   const VkDeviceSize size = VkDeviceSize(desc_.width) * desc_.height * desc_.depth * texel_size(desc_.format);
   IFO_CHECK(out.size() == size, "image readback of {} bytes from an image of {}", out.size(), size);

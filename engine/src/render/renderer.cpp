@@ -750,7 +750,7 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
           bd.owned_lo = k == 0 ? -3.0e38f : float(lo[a]);
           bd.owned_hi = k + 1 == n ? 3.0e38f : float(hi[a]);
           bd.tex_lo = float(double(L.texture_lo(k)) * sp);
-          bd.tex_inv_len = float(1.0 / (double(L.texture_hi(k) - L.texture_lo(k)) * sp));
+          bd.tex_inv_len = float(1.0 / (double(I.volume->slot_length()) * sp));
           bd.rect = bd.last ? region_px : intersect_rects(rect, projected_box(s, lo, hi, shear));
           brick_passes.push_back(bd);
         }

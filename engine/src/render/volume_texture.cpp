@@ -51,9 +51,11 @@ Result<DevicePlan> plan_device_volume(const gpu::DeviceLimits& lim, const scene:
     largest = std::max(largest, b);
     all += b;
   }
-  if (all <= resident) {
+  (void)all;
+  // Every slot holds the largest brick (volume_texture.cpp, make_resident).
+  if (largest * layout.pieces() <= resident) {
     p.slots = layout.pieces();
-    p.resident_bytes = all;
+    p.resident_bytes = largest * layout.pieces();
   } else {
     p.streamed = true;
     p.slots = size_t(std::max<uint64_t>(1, resident / largest));
@@ -132,30 +134,33 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
     for (size_t k = 0; k < L.pieces(); ++k) t.make_resident(ctx, k);
     t.host_.clear();
     t.host_.shrink_to_fit();
+    t.staging_ = gpu::Buffer();
   }
   return t;
 }
 
-std::vector<std::byte> VolumeTexture::brick_texels(size_t k) const {
+// Brick k's texels into an image of `slot_dims` (at least the brick's): slices beyond the brick
+// repeat its last one, which is what clamp-to-edge at the volume's face reads.
+void VolumeTexture::fill_brick_texels(size_t k, std::byte* out, const std::array<int64_t, 3>& slot) const {
   const auto& L = plan_.layout;
   const auto td = L.texture_dims(k);
   const int64_t lo = L.texture_lo(k);
-  std::vector<std::byte> out(static_cast<uint64_t>(td[0]) * uint64_t(td[1]) * uint64_t(td[2]) * texel_size_);
   const auto& d = L.dims;
   const uint64_t ts = texel_size_;
-  // Row by row (x runs), which covers every axis: only the range along L.axis differs.
   uint64_t o = 0;
-  for (int64_t z = 0; z < td[2]; ++z)
-    for (int64_t y = 0; y < td[1]; ++y) {
-      int64_t sx = 0, sy = y, sz = z;
+  for (int64_t z = 0; z < slot[2]; ++z)
+    for (int64_t y = 0; y < slot[1]; ++y) {
+      int64_t sy = std::min(y, td[1] - 1), sz = std::min(z, td[2] - 1);
+      int64_t sx = 0;
       if (L.axis == 0) sx = lo;
       if (L.axis == 1) sy += lo;
       if (L.axis == 2) sz += lo;
       const uint64_t src = ((uint64_t(sz) * uint64_t(d[1]) + uint64_t(sy)) * uint64_t(d[0]) + uint64_t(sx)) * ts;
-      std::memcpy(out.data() + o, host_.data() + src, uint64_t(td[0]) * ts);
-      o += uint64_t(td[0]) * ts;
+      const uint64_t row = uint64_t(td[0]) * ts;
+      std::memcpy(out + o, host_.data() + src, row);
+      for (int64_t x = td[0]; x < slot[0]; ++x) std::memcpy(out + o + uint64_t(x) * ts, host_.data() + src + row - ts, ts);
+      o += uint64_t(slot[0]) * ts;
     }
-  return out;
 }
 
 gpu::Image& VolumeTexture::image(size_t k) {
@@ -168,6 +173,12 @@ gpu::Image& VolumeTexture::image(size_t k) {
   return slots_[0];
 }
 
+int64_t VolumeTexture::slot_length() const {
+  int64_t m = 0;
+  for (size_t b = 0; b < plan_.layout.pieces(); ++b) m = std::max(m, plan_.layout.texture_hi(b) - plan_.layout.texture_lo(b));
+  return m;
+}
+
 bool VolumeTexture::resident(size_t k) const {
   return std::find(slot_brick_.begin(), slot_brick_.end(), int64_t(k)) != slot_brick_.end();
 }
@@ -176,21 +187,24 @@ void VolumeTexture::make_resident(gpu::Context& ctx, size_t k) {
   if (resident(k)) return;
   IFO_CHECK(!host_.empty(), "brick {} was released from the host", k);
   const size_t s = size_t(std::min_element(slot_used_.begin(), slot_used_.end()) - slot_used_.begin());
-  const auto td = plan_.layout.texture_dims(k);
-  if (!slots_[s] || slots_[s].desc().width != uint32_t(td[0]) || slots_[s].desc().height != uint32_t(td[1]) ||
-      slots_[s].desc().depth != uint32_t(td[2])) {
+  // Every slot is as large as the largest brick, so a slot is allocated once and refilled.
+  std::array<int64_t, 3> slot_dims = plan_.layout.dims;
+  slot_dims[plan_.layout.axis] = slot_length();
+  if (!slots_[s]) {
     gpu::ImageDesc d;
     d.type = VK_IMAGE_TYPE_3D;
     d.format = format_;
-    d.width = uint32_t(td[0]);
-    d.height = uint32_t(td[1]);
-    d.depth = uint32_t(td[2]);
+    d.width = uint32_t(slot_dims[0]);
+    d.height = uint32_t(slot_dims[1]);
+    d.depth = uint32_t(slot_dims[2]);
     d.usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
-    slots_[s] = gpu::Image();  // free before allocating: the budget counts one image a slot
     slots_[s] = gpu::Image::create(ctx, d);
   }
-  const auto texels = brick_texels(k);
-  slots_[s].upload(ctx, texels, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+  const uint64_t bytes = uint64_t(slot_dims[0]) * uint64_t(slot_dims[1]) * uint64_t(slot_dims[2]) * texel_size_;
+  if (!staging_ || staging_.size() < bytes)
+    staging_ = gpu::Buffer::create(ctx, bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
+  fill_brick_texels(k, static_cast<std::byte*>(staging_.mapped()), slot_dims);
+  slots_[s].upload_from(ctx, staging_, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
   slot_brick_[s] = int64_t(k);
   slot_used_[s] = ++clock_;
   ++uploads_;

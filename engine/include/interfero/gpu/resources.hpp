@@ -80,6 +80,8 @@ class Image {
 
   // Blocking helpers for uploads and readback through a staging buffer (whole image).
   void upload(Context& ctx, std::span<const std::byte> bytes, VkImageLayout final_layout);
+  // The same from a staging buffer the caller keeps (and has filled): no allocation per upload.
+  void upload_from(Context& ctx, const Buffer& staging, VkImageLayout final_layout);
   void readback(Context& ctx, std::span<std::byte> out);
   static uint32_t texel_size(VkFormat f);
 

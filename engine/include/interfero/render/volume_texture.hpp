@@ -59,6 +59,9 @@ class VolumeTexture {
   // The single image (not bricked), or brick k's image when it is resident.
   gpu::Image& image(size_t k = 0);
   bool resident(size_t k) const;
+  // Voxels along the cut axis of every brick image (the largest brick's; smaller bricks repeat
+  // their last slice beyond their end).
+  int64_t slot_length() const;
   // Uploads brick k into a slot (least recently used). Submits and waits: the caller must have
   // submitted every command that still reads the slot.
   void make_resident(gpu::Context& ctx, size_t k);
@@ -77,7 +80,9 @@ class VolumeTexture {
   ByteBuffer host_;                   // streamed: every texel, x fastest
   VkFormat format_ = VK_FORMAT_UNDEFINED;
   uint32_t texel_size_ = 0;
-  std::vector<std::byte> brick_texels(size_t k) const;
+  gpu::Buffer staging_;               // streamed: one brick's texels, kept (a fresh 1 GB buffer a
+                                      // brick cost seconds of page faults a frame)
+  void fill_brick_texels(size_t k, std::byte* out, const std::array<int64_t, 3>& slot_dims) const;
 };
 
 }  // namespace interfero::render
