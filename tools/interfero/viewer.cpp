@@ -701,7 +701,7 @@ Status Viewer::save_scene(const fs::path& file) {
 //   wait N | wait-drag | mode NAME | lens add MODE CX CY R | lens move I CX CY | lens resize I R |
 //   lens remove I | slab CENTRE THICKNESS | slab off | orbit DAZ DEL | view +x | ortho on|off |
 //   zoom FACTOR | set KEY VALUE (a context-mode parameter) | drag DX DY | screenshot FILE |
-//   save FILE | quit
+//   save FILE | measure-drag N | measure-lambda | quit
 Status Viewer::run_script_line(const std::string& line) {
   std::istringstream in(line);
   std::string cmd;
@@ -810,6 +810,51 @@ Status Viewer::run_script_line(const std::string& line) {
     std::string f;
     if (!(in >> f)) return bad();
     return save_scene(f);
+  } else if (cmd == "measure-drag") {
+    // N frames of a drag (2 degrees each), each rendered and presented as the loop would.
+    int n = 0;
+    if (!(in >> n) || n < 1) return bad();
+    std::vector<double> ms;
+    for (int i = 0; i < n; ++i) {
+      const auto t0 = Clock::now();
+      interacting_ = true;
+      last_input_ = Clock::now();
+      s_.scene.camera.view.clear();
+      s_.scene.camera.azimuth_deg += 2.0;
+      s_.set_azimuth_offset(0);
+      glfwPollEvents();
+      draw_ui();
+      IFO_TRY_STATUS(render_scene());
+      IFO_TRY_STATUS(present());
+      ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    }
+    std::sort(ms.begin(), ms.end());
+    const double med = ms[ms.size() / 2];
+    spdlog::info("measure-drag: {} frames at {}x{} ({}), median {:.1f} ms a frame = {:.1f} frames/s", n, render_w_,
+                 render_h_, s_.context, med, 1000.0 / med);
+    interacting_ = false;
+    dirty_ = true;
+  } else if (cmd == "measure-lambda") {
+    // From a λ change to the frame on screen (the rays are not cast again).
+    nlohmann::json* p = context_params();
+    if (!p) return bad();
+    if (dirty_ || low_res_shown_) {
+      interacting_ = false;
+      IFO_TRY_STATUS(render_scene());
+    }
+    std::vector<double> ms;
+    for (int i = 0; i < 5; ++i) {
+      const auto t0 = Clock::now();
+      (*p)["wavelength"] = 1.0 + 0.37 * i;
+      IFO_TRY_STATUS(rebuild_modes());
+      draw_ui();
+      IFO_TRY_STATUS(render_scene());
+      IFO_TRY_STATUS(present());
+      ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    }
+    std::sort(ms.begin(), ms.end());
+    spdlog::info("measure-lambda: a wavelength change is on screen in {:.1f} ms (median of 5) at {}x{} ({})", ms[2],
+                 render_w_, render_h_, s_.context);
   } else if (cmd == "quit") {
     quit_ = true;
   } else {

@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <optional>
@@ -238,6 +239,7 @@ struct Renderer::Impl {
     const std::array<uint64_t, 3> key = {volume_version, tf_version, index_version};
     if (key == occupancy_for && occupancy) return;
     const auto& g = volume->ranges();
+    const auto t0 = std::chrono::steady_clock::now();
     const auto bytes = classify_cells(g, tf, index_map);
     const VkDeviceSize size = (bytes.size() + 3) / 4 * 4;
     if (!occupancy || occupancy.size() != size)
@@ -250,8 +252,10 @@ struct Renderer::Impl {
     for (uint8_t mask = 1; mask < 4; ++mask)
       empty_fraction[mask] = double(std::count_if(bytes.begin(), bytes.end(), [&](uint8_t b) { return !(b & mask); })) /
                              double(bytes.size());
-    spdlog::debug("empty-space grid: {} cells; empty for DVR {:.1f} %, for the OPDs {:.1f} %, for both {:.1f} %",
-                  bytes.size(), 100 * empty_fraction[1], 100 * empty_fraction[2], 100 * empty_fraction[3]);
+    spdlog::debug("empty-space grid: {} cells classified and uploaded in {:.2f} ms; empty for DVR {:.1f} %, for the "
+                  "OPDs {:.1f} %, for both {:.1f} %",
+                  bytes.size(), std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(),
+                  100 * empty_fraction[1], 100 * empty_fraction[2], 100 * empty_fraction[3]);
   }
 
   // Submits what was recorded and goes on in a new command buffer (a streamed brick's upload
