@@ -90,6 +90,7 @@ class Viewer {
   bool interacting_ = false;  // a drag is under way: render at half resolution
   Clock::time_point last_input_ = Clock::now();
   bool low_res_shown_ = false;
+  int drag_divisor_ = 2;
 
   // Mouse state.
   bool dragging_ = false;
@@ -324,10 +325,11 @@ Status Viewer::rebuild_modes() {
 }
 
 Status Viewer::render_scene() {
-  // Half resolution while the user drags, full once idle (on 2 cores a full frame of an
-  // interference mode takes ~100 ms; a quarter of the pixels keeps dragging above 10 frames/s).
+  // A reduced size while the user drags, full once idle: half a side to start, a third or a quarter
+  // when the last dragged frame took more than 90 ms (10 frames/s on 2 cores), back when under 45.
   const bool low = interacting_;
-  const int w = std::max(16, int(extent_.width) / (low ? 2 : 1)), h = std::max(16, int(extent_.height) / (low ? 2 : 1));
+  const int div = low ? drag_divisor_ : 1;
+  const int w = std::max(16, int(extent_.width) / div), h = std::max(16, int(extent_.height) / div);
   if (w != s_.frame.width || h != s_.frame.height) {
     s_.frame.width = w;
     s_.frame.height = h;
@@ -343,6 +345,8 @@ Status Viewer::render_scene() {
   render_w_ = w;
   render_h_ = h;
   low_res_shown_ = low;
+  if (low && render_ms_ > 90 && drag_divisor_ < 4) ++drag_divisor_;
+  if (low && render_ms_ < 45 && drag_divisor_ > 2) --drag_divisor_;
   dirty_ = false;
   // Into the staging buffer as 8-bit sRGB, in the swapchain's channel order.
   const size_t n = size_t(w) * size_t(h);
@@ -538,7 +542,7 @@ void Viewer::draw_ui() {
     ImGui::SetNextWindowPos(ImVec2(float(extent_.width - kPanelWidth), 0.0f), ImGuiCond_Always);
     ImGui::SetNextWindowSize(ImVec2(float(kPanelWidth), float(extent_.height)), ImGuiCond_Always);
     ImGui::Begin("Interfero", nullptr, ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize);
-    ImGui::Text("%dx%d%s: %.1f ms", render_w_, render_h_, low_res_shown_ ? " (dragging: half size)" : "", render_ms_);
+    ImGui::Text("%dx%d%s: %.1f ms", render_w_, render_h_, low_res_shown_ ? " (dragging: reduced)" : "", render_ms_);
     ImGui::Text("F1 keys, Tab panel, F12 screenshot, Ctrl+S save");
     if (ImGui::CollapsingHeader("Mode", ImGuiTreeNodeFlags_DefaultOpen)) {
       for (const auto& m : s_.scene.modes)
