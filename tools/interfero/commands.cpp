@@ -294,11 +294,11 @@ Status cmd_bench(const GlobalOptions& g, const RenderOptions& r, const BenchOpti
   } else {
     std::printf("%dx%d, %s, step %g voxel, %d frames after %d warm-up, device %s\n", s.frame.width, s.frame.height,
                 s.volume_label.c_str(), s.frame.step_voxels, b.frames, b.warmup, s.ctx->device_name().c_str());
-    std::printf("%-10s %10s %10s %12s\n", "mode", "median ms", "p90 ms", "/ ceiling");
+    std::printf("%-11s %10s %10s %12s\n", "mode", "median ms", "p90 ms", "/ ceiling");
     for (const auto& res : results)
-      std::printf("%-10s %10.2f %10.2f %12.2f\n", res.mode.c_str(), res.median_ms, res.p90_ms,
+      std::printf("%-11s %10.2f %10.2f %12.2f\n", res.mode.c_str(), res.median_ms, res.p90_ms,
                   res.median_ms / ceiling.timing.median_ms);
-    std::printf("%-10s %10.2f %10.2f %12s  bare trilinear sampling of the same rays: %.0f M samples/s\n", "ceiling",
+    std::printf("%-11s %10.2f %10.2f %12s  bare trilinear sampling of the same rays: %.0f M samples/s\n", "ceiling",
                 ceiling.timing.median_ms, ceiling.timing.p90_ms, "1.00", ceiling.msamples_per_s());
   }
   return check_validation(s);
@@ -316,14 +316,16 @@ Status cmd_demo(const GlobalOptions& g, const RenderOptions& r, const std::strin
   IFO_TRY(results, run_bench(s, b));
   std::printf("demo: %s, %dx%d pixels, step %g voxel, on %s\n", s.volume_label.c_str(), s.frame.width, s.frame.height,
               s.frame.step_voxels, s.ctx->device_name().c_str());
-  std::printf("%-10s %10s %10s  %s\n", "mode", "median ms", "p90 ms", "wrote");
+  std::printf("%-11s %10s %10s  %s\n", "mode", "median ms", "p90 ms", "wrote");
   for (const auto& res : results) {
     if (res.mode.find(':') != std::string::npos) {
-      std::printf("%-10s %10.2f %10.2f  (only the wavelength changes between frames)\n", res.mode.c_str(),
-                  res.median_ms, res.p90_ms);
+      const bool noskip = res.mode.find(":noskip") != std::string::npos;
+      std::printf("%-11s %10.2f %10.2f  %s\n", res.mode.c_str(), res.median_ms, res.p90_ms,
+                  noskip ? "(the same frames without empty-space skipping)"
+                         : "(only the wavelength changes between frames)");
       continue;
     }
-    std::printf("%-10s %10.2f %10.2f  %s/%s.png, %s/%s.exr\n", res.mode.c_str(), res.median_ms, res.p90_ms,
+    std::printf("%-11s %10.2f %10.2f  %s/%s.png, %s/%s.exr\n", res.mode.c_str(), res.median_ms, res.p90_ms,
                 out_dir.c_str(), res.mode.c_str(), out_dir.c_str(), res.mode.c_str());
   }
   return check_validation(s);

@@ -119,6 +119,12 @@ class Viewer {
   Status save_scene(const fs::path& file);
   std::string title() const;
   int lens_at(double x, double y) const;
+  // After a dragged frame shown in `frame_ms` (render, compose, present): the next one's size.
+  void adapt_drag_size(double frame_ms) {
+    if (!low_res_shown_) return;
+    if (frame_ms > 95 && drag_divisor_ < 4) ++drag_divisor_;
+    if (frame_ms < 50 && drag_divisor_ > 2) --drag_divisor_;
+  }
   bool over_ui(double x, double y) const;
   static constexpr double kPanelWidth = 330;
   nlohmann::json* context_params();
@@ -326,7 +332,7 @@ Status Viewer::rebuild_modes() {
 
 Status Viewer::render_scene() {
   // A reduced size while the user drags, full once idle: half a side to start, a third or a quarter
-  // when the last dragged frame took more than 90 ms (10 frames/s on 2 cores), back when under 45.
+  // when dragged frames take more than 95 ms on screen (10 frames/s), see adapt_drag_size.
   const bool low = interacting_;
   const int div = low ? drag_divisor_ : 1;
   const int w = std::max(16, int(extent_.width) / div), h = std::max(16, int(extent_.height) / div);
@@ -345,8 +351,6 @@ Status Viewer::render_scene() {
   render_w_ = w;
   render_h_ = h;
   low_res_shown_ = low;
-  if (low && render_ms_ > 90 && drag_divisor_ < 4) ++drag_divisor_;
-  if (low && render_ms_ < 45 && drag_divisor_ > 2) --drag_divisor_;
   dirty_ = false;
   // Into the staging buffer as 8-bit sRGB, in the swapchain's channel order.
   const size_t n = size_t(w) * size_t(h);
@@ -831,6 +835,7 @@ Status Viewer::run_script_line(const std::string& line) {
       IFO_TRY_STATUS(render_scene());
       IFO_TRY_STATUS(present());
       ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      adapt_drag_size(ms.back());
     }
     std::sort(ms.begin(), ms.end());
     const double med = ms[ms.size() / 2];
@@ -869,6 +874,7 @@ Status Viewer::run_script_line(const std::string& line) {
 
 Status Viewer::run() {
   while (!glfwWindowShouldClose(window_) && !quit_) {
+    const auto frame_start = Clock::now();
     glfwPollEvents();
     if (glfwGetKey(window_, GLFW_KEY_ESCAPE) == GLFW_PRESS) break;
     int fw = 0, fh = 0;
@@ -893,8 +899,10 @@ Status Viewer::run() {
       IFO_TRY_STATUS(save_scene(scene_file_.empty() ? fs::path("out/view/scene.json") : fs::path(scene_file_)));
     if (glfwGetKey(window_, GLFW_KEY_F12) == GLFW_PRESS)
       IFO_TRY_STATUS(screenshot(fmt::format("out/view/screenshot-{}.png", ++screenshots_)));
-    if (dirty_ || images_out_.empty()) IFO_TRY_STATUS(render_scene());
+    const bool rendered = dirty_ || images_out_.empty();
+    if (rendered) IFO_TRY_STATUS(render_scene());
     IFO_TRY_STATUS(present());
+    if (rendered) adapt_drag_size(std::chrono::duration<double, std::milli>(Clock::now() - frame_start).count());
     ++frame_;
     // The script advances one command a frame, unless it waits.
     if (waiting_drag_) {
