@@ -25,7 +25,7 @@ add_executable(interfero_tests
   test_main.cpp render_helpers.cpp
   test_frame_graph.cpp test_scene.cpp test_volume.cpp test_nrrd.cpp test_plugin.cpp
   test_shader_compiler.cpp test_renderer.cpp test_golden.cpp test_cli.cpp test_tools.cpp test_readers.cpp
-  test_formats.cpp test_bricks.cpp test_occupancy.cpp test_viewer.cpp
+  test_formats.cpp test_bricks.cpp test_occupancy.cpp test_viewer.cpp test_hot_reload.cpp
   ${INTERFERO_MODE_TESTS})
 target_include_directories(interfero_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(interfero_tests PRIVATE interfero_io interfero_engine Catch2::Catch2 ZLIB::ZLIB interfero_warnings

@@ -118,3 +118,26 @@ TEST_CASE("viewer: a bad script line is one clear error", "[viewer]") {
   CHECK(code == 1);
   CHECK_THAT(slurp(dir / "log"), Catch::Contains("cannot run 'frobnicate 3'"));
 }
+
+TEST_CASE("viewer: shader hot reload shows a compile error and recovers when the file is fixed", "[viewer][reload]") {
+  const fs::path dir = test::scratch_dir("viewer_reload");
+  const fs::path shaders = dir / "shaders";
+  fs::create_directories(shaders);
+  const fs::path good = test::source_dir() / "engine/shaders/interfere_pass.glsl";
+  { std::ofstream(dir / "broken.glsl") << slurp(good) << "\nthis is not glsl;\n"; }
+  {
+    std::ofstream s(dir / "reload.txt");
+    s << "mode pcvr\nwait 1\nscreenshot " << (dir / "a.png").string() << "\n"
+      << "copy " << (dir / "broken.glsl").string() << " " << (shaders / "interfere_pass.glsl").string() << "\n"
+      << "sleep 700\nwait 2\nexpect-error interfere_pass.glsl\n"
+      << "copy " << good.string() << " " << (shaders / "interfere_pass.glsl").string() << "\n"
+      << "sleep 700\nwait 2\nscreenshot " << (dir / "b.png").string() << "\nquit\n";
+  }
+  const int code = run_viewer("--shader-dir " + shaders.string() + " --script " + (dir / "reload.txt").string(), dir);
+  const std::string log = slurp(dir / "log");
+  INFO(log);
+  REQUIRE(code == 0);
+  CHECK_THAT(log, Catch::Contains("interfere_pass.glsl"));  // the error was reported, the viewer went on
+  auto a = io::read_png(dir / "a.png").take(), b = io::read_png(dir / "b.png").take();
+  CHECK(a.rgba == b.rgba);  // fixed: the same image as before the edit
+}

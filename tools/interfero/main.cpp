@@ -111,6 +111,9 @@ int main(int argc, char** argv) {
   view->add_option("--screenshot", vo.screenshot, "With --frames: write the last frame here (PNG and EXR) and exit");
   view->add_option("--frames", vo.frames, "Exit after N frames (0: when the window closes)");
   view->add_option("--window", vo.width, "Window width in pixels (default 1024; height 720)");
+  view->add_option("--shader-dir", vo.shader_dir,
+                   "Hot reload: .comp/.glsl files here override the modes' shader sources and includes; an edit "
+                   "recompiles, a compile error is shown in the panel");
 
   std::string info_file;
   bool info_json = false;

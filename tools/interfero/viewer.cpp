@@ -18,6 +18,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 namespace interfero::tool {
 
@@ -99,6 +100,8 @@ class Viewer {
   int real_drags_ = 0;  // drags by the window system (a script can wait for one)
 
   bool show_help_ = false, show_panel_ = true;
+  std::string render_error_;  // the last frame's error (a shader that does not compile): shown, not fatal
+  Clock::time_point last_shader_poll_ = Clock::now();
   int frame_ = 0;
   std::vector<std::string> script_;
   size_t script_pos_ = 0;
@@ -342,8 +345,17 @@ Status Viewer::render_scene() {
     IFO_TRY_STATUS(rebuild_modes());
   }
   const auto t0 = Clock::now();
-  IFO_TRY(images, s_.renderer->render(s_.frame));
-  images_out_ = std::move(images);
+  auto images = s_.renderer->render(s_.frame);
+  if (!images) {
+    // With hot reload, an edit that does not compile keeps the last good image and says why.
+    if (opt_.shader_dir.empty() || images_out_.empty()) return images.error();
+    if (render_error_ != images.error().message) spdlog::error("{}", images.error().message);
+    render_error_ = images.error().message;
+    dirty_ = false;
+    return Ok{};
+  }
+  render_error_.clear();
+  images_out_ = std::move(images).value();
   std::vector<const render::ModeImage*> lenses;
   for (size_t i = 1; i < images_out_.size(); ++i) lenses.push_back(&images_out_[i]);
   composed_ = render::composite_lenses(images_out_.front(), lenses);
@@ -548,6 +560,11 @@ void Viewer::draw_ui() {
     ImGui::Begin("Interfero", nullptr, ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize);
     ImGui::Text("%dx%d%s: %.1f ms", render_w_, render_h_, low_res_shown_ ? " (dragging: reduced)" : "", render_ms_);
     ImGui::Text("F1 keys, Tab panel, F12 screenshot, Ctrl+S save");
+    if (!render_error_.empty()) {
+      ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1.0f, 0.4f, 0.4f, 1.0f));
+      ImGui::TextWrapped("%s", render_error_.c_str());
+      ImGui::PopStyleColor();
+    }
     if (ImGui::CollapsingHeader("Mode", ImGuiTreeNodeFlags_DefaultOpen)) {
       for (const auto& m : s_.scene.modes)
         if (ImGui::RadioButton(m.name.c_str(), s_.context == m.name)) {
@@ -709,7 +726,7 @@ Status Viewer::save_scene(const fs::path& file) {
 //   wait N | wait-drag | mode NAME | lens add MODE CX CY R | lens move I CX CY | lens resize I R |
 //   lens remove I | slab CENTRE THICKNESS | slab off | orbit DAZ DEL | view +x | ortho on|off |
 //   zoom FACTOR | set KEY VALUE (a context-mode parameter) | drag DX DY | screenshot FILE |
-//   save FILE | measure-drag N | measure-lambda | quit
+//   save FILE | measure-drag N | measure-lambda | copy FROM TO | sleep MS | expect-error TEXT | quit
 Status Viewer::run_script_line(const std::string& line) {
   std::istringstream in(line);
   std::string cmd;
@@ -864,6 +881,26 @@ Status Viewer::run_script_line(const std::string& line) {
     std::sort(ms.begin(), ms.end());
     spdlog::info("measure-lambda: a wavelength change is on screen in {:.1f} ms (median of 5) at {}x{} ({})", ms[2],
                  render_w_, render_h_, s_.context);
+  } else if (cmd == "copy") {
+    // Tests of hot reload: replace a shader file as an editor would.
+    std::string from, to;
+    if (!(in >> from >> to)) return bad();
+    std::error_code ec;
+    const auto before = fs::exists(to, ec) ? fs::last_write_time(to, ec) : fs::file_time_type{};
+    fs::copy_file(from, to, fs::copy_options::overwrite_existing, ec);
+    if (ec) return input_error(fmt::format("{}: cannot copy {} to {} ({})", opt_.script, from, to, ec.message()));
+    if (fs::last_write_time(to, ec) <= before) fs::last_write_time(to, before + std::chrono::seconds(1), ec);
+  } else if (cmd == "sleep") {
+    int ms = 0;
+    if (!(in >> ms) || ms < 0 || ms > 60000) return bad();
+    std::this_thread::sleep_for(std::chrono::milliseconds(ms));
+  } else if (cmd == "expect-error") {
+    // Tests of hot reload: the last frame's error must contain TEXT (the viewer goes on).
+    std::string text;
+    std::getline(in, text);
+    text.erase(0, text.find_first_not_of(' '));
+    if (render_error_.find(text) == std::string::npos)
+      return input_error(fmt::format("{}: expected an error containing '{}', got '{}'", opt_.script, text, render_error_));
   } else if (cmd == "quit") {
     quit_ = true;
   } else {
@@ -894,6 +931,11 @@ Status Viewer::run() {
       dirty_ = true;
     }
     if (!interacting_ && low_res_shown_) dirty_ = true;
+    // Hot reload: look at the shader folder twice a second (an unchanged folder costs a cached frame).
+    if (!opt_.shader_dir.empty() && Clock::now() - last_shader_poll_ > std::chrono::milliseconds(500)) {
+      last_shader_poll_ = Clock::now();
+      dirty_ = true;
+    }
     draw_ui();
     if (ImGui::GetIO().KeyCtrl && glfwGetKey(window_, GLFW_KEY_S) == GLFW_PRESS)
       IFO_TRY_STATUS(save_scene(scene_file_.empty() ? fs::path("out/view/scene.json") : fs::path(scene_file_)));
@@ -958,6 +1000,12 @@ Status cmd_view(const GlobalOptions& g, const RenderOptions& r, const ViewOption
   ro.size = fmt::format("{}x{}", std::max(fw, 16), std::max(fh, 16));
   IFO_TRY(s, open_session(g, ro, std::move(ctx)));
   // The viewer shows the context mode and the lenses; lenses keep their normalised place.
+  if (!v.shader_dir.empty()) {
+    std::error_code ec;
+    if (!fs::is_directory(v.shader_dir, ec))
+      return input_error(fmt::format("--shader-dir {}: not a folder", v.shader_dir));
+    s.renderer->set_shader_override_dir(v.shader_dir);
+  }
   Viewer viewer(window, s, v, r.scene_file);
   g_viewer = &viewer;
   // Installed before ImGui's backend, which chains to them after taking what it needs.

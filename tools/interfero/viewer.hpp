@@ -14,6 +14,7 @@ struct ViewOptions {
   std::string screenshot;  // with `frames`: write the last frame here (PNG) and exit
   int frames = 0;          // 0: run until the window closes (or the script says quit)
   int width = 1024, height = 720;
+  std::string shader_dir;  // hot reload: edited shaders here recompile; errors show in the panel
 };
 
 Status cmd_view(const GlobalOptions& g, const RenderOptions& r, const ViewOptions& v);

@@ -10,6 +10,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <optional>
 
 // The opaque builder a mode plans into.
@@ -145,6 +147,23 @@ constexpr uint32_t kKnownChannels = IFO_CHANNEL_DVR_COLOR | IFO_CHANNEL_OPD | IF
 struct Renderer::Impl {
   gpu::Context& ctx;
   gpu::ShaderCompiler compiler;
+  // Shader hot reload (a mode writer's edit-see loop): files in this folder replace a pass's source
+  // of the same name and are searched first for includes; any edit there recompiles every pass.
+  std::filesystem::path override_dir;
+  std::unique_ptr<gpu::ShaderCompiler> override_compiler;
+  uint64_t override_stamp = 0;  // hash of the folder's file names, sizes and times
+  gpu::ShaderCompiler& pass_compiler() { return override_compiler ? *override_compiler : compiler; }
+  void scan_overrides() {
+    override_stamp = 0;
+    if (override_dir.empty()) return;
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(override_dir, ec)) {
+      const std::string name = e.path().filename().string();
+      const auto t = e.last_write_time(ec).time_since_epoch().count();
+      const auto size = e.is_regular_file(ec) ? e.file_size(ec) : 0;
+      override_stamp = graph::hash_bytes(name.data(), name.size(), override_stamp ^ uint64_t(t) ^ (uint64_t(size) << 20));
+    }
+  }
   gpu::DescriptorArena arena;
   gpu::Sampler linear, nearest;
   std::optional<VolumeTexture> volume;
@@ -308,9 +327,19 @@ struct Renderer::Impl {
   Result<gpu::ComputePipeline*> pass_pipeline(const IfoPlanBuilder::Pass& pass, int w, int h, int ow, int oh) {
     // The layout depends on the input and output counts, the defines on the sizes.
     const int shape[6] = {w, h, ow, oh, int(pass.inputs.size()), int(pass.outputs.size() + 100 * !pass.params.empty())};
-    const uint64_t key = graph::hash_bytes(shape, sizeof shape, graph::hash_bytes(pass.source.data(), pass.source.size()));
+    const uint64_t key = graph::hash_bytes(shape, sizeof shape, graph::hash_bytes(pass.source.data(), pass.source.size())) ^
+                         override_stamp;
     if (auto it = pass_pipelines.find(key); it != pass_pipelines.end()) return &it->second;
-    auto spirv = compiler.compile_compute({pass.source_name, pass.source},
+    std::string source = pass.source;
+    if (!override_dir.empty()) {
+      const auto file = override_dir / std::filesystem::path(pass.source_name).filename();
+      std::error_code ec;
+      if (std::filesystem::is_regular_file(file, ec) && file.extension() == ".comp") {
+        std::ifstream f(file);
+        source.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+      }
+    }
+    auto spirv = pass_compiler().compile_compute({pass.source_name, source},
                                           {{"IFO_WIDTH", std::to_string(w)},
                                            {"IFO_HEIGHT", std::to_string(h)},
                                            {"IFO_OUT_WIDTH", std::to_string(ow)},
@@ -427,6 +456,12 @@ Result<std::unique_ptr<Renderer>> Renderer::create(gpu::Context& ctx) {
 }
 
 void Renderer::set_brick_budget(const BrickBudget& budget) { impl_->budget = budget; }
+
+void Renderer::set_shader_override_dir(const std::filesystem::path& dir) {
+  impl_->override_dir = dir;
+  impl_->override_compiler =
+      dir.empty() ? nullptr : std::make_unique<gpu::ShaderCompiler>(std::vector<std::filesystem::path>{dir, shader_dir()});
+}
 
 const DevicePlan* Renderer::device_plan() const { return impl_->volume ? &impl_->volume->plan() : nullptr; }
 
@@ -548,6 +583,8 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     return e;
   }();
   const double min_spacing = I.volume_info.min_spacing();
+
+  I.scan_overrides();
 
   // 1. Every mode plans its frame.
   std::vector<IfoPlanBuilder> plans(I.modes.size());
@@ -849,7 +886,7 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       h = graph::hash_bytes(&s.width, sizeof s.width, h);
       h = graph::hash_bytes(&s.height, sizeof s.height, h);
       h = graph::hash_bytes(&OW, sizeof OW, graph::hash_bytes(&OH, sizeof OH, h));
-      pass.param_hash = h ^ frame_hash;
+      pass.param_hash = h ^ frame_hash ^ I.override_stamp;
       pass.execute = [&I, mp, pipeline, OW, OH, fu] {
         std::vector<gpu::BindingValue> v;
         uint32_t binding = 0;

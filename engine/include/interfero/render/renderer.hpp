@@ -4,6 +4,7 @@
 // of a region into one ray-cast pass, builds the frame graph, culls, runs what is stale, reads back.
 
 #include <array>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <string>
@@ -67,6 +68,10 @@ class Renderer {
 
   // Bricks (render/volume_texture.hpp): the budget applies from the next set_volume on.
   void set_brick_budget(const BrickBudget& budget);
+  // Shader hot reload for the modes' passes: a `.comp` file in `dir` named like a pass's source
+  // replaces it, and `dir` is searched first for includes (e.g. interfere_pass.glsl); an edit there
+  // recompiles on the next frame, and a compile error is that frame's error (file and line).
+  void set_shader_override_dir(const std::filesystem::path& dir);
   Status set_volume(const scene::Volume& volume, const scene::VolumeStats& stats);
   // How the current volume sits on the device (null before set_volume), and how many brick uploads
   // streaming has done so far.
