@@ -82,8 +82,11 @@ include(CMakePackageConfigHelpers)
 install(TARGETS interfero RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${INTERFERO_MODE_DIR}/ DESTINATION ${CMAKE_INSTALL_BINDIR}/modes FILES_MATCHING PATTERN "*.so")
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/engine/shaders/ DESTINATION ${CMAKE_INSTALL_BINDIR}/shaders)
-# A mode needs only the plugin headers (it never links the engine), so those are what the SDK installs.
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/engine/include/interfero/plugin DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/interfero)
+# The public headers and the engine library (Interfero::engine): a mode needs only the plugin
+# headers (it never links the engine); a program of its own (a host, a tool) links the engine.
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/engine/include/interfero DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS interfero_engine EXPORT InterferoTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(EXPORT InterferoTargets NAMESPACE Interfero:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Interfero)
 configure_package_config_file(cmake/InterferoConfig.cmake.in ${CMAKE_BINARY_DIR}/InterferoConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Interfero
   PATH_VARS CMAKE_INSTALL_INCLUDEDIR CMAKE_INSTALL_BINDIR)

@@ -23,12 +23,16 @@ add_library(interfero_engine STATIC
   src/render/occupancy.cpp
   src/render/renderer.cpp
   src/render/composite.cpp)
-target_include_directories(interfero_engine PUBLIC include PRIVATE src)
+target_include_directories(interfero_engine PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                           $<INSTALL_INTERFACE:include> PRIVATE src)
 target_link_libraries(interfero_engine
   PUBLIC Vulkan::Vulkan glm::glm fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json
   PRIVATE glslang::glslang glslang::SPIRV glslang::glslang-default-resource-limits ${CMAKE_DL_LIBS} Threads::Threads
-          interfero_warnings)
+          $<BUILD_INTERFACE:interfero_warnings>)
 target_compile_definitions(interfero_engine PUBLIC GLM_FORCE_XYZW_ONLY)
+# Installed (and aliased in the tree) as Interfero::engine.
+set_target_properties(interfero_engine PROPERTIES EXPORT_NAME engine)
+add_library(Interfero::engine ALIAS interfero_engine)
 
 # Shaders are compiled at run time (so a mode writer's edit needs no rebuild, and errors carry the
 # file and line); the build copies them next to the binary.

@@ -21,4 +21,10 @@ for dir in "$scratch/outside/sdk-probe" "$src/examples/modes/mip" "$src/examples
   ctest --test-dir "$scratch/build-$name" --output-on-failure >>"$scratch/$name.log" 2>&1 || { cat "$scratch/$name.log"; exit 1; }
   test -f "$scratch/build-$name/test-out/$name.exr"  # the mode rendered its image
 done
-echo "SDK check: install, scaffold, three out-of-tree modes built and rendered in $(( $(date +%s) - start )) s"
+# A program of its own links the installed engine library.
+test -f "$scratch/prefix/lib/libinterfero_engine.a"
+cmake -S "$src/tests/sdk_host" -B "$scratch/build-host" -G Ninja -DCMAKE_PREFIX_PATH="$scratch/prefix" >"$scratch/host.log" 2>&1 ||
+  { cat "$scratch/host.log"; exit 1; }
+cmake --build "$scratch/build-host" >>"$scratch/host.log" 2>&1 || { cat "$scratch/host.log"; exit 1; }
+"$scratch/build-host/sdk_host" >>"$scratch/host.log" 2>&1 || { cat "$scratch/host.log"; exit 1; }
+echo "SDK check: install, scaffold, three out-of-tree modes built and rendered, a host linked to the engine, in $(( $(date +%s) - start )) s"
