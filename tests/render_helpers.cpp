@@ -28,6 +28,32 @@ render::ModeImage render_one(const RenderCase& c, const std::string& mode, const
   return std::move(images->front());
 }
 
+ThreeChannels render_dvr_pcvr_dicvr(const RenderCase& c, const render::BrickBudget& budget) {
+  auto r = render::Renderer::create(gpu_context()).take();
+  r->set_brick_budget(budget);
+  REQUIRE(r->set_volume(c.volume, c.stats).ok());
+  r->set_transfer_function(c.tf);
+  r->set_index_map(c.index_map);
+  for (const char* m : {"dvr", "pcvr", "dicvr"}) {
+    auto loaded = test_registry().load(m);
+    REQUIRE(loaded.ok());
+    // A shear of 0.7 voxel: near a brick cut many twins land in the neighbouring brick.
+    REQUIRE(r->add_mode(*loaded.value(), std::string(m) == "dicvr" ? R"({"shear_voxels": 0.7})" : "{}").ok());
+  }
+  auto images = r->render(c.frame);
+  INFO((images.ok() ? "" : images.error().message));
+  REQUIRE(images.ok());
+  ThreeChannels o;
+  o.dvr = (*images)[0].rgba;
+  o.opd = channel((*images)[1], "opd");
+  o.dopd = channel((*images)[2], "dopd");
+  o.bricks = r->device_plan()->layout.pieces();
+  o.streamed = r->device_plan()->streamed;
+  o.uploads = r->brick_uploads();
+  REQUIRE_VALIDATION_CLEAN();
+  return o;
+}
+
 RenderCase make_case(scene::Volume v, int width, int height, double delta_n) {
   RenderCase c;
   c.volume = std::move(v);

@@ -22,6 +22,17 @@ struct RenderCase {
 };
 
 render::ModeImage render_one(const RenderCase& c, const std::string& mode, const std::string& params = "{}");
+
+// DVR, PCVR and DICVR (shear 0.7 voxel) in one frame on a renderer of its own, with a brick budget:
+// the DVR colour, the OPD and the dOPD, and how the volume sat on the device.
+struct ThreeChannels {
+  std::vector<float> dvr;
+  std::vector<double> opd, dopd;
+  size_t bricks = 0;
+  bool streamed = false;
+  uint64_t uploads = 0;
+};
+ThreeChannels render_dvr_pcvr_dicvr(const RenderCase& c, const render::BrickBudget& budget = {});
 // A case over `v` with the default linear index map (delta_n) and the three-quarter camera.
 RenderCase make_case(scene::Volume v, int width, int height, double delta_n = 0.03);
 // The named extra channel (e.g. "opd") of a mode image, as doubles.

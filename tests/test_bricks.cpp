@@ -14,38 +14,10 @@ using namespace interfero;
 
 namespace {
 
-struct Outputs {
-  std::vector<float> dvr;
-  std::vector<double> opd, dopd;
-  size_t bricks = 0;
-  bool streamed = false;
-  uint64_t uploads = 0;
-};
+using Outputs = test::ThreeChannels;
 
 Outputs render_modes(const test::RenderCase& c, const render::BrickBudget& budget) {
-  auto r = render::Renderer::create(test::gpu_context()).take();
-  r->set_brick_budget(budget);
-  REQUIRE(r->set_volume(c.volume, c.stats).ok());
-  r->set_transfer_function(c.tf);
-  r->set_index_map(c.index_map);
-  for (const char* m : {"dvr", "pcvr", "dicvr"}) {
-    auto loaded = test::test_registry().load(m);
-    REQUIRE(loaded.ok());
-    // A shear of 0.7 voxel: many twins land in the neighbouring brick near a cut.
-    REQUIRE(r->add_mode(*loaded.value(), std::string(m) == "dicvr" ? R"({"shear_voxels": 0.7})" : "{}").ok());
-  }
-  auto images = r->render(c.frame);
-  INFO((images.ok() ? "" : images.error().message));
-  REQUIRE(images.ok());
-  Outputs o;
-  o.dvr = (*images)[0].rgba;
-  o.opd = test::channel((*images)[1], "opd");
-  o.dopd = test::channel((*images)[2], "dopd");
-  o.bricks = r->device_plan()->layout.pieces();
-  o.streamed = r->device_plan()->streamed;
-  o.uploads = r->brick_uploads();
-  REQUIRE_VALIDATION_CLEAN();
-  return o;
+  return test::render_dvr_pcvr_dicvr(c, budget);
 }
 
 double max_abs(const std::vector<double>& v) {

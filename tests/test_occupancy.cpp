@@ -12,27 +12,9 @@ using namespace interfero;
 
 namespace {
 
-struct Channels {
-  std::vector<float> dvr;
-  std::vector<double> opd, dopd;
-};
+using Channels = test::ThreeChannels;
 
-Channels render_all(const test::RenderCase& c) {
-  auto r = render::Renderer::create(test::gpu_context()).take();
-  REQUIRE(r->set_volume(c.volume, c.stats).ok());
-  r->set_transfer_function(c.tf);
-  r->set_index_map(c.index_map);
-  for (const char* m : {"dvr", "pcvr", "dicvr"}) {
-    auto loaded = test::test_registry().load(m);
-    REQUIRE(loaded.ok());
-    REQUIRE(r->add_mode(*loaded.value(), std::string(m) == "dicvr" ? R"({"shear_voxels": 0.7})" : "{}").ok());
-  }
-  auto images = r->render(c.frame);
-  INFO((images.ok() ? "" : images.error().message));
-  REQUIRE(images.ok());
-  REQUIRE_VALIDATION_CLEAN();
-  return {(*images)[0].rgba, test::channel((*images)[1], "opd"), test::channel((*images)[2], "dopd")};
-}
+Channels render_all(const test::RenderCase& c) { return test::render_dvr_pcvr_dicvr(c); }
 
 }  // namespace
 

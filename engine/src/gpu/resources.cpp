@@ -115,14 +115,7 @@ void Image::upload(Context& ctx, std::span<const std::byte> bytes, VkImageLayout
   IFO_CHECK(bytes.size() == size, "image upload of {} bytes into an image of {}", bytes.size(), size);
   Buffer staging = Buffer::create(ctx, size, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
   std::memcpy(staging.mapped(), bytes.data(), size);
-  ctx.submit_and_wait([&](VkCommandBuffer cb) {
-    transition(cb, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
-    VkBufferImageCopy region{};
-    region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-    region.imageExtent = {desc_.width, desc_.height, desc_.depth};
-    vkCmdCopyBufferToImage(cb, staging.handle(), image_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
-    transition(cb, final_layout);
-  });
+  upload_from(ctx, staging, final_layout);
 }
 
 void Image::upload_from(Context& ctx, const Buffer& staging, VkImageLayout final_layout) {
