@@ -170,7 +170,6 @@ struct Renderer::Impl {
   BrickBudget budget;
   gpu::Buffer occupancy;  // one byte a cell (render/occupancy.hpp's bits), four to a word
   std::array<uint64_t, 3> occupancy_for{~0ull, ~0ull, ~0ull};  // volume, TF, index-map versions it holds
-  uint64_t occupancy_builds = 0;
   std::array<double, 4> empty_fraction{};  // by channel mask (bit 0 opacity, bit 1 index): cells a cast could skip
   scene::Volume volume_info;  // dims, spacing, unit (no data)
   uint64_t volume_version = 0;
@@ -267,7 +266,6 @@ struct Renderer::Impl {
     std::memset(occupancy.mapped(), 0, size_t(size));
     std::memcpy(occupancy.mapped(), bytes.data(), bytes.size());
     occupancy_for = key;
-    ++occupancy_builds;
     for (uint8_t mask = 1; mask < 4; ++mask)
       empty_fraction[mask] = double(std::count_if(bytes.begin(), bytes.end(), [&](uint8_t b) { return !(b & mask); })) /
                              double(bytes.size());

@@ -44,14 +44,12 @@ Result<DevicePlan> plan_device_volume(const gpu::DeviceLimits& lim, const scene:
   max_brick = std::min(max_brick, resident);
   IFO_TRY(layout, scene::plan_bricks(v.dims, tex, lim.max_image_dimension_3d, max_brick));
   p.layout = layout;
-  uint64_t largest = 0, all = 0;
+  uint64_t largest = 0;
   for (size_t k = 0; k < layout.pieces(); ++k) {
     const auto d = layout.texture_dims(k);
     const uint64_t b = uint64_t(d[0]) * uint64_t(d[1]) * uint64_t(d[2]) * tex;
     largest = std::max(largest, b);
-    all += b;
   }
-  (void)all;
   // Every slot holds the largest brick (volume_texture.cpp, make_resident).
   if (largest * layout.pieces() <= resident) {
     p.slots = layout.pieces();
