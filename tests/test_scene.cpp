@@ -1,7 +1,10 @@
 // Scene files: versioned, strict, every error names its JSON path.
 #include "test_support.hpp"
 
+#include <interfero/scene/camera.hpp>
 #include <interfero/scene/scene.hpp>
+
+#include <tuple>
 
 using namespace interfero;
 
@@ -117,4 +120,56 @@ TEST_CASE("the bundled default scene is valid and matches the built-in defaults"
     want.erase(k);
   }
   CHECK(got == want);
+}
+
+TEST_CASE("zoom and pan put the box centre where the pan says, for both projections", "[scene][camera]") {
+  const std::array<double, 3> extent{40, 30, 20};
+  const glm::dvec3 centre(20, 15, 10);
+  const int W = 320, H = 200;
+  for (bool ortho : {false, true}) {
+    scene::Camera cam = scene::orbit_camera(extent, 30, 20, 30);
+    if (ortho) {
+      cam.projection = scene::Projection::Orthographic;
+      cam.ortho_height = 50;
+      cam.ortho_width = 50.0 * W / H;
+    }
+    for (auto [zoom, px, py] : {std::tuple{1.0, 0.0, 0.0}, {2.0, 0.1, -0.2}, {0.5, -0.3, 0.25}}) {
+      const scene::Camera c = scene::zoom_and_pan(cam, centre, zoom, px, py);
+      const scene::RayBasis b = c.ray_basis(W, H);
+      // The ray through the image point (pan_x, pan_y) image heights off the centre.
+      const double x = 0.5 * W + px * H, y = 0.5 * H + py * H;
+      const glm::dvec3 o = b.o + x * b.o_dx + y * b.o_dy, d = glm::normalize(b.d + x * b.d_dx + y * b.d_dy);
+      const double miss = glm::length(glm::cross(centre - o, d));
+      INFO((ortho ? "orthographic" : "perspective") << " zoom " << zoom << " pan " << px << "," << py
+                                                    << ": the centre is " << miss << " off that ray");
+      CHECK(miss < 1e-9 * glm::length(centre - o));
+      // Zoom magnifies: a point one length unit beside the centre (along right) moves zoom times as far.
+      const scene::Camera c1 = scene::zoom_and_pan(cam, centre, 1.0, 0.0, 0.0);
+      const scene::RayBasis b1 = c1.ray_basis(W, H);
+      auto image_x = [&](const scene::RayBasis& rb, const scene::Camera& cc, const glm::dvec3& p) {
+        // Pixel column where p appears (search along the row through the centre's row: linear in x).
+        if (cc.projection == scene::Projection::Orthographic) return glm::dot(p - rb.o, cc.right) / glm::length(rb.o_dx);
+        const glm::dvec3 q = p - cc.position;
+        const double t = glm::dot(q, cc.right) / glm::dot(q, cc.forward);
+        return (t - glm::dot(rb.d, cc.right)) / glm::dot(rb.d_dx, cc.right);
+      };
+      const glm::dvec3 side = centre + cam.right;
+      const double span1 = image_x(b1, c1, side) - image_x(b1, c1, centre);
+      const double spanz = image_x(b, c, side) - image_x(b, c, centre);
+      CHECK(spanz == Approx(zoom * span1).epsilon(1e-9));
+    }
+  }
+}
+
+TEST_CASE("the camera's zoom and pan round-trip through the scene file", "[scene][camera]") {
+  auto s = scene::parse_scene(R"({"interfero_scene": 1, "camera": {"view": "+z", "zoom": 2.5, "pan": [0.1, -0.2]}})", ".");
+  REQUIRE(s.ok());
+  CHECK(s->camera.zoom == 2.5);
+  CHECK(s->camera.pan[1] == -0.2);
+  auto again = scene::parse_scene(scene::scene_to_json(*s).dump(), ".");
+  REQUIRE(again.ok());
+  CHECK(again->camera.zoom == 2.5);
+  CHECK(again->camera.pan[0] == 0.1);
+  CHECK_THAT(error_of(R"({"interfero_scene": 1, "camera": {"zoom": 0}})"), Catch::StartsWith("$.camera.zoom: 0 is out of range"));
+  CHECK_THAT(error_of(R"({"interfero_scene": 1, "camera": {"pan": [0]}})"), Catch::StartsWith("$.camera.pan: must be an array of 2"));
 }

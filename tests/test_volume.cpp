@@ -85,6 +85,23 @@ TEST_CASE("statistics are exact on known data", "[volume]") {
   CHECK(st.std == Approx(std::sqrt(12500.0)).epsilon(1e-12));
 }
 
+TEST_CASE("the value histogram counts the normalised values, strided on large volumes", "[volume]") {
+  auto v = scene::make_volume({4, 1, 1}, scene::VoxelType::U16);
+  const uint16_t vals[4] = {0, 100, 200, 300};
+  std::memcpy(v.data.data(), vals, sizeof vals);
+  const auto st = scene::compute_stats(v);
+  // t = 0, 1/3, 2/3, 1 in three bins [0,1/3) [1/3,2/3) [2/3,1]: 1, 1, 2.
+  CHECK(scene::value_histogram(v, st, 3) == std::vector<uint64_t>{1, 1, 2});
+  // A stride of 2 (at most 2 samples) reads voxels 0 and 2.
+  CHECK(scene::value_histogram(v, st, 3, 2) == std::vector<uint64_t>{1, 0, 1});
+  // NaN left out; a constant volume in bin 0.
+  auto f = float_volume({3, 1, 1}, 5.0f);
+  reinterpret_cast<float*>(f.data.data())[1] = std::numeric_limits<float>::quiet_NaN();
+  scene::VolumeStats cst;
+  cst.min = cst.max = 5.0;
+  CHECK(scene::value_histogram(f, cst, 4) == std::vector<uint64_t>{2, 0, 0, 0});
+}
+
 TEST_CASE("phantoms are deterministic and in range", "[volume][phantom]") {
   for (const auto& name : scene::phantom_names()) {
     auto a = scene::make_phantom(name, 24);

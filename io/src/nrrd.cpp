@@ -105,7 +105,7 @@ Result<ByteBuffer> gunzip(const ByteBuffer& in, uint64_t expected, const std::st
 
 }  // namespace
 
-Result<scene::Volume> read_nrrd(const fs::path& file) {
+Result<scene::Volume> read_nrrd(const fs::path& file, ReadProgress* progress) {
   const std::string name = file.string();
   std::ifstream f(file, std::ios::binary);
   if (!f) return input_error(fmt::format("{}: cannot be opened", name));
@@ -243,8 +243,9 @@ Result<scene::Volume> read_nrrd(const fs::path& file) {
                                    bytes, available));
   ByteBuffer stored(enc == "raw" ? bytes : available);
   d.seekg(std::streamoff(data_offset));
-  d.read(reinterpret_cast<char*>(stored.data()), std::streamsize(stored.size()));
-  if (uint64_t(d.gcount()) != stored.size()) return input_error(fmt::format("{}: read failed (truncated?)", name));
+  if (progress) progress->total += stored.size();
+  if (read_counted(d, stored.data(), stored.size(), progress) != stored.size())
+    return input_error(fmt::format("{}: read failed (truncated?)", name));
   if (enc == "raw")
     raw = std::move(stored);
   else {

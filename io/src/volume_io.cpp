@@ -47,8 +47,23 @@ Result<ByteBuffer> gunzip_bounded(std::span<const std::byte> in, uint64_t limit,
   return out;
 }
 
+uint64_t read_counted(std::istream& in, std::byte* dst, uint64_t n, ReadProgress* progress) {
+  constexpr uint64_t kPiece = uint64_t(16) << 20;
+  uint64_t got = 0;
+  while (got < n) {
+    const uint64_t want = std::min(kPiece, n - got);
+    in.read(reinterpret_cast<char*>(dst + got), std::streamsize(want));
+    const uint64_t r = uint64_t(in.gcount());
+    got += r;
+    if (progress) progress->done += r;
+    if (r < want) break;
+  }
+  return got;
+}
+
 namespace {
-Result<ByteBuffer> read_all(const fs::path& file) {
+// `counted`: the caller already added the file's size to the progress total (a folder sums its files first).
+Result<ByteBuffer> read_all(const fs::path& file, ReadProgress* progress, bool counted = false) {
   std::ifstream f(file, std::ios::binary);
   if (!f) return input_error(fmt::format("{}: cannot be opened (permission?)", file.string()));
   f.seekg(0, std::ios::end);
@@ -56,8 +71,9 @@ Result<ByteBuffer> read_all(const fs::path& file) {
   if (size < 0) return input_error(fmt::format("{}: cannot be read", file.string()));
   ByteBuffer bytes(static_cast<size_t>(size));
   f.seekg(0);
-  f.read(reinterpret_cast<char*>(bytes.data()), size);
-  if (f.gcount() != size) return input_error(fmt::format("{}: read failed", file.string()));
+  if (progress && !counted) progress->total += uint64_t(size);
+  if (read_counted(f, bytes.data(), uint64_t(size), progress) != uint64_t(size))
+    return input_error(fmt::format("{}: read failed", file.string()));
   return bytes;
 }
 std::string as_text(const ByteBuffer& b) { return std::string(reinterpret_cast<const char*>(b.data()), b.size()); }
@@ -96,7 +112,7 @@ bool natural_less(const std::string& a, const std::string& b) {
 
 // A folder: a DICOM series, or TIFF slices in natural name order. Hidden files and files of other
 // kinds (a DICOMDIR, notes) are left out; mixing DICOM and TIFF is an error.
-Result<scene::Volume> open_folder(const fs::path& dir, VolumeFileInfo& fi) {
+Result<scene::Volume> open_folder(const fs::path& dir, VolumeFileInfo& fi, ReadProgress* progress) {
   const std::string name = dir.string();
   std::vector<fs::path> paths;
   std::error_code ec;
@@ -105,12 +121,14 @@ Result<scene::Volume> open_folder(const fs::path& dir, VolumeFileInfo& fi) {
   if (ec) return input_error(fmt::format("{}: the folder cannot be listed ({})", name, ec.message()));
   std::sort(paths.begin(), paths.end(),
             [](const fs::path& a, const fs::path& b) { return natural_less(a.filename().string(), b.filename().string()); });
+  std::erase_if(paths, [](const fs::path& p) { return p.filename() == "DICOMDIR"; });
+  if (progress)
+    for (const auto& p : paths) progress->total += uint64_t(fs::file_size(p, ec));
   std::vector<ByteBuffer> contents;
   std::vector<std::string> names;
   int dicom = 0, tiff = 0;
   for (const auto& p : paths) {
-    if (p.filename() == "DICOMDIR") continue;
-    IFO_TRY(bytes, read_all(p));
+    IFO_TRY(bytes, read_all(p, progress, true));
     if (looks_like_dicom(bytes)) ++dicom;
     else if (looks_like_tiff(bytes)) ++tiff;
     else continue;
@@ -134,13 +152,13 @@ Result<scene::Volume> open_folder(const fs::path& dir, VolumeFileInfo& fi) {
 }
 }  // namespace
 
-Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info) {
+Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, ReadProgress* progress) {
   const std::string name = file.string();
   std::error_code ec;
   if (!fs::exists(file, ec)) return input_error(fmt::format("{}: no such file", name));
   VolumeFileInfo local;
   VolumeFileInfo& fi = info ? *info : local;
-  if (fs::is_directory(file, ec)) return open_folder(file, fi);
+  if (fs::is_directory(file, ec)) return open_folder(file, fi, progress);
   std::ifstream probe(file, std::ios::binary);
   if (!probe) return input_error(fmt::format("{}: cannot be opened (permission?)", name));
   char magic[4] = {};
@@ -148,9 +166,9 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info) {
   if (probe.gcount() == 0) return input_error(fmt::format("{}: the file is empty", name));
   if (std::string(magic, 4) == "NRRD") {
     fi.format = "NRRD";
-    return read_nrrd(file);
+    return read_nrrd(file, progress);
   }
-  IFO_TRY(bytes, read_all(file));
+  IFO_TRY(bytes, read_all(file, progress));
   if (is_gzip(bytes)) {
     // Deflate expands at most ~1032:1.
     IFO_TRY(plain, gunzip_bounded(bytes, uint64_t(bytes.size()) * 1100 + (1u << 20), name));
@@ -176,7 +194,7 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info) {
       if (!fs::exists(img, ec) && fs::exists(img.string() + ".gz", ec)) img += ".gz";
       if (!fs::exists(img, ec))
         return input_error(fmt::format("{}: a NIfTI .hdr whose data file {} does not exist", name, img.string()));
-      IFO_TRY(raw, read_all(img));
+      IFO_TRY(raw, read_all(img, progress));
       if (is_gzip(raw)) {
         IFO_TRY(plain, gunzip_bounded(raw, uint64_t(raw.size()) * 1100 + (1u << 20), img.string()));
         raw = std::move(plain);
@@ -203,13 +221,13 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info) {
     if (fs::equivalent(data_file, file, ec)) return input_error(fmt::format("{}: the sidecar names itself as data", name));
     if (!fs::exists(data_file, ec))
       return input_error(fmt::format("{}: its data file {} does not exist", name, data_file.string()));
-    IFO_TRY(data, read_all(data_file));
+    IFO_TRY(data, read_all(data_file, progress));
     fi.format = "raw";
     return read_raw(text, data, name);
   }
   const fs::path sidecar = file.string() + ".json";
   if (fs::exists(sidecar, ec)) {
-    IFO_TRY(side, read_all(sidecar));
+    IFO_TRY(side, read_all(sidecar, progress));
     fi.format = "raw";
     return read_raw(as_text(side), bytes, name);
   }

@@ -6,7 +6,8 @@ add_library(interfero_imgui_backends STATIC ${IMGUI_BACKENDS_DIR}/imgui_impl_glf
 target_include_directories(interfero_imgui_backends SYSTEM PUBLIC /usr/include/imgui PRIVATE /usr/include/imgui/backends)
 target_link_libraries(interfero_imgui_backends PUBLIC ${IMGUI_LIBRARY} ${STB_LIBRARY} glfw Vulkan::Vulkan)
 
-add_executable(interfero main.cpp session.cpp commands.cpp sweep.cpp bench_readers.cpp bench_table.cpp viewer.cpp)
+add_executable(interfero main.cpp session.cpp commands.cpp sweep.cpp bench_readers.cpp bench_table.cpp viewer/viewer.cpp
+               viewer/curve_editor.cpp viewer/slicer_view.cpp)
 target_link_libraries(interfero PRIVATE interfero_io interfero_engine CLI11::CLI11 interfero_imgui_backends
                       interfero_warnings)
 # Modes are loaded at run time; building the tool builds them too.

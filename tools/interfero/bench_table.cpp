@@ -13,15 +13,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// The five modes with the default scene's parameters (assets/scenes/default.json).
-const char* kModes = R"({
-  "dvr": {},
-  "pcvr": {"wavelength": "auto", "phase_rad": 1.5707963267948966, "modulation": 0.5},
-  "pcvr-mw": {"wavelength_points": [[0.3, 0.35, 2.5], [0.7, 0.65, 8.0]], "modulation": 0.5},
-  "dicvr": {"shear_voxels": 1.0, "shear_angle_deg": 45, "wavelength": "auto", "phase_rad": 1.5707963267948966,
-            "modulation": 0.5},
-  "dicvr-mw": {"wavelength_points": [[0.3, 0.35, 0.15], [0.7, 0.65, 0.6]], "shear_voxels": 1.0, "modulation": 0.5}
-})";
+
 
 struct Specimen {
   std::string label;
@@ -39,7 +31,7 @@ Status cmd_bench_table(const GlobalOptions& g, const BenchOptions& b, const std:
       {"cell 160^3 uint16", {{"phantom", "cell"}, {"size", 160}}, b.frames},
       {"microvilli 512x512x192 float32", {{"phantom", "microvilli"}, {"dims", {512, 512, 192}}}, b.frames}};
   if (only_small) specimens.erase(specimens.begin());
-  const nlohmann::ordered_json modes = nlohmann::ordered_json::parse(kModes);
+  const nlohmann::ordered_json& modes = default_mode_params();  // the five modes as the default scene has them
   nlohmann::json out = nlohmann::json::array();
   std::printf("640x480, step 1 voxel, three-quarter view turning 1 degree a frame; median ms (ratio to DVR)\n");
   std::printf("%-44s %16s %16s %16s %16s %16s\n", "specimen", "DVR", "PCVR", "PCVR-MW", "DICVR", "DICVR-MW");

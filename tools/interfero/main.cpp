@@ -2,7 +2,7 @@
 // Exit codes: 0 success; 1 bad input or arguments (one `error:` line on stderr); 2 internal failure.
 #include "bench_readers.hpp"
 #include "bench_table.hpp"
-#include "viewer.hpp"
+#include "viewer/viewer.hpp"
 #include "commands.hpp"
 
 #include <CLI/CLI.hpp>
@@ -107,7 +107,7 @@ int main(int argc, char** argv) {
   auto* view = app.add_subcommand("view", "The interactive viewer (a window; under Xvfb in tests)");
   view->add_option("scene", view_ro.scene_file, "Scene file (JSON); default: the bundled cell specimen");
   view->add_option("--volume", view_ro.volume_file, "Volume file, overriding the scene's");
-  view->add_option("--script", vo.script, "Run the commands of FILE, one a frame (see tools/interfero/viewer.cpp)");
+  view->add_option("--script", vo.script, "Run the commands of FILE, one a frame (see tools/interfero/viewer/viewer.cpp)");
   view->add_option("--screenshot", vo.screenshot, "With --frames: write the last frame here (PNG and EXR) and exit");
   view->add_option("--frames", vo.frames, "Exit after N frames (0: when the window closes)");
   view->add_option("--window", vo.width, "Window width in pixels (default 1024; height 720)");

@@ -27,18 +27,22 @@ namespace {
 void apply_camera(Session& s, double az_offset) {
   const auto& c = s.scene.camera;
   const auto extent = s.volume.extent();
+  const glm::dvec3 centre(extent[0] / 2, extent[1] / 2, extent[2] / 2);
+  scene::Camera cam;
   if (!c.view.empty()) {
-    s.frame.camera = scene::axis_view(extent, c.view).take();
-    return;
+    cam = scene::axis_view(extent, c.view).take();
+  } else {
+    cam = scene::orbit_camera(extent, c.azimuth_deg + az_offset, c.elevation_deg, c.fov_deg);
+    if (c.orthographic) {
+      const double diag = std::sqrt(extent[0] * extent[0] + extent[1] * extent[1] + extent[2] * extent[2]);
+      cam.projection = scene::Projection::Orthographic;
+      cam.ortho_height = diag;
+      cam.ortho_width = diag * double(s.frame.width) / double(s.frame.height);
+    }
   }
-  scene::Camera cam = scene::orbit_camera(extent, c.azimuth_deg + az_offset, c.elevation_deg, c.fov_deg);
-  if (c.orthographic) {
-    const double diag = std::sqrt(extent[0] * extent[0] + extent[1] * extent[1] + extent[2] * extent[2]);
-    cam.projection = scene::Projection::Orthographic;
-    cam.ortho_height = diag;
-    cam.ortho_width = diag * double(s.frame.width) / double(s.frame.height);
-  }
-  s.frame.camera = cam;
+  s.frame.camera = c.zoom == 1 && c.pan == std::array<double, 2>{0, 0}
+                       ? cam
+                       : scene::zoom_and_pan(cam, centre, c.zoom, c.pan[0], c.pan[1]);
 }
 }  // namespace
 
@@ -168,11 +172,30 @@ Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const
   return m;
 }
 
+const nlohmann::ordered_json& default_mode_params() {
+  // As in assets/scenes/default.json (a test checks that they agree).
+  static const nlohmann::ordered_json modes = nlohmann::ordered_json::parse(R"({
+    "dvr": {},
+    "pcvr": {"wavelength": "auto", "phase_rad": 1.5707963267948966, "modulation": 0.5},
+    "pcvr-mw": {"wavelength_points": [[0.3, 0.35, 2.5], [0.7, 0.65, 8.0]], "modulation": 0.5},
+    "dicvr": {"shear_voxels": 1.0, "shear_angle_deg": 45, "wavelength": "auto", "phase_rad": 1.5707963267948966,
+              "modulation": 0.5},
+    "dicvr-mw": {"wavelength_points": [[0.3, 0.35, 0.15], [0.7, 0.65, 0.6]], "shear_voxels": 1.0, "modulation": 0.5}
+  })");
+  return modes;
+}
+
 void Session::set_azimuth_offset(double degrees) { apply_camera(*this, degrees); }
 
 Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r) { return open_session(g, r, nullptr); }
 
 Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r, std::unique_ptr<gpu::Context> given_ctx) {
+  IFO_TRY(s, load_session(r));
+  IFO_TRY_STATUS(start_session(s, g, r, std::move(given_ctx)));
+  return s;
+}
+
+Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress) {
   Session s;
   if (!r.scene_file.empty()) {
     IFO_TRY(sc, scene::load_scene(r.scene_file));
@@ -185,6 +208,7 @@ Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r, std
     s.scene.modes.clear();
     for (const auto& m : r.modes) {
       scene::ModeSpec spec{m, nlohmann::json::object()};
+      if (r.default_params && default_mode_params().contains(m)) spec.params = default_mode_params()[m];
       // Keep the scene's parameters for a mode the command line names again.
       for (const auto& old : from_scene)
         if (old.name == m) spec.params = old.params;
@@ -232,7 +256,7 @@ Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r, std
 
   // The volume.
   if (!s.scene.volume.file.empty()) {
-    IFO_TRY(v, io::open_volume(s.scene.volume.file));
+    IFO_TRY(v, io::open_volume(s.scene.volume.file, nullptr, progress));
     s.volume = std::move(v);
     s.volume_label = s.scene.volume.file;
     s.inputs.push_back(s.scene.volume.file);
@@ -268,11 +292,14 @@ Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r, std
   s.frame.step_voxels = s.scene.step_voxels;
   s.frame.background = s.scene.background;
   apply_camera(s, 0.0);
+  return s;
+}
 
+Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r, std::unique_ptr<gpu::Context> given_ctx) {
   // The device, the modes the scene names (and no others), the renderer.
   if (given_ctx) {
     s.ctx = std::move(given_ctx);
-  } else {
+  } else if (!s.ctx) {
     IFO_TRY(ctx, gpu::Context::create({g.validate, g.device}));
     s.ctx = std::move(ctx);
   }
@@ -307,7 +334,7 @@ Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r, std
   spdlog::debug("device {}, volume {} ({}x{}x{} {}), {}x{} pixels", s.ctx->device_name(), s.volume_label,
                 s.volume.dims[0], s.volume.dims[1], s.volume.dims[2], scene::voxel_type_name(s.volume.type),
                 s.frame.width, s.frame.height);
-  return s;
+  return Ok{};
 }
 
 Status check_validation(const Session& s) {

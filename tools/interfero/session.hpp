@@ -10,6 +10,7 @@
 
 #include <interfero/core/error.hpp>
 #include <interfero/gpu/context.hpp>
+#include <interfero/io/read_progress.hpp>
 #include <interfero/plugin/mode_registry.hpp>
 #include <interfero/render/renderer.hpp>
 #include <interfero/scene/scene.hpp>
@@ -40,7 +41,13 @@ struct RenderOptions {
   std::string slab;                            // CENTER,THICKNESS (length units)
   std::string slab_normal;                     // NX,NY,NZ
   std::vector<std::string> wavelength_points;  // X,Y,LAMBDA
+  // Modes named in `modes` that the scene does not give parameters take the bundled default scene's
+  // (the viewer's default set includes the multi-wavelength modes, which need control points).
+  bool default_params = false;
 };
+
+// Each mode's parameters in the bundled default scene (assets/scenes/default.json).
+const nlohmann::ordered_json& default_mode_params();
 
 struct Session {
   scene::Scene scene;
@@ -74,6 +81,12 @@ Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const
 Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r);
 // The same on a device the caller made (the viewer's, which presents to a window).
 Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r, std::unique_ptr<gpu::Context> ctx);
+// open_session in two halves, so that the viewer can draw a progress bar while a large file loads:
+// load_session touches no device (the scene, the command line's overrides, the volume read and
+// checked; safe on another thread), start_session makes the device (unless `ctx` or s.ctx is
+// given), loads the modes and uploads the volume.
+Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress = nullptr);
+Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r, std::unique_ptr<gpu::Context> ctx);
 // Fails the run when the validation layer said anything (a validation message is a bug).
 Status check_validation(const Session& s);
 Result<std::array<int, 2>> parse_size(const std::string& s);

@@ -46,6 +46,23 @@ Camera orbit_camera(const std::array<double, 3>& extent, double azimuth_deg, dou
   return look_at(eye, c, glm::dvec3(0, 0, 1), fov_y_deg);
 }
 
+Camera zoom_and_pan(Camera c, const glm::dvec3& centre, double zoom, double pan_x, double pan_y) {
+  double height = 0;  // the image's height at the centre's depth, length units
+  if (c.projection == Projection::Perspective) {
+    const double deg = std::numbers::pi / 180.0;
+    const double half = std::tan(0.5 * c.fov_y_deg * deg) / zoom;
+    c.fov_y_deg = 2.0 * std::atan(half) / deg;
+    height = 2.0 * glm::dot(centre - c.position, c.forward) * half;
+  } else {
+    c.ortho_width /= zoom;
+    c.ortho_height /= zoom;
+    height = c.ortho_height;
+  }
+  // The camera moves against the pan so that the scene follows it.
+  c.position -= height * (pan_x * c.right + pan_y * c.down);
+  return c;
+}
+
 namespace {
 struct AxisSpec {
   int fwd, right, down;

@@ -100,13 +100,19 @@ Status parse_camera(const json& j, Scene& s) {
   IFO_TRY(az, r.number("azimuth_deg", 45, -36000, 36000));
   IFO_TRY(el, r.number("elevation_deg", 30, -90, 90));
   IFO_TRY(fov, r.number("fov_deg", 30, 0.01, 179));
+  IFO_TRY(zoom, r.number("zoom", 1, 0.01, 1000));
+  std::array<double, 2> pan{0, 0};
+  if (r.has("pan")) {
+    IFO_TRY(p, number_array(r.at("pan"), "$.camera.pan", 2, -100, 100));
+    pan = {p[0], p[1]};
+  }
   if (proj != "perspective" && proj != "orthographic")
     return input_error(fmt::format("$.camera.projection: '{}' is neither \"perspective\" nor \"orthographic\"", proj));
   static const std::set<std::string> views = {"", "+x", "-x", "+y", "-y", "+z", "-z"};
   if (!views.count(view)) return input_error(fmt::format("$.camera.view: '{}' is not one of +x -x +y -y +z -z", view));
   if (!view.empty() && (r.has("azimuth_deg") || r.has("elevation_deg") || r.has("fov_deg") || r.has("projection")))
     return input_error("$.camera: an axis \"view\" is orthographic and takes no angles or projection");
-  s.camera = {view, proj == "orthographic", az, el, fov};
+  s.camera = {view, proj == "orthographic", az, el, fov, zoom, pan};
   return r.finish();
 }
 
@@ -300,6 +306,8 @@ nlohmann::ordered_json scene_to_json(const Scene& s) {
                    {"azimuth_deg", s.camera.azimuth_deg},
                    {"elevation_deg", s.camera.elevation_deg},
                    {"fov_deg", s.camera.fov_deg}};
+  if (s.camera.zoom != 1) j["camera"]["zoom"] = s.camera.zoom;
+  if (s.camera.pan != std::array<double, 2>{0, 0}) j["camera"]["pan"] = s.camera.pan;
   nlohmann::json tf = nlohmann::json::array();
   for (const auto& p : s.transfer_function.points()) tf.push_back({{"t", p.t}, {"rgba", p.rgba}});
   j["transfer_function"] = tf;

@@ -44,6 +44,22 @@ double Volume::value(uint64_t i) const {
   return 0;
 }
 
+std::vector<uint64_t> value_histogram(const Volume& v, const VolumeStats& s, int bins, uint64_t max_samples) {
+  IFO_CHECK(bins > 0 && max_samples > 0, "value_histogram: {} bins, {} samples", bins, max_samples);
+  std::vector<uint64_t> h(size_t(bins), 0);
+  const uint64_t n = v.voxel_count();
+  const uint64_t stride = std::max<uint64_t>(1, (n + max_samples - 1) / max_samples);
+  const double range = s.max - s.min;
+  const double scale = range > 0 ? bins / range : 0.0;
+  for (uint64_t i = 0; i < n; i += stride) {
+    const double x = v.value(i);
+    if (!std::isfinite(x)) continue;
+    const double b = (x - s.min) * scale;
+    h[size_t(std::clamp(b, 0.0, double(bins - 1)))] += 1;
+  }
+  return h;
+}
+
 double Volume::min_spacing() const { return std::min({spacing[0], spacing[1], spacing[2]}); }
 
 Volume make_volume(std::array<int64_t, 3> dims, VoxelType type) {

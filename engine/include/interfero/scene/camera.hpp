@@ -40,6 +40,13 @@ Camera look_at(glm::dvec3 eye, glm::dvec3 target, glm::dvec3 up, double fov_y_de
 // the view), looking at the box centre.
 Camera orbit_camera(const std::array<double, 3>& extent, double azimuth_deg, double elevation_deg, double fov_y_deg);
 
+// Magnifies `c` by `zoom` about the image centre and moves the point `centre` (world) by `pan`
+// image heights across the image (x right, y down): the viewer's zoom and pan. Perspective keeps its
+// eye distance and narrows the view angle; orthographic shrinks its extent. The image height at
+// `centre`'s depth is the unit of the pan, so the point lands exactly (pan_x, pan_y) heights off the
+// centre whatever the projection.
+Camera zoom_and_pan(Camera c, const glm::dvec3& centre, double zoom, double pan_x, double pan_y);
+
 // `--view +z` and friends: orthographic along an axis, covering exactly the box's cross-section.
 // +z: right +x, down +y.  +x: right +y, down +z.  +y: right +z, down +x (cyclic). The negative views
 // keep `down` and flip `right`, so the basis stays right-handed.

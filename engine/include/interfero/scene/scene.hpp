@@ -6,7 +6,7 @@
 //   "volume": {"phantom": "cell", "size": 160}   or   {"file": "specimen.nrrd"},
 //   "nonfinite": "error" | "zero",
 //   "camera": {"projection": "perspective"|"orthographic", "azimuth_deg": 45, "elevation_deg": 30,
-//              "fov_deg": 30}   or   {"view": "+z"},
+//              "fov_deg": 30}   or   {"view": "+z"},   either with "zoom": 1, "pan": [x, y] (image heights)
 //   "transfer_function": [{"t": 0.1, "rgba": [r, g, b, opacity_per_voxel]}, ...],
 //   "index_map": {"delta_n": 0.03, "lo": D0, "hi": D1}   (lo/hi default: the data range)
 //             or {"points": [[D, f], ...]}            (f = n - 1 of the specimen minus the medium's)
@@ -49,6 +49,11 @@ struct CameraSpec {
   std::string view;  // "+z" etc.: orthographic along an axis; empty = orbit
   bool orthographic = false;
   double azimuth_deg = 45, elevation_deg = 30, fov_deg = 30;
+  // The viewer's magnification and pan, for every projection and axis views alike: zoom divides the
+  // view's height at the box centre; pan moves the box centre on the image (image heights, x right,
+  // y down), so a pan of (0.1, 0) shows the specimen a tenth of the image height to the right.
+  double zoom = 1;
+  std::array<double, 2> pan{0, 0};
 };
 
 struct IndexMapSpec {

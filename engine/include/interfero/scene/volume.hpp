@@ -45,6 +45,12 @@ Volume make_volume(std::array<int64_t, 3> dims, VoxelType type);
 
 VolumeStats compute_stats(const Volume& v);
 
+// Counts of the normalised value t = (v - min)/(max - min) in `bins` equal bins over [0, 1] (what the
+// transfer-function editor draws behind its curve). Every voxel when there are at most
+// `max_samples`, else an even stride through them (the shape, not exact counts, is the purpose);
+// non-finite voxels are left out. A constant volume puts everything in bin 0.
+std::vector<uint64_t> value_histogram(const Volume& v, const VolumeStats& s, int bins, uint64_t max_samples = 1u << 22);
+
 enum class NonFinitePolicy { Error, Zero };
 
 // Volume sanity, decided once for every mode: empty/zero-sized volumes and non-positive or

@@ -7,11 +7,12 @@
 #include <filesystem>
 
 #include <interfero/core/error.hpp>
+#include <interfero/io/read_progress.hpp>
 #include <interfero/scene/volume.hpp>
 
 namespace interfero::io {
 
-Result<scene::Volume> read_nrrd(const std::filesystem::path& file);
+Result<scene::Volume> read_nrrd(const std::filesystem::path& file, ReadProgress* progress = nullptr);
 // Writes an attached NRRD, raw or gzip; refuses to overwrite `protect` (the input's path).
 Status write_nrrd(const std::filesystem::path& file, const scene::Volume& v, bool gzip);
 

@@ -13,6 +13,7 @@
 #include <interfero/core/error.hpp>
 #include <interfero/io/mrc.hpp>
 #include <interfero/io/nifti.hpp>
+#include <interfero/io/read_progress.hpp>
 #include <interfero/scene/volume.hpp>
 
 namespace interfero::io {
@@ -24,7 +25,9 @@ struct VolumeFileInfo {
   std::optional<NiftiInfo> nifti;
 };
 
-Result<scene::Volume> open_volume(const std::filesystem::path& file, VolumeFileInfo* info = nullptr);
+// `progress` (may be null) counts the bytes read, for a progress bar on another thread.
+Result<scene::Volume> open_volume(const std::filesystem::path& file, VolumeFileInfo* info = nullptr,
+                                  ReadProgress* progress = nullptr);
 
 // Inflates a gzip stream, refusing to produce more than `limit` bytes (a small file must not make
 // the program allocate without bound).

@@ -1,5 +1,8 @@
 #include "viewer.hpp"
 
+#include "curve_editor.hpp"
+#include "slicer_view.hpp"
+
 #define GLFW_INCLUDE_VULKAN
 #include <GLFW/glfw3.h>
 #include <backends/imgui_impl_glfw.h>
@@ -17,6 +20,8 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <future>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -54,11 +59,16 @@ class Viewer {
   Viewer(GLFWwindow* w, Session& s, const ViewOptions& o, std::string scene_file)
       : window_(w), s_(s), opt_(o), scene_file_(std::move(scene_file)) {}
   ~Viewer();
-  Status init();
+  // The window's swapchain and Dear ImGui: everything that needs the device but not the scene.
+  Status init_display();
+  // Reads the scene's volume on a worker thread while this one draws a progress bar, then starts
+  // the session on the viewer's device.
+  Status load(const GlobalOptions& g, const RenderOptions& r);
   Status run();
+  bool loaded() const { return loaded_; }
 
   // Mouse input from GLFW (the callbacks forward here).
-  void on_mouse_button(int button, int action);
+  void on_mouse_button(int button, int action, int mods);
   void on_cursor(double x, double y);
   void on_scroll(double dy);
 
@@ -81,6 +91,9 @@ class Viewer {
   gpu::Buffer staging_;      // the composed frame, RGBA8 sRGB
   gpu::Image frame_image_;   // the same on the device, blitted (scaled) to the swapchain image
   bool imgui_ready_ = false;
+  bool loaded_ = false;  // the session is complete (input before that is ignored)
+  bool can_grab_ = false;
+  std::string grab_file_;  // the next present also writes the window's image here (PNG)
 
   // What is shown.
   std::vector<render::ModeImage> images_out_;
@@ -93,13 +106,22 @@ class Viewer {
   bool low_res_shown_ = false;
   int drag_divisor_ = 2;
 
-  // Mouse state.
+  // Mouse state: a left drag orbits (or moves the lens or λ point under it), a right or middle drag
+  // (or Shift with the left) pans.
   bool dragging_ = false;
+  bool panning_ = false;
   int drag_lens_ = -1;
+  int drag_point_ = -1;  // a multi-wavelength control point
   double mx_ = 0, my_ = 0;
   int real_drags_ = 0;  // drags by the window system (a script can wait for one)
 
-  bool show_help_ = false, show_panel_ = true;
+  bool show_help_ = false, show_panel_ = true, dock_left_ = false;
+  // The editors.
+  std::vector<uint64_t> histogram_;  // of the normalised data value, behind both curves
+  CurveEditor tf_editor_, index_editor_;
+  SlicerView slicer_view_;
+  std::set<std::string> open_sections_;  // panel sections a script opened
+  double index_range_ = 0;  // the index editor's vertical range (f), fixed while the user drags
   std::string render_error_;  // the last frame's error (a shader that does not compile): shown, not fatal
   Clock::time_point last_shader_poll_ = Clock::now();
   int frame_ = 0;
@@ -116,12 +138,26 @@ class Viewer {
   Status rebuild_modes();
   Status render_scene();
   Status present();
+  Status show_progress(const std::string& text, float fraction);
+  Status init_scene();
   void draw_ui();
+  bool section(const char* name);
   Status run_script_line(const std::string& line);
   Status screenshot(const fs::path& png);
   Status save_scene(const fs::path& file);
   std::string title() const;
   int lens_at(double x, double y) const;
+  // Multi-wavelength control points of the context mode ([x, y, λ], normalised), or null.
+  nlohmann::json* wavelength_points();
+  int wavelength_point_at(double x, double y);
+  Status add_wavelength_point(double u, double v);
+  void edit_transfer_function();
+  void edit_index_map();
+  void edit_wavelength_points();
+  void draw_wavelength_markers();
+  Status apply_transfer_function(std::vector<scene::TfPoint> points);
+  Status apply_index_map(std::vector<std::pair<double, double>> points);
+  double panel_x() const { return dock_left_ ? 0.0 : double(extent_.width) - kPanelWidth; }
   // After a dragged frame shown in `frame_ms` (render, compose, present): the next one's size.
   void adapt_drag_size(double frame_ms) {
     if (!low_res_shown_) return;
@@ -158,7 +194,7 @@ nlohmann::json* Viewer::context_params() {
   return nullptr;
 }
 
-Status Viewer::init() {
+Status Viewer::init_display() {
   dev_ = s_.ctx->device();
   // Render pass for ImGui over the blitted frame (Dear ImGui 1.86's Vulkan backend needs one).
   uint32_t nf = 0;
@@ -232,7 +268,55 @@ Status Viewer::init() {
   s_.ctx->submit_and_wait([](VkCommandBuffer cb) { ImGui_ImplVulkan_CreateFontsTexture(cb); });
   ImGui_ImplVulkan_DestroyFontUploadObjects();
   imgui_ready_ = true;
+  return Ok{};
+}
 
+Status Viewer::show_progress(const std::string& text, float fraction) {
+  ImGui_ImplVulkan_NewFrame();
+  ImGui_ImplGlfw_NewFrame();
+  ImGui::NewFrame();
+  const float w = std::min(520.0f, float(extent_.width) - 20.0f);
+  ImGui::SetNextWindowPos(ImVec2(0.5f * (float(extent_.width) - w), 0.5f * float(extent_.height) - 40.0f), ImGuiCond_Always);
+  ImGui::SetNextWindowSize(ImVec2(w, 0.0f), ImGuiCond_Always);
+  ImGui::Begin("Loading", nullptr, ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse);
+  ImGui::TextWrapped("%s", text.c_str());
+  if (fraction >= 0) ImGui::ProgressBar(fraction, ImVec2(-1.0f, 0.0f));
+  ImGui::End();
+  ImGui::Render();
+  return present();
+}
+
+Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
+  glfwSetWindowTitle(window_, "Interfero - loading");
+  io::ReadProgress progress;
+  const auto t0 = Clock::now();
+  // The worker touches no device: the queue stays this thread's (presenting the progress frames).
+  auto worker = std::async(std::launch::async, [&r, &progress] { return load_session(r, &progress); });
+  const std::string what = r.volume_file.empty() ? (r.scene_file.empty() ? "the default specimen" : r.scene_file)
+                                                 : r.volume_file;
+  int frames = 0;
+  do {
+    glfwPollEvents();
+    const uint64_t done = progress.done, total = progress.total;
+    const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
+    const std::string text =
+        total > 0 ? fmt::format("Loading {}: {:.0f} of {:.0f} MB read ({:.1f} s)", what, done / 1e6, total / 1e6, secs)
+                  : fmt::format("Loading {} ({:.1f} s)", what, secs);
+    IFO_TRY_STATUS(show_progress(text, total > 0 ? float(double(done) / double(total)) : -1.0f));
+    ++frames;
+  } while (worker.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready);
+  IFO_TRY(session, worker.get());
+  const double read_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  session.ctx = std::move(s_.ctx);
+  s_ = std::move(session);
+  IFO_TRY_STATUS(show_progress(fmt::format("Uploading {} to the device", s_.volume_label), -1.0f));
+  IFO_TRY_STATUS(start_session(s_, g, r, nullptr));
+  spdlog::info("loaded {} in {:.2f} s (read and checked in {:.2f} s, {} MB; {} progress frames shown)", s_.volume_label,
+               std::chrono::duration<double>(Clock::now() - t0).count(), read_s, double(progress.done) / 1e6, frames + 1);
+  return init_scene();
+}
+
+Status Viewer::init_scene() {
   if (!opt_.script.empty()) {
     std::ifstream f(opt_.script);
     if (!f) return input_error(fmt::format("{}: the script cannot be read", opt_.script));
@@ -244,6 +328,8 @@ Status Viewer::init() {
     }
   }
   glfwSetWindowTitle(window_, title().c_str());
+  histogram_ = scene::value_histogram(s_.volume, s_.stats, 128);
+  loaded_ = true;
   return rebuild_modes();
 }
 
@@ -263,6 +349,9 @@ Status Viewer::create_swapchain() {
   ci.imageExtent = extent_;
   ci.imageArrayLayers = 1;
   ci.imageUsage = VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
+  // (read back too, where the surface allows it: `grab` writes the window as shown, panels included)
+  can_grab_ = (caps.supportedUsageFlags & VK_IMAGE_USAGE_TRANSFER_SRC_BIT) != 0;
+  if (can_grab_) ci.imageUsage |= VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
   ci.imageSharingMode = VK_SHARING_MODE_EXCLUSIVE;
   ci.preTransform = caps.currentTransform;
   ci.compositeAlpha = VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR;
@@ -399,12 +488,16 @@ Status Viewer::present() {
   }
   VkCommandBuffer cb = s_.ctx->begin_commands();
   // The frame: staging -> frame image -> (scaled blit) -> swapchain image, then ImGui over it.
+  // (Before the first frame, while the volume loads, the swapchain image is cleared instead.)
+  const bool have_frame = render_w_ > 0 && frame_image_;
+  if (have_frame) {
   frame_image_.transition(cb, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
   VkBufferImageCopy copy{};
   copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
   copy.imageExtent = {uint32_t(render_w_), uint32_t(render_h_), 1};
   vkCmdCopyBufferToImage(cb, staging_.handle(), frame_image_.handle(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &copy);
   frame_image_.transition(cb, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+  }
   VkImageMemoryBarrier to_dst{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
   to_dst.srcAccessMask = 0;
   to_dst.dstAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
@@ -415,13 +508,19 @@ Status Viewer::present() {
   to_dst.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
   vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0, nullptr, 1,
                        &to_dst);
-  VkImageBlit blit{};
-  blit.srcSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-  blit.srcOffsets[1] = {render_w_, render_h_, 1};
-  blit.dstSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-  blit.dstOffsets[1] = {int32_t(extent_.width), int32_t(extent_.height), 1};
-  vkCmdBlitImage(cb, frame_image_.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, images_[index],
-                 VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &blit, VK_FILTER_LINEAR);
+  if (have_frame) {
+    VkImageBlit blit{};
+    blit.srcSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    blit.srcOffsets[1] = {render_w_, render_h_, 1};
+    blit.dstSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    blit.dstOffsets[1] = {int32_t(extent_.width), int32_t(extent_.height), 1};
+    vkCmdBlitImage(cb, frame_image_.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, images_[index],
+                   VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &blit, VK_FILTER_LINEAR);
+  } else {
+    const VkClearColorValue grey{{0.08f, 0.08f, 0.1f, 1.0f}};
+    const VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    vkCmdClearColorImage(cb, images_[index], VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &grey, 1, &range);
+  }
   VkImageMemoryBarrier to_att = to_dst;
   to_att.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
   to_att.dstAccessMask = VK_ACCESS_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
@@ -436,6 +535,27 @@ Status Viewer::present() {
   vkCmdBeginRenderPass(cb, &rb, VK_SUBPASS_CONTENTS_INLINE);
   ImGui_ImplVulkan_RenderDrawData(ImGui::GetDrawData(), cb);
   vkCmdEndRenderPass(cb);
+  gpu::Buffer grab;
+  if (!grab_file_.empty()) {
+    grab = gpu::Buffer::create(*s_.ctx, size_t(extent_.width) * extent_.height * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+    VkImageMemoryBarrier b = to_dst;
+    b.srcAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
+    b.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
+    b.oldLayout = VK_IMAGE_LAYOUT_PRESENT_SRC_KHR;
+    b.newLayout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;
+    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr,
+                         0, nullptr, 1, &b);
+    VkBufferImageCopy gc{};
+    gc.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    gc.imageExtent = {extent_.width, extent_.height, 1};
+    vkCmdCopyImageToBuffer(cb, images_[index], VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, grab.handle(), 1, &gc);
+    b.srcAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
+    b.dstAccessMask = 0;
+    b.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;
+    b.newLayout = VK_IMAGE_LAYOUT_PRESENT_SRC_KHR;
+    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, 0, 0, nullptr, 0,
+                         nullptr, 1, &b);
+  }
   IFO_VK(vkEndCommandBuffer(cb));
   const VkPipelineStageFlags wait_stage = VK_PIPELINE_STAGE_TRANSFER_BIT;
   VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
@@ -457,6 +577,23 @@ Status Viewer::present() {
   IFO_VK(vkWaitForFences(dev_, 1, &fence_, VK_TRUE, UINT64_MAX));
   IFO_VK(vkResetFences(dev_, 1, &fence_));
   s_.ctx->free_commands(cb);
+  if (grab) {
+    // The swapchain's 8-bit values are already display-encoded: written as they are.
+    const size_t n = size_t(extent_.width) * extent_.height;
+    const auto* px = static_cast<const uint8_t*>(grab.mapped());
+    const bool bgra = format_ == VK_FORMAT_B8G8R8A8_UNORM;
+    io::PngImage img{int(extent_.width), int(extent_.height), std::vector<uint8_t>(n * 4)};
+    for (size_t i = 0; i < n; ++i) {
+      for (size_t c = 0; c < 3; ++c) img.rgba[4 * i + c] = px[4 * i + (bgra ? 2 - c : c)];
+      img.rgba[4 * i + 3] = 255;
+    }
+    const fs::path file = grab_file_;
+    grab_file_.clear();
+    for (const auto& in : s_.inputs)
+      if (io::same_file(in, file)) return input_error(fmt::format("{}: is an input of this session", file.string()));
+    IFO_TRY_STATUS(io::write_png_rgba8(file, img));
+    spdlog::info("window grabbed: {}", file.string());
+  }
   if (r == VK_ERROR_OUT_OF_DATE_KHR || r == VK_SUBOPTIMAL_KHR) {
     destroy_swapchain();
     IFO_TRY_STATUS(create_swapchain());
@@ -483,31 +620,61 @@ int Viewer::lens_at(double x, double y) const {
 // Whether the pointer is on the panel now. (ImGui's WantCaptureMouse describes the last frame: a
 // press right after the pointer arrived from the panel would be lost.)
 bool Viewer::over_ui(double x, double) const {
-  return (show_panel_ && x >= double(extent_.width) - kPanelWidth) || show_help_ || ImGui::IsAnyItemActive();
+  return (show_panel_ && x >= panel_x() && x < panel_x() + kPanelWidth) || show_help_ || ImGui::IsAnyItemActive();
 }
 
-void Viewer::on_mouse_button(int button, int action) {
-  if (button != GLFW_MOUSE_BUTTON_LEFT) return;
+void Viewer::on_mouse_button(int button, int action, int mods) {
+  if (!loaded_) return;
+  if (button != GLFW_MOUSE_BUTTON_LEFT && button != GLFW_MOUSE_BUTTON_RIGHT && button != GLFW_MOUSE_BUTTON_MIDDLE) return;
   if (action == GLFW_PRESS) {
     glfwGetCursorPos(window_, &mx_, &my_);
-    spdlog::debug("mouse press at {:.0f},{:.0f}", mx_, my_);
-    if (over_ui(mx_, my_)) return;
+    spdlog::debug("mouse press {} at {:.0f},{:.0f}", button, mx_, my_);
+    if (over_ui(mx_, my_) || dragging_) return;
+    const double u = mx_ / std::max(1u, extent_.width), v = my_ / std::max(1u, extent_.height);
+    // Ctrl+click on a multi-wavelength image places a control point there.
+    if (button == GLFW_MOUSE_BUTTON_LEFT && (mods & GLFW_MOD_CONTROL) && wavelength_points()) {
+      const Status st = add_wavelength_point(u, v);
+      if (!st) spdlog::error("{}", st.error().message);
+      return;
+    }
     dragging_ = true;
-    drag_lens_ = lens_at(mx_, my_);
+    panning_ = button != GLFW_MOUSE_BUTTON_LEFT || (mods & GLFW_MOD_SHIFT);
+    drag_point_ = panning_ ? -1 : wavelength_point_at(mx_, my_);
+    drag_lens_ = panning_ || drag_point_ >= 0 ? -1 : lens_at(mx_, my_);
   } else if (action == GLFW_RELEASE && dragging_) {
     dragging_ = false;
+    panning_ = false;
+    drag_point_ = -1;
     ++real_drags_;
   }
 }
 
 void Viewer::on_cursor(double x, double y) {
-  if (!dragging_) return;
+  if (!dragging_ || !loaded_) return;
   const double dx = x - mx_, dy = y - my_;
   mx_ = x;
   my_ = y;
   if (dx == 0 && dy == 0) return;
   interacting_ = true;
   last_input_ = Clock::now();
+  if (panning_) {
+    // The specimen follows the mouse: pan is in image heights, the image fills the window.
+    auto& c = s_.scene.camera;
+    const double hpx = std::max(1u, extent_.height);
+    c.pan = {c.pan[0] + dx / hpx, c.pan[1] + dy / hpx};
+    s_.set_azimuth_offset(0);
+    dirty_ = true;
+    return;
+  }
+  if (drag_point_ >= 0) {
+    nlohmann::json* pts = wavelength_points();
+    if (!pts || drag_point_ >= int(pts->size())) return;
+    auto& q = (*pts)[size_t(drag_point_)];
+    q[0] = std::clamp(q[0].get<double>() + dx / std::max(1u, extent_.width), 0.0, 1.0);
+    q[1] = std::clamp(q[1].get<double>() + dy / std::max(1u, extent_.height), 0.0, 1.0);
+    (void)rebuild_modes();  // only the interference pass runs again: the rays are cached
+    return;
+  }
   if (drag_lens_ >= 0) {
     // Dragging a lens moves it (normalised coordinates, so it keeps its place on a resize).
     auto& l = s_.scene.lenses[size_t(drag_lens_)];
@@ -532,6 +699,7 @@ void Viewer::on_cursor(double x, double y) {
 }
 
 void Viewer::on_scroll(double dy) {
+  if (!loaded_) return;
   double x, y;
   glfwGetCursorPos(window_, &x, &y);
   if (over_ui(x, y)) return;
@@ -542,10 +710,202 @@ void Viewer::on_scroll(double dy) {
     (void)rebuild_modes();
     return;
   }
-  auto& c = s_.scene.camera;  // zoom: the view angle
-  c.fov_deg = std::clamp(c.fov_deg * (dy > 0 ? 1 / 1.1 : 1.1), 2.0, 120.0);
+  auto& c = s_.scene.camera;  // zoom: a magnification, for every projection
+  c.zoom = std::clamp(c.zoom * (dy > 0 ? 1.1 : 1 / 1.1), 0.05, 200.0);
   s_.set_azimuth_offset(0);
   dirty_ = true;
+}
+
+nlohmann::json* Viewer::wavelength_points() {
+  nlohmann::json* p = context_params();
+  if (!p || !p->contains("wavelength_points") || !(*p)["wavelength_points"].is_array()) return nullptr;
+  return &(*p)["wavelength_points"];
+}
+
+// The control point whose marker is within 10 pixels of (x, y) (window pixels), or -1.
+int Viewer::wavelength_point_at(double x, double y) {
+  const nlohmann::json* pts = wavelength_points();
+  if (!pts) return -1;
+  for (size_t i = 0; i < pts->size(); ++i) {
+    const double px = (*pts)[i][0].get<double>() * extent_.width, py = (*pts)[i][1].get<double>() * extent_.height;
+    if (std::hypot(px - x, py - y) <= 10.0) return int(i);
+  }
+  return -1;
+}
+
+// A new control point at (u, v) (normalised), with the λ of the nearest existing point: the image
+// does not change until the user gives the new point its own λ.
+Status Viewer::add_wavelength_point(double u, double v) {
+  nlohmann::json* pts = wavelength_points();
+  if (!pts) return input_error(fmt::format("the mode {} has no wavelength control points", s_.context));
+  if (pts->size() >= 32) return input_error("at most 32 wavelength control points");
+  double lambda = 1.0, best = 1e300;
+  for (const auto& q : *pts) {
+    const double d = std::hypot(q[0].get<double>() - u, q[1].get<double>() - v);
+    if (d < best) best = d, lambda = q[2].get<double>();
+  }
+  pts->push_back({std::clamp(u, 0.0, 1.0), std::clamp(v, 0.0, 1.0), lambda});
+  spdlog::info("wavelength control point {} at ({:.3f}, {:.3f}), lambda {}", pts->size(), u, v, lambda);
+  return rebuild_modes();
+}
+
+Status Viewer::apply_transfer_function(std::vector<scene::TfPoint> points) {
+  IFO_TRY(tf, scene::TransferFunction::create(std::move(points)));
+  s_.scene.transfer_function = tf;
+  s_.renderer->set_transfer_function(tf);
+  dirty_ = true;
+  return Ok{};
+}
+
+// `points`: (data value, f) as the scene file stores them.
+Status Viewer::apply_index_map(std::vector<std::pair<double, double>> points) {
+  scene::IndexMapSpec spec;
+  spec.points = std::move(points);
+  IFO_TRY(m, resolve_index_map(spec, s_.stats));
+  s_.scene.index_map = spec;
+  s_.index_map = m;
+  s_.renderer->set_index_map(m);
+  dirty_ = true;
+  return Ok{};
+}
+
+// Opacity is per voxel length and spans decades (0.002 for a faint medium, 0.7 for a membrane):
+// the canvas shows it on a log scale from 1e-4 to 1, and the bottom edge is 0.
+namespace {
+double opacity_to_y(double a) { return a <= 1e-4 ? 0.0 : std::clamp((std::log10(a) + 4.0) / 4.0, 0.0, 1.0); }
+double y_to_opacity(double y) { return y <= 0.01 ? 0.0 : std::pow(10.0, 4.0 * y - 4.0); }
+ImU32 rgb_colour(const std::array<double, 4>& c) {
+  return IM_COL32(int(255 * std::clamp(c[0], 0.0, 1.0)), int(255 * std::clamp(c[1], 0.0, 1.0)),
+                  int(255 * std::clamp(c[2], 0.0, 1.0)), 255);
+}
+}  // namespace
+
+void Viewer::edit_transfer_function() {
+  auto tf = s_.scene.transfer_function.points();
+  std::vector<CurvePoint> pts;
+  for (const auto& p : tf) pts.push_back({p.t, opacity_to_y(p.rgba[3]), rgb_colour(p.rgba)});
+  const size_t n_before = pts.size();
+  bool changed = tf_editor_.draw("tf", pts, histogram_, 110.0f, 2, size_t(scene::TransferFunction::kMaxPoints));
+  ImGui::TextDisabled("opacity per voxel, log scale; click adds, right-click removes");
+  if (changed) {
+    std::vector<scene::TfPoint> out;
+    if (pts.size() == n_before) {
+      for (size_t i = 0; i < pts.size(); ++i) {
+        scene::TfPoint q = tf[i];
+        q.t = pts[i].x;
+        q.rgba[3] = y_to_opacity(pts[i].y);
+        out.push_back(q);
+      }
+    } else {
+      // A point came or went: colours of the kept points stay, a new one takes the function's own
+      // colour at its place.
+      for (const auto& cp : pts) {
+        scene::TfPoint q;
+        q.t = cp.x;
+        const auto c = s_.scene.transfer_function.evaluate(cp.x);
+        q.rgba = {c[0], c[1], c[2], y_to_opacity(cp.y)};
+        for (const auto& old : tf)
+          if (old.t == cp.x) q.rgba = {old.rgba[0], old.rgba[1], old.rgba[2], y_to_opacity(cp.y)};
+        out.push_back(q);
+      }
+    }
+    tf = out;
+    if (auto st = apply_transfer_function(out); !st) spdlog::error("{}", st.error().message);
+  }
+  const int sel = tf_editor_.selected();
+  if (sel >= 0 && size_t(sel) < tf.size()) {
+    auto q = tf[size_t(sel)];
+    float rgb[3] = {float(q.rgba[0]), float(q.rgba[1]), float(q.rgba[2])};
+    float a = float(q.rgba[3]), t = float(q.t);
+    bool edit = ImGui::ColorEdit3("colour", rgb);
+    edit |= ImGui::DragFloat("opacity", &a, 0.0005f, 0.0f, 1.0f, "%.4f");
+    edit |= ImGui::DragFloat("t", &t, 0.002f, 0.0f, 1.0f, "%.3f");
+    if (edit) {
+      q.rgba = {rgb[0], rgb[1], rgb[2], std::clamp(double(a), 0.0, 1.0)};
+      const double lo = sel > 0 ? tf[size_t(sel) - 1].t : 0.0, hi = size_t(sel) + 1 < tf.size() ? tf[size_t(sel) + 1].t : 1.0;
+      q.t = std::clamp(double(t), lo, hi);
+      tf[size_t(sel)] = q;
+      if (auto st = apply_transfer_function(tf); !st) spdlog::error("{}", st.error().message);
+    }
+  }
+}
+
+void Viewer::edit_index_map() {
+  // The curve in data units: the linear default becomes its two end points on the first edit.
+  std::vector<std::pair<double, double>> curve = s_.scene.index_map.points;
+  const double dmin = s_.stats.min, dmax = s_.stats.max > s_.stats.min ? s_.stats.max : s_.stats.min + 1;
+  if (curve.empty()) {
+    const auto& sp = s_.scene.index_map;
+    curve = {{sp.lo.value_or(dmin), 0.0}, {sp.hi.value_or(dmax), sp.delta_n}};
+  }
+  double fmax = 0;
+  for (const auto& [D, f] : curve) fmax = std::max(fmax, std::abs(f));
+  if (!index_editor_.dragging() || index_range_ <= 0) index_range_ = std::max(0.01, 1.5 * fmax);
+  std::vector<CurvePoint> pts;
+  for (const auto& [D, f] : curve)
+    pts.push_back({std::clamp((D - dmin) / (dmax - dmin), 0.0, 1.0), std::clamp(f / index_range_, 0.0, 1.0),
+                   IM_COL32(120, 200, 255, 255)});
+  if (index_editor_.draw("index", pts, histogram_, 90.0f, 2, size_t(scene::IndexMap::kMaxPoints))) {
+    std::vector<std::pair<double, double>> out;
+    for (const auto& cp : pts) out.emplace_back(dmin + cp.x * (dmax - dmin), cp.y * index_range_);
+    if (auto st = apply_index_map(out); !st) spdlog::error("{}", st.error().message);
+    curve = out;
+  }
+  ImGui::TextDisabled("f = n - n(medium), 0 to %.3f; 0 adds no optical path", index_range_);
+  // Scaling the whole curve: the specimen's index contrast.
+  float contrast = float(fmax);
+  if (ImGui::DragFloat("max f", &contrast, 0.0005f, 0.0f, 1.0f, "%.4f") && fmax > 0) {
+    for (auto& [D, f] : curve) f *= double(contrast) / fmax;
+    if (auto st = apply_index_map(curve); !st) spdlog::error("{}", st.error().message);
+  }
+}
+
+void Viewer::edit_wavelength_points() {
+  nlohmann::json* pts = wavelength_points();
+  if (!pts) return;
+  ImGui::TextDisabled("Ctrl+click on the image adds a point; drag a marker to move it");
+  bool changed = false;
+  for (size_t i = 0; i < pts->size(); ++i) {
+    ImGui::PushID(int(i) + 1000);
+    float lambda = (*pts)[i][2].get<float>();
+    if (ImGui::SliderFloat(fmt::format("point {} ({:.2f}, {:.2f})", i + 1, (*pts)[i][0].get<double>(),
+                                       (*pts)[i][1].get<double>()).c_str(),
+                           &lambda, 0.01f, 20.0f, "%.3f", ImGuiSliderFlags_Logarithmic)) {
+      (*pts)[i][2] = double(lambda);
+      changed = true;
+    }
+    if (pts->size() > 1) {
+      ImGui::SameLine();
+      if (ImGui::SmallButton("x")) {
+        pts->erase(i);
+        ImGui::PopID();
+        changed = true;
+        break;
+      }
+    }
+    ImGui::PopID();
+  }
+  if (changed) (void)rebuild_modes();
+}
+
+// Each control point's marker on the image, with its λ.
+void Viewer::draw_wavelength_markers() {
+  const nlohmann::json* pts = wavelength_points();
+  if (!pts) return;
+  ImDrawList* dl = ImGui::GetBackgroundDrawList();
+  for (size_t i = 0; i < pts->size(); ++i) {
+    const ImVec2 p(float((*pts)[i][0].get<double>() * extent_.width), float((*pts)[i][1].get<double>() * extent_.height));
+    dl->AddCircle(p, 7.0f, IM_COL32(0, 0, 0, 255), 0, 3.0f);
+    dl->AddCircle(p, 7.0f, IM_COL32(255, 255, 255, 255), 0, 1.5f);
+    const std::string label = fmt::format("{:.3g}", (*pts)[i][2].get<double>());
+    dl->AddText(ImVec2(p.x + 9, p.y - 7), IM_COL32(255, 255, 255, 255), label.c_str());
+  }
+}
+
+// A collapsing panel section, closed at first (unless a script opened it).
+bool Viewer::section(const char* name) {
+  if (open_sections_.erase(name)) ImGui::SetNextItemOpen(true);
+  return ImGui::CollapsingHeader(name);
 }
 
 void Viewer::draw_ui() {
@@ -554,12 +914,14 @@ void Viewer::draw_ui() {
   ImGui::NewFrame();
   if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Tab))) show_panel_ = !show_panel_;
   if (glfwGetKey(window_, GLFW_KEY_F1) == GLFW_PRESS) show_help_ = true;
+  draw_wavelength_markers();
   if (show_panel_) {
-    ImGui::SetNextWindowPos(ImVec2(float(extent_.width - kPanelWidth), 0.0f), ImGuiCond_Always);
+    ImGui::SetNextWindowPos(ImVec2(float(panel_x()), 0.0f), ImGuiCond_Always);
     ImGui::SetNextWindowSize(ImVec2(float(kPanelWidth), float(extent_.height)), ImGuiCond_Always);
     ImGui::Begin("Interfero", nullptr, ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize);
     ImGui::Text("%dx%d%s: %.1f ms", render_w_, render_h_, low_res_shown_ ? " (dragging: reduced)" : "", render_ms_);
     ImGui::Text("F1 keys, Tab panel, F12 screenshot, Ctrl+S save");
+    if (ImGui::SmallButton(dock_left_ ? "dock right" : "dock left")) dock_left_ = !dock_left_;
     if (!render_error_.empty()) {
       ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1.0f, 0.4f, 0.4f, 1.0f));
       ImGui::TextWrapped("%s", render_error_.c_str());
@@ -574,12 +936,13 @@ void Viewer::draw_ui() {
       if (nlohmann::json* p = context_params()) {
         bool changed = false;
         if (s_.context != "dvr") {
+          // (a multi-wavelength mode takes its λ from the control points below instead)
           bool autol = !p->contains("wavelength") || (*p)["wavelength"].is_string();
-          if (ImGui::Checkbox("automatic wavelength", &autol)) {
+          if (!wavelength_points() && ImGui::Checkbox("automatic wavelength", &autol)) {
             (*p)["wavelength"] = autol ? nlohmann::json("auto") : nlohmann::json(1.0);
             changed = true;
           }
-          if (!autol && (*p)["wavelength"].is_number()) {
+          if (!autol && !wavelength_points() && (*p)["wavelength"].is_number()) {
             float lambda = (*p)["wavelength"].get<float>();
             if (ImGui::SliderFloat("lambda", &lambda, 0.01f, 20.0f, "%.3f", ImGuiSliderFlags_Logarithmic)) {
               (*p)["wavelength"] = lambda;
@@ -596,8 +959,11 @@ void Viewer::draw_ui() {
           }
         }
         if (changed) (void)rebuild_modes();
+        if (wavelength_points()) edit_wavelength_points();
       }
     }
+    if (section("Transfer function (DVR)")) edit_transfer_function();
+    if (section("Refractive index map")) edit_index_map();
     if (ImGui::CollapsingHeader("Camera", ImGuiTreeNodeFlags_DefaultOpen)) {
       auto& c = s_.scene.camera;
       bool changed = ImGui::Checkbox("orthographic", &c.orthographic);
@@ -607,6 +973,8 @@ void Viewer::draw_ui() {
         if (ImGui::Button(views[i])) c.view = views[i], changed = true;
       }
       if (ImGui::Button("reset")) c = scene::CameraSpec{}, changed = true;
+      ImGui::SameLine();
+      ImGui::Text("zoom %.2f, pan %.2f %.2f", c.zoom, c.pan[0], c.pan[1]);
       if (changed) {
         s_.set_azimuth_offset(0);
         dirty_ = true;
@@ -649,7 +1017,7 @@ void Viewer::draw_ui() {
       }
       if (changed) (void)rebuild_modes();
     }
-    if (ImGui::CollapsingHeader("Specimen slicer")) {
+    if (section("Specimen slicer")) {
       bool on = s_.scene.slicer.has_value();
       bool changed = ImGui::Checkbox("slab", &on);
       if (changed) {
@@ -670,8 +1038,10 @@ void Viewer::draw_ui() {
         if (ImGui::SliderFloat("thickness", &thick, 0.5f, ext)) sp.thickness = thick, changed = true;
         if (ImGui::SliderFloat3("rotation", rot, -180.0f, 180.0f)) {
           sp.rotation_deg = {rot[0], rot[1], rot[2]};
+          sp.normal.reset();
           changed = true;
         }
+        changed |= slicer_view_.draw(sp, s_.volume.extent(), s_.frame.camera.forward, s_.volume.unit, 150.0f);
       }
       if (changed) (void)rebuild_modes();
     }
@@ -679,8 +1049,9 @@ void Viewer::draw_ui() {
   }
   if (show_help_) {
     ImGui::Begin("Keys", &show_help_);
-    ImGui::Text("drag: orbit the camera (over a lens: move the lens)");
-    ImGui::Text("wheel: zoom (over a circular lens: resize it)");
+    ImGui::Text("drag: orbit the camera (over a lens: move the lens; over a lambda marker: move it)");
+    ImGui::Text("right or middle drag, or Shift+drag: pan   wheel: zoom (over a circular lens: resize it)");
+    ImGui::Text("Ctrl+click (multi-wavelength modes): a wavelength control point there");
     ImGui::Text("Tab: hide or show the panel   F12: screenshot (PNG and EXR)");
     ImGui::Text("Ctrl+S: save the scene (atomically)   Esc: quit");
     ImGui::End();
@@ -725,8 +1096,11 @@ Status Viewer::save_scene(const fs::path& file) {
 // Script commands (one a line, `#` starts a comment), each run after a frame is shown:
 //   wait N | wait-drag | mode NAME | lens add MODE CX CY R | lens move I CX CY | lens resize I R |
 //   lens remove I | slab CENTRE THICKNESS | slab off | orbit DAZ DEL | view +x | ortho on|off |
-//   zoom FACTOR | set KEY VALUE (a context-mode parameter) | drag DX DY | screenshot FILE |
-//   save FILE | measure-drag N | measure-lambda | copy FROM TO | sleep MS | expect-error TEXT | quit
+//   zoom FACTOR | pan DX DY (image heights) | set KEY VALUE (a context-mode parameter) | drag DX DY |
+//   tf-opacity I A (control point I's opacity) | index-scale F (the index curve times F) |
+//   wl-point U V (a λ control point, as Ctrl+click) | wl-set I LAMBDA | slab-plane 0|1 POS |
+//   dock left|right | screenshot FILE | save FILE | measure-drag N | measure-lambda | copy FROM TO |
+//   sleep MS | expect-error TEXT | quit
 Status Viewer::run_script_line(const std::string& line) {
   std::istringstream in(line);
   std::string cmd;
@@ -802,9 +1176,70 @@ Status Viewer::run_script_line(const std::string& line) {
   } else if (cmd == "zoom") {
     double f = 1;
     if (!(in >> f) || !(f > 0)) return bad();
-    s_.scene.camera.fov_deg = std::clamp(s_.scene.camera.fov_deg / f, 2.0, 120.0);
+    s_.scene.camera.zoom = std::clamp(s_.scene.camera.zoom * f, 0.05, 200.0);
     s_.set_azimuth_offset(0);
     dirty_ = true;
+  } else if (cmd == "pan") {
+    double dx = 0, dy = 0;
+    if (!(in >> dx >> dy)) return bad();
+    auto& c = s_.scene.camera;
+    c.pan = {c.pan[0] + dx, c.pan[1] + dy};
+    s_.set_azimuth_offset(0);
+    dirty_ = true;
+  } else if (cmd == "tf-opacity") {
+    size_t i = 0;
+    double a = 0;
+    auto pts = s_.scene.transfer_function.points();
+    if (!(in >> i >> a) || i >= pts.size()) return bad();
+    pts[i].rgba[3] = a;
+    return apply_transfer_function(pts);
+  } else if (cmd == "index-scale") {
+    double f = 0;
+    if (!(in >> f) || !std::isfinite(f)) return bad();
+    auto& sp = s_.scene.index_map;
+    std::vector<std::pair<double, double>> curve = sp.points;
+    if (curve.empty()) curve = {{sp.lo.value_or(s_.stats.min), 0.0}, {sp.hi.value_or(s_.stats.max), sp.delta_n}};
+    for (auto& [D, v] : curve) v *= f;
+    return apply_index_map(curve);
+  } else if (cmd == "wl-point") {
+    double u = 0, v = 0;
+    if (!(in >> u >> v)) return bad();
+    return add_wavelength_point(u, v);
+  } else if (cmd == "wl-set") {
+    size_t i = 0;
+    double l = 0;
+    nlohmann::json* pts = wavelength_points();
+    if (!pts || !(in >> i >> l) || i >= pts->size() || !(l > 0)) return bad();
+    (*pts)[i][2] = l;
+    return rebuild_modes();
+  } else if (cmd == "slab-plane") {
+    int k = 0;
+    double pos = 0;
+    if (!s_.scene.slicer || !(in >> k >> pos) || (k != 0 && k != 1)) return bad();
+    auto pl = slab_planes(*s_.scene.slicer);
+    pl[size_t(k)] = pos;
+    set_slab_planes(*s_.scene.slicer, pl[0], pl[1], 1e-3);
+    return rebuild_modes();
+  } else if (cmd == "grab") {
+    // The window as shown (image, panels, markers), on the next frame.
+    if (!(in >> grab_file_)) return bad();
+    if (!can_grab_) return input_error("this window system's swapchain cannot be read back (grab)");
+  } else if (cmd == "panel") {
+    std::string a;
+    in >> a;
+    if (a != "on" && a != "off") return bad();
+    show_panel_ = a == "on";
+  } else if (cmd == "open") {
+    // Opens a panel section (tests and demos: the editors are closed by default).
+    std::string section;
+    std::getline(in, section);
+    section.erase(0, section.find_first_not_of(' '));
+    open_sections_.insert(section);
+  } else if (cmd == "dock") {
+    std::string side;
+    in >> side;
+    if (side != "left" && side != "right") return bad();
+    dock_left_ = side == "left";
   } else if (cmd == "set") {
     std::string key, value;
     if (!(in >> key >> value)) return bad();
@@ -992,25 +1427,26 @@ Status cmd_view(const GlobalOptions& g, const RenderOptions& r, const ViewOption
   };
   IFO_TRY(ctx, gpu::Context::create(co));
   RenderOptions ro = r;
-  // Without a scene, the bundled specimen with every mode to switch between.
-  // (the multi-wavelength modes need control points: a scene gives them)
-  if (ro.scene_file.empty() && ro.modes.empty()) ro.modes = {"dvr", "pcvr", "dicvr"};
+  // Without a scene, the bundled specimen with every mode to switch between, each with the default
+  // scene's parameters (the multi-wavelength modes need their control points).
+  if (ro.scene_file.empty() && ro.modes.empty()) ro.modes = {"dvr", "pcvr", "dicvr", "pcvr-mw", "dicvr-mw"};
+  ro.default_params = true;
   int fw = 0, fh = 0;
   glfwGetFramebufferSize(window, &fw, &fh);
   ro.size = fmt::format("{}x{}", std::max(fw, 16), std::max(fh, 16));
-  IFO_TRY(s, open_session(g, ro, std::move(ctx)));
-  // The viewer shows the context mode and the lenses; lenses keep their normalised place.
   if (!v.shader_dir.empty()) {
     std::error_code ec;
     if (!fs::is_directory(v.shader_dir, ec))
       return input_error(fmt::format("--shader-dir {}: not a folder", v.shader_dir));
-    s.renderer->set_shader_override_dir(v.shader_dir);
   }
+  // The device first (the window shows the loading), then the session on it.
+  Session s;
+  s.ctx = std::move(ctx);
   Viewer viewer(window, s, v, r.scene_file);
   g_viewer = &viewer;
   // Installed before ImGui's backend, which chains to them after taking what it needs.
-  glfwSetMouseButtonCallback(window, [](GLFWwindow*, int b, int a, int) {
-    if (g_viewer) g_viewer->on_mouse_button(b, a);
+  glfwSetMouseButtonCallback(window, [](GLFWwindow*, int b, int a, int mods) {
+    if (g_viewer) g_viewer->on_mouse_button(b, a, mods);
   });
   glfwSetCursorPosCallback(window, [](GLFWwindow*, double x, double y) {
     if (g_viewer) g_viewer->on_cursor(x, y);
@@ -1018,7 +1454,9 @@ Status cmd_view(const GlobalOptions& g, const RenderOptions& r, const ViewOption
   glfwSetScrollCallback(window, [](GLFWwindow*, double, double y) {
     if (g_viewer) g_viewer->on_scroll(y);
   });
-  Status st = viewer.init();
+  Status st = viewer.init_display();
+  if (st) st = viewer.load(g, ro);
+  if (st && !v.shader_dir.empty()) s.renderer->set_shader_override_dir(v.shader_dir);
   if (st) st = viewer.run();
   g_viewer = nullptr;
   return st;

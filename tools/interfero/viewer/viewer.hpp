@@ -5,7 +5,7 @@
 // Scripted sessions (`--script FILE`) drive it in tests under Xvfb.
 #include <string>
 
-#include "session.hpp"
+#include "../session.hpp"
 
 namespace interfero::tool {
 
