@@ -141,3 +141,156 @@ TEST_CASE("viewer: shader hot reload shows a compile error and recovers when the
   auto a = io::read_png(dir / "a.png").take(), b = io::read_png(dir / "b.png").take();
   CHECK(a.rgba == b.rgba);  // fixed: the same image as before the edit
 }
+
+namespace {
+// Pixels brighter than the background (any channel above 12 of 255).
+size_t lit_pixels(const io::PngImage& a) {
+  size_t n = 0;
+  for (size_t i = 0; i < a.rgba.size(); i += 4)
+    if (a.rgba[i] > 12 || a.rgba[i + 1] > 12 || a.rgba[i + 2] > 12) ++n;
+  return n;
+}
+// Mean |difference| (0-255) between b and a shifted right by `shift` pixels, over the columns both cover.
+double shifted_diff(const io::PngImage& a, const io::PngImage& b, int shift) {
+  double sum = 0;
+  size_t n = 0;
+  for (int y = 0; y < a.height; ++y)
+    for (int x = std::max(0, shift); x < std::min(a.width, a.width + shift); ++x) {
+      const size_t ib = 4 * (size_t(y) * size_t(a.width) + size_t(x)), ia = ib - 4 * size_t(shift);
+      for (int c = 0; c < 3; ++c) sum += std::abs(int(a.rgba[ia + size_t(c)]) - int(b.rgba[ib + size_t(c)]));
+      n += 3;
+    }
+  return sum / double(n);
+}
+}  // namespace
+
+TEST_CASE("viewer: pan, zoom and the editors change the image as they should and are saved", "[viewer]") {
+  const fs::path dir = test::scratch_dir("viewer_tools");
+  auto shot = [&](const char* name) { return "wait 1\nscreenshot " + (dir / name).string() + "\n"; };
+  {
+    std::ofstream s(dir / "tools.txt");
+    s << "ortho on\n" << shot("a.png") << "pan 0.125 0\n" << shot("b.png") << "pan -0.125 0\nzoom 1.5\n"
+      << shot("c.png") << "zoom 0.6666666666666666\ntf-opacity 4 0\n" << shot("d.png")
+      << "mode pcvr\nset wavelength 3.0\n" << shot("e.png") << "index-scale 0.25\n" << shot("f.png")
+      << "mode pcvr-mw\n" << shot("g.png") << "wl-point 0.5 0.5\nwl-set 2 0.8\n" << shot("h.png")
+      << "mode dvr\nslab 0 40\nslab-plane 1 60\n" << shot("i.png")
+      << "save " << (dir / "saved.json").string() << "\nquit\n";
+  }
+  const int code = run_viewer("--script " + (dir / "tools.txt").string(), dir);
+  INFO(slurp(dir / "log"));
+  REQUIRE(code == 0);
+  auto img = [&](const char* n) { return io::read_png(dir / n).take(); };
+  const auto a = img("a.png"), b = img("b.png"), c = img("c.png"), d = img("d.png"), e = img("e.png"),
+             f = img("f.png"), g = img("g.png"), h = img("h.png"), i = img("i.png");
+  // Orthographic pan by 0.125 image heights: the image moves right by exactly that many pixels.
+  const int shift = int(std::lround(0.125 * a.height));
+  const double moved = shifted_diff(a, b, shift), unmoved = shifted_diff(a, b, 0);
+  INFO("pan: mean |diff| " << moved << " against the image shifted " << shift << " px, " << unmoved << " unshifted");
+  CHECK(moved < 0.5);
+  CHECK(unmoved > 3.0);
+  // Zoom 1.5: the lit area grows by 1.5^2 (the specimen stays inside the frame).
+  const double area = double(lit_pixels(c)) / double(lit_pixels(a));
+  INFO("zoom 1.5: lit area ratio " << area);
+  CHECK(area == Approx(2.25).epsilon(0.08));
+  // The transfer function's top point made transparent: the DVR image changes.
+  INFO("tf: " << mean_diff(a, d, [](double, double) { return true; }, true));
+  CHECK(mean_diff(a, d, [](double, double) { return true; }, true) > 0.5);
+  // A quarter of the index contrast at a fixed λ: the phase image changes (with the automatic λ it
+  // would not: that λ follows the OPD's range). A new λ point with its own λ changes the image too.
+  const auto all = [](double, double) { return true; };
+  INFO("index contrast: " << mean_diff(e, f, all, true) << ", new λ point: " << mean_diff(g, h, all, true)
+                          << ", slab: " << mean_diff(d, i, all, true));
+  CHECK(mean_diff(e, f, all, true) > 1.0);
+  CHECK(mean_diff(g, h, all, true) > 1.0);
+  // The slab cuts the specimen (DVR, against the same transfer function before it).
+  CHECK(mean_diff(d, i, all, true) > 1.0);
+  const auto saved = nlohmann::json::parse(slurp(dir / "saved.json"));
+  CHECK(saved["camera"].value("zoom", 1.0) == Approx(1.0));
+  CHECK(saved["transfer_function"][4]["rgba"][3].get<double>() == 0.0);
+  CHECK(saved["index_map"]["points"][1][1].get<double>() == Approx(0.0075));
+  CHECK(saved["modes"]["pcvr"]["wavelength"].get<double>() == 3.0);
+  REQUIRE(saved["modes"]["pcvr-mw"]["wavelength_points"].size() == 3);
+  CHECK(saved["modes"]["pcvr-mw"]["wavelength_points"][2][2].get<double>() == 0.8);
+  // The upper plane moved to 60, the lower stayed at -20: centre 20, thickness 80.
+  CHECK(saved["slicer"]["center"].get<double>() == Approx(20.0));
+  CHECK(saved["slicer"]["thickness"].get<double>() == Approx(80.0));
+}
+
+TEST_CASE("viewer: without a scene, the modes carry the bundled default scene's parameters", "[viewer]") {
+  const fs::path dir = test::scratch_dir("viewer_defaults");
+  { std::ofstream(dir / "s.txt") << "wait 1\nsave " << (dir / "saved.json").string() << "\nquit\n"; }
+  REQUIRE(run_viewer("--script " + (dir / "s.txt").string(), dir) == 0);
+  const auto saved = nlohmann::json::parse(slurp(dir / "saved.json"));
+  const auto bundled = nlohmann::json::parse(slurp(test::source_dir() / "assets/scenes/default.json"));
+  CHECK(saved["modes"] == bundled["modes"]);
+}
+
+TEST_CASE("viewer: real X input orbits, places a wavelength point (Ctrl+click) and pans (right drag)", "[viewer][input]") {
+  const fs::path dir = test::scratch_dir("viewer_tools_input");
+  const std::string cmd = (test::source_dir() / "tests/viewer_tools_input.sh").string() + " " + INTERFERO_BIN + " " +
+                          dir.string() + " >" + (dir.string() + ".log") + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  INFO(slurp(dir.string() + ".log") << slurp(dir / "log"));
+  REQUIRE((WIFEXITED(status) && WEXITSTATUS(status) == 0));
+  const auto saved = nlohmann::json::parse(slurp(dir / "saved.json"));
+  // The drag turned the camera from its 45 degrees.
+  CHECK(saved["camera"]["azimuth_deg"].get<double>() != Approx(45.0));
+  // The point sits where the click was: (200, 360) in an 800x720 window.
+  const auto& pts = saved["modes"]["pcvr-mw"]["wavelength_points"];
+  REQUIRE(pts.size() == 3);
+  CHECK(pts[2][0].get<double>() == Approx(0.25).margin(0.002));
+  CHECK(pts[2][1].get<double>() == Approx(0.5).margin(0.002));
+  // 80 pixels to the right in a 720-pixel-high image.
+  CHECK(saved["camera"]["pan"][0].get<double>() == Approx(80.0 / 720.0).margin(0.003));
+  CHECK(saved["camera"]["pan"][1].get<double>() == Approx(0.0).margin(0.003));
+}
+
+TEST_CASE("viewer: a volume file loads behind a progress bar that counts its bytes; a bad one is one error", "[viewer]") {
+  const fs::path dir = test::scratch_dir("viewer_progress");
+  // 192^3 float32 (28.3 MB) with a JSON sidecar.
+  const int n = 192;
+  {
+    std::vector<float> v(size_t(n) * n * n);
+    for (size_t k = 0; k < v.size(); ++k) v[k] = float(k % 1000) / 1000.0f;
+    std::ofstream(dir / "vol.raw", std::ios::binary).write(reinterpret_cast<const char*>(v.data()), std::streamsize(v.size() * 4));
+    std::ofstream(dir / "vol.raw.json") << R"({"dims": [192, 192, 192], "type": "float32"})";
+  }
+  const int code = run_viewer("--log-level debug --volume " + (dir / "vol.raw").string() + " --frames 2", dir);
+  const std::string log = slurp(dir / "log");
+  INFO(log);
+  REQUIRE(code == 0);
+  // "loaded FILE in X s (read and checked in Y s, 28.3 MB; N progress frames shown)"
+  CHECK_THAT(log, Catch::Contains("28.3 MB;"));
+  CHECK_THAT(log, Catch::Contains("progress frames shown"));
+  // A damaged file: one error line and exit code 1, no crash, no window left open.
+  { std::ofstream(dir / "bad.raw.json") << R"({"dims": [192, 192, 192], "type": "float32"})"; }
+  { std::ofstream(dir / "bad.raw", std::ios::binary) << "short"; }
+  const int bad = run_viewer("--volume " + (dir / "bad.raw").string() + " --frames 2", dir);
+  CHECK(bad == 1);
+  CHECK_THAT(slurp(dir / "log"), Catch::Contains("error: "));
+}
+
+TEST_CASE("viewer: the panel docks on either side and hides", "[viewer]") {
+  const fs::path dir = test::scratch_dir("viewer_dock");
+  {
+    std::ofstream s(dir / "dock.txt");
+    s << "wait 2\ngrab " << (dir / "right.png").string() << "\nwait 1\ndock left\nwait 1\ngrab "
+      << (dir / "left.png").string() << "\nwait 1\npanel off\nwait 1\ngrab " << (dir / "none.png").string()
+      << "\nwait 1\nquit\n";
+  }
+  const int code = run_viewer("--script " + (dir / "dock.txt").string(), dir);
+  INFO(slurp(dir / "log"));
+  REQUIRE(code == 0);
+  const auto r = io::read_png(dir / "right.png").take(), l = io::read_png(dir / "left.png").take(),
+             none = io::read_png(dir / "none.png").take();
+  // The panel is 330 pixels wide: each strip shows the panel in one grab and the image in the other.
+  auto left_strip = [](double x, double) { return x < 300.0 / 640.0; };
+  auto right_strip = [](double x, double) { return x > 1.0 - 300.0 / 640.0; };
+  const double left_vs_none = mean_diff(l, none, left_strip, true), right_vs_none = mean_diff(r, none, right_strip, true);
+  const double right_left_side = mean_diff(r, none, left_strip, true);
+  INFO("panel on the left: " << left_vs_none << ", on the right: " << right_vs_none
+                             << ", the right-docked grab's left strip: " << right_left_side);
+  CHECK(left_vs_none > 5.0);
+  CHECK(right_vs_none > 5.0);
+  CHECK(right_left_side < 0.5);  // with the panel on the right, the left strip is the bare image
+}

@@ -113,7 +113,9 @@ class Viewer {
   int drag_lens_ = -1;
   int drag_point_ = -1;  // a multi-wavelength control point
   double mx_ = 0, my_ = 0;
-  int real_drags_ = 0;  // drags by the window system (a script can wait for one)
+  int real_drags_ = 0;   // drags by the window system (a script can wait for one)
+  int real_inputs_ = 0;  // drags and placed λ points by the window system (`wait-input N`)
+  int wait_inputs_ = 0;
 
   bool show_help_ = false, show_panel_ = true, dock_left_ = false;
   // The editors.
@@ -311,7 +313,7 @@ Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
   s_ = std::move(session);
   IFO_TRY_STATUS(show_progress(fmt::format("Uploading {} to the device", s_.volume_label), -1.0f));
   IFO_TRY_STATUS(start_session(s_, g, r, nullptr));
-  spdlog::info("loaded {} in {:.2f} s (read and checked in {:.2f} s, {} MB; {} progress frames shown)", s_.volume_label,
+  spdlog::info("loaded {} in {:.2f} s (read and checked in {:.2f} s, {:.1f} MB; {} progress frames shown)", s_.volume_label,
                std::chrono::duration<double>(Clock::now() - t0).count(), read_s, double(progress.done) / 1e6, frames + 1);
   return init_scene();
 }
@@ -635,6 +637,7 @@ void Viewer::on_mouse_button(int button, int action, int mods) {
     if (button == GLFW_MOUSE_BUTTON_LEFT && (mods & GLFW_MOD_CONTROL) && wavelength_points()) {
       const Status st = add_wavelength_point(u, v);
       if (!st) spdlog::error("{}", st.error().message);
+      ++real_inputs_;
       return;
     }
     dragging_ = true;
@@ -646,6 +649,7 @@ void Viewer::on_mouse_button(int button, int action, int mods) {
     panning_ = false;
     drag_point_ = -1;
     ++real_drags_;
+    ++real_inputs_;
   }
 }
 
@@ -1094,12 +1098,12 @@ Status Viewer::save_scene(const fs::path& file) {
 }
 
 // Script commands (one a line, `#` starts a comment), each run after a frame is shown:
-//   wait N | wait-drag | mode NAME | lens add MODE CX CY R | lens move I CX CY | lens resize I R |
+//   wait N | wait-drag | wait-input N | mode NAME | lens add MODE CX CY R | lens move I CX CY | lens resize I R |
 //   lens remove I | slab CENTRE THICKNESS | slab off | orbit DAZ DEL | view +x | ortho on|off |
 //   zoom FACTOR | pan DX DY (image heights) | set KEY VALUE (a context-mode parameter) | drag DX DY |
 //   tf-opacity I A (control point I's opacity) | index-scale F (the index curve times F) |
 //   wl-point U V (a λ control point, as Ctrl+click) | wl-set I LAMBDA | slab-plane 0|1 POS |
-//   dock left|right | screenshot FILE | save FILE | measure-drag N | measure-lambda | copy FROM TO |
+//   dock left|right | panel on|off | open SECTION | grab FILE (the window as shown) | screenshot FILE | save FILE | measure-drag N | measure-lambda | copy FROM TO |
 //   sleep MS | expect-error TEXT | quit
 Status Viewer::run_script_line(const std::string& line) {
   std::istringstream in(line);
@@ -1111,6 +1115,12 @@ Status Viewer::run_script_line(const std::string& line) {
     if (!(in >> n) || n < 0) return bad();
     wait_frames_ = n;
   } else if (cmd == "wait-drag") {
+    waiting_drag_ = true;
+    wait_inputs_ = 0;
+    wait_drag_since_ = Clock::now();
+  } else if (cmd == "wait-input") {
+    // Until the window system has delivered N drags or placed points in all (at most 30 s).
+    if (!(in >> wait_inputs_) || wait_inputs_ < 1) return bad();
     waiting_drag_ = true;
     wait_drag_since_ = Clock::now();
   } else if (cmd == "mode") {
@@ -1383,7 +1393,11 @@ Status Viewer::run() {
     ++frame_;
     // The script advances one command a frame, unless it waits.
     if (waiting_drag_) {
-      if (real_drags_ > 0 || Clock::now() - wait_drag_since_ > std::chrono::seconds(30)) waiting_drag_ = false;
+      const bool done = wait_inputs_ > 0 ? real_inputs_ >= wait_inputs_ : real_drags_ > 0;
+      if (done || Clock::now() - wait_drag_since_ > std::chrono::seconds(30)) {
+        if (!done) spdlog::warn("wait-input: gave up after 30 s ({} drags, {} inputs)", real_drags_, real_inputs_);
+        waiting_drag_ = false;
+      }
     } else if (wait_frames_ > 0) {
       --wait_frames_;
     } else if (script_pos_ < script_.size()) {
