@@ -77,15 +77,23 @@ Image Image::create(Context& ctx, const ImageDesc& desc) {
     throw Failure(internal_error(fmt::format("cannot allocate {} MiB of device memory for an image: {}",
                                              req.size >> 20, vk_result_name(r))));
   IFO_VK(vkBindImageMemory(im.device_, im.image_, im.memory_, 0));
-  VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
-  vi.image = im.image_;
-  vi.viewType = desc.type == VK_IMAGE_TYPE_3D   ? VK_IMAGE_VIEW_TYPE_3D
-                : desc.type == VK_IMAGE_TYPE_1D ? VK_IMAGE_VIEW_TYPE_1D
-                                                : VK_IMAGE_VIEW_TYPE_2D;
-  vi.format = desc.format;
-  vi.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-  IFO_VK(vkCreateImageView(im.device_, &vi, nullptr, &im.view_));
+  im.view_ = create_color_view(im.device_, im.image_,
+                                desc.type == VK_IMAGE_TYPE_3D   ? VK_IMAGE_VIEW_TYPE_3D
+                                : desc.type == VK_IMAGE_TYPE_1D ? VK_IMAGE_VIEW_TYPE_1D
+                                                                : VK_IMAGE_VIEW_TYPE_2D,
+                                desc.format);
   return im;
+}
+
+VkImageView create_color_view(VkDevice device, VkImage image, VkImageViewType type, VkFormat format) {
+  VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+  vi.image = image;
+  vi.viewType = type;
+  vi.format = format;
+  vi.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+  VkImageView view = VK_NULL_HANDLE;
+  IFO_VK(vkCreateImageView(device, &vi, nullptr, &view));
+  return view;
 }
 
 Image::~Image() {

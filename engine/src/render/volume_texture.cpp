@@ -44,12 +44,9 @@ Result<DevicePlan> plan_device_volume(const gpu::DeviceLimits& lim, const scene:
   max_brick = std::min(max_brick, resident);
   IFO_TRY(layout, scene::plan_bricks(v.dims, tex, lim.max_image_dimension_3d, max_brick));
   p.layout = layout;
-  uint64_t largest = 0;
-  for (size_t k = 0; k < layout.pieces(); ++k) {
-    const auto d = layout.texture_dims(k);
-    const uint64_t b = uint64_t(d[0]) * uint64_t(d[1]) * uint64_t(d[2]) * tex;
-    largest = std::max(largest, b);
-  }
+  auto d = layout.dims;
+  d[layout.axis] = layout.max_texture_length();
+  const uint64_t largest = uint64_t(d[0]) * uint64_t(d[1]) * uint64_t(d[2]) * tex;
   // Every slot holds the largest brick (volume_texture.cpp, make_resident).
   if (largest * layout.pieces() <= resident) {
     p.slots = layout.pieces();
@@ -171,11 +168,7 @@ gpu::Image& VolumeTexture::image(size_t k) {
   return slots_[0];
 }
 
-int64_t VolumeTexture::slot_length() const {
-  int64_t m = 0;
-  for (size_t b = 0; b < plan_.layout.pieces(); ++b) m = std::max(m, plan_.layout.texture_hi(b) - plan_.layout.texture_lo(b));
-  return m;
-}
+int64_t VolumeTexture::slot_length() const { return plan_.layout.max_texture_length(); }
 
 bool VolumeTexture::resident(size_t k) const {
   return std::find(slot_brick_.begin(), slot_brick_.end(), int64_t(k)) != slot_brick_.end();

@@ -365,13 +365,7 @@ Status Viewer::create_swapchain() {
   images_.resize(n);
   vkGetSwapchainImagesKHR(dev_, swapchain_, &n, images_.data());
   for (VkImage im : images_) {
-    VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
-    vi.image = im;
-    vi.viewType = VK_IMAGE_VIEW_TYPE_2D;
-    vi.format = format_;
-    vi.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-    VkImageView v = VK_NULL_HANDLE;
-    IFO_VK(vkCreateImageView(dev_, &vi, nullptr, &v));
+    VkImageView v = gpu::create_color_view(dev_, im, VK_IMAGE_VIEW_TYPE_2D, format_);
     views_.push_back(v);
     VkFramebufferCreateInfo fb{VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO};
     fb.renderPass = render_pass_;
@@ -1069,21 +1063,11 @@ Status Viewer::screenshot(const fs::path& png) {
     interacting_ = false;
     IFO_TRY_STATUS(render_scene());
   }
-  std::error_code ec;
-  if (png.has_parent_path()) fs::create_directories(png.parent_path(), ec);
-  IFO_TRY_STATUS(io::write_png(png, render_w_, render_h_, composed_, 0.0f, 1.0f,
-                               {{"interfero.scene", scene::scene_to_json(s_.scene).dump()}}, s_.inputs));
+  // The same files as `render`'s composite: the lenses over the context mode, PNG and EXR.
   fs::path exr = png;
   exr.replace_extension(".exr");
-  const size_t n = size_t(render_w_) * size_t(render_h_);
-  std::vector<io::ImageChannel> chans;
-  const char* names[4] = {"R", "G", "B", "A"};
-  for (int c = 0; c < 4; ++c) {
-    io::ImageChannel ch{names[c], "display-normalised linear value", std::vector<float>(n)};
-    for (size_t i = 0; i < n; ++i) ch.values[i] = composed_[4 * i + size_t(c)];
-    chans.push_back(std::move(ch));
-  }
-  IFO_TRY_STATUS(io::write_exr(exr, render_w_, render_h_, chans, {{"interfero.context", s_.context}}, s_.inputs));
+  IFO_TRY_STATUS(write_composite(s_, images_out_, png.has_parent_path() ? png.parent_path() : fs::path("."),
+                                 png.stem().string()));
   spdlog::info("screenshot: {} and {}", png.string(), exr.string());
   return Ok{};
 }

@@ -55,6 +55,10 @@ struct ImageDesc {
 
 // A device-local image with one mip level and one view. Tracks its current layout so that
 // passes can transition it without the caller remembering.
+// A colour view of one mip level and layer of `image` (the caller owns it): gpu::Image's own view
+// and the viewer's swapchain images share it.
+VkImageView create_color_view(VkDevice device, VkImage image, VkImageViewType type, VkFormat format);
+
 class Image {
  public:
   Image() = default;

@@ -29,6 +29,12 @@ struct BrickLayout {
     d[axis] = texture_hi(k) - texture_lo(k);
     return d;
   }
+  // The longest piece's image along `axis`: what a streaming slot must hold.
+  int64_t max_texture_length() const {
+    int64_t m = 0;
+    for (size_t k = 0; k < pieces(); ++k) m = m > texture_hi(k) - texture_lo(k) ? m : texture_hi(k) - texture_lo(k);
+    return m;
+  }
 };
 
 // One piece when the volume fits (every side <= max_side, bytes <= max_piece_bytes); otherwise
