@@ -13,17 +13,12 @@ wait 2
 screenshot $out/after.png
 quit
 SCRIPT
-export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
-xvfb-run -a -s "-screen 0 1280x800x24" bash -c '
-  "$0" --validate --log-level debug view --window 800 --script "$1/input.txt" >"$1/log" 2>&1 & pid=$!
-  for i in $(seq 1 600); do [ -f "$1/before.png" ] && break; sleep 0.1; done
-  [ -f "$1/before.png" ] || { echo "error: the viewer wrote no first screenshot" >&2; cat "$1/log" >&2; kill $pid; exit 1; }
-  wid=$(xdotool search --sync --name "Interfero" | head -1)
-  xdotool mousemove --window "$wid" 200 300 mousedown 1
-  for x in 220 240 260 280 300; do xdotool mousemove --window "$wid" $x 310; sleep 0.05; done
-  xdotool mouseup 1
-  wait $pid
-' "$bin" "$out"
+cat >"$out/driver.sh" <<'DRIVER'
+xdotool mousemove --window "$wid" 200 300 mousedown 1
+for x in 220 240 260 280 300; do xdotool mousemove --window "$wid" $x 310; sleep 0.05; done
+xdotool mouseup 1
+DRIVER
+"$(dirname "$0")/xvfb_viewer.sh" "$bin" "$out" "$out/driver.sh"
 [ -f "$out/after.png" ] || { echo "error: no screenshot after the drag" >&2; cat "$out/log" >&2; exit 1; }
 if cmp -s "$out/before.png" "$out/after.png"; then
   echo "error: the image did not change after a mouse drag over the window" >&2

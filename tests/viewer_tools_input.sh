@@ -16,25 +16,20 @@ screenshot $out/after.png
 save $out/saved.json
 quit
 SCRIPT
-export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
-xvfb-run -a -s "-screen 0 1280x800x24" bash -c '
-  "$0" --validate --log-level debug view --window 800 --script "$1/input.txt" >"$1/log" 2>&1 & pid=$!
-  for i in $(seq 1 600); do [ -f "$1/before.png" ] && break; sleep 0.1; done
-  [ -f "$1/before.png" ] || { echo "error: the viewer wrote no first screenshot" >&2; cat "$1/log" >&2; kill $pid; exit 1; }
-  wid=$(xdotool search --sync --name "Interfero" | head -1)
-  # orbit (left drag)
-  xdotool mousemove --window "$wid" 150 300 mousedown 1
-  for x in 170 190 210 230; do xdotool mousemove --window "$wid" $x 310; sleep 0.05; done
-  xdotool mouseup 1
-  sleep 0.3
-  # a wavelength control point (Ctrl+click) at (200, 360): normalised (0.25, 0.5)
-  xdotool mousemove --window "$wid" 200 360
-  xdotool keydown ctrl click 1 keyup ctrl
-  sleep 0.3
-  # pan (right drag) 80 pixels to the right
-  xdotool mousemove --window "$wid" 100 500 mousedown 3
-  for x in 120 140 160 180; do xdotool mousemove --window "$wid" $x 500; sleep 0.05; done
-  xdotool mouseup 3
-  wait $pid
-' "$bin" "$out"
+cat >"$out/driver.sh" <<'DRIVER'
+# orbit (left drag)
+xdotool mousemove --window "$wid" 150 300 mousedown 1
+for x in 170 190 210 230; do xdotool mousemove --window "$wid" $x 310; sleep 0.05; done
+xdotool mouseup 1
+sleep 0.3
+# a wavelength control point (Ctrl+click) at (200, 360): normalised (0.25, 0.5)
+xdotool mousemove --window "$wid" 200 360
+xdotool keydown ctrl click 1 keyup ctrl
+sleep 0.3
+# pan (right drag) 80 pixels to the right
+xdotool mousemove --window "$wid" 100 500 mousedown 3
+for x in 120 140 160 180; do xdotool mousemove --window "$wid" $x 500; sleep 0.05; done
+xdotool mouseup 3
+DRIVER
+"$(dirname "$0")/xvfb_viewer.sh" "$bin" "$out" "$out/driver.sh"
 [ -f "$out/saved.json" ] || { echo "error: the viewer saved no scene" >&2; cat "$out/log" >&2; exit 1; }

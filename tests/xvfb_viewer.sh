@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Runs the viewer under Xvfb on OUT_DIR/input.txt (its script), waits for the script's first
+# screenshot OUT_DIR/before.png, then runs DRIVER (a bash file of xdotool commands; $wid is the
+# viewer's window) and waits for the viewer to finish. The viewer's log is OUT_DIR/log.
+# Usage: xvfb_viewer.sh INTERFERO_BIN OUT_DIR DRIVER
+set -euo pipefail
+export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
+xvfb-run -a -s "-screen 0 1280x800x24" bash -c '
+  "$0" --validate --log-level debug view --window 800 --script "$1/input.txt" >"$1/log" 2>&1 & pid=$!
+  for i in $(seq 1 600); do [ -f "$1/before.png" ] && break; sleep 0.1; done
+  [ -f "$1/before.png" ] || { echo "error: the viewer wrote no first screenshot" >&2; cat "$1/log" >&2; kill $pid; exit 1; }
+  wid=$(xdotool search --sync --name "Interfero" | head -1)
+  source "$2"
+  wait $pid
+' "$1" "$2" "$3"
