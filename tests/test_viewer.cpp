@@ -294,3 +294,39 @@ TEST_CASE("viewer: the panel docks on either side and hides", "[viewer]") {
   CHECK(right_vs_none > 5.0);
   CHECK(right_left_side < 0.5);  // with the panel on the right, the left strip is the bare image
 }
+
+TEST_CASE("viewer: a lens's own parameters; a scene saved and loaded again restores the image", "[viewer]") {
+  const fs::path dir = test::scratch_dir("viewer_load");
+  {
+    std::ofstream s(dir / "load.txt");
+    s << "mode dvr\nlens add pcvr 0.5 0.5 0.15\nwait 1\nscreenshot " << (dir / "a.png").string() << "\n"
+      << "lens set 0 modulation 0.1\nwait 1\nscreenshot " << (dir / "b.png").string() << "\n"
+      << "save " << (dir / "saved.json").string() << "\n"
+      << "tf-opacity 4 0\norbit 40 0\nlens remove 0\nwait 1\nscreenshot " << (dir / "c.png").string() << "\n"
+      << "load " << (dir / "saved.json").string() << "\nwait 1\nscreenshot " << (dir / "d.png").string() << "\n"
+      << "quit\n";
+  }
+  const int code = run_viewer("--script " + (dir / "load.txt").string(), dir);
+  INFO(slurp(dir / "log"));
+  REQUIRE(code == 0);
+  const auto a = io::read_png(dir / "a.png").take(), b = io::read_png(dir / "b.png").take(),
+             c = io::read_png(dir / "c.png").take(), d = io::read_png(dir / "d.png").take();
+  const double aspect = double(a.width) / a.height;
+  auto in_lens = [&](double margin) {
+    return [=](double x, double y) { return std::hypot((x - 0.5) * aspect, y - 0.5) < 0.15 + margin; };
+  };
+  const double inside = mean_diff(a, b, in_lens(-0.02), true), outside = mean_diff(a, b, in_lens(0.02), false);
+  INFO("the lens's modulation: " << inside << " inside, " << outside << " outside");
+  CHECK(inside > 2.0);
+  CHECK(outside < 0.05);
+  const auto all = [](double, double) { return true; };
+  INFO("changed: " << mean_diff(b, c, all, true) << ", loaded again: " << mean_diff(b, d, all, true));
+  CHECK(mean_diff(b, c, all, true) > 2.0);
+  CHECK(mean_diff(b, d, all, true) < 0.05);  // the saved scene, loaded: the same image
+  CHECK_THAT(slurp(dir / "log"), Catch::Contains("loaded the scene"));
+  // A scene file that does not parse: one error, exit code 1.
+  { std::ofstream(dir / "broken.json") << "{\"interfero_scene\": 1, \"colour\": 3}"; }
+  { std::ofstream(dir / "bad.txt") << "wait 1\nload " << (dir / "broken.json").string() << "\n"; }
+  CHECK(run_viewer("--script " + (dir / "bad.txt").string(), dir) == 1);
+  CHECK_THAT(slurp(dir / "log"), Catch::Contains("$.colour: unknown key"));
+}

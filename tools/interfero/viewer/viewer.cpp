@@ -66,6 +66,9 @@ class Viewer {
   Status load(const GlobalOptions& g, const RenderOptions& r);
   Status run();
   bool loaded() const { return loaded_; }
+  // Replaces the session with another scene file's (its volume, modes, lenses); the old one stays
+  // when the file cannot be loaded.
+  Status load_scene_file(const fs::path& file);
 
   // Mouse input from GLFW (the callbacks forward here).
   void on_mouse_button(int button, int action, int mods);
@@ -92,6 +95,10 @@ class Viewer {
   gpu::Image frame_image_;   // the same on the device, blitted (scaled) to the swapchain image
   bool imgui_ready_ = false;
   bool loaded_ = false;  // the session is complete (input before that is ignored)
+  GlobalOptions g_;      // what the session was opened with (a scene loaded later reuses them)
+  RenderOptions r_;
+  std::array<char, 1024> scene_path_{};  // the panel's scene file field
+  std::string scene_io_message_;
   bool can_grab_ = false;
   std::string grab_file_;  // the next present also writes the window's image here (PNG)
 
@@ -270,6 +277,16 @@ Status Viewer::init_display() {
   s_.ctx->submit_and_wait([](VkCommandBuffer cb) { ImGui_ImplVulkan_CreateFontsTexture(cb); });
   ImGui_ImplVulkan_DestroyFontUploadObjects();
   imgui_ready_ = true;
+  if (!opt_.script.empty()) {
+    std::ifstream f(opt_.script);
+    if (!f) return input_error(fmt::format("{}: the script cannot be read", opt_.script));
+    std::string line;
+    while (std::getline(f, line)) {
+      const auto h = line.find('#');
+      if (h != std::string::npos) line.resize(h);
+      if (line.find_first_not_of(" \t\r") != std::string::npos) script_.push_back(line);
+    }
+  }
   return Ok{};
 }
 
@@ -309,28 +326,40 @@ Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
   } while (worker.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready);
   IFO_TRY(session, worker.get());
   const double read_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  vkDeviceWaitIdle(dev_);  // (a scene loaded in the viewer replaces a session whose work is done)
   session.ctx = std::move(s_.ctx);
   s_ = std::move(session);
+  g_ = g;
+  r_ = r;
   IFO_TRY_STATUS(show_progress(fmt::format("Uploading {} to the device", s_.volume_label), -1.0f));
   IFO_TRY_STATUS(start_session(s_, g, r, nullptr));
+  if (!opt_.shader_dir.empty()) s_.renderer->set_shader_override_dir(opt_.shader_dir);
   spdlog::info("loaded {} in {:.2f} s (read and checked in {:.2f} s, {:.1f} MB; {} progress frames shown)", s_.volume_label,
                std::chrono::duration<double>(Clock::now() - t0).count(), read_s, double(progress.done) / 1e6, frames + 1);
   return init_scene();
 }
 
+Status Viewer::load_scene_file(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) return input_error(fmt::format("{}: no such scene file", file.string()));
+  RenderOptions r = r_;
+  r.scene_file = file.string();
+  r.volume_file.clear();
+  r.modes.clear();
+  // (the window's size, as at the start)
+  r.size = fmt::format("{}x{}", std::max(16u, extent_.width), std::max(16u, extent_.height));
+  IFO_TRY_STATUS(load(g_, r));
+  scene_file_ = file.string();
+  glfwSetWindowTitle(window_, title().c_str());
+  spdlog::info("loaded the scene {}", file.string());
+  return Ok{};
+}
+
 Status Viewer::init_scene() {
-  if (!opt_.script.empty()) {
-    std::ifstream f(opt_.script);
-    if (!f) return input_error(fmt::format("{}: the script cannot be read", opt_.script));
-    std::string line;
-    while (std::getline(f, line)) {
-      const auto h = line.find('#');
-      if (h != std::string::npos) line.resize(h);
-      if (line.find_first_not_of(" \t\r") != std::string::npos) script_.push_back(line);
-    }
-  }
   glfwSetWindowTitle(window_, title().c_str());
   histogram_ = scene::value_histogram(s_.volume, s_.stats, 128);
+  images_out_.clear();
+  dirty_ = true;
   loaded_ = true;
   return rebuild_modes();
 }
@@ -900,6 +929,38 @@ void Viewer::draw_wavelength_markers() {
   }
 }
 
+// The optics of an interference mode (the context's or a lens's): λ (automatic or a value; a
+// multi-wavelength mode has control points instead), φ, μ, and a DIC mode's shear.
+bool edit_mode_params(const std::string& mode, nlohmann::json& p) {
+  if (mode == "dvr") return false;
+  bool changed = false;
+  const bool multi = p.contains("wavelength_points");
+  if (!multi) {
+    bool autol = !p.contains("wavelength") || p["wavelength"].is_string();
+    if (ImGui::Checkbox("automatic wavelength", &autol)) {
+      p["wavelength"] = autol ? nlohmann::json("auto") : nlohmann::json(1.0);
+      changed = true;
+    }
+    if (!autol && p["wavelength"].is_number()) {
+      float lambda = p["wavelength"].get<float>();
+      if (ImGui::SliderFloat("lambda", &lambda, 0.01f, 20.0f, "%.3f", ImGuiSliderFlags_Logarithmic)) {
+        p["wavelength"] = lambda;
+        changed = true;
+      }
+    }
+    float phi = p.value("phase_rad", 1.5707964f);
+    if (ImGui::SliderFloat("phi (rad)", &phi, 0.0f, 6.2831853f)) p["phase_rad"] = phi, changed = true;
+  }
+  float mu = p.value("modulation", 0.5f);
+  if (ImGui::SliderFloat("mu", &mu, 0.0f, 1.0f)) p["modulation"] = mu, changed = true;
+  if (mode.rfind("dicvr", 0) == 0) {
+    float sh = p.value("shear_voxels", 1.0f), ang = p.value("shear_angle_deg", 45.0f);
+    if (ImGui::SliderFloat("shear (voxels)", &sh, 0.01f, 5.0f)) p["shear_voxels"] = sh, changed = true;
+    if (ImGui::SliderFloat("shear angle", &ang, -180.0f, 180.0f)) p["shear_angle_deg"] = ang, changed = true;
+  }
+  return changed;
+}
+
 // A collapsing panel section, closed at first (unless a script opened it).
 bool Viewer::section(const char* name) {
   if (open_sections_.erase(name)) ImGui::SetNextItemOpen(true);
@@ -932,33 +993,26 @@ void Viewer::draw_ui() {
           (void)rebuild_modes();
         }
       if (nlohmann::json* p = context_params()) {
-        bool changed = false;
-        if (s_.context != "dvr") {
-          // (a multi-wavelength mode takes its λ from the control points below instead)
-          bool autol = !p->contains("wavelength") || (*p)["wavelength"].is_string();
-          if (!wavelength_points() && ImGui::Checkbox("automatic wavelength", &autol)) {
-            (*p)["wavelength"] = autol ? nlohmann::json("auto") : nlohmann::json(1.0);
-            changed = true;
-          }
-          if (!autol && !wavelength_points() && (*p)["wavelength"].is_number()) {
-            float lambda = (*p)["wavelength"].get<float>();
-            if (ImGui::SliderFloat("lambda", &lambda, 0.01f, 20.0f, "%.3f", ImGuiSliderFlags_Logarithmic)) {
-              (*p)["wavelength"] = lambda;
-              changed = true;
-            }
-          }
-          float phi = p->value("phase_rad", 1.5707964f), mu = p->value("modulation", 0.5f);
-          if (ImGui::SliderFloat("phi (rad)", &phi, 0.0f, 6.2831853f)) (*p)["phase_rad"] = phi, changed = true;
-          if (ImGui::SliderFloat("mu", &mu, 0.0f, 1.0f)) (*p)["modulation"] = mu, changed = true;
-          if (s_.context.rfind("dicvr", 0) == 0) {
-            float sh = p->value("shear_voxels", 1.0f), ang = p->value("shear_angle_deg", 45.0f);
-            if (ImGui::SliderFloat("shear (voxels)", &sh, 0.01f, 5.0f)) (*p)["shear_voxels"] = sh, changed = true;
-            if (ImGui::SliderFloat("shear angle", &ang, -180.0f, 180.0f)) (*p)["shear_angle_deg"] = ang, changed = true;
-          }
-        }
-        if (changed) (void)rebuild_modes();
+        if (edit_mode_params(s_.context, *p)) (void)rebuild_modes();
         if (wavelength_points()) edit_wavelength_points();
       }
+    }
+    if (section("Scene file")) {
+      if (scene_path_[0] == 0) {
+        const std::string def = scene_file_.empty() ? "out/view/scene.json" : scene_file_;
+        std::snprintf(scene_path_.data(), scene_path_.size(), "%s", def.c_str());
+      }
+      ImGui::InputText("file", scene_path_.data(), scene_path_.size());
+      if (ImGui::Button("load")) {
+        const Status st = load_scene_file(scene_path_.data());
+        scene_io_message_ = st ? "loaded" : st.error().message;
+      }
+      ImGui::SameLine();
+      if (ImGui::Button("save")) {
+        const Status st = save_scene(scene_path_.data());
+        scene_io_message_ = st ? "saved" : st.error().message;
+      }
+      if (!scene_io_message_.empty()) ImGui::TextWrapped("%s", scene_io_message_.c_str());
     }
     if (section("Transfer function (DVR)")) edit_transfer_function();
     if (section("Refractive index map")) edit_index_map();
@@ -995,6 +1049,10 @@ void Viewer::draw_ui() {
         if (l.circle) {
           float r = float(l.r);
           if (ImGui::SliderFloat("radius", &r, 0.01f, 0.5f)) l.r = r, changed = true;
+        }
+        if (l.mode != "dvr" && ImGui::TreeNode("parameters")) {
+          changed |= edit_mode_params(l.mode, l.params);
+          ImGui::TreePop();
         }
         if (ImGui::Button("remove")) {
           s_.scene.lenses.erase(s_.scene.lenses.begin() + long(i));
@@ -1076,6 +1134,8 @@ Status Viewer::save_scene(const fs::path& file) {
   for (const auto& in : s_.inputs)
     if (io::same_file(in, file) && file.extension() != ".json")
       return input_error(fmt::format("{}: is an input of this session, not a scene file", file.string()));
+  std::error_code ec;
+  if (file.has_parent_path()) fs::create_directories(file.parent_path(), ec);
   IFO_TRY_STATUS(save_atomically(file, scene::scene_to_json(s_.scene).dump(2) + "\n"));
   spdlog::info("saved the scene to {}", file.string());
   return Ok{};
@@ -1083,11 +1143,11 @@ Status Viewer::save_scene(const fs::path& file) {
 
 // Script commands (one a line, `#` starts a comment), each run after a frame is shown:
 //   wait N | wait-drag | wait-input N | mode NAME | lens add MODE CX CY R | lens move I CX CY | lens resize I R |
-//   lens remove I | slab CENTRE THICKNESS | slab off | orbit DAZ DEL | view +x | ortho on|off |
+//   lens set I KEY VALUE | lens remove I | slab CENTRE THICKNESS | slab off | orbit DAZ DEL | view +x | ortho on|off |
 //   zoom FACTOR | pan DX DY (image heights) | set KEY VALUE (a context-mode parameter) | drag DX DY |
 //   tf-opacity I A (control point I's opacity) | index-scale F (the index curve times F) |
 //   wl-point U V (a λ control point, as Ctrl+click) | wl-set I LAMBDA | slab-plane 0|1 POS |
-//   dock left|right | panel on|off | open SECTION | grab FILE (the window as shown) | screenshot FILE | save FILE | measure-drag N | measure-lambda | copy FROM TO |
+//   load FILE (a scene) | dock left|right | panel on|off | open SECTION | grab FILE (the window as shown) | screenshot FILE | save FILE | measure-drag N | measure-lambda | copy FROM TO |
 //   sleep MS | expect-error TEXT | quit
 Status Viewer::run_script_line(const std::string& line) {
   std::istringstream in(line);
@@ -1129,8 +1189,14 @@ Status Viewer::run_script_line(const std::string& line) {
       auto& l = s_.scene.lenses[i];
       if (what == "move" && !(in >> l.cx >> l.cy)) return bad();
       if (what == "resize" && !(in >> l.r)) return bad();
+      if (what == "set") {  // a lens's own parameter, as its panel sets it
+        std::string key;
+        double value = 0;
+        if (!(in >> key >> value)) return bad();
+        l.params[key] = value;
+      }
       if (what == "remove") s_.scene.lenses.erase(s_.scene.lenses.begin() + long(i));
-      if (what != "move" && what != "resize" && what != "remove") return bad();
+      if (what != "move" && what != "resize" && what != "remove" && what != "set") return bad();
     }
     return rebuild_modes();
   } else if (cmd == "slab") {
@@ -1264,6 +1330,10 @@ Status Viewer::run_script_line(const std::string& line) {
     std::string f;
     if (!(in >> f)) return bad();
     return save_scene(f);
+  } else if (cmd == "load") {
+    std::string f;
+    if (!(in >> f)) return bad();
+    return load_scene_file(f);
   } else if (cmd == "measure-drag") {
     // N frames of a drag (2 degrees each), each rendered and presented as the loop would.
     int n = 0;
@@ -1454,7 +1524,6 @@ Status cmd_view(const GlobalOptions& g, const RenderOptions& r, const ViewOption
   });
   Status st = viewer.init_display();
   if (st) st = viewer.load(g, ro);
-  if (st && !v.shader_dir.empty()) s.renderer->set_shader_override_dir(v.shader_dir);
   if (st) st = viewer.run();
   g_viewer = nullptr;
   return st;

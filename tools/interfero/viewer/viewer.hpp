@@ -1,7 +1,10 @@
 #pragma once
 // `interfero view [SCENE]`: the interactive viewer. A GLFW window with a Vulkan swapchain, the same
-// session (scene, renderer, modes) as `render`, Dear ImGui panels, mouse orbit and zoom, lenses,
-// the slicer, λ/φ/μ and shear editors; reduced resolution while the user drags, full when idle.
+// session (scene, renderer, modes) as `render`, Dear ImGui panels (docked left or right, Tab hides
+// them): the mode and its optics, each lens's mode and optics, the transfer-function and index-map
+// editors over the histogram, wavelength control points placed by Ctrl+click, the camera (orbit,
+// pan, zoom, axis views), the slicer with its orthogonal view and calipers, scene save and load.
+// A progress bar while the volume loads; reduced resolution while the user drags, full when idle.
 // Scripted sessions (`--script FILE`) drive it in tests under Xvfb.
 #include <string>
 
