@@ -4,6 +4,7 @@ add_library(interfero_engine STATIC
   src/core/paths.cpp
   src/gpu/context.cpp
   src/gpu/resources.cpp
+  src/gpu/host_memory.cpp
   src/gpu/shader_compiler.cpp
   src/gpu/compute_pipeline.cpp
   src/graph/frame_graph.cpp

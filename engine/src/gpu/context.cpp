@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
 
 namespace interfero::gpu {
@@ -229,17 +230,38 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& options) 
   enabled.shaderFloat64 = supported.shaderFloat64;
   ctx->float64_ = supported.shaderFloat64 == VK_TRUE;
   VkDeviceCreateInfo dci{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
-  const char* swapchain_ext = VK_KHR_SWAPCHAIN_EXTENSION_NAME;
-  if (ctx->surface_) {
-    dci.enabledExtensionCount = 1;
-    dci.ppEnabledExtensionNames = &swapchain_ext;
+  std::vector<const char*> device_ext;
+  if (ctx->surface_) device_ext.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
+  // Host memory import, on CPU devices (see imports_host_memory).
+  bool import_host = false;
+  if (pick.props.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU && !std::getenv("INTERFERO_NO_HOST_IMPORT")) {
+    uint32_t n_ext = 0;
+    vkEnumerateDeviceExtensionProperties(pick.dev, nullptr, &n_ext, nullptr);
+    std::vector<VkExtensionProperties> exts(n_ext);
+    vkEnumerateDeviceExtensionProperties(pick.dev, nullptr, &n_ext, exts.data());
+    VkPhysicalDeviceExternalMemoryHostPropertiesEXT hp{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_EXTERNAL_MEMORY_HOST_PROPERTIES_EXT};
+    VkPhysicalDeviceProperties2 hp2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+    hp2.pNext = &hp;
+    for (const auto& e : exts)
+      if (std::string(e.extensionName) == VK_EXT_EXTERNAL_MEMORY_HOST_EXTENSION_NAME) {
+        vkGetPhysicalDeviceProperties2(pick.dev, &hp2);
+        // (the engine's mappings are aligned to 2 MiB)
+        import_host = hp.minImportedHostPointerAlignment <= (VkDeviceSize(2) << 20);
+        ctx->host_import_alignment_ = hp.minImportedHostPointerAlignment;
+      }
+    if (import_host) device_ext.push_back(VK_EXT_EXTERNAL_MEMORY_HOST_EXTENSION_NAME);
   }
+  dci.enabledExtensionCount = uint32_t(device_ext.size());
+  dci.ppEnabledExtensionNames = device_ext.data();
   dci.queueCreateInfoCount = 1;
   dci.pQueueCreateInfos = &qci;
   dci.pEnabledFeatures = &enabled;
   if (VkResult r = vkCreateDevice(pick.dev, &dci, nullptr, &ctx->device_); r != VK_SUCCESS)
     return internal_error(fmt::format("cannot create the Vulkan device on {} ({})", ctx->device_name_, vk_result_name(r)));
   vkGetDeviceQueue(ctx->device_, pick.family, 0, &ctx->queue_);
+  if (import_host)
+    ctx->host_import_ = reinterpret_cast<PFN_vkGetMemoryHostPointerPropertiesEXT>(
+        vkGetDeviceProcAddr(ctx->device_, "vkGetMemoryHostPointerPropertiesEXT"));
 
   VkCommandPoolCreateInfo pci{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
   pci.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT | VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;

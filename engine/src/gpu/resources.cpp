@@ -3,6 +3,9 @@
 #include <interfero/gpu/context.hpp>
 #include <interfero/gpu/vk_check.hpp>
 
+#include "host_memory.hpp"
+
+#include <algorithm>
 #include <cstring>
 
 namespace interfero::gpu {
@@ -15,17 +18,64 @@ Buffer Buffer::create(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage,
   ci.size = size;
   ci.usage = usage;
   ci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+  VkExternalMemoryBufferCreateInfo ext{VK_STRUCTURE_TYPE_EXTERNAL_MEMORY_BUFFER_CREATE_INFO};
+  ext.handleTypes = detail::kHostHandle;
+  const bool import = detail::import_wanted(ctx, size);
+  if (import) ci.pNext = &ext;
   IFO_VK(vkCreateBuffer(b.device_, &ci, nullptr, &b.buffer_));
   VkMemoryRequirements req;
   vkGetBufferMemoryRequirements(b.device_, b.buffer_, &req);
-  VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-  ai.allocationSize = req.size;
-  ai.memoryTypeIndex = ctx.find_memory_type(
-      req.memoryTypeBits, host_visible ? (VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT)
-                                       : VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
-  IFO_VK(vkAllocateMemory(b.device_, &ai, nullptr, &b.memory_));
+  const VkMemoryPropertyFlags props = host_visible
+                                          ? (VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT)
+                                          : VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT;
+  detail::HostMapping m;
+  if (import && detail::allocate_imported(ctx, req, props, b.memory_, m)) {
+    b.host_ = m.ptr;
+    b.host_bytes_ = m.bytes;
+  } else {
+    VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+    ai.allocationSize = req.size;
+    ai.memoryTypeIndex = ctx.find_memory_type(req.memoryTypeBits, props);
+    IFO_VK(vkAllocateMemory(b.device_, &ai, nullptr, &b.memory_));
+  }
   IFO_VK(vkBindBufferMemory(b.device_, b.buffer_, b.memory_, 0));
   if (host_visible) IFO_VK(vkMapMemory(b.device_, b.memory_, 0, VK_WHOLE_SIZE, 0, &b.mapped_));
+  return b;
+}
+
+Buffer Buffer::wrap_host(Context& ctx, const void* data, VkDeviceSize size, VkBufferUsageFlags usage) {
+  const VkDeviceSize align = ctx.host_import_alignment();
+  if (!detail::import_wanted(ctx, size) || align == 0 || reinterpret_cast<uintptr_t>(data) % align != 0) return {};
+  void* ptr = const_cast<void*>(data);  // (the device only reads it: a transfer source)
+  VkMemoryHostPointerPropertiesEXT hp{VK_STRUCTURE_TYPE_MEMORY_HOST_POINTER_PROPERTIES_EXT};
+  if (ctx.host_pointer_properties()(ctx.device(), detail::kHostHandle, ptr, &hp) != VK_SUCCESS) return {};
+  Buffer b;
+  b.device_ = ctx.device();
+  b.size_ = size;
+  VkExternalMemoryBufferCreateInfo ext{VK_STRUCTURE_TYPE_EXTERNAL_MEMORY_BUFFER_CREATE_INFO};
+  ext.handleTypes = detail::kHostHandle;
+  VkBufferCreateInfo ci{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+  ci.pNext = &ext;
+  ci.size = size;
+  ci.usage = usage;
+  ci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+  IFO_VK(vkCreateBuffer(b.device_, &ci, nullptr, &b.buffer_));
+  VkMemoryRequirements req;
+  vkGetBufferMemoryRequirements(b.device_, b.buffer_, &req);
+  VkImportMemoryHostPointerInfoEXT imp{VK_STRUCTURE_TYPE_IMPORT_MEMORY_HOST_POINTER_INFO_EXT};
+  imp.handleType = detail::kHostHandle;
+  imp.pHostPointer = ptr;
+  VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+  ai.pNext = &imp;
+  ai.allocationSize = (std::max(size, req.size) + align - 1) / align * align;
+  const uint32_t bits = req.memoryTypeBits & hp.memoryTypeBits;
+  try {
+    ai.memoryTypeIndex = ctx.find_memory_type(bits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT);
+  } catch (const Failure&) {
+    return {};
+  }
+  if (vkAllocateMemory(b.device_, &ai, nullptr, &b.memory_) != VK_SUCCESS) return {};
+  IFO_VK(vkBindBufferMemory(b.device_, b.buffer_, b.memory_, 0));
   return b;
 }
 
@@ -33,6 +83,7 @@ Buffer::~Buffer() {
   if (!device_) return;
   if (buffer_) vkDestroyBuffer(device_, buffer_, nullptr);
   if (memory_) vkFreeMemory(device_, memory_, nullptr);  // unmaps implicitly
+  detail::HostMapping{host_, host_bytes_}.release();
 }
 
 uint32_t Image::texel_size(VkFormat f) {
@@ -65,17 +116,45 @@ Image Image::create(Context& ctx, const ImageDesc& desc) {
   ci.usage = desc.usage;
   ci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
   ci.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+  // Large images on a CPU device live in imported huge-page memory, where the format allows it.
+  VkExternalMemoryImageCreateInfo ext{VK_STRUCTURE_TYPE_EXTERNAL_MEMORY_IMAGE_CREATE_INFO};
+  ext.handleTypes = detail::kHostHandle;
+  const VkDeviceSize estimate = VkDeviceSize(desc.width) * desc.height * desc.depth * 16;  // at most 16 bytes a texel
+  bool import = detail::import_wanted(ctx, estimate);
+  if (import) {
+    VkPhysicalDeviceExternalImageFormatInfo xi{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_EXTERNAL_IMAGE_FORMAT_INFO};
+    xi.handleType = detail::kHostHandle;
+    VkPhysicalDeviceImageFormatInfo2 fi{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_IMAGE_FORMAT_INFO_2};
+    fi.pNext = &xi;
+    fi.format = ci.format;
+    fi.type = ci.imageType;
+    fi.tiling = ci.tiling;
+    fi.usage = ci.usage;
+    VkExternalImageFormatProperties xp{VK_STRUCTURE_TYPE_EXTERNAL_IMAGE_FORMAT_PROPERTIES};
+    VkImageFormatProperties2 fp{VK_STRUCTURE_TYPE_IMAGE_FORMAT_PROPERTIES_2};
+    fp.pNext = &xp;
+    import = vkGetPhysicalDeviceImageFormatProperties2(ctx.physical_device(), &fi, &fp) == VK_SUCCESS &&
+             (xp.externalMemoryProperties.externalMemoryFeatures & VK_EXTERNAL_MEMORY_FEATURE_IMPORTABLE_BIT);
+    if (import) ci.pNext = &ext;
+  }
   if (VkResult r = vkCreateImage(im.device_, &ci, nullptr, &im.image_); r != VK_SUCCESS)
     throw Failure(internal_error(fmt::format("cannot create a {}x{}x{} image: {}", desc.width, desc.height,
                                              desc.depth, vk_result_name(r))));
   VkMemoryRequirements req;
   vkGetImageMemoryRequirements(im.device_, im.image_, &req);
-  VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-  ai.allocationSize = req.size;
-  ai.memoryTypeIndex = ctx.find_memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
-  if (VkResult r = vkAllocateMemory(im.device_, &ai, nullptr, &im.memory_); r != VK_SUCCESS)
-    throw Failure(internal_error(fmt::format("cannot allocate {} MiB of device memory for an image: {}",
-                                             req.size >> 20, vk_result_name(r))));
+  detail::HostMapping m;
+  if (import && req.size >= detail::kImportThreshold &&
+      detail::allocate_imported(ctx, req, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, im.memory_, m)) {
+    im.host_ = m.ptr;
+    im.host_bytes_ = m.bytes;
+  } else {
+    VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+    ai.allocationSize = req.size;
+    ai.memoryTypeIndex = ctx.find_memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+    if (VkResult r = vkAllocateMemory(im.device_, &ai, nullptr, &im.memory_); r != VK_SUCCESS)
+      throw Failure(internal_error(fmt::format("cannot allocate {} MiB of device memory for an image: {}",
+                                               req.size >> 20, vk_result_name(r))));
+  }
   IFO_VK(vkBindImageMemory(im.device_, im.image_, im.memory_, 0));
   im.view_ = create_color_view(im.device_, im.image_,
                                 desc.type == VK_IMAGE_TYPE_3D   ? VK_IMAGE_VIEW_TYPE_3D
@@ -101,6 +180,7 @@ Image::~Image() {
   if (view_) vkDestroyImageView(device_, view_, nullptr);
   if (image_) vkDestroyImage(device_, image_, nullptr);
   if (memory_) vkFreeMemory(device_, memory_, nullptr);
+  detail::HostMapping{host_, host_bytes_}.release();
 }
 
 void Image::transition(VkCommandBuffer cb, VkImageLayout layout) {
@@ -121,6 +201,11 @@ void Image::transition(VkCommandBuffer cb, VkImageLayout layout) {
 void Image::upload(Context& ctx, std::span<const std::byte> bytes, VkImageLayout final_layout) {
   const VkDeviceSize size = VkDeviceSize(desc_.width) * desc_.height * desc_.depth * texel_size(desc_.format);
   IFO_CHECK(bytes.size() == size, "image upload of {} bytes into an image of {}", bytes.size(), size);
+  // The caller's bytes themselves when the device can read them (a CPU device): no staging copy.
+  if (Buffer wrapped = Buffer::wrap_host(ctx, bytes.data(), size, VK_BUFFER_USAGE_TRANSFER_SRC_BIT)) {
+    upload_from(ctx, wrapped, final_layout);
+    return;
+  }
   Buffer staging = Buffer::create(ctx, size, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
   std::memcpy(staging.mapped(), bytes.data(), size);
   upload_from(ctx, staging, final_layout);

@@ -49,6 +49,12 @@ class Context {
   float timestamp_period_ns() const { return timestamp_period_ns_; }
   // shaderFloat64 is supported and enabled (the ray loop's per-ray setup then runs in double).
   bool has_float64() const { return float64_; }
+  // Large allocations are made in the engine's own huge-page mappings and imported
+  // (VK_EXT_external_memory_host): on a CPU device only, where device memory is host memory anyway.
+  // INTERFERO_NO_HOST_IMPORT=1 turns it off (to compare).
+  bool imports_host_memory() const { return host_import_ != nullptr; }
+  PFN_vkGetMemoryHostPointerPropertiesEXT host_pointer_properties() const { return host_import_; }
+  VkDeviceSize host_import_alignment() const { return host_import_alignment_; }
 
   // Records commands into a one-time command buffer, submits and waits on a fence.
   void submit_and_wait(const std::function<void(VkCommandBuffer)>& record);
@@ -90,6 +96,8 @@ class Context {
   VkPhysicalDeviceMemoryProperties memory_props_{};
   bool validation_ = false;
   bool float64_ = false;
+  PFN_vkGetMemoryHostPointerPropertiesEXT host_import_ = nullptr;
+  VkDeviceSize host_import_alignment_ = 0;
   float timestamp_period_ns_ = 1.0f;
   mutable std::mutex messages_mutex_;
   std::vector<std::string> messages_;

@@ -3,6 +3,7 @@
 
 #include <vulkan/vulkan.h>
 
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <utility>
@@ -16,6 +17,11 @@ class Buffer {
  public:
   Buffer() = default;
   static Buffer create(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, bool host_visible);
+  // A buffer over `size` bytes the caller owns at `data` (imported host memory, no copy), for as
+  // long as the buffer lives; an empty Buffer when the device cannot import it (not a CPU device,
+  // or `data` not aligned to the device's import alignment). The memory past `size` up to that
+  // alignment is part of the same page, so the import never reaches beyond what is mapped.
+  static Buffer wrap_host(Context& ctx, const void* data, VkDeviceSize size, VkBufferUsageFlags usage);
   ~Buffer();
   Buffer(Buffer&& o) noexcept { swap(o); }
   Buffer& operator=(Buffer&& o) noexcept {
@@ -38,12 +44,16 @@ class Buffer {
     std::swap(memory_, o.memory_);
     std::swap(size_, o.size_);
     std::swap(mapped_, o.mapped_);
+    std::swap(host_, o.host_);
+    std::swap(host_bytes_, o.host_bytes_);
   }
   VkDevice device_ = VK_NULL_HANDLE;
   VkBuffer buffer_ = VK_NULL_HANDLE;
   VkDeviceMemory memory_ = VK_NULL_HANDLE;
   VkDeviceSize size_ = 0;
   void* mapped_ = nullptr;
+  void* host_ = nullptr;  // the engine's own mapping behind imported memory (gpu/host_memory.hpp)
+  size_t host_bytes_ = 0;
 };
 
 struct ImageDesc {
@@ -97,6 +107,8 @@ class Image {
     std::swap(view_, o.view_);
     std::swap(desc_, o.desc_);
     std::swap(layout_, o.layout_);
+    std::swap(host_, o.host_);
+    std::swap(host_bytes_, o.host_bytes_);
   }
   VkDevice device_ = VK_NULL_HANDLE;
   VkImage image_ = VK_NULL_HANDLE;
@@ -104,6 +116,8 @@ class Image {
   VkImageView view_ = VK_NULL_HANDLE;
   ImageDesc desc_{};
   VkImageLayout layout_ = VK_IMAGE_LAYOUT_UNDEFINED;
+  void* host_ = nullptr;  // as in Buffer
+  size_t host_bytes_ = 0;
 };
 
 class Sampler {
