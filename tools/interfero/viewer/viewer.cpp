@@ -979,7 +979,7 @@ void Viewer::draw_ui() {
     ImGui::SetNextWindowSize(ImVec2(float(kPanelWidth), float(extent_.height)), ImGuiCond_Always);
     ImGui::Begin("Interfero", nullptr, ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize);
     ImGui::Text("%dx%d%s: %.1f ms", render_w_, render_h_, low_res_shown_ ? " (dragging: reduced)" : "", render_ms_);
-    ImGui::Text("F1 keys, Tab panel, F12 screenshot, Ctrl+S save");
+    ImGui::TextWrapped("F1 keys, Tab panel, F12 screenshot, Ctrl+S save");
     if (ImGui::SmallButton(dock_left_ ? "dock right" : "dock left")) dock_left_ = !dock_left_;
     if (!render_error_.empty()) {
       ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1.0f, 0.4f, 0.4f, 1.0f));
@@ -1037,14 +1037,14 @@ void Viewer::draw_ui() {
       for (size_t i = 0; i < s_.scene.lenses.size(); ++i) {
         auto& l = s_.scene.lenses[i];
         ImGui::PushID(int(i));
-        ImGui::Text("lens %zu: %s (%s)", i + 1, l.mode.c_str(), l.circle ? "circle" : "rect");
-        for (const auto& m : s_.scene.modes) {
-          ImGui::SameLine();
-          if (ImGui::SmallButton(m.name.c_str())) {
-            l.mode = m.name;
-            l.params = m.params;
-            changed = true;
-          }
+        if (ImGui::BeginCombo(fmt::format("lens {} ({})", i + 1, l.circle ? "circle" : "rect").c_str(), l.mode.c_str())) {
+          for (const auto& m : s_.scene.modes)
+            if (ImGui::Selectable(m.name.c_str(), m.name == l.mode) && m.name != l.mode) {
+              l.mode = m.name;
+              l.params = m.params;
+              changed = true;
+            }
+          ImGui::EndCombo();
         }
         if (l.circle) {
           float r = float(l.r);
