@@ -330,3 +330,47 @@ TEST_CASE("viewer: a lens's own parameters; a scene saved and loaded again resto
   CHECK(run_viewer("--script " + (dir / "bad.txt").string(), dir) == 1);
   CHECK_THAT(slurp(dir / "log"), Catch::Contains("$.colour: unknown key"));
 }
+
+TEST_CASE("viewer: lenses keep their place when the window is resized", "[viewer]") {
+  const fs::path dir = test::scratch_dir("viewer_resize");
+  {
+    std::ofstream s(dir / "resize.txt");
+    s << "mode pcvr\nwait 1\nscreenshot " << (dir / "a0.png").string() << "\n"
+      << "lens add dicvr 0.3 0.4 0.12\nwait 1\nscreenshot " << (dir / "a1.png").string() << "\n"
+      << "resize 900 500\nwait 3\nscreenshot " << (dir / "b1.png").string() << "\n"
+      << "lens remove 0\nwait 1\nscreenshot " << (dir / "b0.png").string() << "\nquit\n";
+  }
+  const int code = run_viewer("--script " + (dir / "resize.txt").string(), dir);
+  INFO(slurp(dir / "log"));
+  REQUIRE(code == 0);
+  const auto a0 = io::read_png(dir / "a0.png").take(), a1 = io::read_png(dir / "a1.png").take(),
+             b0 = io::read_png(dir / "b0.png").take(), b1 = io::read_png(dir / "b1.png").take();
+  REQUIRE(b1.width == 900);
+  REQUIRE(b1.height == 500);
+  // In each size, the lens is where its normalised centre and radius (image heights) say.
+  for (auto [with, without] : {std::pair{&a1, &a0}, std::pair{&b1, &b0}}) {
+    const double aspect = double(with->width) / with->height;
+    auto lens = [&](double margin) {
+      return [=](double x, double y) { return std::hypot((x - 0.3) * aspect, y - 0.4) < 0.12 + margin; };
+    };
+    const double inside = mean_diff(*without, *with, lens(-0.02), true);
+    const double outside = mean_diff(*without, *with, lens(0.02), false);
+    INFO(with->width << "x" << with->height << ": " << inside << " inside the lens, " << outside << " outside");
+    CHECK(inside > 2.0);
+    CHECK(outside < 0.05);
+  }
+}
+
+TEST_CASE("viewer: a save that cannot complete leaves the old scene file whole", "[viewer]") {
+  const fs::path dir = test::scratch_dir("viewer_save_fails");
+  const fs::path scene = dir / "scene.json";
+  const std::string old_text = "{\"interfero_scene\": 1}\n";
+  { std::ofstream(scene) << old_text; }
+  // The temporary file's place is taken by a folder: writing it fails, as a full disk would.
+  fs::create_directories(dir / "scene.json.part");
+  { std::ofstream(dir / "save.txt") << "wait 1\norbit 30 0\nsave " << scene.string() << "\n"; }
+  const int code = run_viewer(scene.string() + " --script " + (dir / "save.txt").string(), dir);
+  CHECK(code == 1);
+  CHECK_THAT(slurp(dir / "log"), Catch::Contains("cannot be written"));
+  CHECK(slurp(scene) == old_text);
+}

@@ -1147,7 +1147,7 @@ Status Viewer::save_scene(const fs::path& file) {
 //   zoom FACTOR | pan DX DY (image heights) | set KEY VALUE (a context-mode parameter) | drag DX DY |
 //   tf-opacity I A (control point I's opacity) | index-scale F (the index curve times F) |
 //   wl-point U V (a λ control point, as Ctrl+click) | wl-set I LAMBDA | slab-plane 0|1 POS |
-//   load FILE (a scene) | dock left|right | panel on|off | open SECTION | grab FILE (the window as shown) | screenshot FILE | save FILE | measure-drag N | measure-lambda | copy FROM TO |
+//   load FILE (a scene) | resize W H | dock left|right | panel on|off | open SECTION | grab FILE (the window as shown) | screenshot FILE | save FILE | measure-drag N | measure-lambda | copy FROM TO |
 //   sleep MS | expect-error TEXT | quit
 Status Viewer::run_script_line(const std::string& line) {
   std::istringstream in(line);
@@ -1295,6 +1295,12 @@ Status Viewer::run_script_line(const std::string& line) {
     std::getline(in, section);
     section.erase(0, section.find_first_not_of(' '));
     open_sections_.insert(section);
+  } else if (cmd == "resize") {
+    // The window (as a user's drag of its corner would); the next frames follow its new size.
+    int w = 0, h = 0;
+    if (!(in >> w >> h) || w < 64 || h < 64 || w > 8192 || h > 8192) return bad();
+    glfwSetWindowSize(window_, w, h);
+    wait_frames_ = 2;  // let the window system deliver the new size
   } else if (cmd == "dock") {
     std::string side;
     in >> side;
