@@ -348,8 +348,9 @@ TEST_CASE("DICOM: duplicate positions, mismatched slices, non-DICOM bytes are on
 TEST_CASE("DICOM: the fuzzer's findings are one clear error, not an abort or an overflow", "[dicom]") {
   // Each aborted inside GDCM (an assertion) or overflowed its raw codec before the checks in
   // io/src/dicom.cpp, or (regression-2: no transfer syntax, data that looks big-endian) made it
-  // allocate 3.9 GB.
-  for (int k : {1, 2, 3, 4, 5, 6, 7}) {
+  // allocate 3.9 GB; regression-8: PALETTE COLOR without its lookup tables; regression-9: a SOP
+  // class GDCM knows as something other than an image.
+  for (int k : {1, 2, 3, 4, 5, 6, 7, 8, 9}) {
     const auto file = test::source_dir() / "fuzz/corpus/dicom" / ("regression-" + std::to_string(k) + ".dcm");
     auto bytes = read_file(file);
     REQUIRE(bytes.size() > 132);

@@ -2,6 +2,7 @@
 
 #include <gdcmImage.h>
 #include <gdcmImageReader.h>
+#include <gdcmMediaStorage.h>
 #include <gdcmReader.h>
 #include <gdcmTrace.h>
 #include <spdlog/spdlog.h>
@@ -10,8 +11,15 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <optional>
 #include <sstream>
 #include <streambuf>
+
+#include <cerrno>
+#include <csignal>
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "samples.hpp"
 
@@ -223,14 +231,23 @@ class ElementWalker {
 // Debian's GDCM is built with assertions: some inconsistent image attributes abort the process
 // inside ImageReader (found by fuzzing: SamplesPerPixel > 4). So the data set is parsed first
 // without interpreting the image, and the attributes the image reader trusts are checked here.
+// (The element structure was walked already: read_series, before the decoder process starts.)
 Status check_image_attributes(const DicomFile& f) {
-  IFO_TRY_STATUS(ElementWalker(f.bytes, f.name).walk_file());
   MemBuf buf(f.bytes);
   std::istream in(&buf);
   gdcm::Reader reader;
   reader.SetStream(in);
   if (!reader.Read()) return input_error(fmt::format("{}: GDCM cannot parse it as DICOM", f.name));
   const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
+  // GDCM's pixmap reader asserts that it knows the transfer syntax, and that a media storage class
+  // it knows is an image (found by fuzzing: a Hanging Protocol SOP class with pixel attributes).
+  const gdcm::FileMetaInformation& header = reader.GetFile().GetHeader();
+  if (header.GetDataSetTransferSyntax() == gdcm::TransferSyntax::TS_END)
+    return input_error(fmt::format("{}: GDCM cannot tell its transfer syntax", f.name));
+  if (const gdcm::MediaStorage ms = header.GetMediaStorage();
+      ms != gdcm::MediaStorage::MS_END && !gdcm::MediaStorage::IsImage(ms))
+    return input_error(fmt::format("{}: its SOP class ({}) is not an image", f.name,
+                                   gdcm::MediaStorage::GetMSString(ms) ? gdcm::MediaStorage::GetMSString(ms) : "?"));
   const bool big = reader.GetFile().GetHeader().GetDataSetTransferSyntax() == gdcm::TransferSyntax::ExplicitVRBigEndian;
   // An unsigned short attribute: absent (-1), or its value; a malformed one is an error.
   auto us = [&](uint16_t g, uint16_t e, const char* what) -> Result<int> {
@@ -253,6 +270,16 @@ Status check_image_attributes(const DicomFile& f) {
   IFO_TRY(planar, us(0x0028, 0x0006, "PlanarConfiguration"));
   if (spp != -1 && spp != 1)
     return input_error(fmt::format("{}: {} samples per pixel; Interfero reads grey-level images", f.name, spp));
+  // PhotometricInterpretation: grey levels only. A PALETTE COLOR image without its lookup tables
+  // trips an assertion in GDCM's pixmap reader (found by fuzzing).
+  if (const gdcm::Tag pi_tag(0x0028, 0x0004); ds.FindDataElement(pi_tag)) {
+    const gdcm::ByteValue* bv = ds.GetDataElement(pi_tag).GetByteValue();
+    std::string pi = bv && bv->GetPointer() ? std::string(bv->GetPointer(), bv->GetLength()) : "";
+    while (!pi.empty() && (pi.back() == ' ' || pi.back() == '\0')) pi.pop_back();
+    if (pi != "MONOCHROME1" && pi != "MONOCHROME2")
+      return input_error(fmt::format("{}: PhotometricInterpretation '{}'; Interfero reads grey-level (MONOCHROME) images",
+                                     f.name, pi));
+  }
   if (rows == 0 || cols == 0 || rows == -1 || cols == -1)
     return input_error(fmt::format("{}: no image (Rows {} Columns {})", f.name, rows, cols));
   if (alloc != -1 && alloc != 8 && alloc != 16 && alloc != 32 && alloc != 64)
@@ -321,7 +348,6 @@ Status check_image_attributes(const DicomFile& f) {
 }
 
 Result<Slice> read_slice(const DicomFile& f) {
-  if (!looks_like_dicom(f.bytes)) return input_error(fmt::format("{}: not a DICOM file (no DICM marker)", f.name));
   IFO_TRY_STATUS(check_image_attributes(f));
   MemBuf buf(f.bytes);
   std::istream in(&buf);
@@ -389,14 +415,155 @@ Result<scene::Volume> read_dicom_series(const std::vector<DicomFile>& files, con
 }
 
 namespace {
+
+// GDCM decodes in a child process. Debian builds it with its assertions on, and damaged files keep
+// reaching assertions and allocations no check of ours foresaw (fuzzing found a new one every few
+// minutes after eleven were fixed by checks): in a child, an abort costs one error line naming the
+// file, never the process. One child per series; the slices come back through a pipe.
+bool write_all(int fd, const void* p, size_t n) {
+  const char* c = static_cast<const char*>(p);
+  while (n > 0) {
+    const ssize_t w = ::write(fd, c, n);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) return false;
+    c += w;
+    n -= size_t(w);
+  }
+  return true;
+}
+bool read_exact(int fd, void* p, size_t n) {
+  char* c = static_cast<char*>(p);
+  while (n > 0) {
+    const ssize_t r = ::read(fd, c, n);
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) return false;
+    c += r;
+    n -= size_t(r);
+  }
+  return true;
+}
+
+// A slice's fixed fields, as they cross the pipe.
+struct SliceRecord {
+  uint32_t dims[3];
+  int32_t sample;
+  double slope, intercept, spacing[3], origin[3], cosines[6], position;
+  uint64_t pixel_bytes;
+};
+
+[[noreturn]] void decode_in_child(int fd, const std::vector<DicomFile>& files) {
+  for (const auto& f : files) {
+    Result<Slice> r = input_error("");
+    try {
+      r = read_slice(f);
+    } catch (const std::exception& e) {
+      r = input_error(fmt::format("{}: GDCM failed on the file: {}", f.name, e.what()));
+    }
+    const uint8_t ok = r.ok() ? 1 : 0;
+    if (!write_all(fd, &ok, 1)) _exit(3);
+    if (!r.ok()) {
+      const std::string& m = r.error().message;
+      const uint64_t n = m.size();
+      write_all(fd, &n, 8);
+      write_all(fd, m.data(), m.size());
+      _exit(0);
+    }
+    const Slice& sl = r.value();
+    SliceRecord rec{};
+    for (int a = 0; a < 3; ++a) {
+      rec.dims[a] = sl.dims[a];
+      rec.spacing[a] = sl.spacing[a];
+      rec.origin[a] = sl.origin[a];
+    }
+    rec.sample = int32_t(sl.sample);
+    rec.slope = sl.rescale.slope;
+    rec.intercept = sl.rescale.intercept;
+    for (int i = 0; i < 6; ++i) rec.cosines[i] = sl.cosines[i];
+    rec.position = sl.position;
+    rec.pixel_bytes = sl.pixels.size();
+    if (!write_all(fd, &rec, sizeof rec) || !write_all(fd, sl.pixels.data(), sl.pixels.size())) _exit(3);
+  }
+  _exit(0);
+}
+
+Result<std::vector<Slice>> read_slices_isolated(const std::vector<DicomFile>& files, const std::string& name) {
+  int fds[2];
+  if (::pipe(fds) != 0) return internal_error(fmt::format("{}: cannot make a pipe for the DICOM decoder", name));
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    ::close(fds[0]);
+    ::close(fds[1]);
+    return internal_error(fmt::format("{}: cannot start the DICOM decoder process", name));
+  }
+  if (pid == 0) {
+    ::close(fds[0]);
+    std::signal(SIGPIPE, SIG_DFL);
+    // GDCM's assertion text would be a second line beside the one error this reports.
+    if (const int null = ::open("/dev/null", O_WRONLY); null >= 0) ::dup2(null, 2);
+    decode_in_child(fds[1], files);
+  }
+  ::close(fds[1]);
+  std::vector<Slice> slices;
+  std::optional<Error> failure;
+  while (slices.size() < files.size()) {
+    uint8_t ok = 0;
+    if (!read_exact(fds[0], &ok, 1)) break;
+    if (!ok) {
+      uint64_t n = 0;
+      std::string m;
+      if (read_exact(fds[0], &n, 8) && n < (1u << 20)) {
+        m.resize(n);
+        if (!read_exact(fds[0], m.data(), n)) m.clear();
+      }
+      failure = input_error(m.empty() ? fmt::format("{}: the DICOM decoder failed", files[slices.size()].name) : m);
+      break;
+    }
+    SliceRecord rec{};
+    if (!read_exact(fds[0], &rec, sizeof rec)) break;
+    Slice sl;
+    sl.name = files[slices.size()].name;
+    for (int a = 0; a < 3; ++a) {
+      sl.dims[a] = rec.dims[a];
+      sl.spacing[a] = rec.spacing[a];
+      sl.origin[a] = rec.origin[a];
+    }
+    sl.sample = detail::Sample(rec.sample);
+    sl.rescale = {rec.slope, rec.intercept};
+    for (int i = 0; i < 6; ++i) sl.cosines[i] = rec.cosines[i];
+    sl.position = rec.position;
+    sl.pixels.resize(rec.pixel_bytes);  // (bounded by the child's own checks of the file's size)
+    if (!read_exact(fds[0], sl.pixels.data(), sl.pixels.size())) break;
+    slices.push_back(std::move(sl));
+  }
+  ::close(fds[0]);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (failure) return *failure;
+  if (slices.size() < files.size()) {
+    const std::string& which = files[slices.size()].name;
+    if (WIFSIGNALED(status))
+      return input_error(fmt::format("{}: GDCM aborted while decoding it (signal {}): the file is damaged", which,
+                                     WTERMSIG(status)));
+    return input_error(fmt::format("{}: the DICOM decoder stopped (exit code {})", which,
+                                   WIFEXITED(status) ? WEXITSTATUS(status) : -1));
+  }
+  return slices;
+}
+
 Result<scene::Volume> read_series(const std::vector<DicomFile>& files, const std::string& name) {
   if (files.empty()) return input_error(fmt::format("{}: no DICOM files", name));
   gdcm::Trace::SetWarning(false);
   gdcm::Trace::SetError(false);
   gdcm::Trace::SetDebug(false);
-  std::vector<Slice> slices;
+  // Our own checks run here, in this process (the fuzzer sees them); GDCM only in the child.
   for (const auto& f : files) {
-    IFO_TRY(s, read_slice(f));
+    if (!looks_like_dicom(f.bytes)) return input_error(fmt::format("{}: not a DICOM file (no DICM marker)", f.name));
+    IFO_TRY_STATUS(ElementWalker(f.bytes, f.name).walk_file());
+  }
+  IFO_TRY(decoded, read_slices_isolated(files, name));
+  std::vector<Slice> slices;
+  for (auto& s : decoded) {
     if (!slices.empty()) {
       const Slice& a = slices.front();
       if (s.dims[0] != a.dims[0] || s.dims[1] != a.dims[1] || s.sample != a.sample)
