@@ -350,12 +350,15 @@ TEST_CASE("DICOM: the fuzzer's findings are one clear error, not an abort or an 
   // io/src/dicom.cpp, or (regression-2: no transfer syntax, data that looks big-endian) made it
   // allocate 3.9 GB; regression-8: PALETTE COLOR without its lookup tables; regression-9: a SOP
   // class GDCM knows as something other than an image.
-  for (int k : {1, 2, 3, 4, 5, 6, 7, 8, 9}) {
+  // regression-10 and 11 are stopped by nothing but the decoder's own process: an assertion in a
+  // GDCM codec (BitsStored != BitsAllocated) and a 4 GB allocation from a byte-order guess.
+  for (int k : {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11}) {
     const auto file = test::source_dir() / "fuzz/corpus/dicom" / ("regression-" + std::to_string(k) + ".dcm");
     auto bytes = read_file(file);
     REQUIRE(bytes.size() > 132);
     auto v = io::read_dicom_series({{file.string(), bytes}}, file.string());
     INFO(file.string() << ": " << (v.ok() ? "read" : v.error().message));
     CHECK_FALSE(v.ok());
+    if (k == 10) CHECK_THAT(v.error().message, Catch::Contains("GDCM aborted while decoding it"));
   }
 }
