@@ -374,3 +374,26 @@ TEST_CASE("viewer: a save that cannot complete leaves the old scene file whole",
   CHECK_THAT(slurp(dir / "log"), Catch::Contains("cannot be written"));
   CHECK(slurp(scene) == old_text);
 }
+
+TEST_CASE("viewer: a saved scene names its volume relative to itself and loads from another folder", "[viewer]") {
+  const fs::path dir = test::scratch_dir("viewer_save_volume");
+  {
+    std::vector<float> v(size_t(24) * 20 * 16);
+    for (size_t k = 0; k < v.size(); ++k) v[k] = float(k % 97) / 97.0f;
+    std::ofstream(dir / "vol.raw", std::ios::binary).write(reinterpret_cast<const char*>(v.data()), std::streamsize(v.size() * 4));
+    std::ofstream(dir / "vol.raw.json") << R"({"dims": [24, 20, 16], "type": "float32"})";
+  }
+  const fs::path saved = dir / "scenes" / "deeper" / "saved.json";
+  {
+    std::ofstream s(dir / "s.txt");
+    s << "wait 1\nscreenshot " << (dir / "a.png").string() << "\nsave " << saved.string() << "\norbit 60 0\nwait 1\n"
+      << "load " << saved.string() << "\nwait 1\nscreenshot " << (dir / "b.png").string() << "\nquit\n";
+  }
+  const int code = run_viewer("--volume " + (dir / "vol.raw").string() + " --script " + (dir / "s.txt").string(), dir);
+  INFO(slurp(dir / "log"));
+  REQUIRE(code == 0);
+  const auto j = nlohmann::json::parse(slurp(saved));
+  CHECK(j["volume"]["file"].get<std::string>() == "../../vol.raw");
+  // Loaded again (from its own folder's point of view): the same image as when it was saved.
+  CHECK(io::read_png(dir / "a.png").take().rgba == io::read_png(dir / "b.png").take().rgba);
+}

@@ -1136,7 +1136,14 @@ Status Viewer::save_scene(const fs::path& file) {
       return input_error(fmt::format("{}: is an input of this session, not a scene file", file.string()));
   std::error_code ec;
   if (file.has_parent_path()) fs::create_directories(file.parent_path(), ec);
-  IFO_TRY_STATUS(save_atomically(file, scene::scene_to_json(s_.scene).dump(2) + "\n"));
+  // A scene file names its volume relative to its own folder (load_scene resolves it so): the path
+  // held here is relative to the working folder, so it is rewritten for where the file goes.
+  scene::Scene out = s_.scene;
+  if (!out.volume.file.empty()) {
+    const fs::path volume = fs::absolute(out.volume.file, ec), base = fs::absolute(file, ec).parent_path();
+    if (!ec) out.volume.file = volume.lexically_proximate(base).string();
+  }
+  IFO_TRY_STATUS(save_atomically(file, scene::scene_to_json(out).dump(2) + "\n"));
   spdlog::info("saved the scene to {}", file.string());
   return Ok{};
 }
