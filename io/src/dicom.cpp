@@ -418,7 +418,7 @@ namespace {
 
 // GDCM decodes in a child process. Debian builds it with its assertions on, and damaged files keep
 // reaching assertions and allocations no check of ours foresaw (fuzzing found a new one every few
-// minutes after eleven were fixed by checks): in a child, an abort costs one error line naming the
+// minutes after ten were fixed by checks): in a child, an abort costs one error line naming the
 // file, never the process. One child per series; the slices come back through a pipe.
 bool write_all(int fd, const void* p, size_t n) {
   const char* c = static_cast<const char*>(p);
