@@ -497,9 +497,14 @@ Result<std::vector<Slice>> read_slices_isolated(const std::vector<DicomFile>& fi
   }
   if (pid == 0) {
     ::close(fds[0]);
-    std::signal(SIGPIPE, SIG_DFL);
+    // The child dies of its own faults: the host's handlers (a test framework's, which would report
+    // a failure from here) are not run in it.
+    for (int sig : {SIGPIPE, SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) std::signal(sig, SIG_DFL);
     // GDCM's assertion text would be a second line beside the one error this reports.
-    if (const int null = ::open("/dev/null", O_WRONLY); null >= 0) ::dup2(null, 2);
+    if (const int null = ::open("/dev/null", O_WRONLY); null >= 0) {
+      ::dup2(null, 1);
+      ::dup2(null, 2);
+    }
     decode_in_child(fds[1], files);
   }
   ::close(fds[1]);
