@@ -9,8 +9,10 @@ rm -rf "$scratch"
 mkdir -p "$scratch"
 start=$(date +%s)
 cmake --install "$build" --prefix "$scratch/prefix" >/dev/null
-# Nothing from any src/ folder may be installed.
-if find "$scratch/prefix" -path '*src*' | grep -q .; then echo "FAIL: src/ leaked into the SDK" >&2; exit 1; fi
+# Nothing from any src/ folder may be installed. Match only the paths inside the prefix: the prefix's
+# own path (a clone in /src or ~/src/interfero) must not count.
+leaked=$(cd "$scratch/prefix" && find . -path '*src*')
+if [ -n "$leaked" ]; then echo "FAIL: src/ leaked into the SDK: $(echo "$leaked" | head -3 | tr '\n' ' ')" >&2; exit 1; fi
 test -f "$scratch/prefix/include/interfero/plugin/mode_abi.h"
 "$src/tools/new-mode" sdk-probe "$scratch/outside" 2>/dev/null
 for dir in "$scratch/outside/sdk-probe" "$src/examples/modes/mip" "$src/examples/modes/gradient"; do
