@@ -2,6 +2,7 @@
 #include "test_support.hpp"
 
 #include <interfero/graph/frame_graph.hpp>
+#include <interfero/render/resource_pool.hpp>
 
 using interfero::graph::FrameGraph;
 using interfero::graph::PassDesc;
@@ -107,4 +108,85 @@ TEST_CASE("the frame graph refuses broken graphs", "[graph]") {
   st = g.compile({"x"});
   REQUIRE_FALSE(st.ok());
   CHECK_THAT(st.error().message, Catch::Contains("two producers"));
+}
+
+TEST_CASE("graph resources pool by shape: a name keeps its resource while used, then lends it", "[graph][pool]") {
+  using Pool = interfero::render::ResourcePool<int, int>;
+  int made = 0;
+  Pool pool([&](const int& shape) { return 1000 * shape + ++made; }, [](const int& shape) { return uint64_t(shape); });
+  // "full" stands for the context's full-frame image, bound every frame; lens images share its shape.
+  auto frame = [&](const std::vector<std::string>& lens_names, int shape = 4) {
+    pool.bind("full", shape);
+    for (const auto& n : lens_names) pool.bind(n, shape);
+    pool.end_frame();
+  };
+  auto a = pool.bind("lens.10_10", 4);
+  CHECK(*a.resource == 4001);
+  CHECK(*a.tag == 0);
+  *a.tag = 77;
+  auto again = pool.bind("lens.10_10", 4);
+  CHECK(again.resource == a.resource);
+  CHECK(again.generation == a.generation);
+  CHECK(*again.tag == 77);
+  frame({});
+  // Used again the next frame: still the same resource and generation (a cached pass's results).
+  CHECK(pool.bind("lens.10_10", 4).generation == a.generation);
+  frame({});
+  // A frame without that name gives its resource back; the lens's next position takes it up, as a
+  // new generation with a cleared tag.
+  frame({});
+  CHECK(pool.find("lens.10_10") == nullptr);
+  auto b = pool.bind("lens.12_10", 4);
+  CHECK(b.resource == a.resource);
+  CHECK(b.generation != a.generation);
+  CHECK(*b.tag == 0);
+  CHECK(made == 2);  // lens.10_10's and full's
+  // A lens dragged across 500 positions, one a frame: a name stays bound through the frame after
+  // its last use, so two resources of the shape serve it beside the full frame's (and lens.12_10's
+  // while it goes).
+  for (int i = 0; i < 500; ++i) {
+    frame({"lens." + std::to_string(i)});
+    REQUIRE(pool.allocated() <= 4);
+  }
+  CHECK(pool.allocated() == 3);
+  CHECK(made <= 5);
+  // Another frame size (a resize): the old shape's resources go as soon as no name has that shape.
+  frame({"lens.0"}, 8);
+  CHECK(pool.allocated() == 2);
+  CHECK(pool.bytes() == 16);
+  frame({}, 8);
+  frame({}, 8);
+  CHECK(pool.allocated() == 1);
+  // Nothing used for longer than the idle frames: everything is freed.
+  for (int i = 0; i < 3; ++i) pool.end_frame();
+  CHECK(pool.allocated() == 0);
+  CHECK(pool.bytes() == 0);
+}
+
+TEST_CASE("a pass whose outputs moved to another resource runs again; undeclared passes are forgotten", "[graph][pool]") {
+  FrameGraph g;
+  g.set_external("volume", 1);
+  int runs = 0;
+  uint64_t where = 1;
+  auto frame = [&](const std::string& name) {
+    g.begin_frame();
+    PassDesc p{name, {"volume"}, {name + ".out"}, 0, [&] { ++runs; }};
+    p.bind_outputs = [&] { return where; };
+    g.add_pass(std::move(p));
+    REQUIRE(g.compile({name + ".out"}).ok());
+    g.execute();
+  };
+  frame("cast");
+  frame("cast");
+  CHECK(runs == 1);  // cached: same parameters, same inputs, outputs where they were
+  where = 2;         // the pool handed the output name another image
+  frame("cast");
+  CHECK(runs == 2);
+  frame("cast");
+  CHECK(runs == 2);
+  const size_t records = g.records();
+  // 500 passes whose names encode a lens's rectangle, one a frame: the graph keeps one frame's state.
+  for (int i = 0; i < 500; ++i) frame("cast.lens" + std::to_string(i));
+  CHECK(runs == 502);
+  CHECK(g.records() == records);
 }

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -396,4 +397,82 @@ TEST_CASE("viewer: a saved scene names its volume relative to itself and loads f
   CHECK(j["volume"]["file"].get<std::string>() == "../../vol.raw");
   // Loaded again (from its own folder's point of view): the same image as when it was saved.
   CHECK(io::read_png(dir / "a.png").take().rgba == io::read_png(dir / "b.png").take().rgba);
+}
+
+namespace {
+// One "memory LABEL: rss N KiB, device N KiB, graph images N (N KiB), read-back buffers N (N KiB),
+// pipelines N, graph records N" line of the viewer's log.
+struct MemoryLine {
+  uint64_t rss_kib = 0, device_kib = 0, images = 0, image_kib = 0, buffers = 0, buffer_kib = 0, pipelines = 0, records = 0;
+};
+MemoryLine memory_line(const std::string& log, const std::string& label) {
+  const std::string key = "memory " + label + ": ";
+  const auto at = log.find(key);
+  REQUIRE(at != std::string::npos);
+  MemoryLine m;
+  const int n = std::sscanf(log.c_str() + at + key.size(),
+                            "rss %lu KiB, device %lu KiB, graph images %lu (%lu KiB), read-back buffers %lu (%lu KiB), "
+                            "pipelines %lu, graph records %lu",
+                            &m.rss_kib, &m.device_kib, &m.images, &m.image_kib, &m.buffers, &m.buffer_kib, &m.pipelines,
+                            &m.records);
+  REQUIRE(n == 8);
+  return m;
+}
+}  // namespace
+
+TEST_CASE("viewer: 500 lens positions and 50 window sizes leave host and device memory bounded", "[viewer][memory]") {
+  const fs::path dir = test::scratch_dir("viewer_memory");
+  {
+    std::ofstream s(dir / "drag.txt");
+    s << "resize 640 480\nwait 3\nmode dvr\nlens add pcvr 0.3 0.4 0.12\nwait 2\n";
+    // 500 distinct positions (a 25 x 20 grid, 15 pixels or more apart), as a lens dragged around.
+    auto move = [&](int i) { s << "lens move 0 " << 0.2 + 0.6 * (i % 25) / 25.0 << " " << 0.25 + 0.5 * (i / 25) / 20.0 << "\n"; };
+    for (int i = 0; i < 20; ++i) move(i);
+    s << "memory warm\n";
+    for (int i = 20; i < 500; ++i) move(i);
+    s << "memory moved\n";
+    // 50 window sizes (each compiles the lens mode's passes for its size), then the first size
+    // again; twice, so that the second round shows whether more sizes cost more.
+    for (int round = 1; round <= 2; ++round) {
+      for (int k = 1; k <= 50; ++k) s << "resize " << 640 + 9 * k << " " << 480 + 5 * k << "\n";
+      s << "resize 640 480\nwait 3\nmemory sized" << round << "\n";
+    }
+    for (int i = 0; i < 20; ++i) move(i);
+    s << "memory end\nquit\n";
+  }
+  const int code = run_viewer("--script " + (dir / "drag.txt").string(), dir);
+  const std::string log = slurp(dir / "log");
+  INFO(log.substr(log.size() > 4000 ? log.size() - 4000 : 0));
+  REQUIRE(code == 0);
+  const MemoryLine warm = memory_line(log, "warm"), moved = memory_line(log, "moved"),
+                   sized1 = memory_line(log, "sized1"), sized2 = memory_line(log, "sized2"), end = memory_line(log, "end");
+  INFO("rss KiB " << warm.rss_kib << " -> " << moved.rss_kib << " -> " << sized1.rss_kib << " -> " << sized2.rss_kib
+                  << " -> " << end.rss_kib << "; device KiB " << warm.device_kib << " -> " << moved.device_kib << " -> "
+                  << sized2.device_kib << "; images " << warm.images << " -> " << moved.images << " -> " << sized2.images
+                  << "; pipelines " << warm.pipelines << " -> " << sized2.pipelines << "; graph records " << warm.records
+                  << " -> " << end.records);
+  // The pool holds what the last frames used: after 480 more positions the same images, read-back
+  // buffers, device bytes and graph state as after 20.
+  CHECK(moved.images == warm.images);
+  CHECK(moved.buffers == warm.buffers);
+  CHECK(moved.device_kib == warm.device_kib);
+  CHECK(moved.records == warm.records);
+  // Back at the first size after 50 others: no more images (a drag holds one more: the lens's last
+  // position's, through one frame), the same graph state; device memory within 4 MiB of it
+  // (measured: 1.3 MiB more), pipelines at their cap (16 ray-cast, 16 pass) or below.
+  for (const MemoryLine* m : {&sized1, &sized2, &end}) {
+    CHECK(m->images <= warm.images);
+    CHECK(m->buffers <= warm.buffers);
+    CHECK(m->records == warm.records);
+    CHECK(m->device_kib <= warm.device_kib + 4 * 1024);
+    CHECK(m->pipelines <= 32);
+  }
+  // The host. Positions cost nothing (5.5 MB each before the pool: 2.7 GB here; 0 measured now).
+  // Sizes cost their pipelines up to the cap, and then nothing more: measured +11 MiB after the
+  // first 50 sizes and +0.6 to 1.6 MiB after the next 50 (without the viewer's fixed mmap
+  // threshold, +130 to 180 MiB of heap fragments after the first 50).
+  CHECK(moved.rss_kib < warm.rss_kib + 16 * 1024);
+  CHECK(sized1.rss_kib < warm.rss_kib + 48 * 1024);
+  CHECK(sized2.rss_kib < sized1.rss_kib + 8 * 1024);
+  CHECK(end.rss_kib < warm.rss_kib + 48 * 1024);
 }

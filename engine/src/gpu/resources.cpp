@@ -6,9 +6,17 @@
 #include "host_memory.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cstring>
 
 namespace interfero::gpu {
+
+namespace {
+// Bytes of device memory that live Buffers and Images hold (imported host memory included).
+std::atomic<uint64_t> g_device_bytes{0};
+}  // namespace
+
+uint64_t device_memory_in_use() { return g_device_bytes.load(std::memory_order_relaxed); }
 
 Buffer Buffer::create(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, bool host_visible) {
   Buffer b;
@@ -38,6 +46,8 @@ Buffer Buffer::create(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage,
     ai.memoryTypeIndex = ctx.find_memory_type(req.memoryTypeBits, props);
     IFO_VK(vkAllocateMemory(b.device_, &ai, nullptr, &b.memory_));
   }
+  b.memory_bytes_ = b.host_ ? b.host_bytes_ : req.size;
+  g_device_bytes += b.memory_bytes_;
   IFO_VK(vkBindBufferMemory(b.device_, b.buffer_, b.memory_, 0));
   if (host_visible) IFO_VK(vkMapMemory(b.device_, b.memory_, 0, VK_WHOLE_SIZE, 0, &b.mapped_));
   return b;
@@ -75,6 +85,8 @@ Buffer Buffer::wrap_host(Context& ctx, const void* data, VkDeviceSize size, VkBu
     return {};
   }
   if (vkAllocateMemory(b.device_, &ai, nullptr, &b.memory_) != VK_SUCCESS) return {};
+  b.memory_bytes_ = ai.allocationSize;
+  g_device_bytes += b.memory_bytes_;
   IFO_VK(vkBindBufferMemory(b.device_, b.buffer_, b.memory_, 0));
   return b;
 }
@@ -83,6 +95,7 @@ Buffer::~Buffer() {
   if (!device_) return;
   if (buffer_) vkDestroyBuffer(device_, buffer_, nullptr);
   if (memory_) vkFreeMemory(device_, memory_, nullptr);  // unmaps implicitly
+  g_device_bytes -= memory_bytes_;
   detail::HostMapping{host_, host_bytes_}.release();
 }
 
@@ -155,6 +168,8 @@ Image Image::create(Context& ctx, const ImageDesc& desc) {
       throw Failure(internal_error(fmt::format("cannot allocate {} MiB of device memory for an image: {}",
                                                req.size >> 20, vk_result_name(r))));
   }
+  im.memory_bytes_ = im.host_ ? im.host_bytes_ : req.size;
+  g_device_bytes += im.memory_bytes_;
   IFO_VK(vkBindImageMemory(im.device_, im.image_, im.memory_, 0));
   im.view_ = create_color_view(im.device_, im.image_,
                                 desc.type == VK_IMAGE_TYPE_3D   ? VK_IMAGE_VIEW_TYPE_3D
@@ -180,6 +195,7 @@ Image::~Image() {
   if (view_) vkDestroyImageView(device_, view_, nullptr);
   if (image_) vkDestroyImage(device_, image_, nullptr);
   if (memory_) vkFreeMemory(device_, memory_, nullptr);
+  g_device_bytes -= memory_bytes_;
   detail::HostMapping{host_, host_bytes_}.release();
 }
 

@@ -55,6 +55,13 @@ Status FrameGraph::compile(const std::vector<std::string>& sinks) {
     return Ok{};
   };
   for (const auto& s : sinks) IFO_TRY_STATUS(visit(s, "the output"));
+  // What this frame did not declare is forgotten.
+  std::set<std::string> declared;
+  for (const auto& [res, _] : producer) declared.insert(res);
+  for (const auto& p : passes_) declared.insert(p.name);
+  std::erase_if(records_, [&](const auto& kv) { return !declared.count(kv.first); });
+  std::erase_if(stats_, [&](const auto& kv) { return !declared.count(kv.first); });
+  std::erase_if(versions_, [&](const auto& kv) { return !declared.count(kv.first) && !external_.count(kv.first); });
   std::set<size_t> kept(ordered.begin(), ordered.end());
   for (size_t p : ordered) order_.push_back(passes_[p].name);
   for (size_t i = 0; i < passes_.size(); ++i)
@@ -72,7 +79,9 @@ Status FrameGraph::compile(const std::vector<std::string>& sinks) {
 void FrameGraph::execute() {
   for (auto& pass : passes_) {
     Record& rec = records_[pass.name];
-    bool stale = !rec.valid || rec.param_hash != pass.param_hash || rec.input_versions.size() != pass.inputs.size();
+    const uint64_t token = pass.bind_outputs ? pass.bind_outputs() : 0;
+    bool stale = !rec.valid || rec.param_hash != pass.param_hash || rec.output_token != token ||
+                 rec.input_versions.size() != pass.inputs.size();
     for (const auto& in : pass.inputs) {
       auto it = rec.input_versions.find(in);
       if (it == rec.input_versions.end() || it->second != versions_[in]) stale = true;
@@ -88,6 +97,7 @@ void FrameGraph::execute() {
     executed_this_frame_.push_back(pass.name);
     rec.valid = true;
     rec.param_hash = pass.param_hash;
+    rec.output_token = token;
     rec.input_versions.clear();
     for (const auto& in : pass.inputs) rec.input_versions[in] = versions_[in];
     for (const auto& out : pass.outputs) versions_[out] = ++clock_ + (1ull << 40);

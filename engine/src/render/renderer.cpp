@@ -1,6 +1,7 @@
 #include <interfero/render/renderer.hpp>
 
 #include <interfero/core/paths.hpp>
+#include <interfero/render/resource_pool.hpp>
 #include <interfero/gpu/vk_check.hpp>
 #include <interfero/plugin/mode_abi.h>
 
@@ -142,6 +143,31 @@ constexpr double kMinEmptyFraction = 0.05;
 
 constexpr uint32_t kKnownChannels = IFO_CHANNEL_DVR_COLOR | IFO_CHANNEL_OPD | IFO_CHANNEL_DOPD;
 
+// A frame-graph image's shape: what the pool reuses an image by.
+struct ImageShape {
+  VkFormat format = VK_FORMAT_UNDEFINED;
+  int width = 0, height = 0;
+  bool operator==(const ImageShape&) const = default;
+};
+
+// Compiled pipelines kept per kind, least recently used dropped first: the modes' passes are
+// compiled per frame size (IFO_WIDTH/IFO_HEIGHT), so every window size and reduced drag size
+// makes one, and the ray cast per variant (channels, segment counts, flags). On lavapipe a compiled
+// pipeline holds about 3-5 MB of host memory (its JIT code), so the cap is what bounds a long
+// session's growth: 16 of each covers the four sizes of a drag for a few lenses' passes.
+constexpr size_t kMaxPipelines = 16;
+
+VkFormat pass_format(uint32_t f) { return f == IFO_FORMAT_R32F ? VK_FORMAT_R32_SFLOAT : VK_FORMAT_R32G32B32A32_SFLOAT; }
+
+template <class Map>
+void trim_pipelines(Map& pipelines, size_t keep) {
+  while (pipelines.size() > keep) {
+    auto oldest = std::min_element(pipelines.begin(), pipelines.end(),
+                                   [](const auto& a, const auto& b) { return a.second.last_used < b.second.last_used; });
+    pipelines.erase(oldest);
+  }
+}
+
 }  // namespace
 
 struct Renderer::Impl {
@@ -177,11 +203,17 @@ struct Renderer::Impl {
   uint64_t tf_version = 0;
   scene::IndexMap index_map;
   uint64_t index_version = 0;
-  std::map<uint64_t, gpu::ComputePipeline> raycast_pipelines;  // by variant (channels, TF segments, step)
-  std::map<uint64_t, gpu::ComputePipeline> pass_pipelines;      // by source hash
-  std::map<std::string, gpu::Image> images;                    // frame-graph resources
-  std::map<std::string, gpu::Buffer> readback;
-  std::map<std::string, uint64_t> readback_version;  // the graph version each staging buffer holds
+  struct CachedPipeline {
+    gpu::ComputePipeline pipeline;
+    uint64_t last_used = 0;  // the frame count when a frame last used it
+  };
+  uint64_t frames = 0;
+  std::map<uint64_t, CachedPipeline> raycast_pipelines;  // by variant (channels, TF segments, step)
+  std::map<uint64_t, CachedPipeline> pass_pipelines;     // by source hash and sizes
+  // Frame-graph images and read-back buffers, bound to resource names and pooled by shape. A
+  // read-back buffer's tag is the graph version of the image it holds a copy of.
+  ResourcePool<gpu::Image, ImageShape> images;
+  ResourcePool<gpu::Buffer, VkDeviceSize> readback;
   gpu::Buffer uniforms;
   VkDeviceSize uniform_cursor = 0, uniform_align = 256;
   VkCommandBuffer cb = VK_NULL_HANDLE;
@@ -196,8 +228,17 @@ struct Renderer::Impl {
   std::vector<ModeInstance> modes;
 
   explicit Impl(gpu::Context& c)
-      : ctx(c), compiler({shader_dir()}), arena(c), linear(gpu::Sampler::create(c, VK_FILTER_LINEAR)),
-        nearest(gpu::Sampler::create(c, VK_FILTER_NEAREST)) {
+      : ctx(c),
+        compiler({shader_dir()}),
+        arena(c),
+        linear(gpu::Sampler::create(c, VK_FILTER_LINEAR)),
+        nearest(gpu::Sampler::create(c, VK_FILTER_NEAREST)),
+        images([&c](const ImageShape& shape) { return make_graph_image(c, shape); },
+               [](const ImageShape& shape) {
+                 return uint64_t(shape.width) * uint64_t(shape.height) * gpu::Image::texel_size(shape.format);
+               }),
+        readback([&c](VkDeviceSize bytes) { return gpu::Buffer::create(c, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true); },
+                 [](VkDeviceSize bytes) { return uint64_t(bytes); }) {
     // A frame's uniform blocks: a few dozen passes, or (bricks) a pass a brick a sweep.
     uniforms = gpu::Buffer::create(c, 1 << 20, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true);
     VkPhysicalDeviceProperties p;
@@ -217,20 +258,23 @@ struct Renderer::Impl {
     return off;
   }
 
-  gpu::Image& image(const std::string& name, VkFormat format, int w, int h) {
-    auto it = images.find(name);
-    if (it != images.end()) {
-      const auto& d = it->second.desc();
-      if (d.format == format && int(d.width) == w && int(d.height) == h) return it->second;
-    }
+  static gpu::Image make_graph_image(gpu::Context& c, const ImageShape& shape) {
     gpu::ImageDesc d;
-    d.format = format;
-    d.width = uint32_t(w);
-    d.height = uint32_t(h);
+    d.format = shape.format;
+    d.width = uint32_t(shape.width);
+    d.height = uint32_t(shape.height);
     d.usage = VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT |
               VK_IMAGE_USAGE_TRANSFER_DST_BIT;
-    images[name] = gpu::Image::create(ctx, d);
-    return images[name];
+    return gpu::Image::create(c, d);
+  }
+
+  // The image bound to a graph resource name for this frame (the pool's, by shape).
+  gpu::Image& image(const std::string& name, VkFormat format, int w, int h) {
+    return *images.bind(name, {format, w, h}).resource;
+  }
+  // The same, for a pass's bind_outputs: where the output lives this frame.
+  uint64_t bind_image(const std::string& name, VkFormat format, int w, int h) {
+    return images.bind(name, {format, w, h}).generation;
   }
 
   // Every graph image lives in GENERAL: storage writes, sampled reads and copies all accept it.
@@ -297,7 +341,10 @@ struct Renderer::Impl {
     const uint64_t key = uint64_t(channels) | (uint64_t(tf_segments) << 8) | (uint64_t(step_is_ref) << 16) |
                          (uint64_t(bare) << 17) | (uint64_t(slab) << 18) | (uint64_t(idx_segments) << 24) |
                          (uint64_t(brick_axis + 1) << 32) | (uint64_t(skip) << 36);
-    if (auto it = raycast_pipelines.find(key); it != raycast_pipelines.end()) return &it->second;
+    if (auto it = raycast_pipelines.find(key); it != raycast_pipelines.end()) {
+      it->second.last_used = frames;
+      return &it->second.pipeline;
+    }
     std::map<std::string, std::string> defines;
     if (channels & IFO_CHANNEL_DVR_COLOR) defines["CH_DVR_COLOR"] = "1";
     if (channels & IFO_CHANNEL_OPD) defines["CH_OPD"] = "1";
@@ -318,8 +365,8 @@ struct Renderer::Impl {
     if (channels & IFO_CHANNEL_OPD) slots.push_back({4, gpu::BindingKind::StorageImage});
     if (channels & IFO_CHANNEL_DOPD) slots.push_back({5, gpu::BindingKind::StorageImage});
     if (skip) slots.push_back({6, gpu::BindingKind::StorageBuffer});
-    auto [it, _] = raycast_pipelines.emplace(key, gpu::ComputePipeline::create(ctx, spirv.value(), slots));
-    return &it->second;
+    auto [it, _] = raycast_pipelines.emplace(key, CachedPipeline{gpu::ComputePipeline::create(ctx, spirv.value(), slots), frames});
+    return &it->second.pipeline;
   }
 
   Result<gpu::ComputePipeline*> pass_pipeline(const IfoPlanBuilder::Pass& pass, int w, int h, int ow, int oh) {
@@ -327,7 +374,10 @@ struct Renderer::Impl {
     const int shape[6] = {w, h, ow, oh, int(pass.inputs.size()), int(pass.outputs.size() + 100 * !pass.params.empty())};
     const uint64_t key = graph::hash_bytes(shape, sizeof shape, graph::hash_bytes(pass.source.data(), pass.source.size())) ^
                          override_stamp;
-    if (auto it = pass_pipelines.find(key); it != pass_pipelines.end()) return &it->second;
+    if (auto it = pass_pipelines.find(key); it != pass_pipelines.end()) {
+      it->second.last_used = frames;
+      return &it->second.pipeline;
+    }
     std::string source = pass.source;
     if (!override_dir.empty()) {
       const auto file = override_dir / std::filesystem::path(pass.source_name).filename();
@@ -349,34 +399,45 @@ struct Renderer::Impl {
     for (size_t i = 0; i < pass.outputs.size(); ++i) slots.push_back({b++, gpu::BindingKind::StorageImage});
     slots.push_back({14, gpu::BindingKind::UniformBuffer});  // IfoFrame (ifo_frame.glsl)
     if (!pass.params.empty()) slots.push_back({15, gpu::BindingKind::UniformBuffer});
-    auto [it, _] = pass_pipelines.emplace(key, gpu::ComputePipeline::create(ctx, spirv.value(), slots));
-    return &it->second;
+    auto [it, _] = pass_pipelines.emplace(key, CachedPipeline{gpu::ComputePipeline::create(ctx, spirv.value(), slots), frames});
+    return &it->second.pipeline;
   }
 };
 
 namespace {
 
+// Every refusal is logged with its reason on the host side (the ABI has no room for a message to
+// the mode; ABI v2 will carry it). A mistake in what a mode asks for on behalf of its parameters
+// (an unknown channel, a non-finite shear) is an input error; a malformed request is internal.
+IfoStatus refuse(IfoStatus status, const IfoPlanBuilder* b, const char* call, const std::string& why) {
+  spdlog::error("mode {}: {} refused: {}", b ? b->mode : std::string("(no builder)"), call, why);
+  return status;
+}
+
 IfoStatus host_request_channels(IfoPlanBuilder* b, const IfoChannelRequest* req, IfoChannelNames* out) {
-  if (!b || !req || !out || req->struct_size < sizeof(IfoChannelRequest)) return IFO_ERROR_INTERNAL;
+  constexpr const char* call = "request_channels";
+  if (!b || !req || !out) return refuse(IFO_ERROR_INTERNAL, b, call, "a null builder, request or names pointer");
+  if (req->struct_size < sizeof(IfoChannelRequest))
+    return refuse(IFO_ERROR_INTERNAL, b, call,
+                  fmt::format("the request's struct_size {} is below {}", req->struct_size, sizeof(IfoChannelRequest)));
   std::memset(out, 0, sizeof(*out));
-  if (req->channels & ~kKnownChannels) {
-    spdlog::error("mode {} asked for ray-cast channels 0x{:x}; this engine provides 0x{:x}", b->mode, req->channels,
-                  kKnownChannels);
-    return IFO_ERROR_INPUT;
-  }
+  if (req->channels & ~kKnownChannels)
+    return refuse(IFO_ERROR_INPUT, b, call,
+                  fmt::format("it asked for ray-cast channels 0x{:x}; this engine provides 0x{:x}", req->channels,
+                              kKnownChannels));
   IfoPlanBuilder::Channel ch;
   ch.channels = req->channels;
   ch.rect = region_rect(req->region, b->width, b->height);
   ch.region = req->region;
   ch.shear_right = req->shear_right;
   ch.shear_down = req->shear_down;
-  if ((req->channels & IFO_CHANNEL_DOPD) && !(std::isfinite(ch.shear_right) && std::isfinite(ch.shear_down))) {
-    spdlog::error("mode {} asked for a non-finite shear", b->mode);
-    return IFO_ERROR_INPUT;
-  }
-  b->channels.push_back(ch);
+  if ((req->channels & IFO_CHANNEL_DOPD) && !(std::isfinite(ch.shear_right) && std::isfinite(ch.shear_down)))
+    return refuse(IFO_ERROR_INPUT, b, call, "a non-finite shear");
   const std::string key = cast_key(ch.rect, b->width, b->height, ch.channels, ch.shear_right, ch.shear_down);
-  if (key.size() + 6 > sizeof out->dvr_color) return IFO_ERROR_INTERNAL;
+  if (key.size() + 6 > sizeof out->dvr_color)
+    return refuse(IFO_ERROR_INTERNAL, b, call,
+                  fmt::format("the channel name {} does not fit the ABI's {} bytes", key, sizeof out->dvr_color));
+  b->channels.push_back(ch);
   if (req->channels & IFO_CHANNEL_DVR_COLOR) std::snprintf(out->dvr_color, sizeof out->dvr_color, "%s.dvr", key.c_str());
   if (req->channels & IFO_CHANNEL_OPD) std::snprintf(out->opd, sizeof out->opd, "%s.opd", key.c_str());
   if (req->channels & IFO_CHANNEL_DOPD) std::snprintf(out->dopd, sizeof out->dopd, "%s.dopd", key.c_str());
@@ -384,8 +445,17 @@ IfoStatus host_request_channels(IfoPlanBuilder* b, const IfoChannelRequest* req,
 }
 
 IfoStatus host_add_pass(IfoPlanBuilder* b, const IfoPassDesc* p) {
-  if (!b || !p || p->struct_size < sizeof(IfoPassDesc) || !p->name || !p->glsl_source) return IFO_ERROR_INTERNAL;
-  if (p->output_count == 0 || p->input_count > 8 || p->output_count > 6) return IFO_ERROR_INTERNAL;
+  constexpr const char* call = "add_pass";
+  if (!b || !p) return refuse(IFO_ERROR_INTERNAL, b, call, "a null builder or pass pointer");
+  if (p->struct_size < sizeof(IfoPassDesc) || !p->name || !p->glsl_source)
+    return refuse(IFO_ERROR_INTERNAL, b, call,
+                  fmt::format("a pass descriptor without {}", p->struct_size < sizeof(IfoPassDesc) ? "a full struct_size"
+                                                              : !p->name                           ? "a name"
+                                                                                                   : "GLSL source"));
+  if (p->output_count == 0 || p->input_count > 8 || p->output_count > 6)
+    return refuse(IFO_ERROR_INTERNAL, b, call,
+                  fmt::format("pass {} has {} inputs and {} outputs (1 to 6 outputs, at most 8 inputs)", p->name,
+                              p->input_count, p->output_count));
   IfoPlanBuilder::Pass pass;
   pass.name = b->mode + "." + p->name;
   pass.source = p->glsl_source;
@@ -394,23 +464,36 @@ IfoStatus host_add_pass(IfoPlanBuilder* b, const IfoPassDesc* p) {
   for (uint32_t i = 0; i < p->output_count; ++i) {
     pass.outputs.emplace_back(p->outputs[i]);
     const uint32_t f = p->output_formats ? p->output_formats[i] : uint32_t(IFO_FORMAT_RGBA32F);
-    if (f != IFO_FORMAT_RGBA32F && f != IFO_FORMAT_R32F) return IFO_ERROR_INTERNAL;
+    if (f != IFO_FORMAT_RGBA32F && f != IFO_FORMAT_R32F)
+      return refuse(IFO_ERROR_INTERNAL, b, call,
+                    fmt::format("pass {} output {} has format {}, not IFO_FORMAT_RGBA32F or IFO_FORMAT_R32F", p->name,
+                                p->outputs[i], f));
     pass.formats.push_back(f);
   }
   if (p->params_size) {
-    if (p->params_size > 4096) return IFO_ERROR_INTERNAL;
+    if (p->params_size > 4096)
+      return refuse(IFO_ERROR_INTERNAL, b, call,
+                    fmt::format("pass {} has a {}-byte parameter block (at most 4096)", p->name, p->params_size));
     const auto* bytes = static_cast<const std::byte*>(p->params);
     pass.params.assign(bytes, bytes + p->params_size);
   }
   pass.out_w = p->output_width;
   pass.out_h = p->output_height;
-  if (pass.out_w > 16384 || pass.out_h > 16384) return IFO_ERROR_INTERNAL;
+  if (pass.out_w > 16384 || pass.out_h > 16384)
+    return refuse(IFO_ERROR_INTERNAL, b, call,
+                  fmt::format("pass {} asks for a {}x{} output (at most 16384 a side)", p->name, pass.out_w, pass.out_h));
   b->passes.push_back(std::move(pass));
   return IFO_OK;
 }
 
 IfoStatus host_set_output(IfoPlanBuilder* b, const IfoOutputDesc* o) {
-  if (!b || !o || o->struct_size < sizeof(IfoOutputDesc) || !o->color_resource) return IFO_ERROR_INTERNAL;
+  constexpr const char* call = "set_output";
+  if (!b || !o) return refuse(IFO_ERROR_INTERNAL, b, call, "a null builder or output pointer");
+  if (o->struct_size < sizeof(IfoOutputDesc) || !o->color_resource)
+    return refuse(IFO_ERROR_INTERNAL, b, call,
+                  o->color_resource ? fmt::format("the output's struct_size {} is below {}", o->struct_size,
+                                                  sizeof(IfoOutputDesc))
+                                    : std::string("an output without a colour resource"));
   IfoPlanBuilder::Output out;
   out.color = o->color_resource;
   out.lo = o->display_lo;
@@ -454,6 +537,17 @@ Result<std::unique_ptr<Renderer>> Renderer::create(gpu::Context& ctx) {
 }
 
 void Renderer::set_brick_budget(const BrickBudget& budget) { impl_->budget = budget; }
+
+ResourceStats Renderer::resource_stats() const {
+  ResourceStats st;
+  st.images = impl_->images.allocated();
+  st.image_bytes = impl_->images.bytes();
+  st.buffers = impl_->readback.allocated();
+  st.buffer_bytes = impl_->readback.bytes();
+  st.pipelines = impl_->raycast_pipelines.size() + impl_->pass_pipelines.size();
+  st.graph_records = graph_.records();
+  return st;
+}
 
 void Renderer::set_shader_override_dir(const std::filesystem::path& dir) {
   impl_->override_dir = dir;
@@ -795,6 +889,15 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
         }
       }
     }
+    pass.bind_outputs = [&I, channels, key, W, H] {
+      uint64_t token = 0;
+      if (channels & IFO_CHANNEL_DVR_COLOR) token = I.bind_image(key + ".dvr", VK_FORMAT_R32G32B32A32_SFLOAT, W, H);
+      if (channels & IFO_CHANNEL_OPD)
+        token = graph::hash_bytes(&token, sizeof token, I.bind_image(key + ".opd", VK_FORMAT_R32_SFLOAT, W, H));
+      if (channels & IFO_CHANNEL_DOPD)
+        token = graph::hash_bytes(&token, sizeof token, I.bind_image(key + ".dopd", VK_FORMAT_R32_SFLOAT, W, H));
+      return token;
+    };
     pass.execute = [&I, p, pipeline, channels, rect, key, W, H, background, brick_passes, skip_cast] {
       std::vector<gpu::BindingValue> v;
       v.push_back({0, gpu::BindingKind::SampledImage, VK_NULL_HANDLE, I.linear.handle(),
@@ -885,6 +988,14 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       h = graph::hash_bytes(&s.height, sizeof s.height, h);
       h = graph::hash_bytes(&OW, sizeof OW, graph::hash_bytes(&OH, sizeof OH, h));
       pass.param_hash = h ^ frame_hash ^ I.override_stamp;
+      pass.bind_outputs = [&I, mp, OW, OH] {
+        uint64_t token = 0;
+        for (size_t o = 0; o < mp.outputs.size(); ++o) {
+          const uint64_t g = I.bind_image(mp.outputs[o], pass_format(mp.formats[o]), OW, OH);
+          token = graph::hash_bytes(&g, sizeof g, token);
+        }
+        return token;
+      };
       pass.execute = [&I, mp, pipeline, OW, OH, fu] {
         std::vector<gpu::BindingValue> v;
         uint32_t binding = 0;
@@ -894,16 +1005,14 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
                          VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL});
             continue;
           }
-          auto it = I.images.find(in);
-          IFO_CHECK(it != I.images.end(), "pass {} input {} has no image", mp.name, in);
-          I.ready(it->second);
-          v.push_back({binding++, gpu::BindingKind::SampledImage, it->second.view(), I.nearest.handle(),
+          gpu::Image* im = I.images.find(in);
+          IFO_CHECK(im, "pass {} input {} has no image", mp.name, in);
+          I.ready(*im);
+          v.push_back({binding++, gpu::BindingKind::SampledImage, im->view(), I.nearest.handle(),
                        VK_IMAGE_LAYOUT_GENERAL});
         }
         for (size_t o = 0; o < mp.outputs.size(); ++o) {
-          gpu::Image& out = I.image(mp.outputs[o],
-                                    mp.formats[o] == IFO_FORMAT_R32F ? VK_FORMAT_R32_SFLOAT : VK_FORMAT_R32G32B32A32_SFLOAT,
-                                    OW, OH);
+          gpu::Image& out = I.image(mp.outputs[o], pass_format(mp.formats[o]), OW, OH);
           I.ready(out);
           v.push_back({binding++, gpu::BindingKind::StorageImage, out.view(), VK_NULL_HANDLE, VK_IMAGE_LAYOUT_GENERAL});
         }
@@ -943,16 +1052,16 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     graph_.execute();
     VkCommandBuffer cb = I.cb;  // (a streamed volume's passes may have moved on to a new one)
     for (const auto& sink : sinks) {
-      auto it = I.images.find(sink);
-      IFO_CHECK(it != I.images.end(), "output {} was never produced", sink);
-      gpu::Image& im = it->second;
+      gpu::Image* found = I.images.find(sink);
+      IFO_CHECK(found, "output {} was never produced", sink);
+      gpu::Image& im = *found;
       const VkDeviceSize bytes = VkDeviceSize(im.desc().width) * im.desc().height * gpu::Image::texel_size(im.desc().format);
-      auto& buf = I.readback[sink];
+      auto bound = I.readback.bind(sink, bytes);
+      gpu::Buffer& buf = *bound.resource;
       // A sink whose producer did not run still sits in its staging buffer: copy only what changed.
       const uint64_t version = graph_.version(sink);
-      if (buf && buf.size() == bytes && I.readback_version[sink] == version) continue;
-      I.readback_version[sink] = version;
-      if (!buf || buf.size() != bytes) buf = gpu::Buffer::create(ctx_, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+      if (*bound.tag == version) continue;
+      *bound.tag = version;
       // Left in TRANSFER_SRC; the next pass that writes it moves it back to GENERAL.
       if (im.layout() != VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL) im.transition(cb, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
       VkBufferImageCopy region{};
@@ -968,6 +1077,12 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     ctx_.submit_and_wait(cb);
     I.cb = VK_NULL_HANDLE;
   }
+  // The frame's work is done: what it did not use can go (render/resource_pool.hpp).
+  I.images.end_frame();
+  I.readback.end_frame();
+  ++I.frames;
+  trim_pipelines(I.raycast_pipelines, kMaxPipelines);
+  trim_pipelines(I.pass_pipelines, kMaxPipelines);
 
   std::vector<ModeImage> out;
   for (size_t m = 0; m < plans.size(); ++m) {
@@ -980,20 +1095,20 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     img.height = s.height;
     img.display_lo = b.output->lo;
     img.display_hi = b.output->hi;
-    const auto& cbuf = I.readback[b.output->color];
+    const gpu::Buffer& cbuf = *I.readback.find(b.output->color);
     const size_t n = size_t(s.width) * s.height;
-    if (I.images[b.output->color].desc().format != VK_FORMAT_R32G32B32A32_SFLOAT)
+    if (I.images.find(b.output->color)->desc().format != VK_FORMAT_R32G32B32A32_SFLOAT)
       return internal_error(fmt::format("mode {}: its colour output {} is not RGBA32F", b.mode, b.output->color));
     img.rgba.resize(4 * n);
     std::memcpy(img.rgba.data(), cbuf.mapped(), 4 * n * sizeof(float));
     for (size_t e = 0; e < b.output->scalar_resources.size(); ++e) {
       const auto& res = b.output->scalar_resources[e];
       float value = 0;
-      std::memcpy(&value, I.readback[res].mapped(), sizeof value);
+      std::memcpy(&value, I.readback.find(res)->mapped(), sizeof value);
       img.scalars[b.output->scalar_names[e]] = value;
     }
     for (size_t e = 0; e < b.output->extra_resources.size(); ++e) {
-      const auto& ex = I.images[b.output->extra_resources[e]].desc();
+      const auto& ex = I.images.find(b.output->extra_resources[e])->desc();
       if (ex.format != VK_FORMAT_R32_SFLOAT || int(ex.width) != s.width || int(ex.height) != s.height)
         return internal_error(fmt::format("mode {}: extra channel {} is not an R32F image of the frame's size", b.mode,
                                           b.output->extra_resources[e]));
@@ -1001,7 +1116,7 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       ch.name = b.output->extra_names[e];
       ch.unit = b.output->extra_units[e];
       ch.values.resize(n);
-      std::memcpy(ch.values.data(), I.readback[b.output->extra_resources[e]].mapped(), n * sizeof(float));
+      std::memcpy(ch.values.data(), I.readback.find(b.output->extra_resources[e])->mapped(), n * sizeof(float));
       img.extra.push_back(std::move(ch));
     }
     img.params_json = I.modes[m].loaded->table().describe(I.modes[m].mode);

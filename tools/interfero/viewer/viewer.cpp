@@ -25,9 +25,20 @@
 #include <sstream>
 #include <thread>
 
+#include <malloc.h>
+#include <unistd.h>
+
 namespace interfero::tool {
 
 namespace {
+
+// The process's resident set (/proc/self/statm), KiB; 0 where it cannot be read.
+uint64_t resident_kib() {
+  std::ifstream f("/proc/self/statm");
+  uint64_t size = 0, resident = 0;
+  if (!(f >> size >> resident)) return 0;
+  return resident * uint64_t(sysconf(_SC_PAGESIZE)) / 1024;
+}
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -1413,6 +1424,15 @@ Status Viewer::run_script_line(const std::string& line) {
     text.erase(0, text.find_first_not_of(' '));
     if (render_error_.find(text) == std::string::npos)
       return input_error(fmt::format("{}: expected an error containing '{}', got '{}'", opt_.script, text, render_error_));
+  } else if (cmd == "memory") {
+    // Tests of long sessions: what the process and the renderer hold now.
+    std::string label;
+    in >> label;
+    const render::ResourceStats st = s_.renderer->resource_stats();
+    spdlog::info("memory {}: rss {} KiB, device {} KiB, graph images {} ({} KiB), read-back buffers {} ({} KiB), "
+                 "pipelines {}, graph records {}",
+                 label, resident_kib(), gpu::device_memory_in_use() >> 10, st.images, st.image_bytes >> 10, st.buffers,
+                 st.buffer_bytes >> 10, st.pipelines, st.graph_records);
   } else if (cmd == "quit") {
     quit_ = true;
   } else {
@@ -1486,6 +1506,12 @@ Viewer* g_viewer = nullptr;
 }  // namespace
 
 Status cmd_view(const GlobalOptions& g, const RenderOptions& r, const ViewOptions& v) {
+  // A long session frees and makes images of every frame size it is resized to (lavapipe keeps
+  // small device images in malloc'd memory). glibc raises its mmap threshold after each large free,
+  // so later blocks of a few MB come from the heap, whose fragments it keeps: resident memory then
+  // grew by 130-180 MB over 50 window sizes and stayed there. A fixed threshold keeps blocks of
+  // 1 MiB and more in their own mappings, which a free returns to the system.
+  mallopt(M_MMAP_THRESHOLD, 1 << 20);
   if (!glfwInit()) return input_error("the viewer cannot open a window (no display? run it under xvfb-run)");
   struct GlfwGuard {
     ~GlfwGuard() { glfwTerminate(); }

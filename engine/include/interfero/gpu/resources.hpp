@@ -12,6 +12,10 @@ namespace interfero::gpu {
 
 class Context;
 
+// Bytes of device memory held by every live Buffer and Image of the process (the engine's own
+// count; on a CPU device this memory is host memory).
+uint64_t device_memory_in_use();
+
 // A VkBuffer with its own memory. Host-visible buffers stay mapped for their lifetime.
 class Buffer {
  public:
@@ -46,6 +50,7 @@ class Buffer {
     std::swap(mapped_, o.mapped_);
     std::swap(host_, o.host_);
     std::swap(host_bytes_, o.host_bytes_);
+    std::swap(memory_bytes_, o.memory_bytes_);
   }
   VkDevice device_ = VK_NULL_HANDLE;
   VkBuffer buffer_ = VK_NULL_HANDLE;
@@ -54,6 +59,7 @@ class Buffer {
   void* mapped_ = nullptr;
   void* host_ = nullptr;  // the engine's own mapping behind imported memory (gpu/host_memory.hpp)
   size_t host_bytes_ = 0;
+  uint64_t memory_bytes_ = 0;  // counted in device_memory_in_use()
 };
 
 struct ImageDesc {
@@ -109,6 +115,7 @@ class Image {
     std::swap(layout_, o.layout_);
     std::swap(host_, o.host_);
     std::swap(host_bytes_, o.host_bytes_);
+    std::swap(memory_bytes_, o.memory_bytes_);
   }
   VkDevice device_ = VK_NULL_HANDLE;
   VkImage image_ = VK_NULL_HANDLE;
@@ -118,6 +125,7 @@ class Image {
   VkImageLayout layout_ = VK_IMAGE_LAYOUT_UNDEFINED;
   void* host_ = nullptr;  // as in Buffer
   size_t host_bytes_ = 0;
+  uint64_t memory_bytes_ = 0;
 };
 
 class Sampler {

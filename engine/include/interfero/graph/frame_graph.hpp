@@ -22,6 +22,11 @@ struct PassDesc {
   std::vector<std::string> outputs;
   uint64_t param_hash = 0;  // anything besides the inputs that shapes the outputs
   std::function<void()> execute;
+  // Called for every pass that survives culling, cached or not, before the staleness check: binds
+  // the pass's output resources for this frame and returns a token of where they are (the pool's
+  // generations, render/resource_pool.hpp). A changed token makes the pass stale: its outputs now
+  // live somewhere its last results were not written.
+  std::function<uint64_t()> bind_outputs;
 };
 
 struct PassStats {
@@ -36,7 +41,9 @@ class FrameGraph {
   void begin_frame();
   void add_pass(PassDesc pass);
   void set_external(const std::string& resource, uint64_t version);
-  // Orders the passes that reach `sinks` and culls the rest.
+  // Orders the passes that reach `sinks` and culls the rest. Forgets the records, versions and
+  // statistics of passes this frame did not declare (and of their outputs), so that names which
+  // encode geometry (a lens's rectangle) do not pile up.
   Status compile(const std::vector<std::string>& sinks);
   // Runs the compiled passes that are stale, in dependency order.
   void execute();
@@ -50,10 +57,12 @@ class FrameGraph {
   // The outputs a pass of the compiled frame declares (empty when it is not in the frame).
   std::vector<std::string> outputs(const std::string& pass) const;
   uint64_t version(const std::string& resource) const;
+  // How many passes and resources the graph keeps state for (bounded by one frame's).
+  size_t records() const { return records_.size() + versions_.size() + stats_.size(); }
 
  private:
   struct Record {
-    uint64_t param_hash = 0;
+    uint64_t param_hash = 0, output_token = 0;
     std::map<std::string, uint64_t> input_versions;
     bool valid = false;
   };

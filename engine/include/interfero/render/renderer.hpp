@@ -61,6 +61,15 @@ struct ModeImage {
   std::string params_json;  // the mode's effective parameters
 };
 
+// What the renderer holds between frames (render/resource_pool.hpp): bounded by what the last
+// frames used, whatever the lens positions and frame sizes before them.
+struct ResourceStats {
+  size_t images = 0, buffers = 0;  // frame-graph images and read-back buffers allocated
+  uint64_t image_bytes = 0, buffer_bytes = 0;
+  size_t pipelines = 0;      // compiled ray-cast and pass pipelines
+  size_t graph_records = 0;  // the frame graph's per-pass and per-resource state
+};
+
 class Renderer {
  public:
   static Result<std::unique_ptr<Renderer>> create(gpu::Context& ctx);
@@ -88,6 +97,8 @@ class Renderer {
 
   // Renders every mode added, in the order added.
   Result<std::vector<ModeImage>> render(const FrameSettings& settings);
+
+  ResourceStats resource_stats() const;
 
   graph::FrameGraph& graph() { return graph_; }
   gpu::Context& context() { return ctx_; }
