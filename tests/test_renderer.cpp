@@ -5,6 +5,9 @@
 
 #include <interfero/scene/phantom.hpp>
 
+#include <spdlog/sinks/ringbuffer_sink.h>
+#include <spdlog/spdlog.h>
+
 using namespace interfero;
 
 namespace {
@@ -97,5 +100,41 @@ TEST_CASE("mode parameter errors name the JSON path; exceptions never cross the 
   auto dvr_extra = r->add_mode(*test::test_registry().load("dvr").value(), R"({"opacity": 2})");
   REQUIRE_FALSE(dvr_extra.ok());
   CHECK(dvr_extra.error().message == "$.modes.dvr.opacity: unknown parameter");
+  REQUIRE_VALIDATION_CLEAN();
+}
+
+TEST_CASE("a request the host refuses is logged with its reason; an input mistake stays an input error", "[plugin][gpu]") {
+  auto v = scene::make_phantom("blobs", 8).take();
+  auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "blobs").take();
+  auto mode = test::test_registry().load("culltest").value();
+  auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(16);
+  spdlog::default_logger()->sinks().push_back(sink);
+  struct Restore {
+    std::shared_ptr<spdlog::sinks::sink> s;
+    ~Restore() { std::erase(spdlog::default_logger()->sinks(), s); }
+  } restore{sink};
+  render::FrameSettings f;
+  f.width = 16;
+  f.height = 16;
+  f.camera = scene::orbit_camera(v.extent(), 30, 20, 30);
+  struct Case {
+    const char* refuse;
+    ErrorKind kind;
+    const char* reason;
+  };
+  for (const Case& c : {Case{"channel", ErrorKind::Input, "request_channels refused: it asked for ray-cast channels 0x80"},
+                        Case{"pass", ErrorKind::Internal, "add_pass refused: pass empty has 0 inputs and 0 outputs"},
+                        Case{"output", ErrorKind::Internal, "set_output refused: an output without a colour resource"}}) {
+    INFO(c.refuse);
+    auto r = make_renderer(v, st);
+    REQUIRE(r->add_mode(*mode, fmt::format(R"({{"refuse": "{}"}})", c.refuse)).ok());
+    auto img = r->render(f);
+    REQUIRE_FALSE(img.ok());
+    CHECK(img.error().kind == c.kind);
+    CHECK_THAT(img.error().message, Catch::Contains("mode culltest: the host refused") && Catch::Contains("in the log"));
+    const auto lines = sink->last_formatted();
+    REQUIRE_FALSE(lines.empty());
+    CHECK_THAT(lines.back(), Catch::Contains(std::string("mode culltest: ") + c.reason));
+  }
   REQUIRE_VALIDATION_CLEAN();
 }

@@ -1,6 +1,8 @@
 // A test mode with passes of its own: "invert" (read, so it runs) and "unused" (nothing reads it,
 // so the graph must cull it). Parameter "gain" scales the inverted colour; "throw_in_create" checks
-// that an exception in the mode never crosses the C boundary.
+// that an exception in the mode never crosses the C boundary; "refuse" ("channel", "pass" or
+// "output") makes a request the host must refuse: an unknown channel (an input error), a pass
+// without outputs, an output without a colour resource (internal errors).
 #include <interfero/plugin/mode_helper.hpp>
 
 #include <stdexcept>
@@ -29,8 +31,16 @@ class CullTestMode final : public interfero::mode::Mode {
       throw std::runtime_error("culltest was asked to throw");
     }
     if (gain_ < 0) throw interfero::mode::ParamError("$.gain: must not be negative");
+    refuse_ = p.string("refuse", "");
   }
   void plan(const IfoFrameInfo& frame, interfero::mode::Planner& planner) override {
+    if (refuse_ == "channel") planner.request(1u << 7, frame.region);
+    if (refuse_ == "pass") planner.add_pass(interfero::mode::Pass("empty", kInvert, "culltest_invert.comp"));
+    if (refuse_ == "output") {
+      IfoOutputDesc out{};
+      out.struct_size = sizeof(out);
+      planner.set_output(out);
+    }
     IfoChannelNames names = planner.request(IFO_CHANNEL_DVR_COLOR, frame.region);
     dvr_ = names.dvr_color;
     for (const char* pass_name : {"invert", "unused"}) {
@@ -47,7 +57,7 @@ class CullTestMode final : public interfero::mode::Mode {
 
  private:
   float gain_ = 1;
-  std::string dvr_;
+  std::string dvr_, refuse_;
 };
 
 }  // namespace

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <memory>
 #include <regex>
 
 namespace interfero::tool {
@@ -186,6 +187,15 @@ const nlohmann::ordered_json& default_mode_params() {
 }
 
 void Session::set_azimuth_offset(double degrees) { apply_camera(*this, degrees); }
+
+Session& Session::operator=(Session&& other) noexcept {
+  if (this == &other) return *this;
+  // (Session is final and has no const or reference members: ending and restarting its lifetime in
+  // place is well defined.)
+  std::destroy_at(this);
+  std::construct_at(this, std::move(other));
+  return *this;
+}
 
 Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r) { return open_session(g, r, nullptr); }
 

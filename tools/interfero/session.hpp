@@ -49,7 +49,15 @@ struct RenderOptions {
 // Each mode's parameters in the bundled default scene (assets/scenes/default.json).
 const nlohmann::ordered_json& default_mode_params();
 
-struct Session {
+struct Session final {
+  Session() = default;
+  Session(Session&&) = default;
+  // Replacing a session tears the old one down as its destructor does (the renderer, which calls
+  // into the modes' tables, before the registry that unloads them; the device last), and only
+  // then takes the new one's members. A member-wise move would unload the modes first.
+  Session& operator=(Session&& other) noexcept;
+  ~Session() = default;
+
   scene::Scene scene;
   scene::Volume volume;
   scene::VolumeStats stats;

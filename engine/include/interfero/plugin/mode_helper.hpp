@@ -12,6 +12,7 @@
 #include <array>
 #include <cstdio>
 #include <cstring>
+#include <memory>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -19,10 +20,16 @@
 
 namespace interfero::mode {
 
-// A bad parameter: reported to the user as an input error (exit code 1). `what()` starts with the
-// JSON path relative to the mode's object, e.g. "$.wavelength: must be positive".
-struct ParamError : std::runtime_error {
+// A mistake in the user's input, reported as an input error (exit code 1), e.g. a request the host
+// refused as an input error (the host logs why).
+struct InputError : std::runtime_error {
   using std::runtime_error::runtime_error;
+};
+
+// A bad parameter: an input error whose `what()` starts with the JSON path relative to the mode's
+// object, e.g. "$.wavelength: must be positive".
+struct ParamError : InputError {
+  using InputError::InputError;
 };
 
 // Strict reader over the mode's parameter object: every key must be consumed, or finish() throws.
@@ -184,22 +191,26 @@ class Planner {
     r.shear_right = shear_right;
     r.shear_down = shear_down;
     IfoChannelNames names{};
-    if (host_->request_channels(builder_, &r, &names) != IFO_OK) throw std::runtime_error("host refused a channel request");
+    check(host_->request_channels(builder_, &r, &names), "a channel request");
     return names;
   }
-  void add_pass(const IfoPassDesc& pass) {
-    if (host_->add_pass(builder_, &pass) != IFO_OK) throw std::runtime_error(std::string("host refused pass ") + pass.name);
-  }
+  void add_pass(const IfoPassDesc& pass) { check(host_->add_pass(builder_, &pass), std::string("pass ") + pass.name); }
   void add_pass(Pass& pass) { add_pass(pass.desc()); }
   void add_pass(Pass&& pass) { add_pass(pass.desc()); }
-  void set_output(const IfoOutputDesc& out) {
-    if (host_->set_output(builder_, &out) != IFO_OK) throw std::runtime_error("host refused the mode's output");
-  }
+  void set_output(const IfoOutputDesc& out) { check(host_->set_output(builder_, &out), "the mode's output"); }
   void set_output(Output& out) { set_output(out.desc()); }
   void set_output(Output&& out) { set_output(out.desc()); }
   void log(int level, const std::string& message) const { host_->log(level, message.c_str()); }
 
  private:
+  // The host logged its reason; an input refusal stays an input error.
+  static void check(IfoStatus status, const std::string& what) {
+    if (status == IFO_OK) return;
+    const std::string msg = "the host refused " + what + " (its reason is in the log)";
+    if (status == IFO_ERROR_INPUT) throw InputError(msg);
+    throw std::runtime_error(msg);
+  }
+
   const IfoHostApi* host_;
   IfoPlanBuilder* builder_;
 };
@@ -231,12 +242,13 @@ struct Exporter {
         return IFO_ERROR_INTERNAL;
       }
       Params params(params_json);
-      auto* m = new T(params);
+      // Owned here until every parameter was accepted: finish() throws on an unknown key.
+      auto m = std::make_unique<T>(params);
       m->host = host;
       params.finish();
-      *out = reinterpret_cast<IfoMode*>(static_cast<Mode*>(m));
+      *out = reinterpret_cast<IfoMode*>(static_cast<Mode*>(m.release()));
       return IFO_OK;
-    } catch (const ParamError& e) {
+    } catch (const InputError& e) {
       write_error(err, e.what());
       return IFO_ERROR_INPUT;
     } catch (const std::exception& e) {
@@ -254,7 +266,7 @@ struct Exporter {
       Planner planner(m->host, builder);
       m->plan(*frame, planner);
       return IFO_OK;
-    } catch (const ParamError& e) {
+    } catch (const InputError& e) {
       write_error(err, e.what());
       return IFO_ERROR_INPUT;
     } catch (const std::exception& e) {
