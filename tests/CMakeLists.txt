@@ -25,7 +25,7 @@ add_executable(interfero_tests
   test_main.cpp render_helpers.cpp
   test_frame_graph.cpp test_scene.cpp test_volume.cpp test_nrrd.cpp test_plugin.cpp
   test_shader_compiler.cpp test_renderer.cpp test_golden.cpp test_cli.cpp test_tools.cpp test_readers.cpp
-  test_formats.cpp test_bricks.cpp test_occupancy.cpp test_viewer.cpp test_hot_reload.cpp
+  test_formats.cpp test_dicom_quirks.cpp test_bricks.cpp test_occupancy.cpp test_viewer.cpp test_hot_reload.cpp
   ${INTERFERO_MODE_TESTS})
 target_include_directories(interfero_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(interfero_tests PRIVATE interfero_io interfero_engine Catch2::Catch2 ZLIB::ZLIB interfero_warnings
@@ -55,7 +55,7 @@ add_test(NAME viewer_real_mouse_drag_orbits
 set_tests_properties(viewer_real_mouse_drag_orbits PROPERTIES TIMEOUT 120)
 
 # The reader and scene tests alone (no device needed): what the sanitizer build runs.
-add_executable(interfero_reader_tests test_main.cpp test_readers.cpp test_formats.cpp test_nrrd.cpp test_volume.cpp
+add_executable(interfero_reader_tests test_main.cpp test_readers.cpp test_formats.cpp test_dicom_quirks.cpp test_nrrd.cpp test_volume.cpp
   test_scene.cpp)
 target_include_directories(interfero_reader_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(interfero_reader_tests PRIVATE interfero_io interfero_engine Catch2::Catch2 ZLIB::ZLIB

@@ -83,20 +83,26 @@ class ElementWalker {
  public:
   explicit ElementWalker(std::span<const std::byte> b, std::string name) : b_(b), name_(std::move(name)) {}
 
-  Status walk_file() {
+  // The end of the data set: the file's size, or where padding after the top-level Pixel Data
+  // starts (GDCM is then given the bytes before it: Debian's aborts on some zero padding, e.g. 6 or
+  // 7 bytes of it, and refuses text there, where other readers read the image).
+  Result<size_t> walk_file() {
     size_t pos = 132;
-    // File meta information: group 0002, explicit VR little endian.
+    // File meta information: group 0002, explicit VR little endian by the standard; old writers
+    // wrote it in implicit VR, which GDCM reads too (an element whose VR bytes are not a VR).
     // GDCM reads the group by its declared length (0002,0000): it must end where the elements do.
     std::string ts;
     uint64_t group_end = 0;
     while (pos + 8 <= b_.size() && u16(pos, false) == 0x0002) {
       const uint16_t elem = u16(pos + 2, false);
-      IFO_TRY(len, element_header(pos, true, false));
+      const bool implicit_meta = !is_vr(char(b_[pos + 4]), char(b_[pos + 5]));
+      IFO_TRY(len, element_header(pos, !implicit_meta, false));
       if (len.length == kUndefined) return bad("a file meta element of undefined length");
-      // GDCM's meta reader asserts on VRs the standard never gives group 0002.
-      const std::string vr{char(b_[pos - (len.long_form ? 8 : 4)]), char(b_[pos - (len.long_form ? 7 : 3)])};
-      if (vr != "UL" && vr != "OB" && vr != "UI" && vr != "SH" && vr != "AE" && vr != "UR" && vr != "LO")
-        return bad("a " + vr + " element in the file meta information");
+      // A meta element in the wrong VR (old writers) is read by its length like any other: GDCM
+      // reads such files, and where its meta reader asserts on one (fuzzing found some) that
+      // happens in the decoder's process, as one error line. Only a sequence has no place here.
+      if (!implicit_meta && char(b_[pos - (len.long_form ? 8 : 4)]) == 'S' && char(b_[pos - (len.long_form ? 7 : 3)]) == 'Q')
+        return bad("a sequence in the file meta information");
       if (elem == 0x0000) {
         if (len.length != 4) return bad("a malformed meta group length");
         group_end = pos + 4 + uint64_t(u32(pos, false));
@@ -121,16 +127,26 @@ class ElementWalker {
       if (g > 0x00ff && swapped <= 0x00ff && g != 0xfffe)
         return bad("the data set's byte order disagrees with its transfer syntax");
     }
-    return walk(pos, b_.size(), explicit_vr, big, 0, false, false);
+    IFO_TRY_STATUS(walk(pos, b_.size(), explicit_vr, big, 0, false, false));
+    return pos;
   }
 
  private:
   static constexpr uint32_t kUndefined = 0xffffffffu;
   struct Header {
     uint32_t length = 0;
-    bool sequence = false;   // SQ (or undefined length in implicit VR)
-    bool long_form = false;  // explicit VR with the 4-byte length
+    bool sequence = false;          // SQ (or undefined length in implicit VR)
+    bool long_form = false;         // explicit VR with the 4-byte length
+    bool implicit_content = false;  // UN of undefined length: its items are implicit VR little endian
   };
+
+  static bool is_vr(char v0, char v1) {
+    static const char* const kVrs[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FL", "FD", "IS", "LO",
+                                       "LT", "OB", "OD", "OF", "OL", "OV", "OW", "PN", "SH", "SL", "SQ",
+                                       "SS", "ST", "SV", "TM", "UC", "UI", "UL", "UN", "UR", "US", "UT", "UV"};
+    const char vr[2] = {v0, v1};
+    return std::any_of(std::begin(kVrs), std::end(kVrs), [&](const char* k) { return k[0] == vr[0] && k[1] == vr[1]; });
+  }
   std::span<const std::byte> b_;
   std::string name_;
 
@@ -158,12 +174,9 @@ class ElementWalker {
       h.sequence = h.length == kUndefined;
     } else {
       const char v0 = char(b_[pos + 4]), v1 = char(b_[pos + 5]);
-      static const char* const kVrs[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FL", "FD", "IS", "LO",
-                                         "LT", "OB", "OD", "OF", "OL", "OV", "OW", "PN", "SH", "SL", "SQ",
-                                         "SS", "ST", "SV", "TM", "UC", "UI", "UL", "UN", "UR", "US", "UT", "UV"};
       static const char* const kLong[] = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ", "SV", "UC", "UN", "UR", "UT", "UV"};
       const std::string vr{v0, v1};
-      if (std::find(std::begin(kVrs), std::end(kVrs), vr) == std::end(kVrs)) return bad("an unknown VR");
+      if (!is_vr(v0, v1)) return bad("an unknown VR");
       if (std::find(std::begin(kLong), std::end(kLong), vr) != std::end(kLong)) {
         if (b_.size() - pos < 12) return bad("truncated element header");
         h.length = u32(pos + 8, big);
@@ -174,6 +187,9 @@ class ElementWalker {
         pos += 8;
       }
       h.sequence = vr == "SQ" || (h.length == kUndefined && vr == "UN");
+      // A UN element of undefined length holds a sequence encoded in implicit VR little endian
+      // (PS3.5 6.2.2), whatever the data set's transfer syntax.
+      h.implicit_content = h.length == kUndefined && vr == "UN";
       if (h.length == kUndefined && vr != "SQ" && vr != "UN" && vr != "OB" && vr != "OW")
         return bad("undefined length on a " + vr + " element");
     }
@@ -185,8 +201,12 @@ class ElementWalker {
   // `fragments`: the items are encapsulated pixel data, skipped by length.
   Status walk(size_t& pos, size_t end, bool explicit_vr, bool big, int depth, bool until_delim, bool fragments) const {
     if (depth > 16) return bad("sequences nested deeper than 16");
+    bool after_pixel_data = false;
     while (pos < end) {
-      if (end - pos < 8) return bad("truncated element");
+      if (end - pos < 8) {
+        if (depth == 0 && after_pixel_data) return Ok{};  // (a few bytes of padding)
+        return bad("truncated element");
+      }
       const uint16_t group = u16(pos, big), elem = u16(pos + 2, big);
       if (group == 0xfffe) {
         const uint32_t len = u32(pos + 4, big);
@@ -209,11 +229,18 @@ class ElementWalker {
         pos += len;
         continue;
       }
+      // After the top-level Pixel Data, writers leave padding: zero bytes, or others whose VR is no
+      // VR; the data set ends there (in implicit VR, zeros read as empty elements). An element
+      // there with a VR is read as one: the (FFFC,FFFC) Data Set Trailing Padding, and (refused, as
+      // anywhere) one whose length GDCM would believe beyond the file's end.
+      if (depth == 0 && after_pixel_data && explicit_vr && !is_vr(char(b_[pos + 4]), char(b_[pos + 5]))) return Ok{};
       IFO_TRY(h, element_header(pos, explicit_vr, big));
+      const bool pixel = group == 0x7fe0 && elem == 0x0010;
+      if (depth == 0 && pixel) after_pixel_data = true;
       if (h.length == kUndefined) {
         // A sequence of items, or encapsulated pixel data, up to its delimiter.
-        const bool pixel = group == 0x7fe0 && elem == 0x0010;
-        IFO_TRY_STATUS(walk(pos, end, explicit_vr, big, depth + 1, true, pixel));
+        const bool ex = h.implicit_content ? false : explicit_vr, be = h.implicit_content ? false : big;
+        IFO_TRY_STATUS(walk(pos, end, ex, be, depth + 1, true, pixel));
         continue;
       }
       if (h.length > end - pos) return bad("an element longer than its parent");
@@ -405,6 +432,18 @@ bool looks_like_dicom(std::span<const std::byte> b) {
   return b.size() >= 132 && std::memcmp(b.data() + 128, "DICM", 4) == 0;
 }
 
+bool looks_like_dicom_without_preamble(std::span<const std::byte> b) {
+  // The file meta group's first element at offset 0: (0002,0000) or (0002,0001), little endian,
+  // with an explicit VR of group 0002's (UL, OB) or an implicit 4- or 2-byte length.
+  if (b.size() < 12) return false;
+  auto at = [&](size_t i) { return std::to_integer<uint8_t>(b[i]); };
+  if (at(0) != 0x02 || at(1) != 0 || at(3) != 0 || at(2) > 0x01) return false;
+  const char v0 = char(at(4)), v1 = char(at(5));
+  if ((v0 == 'U' && v1 == 'L') || (v0 == 'O' && v1 == 'B')) return true;
+  const uint32_t len = uint32_t(at(4)) | uint32_t(at(5)) << 8 | uint32_t(at(6)) << 16 | uint32_t(at(7)) << 24;
+  return len == (at(2) == 0 ? 4u : 2u);
+}
+
 Result<scene::Volume> read_dicom_series(const std::vector<DicomFile>& files, const std::string& name) {
   // GDCM reports some damage by throwing (std::bad_alloc among them, for a length it believed).
   try {
@@ -561,12 +600,29 @@ Result<scene::Volume> read_series(const std::vector<DicomFile>& files, const std
   gdcm::Trace::SetWarning(false);
   gdcm::Trace::SetError(false);
   gdcm::Trace::SetDebug(false);
-  // Our own checks run here, in this process (the fuzzer sees them); GDCM only in the child.
-  for (const auto& f : files) {
-    if (!looks_like_dicom(f.bytes)) return input_error(fmt::format("{}: not a DICOM file (no DICM marker)", f.name));
-    IFO_TRY_STATUS(ElementWalker(f.bytes, f.name).walk_file());
+  // A file without the 128-byte preamble and "DICM" (old writers) gets them, so that our walk and
+  // GDCM see the layout the standard gives.
+  std::vector<std::vector<std::byte>> prefixed;
+  std::vector<DicomFile> standard = files;
+  for (auto& f : standard) {
+    if (looks_like_dicom(f.bytes)) continue;
+    if (!looks_like_dicom_without_preamble(f.bytes))
+      return input_error(fmt::format("{}: not a DICOM file (no DICM marker, no file meta information)", f.name));
+    spdlog::warn("{}: a DICOM file without its 128-byte preamble and DICM marker", f.name);
+    auto& p = prefixed.emplace_back(132 + f.bytes.size());
+    std::memcpy(p.data() + 128, "DICM", 4);
+    std::memcpy(p.data() + 132, f.bytes.data(), f.bytes.size());
+    f.bytes = p;
   }
-  IFO_TRY(decoded, read_slices_isolated(files, name));
+  // Our own checks run here, in this process (the fuzzer sees them); GDCM only in the child, on the
+  // data set without what follows it.
+  for (auto& f : standard) {
+    IFO_TRY(end, ElementWalker(f.bytes, f.name).walk_file());
+    if (end < f.bytes.size())
+      spdlog::debug("{}: {} bytes after the data set (padding) are not read", f.name, f.bytes.size() - end);
+    f.bytes = f.bytes.first(end);
+  }
+  IFO_TRY(decoded, read_slices_isolated(standard, name));
   std::vector<Slice> slices;
   for (auto& s : decoded) {
     if (!slices.empty()) {

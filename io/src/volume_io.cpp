@@ -131,6 +131,7 @@ Result<scene::Volume> open_folder(const fs::path& dir, VolumeFileInfo& fi, ReadP
     IFO_TRY(bytes, read_all(p, progress, true));
     if (looks_like_dicom(bytes)) ++dicom;
     else if (looks_like_tiff(bytes)) ++tiff;
+    else if (looks_like_dicom_without_preamble(bytes)) ++dicom;
     else continue;
     contents.push_back(std::move(bytes));
     names.push_back(p.string());
@@ -230,6 +231,11 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
     IFO_TRY(side, read_all(sidecar, progress));
     fi.format = "raw";
     return read_raw(as_text(side), bytes, name);
+  }
+  // Last: the weakest signature (a file meta group at offset 0).
+  if (looks_like_dicom_without_preamble(bytes)) {
+    fi.format = "DICOM";
+    return read_dicom_series({DicomFile{name, bytes}}, name);
   }
   return input_error(fmt::format("{}: not a volume format Interfero reads (NRRD, MRC/CCP4, NIfTI, TIFF, DICOM, raw "
                                  "with a JSON sidecar named {}.json)",

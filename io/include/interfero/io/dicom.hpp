@@ -22,6 +22,9 @@ struct DicomFile {
 
 // The "DICM" marker after the 128-byte preamble.
 bool looks_like_dicom(std::span<const std::byte> bytes);
+// A file that starts with the file meta group itself (no preamble, no "DICM"; old writers): weaker
+// evidence, so content detection asks it after every other format.
+bool looks_like_dicom_without_preamble(std::span<const std::byte> bytes);
 Result<scene::Volume> read_dicom_series(const std::vector<DicomFile>& files, const std::string& name);
 
 }  // namespace interfero::io

@@ -1,0 +1,288 @@
+// DICOM as real files are written: our element walk must never be stricter than GDCM, the library
+// that decodes them. A differential test: variants of one valid MR slice (explicit VR little
+// endian, 16-bit MONOCHROME2), each written byte by byte here, go through GDCM alone (in a child
+// process, as its assertions may abort) and through io::read_dicom_series. Every variant GDCM
+// decodes to the base image's pixels we must read to the same voxels; we refuse only what GDCM
+// refuses too, or what the walk refuses as unsafe (a length GDCM would believe beyond the file).
+// GDCM refuses or aborts on some padding variants that other readers take; we read those too.
+#include "test_support.hpp"
+
+#include <interfero/io/dicom.hpp>
+#include <interfero/io/volume_io.hpp>
+
+#include <gdcmImageReader.h>
+#include <gdcmTrace.h>
+
+#include <csignal>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+using namespace interfero;
+namespace fs = std::filesystem;
+
+namespace {
+
+using Bytes = std::vector<uint8_t>;
+
+constexpr int kW = 5, kH = 4;
+
+// Little-endian element writer; explicit VR unless `vr` is null.
+struct Writer {
+  Bytes b;
+  void u16(uint16_t v) { b.push_back(uint8_t(v)), b.push_back(uint8_t(v >> 8)); }
+  void u32(uint32_t v) { u16(uint16_t(v)), u16(uint16_t(v >> 16)); }
+  void raw(const Bytes& v) { b.insert(b.end(), v.begin(), v.end()); }
+  void element(uint16_t g, uint16_t e, const char* vr, const Bytes& value, uint32_t length = ~0u - 1) {
+    const uint32_t len = length == ~0u - 1 ? uint32_t(value.size()) : length;
+    u16(g), u16(e);
+    if (!vr) {
+      u32(len);
+    } else {
+      b.push_back(uint8_t(vr[0])), b.push_back(uint8_t(vr[1]));
+      const std::string v(vr);
+      if (v == "OB" || v == "OW" || v == "SQ" || v == "UN" || v == "UT" || v == "UC" || v == "UR" || v == "OF") {
+        u16(0), u32(len);
+      } else {
+        u16(uint16_t(len));
+      }
+    }
+    raw(value);
+  }
+};
+
+Bytes text(std::string s, bool pad = true) {
+  if (pad && s.size() % 2) s += ' ';
+  return Bytes(s.begin(), s.end());
+}
+Bytes uid(std::string s, bool pad = true) {
+  if (pad && s.size() % 2) s += '\0';
+  return Bytes(s.begin(), s.end());
+}
+Bytes us(uint16_t v) { return {uint8_t(v), uint8_t(v >> 8)}; }
+
+std::vector<int16_t> base_pixels() {
+  std::vector<int16_t> px(kW * kH);
+  for (int i = 0; i < kW * kH; ++i) px[size_t(i)] = int16_t(37 * i - 200);
+  return px;
+}
+
+struct Options {
+  bool preamble = true;
+  bool implicit_meta = false;   // group 0002 in implicit VR (old writers)
+  const char* version_vr = "OB";  // (0002,0001)'s VR: "UN" or "OW" is the wrong one old writers used
+  bool odd_lengths = false;     // UI and LO values of odd length, unpadded
+  bool private_un = false;      // private tags of VR UN, one with a sequence of undefined length
+  bool implicit_data = false;   // the data set in implicit VR little endian (1.2.840.10008.1.2)
+  Bytes trailing;               // bytes after the Pixel Data element
+};
+
+Bytes make_file(const Options& o) {
+  const std::string sop = "1.2.840.10008.5.1.4.1.1.4", inst = "1.2.826.0.1.3680043.2.1125.1.42";
+  Writer meta;
+  const char* mvr = o.implicit_meta ? nullptr : "UL";
+  Writer body;
+  auto mel = [&](uint16_t e, const char* vr, const Bytes& v) { body.element(2, e, o.implicit_meta ? nullptr : vr, v); };
+  mel(0x0001, o.version_vr, {0, 1});
+  mel(0x0002, "UI", uid(sop));
+  mel(0x0003, "UI", uid(inst));
+  mel(0x0010, "UI", uid(o.implicit_data ? "1.2.840.10008.1.2" : "1.2.840.10008.1.2.1"));
+  mel(0x0012, "UI", uid("1.2.826.0.1.3680043.2.1143"));
+  Bytes len4;
+  {
+    Writer w;
+    w.u32(uint32_t(body.b.size()));
+    len4 = w.b;
+  }
+  meta.element(2, 0, mvr, len4);
+  meta.raw(body.b);
+
+  Writer dw;
+  struct DataSet {
+    Writer& w;
+    bool implicit;
+    void element(uint16_t g, uint16_t e, const char* vr, const Bytes& v, uint32_t length = ~0u - 1) {
+      w.element(g, e, implicit ? nullptr : vr, v, length);
+    }
+    void raw(const Bytes& v) { w.raw(v); }
+  } ds{dw, o.implicit_data};
+  const bool odd = o.odd_lengths;
+  ds.element(0x0008, 0x0016, "UI", uid(sop, !odd));
+  ds.element(0x0008, 0x0018, "UI", uid(inst, !odd));
+  ds.element(0x0008, 0x0060, "CS", text("MR"));
+  ds.element(0x0008, 0x0070, "LO", text("OLD", !odd));  // Manufacturer, 3 bytes when odd
+  if (o.private_un) {
+    ds.element(0x0009, 0x0010, "LO", text("ACME 1.0"));
+    ds.element(0x0009, 0x1001, "UN", {1, 2, 3, 4});
+    // A private sequence of undefined length written as UN: its items in implicit VR LE.
+    Writer item;
+    item.element(0x0009, 0x1003, nullptr, text("XY"));
+    Writer seq;
+    seq.u16(0xfffe), seq.u16(0xe000), seq.u32(uint32_t(item.b.size()));
+    seq.raw(item.b);
+    seq.u16(0xfffe), seq.u16(0xe0dd), seq.u32(0);
+    ds.element(0x0009, 0x1002, "UN", seq.b, 0xffffffffu);
+  }
+  ds.element(0x0020, 0x0032, "DS", text("0\\0\\5"));
+  ds.element(0x0020, 0x0037, "DS", text("1\\0\\0\\0\\1\\0"));
+  ds.element(0x0028, 0x0002, "US", us(1));
+  ds.element(0x0028, 0x0004, "CS", text("MONOCHROME2"));
+  ds.element(0x0028, 0x0010, "US", us(kH));
+  ds.element(0x0028, 0x0011, "US", us(kW));
+  ds.element(0x0028, 0x0030, "DS", text("0.5\\0.25"));
+  ds.element(0x0028, 0x0100, "US", us(16));
+  ds.element(0x0028, 0x0101, "US", us(16));
+  ds.element(0x0028, 0x0102, "US", us(15));
+  ds.element(0x0028, 0x0103, "US", us(1));
+  const auto px = base_pixels();
+  Bytes pixel(px.size() * 2);
+  std::memcpy(pixel.data(), px.data(), pixel.size());
+  ds.element(0x7fe0, 0x0010, "OW", pixel);
+  ds.raw(o.trailing);
+
+  Bytes file;
+  if (o.preamble) {
+    file.assign(128, 0);
+    file.insert(file.end(), {'D', 'I', 'C', 'M'});
+  }
+  file.insert(file.end(), meta.b.begin(), meta.b.end());
+  file.insert(file.end(), dw.b.begin(), dw.b.end());
+  return file;
+}
+
+// GDCM alone, in a child process: 1 when it decodes the file to the base image's pixels, 0 when it
+// refuses it or decodes something else, -1 when it aborts.
+int gdcm_decodes(const fs::path& file) {
+  const pid_t pid = fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    // (Catch2's handlers would report the child's abort as a failure of the test process.)
+    for (int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) std::signal(sig, SIG_DFL);
+    if (const int null = open("/dev/null", O_WRONLY); null >= 0) dup2(null, 2);
+    gdcm::Trace::SetWarning(false);
+    gdcm::Trace::SetError(false);
+    gdcm::ImageReader r;
+    r.SetFileName(file.c_str());
+    if (!r.Read()) _exit(10);
+    const gdcm::Image& im = r.GetImage();
+    const auto want = base_pixels();
+    if (im.GetBufferLength() != want.size() * 2) _exit(11);
+    std::vector<int16_t> got(want.size());
+    if (!im.GetBuffer(reinterpret_cast<char*>(got.data()))) _exit(12);
+    _exit(got == want ? 0 : 13);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (!WIFEXITED(status)) return -1;
+  return WEXITSTATUS(status) == 0 ? 1 : 0;
+}
+
+Bytes zeros(size_t n) { return Bytes(n, 0); }
+Bytes trailing_padding_element(size_t n) {
+  Writer w;
+  w.element(0xfffc, 0xfffc, "OB", Bytes(n, 0));
+  return w.b;
+}
+Bytes element_beyond_the_file() {
+  Writer w;
+  w.element(0x0009, 0x1010, "OB", {}, 0x7ffffff0u);
+  return w.b;
+}
+
+}  // namespace
+
+TEST_CASE("DICOM: the element walk is never stricter than GDCM on real-world quirks (differential)", "[dicom]") {
+  const fs::path dir = test::scratch_dir("dicom-quirks");
+  struct Variant {
+    const char* name;
+    Options o;
+    const char* unsafe = nullptr;  // the walk refuses it, naming this, whatever GDCM does
+  };
+  auto with = [](auto f) {
+    Options o;
+    f(o);
+    return o;
+  };
+  const std::vector<Variant> variants = {
+      {"base", {}},
+      {"zero padding after the pixel data (1 byte)", with([](Options& o) { o.trailing = zeros(1); })},
+      {"zero padding after the pixel data (2 bytes)", with([](Options& o) { o.trailing = zeros(2); })},
+      {"zero padding after the pixel data (7 bytes)", with([](Options& o) { o.trailing = zeros(7); })},
+      {"zero padding after the pixel data (512 bytes)", with([](Options& o) { o.trailing = zeros(512); })},
+      {"(FFFC,FFFC) data set trailing padding", with([](Options& o) { o.trailing = trailing_padding_element(64); })},
+      {"trailing padding element, then zeros",
+       with([](Options& o) {
+         o.trailing = trailing_padding_element(16);
+         o.trailing.resize(o.trailing.size() + 100, 0);
+       })},
+      {"text after the pixel data", with([](Options& o) { o.trailing = text("end of file written by a scanner"); })},
+      {"no preamble and no DICM marker", with([](Options& o) { o.preamble = false; })},
+      {"implicit VR little endian", with([](Options& o) { o.implicit_data = true; })},
+      {"implicit VR little endian, zero padding", with([](Options& o) {
+         o.implicit_data = true;
+         o.trailing = zeros(12);
+       })},
+      {"no preamble, zero padding", with([](Options& o) {
+         o.preamble = false;
+         o.trailing = zeros(6);
+       })},
+      {"odd element lengths (old writers)", with([](Options& o) { o.odd_lengths = true; })},
+      {"private tags of VR UN, one a sequence of undefined length", with([](Options& o) { o.private_un = true; })},
+      {"file meta group in implicit VR", with([](Options& o) { o.implicit_meta = true; })},
+      {"(0002,0001) written as UN", with([](Options& o) { o.version_vr = "UN"; })},
+      {"(0002,0001) written as OW", with([](Options& o) { o.version_vr = "OW"; })},
+      {"every quirk at once", with([](Options& o) {
+         o.preamble = false;
+         o.odd_lengths = true;
+         o.private_un = true;
+         o.trailing = trailing_padding_element(8);
+         o.trailing.resize(o.trailing.size() + 3, 0);
+       })},
+      {"an element after the pixel data that claims 2 GB", with([](Options& o) { o.trailing = element_beyond_the_file(); }),
+       "an element longer than the file"},
+  };
+  int gdcm_read = 0;
+  for (const auto& v : variants) {
+    INFO(v.name);
+    const Bytes bytes = make_file(v.o);
+    const fs::path file = dir / (std::to_string(&v - variants.data()) + ".dcm");
+    std::ofstream(file, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    const int gdcm = gdcm_decodes(file);
+    INFO("GDCM: " << (gdcm == 1 ? "decodes it" : gdcm == 0 ? "refuses it" : "aborts"));
+    gdcm_read += gdcm == 1;
+    const auto span = std::span(reinterpret_cast<const std::byte*>(bytes.data()), bytes.size());
+    auto vol = io::read_dicom_series({{file.string(), span}}, file.string());
+    INFO("ours: " << (vol.ok() ? std::string("reads it") : vol.error().message));
+    if (v.unsafe) {
+      REQUIRE_FALSE(vol.ok());
+      CHECK_THAT(vol.error().message, Catch::Contains(v.unsafe));
+      continue;
+    }
+    // Never stricter than GDCM; and every variant here is one real files have, which we read
+    // (also where Debian's GDCM alone aborts on the padding or refuses the bytes after the pixels:
+    // it is given the data set without them).
+    if (gdcm == 1) CHECK(vol.ok());
+    REQUIRE(vol.ok());
+    // The same voxels (signed 16-bit, read as float32) and the spacing from the header.
+    REQUIRE(vol->dims == std::array<int64_t, 3>{kW, kH, 1});
+    REQUIRE(vol->type == scene::VoxelType::F32);
+    std::vector<float> got(kW * kH);
+    std::memcpy(got.data(), vol->data.data(), got.size() * 4);
+    const auto want = base_pixels();
+    CHECK(got == std::vector<float>(want.begin(), want.end()));
+    CHECK(vol->spacing[0] == Approx(0.25));
+    CHECK(vol->spacing[1] == Approx(0.5));
+    // Content detection finds it too (a file without a preamble only after every other format).
+    io::VolumeFileInfo fi;
+    auto opened = io::open_volume(file, &fi);
+    CHECK(opened.ok());
+    CHECK(fi.format == "DICOM");
+  }
+  // The differential test means something only where GDCM reads most of the variants (12 of the 17
+  // with Debian 12's GDCM 3.0.21: not 6 or 7 zero bytes, nor text, nor zeros after a padding
+  // element, after the pixel data, nor the unsafe length).
+  CHECK(gdcm_read >= 12);
+}
