@@ -34,6 +34,11 @@ target_compile_definitions(interfero_engine PUBLIC GLM_FORCE_XYZW_ONLY)
 # Installed (and aliased in the tree) as Interfero::engine.
 set_target_properties(interfero_engine PROPERTIES EXPORT_NAME engine)
 add_library(Interfero::engine ALIAS interfero_engine)
+# UBSan's vptr check needs the typeinfo of the classes it sees used; Debian builds glslang without
+# RTTI, so the one file that uses glslang's classes goes without that check.
+if(INTERFERO_SANITIZE OR INTERFERO_FUZZ)
+  set_source_files_properties(src/gpu/shader_compiler.cpp PROPERTIES COMPILE_OPTIONS -fno-sanitize=vptr)
+endif()
 
 # Shaders are compiled at run time (so a mode writer's edit needs no rebuild, and errors carry the
 # file and line); the build copies them next to the binary.

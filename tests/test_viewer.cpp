@@ -112,6 +112,28 @@ TEST_CASE("viewer: --screenshot FILE --frames N renders N frames, writes the las
   CHECK(std::abs(int(img.rgba[mid]) - int(img.rgba[corner])) + std::abs(int(img.rgba[mid + 1]) - int(img.rgba[corner + 1])) > 10);
 }
 
+TEST_CASE("viewer: an edit the modes refuse is shown and undone; the last good state stays", "[viewer]") {
+  const fs::path dir = test::scratch_dir("viewer_edit_refused");
+  {
+    std::ofstream s(dir / "edit.txt");
+    s << "mode pcvr\nedit modulation 0.8\nwait 1\nscreenshot " << (dir / "a.png").string() << "\n"
+      << "edit modulation 5\nwait 1\nexpect-error $.modes.pcvr.modulation: must lie in [0, 1]\n"
+      << "screenshot " << (dir / "b.png").string() << "\nsave " << (dir / "scene.json").string() << "\nquit\n";
+  }
+  const int code = run_viewer("--script " + (dir / "edit.txt").string(), dir);
+  const std::string log = slurp(dir / "log");
+  INFO(log);
+  REQUIRE(code == 0);
+  CHECK_THAT(log, Catch::Contains("must lie in [0, 1] (the edit is undone)"));
+  // The image and the saved scene are the last good state's: modulation 0.8, not 5.
+  CHECK(io::read_png(dir / "a.png").take().rgba == io::read_png(dir / "b.png").take().rgba);
+  const auto j = nlohmann::json::parse(slurp(dir / "scene.json"));
+  bool found = false;
+  for (const auto& m : j["modes"].items())
+    if (m.key() == "pcvr") found = m.value()["modulation"].get<double>() == 0.8;
+  CHECK(found);
+}
+
 TEST_CASE("viewer: a bad script line is one clear error", "[viewer]") {
   const fs::path dir = test::scratch_dir("viewer_bad");
   { std::ofstream(dir / "bad.txt") << "wait 1\nfrobnicate 3\n"; }
@@ -471,8 +493,13 @@ TEST_CASE("viewer: 500 lens positions and 50 window sizes leave host and device 
   // Sizes cost their pipelines up to the cap, and then nothing more: measured +11 MiB after the
   // first 50 sizes and +0.6 to 1.6 MiB after the next 50 (without the viewer's fixed mmap
   // threshold, +130 to 180 MiB of heap fragments after the first 50).
+  // These hold for glibc's allocator; under AddressSanitizer (./interfero test runs the viewer tests
+  // there too) its own allocator keeps up to 256 MB of freed blocks in quarantine, so only the
+  // engine's counts above are asserted.
+#if !defined(__SANITIZE_ADDRESS__)
   CHECK(moved.rss_kib < warm.rss_kib + 16 * 1024);
   CHECK(sized1.rss_kib < warm.rss_kib + 48 * 1024);
   CHECK(sized2.rss_kib < sized1.rss_kib + 8 * 1024);
   CHECK(end.rss_kib < warm.rss_kib + 48 * 1024);
+#endif
 }

@@ -8,7 +8,31 @@
 #include <cstdlib>
 #include <cstring>
 
+#include <dlfcn.h>
+#include <link.h>
+
 namespace interfero::gpu {
+
+namespace {
+#if defined(__SANITIZE_ADDRESS__)
+// Sanitizer builds only: the Vulkan loader unloads the driver and the layers when the instance
+// goes, and LeakSanitizer then reports what they keep for the process's life with frames of an
+// unknown module, which no suppression can name. Pinning them (RTLD_NODELETE on what is loaded
+// already) keeps their names for tests/lsan.supp.
+void pin_vulkan_libraries() {
+  dl_iterate_phdr(
+      [](dl_phdr_info* info, size_t, void*) {
+        const char* name = info->dlpi_name;
+        if (name && (std::strstr(name, "libvulkan_") || std::strstr(name, "libVkLayer_")))
+          dlopen(name, RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);  // (a handle never closed: that is the point)
+        return 0;
+      },
+      nullptr);
+}
+#else
+void pin_vulkan_libraries() {}
+#endif
+}  // namespace
 
 const char* vk_result_name(VkResult r) {
   switch (r) {
@@ -259,6 +283,7 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& options) 
   if (VkResult r = vkCreateDevice(pick.dev, &dci, nullptr, &ctx->device_); r != VK_SUCCESS)
     return internal_error(fmt::format("cannot create the Vulkan device on {} ({})", ctx->device_name_, vk_result_name(r)));
   vkGetDeviceQueue(ctx->device_, pick.family, 0, &ctx->queue_);
+  pin_vulkan_libraries();
   if (import_host)
     ctx->host_import_ = reinterpret_cast<PFN_vkGetMemoryHostPointerPropertiesEXT>(
         vkGetDeviceProcAddr(ctx->device_, "vkGetMemoryHostPointerPropertiesEXT"));

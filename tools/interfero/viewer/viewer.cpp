@@ -84,6 +84,10 @@ class Viewer {
   // Mouse input from GLFW (the callbacks forward here).
   void on_mouse_button(int button, int action, int mods);
   void on_cursor(double x, double y);
+  // Where the pointer was as of the last event handled. (glfwGetCursorPos asks the X server where
+  // it is now: a press handled after the moves that followed it, as in a slow frame, would start
+  // its drag at the drag's end and move nothing.)
+  void pointer(double& x, double& y) const;
   void on_scroll(double dy);
 
  private:
@@ -131,6 +135,8 @@ class Viewer {
   int drag_lens_ = -1;
   int drag_point_ = -1;  // a multi-wavelength control point
   double mx_ = 0, my_ = 0;
+  bool have_cursor_ = false;
+  double cursor_x_ = 0, cursor_y_ = 0;  // the last cursor event's position
   int real_drags_ = 0;   // drags by the window system (a script can wait for one)
   int real_inputs_ = 0;  // drags and placed λ points by the window system (`wait-input N`)
   int wait_inputs_ = 0;
@@ -143,6 +149,9 @@ class Viewer {
   std::set<std::string> open_sections_;  // panel sections a script opened
   double index_range_ = 0;  // the index editor's vertical range (f), fixed while the user drags
   std::string render_error_;  // the last frame's error (a shader that does not compile): shown, not fatal
+  std::string edit_error_;    // why the last edit was refused (a parameter out of range): shown, not fatal
+  scene::Scene good_scene_;   // the scene and context mode of the last rebuild that succeeded
+  std::string good_context_;
   Clock::time_point last_shader_poll_ = Clock::now();
   int frame_ = 0;
   std::vector<std::string> script_;
@@ -156,6 +165,9 @@ class Viewer {
   Status create_swapchain();
   void destroy_swapchain();
   Status rebuild_modes();
+  // An edit from the panel or the mouse: rebuilds the modes; a failure is shown in the panel and
+  // the scene goes back to the last state whose modes built.
+  void apply_edit();
   Status render_scene();
   Status present();
   Status show_progress(const std::string& text, float fraction);
@@ -455,7 +467,22 @@ Status Viewer::rebuild_modes() {
   s_.set_azimuth_offset(0);
   glfwSetWindowTitle(window_, title().c_str());
   dirty_ = true;
+  good_scene_ = s_.scene;
+  good_context_ = s_.context;
   return Ok{};
+}
+
+void Viewer::apply_edit() {
+  Status st = rebuild_modes();
+  if (st.ok()) {
+    edit_error_.clear();
+    return;
+  }
+  edit_error_ = st.error().message;
+  spdlog::error("{} (the edit is undone)", edit_error_);
+  s_.scene = good_scene_;
+  s_.context = good_context_;
+  if (Status again = rebuild_modes(); !again.ok()) edit_error_ += "; the last good state fails too: " + again.error().message;
 }
 
 Status Viewer::render_scene() {
@@ -663,7 +690,7 @@ void Viewer::on_mouse_button(int button, int action, int mods) {
   if (!loaded_) return;
   if (button != GLFW_MOUSE_BUTTON_LEFT && button != GLFW_MOUSE_BUTTON_RIGHT && button != GLFW_MOUSE_BUTTON_MIDDLE) return;
   if (action == GLFW_PRESS) {
-    glfwGetCursorPos(window_, &mx_, &my_);
+    pointer(mx_, my_);
     spdlog::debug("mouse press {} at {:.0f},{:.0f}", button, mx_, my_);
     if (over_ui(mx_, my_) || dragging_) return;
     const double u = mx_ / std::max(1u, extent_.width), v = my_ / std::max(1u, extent_.height);
@@ -687,7 +714,19 @@ void Viewer::on_mouse_button(int button, int action, int mods) {
   }
 }
 
+void Viewer::pointer(double& x, double& y) const {
+  if (have_cursor_) {
+    x = cursor_x_;
+    y = cursor_y_;
+  } else {
+    glfwGetCursorPos(window_, &x, &y);
+  }
+}
+
 void Viewer::on_cursor(double x, double y) {
+  have_cursor_ = true;
+  cursor_x_ = x;
+  cursor_y_ = y;
   if (!dragging_ || !loaded_) return;
   const double dx = x - mx_, dy = y - my_;
   mx_ = x;
@@ -710,7 +749,7 @@ void Viewer::on_cursor(double x, double y) {
     auto& q = (*pts)[size_t(drag_point_)];
     q[0] = std::clamp(q[0].get<double>() + dx / std::max(1u, extent_.width), 0.0, 1.0);
     q[1] = std::clamp(q[1].get<double>() + dy / std::max(1u, extent_.height), 0.0, 1.0);
-    (void)rebuild_modes();  // only the interference pass runs again: the rays are cached
+    apply_edit();  // only the interference pass runs again: the rays are cached
     return;
   }
   if (drag_lens_ >= 0) {
@@ -724,7 +763,7 @@ void Viewer::on_cursor(double x, double y) {
       l.x = std::clamp(l.x + du, 0.0, 1.0 - l.w);
       l.y = std::clamp(l.y + dv, 0.0, 1.0 - l.h);
     }
-    (void)rebuild_modes();
+    apply_edit();
     return;
   }
   // Orbit: 0.4 degree a pixel.
@@ -739,13 +778,13 @@ void Viewer::on_cursor(double x, double y) {
 void Viewer::on_scroll(double dy) {
   if (!loaded_) return;
   double x, y;
-  glfwGetCursorPos(window_, &x, &y);
+  pointer(x, y);
   if (over_ui(x, y)) return;
   const int lens = lens_at(x, y);
   if (lens >= 0 && s_.scene.lenses[size_t(lens)].circle) {
     auto& l = s_.scene.lenses[size_t(lens)];
     l.r = std::clamp(l.r * (dy > 0 ? 1.1 : 1 / 1.1), 0.01, 0.5);  // the wheel over a lens resizes it
-    (void)rebuild_modes();
+    apply_edit();
     return;
   }
   auto& c = s_.scene.camera;  // zoom: a magnification, for every projection
@@ -923,7 +962,7 @@ void Viewer::edit_wavelength_points() {
     }
     ImGui::PopID();
   }
-  if (changed) (void)rebuild_modes();
+  if (changed) apply_edit();
 }
 
 // Each control point's marker on the image, with its λ.
@@ -992,19 +1031,20 @@ void Viewer::draw_ui() {
     ImGui::Text("%dx%d%s: %.1f ms", render_w_, render_h_, low_res_shown_ ? " (dragging: reduced)" : "", render_ms_);
     ImGui::TextWrapped("F1 keys, Tab panel, F12 screenshot, Ctrl+S save");
     if (ImGui::SmallButton(dock_left_ ? "dock right" : "dock left")) dock_left_ = !dock_left_;
-    if (!render_error_.empty()) {
+    for (const std::string* e : {&render_error_, &edit_error_}) {
+      if (e->empty()) continue;
       ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1.0f, 0.4f, 0.4f, 1.0f));
-      ImGui::TextWrapped("%s", render_error_.c_str());
+      ImGui::TextWrapped("%s", e->c_str());
       ImGui::PopStyleColor();
     }
     if (ImGui::CollapsingHeader("Mode", ImGuiTreeNodeFlags_DefaultOpen)) {
       for (const auto& m : s_.scene.modes)
         if (ImGui::RadioButton(m.name.c_str(), s_.context == m.name)) {
           s_.context = m.name;
-          (void)rebuild_modes();
+          apply_edit();
         }
       if (nlohmann::json* p = context_params()) {
-        if (edit_mode_params(s_.context, *p)) (void)rebuild_modes();
+        if (edit_mode_params(s_.context, *p)) apply_edit();
         if (wavelength_points()) edit_wavelength_points();
       }
     }
@@ -1082,7 +1122,7 @@ void Viewer::draw_ui() {
         s_.scene.lenses.push_back(l);
         changed = true;
       }
-      if (changed) (void)rebuild_modes();
+      if (changed) apply_edit();
     }
     if (section("Specimen slicer")) {
       bool on = s_.scene.slicer.has_value();
@@ -1110,7 +1150,7 @@ void Viewer::draw_ui() {
         }
         changed |= slicer_view_.draw(sp, s_.volume.extent(), s_.frame.camera.forward, s_.volume.unit, 150.0f);
       }
-      if (changed) (void)rebuild_modes();
+      if (changed) apply_edit();
     }
     ImGui::End();
   }
@@ -1324,7 +1364,9 @@ Status Viewer::run_script_line(const std::string& line) {
     in >> side;
     if (side != "left" && side != "right") return bad();
     dock_left_ = side == "left";
-  } else if (cmd == "set") {
+  } else if (cmd == "set" || cmd == "edit") {
+    // `set`: a script's own change (a failure stops the script); `edit`: the same change as the
+    // panel makes it (a failure is shown in the panel and undone).
     std::string key, value;
     if (!(in >> key >> value)) return bad();
     nlohmann::json* p = context_params();
@@ -1337,13 +1379,17 @@ Status Viewer::run_script_line(const std::string& line) {
         return bad();
       }
     }
+    if (cmd == "edit") {
+      apply_edit();
+      return Ok{};
+    }
     return rebuild_modes();
   } else if (cmd == "drag") {
     double dx = 0, dy = 0;
     if (!(in >> dx >> dy)) return bad();
     dragging_ = true;
     drag_lens_ = -1;
-    glfwGetCursorPos(window_, &mx_, &my_);
+    pointer(mx_, my_);
     on_cursor(mx_ + dx, my_ + dy);
     dragging_ = false;
   } else if (cmd == "screenshot") {
@@ -1418,12 +1464,14 @@ Status Viewer::run_script_line(const std::string& line) {
     if (!(in >> ms) || ms < 0 || ms > 60000) return bad();
     std::this_thread::sleep_for(std::chrono::milliseconds(ms));
   } else if (cmd == "expect-error") {
-    // Tests of hot reload: the last frame's error must contain TEXT (the viewer goes on).
+    // Tests of hot reload and of refused edits: the last frame's error, or the last edit's, must
+    // contain TEXT (the viewer goes on).
     std::string text;
     std::getline(in, text);
     text.erase(0, text.find_first_not_of(' '));
-    if (render_error_.find(text) == std::string::npos)
-      return input_error(fmt::format("{}: expected an error containing '{}', got '{}'", opt_.script, text, render_error_));
+    if (render_error_.find(text) == std::string::npos && edit_error_.find(text) == std::string::npos)
+      return input_error(fmt::format("{}: expected an error containing '{}', got '{}'", opt_.script, text,
+                                     render_error_.empty() ? edit_error_ : render_error_));
   } else if (cmd == "memory") {
     // Tests of long sessions: what the process and the renderer hold now.
     std::string label;
