@@ -54,6 +54,23 @@ add_test(NAME viewer_real_mouse_drag_orbits
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/viewer_input.sh $<TARGET_FILE:interfero> ${CMAKE_BINARY_DIR}/test-scratch/viewer-input)
 set_tests_properties(viewer_real_mouse_drag_orbits PROPERTIES TIMEOUT 120)
 
+# What the sanitizer build runs besides the readers' tests: the viewer's (a real window under Xvfb;
+# INTERFERO_BIN is the sanitized binary with its modes) and the plugin boundary's, where a mode's
+# leak or an unloaded mode's table used after dlclose would show.
+add_executable(interfero_sanitized_tests test_main.cpp render_helpers.cpp test_viewer.cpp test_plugin.cpp
+  test_renderer.cpp)
+target_include_directories(interfero_sanitized_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(interfero_sanitized_tests PRIVATE interfero_io interfero_engine Catch2::Catch2 ZLIB::ZLIB
+                      ${INTERFERO_FORMAT_LIBS})
+target_compile_definitions(interfero_sanitized_tests PRIVATE
+  INTERFERO_TEST_SCRATCH="${CMAKE_BINARY_DIR}/test-scratch-sanitized"
+  INTERFERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  INTERFERO_TEST_PLUGIN_DIR="${INTERFERO_TEST_PLUGIN_DIR}"
+  INTERFERO_MODE_DIR="${INTERFERO_MODE_DIR}"
+  INTERFERO_BIN="$<TARGET_FILE:interfero>")
+add_dependencies(interfero_sanitized_tests interfero ${_test_plugins})
+set_target_properties(interfero_sanitized_tests PROPERTIES EXCLUDE_FROM_ALL ON)
+
 # The reader and scene tests alone (no device needed): what the sanitizer build runs.
 add_executable(interfero_reader_tests test_main.cpp test_readers.cpp test_formats.cpp test_dicom_quirks.cpp test_nrrd.cpp test_volume.cpp
   test_scene.cpp)
