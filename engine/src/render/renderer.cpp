@@ -159,11 +159,14 @@ constexpr size_t kMaxPipelines = 16;
 
 VkFormat pass_format(uint32_t f) { return f == IFO_FORMAT_R32F ? VK_FORMAT_R32_SFLOAT : VK_FORMAT_R32G32B32A32_SFLOAT; }
 
+// Never what `frame` itself used: a frame of more passes than the cap would compile them all again
+// every frame.
 template <class Map>
-void trim_pipelines(Map& pipelines, size_t keep) {
+void trim_pipelines(Map& pipelines, size_t keep, uint64_t frame) {
   while (pipelines.size() > keep) {
     auto oldest = std::min_element(pipelines.begin(), pipelines.end(),
                                    [](const auto& a, const auto& b) { return a.second.last_used < b.second.last_used; });
+    if (oldest->second.last_used == frame) break;
     pipelines.erase(oldest);
   }
 }
@@ -1080,9 +1083,9 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
   // The frame's work is done: what it did not use can go (render/resource_pool.hpp).
   I.images.end_frame();
   I.readback.end_frame();
+  trim_pipelines(I.raycast_pipelines, kMaxPipelines, I.frames);
+  trim_pipelines(I.pass_pipelines, kMaxPipelines, I.frames);
   ++I.frames;
-  trim_pipelines(I.raycast_pipelines, kMaxPipelines);
-  trim_pipelines(I.pass_pipelines, kMaxPipelines);
 
   std::vector<ModeImage> out;
   for (size_t m = 0; m < plans.size(); ++m) {
