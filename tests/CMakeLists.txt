@@ -21,23 +21,30 @@ endforeach()
 # Each mode folder keeps its own tests; they build into the one test binary.
 file(GLOB INTERFERO_MODE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/modes/*/tests/*.cpp)
 
-add_executable(interfero_tests
-  test_main.cpp render_helpers.cpp
+# A test binary: test_main.cpp and SOURCES against the engine and the readers, with its own scratch
+# folder; GPU ones also know the test plugins, the modes and the interfero binary (which they start).
+function(interfero_test_binary name scratch)
+  cmake_parse_arguments(T "GPU" "" "SOURCES" ${ARGN})
+  add_executable(${name} test_main.cpp ${T_SOURCES})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(${name} SYSTEM PRIVATE ${NIFTI_INCLUDE_DIR} ${GDCM_INCLUDE_DIRS})
+  target_link_libraries(${name} PRIVATE interfero_io interfero_engine Catch2::Catch2 ZLIB::ZLIB ${INTERFERO_FORMAT_LIBS})
+  target_compile_definitions(${name} PRIVATE INTERFERO_TEST_SCRATCH="${CMAKE_BINARY_DIR}/${scratch}"
+                             INTERFERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(T_GPU)
+    target_compile_definitions(${name} PRIVATE INTERFERO_TEST_PLUGIN_DIR="${INTERFERO_TEST_PLUGIN_DIR}"
+                               INTERFERO_MODE_DIR="${INTERFERO_MODE_DIR}" INTERFERO_BIN="$<TARGET_FILE:interfero>")
+    add_dependencies(${name} interfero ${_test_plugins})
+  endif()
+endfunction()
+
+interfero_test_binary(interfero_tests test-scratch GPU SOURCES
+  render_helpers.cpp
   test_frame_graph.cpp test_scene.cpp test_volume.cpp test_nrrd.cpp test_plugin.cpp
   test_shader_compiler.cpp test_renderer.cpp test_golden.cpp test_cli.cpp test_tools.cpp test_readers.cpp
   test_formats.cpp test_dicom_quirks.cpp test_bricks.cpp test_occupancy.cpp test_viewer.cpp test_hot_reload.cpp
   ${INTERFERO_MODE_TESTS})
-target_include_directories(interfero_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(interfero_tests PRIVATE interfero_io interfero_engine Catch2::Catch2 ZLIB::ZLIB interfero_warnings
-                      ${INTERFERO_FORMAT_LIBS})
-target_include_directories(interfero_tests SYSTEM PRIVATE ${NIFTI_INCLUDE_DIR} ${GDCM_INCLUDE_DIRS})
-target_compile_definitions(interfero_tests PRIVATE
-  INTERFERO_TEST_SCRATCH="${CMAKE_BINARY_DIR}/test-scratch"
-  INTERFERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  INTERFERO_TEST_PLUGIN_DIR="${INTERFERO_TEST_PLUGIN_DIR}"
-  INTERFERO_MODE_DIR="${INTERFERO_MODE_DIR}"
-  INTERFERO_BIN="$<TARGET_FILE:interfero>")
-add_dependencies(interfero_tests interfero ${_test_plugins})
+target_link_libraries(interfero_tests PRIVATE interfero_warnings)
 
 catch_discover_tests(interfero_tests
   PROPERTIES ENVIRONMENT "VK_LOADER_DEBUG=none"
@@ -57,27 +64,10 @@ set_tests_properties(viewer_real_mouse_drag_orbits PROPERTIES TIMEOUT 120)
 # What the sanitizer build runs besides the readers' tests: the viewer's (a real window under Xvfb;
 # INTERFERO_BIN is the sanitized binary with its modes) and the plugin boundary's, where a mode's
 # leak or an unloaded mode's table used after dlclose would show.
-add_executable(interfero_sanitized_tests test_main.cpp render_helpers.cpp test_viewer.cpp test_plugin.cpp
-  test_renderer.cpp)
-target_include_directories(interfero_sanitized_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(interfero_sanitized_tests PRIVATE interfero_io interfero_engine Catch2::Catch2 ZLIB::ZLIB
-                      ${INTERFERO_FORMAT_LIBS})
-target_compile_definitions(interfero_sanitized_tests PRIVATE
-  INTERFERO_TEST_SCRATCH="${CMAKE_BINARY_DIR}/test-scratch-sanitized"
-  INTERFERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  INTERFERO_TEST_PLUGIN_DIR="${INTERFERO_TEST_PLUGIN_DIR}"
-  INTERFERO_MODE_DIR="${INTERFERO_MODE_DIR}"
-  INTERFERO_BIN="$<TARGET_FILE:interfero>")
-add_dependencies(interfero_sanitized_tests interfero ${_test_plugins})
+interfero_test_binary(interfero_sanitized_tests test-scratch-sanitized GPU SOURCES
+  render_helpers.cpp test_viewer.cpp test_plugin.cpp test_renderer.cpp)
 set_target_properties(interfero_sanitized_tests PROPERTIES EXCLUDE_FROM_ALL ON)
 
 # The reader and scene tests alone (no device needed): what the sanitizer build runs.
-add_executable(interfero_reader_tests test_main.cpp test_readers.cpp test_formats.cpp test_dicom_quirks.cpp test_nrrd.cpp test_volume.cpp
-  test_scene.cpp)
-target_include_directories(interfero_reader_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(interfero_reader_tests PRIVATE interfero_io interfero_engine Catch2::Catch2 ZLIB::ZLIB
-                      ${INTERFERO_FORMAT_LIBS})
-target_include_directories(interfero_reader_tests SYSTEM PRIVATE ${NIFTI_INCLUDE_DIR} ${GDCM_INCLUDE_DIRS})
-target_compile_definitions(interfero_reader_tests PRIVATE
-  INTERFERO_TEST_SCRATCH="${CMAKE_BINARY_DIR}/test-scratch-readers"
-  INTERFERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+interfero_test_binary(interfero_reader_tests test-scratch-readers SOURCES
+  test_readers.cpp test_formats.cpp test_dicom_quirks.cpp test_nrrd.cpp test_volume.cpp test_scene.cpp)
