@@ -95,14 +95,14 @@ class ElementWalker {
     uint64_t group_end = 0;
     while (pos + 8 <= b_.size() && u16(pos, false) == 0x0002) {
       const uint16_t elem = u16(pos + 2, false);
-      const bool implicit_meta = !is_vr(char(b_[pos + 4]), char(b_[pos + 5]));
+      const char v0 = char(b_[pos + 4]), v1 = char(b_[pos + 5]);
+      const bool implicit_meta = !is_vr(v0, v1);
       IFO_TRY(len, element_header(pos, !implicit_meta, false));
       if (len.length == kUndefined) return bad("a file meta element of undefined length");
       // A meta element in the wrong VR (old writers) is read by its length like any other: GDCM
       // reads such files, and where its meta reader asserts on one (fuzzing found some) that
       // happens in the decoder's process, as one error line. Only a sequence has no place here.
-      if (!implicit_meta && char(b_[pos - (len.long_form ? 8 : 4)]) == 'S' && char(b_[pos - (len.long_form ? 7 : 3)]) == 'Q')
-        return bad("a sequence in the file meta information");
+      if (!implicit_meta && v0 == 'S' && v1 == 'Q') return bad("a sequence in the file meta information");
       if (elem == 0x0000) {
         if (len.length != 4) return bad("a malformed meta group length");
         group_end = pos + 4 + uint64_t(u32(pos, false));
