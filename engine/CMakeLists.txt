@@ -19,9 +19,9 @@ add_library(interfero_engine STATIC
   src/scene/scene.cpp
   src/optics/reference_dvr.cpp
   src/optics/reference_opd.cpp
-  src/optics/interference.cpp
   src/render/volume_texture.cpp
   src/render/occupancy.cpp
+  src/render/channel_program.cpp
   src/render/renderer.cpp
   src/render/composite.cpp)
 target_include_directories(interfero_engine PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

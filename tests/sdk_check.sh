@@ -15,7 +15,7 @@ leaked=$(cd "$scratch/prefix" && find . -path '*src*')
 if [ -n "$leaked" ]; then echo "FAIL: src/ leaked into the SDK: $(echo "$leaked" | head -3 | tr '\n' ' ')" >&2; exit 1; fi
 test -f "$scratch/prefix/include/interfero/plugin/mode_abi.h"
 "$src/tools/new-mode" sdk-probe "$scratch/outside" 2>/dev/null
-for dir in "$scratch/outside/sdk-probe" "$src/examples/modes/mip" "$src/examples/modes/gradient"; do
+for dir in "$scratch/outside/sdk-probe" "$src/examples/modes/mip" "$src/examples/modes/gradient" "$src/examples/modes/xray"; do
   name=$(basename "$dir")
   cmake -S "$dir" -B "$scratch/build-$name" -G Ninja -DCMAKE_PREFIX_PATH="$scratch/prefix" >"$scratch/$name.log" 2>&1 ||
     { cat "$scratch/$name.log"; exit 1; }
@@ -29,4 +29,4 @@ cmake -S "$src/tests/sdk_host" -B "$scratch/build-host" -G Ninja -DCMAKE_PREFIX_
   { cat "$scratch/host.log"; exit 1; }
 cmake --build "$scratch/build-host" >>"$scratch/host.log" 2>&1 || { cat "$scratch/host.log"; exit 1; }
 "$scratch/build-host/sdk_host" >>"$scratch/host.log" 2>&1 || { cat "$scratch/host.log"; exit 1; }
-echo "SDK check: install, scaffold, three out-of-tree modes built and rendered, a host linked to the engine, in $(( $(date +%s) - start )) s"
+echo "SDK check: install, scaffold, four out-of-tree modes built and rendered, a host linked to the engine, in $(( $(date +%s) - start )) s"

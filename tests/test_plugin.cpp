@@ -34,7 +34,12 @@ TEST_CASE("incompatible or broken plugins are refused with the file and the reas
   REQUIRE_FALSE(bad.ok());
   CHECK_THAT(bad.error().message, Catch::Contains("libifo-mode-badabi.so") &&
                                       Catch::Contains("built for mode ABI version 99") &&
-                                      Catch::Contains("speaks version 1"));
+                                      Catch::Contains("speaks version 2"));
+
+  // A mode of the first ABI (a closed set of channels, fixed-size names) is refused the same way.
+  auto old = plugin::load_mode_file(test_plugins() / "libifo-mode-oldabi.so", "oldabi");
+  REQUIRE_FALSE(old.ok());
+  CHECK_THAT(old.error().message, Catch::Contains("built for mode ABI version 1,") && Catch::Contains("speaks version 2"));
 
   auto small = plugin::load_mode_file(test_plugins() / "libifo-mode-smalltable.so", "smalltable");
   REQUIRE_FALSE(small.ok());

@@ -52,8 +52,14 @@ TEST_CASE("a mode's own passes run, its unread pass is culled, unchanged frames 
   CHECK(g.stats("raycast:ray.full").executed == 2);
   CHECK(g.stats("culltest.invert").executed == 2);
 
-  // A new transfer function is an input change: the rays are cast again.
+  // A new transfer function is an input change: the rays are cast again. (The DVR channel carries
+  // the function in its parameters, so setting the same function again changes nothing.)
   r->set_transfer_function(scene::TransferFunction::default_tf());
+  REQUIRE(r->render(f).ok());
+  CHECK(g.stats("raycast:ray.full").executed == 2);
+  auto pts = scene::TransferFunction::default_tf().points();
+  pts.back().rgba[0] *= 0.5;
+  r->set_transfer_function(scene::TransferFunction::create(pts).take());
   REQUIRE(r->render(f).ok());
   CHECK(g.stats("raycast:ray.full").executed == 3);
   REQUIRE_VALIDATION_CLEAN();
@@ -103,7 +109,7 @@ TEST_CASE("mode parameter errors name the JSON path; exceptions never cross the 
   REQUIRE_VALIDATION_CLEAN();
 }
 
-TEST_CASE("a request the host refuses is logged with its reason; an input mistake stays an input error", "[plugin][gpu]") {
+TEST_CASE("a request the host refuses is logged, and its reason reaches the mode; an input mistake stays an input error", "[plugin][gpu]") {
   auto v = scene::make_phantom("blobs", 8).take();
   auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "blobs").take();
   auto mode = test::test_registry().load("culltest").value();
@@ -120,21 +126,25 @@ TEST_CASE("a request the host refuses is logged with its reason; an input mistak
   struct Case {
     const char* refuse;
     ErrorKind kind;
+    const char* call;
     const char* reason;
   };
-  for (const Case& c : {Case{"channel", ErrorKind::Input, "request_channels refused: it asked for ray-cast channels 0x80"},
-                        Case{"pass", ErrorKind::Internal, "add_pass refused: pass empty has 0 inputs and 0 outputs"},
-                        Case{"output", ErrorKind::Internal, "set_output refused: an output without a colour resource"}}) {
+  for (const Case& c : {Case{"channel", ErrorKind::Input, "request_cast", "a non-finite shear"},
+                        Case{"malformed-channel", ErrorKind::Internal, "request_cast",
+                             "channel org.interfero.test.bad: an \"over\" channel composites (rgb * a, a): its state is 4 floats, not 1"},
+                        Case{"pass", ErrorKind::Internal, "add_pass", "pass empty has 0 inputs and 0 outputs"},
+                        Case{"output", ErrorKind::Internal, "set_output", "its colour resource is handle 0x0"}}) {
     INFO(c.refuse);
     auto r = make_renderer(v, st);
     REQUIRE(r->add_mode(*mode, fmt::format(R"({{"refuse": "{}"}})", c.refuse)).ok());
     auto img = r->render(f);
     REQUIRE_FALSE(img.ok());
     CHECK(img.error().kind == c.kind);
-    CHECK_THAT(img.error().message, Catch::Contains("mode culltest: the host refused") && Catch::Contains("in the log"));
+    // ABI 2: the host's reason comes back to the mode, which reports it in its own error.
+    CHECK_THAT(img.error().message, Catch::Contains("mode culltest: the host refused") && Catch::Contains(c.reason));
     const auto lines = sink->last_formatted();
     REQUIRE_FALSE(lines.empty());
-    CHECK_THAT(lines.back(), Catch::Contains(std::string("mode culltest: ") + c.reason));
+    CHECK_THAT(lines.back(), Catch::Contains(std::string("mode culltest: ") + c.call + " refused: " + c.reason));
   }
   REQUIRE_VALIDATION_CLEAN();
 }

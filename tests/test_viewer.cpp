@@ -146,7 +146,7 @@ TEST_CASE("viewer: shader hot reload shows a compile error and recovers when the
   const fs::path dir = test::scratch_dir("viewer_reload");
   const fs::path shaders = dir / "shaders";
   fs::create_directories(shaders);
-  const fs::path good = test::source_dir() / "engine/shaders/interfere_pass.glsl";
+  const fs::path good = test::source_dir() / "modes/optics/shaders/interfere_pass.glsl";
   { std::ofstream(dir / "broken.glsl") << slurp(good) << "\nthis is not glsl;\n"; }
   {
     std::ofstream s(dir / "reload.txt");

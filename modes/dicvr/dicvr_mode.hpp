@@ -12,7 +12,8 @@
 //             (counter-clockwise from the image's +x axis as seen on screen, default 45), form
 //             ("sheared-pair" | "pixel-difference"), and the interference parameters (wavelength,
 //             phase_rad = the bias, modulation, fringe_filter).
-#include <interfero/plugin/interference_mode.hpp>
+#include <interfero/modes/interference.hpp>
+#include <interfero/modes/scene_channels.hpp>
 
 #include "dicvr_shaders.hpp"
 
@@ -42,29 +43,32 @@ class DicvrMode final : public Mode {
     const double amount = shear_voxels_ * frame.min_spacing;  // length units
     // Counter-clockwise on screen, whose rows go down: +angle turns from +x towards screen up (-down).
     const float right = float(amount * std::cos(a)), down = float(-amount * std::sin(a));
-    const uint32_t dvr_bit = need_dvr ? uint32_t(IFO_CHANNEL_DVR_COLOR) : 0u;
     unit_ = frame.length_unit ? frame.length_unit : "";
+    std::vector<Channel> channels;
+    IfoResource value = IFO_RESOURCE_NONE, dvr = IFO_RESOURCE_NONE;
     if (form_ == "sheared-pair") {
-      IfoChannelNames names = planner.request(IFO_CHANNEL_DOPD | dvr_bit, frame.region, right, down);
-      value_ = names.dopd;
-      dvr_ = need_dvr ? names.dvr_color : "";
+      channels.push_back(modes::dopd_channel(frame));
+      if (need_dvr) channels.push_back(modes::dvr_color_channel(frame));
+      const auto got = planner.cast(channels, frame.region, right, down);
+      value = got[0];
+      if (need_dvr) dvr = got[1];
     } else {
-      IfoChannelNames names = planner.request(IFO_CHANNEL_OPD | dvr_bit, frame.region);
-      opd_ = names.opd;
-      dvr_ = need_dvr ? names.dvr_color : "";
-      value_ = std::string(frame.instance) + ".dopd";
+      channels.push_back(modes::opd_channel(frame));
+      if (need_dvr) channels.push_back(modes::dvr_color_channel(frame));
+      const auto got = planner.cast(channels, frame.region);
+      if (need_dvr) dvr = got[1];
       const auto rect = region_pixels(frame);
       struct {
         float shear_px[4];
         int32_t region[4];
       } params = {{right / frame.pixel_size, down / frame.pixel_size, 0, 0}, {rect[0], rect[1], rect[2], rect[3]}};
-      planner.add_pass(Pass("pixel_difference", dicvr_shaders::k_pixel_difference, dicvr_shaders::k_pixel_difference_name)
-                           .input(opd_)
-                           .output(value_, IFO_FORMAT_R32F)
-                           .params(params));
+      value = planner.add_pass(Pass("pixel_difference", dicvr_shaders::k_pixel_difference, dicvr_shaders::k_pixel_difference_name)
+                                   .input(got[0])
+                                   .output("dopd", IFO_FORMAT_R32F)
+                                   .params(params))[0];
     }
-    passes_.add(planner, frame, frame.instance, value_, dvr_, ip_);
-    passes_.set_output(planner, ip_, value_, "dopd", unit_);
+    passes_.add(planner, frame, value, dvr, ip_);
+    passes_.set_output(planner, ip_, value, "dopd", unit_);
   }
 
   std::string describe() const override {
@@ -79,7 +83,7 @@ class DicvrMode final : public Mode {
   InterferenceParams ip_;
   InterferencePasses passes_;
   double shear_voxels_ = 1.0, angle_deg_ = 45.0;
-  std::string form_, value_, opd_, dvr_, unit_;
+  std::string form_, unit_;
 };
 
 }  // namespace interfero::modes

@@ -1,10 +1,11 @@
 // DVR: emission-absorption ray casting through the transfer function.
 //
-// Inputs:  channel dvr colour over this mode's region (from the host's shared ray loop).
+// Inputs:  the scene's DVR colour channel over this mode's region (modes/optics: one channel
+//          "over" the transfer function's samples, stopping at the termination alpha).
 // Outputs: RGBA (linear, premultiplied over the scene background), display range [0, 1].
 // Parameters: none of its own; transfer function, step and background are the scene's, because
 //             PCVR and DICVR composite over the very same DVR image.
-#include <interfero/plugin/mode_helper.hpp>
+#include <interfero/modes/scene_channels.hpp>
 
 namespace {
 
@@ -13,15 +14,11 @@ class DvrMode final : public interfero::mode::Mode {
   explicit DvrMode(interfero::mode::Params& /*params*/) {}
 
   void plan(const IfoFrameInfo& frame, interfero::mode::Planner& planner) override {
-    IfoChannelNames names = planner.request(IFO_CHANNEL_DVR_COLOR, frame.region);
-    color_ = names.dvr_color;
-    planner.set_output(interfero::mode::Output(color_, 0.0f, 1.0f));
+    const IfoResource color = planner.cast(interfero::modes::dvr_color_channel(frame), frame.region);
+    planner.set_output(interfero::mode::Output(color, 0.0f, 1.0f));
   }
 
   std::string describe() const override { return "{}"; }
-
- private:
-  std::string color_;
 };
 
 }  // namespace

@@ -12,7 +12,8 @@
 // PCVR-MW: wavelength_points [[x, y, lambda], ...] (normalised image coordinates, length units)
 //          instead of wavelength; lambda(x) is interpolated over the screen with the method's weights
 //          and the EXR carries the `wavelength` channel.
-#include <interfero/plugin/interference_mode.hpp>
+#include <interfero/modes/interference.hpp>
+#include <interfero/modes/scene_channels.hpp>
 
 namespace interfero::modes {
 
@@ -25,12 +26,13 @@ class PcvrMode final : public Mode {
 
   void plan(const IfoFrameInfo& frame, Planner& planner) override {
     const bool need_dvr = ip_.modulation < 1.0;
-    IfoChannelNames names = planner.request(IFO_CHANNEL_OPD | (need_dvr ? uint32_t(IFO_CHANNEL_DVR_COLOR) : 0u), frame.region);
-    opd_ = names.opd;
-    dvr_ = need_dvr ? names.dvr_color : "";
+    std::vector<Channel> channels = {modes::opd_channel(frame)};
+    if (need_dvr) channels.push_back(modes::dvr_color_channel(frame));
+    const auto got = planner.cast(channels, frame.region);
+    const IfoResource opd = got[0], dvr = need_dvr ? got[1] : IFO_RESOURCE_NONE;
     unit_ = frame.length_unit ? frame.length_unit : "";
-    passes_.add(planner, frame, frame.instance, opd_, dvr_, ip_);
-    passes_.set_output(planner, ip_, opd_, "opd", unit_);
+    passes_.add(planner, frame, opd, dvr, ip_);
+    passes_.set_output(planner, ip_, opd, "opd", unit_);
   }
 
   std::string describe() const override { return ip_.describe().dump(); }
@@ -38,7 +40,7 @@ class PcvrMode final : public Mode {
  private:
   InterferenceParams ip_;
   InterferencePasses passes_;
-  std::string opd_, dvr_, unit_;
+  std::string unit_;
 };
 
 }  // namespace interfero::modes

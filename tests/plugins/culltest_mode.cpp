@@ -1,10 +1,12 @@
 // A test mode with passes of its own: "invert" (read, so it runs) and "unused" (nothing reads it,
 // so the graph must cull it). Parameter "gain" scales the inverted colour; "throw_in_create" checks
 // that an exception in the mode never crosses the C boundary; "refuse" ("channel", "pass" or
-// "output") makes a request the host must refuse: an unknown channel (an input error), a pass
-// without outputs, an output without a colour resource (internal errors).
-#include <interfero/plugin/mode_helper.hpp>
+// "malformed-channel", "output") makes a request the host must refuse: a non-finite shear (an input
+// error), a malformed channel, a pass without outputs, an output without a colour resource (internal
+// errors). Its DVR input is the scene's DVR colour channel (modes/optics), as the DVR mode asks for it.
+#include <interfero/modes/scene_channels.hpp>
 
+#include <cmath>
 #include <stdexcept>
 
 namespace {
@@ -34,30 +36,33 @@ class CullTestMode final : public interfero::mode::Mode {
     refuse_ = p.string("refuse", "");
   }
   void plan(const IfoFrameInfo& frame, interfero::mode::Planner& planner) override {
-    if (refuse_ == "channel") planner.request(1u << 7, frame.region);
+    if (refuse_ == "channel")  // a twin channel with a non-finite shear: the user's mistake
+      planner.cast({interfero::mode::Channel("org.interfero.test.twin").map({{0, 0}, {1, 1}}).flags(IFO_CHANNEL_TWIN)},
+                   frame.region, std::nanf(""), 0.0f);
+    if (refuse_ == "malformed-channel")  // "over" with one float of state: the mode's mistake
+      planner.cast(interfero::mode::Channel("org.interfero.test.bad", "x", "bad.glsl").combine(IFO_COMBINE_OVER),
+                   frame.region);
     if (refuse_ == "pass") planner.add_pass(interfero::mode::Pass("empty", kInvert, "culltest_invert.comp"));
     if (refuse_ == "output") {
-      IfoOutputDesc out{};
-      out.struct_size = sizeof(out);
-      planner.set_output(out);
+      planner.set_output(interfero::mode::Output(IFO_RESOURCE_NONE, 0, 1));
     }
-    IfoChannelNames names = planner.request(IFO_CHANNEL_DVR_COLOR, frame.region);
-    dvr_ = names.dvr_color;
+    const IfoResource dvr = planner.cast(interfero::modes::dvr_color_channel(frame), frame.region);
+    IfoResource invert = IFO_RESOURCE_NONE;
     for (const char* pass_name : {"invert", "unused"}) {
-      const std::string out = std::string(frame.instance) + "." + pass_name;
       float params[4] = {gain_, 0, 0, 0};
-      planner.add_pass(interfero::mode::Pass(pass_name, kInvert, "culltest_invert.comp")
-                           .input(dvr_)
-                           .output(out, IFO_FORMAT_RGBA32F)
-                           .params(params));
+      const auto out = planner.add_pass(interfero::mode::Pass(pass_name, kInvert, "culltest_invert.comp")
+                                            .input(dvr)
+                                            .output(pass_name, IFO_FORMAT_RGBA32F)
+                                            .params(params));
+      if (std::string(pass_name) == "invert") invert = out[0];
     }
-    planner.set_output(interfero::mode::Output(std::string(frame.instance) + ".invert", 0, 1));
+    planner.set_output(interfero::mode::Output(invert, 0, 1));
   }
   std::string describe() const override { return "{\"gain\": " + std::to_string(gain_) + "}"; }
 
  private:
   float gain_ = 1;
-  std::string dvr_, refuse_;
+  std::string refuse_;
 };
 
 }  // namespace

@@ -8,7 +8,7 @@ target_link_libraries(interfero_imgui_backends PUBLIC ${IMGUI_LIBRARY} ${STB_LIB
 
 add_executable(interfero main.cpp session.cpp commands.cpp sweep.cpp bench_readers.cpp bench_table.cpp viewer/viewer.cpp
                viewer/curve_editor.cpp viewer/slicer_view.cpp)
-target_link_libraries(interfero PRIVATE interfero_io interfero_engine CLI11::CLI11 interfero_imgui_backends
+target_link_libraries(interfero PRIVATE interfero_io interfero_engine interfero_mode_optics CLI11::CLI11 interfero_imgui_backends
                       interfero_warnings)
 # Modes are loaded at run time; building the tool builds them too.
 get_property(_modes GLOBAL PROPERTY INTERFERO_MODES)

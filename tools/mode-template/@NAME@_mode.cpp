@@ -1,10 +1,11 @@
 // @NAME@: a new Interfero mode, made from tools/mode-template by tools/new-mode.
 //
-// As it comes, it takes the DVR colour channel from the host's shared ray loop and tints it in a
-// pass of its own (shaders/@NAME@.comp). Change what it asks for (IFO_CHANNEL_OPD, IFO_CHANNEL_DOPD
-// with a shear) and what its pass computes; see docs/writing-a-mode.md.
+// As it comes, it declares one ray-cast channel (shaders/@NAME@_channel.glsl: the mean value along
+// each ray), which the engine splices into its fused ray loop, and tints it in a pass of its own
+// (shaders/@NAME@.comp). Change what the channel integrates and what the pass computes; see
+// docs/writing-a-mode.md.
 //
-// Inputs:  DVR colour over the mode's region.
+// Inputs:  its channel over the mode's region.
 // Outputs: RGBA, display range [0, 1].
 // Parameters: tint [r, g, b] in [0, 1] (default [1, 0.8, 0.6]).
 #include <interfero/plugin/mode_helper.hpp>
@@ -31,15 +32,19 @@ class Mode final : public interfero::mode::Mode {
   }
 
   void plan(const IfoFrameInfo& frame, interfero::mode::Planner& planner) override {
-    IfoChannelNames names = planner.request(IFO_CHANNEL_DVR_COLOR, frame.region);
-    dvr_ = names.dvr_color;
-    out_ = std::string(frame.instance) + ".color";  // every resource starts with the instance name
+    using interfero::mode::Channel;
+    // No empty map: every cell counts, because the path length adds up in empty space too.
+    const IfoResource mean = planner.cast(Channel("org.example.@NAME@.mean", @ID@_shaders::k_@ID@_channel,
+                                                  @ID@_shaders::k_@ID@_channel_name)
+                                              .state(2)
+                                              .format(IFO_FORMAT_RGBA32F),
+                                          frame.region);
     const float params[4] = {tint_[0], tint_[1], tint_[2], 0.0f};
-    planner.add_pass(interfero::mode::Pass("tint", @ID@_shaders::k_@ID@, @ID@_shaders::k_@ID@_name)
-                         .input(dvr_)
-                         .output(out_, IFO_FORMAT_RGBA32F)
-                         .params(params));
-    planner.set_output(interfero::mode::Output(out_, 0.0f, 1.0f));
+    const IfoResource color = planner.add_pass(interfero::mode::Pass("tint", @ID@_shaders::k_@ID@, @ID@_shaders::k_@ID@_name)
+                                                   .input(mean)
+                                                   .output("color", IFO_FORMAT_RGBA32F)
+                                                   .params(params))[0];
+    planner.set_output(interfero::mode::Output(color, 0.0f, 1.0f));
   }
 
   std::string describe() const override {
@@ -49,7 +54,6 @@ class Mode final : public interfero::mode::Mode {
 
  private:
   std::array<float, 3> tint_{1.0f, 0.8f, 0.6f};
-  std::string dvr_, out_;
 };
 
 }  // namespace

@@ -9,7 +9,7 @@ if(NOT COMMAND interfero_add_mode)
   set(_standalone ON)
 endif()
 
-interfero_add_mode(@NAME@ SOURCES @NAME@_mode.cpp SHADERS shaders/@NAME@.comp)
+interfero_add_mode(@NAME@ SOURCES @NAME@_mode.cpp SHADERS shaders/@NAME@_channel.glsl shaders/@NAME@.comp)
 
 # Its own lavapipe test: render with the mode under the Khronos validation layer (any message fails),
 # then check that the image and its EXR were written.

@@ -94,19 +94,32 @@ ValueRangeGrid value_ranges_f32(std::span<const float> t, const std::array<int64
   return value_ranges(t, d, scale, offset);
 }
 
-std::vector<uint8_t> classify_cells(const ValueRangeGrid& g, const scene::TransferFunction& tf,
-                                    const scene::IndexMap& index_map) {
+std::vector<uint8_t> classify_cells(const ValueRangeGrid& g, const std::vector<std::vector<IfoMapPoint>>& maps) {
+  struct Pt {
+    double t, y;
+  };
+  std::vector<std::vector<Pt>> pts;
+  for (const auto& m : maps) {
+    auto& v = pts.emplace_back();
+    for (const auto& p : m) v.push_back({double(p.v), double(p.y)});
+  }
   std::vector<uint8_t> occ(g.count());
-  const auto& tp = tf.points();
-  const auto& ip = index_map.points();
   for (size_t i = 0; i < occ.size(); ++i) {
     const double a = double(g.lo[i]) - 1e-6, b = double(g.hi[i]) + 1e-6;
     uint8_t o = 0;
-    if (max_abs_over(tp, a, b, [](const scene::TfPoint& p) { return std::max(p.rgba[3], 0.0); }) > 0) o |= kOccupiedOpacity;
-    if (max_abs_over(ip, a, b, [](const scene::IndexPoint& p) { return p.f; }) > 0) o |= kOccupiedIndex;
+    for (size_t k = 0; k < pts.size() && k < 8; ++k)
+      if (max_abs_over(pts[k], a, b, [](const Pt& p) { return p.y; }) > 0) o |= uint8_t(1u << k);
     occ[i] = o;
   }
   return occ;
+}
+
+std::vector<uint8_t> classify_cells(const ValueRangeGrid& g, const scene::TransferFunction& tf,
+                                    const scene::IndexMap& index_map) {
+  std::vector<IfoMapPoint> opacity, index;
+  for (const auto& p : tf.points()) opacity.push_back({float(p.t), float(std::max(p.rgba[3], 0.0))});
+  for (const auto& p : index_map.points()) index.push_back({float(p.t), float(p.f)});
+  return classify_cells(g, {opacity, index});
 }
 
 }  // namespace interfero::render

@@ -1,6 +1,8 @@
 #include <interfero/render/renderer.hpp>
 
 #include <interfero/core/paths.hpp>
+#include <interfero/render/channel_program.hpp>
+#include <interfero/render/occupancy.hpp>
 #include <interfero/render/resource_pool.hpp>
 #include <interfero/gpu/vk_check.hpp>
 #include <interfero/plugin/mode_abi.h>
@@ -15,17 +17,36 @@
 #include <fstream>
 #include <optional>
 
-// The opaque builder a mode plans into.
+// The opaque builder a mode plans into. Resources are handed to the mode as handles: this
+// builder's index in the high word, the resource's in the low one (so a handle from another mode,
+// or from an earlier frame's builder of another mode, is refused instead of read).
 struct IfoPlanBuilder {
   interfero::render::Renderer::Impl* impl = nullptr;
   std::string mode;
-  struct Channel {
-    uint32_t channels = 0;
+  uint32_t index = 0;
+  int width = 0, height = 0;
+  bool bricked = false, slab = false;
+  std::vector<std::string> resources;  // graph names, by handle
+  IfoResource add_resource(std::string name) {
+    resources.push_back(std::move(name));
+    return (IfoResource(index + 1) << 32) | IfoResource(resources.size());
+  }
+  const std::string* name_of(IfoResource h) const {
+    if (h == IFO_RESOURCE_VOLUME) return &kVolume;
+    if ((h >> 32) != IfoResource(index + 1)) return nullptr;
+    const uint64_t k = h & 0xffffffffull;
+    return k >= 1 && k <= resources.size() ? &resources[size_t(k - 1)] : nullptr;
+  }
+  static inline const std::string kVolume = "volume";
+  struct Cast {
+    std::string key;
     std::array<int, 4> rect{};  // pixels [x0, x1) x [y0, y1)
     float shear_right = 0, shear_down = 0;
     IfoRegion region{};
+    std::vector<interfero::render::ChannelSpec> channels;
+    std::vector<std::string> names;  // each channel's graph resource
   };
-  std::vector<Channel> channels;
+  std::vector<Cast> casts;
   struct Pass {
     std::string name, source, source_name;
     std::vector<std::string> inputs, outputs;
@@ -41,31 +62,25 @@ struct IfoPlanBuilder {
     std::vector<std::string> scalar_resources, scalar_names;
   };
   std::optional<Output> output;
-  int width = 0, height = 0;
 };
 
 namespace interfero::render {
 
 namespace {
 
-// std140 mirror of RayParams in raycast.comp.
+// std140 mirror of RayParams in ray_head.glsl.
 struct RayParamsGpu {
   double o64[4], o_dx64[4], o_dy64[4], d64[4], d_dx64[4], d_dy64[4], shear64[4], slab64[4];
   float o[4], o_dx[4], o_dy[4];
   float d[4], d_dx[4], d_dy[4];
   float extent[4];
   float inv_extent[4];
-  float background[4];
   float norm[4];
   int32_t region[4];
   float shear[4];
   float slab[4];
   float slab_half[4];
   float circle[4];
-  float tf_base[4];
-  float tf_slope[31][4];
-  float tf_seg[31][4];
-  float idx_ramp[15][4];
   float brick[4];
   float brick_sweep[4];
   float cells[4];
@@ -78,8 +93,6 @@ struct FrameUniformGpu {
   int32_t size[4];
 };
 
-static_assert(scene::IndexMap::kMaxPoints == 16, "RayParamsGpu holds 15 index-map segments");
-static_assert(scene::TransferFunction::kMaxPoints == 32, "RayParamsGpu holds 31 segments");
 
 void put3d(double* dst, const glm::dvec3& v) {
   dst[0] = v.x;
@@ -96,10 +109,10 @@ void put3(float* dst, const glm::dvec3& v, float w = 0) {
 }
 
 // The fields the ray-cast block and the frame block share: the ray basis, the box, the opacity
-// reference, the normalisation and the background (both structs name them alike).
+// reference and the normalisation (both structs name them alike).
 template <class Block>
 void put_frame_common(Block& p, const scene::RayBasis& basis, const std::array<double, 3>& extent, double step,
-                      double min_spacing, const VolumeNormalisation& norm, const std::array<double, 3>& background) {
+                      double min_spacing, const VolumeNormalisation& norm) {
   put3(p.o, basis.o);
   put3(p.o_dx, basis.o_dx);
   put3(p.o_dy, basis.o_dy);
@@ -108,7 +121,6 @@ void put_frame_common(Block& p, const scene::RayBasis& basis, const std::array<d
   put3(p.d_dy, basis.d_dy);
   put3(p.extent, glm::dvec3(extent[0], extent[1], extent[2]), float(step));
   put3(p.inv_extent, glm::dvec3(1.0 / extent[0], 1.0 / extent[1], 1.0 / extent[2]), float(1.0 / min_spacing));
-  put3(p.background, glm::dvec3(background[0], background[1], background[2]), 1.0f);
   p.norm[0] = float(norm.scale);
   p.norm[1] = float(norm.offset);
 }
@@ -120,12 +132,17 @@ std::array<int, 4> region_rect(const IfoRegion& r, int w, int h) {
           clampi(int(std::ceil(r.x1 * w)), 0, w), clampi(int(std::ceil(r.y1 * h)), 0, h)};
 }
 
-// One ray-cast pass per region (and per shear, when the sheared twin is cast).
-std::string cast_key(const std::array<int, 4>& rect, int w, int h, uint32_t channels, float sr, float sd) {
+// One ray-cast pass per region (and per shear, when a channel casts the sheared twin).
+std::string cast_key(const std::array<int, 4>& rect, int w, int h, bool twin, float sr, float sd) {
   std::string k = rect == std::array<int, 4>{0, 0, w, h} ? "ray.full"
                                                          : fmt::format("ray.{}_{}_{}_{}", rect[0], rect[1], rect[2], rect[3]);
-  if (channels & IFO_CHANNEL_DOPD) k += fmt::format("+shear{:a},{:a}", sr, sd);
+  if (twin) k += fmt::format("+shear{:a},{:a}", sr, sd);
   return k;
+}
+
+// A channel's graph resource: its cast's name, its identity and what makes it this channel.
+std::string channel_name(const std::string& cast, const ChannelSpec& c) {
+  return fmt::format("{}:{}#{:016x}", cast, c.identity, c.key());
 }
 
 // One dispatch of a bricked cast (raycast.comp, BRICK_AXIS).
@@ -140,8 +157,6 @@ struct BrickDispatch {
 // Below this share of empty cells, skipping's lookups cost more than they save (measured on the
 // default cell scene, which has none: the lookups alone cost ~10-20 % of a frame).
 constexpr double kMinEmptyFraction = 0.05;
-
-constexpr uint32_t kKnownChannels = IFO_CHANNEL_DVR_COLOR | IFO_CHANNEL_OPD | IFO_CHANNEL_DOPD;
 
 // A frame-graph image's shape: what the pool reuses an image by.
 struct ImageShape {
@@ -197,9 +212,11 @@ struct Renderer::Impl {
   gpu::Sampler linear, nearest;
   std::optional<VolumeTexture> volume;
   BrickBudget budget;
-  gpu::Buffer occupancy;  // one byte a cell (render/occupancy.hpp's bits), four to a word
-  std::array<uint64_t, 3> occupancy_for{~0ull, ~0ull, ~0ull};  // volume, TF, index-map versions it holds
-  std::array<double, 4> empty_fraction{};  // by channel mask (bit 0 opacity, bit 1 index): cells a cast could skip
+  gpu::Buffer occupancy;  // one byte a cell, bit k for the frame's k-th empty map, four to a word
+  std::array<uint64_t, 2> occupancy_for{~0ull, ~0ull};  // the volume version and the maps' hash it holds
+  std::vector<uint8_t> occupancy_bytes;                 // the same on the host
+  std::map<uint8_t, double> empty_fraction;             // by mask: the share of cells a cast could skip
+  std::vector<std::vector<IfoMapPoint>> occupancy_maps; // bit k's map
   scene::Volume volume_info;  // dims, spacing, unit (no data)
   uint64_t volume_version = 0;
   scene::TransferFunction tf = scene::TransferFunction::default_tf();
@@ -298,14 +315,18 @@ struct Renderer::Impl {
                          nullptr, 0, nullptr);
   }
 
-  // The occupancy grid for the current volume, transfer function and index map (classified on the
-  // host, a byte a cell, uploaded when any of the three changed).
-  void update_occupancy() {
-    const std::array<uint64_t, 3> key = {volume_version, tf_version, index_version};
+  // The occupancy grid for the current volume and the frame's empty maps (classified on the host,
+  // a byte a cell, bit k for map k, uploaded when the volume or a map changed).
+  void update_occupancy(const std::vector<std::vector<IfoMapPoint>>& maps) {
+    uint64_t h = 0;
+    for (const auto& m : maps) h = graph::hash_bytes(m.data(), m.size() * sizeof(IfoMapPoint), h ^ m.size());
+    const std::array<uint64_t, 2> key = {volume_version, h};
     if (key == occupancy_for && occupancy) return;
     const auto& g = volume->ranges();
     const auto t0 = std::chrono::steady_clock::now();
-    const auto bytes = classify_cells(g, tf, index_map);
+    occupancy_bytes = classify_cells(g, maps);
+    occupancy_maps = maps;
+    const auto& bytes = occupancy_bytes;
     const VkDeviceSize size = (bytes.size() + 3) / 4 * 4;
     if (!occupancy || occupancy.size() != size)
       occupancy = gpu::Buffer::create(ctx, size, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
@@ -313,13 +334,17 @@ struct Renderer::Impl {
     std::memset(occupancy.mapped(), 0, size_t(size));
     std::memcpy(occupancy.mapped(), bytes.data(), bytes.size());
     occupancy_for = key;
-    for (uint8_t mask = 1; mask < 4; ++mask)
-      empty_fraction[mask] = double(std::count_if(bytes.begin(), bytes.end(), [&](uint8_t b) { return !(b & mask); })) /
-                             double(bytes.size());
-    spdlog::debug("empty-space grid: {} cells classified and uploaded in {:.2f} ms; empty for DVR {:.1f} %, for the "
-                  "OPDs {:.1f} %, for both {:.1f} %",
-                  bytes.size(), std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(),
-                  100 * empty_fraction[1], 100 * empty_fraction[2], 100 * empty_fraction[3]);
+    empty_fraction.clear();
+    std::string shares;
+    for (size_t k = 0; k < maps.size(); ++k) shares += fmt::format("{}map {}: {:.1f} % empty", k ? ", " : "", k, 100 * empty_share(uint8_t(1u << k)));
+    spdlog::debug("empty-space grid: {} cells classified and uploaded in {:.2f} ms; {}", bytes.size(),
+                  std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(), shares);
+  }
+  // The share of cells empty for every map in `mask`.
+  double empty_share(uint8_t mask) {
+    if (auto it = empty_fraction.find(mask); it != empty_fraction.end()) return it->second;
+    const auto n = std::count_if(occupancy_bytes.begin(), occupancy_bytes.end(), [&](uint8_t b) { return !(b & mask); });
+    return empty_fraction[mask] = occupancy_bytes.empty() ? 0.0 : double(n) / double(occupancy_bytes.size());
   }
 
   // Submits what was recorded and goes on in a new command buffer (a streamed brick's upload
@@ -339,34 +364,31 @@ struct Renderer::Impl {
                          0, nullptr);
   }
 
-  Result<gpu::ComputePipeline*> raycast_pipeline(uint32_t channels, int tf_segments, int idx_segments,
-                                                 bool step_is_ref, bool bare, bool slab, int brick_axis, bool skip) {
-    const uint64_t key = uint64_t(channels) | (uint64_t(tf_segments) << 8) | (uint64_t(step_is_ref) << 16) |
-                         (uint64_t(bare) << 17) | (uint64_t(slab) << 18) | (uint64_t(idx_segments) << 24) |
-                         (uint64_t(brick_axis + 1) << 32) | (uint64_t(skip) << 36);
+  // The fused loop for a cast's channels: ray_head.glsl, the channels' hooks and glue, ray_loop.glsl.
+  Result<gpu::ComputePipeline*> raycast_pipeline(const ChannelProgram& prog, size_t channels, bool step_is_ref,
+                                                 bool bare, bool slab, int brick_axis, bool skip) {
+    const uint32_t flags = uint32_t(step_is_ref) | (uint32_t(bare) << 1) | (uint32_t(slab) << 2) | (uint32_t(skip) << 3) |
+                           (uint32_t(brick_axis + 1) << 4);
+    const uint64_t key = graph::hash_bytes(prog.glsl.data(), prog.glsl.size(), graph::hash_bytes(&flags, sizeof flags)) ^
+                         (uint64_t(prog.params.size()) << 40);
     if (auto it = raycast_pipelines.find(key); it != raycast_pipelines.end()) {
       it->second.last_used = frames;
       return &it->second.pipeline;
     }
-    std::map<std::string, std::string> defines;
-    if (channels & IFO_CHANNEL_DVR_COLOR) defines["CH_DVR_COLOR"] = "1";
-    if (channels & IFO_CHANNEL_OPD) defines["CH_OPD"] = "1";
-    if (channels & IFO_CHANNEL_DOPD) defines["CH_DOPD"] = "1";
-    defines["TF_SEGMENTS"] = std::to_string(tf_segments);
-    defines["IDX_SEGMENTS"] = std::to_string(idx_segments);
-    if (step_is_ref) defines["STEP_IS_REF"] = "1";
-    if (bare) defines["BARE_SAMPLING"] = "1";
-    if (slab) defines["SLAB"] = "1";
-    if (brick_axis >= 0) defines["BRICK_AXIS"] = std::to_string(brick_axis);
-    if (skip) defines["SKIP_EMPTY"] = "1";
-    if (ctx.has_float64()) defines["RAY_SETUP_DOUBLE"] = "1";
-    auto spirv = compiler.compile_compute_file(shader_dir() / "raycast.comp", defines);
+    RayCastVariant variant;
+    variant.step_is_ref = step_is_ref;
+    variant.bare = bare;
+    variant.slab = slab;
+    variant.skip = skip;
+    variant.brick_axis = brick_axis;
+    variant.float64 = ctx.has_float64();
+    const std::string src = ray_cast_source(prog, channels, variant);
+    auto spirv = compiler.compile_compute({"ray cast (ray_head.glsl + channels + ray_loop.glsl)", src}, {});
     if (!spirv) return spirv.error();
     std::vector<gpu::BindingSlot> slots = {{0, gpu::BindingKind::SampledImage},
-                                           {2, gpu::BindingKind::UniformBuffer}};
-    if (channels & IFO_CHANNEL_DVR_COLOR) slots.push_back({3, gpu::BindingKind::StorageImage});
-    if (channels & IFO_CHANNEL_OPD) slots.push_back({4, gpu::BindingKind::StorageImage});
-    if (channels & IFO_CHANNEL_DOPD) slots.push_back({5, gpu::BindingKind::StorageImage});
+                                           {2, gpu::BindingKind::UniformBuffer},
+                                           {7, gpu::BindingKind::UniformBuffer}};
+    for (size_t i = 0; i < channels; ++i) slots.push_back({uint32_t(kFirstOutputBinding + i), gpu::BindingKind::StorageImage});
     if (skip) slots.push_back({6, gpu::BindingKind::StorageBuffer});
     auto [it, _] = raycast_pipelines.emplace(key, CachedPipeline{gpu::ComputePipeline::create(ctx, spirv.value(), slots), frames});
     return &it->second.pipeline;
@@ -391,7 +413,8 @@ struct Renderer::Impl {
       }
     }
     auto spirv = pass_compiler().compile_compute({pass.source_name, source},
-                                          {{"IFO_WIDTH", std::to_string(w)},
+                                          {{"IFO_ABI_VERSION", std::to_string(IFO_MODE_ABI_VERSION)},
+                                           {"IFO_WIDTH", std::to_string(w)},
                                            {"IFO_HEIGHT", std::to_string(h)},
                                            {"IFO_OUT_WIDTH", std::to_string(ow)},
                                            {"IFO_OUT_HEIGHT", std::to_string(oh)}});
@@ -409,73 +432,99 @@ struct Renderer::Impl {
 
 namespace {
 
-// Every refusal is logged with its reason on the host side (the ABI has no room for a message to
-// the mode; ABI v2 will carry it). A mistake in what a mode asks for on behalf of its parameters
-// (an unknown channel, a non-finite shear) is an input error; a malformed request is internal.
-IfoStatus refuse(IfoStatus status, const IfoPlanBuilder* b, const char* call, const std::string& why) {
-  spdlog::error("mode {}: {} refused: {}", b ? b->mode : std::string("(no builder)"), call, why);
+// Every refusal is logged with its reason on the host side and written back to the mode. A
+// mistake in what a mode asks for on behalf of its parameters (a non-finite shear) is an input
+// error; a malformed request is internal.
+IfoStatus refuse(IfoStatus status, const IfoPlanBuilder* b, const char* call, IfoMessage* why, const std::string& text) {
+  spdlog::error("mode {}: {} refused: {}", b ? b->mode : std::string("(no builder)"), call, text);
+  if (why) std::snprintf(why->text, sizeof why->text, "%s", text.c_str());
   return status;
 }
 
-IfoStatus host_request_channels(IfoPlanBuilder* b, const IfoChannelRequest* req, IfoChannelNames* out) {
-  constexpr const char* call = "request_channels";
-  if (!b || !req || !out) return refuse(IFO_ERROR_INTERNAL, b, call, "a null builder, request or names pointer");
-  if (req->struct_size < sizeof(IfoChannelRequest))
-    return refuse(IFO_ERROR_INTERNAL, b, call,
-                  fmt::format("the request's struct_size {} is below {}", req->struct_size, sizeof(IfoChannelRequest)));
-  std::memset(out, 0, sizeof(*out));
-  if (req->channels & ~kKnownChannels)
-    return refuse(IFO_ERROR_INPUT, b, call,
-                  fmt::format("it asked for ray-cast channels 0x{:x}; this engine provides 0x{:x}", req->channels,
-                              kKnownChannels));
-  IfoPlanBuilder::Channel ch;
-  ch.channels = req->channels;
-  ch.rect = region_rect(req->region, b->width, b->height);
-  ch.region = req->region;
-  ch.shear_right = req->shear_right;
-  ch.shear_down = req->shear_down;
-  if ((req->channels & IFO_CHANNEL_DOPD) && !(std::isfinite(ch.shear_right) && std::isfinite(ch.shear_down)))
-    return refuse(IFO_ERROR_INPUT, b, call, "a non-finite shear");
-  const std::string key = cast_key(ch.rect, b->width, b->height, ch.channels, ch.shear_right, ch.shear_down);
-  if (key.size() + 6 > sizeof out->dvr_color)
-    return refuse(IFO_ERROR_INTERNAL, b, call,
-                  fmt::format("the channel name {} does not fit the ABI's {} bytes", key, sizeof out->dvr_color));
-  b->channels.push_back(ch);
-  if (req->channels & IFO_CHANNEL_DVR_COLOR) std::snprintf(out->dvr_color, sizeof out->dvr_color, "%s.dvr", key.c_str());
-  if (req->channels & IFO_CHANNEL_OPD) std::snprintf(out->opd, sizeof out->opd, "%s.opd", key.c_str());
-  if (req->channels & IFO_CHANNEL_DOPD) std::snprintf(out->dopd, sizeof out->dopd, "%s.dopd", key.c_str());
+IfoStatus host_request_cast(IfoPlanBuilder* b, const IfoCastRequest* req, IfoResource* out, IfoMessage* why) {
+  constexpr const char* call = "request_cast";
+  if (!b || !req || !out) return refuse(IFO_ERROR_INTERNAL, b, call, why, "a null builder, request or handle array");
+  if (req->struct_size < sizeof(IfoCastRequest))
+    return refuse(IFO_ERROR_INTERNAL, b, call, why,
+                  fmt::format("the request's struct_size {} is below {}", req->struct_size, sizeof(IfoCastRequest)));
+  if (req->channel_count == 0 || req->channel_count > kMaxChannelsPerCast || !req->channels)
+    return refuse(IFO_ERROR_INTERNAL, b, call, why,
+                  fmt::format("a cast of {} channels (1 to {})", req->channel_count, kMaxChannelsPerCast));
+  IfoPlanBuilder::Cast cast;
+  cast.rect = region_rect(req->region, b->width, b->height);
+  cast.region = req->region;
+  bool twin = false;
+  for (uint32_t i = 0; i < req->channel_count; ++i) {
+    auto checked = check_channel(req->channels[i]);
+    if (!checked.error.empty()) return refuse(IFO_ERROR_INTERNAL, b, call, why, checked.error);
+    if (b->bricked && checked.spec.neighbourhood_voxels > 0.5f)
+      return refuse(IFO_ERROR_INPUT, b, call, why,
+                    fmt::format("channel {} reads the volume {} voxels around its samples, and this volume is bricked: "
+                                "bricks hold half a voxel beyond each cut",
+                                checked.spec.identity, checked.spec.neighbourhood_voxels));
+    twin = twin || checked.spec.twin();
+    cast.channels.push_back(std::move(checked.spec));
+  }
+  if (twin) {
+    cast.shear_right = req->shear_right;
+    cast.shear_down = req->shear_down;
+    if (!(std::isfinite(cast.shear_right) && std::isfinite(cast.shear_down)))
+      return refuse(IFO_ERROR_INPUT, b, call, why, "a non-finite shear");
+  }
+  cast.key = cast_key(cast.rect, b->width, b->height, twin, cast.shear_right, cast.shear_down);
+  for (size_t i = 0; i < cast.channels.size(); ++i) {
+    cast.names.push_back(channel_name(cast.key, cast.channels[i]));
+    out[i] = b->add_resource(cast.names.back());
+  }
+  b->casts.push_back(std::move(cast));
   return IFO_OK;
 }
 
-IfoStatus host_add_pass(IfoPlanBuilder* b, const IfoPassDesc* p) {
+IfoStatus host_add_pass(IfoPlanBuilder* b, const IfoPassDesc* p, IfoResource* out, IfoMessage* why) {
   constexpr const char* call = "add_pass";
-  if (!b || !p) return refuse(IFO_ERROR_INTERNAL, b, call, "a null builder or pass pointer");
+  if (!b || !p) return refuse(IFO_ERROR_INTERNAL, b, call, why, "a null builder or pass pointer");
   if (p->struct_size < sizeof(IfoPassDesc) || !p->name || !p->glsl_source)
-    return refuse(IFO_ERROR_INTERNAL, b, call,
+    return refuse(IFO_ERROR_INTERNAL, b, call, why,
                   fmt::format("a pass descriptor without {}", p->struct_size < sizeof(IfoPassDesc) ? "a full struct_size"
                                                               : !p->name                           ? "a name"
                                                                                                    : "GLSL source"));
-  if (p->output_count == 0 || p->input_count > 8 || p->output_count > 6)
-    return refuse(IFO_ERROR_INTERNAL, b, call,
-                  fmt::format("pass {} has {} inputs and {} outputs (1 to 6 outputs, at most 8 inputs)", p->name,
-                              p->input_count, p->output_count));
+  if (p->output_count == 0 || p->input_count > 8 || p->output_count > 6 || (p->input_count && !p->inputs) ||
+      !p->output_names || !out)
+    return refuse(IFO_ERROR_INTERNAL, b, call, why,
+                  fmt::format("pass {} has {} inputs and {} outputs (1 to 6 outputs with names and a handle array, at "
+                              "most 8 inputs)",
+                              p->name, p->input_count, p->output_count));
   IfoPlanBuilder::Pass pass;
   pass.name = b->mode + "." + p->name;
   pass.source = p->glsl_source;
   pass.source_name = p->source_name ? p->source_name : pass.name;
-  for (uint32_t i = 0; i < p->input_count; ++i) pass.inputs.emplace_back(p->inputs[i]);
+  for (uint32_t i = 0; i < p->input_count; ++i) {
+    const std::string* name = b->name_of(p->inputs[i]);
+    if (!name)
+      return refuse(IFO_ERROR_INTERNAL, b, call, why,
+                    fmt::format("pass {} input {} is handle 0x{:x}, which this mode was not given this frame", p->name, i,
+                                p->inputs[i]));
+    if (p->inputs[i] == IFO_RESOURCE_VOLUME && (b->bricked || b->slab))
+      return refuse(IFO_ERROR_INPUT, b, call, why,
+                    fmt::format("pass {} samples the volume in its own loop, and {}; only ray-cast channels see bricks "
+                                "and the slicer (docs/writing-a-mode.md)",
+                                p->name, b->bricked ? "this volume is bricked" : "the slicer's slab is on"));
+    pass.inputs.push_back(*name);
+  }
   for (uint32_t i = 0; i < p->output_count; ++i) {
-    pass.outputs.emplace_back(p->outputs[i]);
+    if (!p->output_names[i] || !*p->output_names[i])
+      return refuse(IFO_ERROR_INTERNAL, b, call, why, fmt::format("pass {} output {} has no name", p->name, i));
+    pass.outputs.push_back(b->mode + "." + p->output_names[i]);
     const uint32_t f = p->output_formats ? p->output_formats[i] : uint32_t(IFO_FORMAT_RGBA32F);
     if (f != IFO_FORMAT_RGBA32F && f != IFO_FORMAT_R32F)
-      return refuse(IFO_ERROR_INTERNAL, b, call,
+      return refuse(IFO_ERROR_INTERNAL, b, call, why,
                     fmt::format("pass {} output {} has format {}, not IFO_FORMAT_RGBA32F or IFO_FORMAT_R32F", p->name,
-                                p->outputs[i], f));
+                                p->output_names[i], f));
     pass.formats.push_back(f);
   }
   if (p->params_size) {
-    if (p->params_size > 4096)
-      return refuse(IFO_ERROR_INTERNAL, b, call,
+    if (p->params_size > 4096 || !p->params)
+      return refuse(IFO_ERROR_INTERNAL, b, call, why,
                     fmt::format("pass {} has a {}-byte parameter block (at most 4096)", p->name, p->params_size));
     const auto* bytes = static_cast<const std::byte*>(p->params);
     pass.params.assign(bytes, bytes + p->params_size);
@@ -483,31 +532,48 @@ IfoStatus host_add_pass(IfoPlanBuilder* b, const IfoPassDesc* p) {
   pass.out_w = p->output_width;
   pass.out_h = p->output_height;
   if (pass.out_w > 16384 || pass.out_h > 16384)
-    return refuse(IFO_ERROR_INTERNAL, b, call,
+    return refuse(IFO_ERROR_INTERNAL, b, call, why,
                   fmt::format("pass {} asks for a {}x{} output (at most 16384 a side)", p->name, pass.out_w, pass.out_h));
+  for (size_t i = 0; i < pass.outputs.size(); ++i) out[i] = b->add_resource(pass.outputs[i]);
   b->passes.push_back(std::move(pass));
   return IFO_OK;
 }
 
-IfoStatus host_set_output(IfoPlanBuilder* b, const IfoOutputDesc* o) {
+IfoStatus host_set_output(IfoPlanBuilder* b, const IfoOutputDesc* o, IfoMessage* why) {
   constexpr const char* call = "set_output";
-  if (!b || !o) return refuse(IFO_ERROR_INTERNAL, b, call, "a null builder or output pointer");
-  if (o->struct_size < sizeof(IfoOutputDesc) || !o->color_resource)
-    return refuse(IFO_ERROR_INTERNAL, b, call,
-                  o->color_resource ? fmt::format("the output's struct_size {} is below {}", o->struct_size,
-                                                  sizeof(IfoOutputDesc))
-                                    : std::string("an output without a colour resource"));
+  if (!b || !o) return refuse(IFO_ERROR_INTERNAL, b, call, why, "a null builder or output pointer");
+  if (o->struct_size < sizeof(IfoOutputDesc))
+    return refuse(IFO_ERROR_INTERNAL, b, call, why,
+                  fmt::format("the output's struct_size {} is below {}", o->struct_size, sizeof(IfoOutputDesc)));
+  auto resolve = [&](IfoResource h, const char* what, std::string& into) {
+    const std::string* name = h == IFO_RESOURCE_VOLUME ? nullptr : b->name_of(h);
+    if (!name) {
+      refuse(IFO_ERROR_INTERNAL, b, call, why,
+             fmt::format("its {} is handle 0x{:x}, which this mode was not given this frame", what, h));
+      return false;
+    }
+    into = *name;
+    return true;
+  };
   IfoPlanBuilder::Output out;
-  out.color = o->color_resource;
+  if (!resolve(o->color, "colour resource", out.color)) return IFO_ERROR_INTERNAL;
   out.lo = o->display_lo;
   out.hi = o->display_hi;
   for (uint32_t i = 0; i < o->extra_count; ++i) {
-    out.extra_resources.emplace_back(o->extra_resources[i]);
+    if (!o->extra || !o->extra_channel_names || !o->extra_channel_names[i])
+      return refuse(IFO_ERROR_INTERNAL, b, call, why, fmt::format("extra channel {} without a resource or a name", i));
+    std::string name;
+    if (!resolve(o->extra[i], "extra channel", name)) return IFO_ERROR_INTERNAL;
+    out.extra_resources.push_back(name);
     out.extra_names.emplace_back(o->extra_channel_names[i]);
-    out.extra_units.emplace_back(o->extra_channel_units ? o->extra_channel_units[i] : "");
+    out.extra_units.emplace_back(o->extra_channel_units && o->extra_channel_units[i] ? o->extra_channel_units[i] : "");
   }
   for (uint32_t i = 0; i < o->scalar_count; ++i) {
-    out.scalar_resources.emplace_back(o->scalar_resources[i]);
+    if (!o->scalars || !o->scalar_names || !o->scalar_names[i])
+      return refuse(IFO_ERROR_INTERNAL, b, call, why, fmt::format("scalar {} without a resource or a name", i));
+    std::string name;
+    if (!resolve(o->scalars[i], "scalar", name)) return IFO_ERROR_INTERNAL;
+    out.scalar_resources.push_back(name);
     out.scalar_names.emplace_back(o->scalar_names[i]);
   }
   b->output = std::move(out);
@@ -532,8 +598,8 @@ Renderer::~Renderer() = default;
 Result<std::unique_ptr<Renderer>> Renderer::create(gpu::Context& ctx) {
   std::unique_ptr<Renderer> r(new Renderer(ctx));
   r->impl_ = std::make_unique<Impl>(ctx);
-  r->impl_->host = {IFO_MODE_ABI_VERSION, sizeof(IfoHostApi), &host_request_channels, &host_add_pass,
-                    &host_set_output, &host_log};
+  r->impl_->host = {IFO_MODE_ABI_VERSION, sizeof(IfoHostApi), &host_request_cast, &host_add_pass, &host_set_output,
+                    &host_log};
   r->set_transfer_function(scene::TransferFunction::default_tf());
   r->set_index_map(scene::IndexMap());
   return r;
@@ -591,11 +657,11 @@ Status Renderer::add_mode(const plugin::LoadedMode& mode, const std::string& par
 
 Status Renderer::add_mode(const plugin::LoadedMode& mode, const std::string& params_json, const IfoRegion& region) {
   IfoMode* instance = nullptr;
-  IfoError err{};
+  IfoMessage err{};
   IfoStatus st = mode.table().create(&impl_->host, params_json.c_str(), &instance, &err);
   const std::string name = mode.table().name;
   if (st != IFO_OK || !instance) {
-    std::string msg = err.message;
+    std::string msg = err.text;
     if (msg.rfind("$", 0) == 0) msg = "$.modes." + name + msg.substr(1);
     else msg = fmt::format("mode {}: {}", name, msg.empty() ? "could not be created" : msg);
     return st == IFO_ERROR_INPUT ? input_error(msg) : internal_error(msg);
@@ -681,14 +747,22 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
 
   I.scan_overrides();
 
-  // 1. Every mode plans its frame.
+  // 1. Every mode plans its frame, with the scene's shared optics in the frame info.
+  std::vector<IfoTfPoint> tf_points;
+  for (const auto& p : I.tf.points())
+    tf_points.push_back({float(p.t), float(p.rgba[0]), float(p.rgba[1]), float(p.rgba[2]), float(p.rgba[3])});
+  std::vector<IfoMapPoint> index_points;
+  for (const auto& p : I.index_map.points()) index_points.push_back({float(p.t), float(p.f)});
   std::vector<IfoPlanBuilder> plans(I.modes.size());
   for (size_t m = 0; m < I.modes.size(); ++m) {
     auto& b = plans[m];
     b.impl = &I;
     b.mode = I.modes[m].instance;
+    b.index = uint32_t(m);
     b.width = s.width;
     b.height = s.height;
+    b.bricked = I.volume->bricked();
+    b.slab = s.slab.has_value();
     IfoFrameInfo info{};
     info.struct_size = sizeof(info);
     info.width = uint32_t(s.width);
@@ -699,10 +773,24 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     info.min_spacing = float(min_spacing);
     info.length_unit = I.volume_info.unit.c_str();
     info.pixel_size = float(pixel_size(s, extent));
-    IfoError err{};
+    info.transfer_function = tf_points.data();
+    info.transfer_function_count = uint32_t(tf_points.size());
+    info.index_map = index_points.data();
+    info.index_map_count = uint32_t(index_points.size());
+    for (int c = 0; c < 3; ++c) info.background[c] = float(s.background[c]);
+    info.step = float(s.step_voxels * min_spacing);
+    info.termination_alpha = float(s.termination_alpha);
+    info.bricked = b.bricked ? 1u : 0u;
+    info.slab = b.slab ? 1u : 0u;
+    for (int a = 0; a < 3; ++a) {
+      info.camera_right[a] = float(s.camera.right[a]);
+      info.camera_down[a] = float(s.camera.down[a]);
+      info.camera_forward[a] = float(s.camera.forward[a]);
+    }
+    IfoMessage err{};
     IfoStatus st = I.modes[m].loaded->table().plan(I.modes[m].mode, &info, &b, &err);
     if (st != IFO_OK) {
-      std::string msg = err.message;
+      std::string msg = err.text;
       if (msg.rfind("$", 0) == 0) msg = "$.modes." + b.mode + msg.substr(1);
       else msg = fmt::format("mode {}: {}", b.mode, msg.empty() ? "planning failed" : msg);
       return st == IFO_ERROR_INPUT ? input_error(msg) : internal_error(msg);
@@ -710,36 +798,56 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     if (!b.output) return internal_error(fmt::format("mode {} named no output image", b.mode));
   }
 
-  // 2. One ray-cast pass per region, computing the union of the channels asked for there.
+  // 2. One ray-cast pass per region (and shear), computing every channel asked for there once.
   struct RegionCast {
     std::array<int, 4> rect;
-    uint32_t channels = 0;
     float shear_right = 0, shear_down = 0;
     IfoRegion region{IFO_REGION_FULL, 0, 0, 1, 1, 0};  // a circle lets the cast skip its rectangle's corners
+    std::vector<ChannelSpec> channels;
+    std::vector<std::string> names;
   };
   std::map<std::string, RegionCast> casts;
   for (auto& b : plans)
-    for (auto& ch : b.channels) {
-      auto& rc = casts[cast_key(ch.rect, s.width, s.height, ch.channels, ch.shear_right, ch.shear_down)];
-      rc.rect = ch.rect;
-      rc.channels |= ch.channels;
-      rc.region = ch.region;
-      if (ch.channels & IFO_CHANNEL_DOPD) {
-        rc.shear_right = ch.shear_right;
-        rc.shear_down = ch.shear_down;
+    for (auto& c : b.casts) {
+      auto& rc = casts[c.key];
+      rc.rect = c.rect;
+      rc.region = c.region;
+      rc.shear_right = c.shear_right;
+      rc.shear_down = c.shear_down;
+      for (size_t i = 0; i < c.channels.size(); ++i)
+        if (std::find(rc.names.begin(), rc.names.end(), c.names[i]) == rc.names.end()) {
+          rc.channels.push_back(c.channels[i]);
+          rc.names.push_back(c.names[i]);
+        }
+    }
+  // A channel that does not depend on the shear or the region (no twin) has the same value at a
+  // pixel whoever asks: when the full image's cast computes it, lens and sheared casts take it from
+  // there instead of computing it again (lenses share the context's DVR colour this way).
+  std::map<std::string, std::string> alias;
+  if (auto full = casts.find("ray.full"); full != casts.end()) {
+    std::map<uint64_t, std::string> shared;
+    for (size_t i = 0; i < full->second.channels.size(); ++i)
+      shared[full->second.channels[i].key()] = full->second.names[i];
+    for (auto& [key, rc] : casts) {
+      if (key == "ray.full") continue;
+      for (size_t i = 0; i < rc.channels.size();) {
+        auto it = shared.find(rc.channels[i].key());
+        if (it != shared.end() && !rc.channels[i].twin()) {
+          alias[rc.names[i]] = it->second;
+          rc.channels.erase(rc.channels.begin() + std::ptrdiff_t(i));
+          rc.names.erase(rc.names.begin() + std::ptrdiff_t(i));
+        } else {
+          ++i;
+        }
       }
     }
-  // The DVR colour of a pixel is the same whoever asks: when the full image's cast computes it,
-  // lens and sheared casts take it from there instead of compositing it again.
-  std::map<std::string, std::string> alias;
-  if (auto full = casts.find("ray.full"); full != casts.end() && (full->second.channels & IFO_CHANNEL_DVR_COLOR)) {
-    for (auto& [key, rc] : casts)
-      if (key != "ray.full" && (rc.channels & IFO_CHANNEL_DVR_COLOR)) {
-        rc.channels &= ~uint32_t(IFO_CHANNEL_DVR_COLOR);
-        alias[key + ".dvr"] = "ray.full.dvr";
-      }
-    std::erase_if(casts, [](const auto& kv) { return kv.second.channels == 0; });
+    std::erase_if(casts, [](const auto& kv) { return kv.second.channels.empty(); });
   }
+  for (auto& [key, rc] : casts)
+    if (rc.channels.size() > kMaxChannelsPerCast)
+      return input_error(fmt::format("the modes ask for {} different channels over one region ({}); one fused ray loop "
+                                     "holds at most {}",
+                                     rc.channels.size(), key, kMaxChannelsPerCast));
   auto resolve = [&](std::string& name) {
     if (auto it = alias.find(name); it != alias.end()) name = it->second;
   };
@@ -748,16 +856,43 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       for (auto& in : mp.inputs) resolve(in);
     resolve(b.output->color);
     for (auto& e : b.output->extra_resources) resolve(e);
+    for (auto& e : b.output->scalar_resources) resolve(e);
   }
 
   graph_.begin_frame();
   const scene::RayBasis basis = s.camera.ray_basis(s.width, s.height);
   const bool skip = s.skip_empty && !s.bare_sampling;
-  if (skip) I.update_occupancy();
+  // Each distinct empty map of the frame's channels gets a bit of the occupancy grid (8 at most;
+  // a channel beyond them, or without an empty map, keeps its cast from skipping).
+  std::vector<std::vector<IfoMapPoint>> maps;
+  auto map_bit = [&](const ChannelSpec& c) -> int {
+    if (c.never_empty) return -1;
+    for (size_t k = 0; k < maps.size(); ++k)
+      if (maps[k].size() == c.empty_map.size() &&
+          std::memcmp(maps[k].data(), c.empty_map.data(), c.empty_map.size() * sizeof(IfoMapPoint)) == 0)
+        return int(k);
+    if (maps.size() == 8) return -1;
+    maps.push_back(c.empty_map);
+    return int(maps.size() - 1);
+  };
+  std::map<std::string, int> cast_mask;  // -1: cannot skip
+  for (auto& [key, rc] : casts) {
+    int mask = 0;
+    for (const auto& c : rc.channels) {
+      const int bit = map_bit(c);
+      if (bit < 0) {
+        mask = -1;
+        break;
+      }
+      mask |= 1 << bit;
+    }
+    cast_mask[key] = mask;
+  }
+  if (skip && !maps.empty()) I.update_occupancy(maps);
   for (auto& [cast_name, rc] : casts) {
     const std::string key = cast_name;  // (clang 14 cannot capture a structured binding)
     RayParamsGpu p{};
-    put_frame_common(p, basis, extent, s.step_voxels * min_spacing, min_spacing, I.volume->norm(), s.background);
+    put_frame_common(p, basis, extent, s.step_voxels * min_spacing, min_spacing, I.volume->norm());
     put3d(p.o64, basis.o);
     put3d(p.o_dx64, basis.o_dx);
     put3d(p.o_dy64, basis.o_dy);
@@ -774,19 +909,8 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       put3(p.slab, s.slab->normal, float(s.slab->plane));
       p.slab_half[0] = float(s.slab->half);
     }
-    const auto& ipts = I.index_map.points();
-    p.norm[3] = float(ipts.front().f);
-    int idx_segments = 0;
-    for (size_t i = 0; i + 1 < ipts.size(); ++i) {
-      if (ipts[i + 1].f == ipts[i].f) continue;
-      const double dt = ipts[i + 1].t - ipts[i].t;
-      p.idx_ramp[idx_segments][0] = float(ipts[i].t);
-      p.idx_ramp[idx_segments][1] = dt > 0 ? float(1.0 / dt) : 3.0e38f;
-      p.idx_ramp[idx_segments][2] = float(ipts[i + 1].f - ipts[i].f);
-      ++idx_segments;
-    }
-    // Only the pixels whose rays can meet the box (or the twin's box) are cast; the rest are cleared to
-    // what a missing ray leaves: the background for DVR, 0 for the OPDs.
+    // Only the pixels whose rays can meet the box (or the twin's box) are cast; the rest get what a
+    // missing ray leaves (each channel's stored value of its empty state: the background for DVR).
     const glm::dvec3 box_hi(extent[0], extent[1], extent[2]);
     const std::array<int, 4> region_px = rc.rect;
     rc.rect = intersect_rects(rc.rect, projected_box(s, glm::dvec3(0.0), box_hi, shear));
@@ -798,28 +922,17 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       p.circle[2] = 0.5f * (rc.region.y1 - rc.region.y0) * float(s.height) + 2.0f;
       p.circle[3] = 1.0f;
     }
-    const auto& pts = I.tf.points();
-    for (int c = 0; c < 4; ++c) p.tf_base[c] = float(pts.front().rgba[c]);
-    // Flat segments add nothing to the sum of ramps: leave them out of the shader's loop.
-    int segments = 0;
-    for (size_t i = 0; i + 1 < pts.size(); ++i) {
-      if (pts[i + 1].rgba == pts[i].rgba) continue;
-      const double dt = pts[i + 1].t - pts[i].t;
-      for (int c = 0; c < 4; ++c) p.tf_slope[segments][c] = float(pts[i + 1].rgba[c] - pts[i].rgba[c]);
-      p.tf_seg[segments][0] = float(pts[i].t);
-      p.tf_seg[segments][1] = dt > 0 ? float(1.0 / dt) : 3.0e38f;
-      ++segments;
-    }
     const bool step_is_ref = s.step_voxels == 1.0;
+    const ChannelProgram prog = channel_program(rc.channels);
+    const std::vector<std::array<float, 4>> channel_params = prog.params;
 
     graph::PassDesc pass;
     pass.name = "raycast:" + key;
-    pass.inputs = {"volume", "transfer_function", "index_map"};
-    if (rc.channels & IFO_CHANNEL_DVR_COLOR) pass.outputs.push_back(key + ".dvr");
-    if (rc.channels & IFO_CHANNEL_OPD) pass.outputs.push_back(key + ".opd");
-    if (rc.channels & IFO_CHANNEL_DOPD) pass.outputs.push_back(key + ".dopd");
+    pass.inputs = {"volume"};
+    pass.outputs = rc.names;
     uint64_t h = graph::hash_bytes(&p, sizeof p);
-    h = graph::hash_bytes(&rc.channels, sizeof rc.channels, h);
+    h = graph::hash_bytes(prog.glsl.data(), prog.glsl.size(), h);
+    h = graph::hash_bytes(channel_params.data(), channel_params.size() * sizeof(channel_params[0]), h);
     h = graph::hash_bytes(&s.width, sizeof s.width, h);
     h = graph::hash_bytes(&s.height, sizeof s.height, h);
     h = graph::hash_bytes(&s.bare_sampling, sizeof s.bare_sampling, h);
@@ -830,9 +943,8 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     const bool bricked = I.volume->bricked();
     const int brick_axis = bricked ? I.volume->plan().layout.axis : -1;
     // Skipping costs a lookup a cell: a cast uses it only where some cells are empty for its channels.
-    const uint8_t mask = uint8_t(((rc.channels & IFO_CHANNEL_DVR_COLOR) ? kOccupiedOpacity : 0) |
-                                 ((rc.channels & (IFO_CHANNEL_OPD | IFO_CHANNEL_DOPD)) ? kOccupiedIndex : 0));
-    const bool skip_cast = skip && mask != 0 && I.empty_fraction[mask] >= kMinEmptyFraction;
+    const int mask = cast_mask[key];
+    const bool skip_cast = skip && mask > 0 && I.empty_share(uint8_t(mask)) >= kMinEmptyFraction;
     if (skip_cast) {
       const auto& g = I.volume->ranges();
       for (int a = 0; a < 3; ++a) {
@@ -841,13 +953,19 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       }
       p.cells[3] = float(mask);
     }
-    auto pipe = I.raycast_pipeline(rc.channels, segments, idx_segments, step_is_ref, s.bare_sampling, s.slab.has_value(),
-                                   brick_axis, skip_cast);
+    auto pipe = I.raycast_pipeline(prog, rc.channels.size(), step_is_ref, s.bare_sampling, s.slab.has_value(), brick_axis,
+                                   skip_cast);
     if (!pipe) return pipe.error();
     gpu::ComputePipeline* pipeline = pipe.value();
-    const uint32_t channels = rc.channels;
+    struct OutputImage {
+      std::string name;
+      VkFormat format;
+      std::array<float, 4> identity;
+    };
+    std::vector<OutputImage> outputs;
+    for (size_t i = 0; i < rc.channels.size(); ++i)
+      outputs.push_back({rc.names[i], pass_format(rc.channels[i].format), combine_identity(rc.channels[i].combine)});
     const std::array<int, 4> rect = rc.rect;
-    const std::array<float, 4> background = {float(s.background[0]), float(s.background[1]), float(s.background[2]), 0.0f};
     const int W = s.width, H = s.height;
     // A bricked volume: one dispatch a brick a sweep (raycast.comp, BRICK_AXIS), each over the
     // pixels its brick (and the twin's) projects to; the sweep's last dispatch covers the cast's
@@ -892,16 +1010,15 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
         }
       }
     }
-    pass.bind_outputs = [&I, channels, key, W, H] {
+    pass.bind_outputs = [&I, outputs, W, H] {
       uint64_t token = 0;
-      if (channels & IFO_CHANNEL_DVR_COLOR) token = I.bind_image(key + ".dvr", VK_FORMAT_R32G32B32A32_SFLOAT, W, H);
-      if (channels & IFO_CHANNEL_OPD)
-        token = graph::hash_bytes(&token, sizeof token, I.bind_image(key + ".opd", VK_FORMAT_R32_SFLOAT, W, H));
-      if (channels & IFO_CHANNEL_DOPD)
-        token = graph::hash_bytes(&token, sizeof token, I.bind_image(key + ".dopd", VK_FORMAT_R32_SFLOAT, W, H));
+      for (const auto& o : outputs) {
+        const uint64_t g = I.bind_image(o.name, o.format, W, H);
+        token = graph::hash_bytes(&g, sizeof g, token);
+      }
       return token;
     };
-    pass.execute = [&I, p, pipeline, channels, rect, key, W, H, background, brick_passes, skip_cast] {
+    pass.execute = [&I, p, pipeline, outputs, rect, region_px, W, H, brick_passes, skip_cast, channel_params] {
       std::vector<gpu::BindingValue> v;
       v.push_back({0, gpu::BindingKind::SampledImage, VK_NULL_HANDLE, I.linear.handle(),
                    VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL});
@@ -909,22 +1026,21 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       ubo.buffer = I.uniforms.handle();
       ubo.range = sizeof p;
       v.push_back(ubo);
+      gpu::BindingValue cp{7, gpu::BindingKind::UniformBuffer};
+      cp.buffer = I.uniforms.handle();
+      cp.range = channel_params.size() * sizeof(channel_params[0]);
+      cp.offset = I.push_uniform(channel_params.data(), size_t(cp.range));
+      v.push_back(cp);
       const bool is_bricked = !brick_passes.empty();
-      // Bricks accumulate into the outputs: they start at zero everywhere.
-      const bool partial = rect != std::array<int, 4>{0, 0, W, H};
-      if (channels & IFO_CHANNEL_DVR_COLOR) {
-        gpu::Image& out = I.image(key + ".dvr", VK_FORMAT_R32G32B32A32_SFLOAT, W, H);
+      // Bricks accumulate into the outputs: they start at each combine's identity everywhere. A
+      // lens's image outside its region is never shown; it is cleared so that it holds no old frame.
+      const bool partial = region_px != std::array<int, 4>{0, 0, W, H};
+      for (size_t i = 0; i < outputs.size(); ++i) {
+        gpu::Image& out = I.image(outputs[i].name, outputs[i].format, W, H);
         I.ready(out);
-        if (is_bricked) I.clear(out);
-        else if (partial) I.clear(out, background);
-        v.push_back({3, gpu::BindingKind::StorageImage, out.view(), VK_NULL_HANDLE, VK_IMAGE_LAYOUT_GENERAL});
-      }
-      for (uint32_t bit : {uint32_t(IFO_CHANNEL_OPD), uint32_t(IFO_CHANNEL_DOPD)}) {
-        if (!(channels & bit)) continue;
-        gpu::Image& out = I.image(key + (bit == IFO_CHANNEL_OPD ? ".opd" : ".dopd"), VK_FORMAT_R32_SFLOAT, W, H);
-        I.ready(out);
-        if (is_bricked || partial) I.clear(out);
-        v.push_back({bit == IFO_CHANNEL_OPD ? 4u : 5u, gpu::BindingKind::StorageImage, out.view(), VK_NULL_HANDLE,
+        if (is_bricked) I.clear(out, outputs[i].identity);
+        else if (partial) I.clear(out);
+        v.push_back({uint32_t(kFirstOutputBinding + i), gpu::BindingKind::StorageImage, out.view(), VK_NULL_HANDLE,
                      VK_IMAGE_LAYOUT_GENERAL});
       }
       if (skip_cast) {
@@ -941,6 +1057,13 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
         I.barrier();
       };
       if (!is_bricked) {
+        if (rect != region_px) {
+          // The region's pixels no ray of the box reaches: what an empty ray stores.
+          RayParamsGpu fill = p;
+          fill.brick_sweep[2] = 1.0f;
+          for (int i = 0; i < 4; ++i) fill.region[i] = region_px[i];
+          dispatch(fill, region_px, I.volume->image().view());
+        }
         dispatch(p, rect, I.volume->image().view());
         return;
       }
@@ -967,7 +1090,8 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
   // 3. The modes' own passes. Each sees the frame (ifo_frame.glsl) at binding 14, and an input named
   // "volume" is the volume itself (sampler3D, trilinear), for modes that bring their own ray loop.
   FrameUniformGpu fu{};
-  put_frame_common(fu, basis, extent, s.step_voxels * min_spacing, min_spacing, I.volume->norm(), s.background);
+  put_frame_common(fu, basis, extent, s.step_voxels * min_spacing, min_spacing, I.volume->norm());
+  put3(fu.background, glm::dvec3(s.background[0], s.background[1], s.background[2]), 1.0f);
   fu.size[0] = s.width;
   fu.size[1] = s.height;
   const uint64_t frame_hash = graph::hash_bytes(&fu, sizeof fu);

@@ -4,7 +4,7 @@ project(ifo_mode_gradient LANGUAGES CXX)
 find_package(nlohmann_json REQUIRED)
 find_package(Interfero REQUIRED)
 enable_testing()
-interfero_add_mode(gradient SOURCES gradient_mode.cpp SHADERS shaders/gradient.comp)
+interfero_add_mode(gradient SOURCES gradient_mode.cpp SHADERS shaders/gradient_channel.glsl)
 add_test(NAME gradient_renders_on_lavapipe
   COMMAND ${CMAKE_COMMAND} -E env INTERFERO_PLUGIN_PATH=${INTERFERO_MODE_DIR}
           ${INTERFERO_EXECUTABLE} --validate render --mode gradient --size 64x48 --out ${CMAKE_BINARY_DIR}/test-out)

@@ -1,45 +1,49 @@
-// Gradient: a schlieren-like illustration. Along each ray it integrates the density gradient's
-// component perpendicular to the view (central differences of the trilinear field), then shows its
-// direction in the image plane as hue and its magnitude as brightness — what a schlieren or
-// knife-edge image shows of a refractive specimen, without the knife.
+// Gradient: a schlieren-like illustration, a channel mode. Along each ray its channel integrates
+// the density gradient's component perpendicular to the view, and stores its direction in the
+// image plane as hue and its magnitude as brightness -- what a schlieren or knife-edge image shows
+// of a refractive specimen, without the knife. It reads the volume half a voxel around each sample
+// (its declared neighbourhood), which bricks hold beyond their cuts.
 //
-// Inputs:  the volume. Outputs: RGBA, display range [0, 1].
-// Parameters: gain (brightness per unit of integrated gradient, default 4), step_voxels (default 1).
+// Inputs:  its channel over the mode's region. Outputs: RGBA, display range [0, 1].
+// Parameters: gain (brightness per unit of integrated gradient, relative to the box depth; default 4).
 #include <interfero/plugin/mode_helper.hpp>
 
 #include "gradient_shaders.hpp"
 
+#include <cmath>
 #include <string>
 
 namespace {
 
-class GradientMode final : public interfero::mode::Mode {
+using namespace interfero::mode;
+
+class GradientMode final : public Mode {
  public:
-  explicit GradientMode(interfero::mode::Params& p) {
+  explicit GradientMode(Params& p) {
     gain_ = float(p.number("gain", 4.0));
-    step_ = float(p.number("step_voxels", 1.0));
-    if (!(gain_ > 0)) throw interfero::mode::ParamError("$.gain: must be positive");
-    if (!(step_ > 0.01f && step_ <= 16.0f)) throw interfero::mode::ParamError("$.step_voxels: must lie in (0.01, 16]");
+    if (!(gain_ > 0) || !std::isfinite(gain_)) throw ParamError("$.gain: must be a positive number");
   }
-  void plan(const IfoFrameInfo& frame, interfero::mode::Planner& planner) override {
-    color_ = std::string(frame.instance) + ".color";
-    const float params[4] = {step_ * frame.min_spacing, gain_ / (frame.volume_extent[2] > 0 ? frame.volume_extent[2] : 1.0f),
-                             frame.min_spacing, 0};
-    planner.add_pass(interfero::mode::Pass("gradient", gradient_shaders::k_gradient, gradient_shaders::k_gradient_name)
-                         .input("volume")
-                         .output(color_, IFO_FORMAT_RGBA32F)
-                         .params(params));
-    planner.set_output(interfero::mode::Output(color_, 0.0f, 1.0f));
+  void plan(const IfoFrameInfo& frame, Planner& planner) override {
+    const float depth = frame.volume_extent[2] > 0 ? frame.volume_extent[2] : 1.0f;
+    const float params[3][4] = {{frame.camera_right[0], frame.camera_right[1], frame.camera_right[2], 0},
+                                {frame.camera_down[0], frame.camera_down[1], frame.camera_down[2], 0},
+                                {0.5f * frame.min_spacing, gain_ / depth, 0, 0}};
+    const IfoResource color = planner.cast(Channel("org.interfero.example.gradient", gradient_shaders::k_gradient_channel,
+                                                   gradient_shaders::k_gradient_channel_name)
+                                               .state(2)
+                                               .format(IFO_FORMAT_RGBA32F)
+                                               .params(params)
+                                               .neighbourhood(0.5f)
+                                               .empty({{0, 0}, {1, 1}}),  // all zero: no gradient
+                                           frame.region);
+    planner.set_output(Output(color, 0.0f, 1.0f));
   }
-  std::string describe() const override {
-    return "{\"gain\": " + std::to_string(gain_) + ", \"step_voxels\": " + std::to_string(step_) + "}";
-  }
+  std::string describe() const override { return "{\"gain\": " + std::to_string(gain_) + "}"; }
 
  private:
-  float gain_ = 4, step_ = 1;
-  std::string color_;
+  float gain_ = 4;
 };
 
 }  // namespace
 
-IFO_EXPORT_MODE(GradientMode, "gradient", "org.interfero.example.gradient", "Gradient illustration (SDK example)", "1.0")
+IFO_EXPORT_MODE(GradientMode, "gradient", "org.interfero.example.gradient", "Gradient illustration (SDK example)", "2.0")

@@ -5,7 +5,7 @@ project(ifo_mode_mip LANGUAGES CXX)
 find_package(nlohmann_json REQUIRED)
 find_package(Interfero REQUIRED)
 enable_testing()
-interfero_add_mode(mip SOURCES mip_mode.cpp SHADERS shaders/mip.comp)
+interfero_add_mode(mip SOURCES mip_mode.cpp SHADERS shaders/mip_channel.glsl shaders/grey.comp)
 add_test(NAME mip_renders_on_lavapipe
   COMMAND ${CMAKE_COMMAND} -E env INTERFERO_PLUGIN_PATH=${INTERFERO_MODE_DIR}
           ${INTERFERO_EXECUTABLE} --validate render --mode mip --size 64x48 --out ${CMAKE_BINARY_DIR}/test-out)

@@ -1,41 +1,35 @@
-// MIP: maximum-intensity projection, a mode with its own ray loop (the host's channels do not
-// cover it). Its one pass reads the volume itself (an input named "volume") and the frame's rays
-// (ifo_frame.glsl) and keeps the largest normalised value along each ray.
+// MIP: maximum-intensity projection, a channel mode. Its channel offers each sample's normalised
+// value and combines with "max", so the engine's fused ray loop computes it -- on bricked volumes,
+// inside the slicer's slab, with empty-space skipping -- and one pass of its own shows it in grey.
 //
-// Inputs:  the volume. Outputs: RGBA grey, display range [0, 1]; EXR channel `max` (normalised value).
-// Parameters: step_voxels (sampling step, voxels of the smallest spacing, default 0.5).
+// Inputs:  its channel `org.interfero.example.mip.max` over the mode's region.
+// Outputs: RGBA grey, display range [0, 1]; EXR channel `max` (normalised value).
+// Parameters: none (the step is the scene's).
 #include <interfero/plugin/mode_helper.hpp>
 
 #include "mip_shaders.hpp"
 
-#include <string>
-
 namespace {
 
-class MipMode final : public interfero::mode::Mode {
- public:
-  explicit MipMode(interfero::mode::Params& p) {
-    step_ = float(p.number("step_voxels", 0.5));
-    if (!(step_ > 0.01f && step_ <= 16.0f)) throw interfero::mode::ParamError("$.step_voxels: must lie in (0.01, 16]");
-  }
-  void plan(const IfoFrameInfo& frame, interfero::mode::Planner& planner) override {
-    color_ = std::string(frame.instance) + ".color";
-    max_ = std::string(frame.instance) + ".max";
-    const float params[4] = {step_ * frame.min_spacing, 0, 0, 0};
-    planner.add_pass(interfero::mode::Pass("mip", mip_shaders::k_mip, mip_shaders::k_mip_name)
-                         .input("volume")  // the volume itself: a sampler3D
-                         .output(color_, IFO_FORMAT_RGBA32F)
-                         .output(max_, IFO_FORMAT_R32F)
-                         .params(params));
-    planner.set_output(interfero::mode::Output(color_, 0.0f, 1.0f).extra(max_, "max", "normalised value"));
-  }
-  std::string describe() const override { return "{\"step_voxels\": " + std::to_string(step_) + "}"; }
+using namespace interfero::mode;
 
- private:
-  float step_ = 0.5f;
-  std::string color_, max_;
+class MipMode final : public Mode {
+ public:
+  explicit MipMode(Params& /*p*/) {}
+  void plan(const IfoFrameInfo& frame, Planner& planner) override {
+    // Empty where the value is 0 over a whole cell: a maximum of zeros stores 0 anyway.
+    const IfoResource max = planner.cast(Channel("org.interfero.example.mip.max", mip_shaders::k_mip_channel,
+                                                 mip_shaders::k_mip_channel_name)
+                                             .combine(IFO_COMBINE_MAX)
+                                             .empty({{0, 0}, {1, 1}}),
+                                         frame.region);
+    const IfoResource color =
+        planner.add_pass(Pass("grey", mip_shaders::k_grey, mip_shaders::k_grey_name).input(max).output("color", IFO_FORMAT_RGBA32F))[0];
+    planner.set_output(Output(color, 0.0f, 1.0f).extra(max, "max", "normalised value"));
+  }
+  std::string describe() const override { return "{}"; }
 };
 
 }  // namespace
 
-IFO_EXPORT_MODE(MipMode, "mip", "org.interfero.example.mip", "Maximum-intensity projection (SDK example)", "1.0")
+IFO_EXPORT_MODE(MipMode, "mip", "org.interfero.example.mip", "Maximum-intensity projection (SDK example)", "2.0")

@@ -73,18 +73,21 @@ class Params {
 };
 
 // Describes one compute pass of a mode's own; owns the strings and bytes the C descriptor points at.
-//   planner.add_pass(Pass("tint", shaders::k_tint, shaders::k_tint_name)
-//                        .input(dvr).output(out, IFO_FORMAT_RGBA32F).params(p));
+//   auto out = planner.add_pass(Pass("tint", shaders::k_tint, shaders::k_tint_name)
+//                                   .input(dvr).output("tint", IFO_FORMAT_RGBA32F).params(p));
+//   IfoResource tint = out[0];
 class Pass {
  public:
   Pass(std::string name, const char* glsl_source, std::string source_name)
       : name_(std::move(name)), source_(glsl_source), source_name_(std::move(source_name)) {}
-  Pass& input(const std::string& resource) {
+  // A channel, an earlier pass's output, or IFO_RESOURCE_VOLUME (the volume: an own-loop pass).
+  Pass& input(IfoResource resource) {
     inputs_.push_back(resource);
     return *this;
   }
-  Pass& output(const std::string& resource, IfoFormat format) {
-    outputs_.push_back(resource);
+  // An output named within the mode (the host makes the name unique in the frame).
+  Pass& output(const std::string& name, IfoFormat format) {
+    outputs_.push_back(name);
     formats_.push_back(uint32_t(format));
     return *this;
   }
@@ -101,20 +104,20 @@ class Pass {
     height_ = height;
     return *this;
   }
+  size_t output_count() const { return outputs_.size(); }
+  const std::string& name() const { return name_; }
   // The C descriptor, valid while this Pass lives.
   IfoPassDesc desc() {
-    in_ptrs_.clear();
     out_ptrs_.clear();
-    for (const auto& s : inputs_) in_ptrs_.push_back(s.c_str());
     for (const auto& s : outputs_) out_ptrs_.push_back(s.c_str());
     IfoPassDesc d{};
     d.struct_size = sizeof(d);
     d.name = name_.c_str();
     d.glsl_source = source_;
     d.source_name = source_name_.c_str();
-    d.inputs = in_ptrs_.data();
-    d.input_count = uint32_t(in_ptrs_.size());
-    d.outputs = out_ptrs_.data();
+    d.inputs = inputs_.data();
+    d.input_count = uint32_t(inputs_.size());
+    d.output_names = out_ptrs_.data();
     d.output_formats = formats_.data();
     d.output_count = uint32_t(out_ptrs_.size());
     d.params = params_.empty() ? nullptr : params_.data();
@@ -128,11 +131,104 @@ class Pass {
   std::string name_;
   const char* source_;
   std::string source_name_;
-  std::vector<std::string> inputs_, outputs_;
+  std::vector<IfoResource> inputs_;
+  std::vector<std::string> outputs_;
   std::vector<uint32_t> formats_;
   std::vector<unsigned char> params_;
-  std::vector<const char*> in_ptrs_, out_ptrs_;
+  std::vector<const char*> out_ptrs_;
   uint32_t width_ = 0, height_ = 0;
+};
+
+// A piecewise-linear map of the normalised value, as (v, y) points.
+using Map = std::vector<IfoMapPoint>;
+
+// Describes one ray-cast channel (mode_abi.h's IfoChannelDesc); owns what the descriptor points at.
+//   Channel("org.example.xray.absorption").map(kappa).store_glsl(k_store, "xray_store.glsl")
+//   Channel("org.example.mip.max", k_mip, "mip_channel.glsl").combine(IFO_COMBINE_MAX).empty(ramp)
+class Channel {
+ public:
+  // A PIECEWISE_LINEAR channel (set its map with map()); one float of state, summed.
+  explicit Channel(std::string identity) : identity_(std::move(identity)) { integrand_ = IFO_INTEGRAND_PIECEWISE_LINEAR; }
+  // A GLSL channel whose source defines the hooks.
+  Channel(std::string identity, std::string glsl, std::string source_name)
+      : identity_(std::move(identity)), source_(std::move(glsl)), source_name_(std::move(source_name)) {
+    integrand_ = IFO_INTEGRAND_GLSL;
+  }
+  Channel& map(Map m) {
+    map_ = std::move(m);
+    return *this;
+  }
+  // For a PIECEWISE_LINEAR channel: the source defining only IFO_CH(store).
+  Channel& store_glsl(std::string glsl, std::string source_name) {
+    source_ = std::move(glsl);
+    source_name_ = std::move(source_name);
+    return *this;
+  }
+  Channel& combine(IfoCombine c) {
+    combine_ = c;
+    return *this;
+  }
+  Channel& state(uint32_t floats) {
+    state_ = floats;
+    return *this;
+  }
+  Channel& format(IfoFormat f) {
+    format_ = f;
+    return *this;
+  }
+  Channel& flags(uint32_t f) {
+    flags_ |= f;
+    return *this;
+  }
+  Channel& empty(Map m) {
+    empty_ = std::move(m);
+    return *this;
+  }
+  Channel& neighbourhood(float voxels) {
+    neighbourhood_ = voxels;
+    return *this;
+  }
+  // IFO_PARAM(i) in the hooks: an array of vec4 (std140).
+  template <class T>
+  Channel& params(const T& block) {
+    static_assert(sizeof(T) % 16 == 0, "channel parameters are vec4s");
+    const auto* p = reinterpret_cast<const unsigned char*>(&block);
+    params_.assign(p, p + sizeof(T));
+    return *this;
+  }
+  Channel& params_bytes(const void* data, size_t size) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    params_.assign(p, p + size);
+    return *this;
+  }
+  IfoChannelDesc desc() const {
+    IfoChannelDesc d{};
+    d.struct_size = sizeof(d);
+    d.identity = identity_.c_str();
+    d.glsl_source = source_.empty() ? nullptr : source_.c_str();
+    d.source_name = source_name_.c_str();
+    d.integrand = integrand_;
+    d.combine = combine_;
+    d.state_size = state_;
+    d.flags = flags_;
+    d.output_format = format_;
+    d.params = params_.empty() ? nullptr : params_.data();
+    d.params_size = uint32_t(params_.size());
+    d.map = map_.empty() ? nullptr : map_.data();
+    d.map_count = uint32_t(map_.size());
+    d.empty_map = empty_.empty() ? nullptr : empty_.data();
+    d.empty_map_count = uint32_t(empty_.size());
+    d.neighbourhood_voxels = neighbourhood_;
+    return d;
+  }
+
+ private:
+  std::string identity_, source_, source_name_;
+  uint32_t integrand_ = IFO_INTEGRAND_GLSL, combine_ = IFO_COMBINE_SUM, state_ = 1, flags_ = 0,
+           format_ = IFO_FORMAT_R32F;
+  std::vector<unsigned char> params_;
+  Map map_, empty_;
+  float neighbourhood_ = 0;
 };
 
 // Describes a mode's image; owns what the C descriptor points at.
@@ -140,77 +236,96 @@ class Pass {
 class Output {
  public:
   // `color`: the RGBA32F resource; [lo, hi] its display range (mapped to the PNG's [0, 1]).
-  Output(std::string color, float lo, float hi) : color_(std::move(color)), lo_(lo), hi_(hi) {}
+  Output(IfoResource color, float lo, float hi) : color_(color), lo_(lo), hi_(hi) {}
   // An R32F resource of the frame's size, written into the EXR as channel `name` in `unit`.
-  Output& extra(const std::string& resource, const std::string& name, const std::string& unit) {
-    extra_.push_back({resource, name, unit});
+  Output& extra(IfoResource resource, const std::string& name, const std::string& unit) {
+    extra_.push_back(resource);
+    extra_text_.push_back({name, unit});
     return *this;
   }
   // A 1x1 R32F resource read back as the number `name` (logged and written into the header).
-  Output& scalar(const std::string& resource, const std::string& name) {
-    scalars_.push_back({resource, name});
+  Output& scalar(IfoResource resource, const std::string& name) {
+    scalars_.push_back(resource);
+    scalar_names_.push_back(name);
     return *this;
   }
   IfoOutputDesc desc() {
-    res_.clear(), names_.clear(), units_.clear(), sres_.clear(), snames_.clear();
-    for (const auto& e : extra_) res_.push_back(e[0].c_str()), names_.push_back(e[1].c_str()), units_.push_back(e[2].c_str());
-    for (const auto& e : scalars_) sres_.push_back(e[0].c_str()), snames_.push_back(e[1].c_str());
+    names_.clear(), units_.clear(), snames_.clear();
+    for (const auto& e : extra_text_) names_.push_back(e[0].c_str()), units_.push_back(e[1].c_str());
+    for (const auto& e : scalar_names_) snames_.push_back(e.c_str());
     IfoOutputDesc o{};
     o.struct_size = sizeof(o);
-    o.color_resource = color_.c_str();
+    o.color = color_;
     o.display_lo = lo_;
     o.display_hi = hi_;
-    o.extra_resources = res_.data();
+    o.extra = extra_.data();
     o.extra_channel_names = names_.data();
     o.extra_channel_units = units_.data();
-    o.extra_count = uint32_t(res_.size());
-    o.scalar_resources = sres_.data();
+    o.extra_count = uint32_t(extra_.size());
+    o.scalars = scalars_.data();
     o.scalar_names = snames_.data();
-    o.scalar_count = uint32_t(sres_.size());
+    o.scalar_count = uint32_t(scalars_.size());
     return o;
   }
 
  private:
-  std::string color_;
+  IfoResource color_;
   float lo_, hi_;
-  std::vector<std::array<std::string, 3>> extra_;
-  std::vector<std::array<std::string, 2>> scalars_;
-  std::vector<const char*> res_, names_, units_, sres_, snames_;
+  std::vector<IfoResource> extra_, scalars_;
+  std::vector<std::array<std::string, 2>> extra_text_;
+  std::vector<std::string> scalar_names_;
+  std::vector<const char*> names_, units_, snames_;
 };
+
+// The scene's transfer function and index map as the frame gives them.
+inline Map index_map(const IfoFrameInfo& f) { return Map(f.index_map, f.index_map + f.index_map_count); }
 
 // What a mode sees of the host while planning a frame.
 class Planner {
  public:
   Planner(const IfoHostApi* host, IfoPlanBuilder* builder) : host_(host), builder_(builder) {}
-
-  IfoChannelNames request(uint32_t channels, const IfoRegion& region, float shear_right = 0, float shear_down = 0) {
-    IfoChannelRequest r{};
+  // Channels cast together over `region` (one fused loop); one handle per channel.
+  std::vector<IfoResource> cast(const std::vector<Channel>& channels, const IfoRegion& region, float shear_right = 0,
+                                float shear_down = 0) {
+    std::vector<IfoChannelDesc> descs;
+    for (const auto& c : channels) descs.push_back(c.desc());
+    IfoCastRequest r{};
     r.struct_size = sizeof(r);
-    r.channels = channels;
     r.region = region;
     r.shear_right = shear_right;
     r.shear_down = shear_down;
-    IfoChannelNames names{};
-    check(host_->request_channels(builder_, &r, &names), "a channel request");
-    return names;
+    r.channels = descs.data();
+    r.channel_count = uint32_t(descs.size());
+    std::vector<IfoResource> out(descs.size(), IFO_RESOURCE_NONE);
+    IfoMessage why{};
+    check(host_->request_cast(builder_, &r, out.data(), &why), "a ray-cast request", why);
+    return out;
   }
-  void add_pass(const IfoPassDesc& pass) { check(host_->add_pass(builder_, &pass), std::string("pass ") + pass.name); }
-  void add_pass(Pass& pass) { add_pass(pass.desc()); }
-  void add_pass(Pass&& pass) { add_pass(pass.desc()); }
-  void set_output(const IfoOutputDesc& out) { check(host_->set_output(builder_, &out), "the mode's output"); }
-  void set_output(Output& out) { set_output(out.desc()); }
-  void set_output(Output&& out) { set_output(out.desc()); }
+  IfoResource cast(const Channel& channel, const IfoRegion& region) { return cast(std::vector<Channel>{channel}, region)[0]; }
+  std::vector<IfoResource> add_pass(Pass& pass) {
+    IfoPassDesc d = pass.desc();
+    std::vector<IfoResource> out(d.output_count, IFO_RESOURCE_NONE);
+    IfoMessage why{};
+    check(host_->add_pass(builder_, &d, out.data(), &why), "pass " + pass.name(), why);
+    return out;
+  }
+  std::vector<IfoResource> add_pass(Pass&& pass) { return add_pass(pass); }
+  void set_output(Output& out) {
+    IfoOutputDesc d = out.desc();
+    IfoMessage why{};
+    check(host_->set_output(builder_, &d, &why), "the mode's output", why);
+  }
+  void set_output(Output&& out) { set_output(out); }
   void log(int level, const std::string& message) const { host_->log(level, message.c_str()); }
 
  private:
-  // The host logged its reason; an input refusal stays an input error.
-  static void check(IfoStatus status, const std::string& what) {
+  // An input refusal stays an input error; the host's reason is the message.
+  static void check(IfoStatus status, const std::string& what, const IfoMessage& why) {
     if (status == IFO_OK) return;
-    const std::string msg = "the host refused " + what + " (its reason is in the log)";
+    const std::string msg = "the host refused " + what + ": " + (why.text[0] ? why.text : "(no reason given)");
     if (status == IFO_ERROR_INPUT) throw InputError(msg);
     throw std::runtime_error(msg);
   }
-
   const IfoHostApi* host_;
   IfoPlanBuilder* builder_;
 };
@@ -228,14 +343,14 @@ class Mode {
 
 namespace detail {
 
-inline void write_error(IfoError* err, const char* what) {
+inline void write_error(IfoMessage* err, const char* what) {
   if (!err) return;
-  std::snprintf(err->message, sizeof(err->message), "%s", what);
+  std::snprintf(err->text, sizeof(err->text), "%s", what);
 }
 
 template <class T>
 struct Exporter {
-  static IfoStatus create(const IfoHostApi* host, const char* params_json, IfoMode** out, IfoError* err) {
+  static IfoStatus create(const IfoHostApi* host, const char* params_json, IfoMode** out, IfoMessage* err) {
     try {
       if (!host || host->abi_version != IFO_MODE_ABI_VERSION || host->struct_size < sizeof(IfoHostApi)) {
         write_error(err, "host ABI does not match the mode's");
@@ -260,7 +375,7 @@ struct Exporter {
     }
   }
   static void destroy(IfoMode* mode) noexcept { delete reinterpret_cast<Mode*>(mode); }
-  static IfoStatus plan(IfoMode* mode, const IfoFrameInfo* frame, IfoPlanBuilder* builder, IfoError* err) {
+  static IfoStatus plan(IfoMode* mode, const IfoFrameInfo* frame, IfoPlanBuilder* builder, IfoMessage* err) {
     try {
       auto* m = reinterpret_cast<Mode*>(mode);
       Planner planner(m->host, builder);
@@ -302,6 +417,7 @@ struct Exporter {
                                        &::interfero::mode::detail::Exporter<CLASS>::create,               \
                                        &::interfero::mode::detail::Exporter<CLASS>::destroy,              \
                                        &::interfero::mode::detail::Exporter<CLASS>::plan,                 \
-                                       &::interfero::mode::detail::Exporter<CLASS>::describe};            \
+                                       &::interfero::mode::detail::Exporter<CLASS>::describe,             \
+                                       nullptr};                                                          \
     return &table;                                                                                        \
   }

@@ -11,6 +11,7 @@
 #include <span>
 #include <vector>
 
+#include <interfero/plugin/mode_abi.h>
 #include <interfero/scene/brick_layout.hpp>
 #include <interfero/scene/index_map.hpp>
 #include <interfero/scene/transfer_function.hpp>
@@ -31,9 +32,13 @@ ValueRangeGrid value_ranges_u16(std::span<const uint16_t> texels, const std::arr
 ValueRangeGrid value_ranges_f32(std::span<const float> texels, const std::array<int64_t, 3>& dims, double scale,
                                 double offset);
 
+// One byte a cell, bit k set where map k (a piecewise-linear map of the normalised value, a
+// channel's empty map) is non-zero somewhere over the cell's range: at most 8 maps.
+std::vector<uint8_t> classify_cells(const ValueRangeGrid& g, const std::vector<std::vector<IfoMapPoint>>& maps);
 enum : uint8_t { kOccupiedOpacity = 1, kOccupiedIndex = 2 };
 
-// One byte a cell: kOccupiedOpacity | kOccupiedIndex bits. A margin of 1e-6 in t around each range
+// The same for the transfer function's opacity (bit kOccupiedOpacity) and the index map
+// (kOccupiedIndex), float points as the channels declare them. A margin of 1e-6 in t around each range
 // keeps a sample the filter rounds a hair outside it classified with it.
 std::vector<uint8_t> classify_cells(const ValueRangeGrid& g, const scene::TransferFunction& tf,
                                     const scene::IndexMap& index_map);

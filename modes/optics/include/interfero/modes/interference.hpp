@@ -4,7 +4,8 @@
 // (length units) into the interference image:
 //   [autolambda]  robust_range.glsl: lambda = 4 * (P99 - P1) of the value over the mode's region
 //   interfere     interfere_pass.glsl: I' = 2 mu cos^2(pi d/lambda + phi/2) + (1 - mu) I_dvr
-// Both shaders live in the engine's shader folder and are compiled by the host.
+// The shaders live in modes/optics/shaders/; the build puts them beside the engine's in the shader
+// folder the host compiles from (so a hot-reload folder can replace them too).
 
 #include <interfero/plugin/mode_helper.hpp>
 
@@ -112,18 +113,15 @@ inline std::array<int, 4> region_pixels(const IfoFrameInfo& f) {
           c(int(std::ceil(f.region.x1 * w)), 0, w), c(int(std::ceil(f.region.y1 * h)), 0, h)};
 }
 
-// Declares [autolambda] and interfere. Resource names are `<mode>.lambda` and `<mode>.color`.
-// `dvr` is empty when mu = 1 (no DVR input). The strings must outlive the plan call: keep them in
-// the mode object.
+// Declares [autolambda] and interfere. `dvr` is IFO_RESOURCE_NONE when mu = 1 (no DVR input). The
+// handles are this frame's; the sources must outlive the plan call: keep this object in the mode.
 struct InterferencePasses {
-  std::string color, lambda, source_interfere, source_lambda, field, source_field;
+  IfoResource color = IFO_RESOURCE_NONE, lambda = IFO_RESOURCE_NONE, field = IFO_RESOURCE_NONE;
+  std::string source_interfere, source_lambda, source_field;
 
-  void add(Planner& planner, const IfoFrameInfo& frame, const std::string& mode, const std::string& value,
-           const std::string& dvr, const InterferenceParams& ip) {
+  void add(Planner& planner, const IfoFrameInfo& frame, IfoResource value, IfoResource dvr, const InterferenceParams& ip) {
     const auto rect = region_pixels(frame);
-    color = mode + ".color";
-    lambda = ip.wavelength ? "" : mode + ".lambda";
-    field = ip.multi_wavelength ? mode + ".wavelength" : "";
+    lambda = field = IFO_RESOURCE_NONE;
     if (ip.multi_wavelength) {
       // The wavelength image: once per frame, cached while the points and the size stay.
       source_field = "#version 450\n#extension GL_GOOGLE_include_directive : require\n#include \"wavelength_field.glsl\"\n";
@@ -137,9 +135,9 @@ struct InterferencePasses {
         params.points[i][1] = float(ip.wavelength_points[i][1] * frame.height);
         params.points[i][2] = float(ip.wavelength_points[i][2]);
       }
-      planner.add_pass(Pass("wavelength_field", source_field.c_str(), "wavelength_field.glsl")
-                           .output(field, IFO_FORMAT_R32F)
-                           .params(params));
+      field = planner.add_pass(Pass("wavelength_field", source_field.c_str(), "wavelength_field.glsl")
+                                   .output("wavelength", IFO_FORMAT_R32F)
+                                   .params(params))[0];
     }
     if (!ip.wavelength) {
       source_lambda = "#version 450\n#extension GL_GOOGLE_include_directive : require\n#include \"robust_range.glsl\"\n";
@@ -154,15 +152,15 @@ struct InterferencePasses {
         params.circle[2] = 0.5f * (frame.region.y1 - frame.region.y0) * float(frame.height);
         params.circle[3] = 1.0f;
       }
-      planner.add_pass(Pass("autolambda", source_lambda.c_str(), "robust_range.glsl")
-                           .input(value)
-                           .output(lambda, IFO_FORMAT_R32F)
-                           .params(params)
-                           .size(1, 1));
+      lambda = planner.add_pass(Pass("autolambda", source_lambda.c_str(), "robust_range.glsl")
+                                    .input(value)
+                                    .output("lambda", IFO_FORMAT_R32F)
+                                    .params(params)
+                                    .size(1, 1))[0];
     }
-    std::vector<std::string> inputs = {value};
+    std::vector<IfoResource> inputs = {value};
     std::string defines;
-    if (!dvr.empty()) {
+    if (dvr != IFO_RESOURCE_NONE) {
       defines += "#define HAS_DVR 1\n#define B_DVR " + std::to_string(inputs.size()) + "\n";
       inputs.push_back(dvr);
     }
@@ -183,13 +181,13 @@ struct InterferencePasses {
                 {rect[0], rect[1], rect[2], rect[3]}};
     Pass pass("interfere", source_interfere.c_str(), "interfere_pass.glsl");
     for (const auto& in : inputs) pass.input(in);
-    planner.add_pass(pass.output(color, IFO_FORMAT_RGBA32F).params(params));
+    color = planner.add_pass(pass.output("color", IFO_FORMAT_RGBA32F).params(params))[0];
   }
 
   // The interference image as the mode's output: display range [0, 2]; the value (OPD or dOPD) as
   // the EXR channel `value_name` in `unit`, the wavelength field as `wavelength` in the
   // multi-wavelength variants, and the automatic wavelength as the scalar `wavelength`.
-  void set_output(Planner& planner, const InterferenceParams& ip, const std::string& value, const char* value_name,
+  void set_output(Planner& planner, const InterferenceParams& ip, IfoResource value, const char* value_name,
                   const std::string& unit) const {
     Output out(color, 0.0f, 2.0f);
     out.extra(value, value_name, unit);
