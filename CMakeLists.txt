@@ -81,7 +81,8 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 install(TARGETS interfero RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${INTERFERO_MODE_DIR}/ DESTINATION ${CMAKE_INSTALL_BINDIR}/modes FILES_MATCHING PATTERN "*.so")
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/engine/shaders/ DESTINATION ${CMAKE_INSTALL_BINDIR}/shaders)
+# The build's shader folder: the engine's and the built-in modes' shared GLSL (modes/optics/shaders).
+install(DIRECTORY ${INTERFERO_SHADER_DIR}/ DESTINATION ${CMAKE_INSTALL_BINDIR}/shaders)
 # The public headers and the engine library (Interfero::engine): a mode needs only the plugin
 # headers (it never links the engine); a program of its own (a host, a tool) links the engine.
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/engine/include/interfero DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -22,6 +22,8 @@ add_library(interfero_engine STATIC
   src/render/volume_texture.cpp
   src/render/occupancy.cpp
   src/render/channel_program.cpp
+  src/render/cast_plan.cpp
+  src/render/plan_host.cpp
   src/render/renderer.cpp
   src/render/composite.cpp)
 target_include_directories(interfero_engine PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

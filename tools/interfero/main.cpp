@@ -33,6 +33,9 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
   c->add_option("--storage", r.storage,
                 "Device storage of float data: auto (R32F, exact) or r16 (quantised over the data range; the "
                 "error is logged)");
+  c->add_option("--brick-mb", r.brick_mb,
+                "Cut the volume into bricks of at most this many MB on the device (default: only when it does not "
+                "fit one image; a small value forces bricks, for tests)");
   c->add_option("--step", r.step_voxels, "Ray step in voxels of the smallest spacing (default 1)");
   c->add_option("--wavelength", r.wavelength,
                 "PCVR/DICVR wavelength lambda in the volume's length unit (the OPD's unit), or auto (default): "

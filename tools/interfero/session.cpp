@@ -320,6 +320,11 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
     return input_error(fmt::format("--storage '{}': expected auto or r16", r.storage));
   render::BrickBudget budget;
   budget.quantise_float_to_r16 = r.storage == "r16";
+  if (r.brick_mb) {
+    if (!(*r.brick_mb >= 0.001 && *r.brick_mb <= 1e7))
+      return input_error(fmt::format("--brick-mb {}: expected a size in MB from 0.001 to 1e7", *r.brick_mb));
+    budget.max_brick_bytes = uint64_t(*r.brick_mb * 1e6);
+  }
   s.renderer->set_brick_budget(budget);
   IFO_TRY_STATUS(s.renderer->set_volume(s.volume, s.stats));
   s.renderer->set_transfer_function(s.scene.transfer_function);

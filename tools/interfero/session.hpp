@@ -31,6 +31,7 @@ struct RenderOptions {
   std::string view;  // "+z" etc.
   std::string nonfinite;  // "", "error", "zero"
   std::string storage;    // "", "auto", "r16" (float data quantised to R16_UNORM, with its error logged)
+  std::optional<double> brick_mb;  // largest brick image, MB (1e6 bytes); forces bricks when small
   std::optional<double> step_voxels;
   // Optics overrides (applied to the interference modes: pcvr, dicvr and their -mw variants).
   std::string wavelength;  // length units, or "auto"

@@ -1,6 +1,8 @@
 #include <interfero/render/renderer.hpp>
 
 #include <interfero/core/paths.hpp>
+#include <interfero/render/cast_plan.hpp>
+#include <interfero/render/plan_host.hpp>
 #include <interfero/render/channel_program.hpp>
 #include <interfero/render/occupancy.hpp>
 #include <interfero/render/resource_pool.hpp>
@@ -12,57 +14,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <deque>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <optional>
-
-// The opaque builder a mode plans into. Resources are handed to the mode as handles: this
-// builder's index in the high word, the resource's in the low one (so a handle from another mode,
-// or from an earlier frame's builder of another mode, is refused instead of read).
-struct IfoPlanBuilder {
-  interfero::render::Renderer::Impl* impl = nullptr;
-  std::string mode;
-  uint32_t index = 0;
-  int width = 0, height = 0;
-  bool bricked = false, slab = false;
-  std::vector<std::string> resources;  // graph names, by handle
-  IfoResource add_resource(std::string name) {
-    resources.push_back(std::move(name));
-    return (IfoResource(index + 1) << 32) | IfoResource(resources.size());
-  }
-  const std::string* name_of(IfoResource h) const {
-    if (h == IFO_RESOURCE_VOLUME) return &kVolume;
-    if ((h >> 32) != IfoResource(index + 1)) return nullptr;
-    const uint64_t k = h & 0xffffffffull;
-    return k >= 1 && k <= resources.size() ? &resources[size_t(k - 1)] : nullptr;
-  }
-  static inline const std::string kVolume = "volume";
-  struct Cast {
-    std::string key;
-    std::array<int, 4> rect{};  // pixels [x0, x1) x [y0, y1)
-    float shear_right = 0, shear_down = 0;
-    IfoRegion region{};
-    std::vector<interfero::render::ChannelSpec> channels;
-    std::vector<std::string> names;  // each channel's graph resource
-  };
-  std::vector<Cast> casts;
-  struct Pass {
-    std::string name, source, source_name;
-    std::vector<std::string> inputs, outputs;
-    std::vector<uint32_t> formats;
-    std::vector<std::byte> params;
-    uint32_t out_w = 0, out_h = 0;  // 0 = frame size
-  };
-  std::vector<Pass> passes;
-  struct Output {
-    std::string color;
-    float lo = 0, hi = 1;
-    std::vector<std::string> extra_resources, extra_names, extra_units;
-    std::vector<std::string> scalar_resources, scalar_names;
-  };
-  std::optional<Output> output;
-};
 
 namespace interfero::render {
 
@@ -124,35 +81,6 @@ void put_frame_common(Block& p, const scene::RayBasis& basis, const std::array<d
   p.norm[0] = float(norm.scale);
   p.norm[1] = float(norm.offset);
 }
-
-std::array<int, 4> region_rect(const IfoRegion& r, int w, int h) {
-  if (r.kind == IFO_REGION_FULL) return {0, 0, w, h};
-  auto clampi = [](int v, int lo, int hi) { return std::min(std::max(v, lo), hi); };
-  return {clampi(int(std::floor(r.x0 * w)), 0, w), clampi(int(std::floor(r.y0 * h)), 0, h),
-          clampi(int(std::ceil(r.x1 * w)), 0, w), clampi(int(std::ceil(r.y1 * h)), 0, h)};
-}
-
-// One ray-cast pass per region (and per shear, when a channel casts the sheared twin).
-std::string cast_key(const std::array<int, 4>& rect, int w, int h, bool twin, float sr, float sd) {
-  std::string k = rect == std::array<int, 4>{0, 0, w, h} ? "ray.full"
-                                                         : fmt::format("ray.{}_{}_{}_{}", rect[0], rect[1], rect[2], rect[3]);
-  if (twin) k += fmt::format("+shear{:a},{:a}", sr, sd);
-  return k;
-}
-
-// A channel's graph resource: its cast's name, its identity and what makes it this channel.
-std::string channel_name(const std::string& cast, const ChannelSpec& c) {
-  return fmt::format("{}:{}#{:016x}", cast, c.identity, c.key());
-}
-
-// One dispatch of a bricked cast (raycast.comp, BRICK_AXIS).
-struct BrickDispatch {
-  size_t brick = 0;
-  int sweep = 0;  // +1, -1, or 0 when a single sweep takes every pixel
-  bool last = false;
-  float owned_lo = 0, owned_hi = 0, tex_lo = 0, tex_inv_len = 0;
-  std::array<int, 4> rect{};
-};
 
 // Below this share of empty cells, skipping's lookups cost more than they save (measured on the
 // default cell scene, which has none: the lookups alone cost ~10-20 % of a frame).
@@ -297,6 +225,25 @@ struct Renderer::Impl {
     return images.bind(name, {format, w, h}).generation;
   }
 
+  // 1x1 images a cast's fill computes its channels' empty-ray values into (channel i of a cast uses
+  // the i-th of its format: at most kMaxChannelsPerCast each, whatever the frames do).
+  std::map<VkFormat, std::deque<gpu::Image>> miss_images;  // (a deque: references stay valid as it grows)
+  gpu::Image& miss_image(VkFormat f, size_t i) {
+    auto& v = miss_images[f];
+    while (v.size() <= i) v.push_back(make_graph_image(ctx, {f, 1, 1}));
+    return v[i];
+  }
+
+  // Whether images of this format can be blitted (the fill of a cast's pixels outside the box).
+  std::map<VkFormat, bool> blit_ok;
+  bool can_blit(VkFormat f) {
+    if (auto it = blit_ok.find(f); it != blit_ok.end()) return it->second;
+    VkFormatProperties props{};
+    vkGetPhysicalDeviceFormatProperties(ctx.physical_device(), f, &props);
+    const VkFormatFeatureFlags need = VK_FORMAT_FEATURE_BLIT_SRC_BIT | VK_FORMAT_FEATURE_BLIT_DST_BIT;
+    return blit_ok[f] = (props.optimalTilingFeatures & need) == need;
+  }
+
   // Every graph image lives in GENERAL: storage writes, sampled reads and copies all accept it.
   void ready(gpu::Image& im) {
     if (im.layout() != VK_IMAGE_LAYOUT_GENERAL) im.transition(cb, VK_IMAGE_LAYOUT_GENERAL);
@@ -432,164 +379,6 @@ struct Renderer::Impl {
 
 namespace {
 
-// Every refusal is logged with its reason on the host side and written back to the mode. A
-// mistake in what a mode asks for on behalf of its parameters (a non-finite shear) is an input
-// error; a malformed request is internal.
-IfoStatus refuse(IfoStatus status, const IfoPlanBuilder* b, const char* call, IfoMessage* why, const std::string& text) {
-  spdlog::error("mode {}: {} refused: {}", b ? b->mode : std::string("(no builder)"), call, text);
-  if (why) std::snprintf(why->text, sizeof why->text, "%s", text.c_str());
-  return status;
-}
-
-IfoStatus host_request_cast(IfoPlanBuilder* b, const IfoCastRequest* req, IfoResource* out, IfoMessage* why) {
-  constexpr const char* call = "request_cast";
-  if (!b || !req || !out) return refuse(IFO_ERROR_INTERNAL, b, call, why, "a null builder, request or handle array");
-  if (req->struct_size < sizeof(IfoCastRequest))
-    return refuse(IFO_ERROR_INTERNAL, b, call, why,
-                  fmt::format("the request's struct_size {} is below {}", req->struct_size, sizeof(IfoCastRequest)));
-  if (req->channel_count == 0 || req->channel_count > kMaxChannelsPerCast || !req->channels)
-    return refuse(IFO_ERROR_INTERNAL, b, call, why,
-                  fmt::format("a cast of {} channels (1 to {})", req->channel_count, kMaxChannelsPerCast));
-  IfoPlanBuilder::Cast cast;
-  cast.rect = region_rect(req->region, b->width, b->height);
-  cast.region = req->region;
-  bool twin = false;
-  for (uint32_t i = 0; i < req->channel_count; ++i) {
-    auto checked = check_channel(req->channels[i]);
-    if (!checked.error.empty()) return refuse(IFO_ERROR_INTERNAL, b, call, why, checked.error);
-    if (b->bricked && checked.spec.neighbourhood_voxels > 0.5f)
-      return refuse(IFO_ERROR_INPUT, b, call, why,
-                    fmt::format("channel {} reads the volume {} voxels around its samples, and this volume is bricked: "
-                                "bricks hold half a voxel beyond each cut",
-                                checked.spec.identity, checked.spec.neighbourhood_voxels));
-    twin = twin || checked.spec.twin();
-    cast.channels.push_back(std::move(checked.spec));
-  }
-  if (twin) {
-    cast.shear_right = req->shear_right;
-    cast.shear_down = req->shear_down;
-    if (!(std::isfinite(cast.shear_right) && std::isfinite(cast.shear_down)))
-      return refuse(IFO_ERROR_INPUT, b, call, why, "a non-finite shear");
-  }
-  cast.key = cast_key(cast.rect, b->width, b->height, twin, cast.shear_right, cast.shear_down);
-  for (size_t i = 0; i < cast.channels.size(); ++i) {
-    cast.names.push_back(channel_name(cast.key, cast.channels[i]));
-    out[i] = b->add_resource(cast.names.back());
-  }
-  b->casts.push_back(std::move(cast));
-  return IFO_OK;
-}
-
-IfoStatus host_add_pass(IfoPlanBuilder* b, const IfoPassDesc* p, IfoResource* out, IfoMessage* why) {
-  constexpr const char* call = "add_pass";
-  if (!b || !p) return refuse(IFO_ERROR_INTERNAL, b, call, why, "a null builder or pass pointer");
-  if (p->struct_size < sizeof(IfoPassDesc) || !p->name || !p->glsl_source)
-    return refuse(IFO_ERROR_INTERNAL, b, call, why,
-                  fmt::format("a pass descriptor without {}", p->struct_size < sizeof(IfoPassDesc) ? "a full struct_size"
-                                                              : !p->name                           ? "a name"
-                                                                                                   : "GLSL source"));
-  if (p->output_count == 0 || p->input_count > 8 || p->output_count > 6 || (p->input_count && !p->inputs) ||
-      !p->output_names || !out)
-    return refuse(IFO_ERROR_INTERNAL, b, call, why,
-                  fmt::format("pass {} has {} inputs and {} outputs (1 to 6 outputs with names and a handle array, at "
-                              "most 8 inputs)",
-                              p->name, p->input_count, p->output_count));
-  IfoPlanBuilder::Pass pass;
-  pass.name = b->mode + "." + p->name;
-  pass.source = p->glsl_source;
-  pass.source_name = p->source_name ? p->source_name : pass.name;
-  for (uint32_t i = 0; i < p->input_count; ++i) {
-    const std::string* name = b->name_of(p->inputs[i]);
-    if (!name)
-      return refuse(IFO_ERROR_INTERNAL, b, call, why,
-                    fmt::format("pass {} input {} is handle 0x{:x}, which this mode was not given this frame", p->name, i,
-                                p->inputs[i]));
-    if (p->inputs[i] == IFO_RESOURCE_VOLUME && (b->bricked || b->slab))
-      return refuse(IFO_ERROR_INPUT, b, call, why,
-                    fmt::format("pass {} samples the volume in its own loop, and {}; only ray-cast channels see bricks "
-                                "and the slicer (docs/writing-a-mode.md)",
-                                p->name, b->bricked ? "this volume is bricked" : "the slicer's slab is on"));
-    pass.inputs.push_back(*name);
-  }
-  for (uint32_t i = 0; i < p->output_count; ++i) {
-    if (!p->output_names[i] || !*p->output_names[i])
-      return refuse(IFO_ERROR_INTERNAL, b, call, why, fmt::format("pass {} output {} has no name", p->name, i));
-    pass.outputs.push_back(b->mode + "." + p->output_names[i]);
-    const uint32_t f = p->output_formats ? p->output_formats[i] : uint32_t(IFO_FORMAT_RGBA32F);
-    if (f != IFO_FORMAT_RGBA32F && f != IFO_FORMAT_R32F)
-      return refuse(IFO_ERROR_INTERNAL, b, call, why,
-                    fmt::format("pass {} output {} has format {}, not IFO_FORMAT_RGBA32F or IFO_FORMAT_R32F", p->name,
-                                p->output_names[i], f));
-    pass.formats.push_back(f);
-  }
-  if (p->params_size) {
-    if (p->params_size > 4096 || !p->params)
-      return refuse(IFO_ERROR_INTERNAL, b, call, why,
-                    fmt::format("pass {} has a {}-byte parameter block (at most 4096)", p->name, p->params_size));
-    const auto* bytes = static_cast<const std::byte*>(p->params);
-    pass.params.assign(bytes, bytes + p->params_size);
-  }
-  pass.out_w = p->output_width;
-  pass.out_h = p->output_height;
-  if (pass.out_w > 16384 || pass.out_h > 16384)
-    return refuse(IFO_ERROR_INTERNAL, b, call, why,
-                  fmt::format("pass {} asks for a {}x{} output (at most 16384 a side)", p->name, pass.out_w, pass.out_h));
-  for (size_t i = 0; i < pass.outputs.size(); ++i) out[i] = b->add_resource(pass.outputs[i]);
-  b->passes.push_back(std::move(pass));
-  return IFO_OK;
-}
-
-IfoStatus host_set_output(IfoPlanBuilder* b, const IfoOutputDesc* o, IfoMessage* why) {
-  constexpr const char* call = "set_output";
-  if (!b || !o) return refuse(IFO_ERROR_INTERNAL, b, call, why, "a null builder or output pointer");
-  if (o->struct_size < sizeof(IfoOutputDesc))
-    return refuse(IFO_ERROR_INTERNAL, b, call, why,
-                  fmt::format("the output's struct_size {} is below {}", o->struct_size, sizeof(IfoOutputDesc)));
-  auto resolve = [&](IfoResource h, const char* what, std::string& into) {
-    const std::string* name = h == IFO_RESOURCE_VOLUME ? nullptr : b->name_of(h);
-    if (!name) {
-      refuse(IFO_ERROR_INTERNAL, b, call, why,
-             fmt::format("its {} is handle 0x{:x}, which this mode was not given this frame", what, h));
-      return false;
-    }
-    into = *name;
-    return true;
-  };
-  IfoPlanBuilder::Output out;
-  if (!resolve(o->color, "colour resource", out.color)) return IFO_ERROR_INTERNAL;
-  out.lo = o->display_lo;
-  out.hi = o->display_hi;
-  for (uint32_t i = 0; i < o->extra_count; ++i) {
-    if (!o->extra || !o->extra_channel_names || !o->extra_channel_names[i])
-      return refuse(IFO_ERROR_INTERNAL, b, call, why, fmt::format("extra channel {} without a resource or a name", i));
-    std::string name;
-    if (!resolve(o->extra[i], "extra channel", name)) return IFO_ERROR_INTERNAL;
-    out.extra_resources.push_back(name);
-    out.extra_names.emplace_back(o->extra_channel_names[i]);
-    out.extra_units.emplace_back(o->extra_channel_units && o->extra_channel_units[i] ? o->extra_channel_units[i] : "");
-  }
-  for (uint32_t i = 0; i < o->scalar_count; ++i) {
-    if (!o->scalars || !o->scalar_names || !o->scalar_names[i])
-      return refuse(IFO_ERROR_INTERNAL, b, call, why, fmt::format("scalar {} without a resource or a name", i));
-    std::string name;
-    if (!resolve(o->scalars[i], "scalar", name)) return IFO_ERROR_INTERNAL;
-    out.scalar_resources.push_back(name);
-    out.scalar_names.emplace_back(o->scalar_names[i]);
-  }
-  b->output = std::move(out);
-  return IFO_OK;
-}
-
-void host_log(int level, const char* message) {
-  const char* m = message ? message : "";
-  switch (level) {
-    case 0: spdlog::debug("{}", m); break;
-    case 1: spdlog::info("{}", m); break;
-    case 2: spdlog::warn("{}", m); break;
-    default: spdlog::error("{}", m); break;
-  }
-}
-
 }  // namespace
 
 Renderer::Renderer(gpu::Context& ctx) : ctx_(ctx) {}
@@ -598,8 +387,7 @@ Renderer::~Renderer() = default;
 Result<std::unique_ptr<Renderer>> Renderer::create(gpu::Context& ctx) {
   std::unique_ptr<Renderer> r(new Renderer(ctx));
   r->impl_ = std::make_unique<Impl>(ctx);
-  r->impl_->host = {IFO_MODE_ABI_VERSION, sizeof(IfoHostApi), &host_request_cast, &host_add_pass, &host_set_output,
-                    &host_log};
+  r->impl_->host = plan_host();
   r->set_transfer_function(scene::TransferFunction::default_tf());
   r->set_index_map(scene::IndexMap());
   return r;
@@ -688,13 +476,6 @@ void Renderer::clear_modes() {
 }
 
 namespace {
-std::array<int, 4> intersect_rects(const std::array<int, 4>& a, const std::array<int, 4>& b) {
-  std::array<int, 4> r = {std::max(a[0], b[0]), std::max(a[1], b[1]), std::min(a[2], b[2]), std::min(a[3], b[3])};
-  if (r[2] < r[0]) r[2] = r[0];
-  if (r[3] < r[1]) r[3] = r[1];
-  return r;
-}
-
 // The pixel rectangle the box (and its copy moved by `shift`, the sheared twin's) projects into,
 // with a pixel's margin; the whole image when a corner lies behind a perspective camera.
 std::array<int, 4> projected_box(const FrameSettings& s, const glm::dvec3& lo, const glm::dvec3& hi,
@@ -756,7 +537,6 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
   std::vector<IfoPlanBuilder> plans(I.modes.size());
   for (size_t m = 0; m < I.modes.size(); ++m) {
     auto& b = plans[m];
-    b.impl = &I;
     b.mode = I.modes[m].instance;
     b.index = uint32_t(m);
     b.width = s.width;
@@ -799,50 +579,11 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
   }
 
   // 2. One ray-cast pass per region (and shear), computing every channel asked for there once.
-  struct RegionCast {
-    std::array<int, 4> rect;
-    float shear_right = 0, shear_down = 0;
-    IfoRegion region{IFO_REGION_FULL, 0, 0, 1, 1, 0};  // a circle lets the cast skip its rectangle's corners
-    std::vector<ChannelSpec> channels;
-    std::vector<std::string> names;
-  };
-  std::map<std::string, RegionCast> casts;
-  for (auto& b : plans)
-    for (auto& c : b.casts) {
-      auto& rc = casts[c.key];
-      rc.rect = c.rect;
-      rc.region = c.region;
-      rc.shear_right = c.shear_right;
-      rc.shear_down = c.shear_down;
-      for (size_t i = 0; i < c.channels.size(); ++i)
-        if (std::find(rc.names.begin(), rc.names.end(), c.names[i]) == rc.names.end()) {
-          rc.channels.push_back(c.channels[i]);
-          rc.names.push_back(c.names[i]);
-        }
-    }
-  // A channel that does not depend on the shear or the region (no twin) has the same value at a
-  // pixel whoever asks: when the full image's cast computes it, lens and sheared casts take it from
-  // there instead of computing it again (lenses share the context's DVR colour this way).
-  std::map<std::string, std::string> alias;
-  if (auto full = casts.find("ray.full"); full != casts.end()) {
-    std::map<uint64_t, std::string> shared;
-    for (size_t i = 0; i < full->second.channels.size(); ++i)
-      shared[full->second.channels[i].key()] = full->second.names[i];
-    for (auto& [key, rc] : casts) {
-      if (key == "ray.full") continue;
-      for (size_t i = 0; i < rc.channels.size();) {
-        auto it = shared.find(rc.channels[i].key());
-        if (it != shared.end() && !rc.channels[i].twin()) {
-          alias[rc.names[i]] = it->second;
-          rc.channels.erase(rc.channels.begin() + std::ptrdiff_t(i));
-          rc.names.erase(rc.names.begin() + std::ptrdiff_t(i));
-        } else {
-          ++i;
-        }
-      }
-    }
-    std::erase_if(casts, [](const auto& kv) { return kv.second.channels.empty(); });
-  }
+  std::vector<CastRequest> requests;
+  for (auto& b : plans) requests.insert(requests.end(), b.casts.begin(), b.casts.end());
+  CastPlan cast_plan = merge_casts(requests);
+  auto& casts = cast_plan.casts;
+  const auto& alias = cast_plan.alias;
   for (auto& [key, rc] : casts)
     if (rc.channels.size() > kMaxChannelsPerCast)
       return input_error(fmt::format("the modes ask for {} different channels over one region ({}); one fused ray loop "
@@ -864,31 +605,8 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
   const bool skip = s.skip_empty && !s.bare_sampling;
   // Each distinct empty map of the frame's channels gets a bit of the occupancy grid (8 at most;
   // a channel beyond them, or without an empty map, keeps its cast from skipping).
-  std::vector<std::vector<IfoMapPoint>> maps;
-  auto map_bit = [&](const ChannelSpec& c) -> int {
-    if (c.never_empty) return -1;
-    for (size_t k = 0; k < maps.size(); ++k)
-      if (maps[k].size() == c.empty_map.size() &&
-          std::memcmp(maps[k].data(), c.empty_map.data(), c.empty_map.size() * sizeof(IfoMapPoint)) == 0)
-        return int(k);
-    if (maps.size() == 8) return -1;
-    maps.push_back(c.empty_map);
-    return int(maps.size() - 1);
-  };
-  std::map<std::string, int> cast_mask;  // -1: cannot skip
-  for (auto& [key, rc] : casts) {
-    int mask = 0;
-    for (const auto& c : rc.channels) {
-      const int bit = map_bit(c);
-      if (bit < 0) {
-        mask = -1;
-        break;
-      }
-      mask |= 1 << bit;
-    }
-    cast_mask[key] = mask;
-  }
-  if (skip && !maps.empty()) I.update_occupancy(maps);
+  const EmptyMaps empty = assign_empty_maps(casts);
+  if (skip && !empty.maps.empty()) I.update_occupancy(empty.maps);
   for (auto& [cast_name, rc] : casts) {
     const std::string key = cast_name;  // (clang 14 cannot capture a structured binding)
     RayParamsGpu p{};
@@ -943,7 +661,7 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     const bool bricked = I.volume->bricked();
     const int brick_axis = bricked ? I.volume->plan().layout.axis : -1;
     // Skipping costs a lookup a cell: a cast uses it only where some cells are empty for its channels.
-    const int mask = cast_mask[key];
+    const int mask = empty.mask.at(key);
     const bool skip_cast = skip && mask > 0 && I.empty_share(uint8_t(mask)) >= kMinEmptyFraction;
     if (skip_cast) {
       const auto& g = I.volume->ranges();
@@ -973,42 +691,9 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     std::vector<BrickDispatch> brick_passes;
     if (bricked) {
       const auto& L = I.volume->plan().layout;
-      const int a = L.axis;
-      const double sp = I.volume_info.spacing[a];
-      // The sign of the rays' direction along the cut axis at the rectangle's corners (it is
-      // affine in the pixel before normalisation, so the corners bound it).
-      double dmin = 1e300, dmax = -1e300;
-      for (int c = 0; c < 4; ++c) {
-        const double x = (c & 1) ? rect[2] - 0.5 : rect[0] + 0.5, y = (c & 2) ? rect[3] - 0.5 : rect[1] + 0.5;
-        const glm::dvec3 d = basis.d + x * basis.d_dx + y * basis.d_dy;
-        dmin = std::min(dmin, d[a] / glm::length(d));
-        dmax = std::max(dmax, d[a] / glm::length(d));
-      }
-      const double eps = 1e-6;
-      std::vector<int> sweeps;
-      if (dmin > eps) sweeps = {1};
-      else if (dmax < -eps) sweeps = {-1};
-      else if (dmin >= -eps && dmax <= eps) sweeps = {0};  // rays along the cuts: each stays in one brick
-      else sweeps = {1, -1};
-      for (int sw : sweeps) {
-        const size_t n = L.pieces();
-        for (size_t i = 0; i < n; ++i) {
-          const size_t k = sw < 0 ? n - 1 - i : i;
-          BrickDispatch bd;
-          bd.brick = k;
-          bd.last = i + 1 == n;
-          bd.sweep = sweeps.size() == 1 ? 0 : sw;
-          glm::dvec3 lo(0.0), hi = box_hi;
-          lo[a] = double(L.cuts[k]) * sp;
-          hi[a] = double(L.cuts[k + 1]) * sp;
-          bd.owned_lo = k == 0 ? -3.0e38f : float(lo[a]);
-          bd.owned_hi = k + 1 == n ? 3.0e38f : float(hi[a]);
-          bd.tex_lo = float(double(L.texture_lo(k)) * sp);
-          bd.tex_inv_len = float(1.0 / (double(I.volume->slot_length()) * sp));
-          bd.rect = bd.last ? region_px : intersect_rects(rect, projected_box(s, lo, hi, shear));
-          brick_passes.push_back(bd);
-        }
-      }
+      brick_passes = brick_sweep(L, I.volume_info.spacing[L.axis], I.volume->slot_length(), {basis.d, basis.d_dx, basis.d_dy},
+                                 rect, region_px, box_hi,
+                                 [&](const glm::dvec3& lo, const glm::dvec3& hi) { return projected_box(s, lo, hi, shear); });
     }
     pass.bind_outputs = [&I, outputs, W, H] {
       uint64_t token = 0;
@@ -1049,20 +734,58 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
         occ.range = I.occupancy.size();
         v.push_back(occ);
       }
-      auto dispatch = [&](const RayParamsGpu& params, const std::array<int, 4>& r, VkImageView volume) {
-        v[0].view = volume;
-        v[1].offset = I.push_uniform(&params, sizeof params);
+      auto dispatch_with = [&](std::vector<gpu::BindingValue>& b, const RayParamsGpu& params, const std::array<int, 4>& r,
+                               VkImageView volume) {
+        b[0].view = volume;
+        b[1].offset = I.push_uniform(&params, sizeof params);
         const uint32_t gx = uint32_t(r[2] - r[0] + 7) / 8, gy = uint32_t(r[3] - r[1] + 7) / 8;
-        if (gx > 0 && gy > 0) pipeline->dispatch(I.cb, I.arena, v, gx, gy, 1);
+        if (gx > 0 && gy > 0) pipeline->dispatch(I.cb, I.arena, b, gx, gy, 1);
         I.barrier();
+      };
+      auto dispatch = [&](const RayParamsGpu& params, const std::array<int, 4>& r, VkImageView volume) {
+        dispatch_with(v, params, r, volume);
       };
       if (!is_bricked) {
         if (rect != region_px) {
-          // The region's pixels no ray of the box reaches: what an empty ray stores.
+          // The region's pixels no ray of the box reaches hold what an empty ray stores (each
+          // channel's store of its combine's identity: the background for DVR). Computed by one
+          // invocation into 1x1 images and blitted over the region: a dispatch over the region
+          // cost lavapipe 13-30 ms a frame (thousands of workgroups doing next to nothing).
           RayParamsGpu fill = p;
           fill.brick_sweep[2] = 1.0f;
-          for (int i = 0; i < 4; ++i) fill.region[i] = region_px[i];
-          dispatch(fill, region_px, I.volume->image().view());
+          fill.circle[3] = 0.0f;
+          const bool blit = std::all_of(outputs.begin(), outputs.end(), [&](const auto& o) { return I.can_blit(o.format); });
+          if (blit) {
+            std::vector<gpu::BindingValue> vm = v;
+            std::vector<gpu::Image*> miss;
+            for (size_t i = 0; i < outputs.size(); ++i) {
+              gpu::Image& m = I.miss_image(outputs[i].format, i);
+              I.ready(m);
+              miss.push_back(&m);
+              for (auto& b : vm)
+                if (b.binding == kFirstOutputBinding + i) b.view = m.view();
+            }
+            for (int i = 0; i < 4; ++i) fill.region[i] = i < 2 ? 0 : 1;
+            dispatch_with(vm, fill, {0, 0, 1, 1}, I.volume->image().view());
+            for (size_t i = 0; i < outputs.size(); ++i) {
+              gpu::Image& out = I.image(outputs[i].name, outputs[i].format, W, H);
+              // (the layouts a transfer wants; the transitions carry the barriers)
+              miss[i]->transition(I.cb, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+              out.transition(I.cb, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
+              VkImageBlit region{};
+              region.srcSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+              region.srcOffsets[1] = {1, 1, 1};
+              region.dstSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+              region.dstOffsets[0] = {region_px[0], region_px[1], 0};
+              region.dstOffsets[1] = {region_px[2], region_px[3], 1};
+              vkCmdBlitImage(I.cb, miss[i]->handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, out.handle(),
+                             VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region, VK_FILTER_NEAREST);
+              out.transition(I.cb, VK_IMAGE_LAYOUT_GENERAL);
+            }
+          } else {
+            for (int i = 0; i < 4; ++i) fill.region[i] = region_px[i];
+            dispatch(fill, region_px, I.volume->image().view());
+          }
         }
         dispatch(p, rect, I.volume->image().view());
         return;

@@ -11,3 +11,10 @@ add_test(NAME xray_renders_on_lavapipe
           ${INTERFERO_EXECUTABLE} --validate render --mode xray --size 64x48 --out ${CMAKE_BINARY_DIR}/test-out)
 add_test(NAME xray_wrote_its_image COMMAND ${CMAKE_COMMAND} -E cat ${CMAKE_BINARY_DIR}/test-out/xray.exr)
 set_tests_properties(xray_wrote_its_image PROPERTIES DEPENDS xray_renders_on_lavapipe)
+# Against a CPU reference on a bricked volume with the slicer on (links the installed engine).
+add_executable(test_xray test_xray.cpp)
+target_link_libraries(test_xray PRIVATE Interfero::engine)
+target_compile_features(test_xray PRIVATE cxx_std_20)
+add_test(NAME xray_matches_the_exact_integral_bricked_with_a_slab
+  COMMAND ${CMAKE_COMMAND} -E env INTERFERO_SHADER_DIR=${INTERFERO_SHADER_DIR} $<TARGET_FILE:test_xray>
+          ${INTERFERO_MODE_DIR}/libifo-mode-xray.so)
