@@ -9,6 +9,7 @@ add_library(interfero_engine STATIC
   src/gpu/compute_pipeline.cpp
   src/graph/frame_graph.cpp
   src/plugin/mode_registry.cpp
+  src/plugin/mode_schema.cpp
   src/scene/volume.cpp
   src/scene/camera.cpp
   src/scene/transfer_function.cpp

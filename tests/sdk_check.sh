@@ -14,6 +14,9 @@ cmake --install "$build" --prefix "$scratch/prefix" >/dev/null
 leaked=$(cd "$scratch/prefix" && find . -path '*src*')
 if [ -n "$leaked" ]; then echo "FAIL: src/ leaked into the SDK: $(echo "$leaked" | head -3 | tr '\n' ' ')" >&2; exit 1; fi
 test -f "$scratch/prefix/include/interfero/plugin/mode_abi.h"
+# The installed binary renders the built-in interference modes (their shared GLSL is installed too).
+"$scratch/prefix/bin/interfero" --validate render --mode pcvr --mode dicvr-mw --wavelength-point 4,4,2 --size 32x24 \
+  --out "$scratch/installed-out" >"$scratch/installed.log" 2>&1 || { cat "$scratch/installed.log"; exit 1; }
 "$src/tools/new-mode" sdk-probe "$scratch/outside" 2>/dev/null
 for dir in "$scratch/outside/sdk-probe" "$src/examples/modes/mip" "$src/examples/modes/gradient" "$src/examples/modes/xray"; do
   name=$(basename "$dir")

@@ -180,6 +180,35 @@ TEST_CASE("bad optics arguments exit 1 with one error line", "[cli]") {
   expect_input_error("render --mode pcvr --index-contrast 99", "dn_big", "--index-contrast");
 }
 
+TEST_CASE("mode parameters from the command line: --param by the schema, an alias on every mode that takes its key", "[cli][gpu]") {
+  const fs::path dir = interfero::test::scratch_dir("cli_param");
+  Run r = run("--validate render --mode pcvr --mode dicvr --size 16x12 --param dicvr.form=pixel-difference "
+              "--param pcvr.modulation=0.8 --wavelength 0.5 --out " + (dir / "out").string(),
+              "param_render");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  auto pcvr = interfero::io::read_exr(dir / "out/pcvr.exr").take();
+  CHECK_THAT(pcvr.attributes["interfero.mode_params"], Catch::Contains("\"modulation\":0.8") &&
+                                                           Catch::Contains("\"wavelength\":0.5"));
+  auto dicvr = interfero::io::read_exr(dir / "out/dicvr.exr").take();
+  CHECK_THAT(dicvr.attributes["interfero.mode_params"], Catch::Contains("\"form\":\"pixel-difference\"") &&
+                                                            Catch::Contains("\"wavelength\":0.5") &&
+                                                            Catch::Contains("\"modulation\":0.5"));
+  // render --help lists every mode found with its parameters (from the schemas).
+  Run help = run("render --help", "param_help");
+  CHECK(help.code == 0);
+  CHECK_THAT(help.out, Catch::Contains("pcvr:") && Catch::Contains("length_or_auto") && Catch::Contains("shear_voxels") &&
+                           Catch::Contains("dvr: no parameters"));
+  expect_input_error("render --mode pcvr --param pcvr.modulation=2", "param_range", "--param pcvr.modulation=2: modulation must be at most 1");
+  expect_input_error("render --mode pcvr --param pcvr.nosuch=1", "param_unknown", "mode pcvr has no parameter nosuch (it takes wavelength");
+  expect_input_error("render --mode dvr --param pcvr.modulation=1", "param_nomode", "this scene has no mode pcvr (it has dvr)");
+  expect_input_error("render --mode pcvr --param pcvr", "param_form", "expected MODE.KEY=VALUE");
+  expect_input_error("render --mode dicvr --param dicvr.form=sideways", "param_choice", "form must be one of \"sheared-pair\", \"pixel-difference\"");
+  // A scene's parameters are checked against the schema before the mode is made.
+  { std::ofstream(dir / "scene.json") << R"({"interfero_scene": 1, "volume": {"phantom": "cell", "size": 16}, "modes": {"pcvr": {"modulation": "high"}}})"; }
+  expect_input_error("render " + (dir / "scene.json").string(), "param_scene", "$.modes.pcvr.modulation: must be a number");
+}
+
 TEST_CASE("lenses, the slicer, multi-wavelength points and turntables from the command line", "[cli][gpu]") {
   const fs::path dir = interfero::test::scratch_dir("cli_tools");
   Run r = run("--validate render --mode dvr --mode pcvr-mw --size 64x48 --lens pcvr:circle:30,20,12 "

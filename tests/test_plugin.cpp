@@ -3,6 +3,10 @@
 
 #include <interfero/plugin/mode_registry.hpp>
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <fstream>
 
@@ -82,4 +86,63 @@ TEST_CASE("INTERFERO_PLUGIN_PATH folders come before the binary's own", "[plugin
   CHECK(dirs[0] == test_plugins());
   CHECK(dirs[1] == "/nonexistent");
   CHECK(dirs[2].filename() == "modes");
+}
+
+TEST_CASE("the built-in modes describe their parameters; a malformed schema is refused", "[plugin]") {
+  auto pcvr = plugin::load_mode_file(modes_dir() / "libifo-mode-pcvr.so", "pcvr");
+  REQUIRE(pcvr.ok());
+  const auto& ps = pcvr.value()->schema();
+  REQUIRE(ps.described());
+  REQUIRE(ps.find("wavelength"));
+  CHECK(ps.find("wavelength")->type == "length_or_auto");
+  CHECK(ps.find("modulation")->hi == 1.0);
+  auto mw = plugin::load_mode_file(modes_dir() / "libifo-mode-dicvr-mw.so", "dicvr-mw");
+  REQUIRE(mw.ok());
+  CHECK(mw.value()->schema().find("wavelength_points")->type == "screen_points");
+  CHECK(mw.value()->schema().find("wavelength") == nullptr);
+  CHECK(mw.value()->schema().find("form")->choices.size() == 2);
+  auto dvr = plugin::load_mode_file(modes_dir() / "libifo-mode-dvr.so", "dvr");
+  REQUIRE(dvr.ok());
+  CHECK(dvr.value()->schema().described());
+  CHECK(dvr.value()->schema().params().empty());
+
+  // Checks of values and of scene objects, with the JSON path.
+  CHECK_THAT(plugin::ModeSchema::check(*ps.find("modulation"), 1.5), Catch::Contains("at most 1"));
+  CHECK(plugin::ModeSchema::check(*ps.find("wavelength"), "auto").empty());
+  CHECK_THAT(plugin::ModeSchema::check(*ps.find("wavelength"), -1.0), Catch::Contains("positive length"));
+  auto bad = ps.validate(nlohmann::json{{"gian", 1}}, "$.modes.pcvr");
+  REQUIRE_FALSE(bad.ok());
+  CHECK_THAT(bad.error().message, Catch::Contains("$.modes.pcvr.gian: unknown parameter (it takes wavelength, phase_rad"));
+
+  // Schemas the host refuses, with the reason.
+  CHECK_THAT(plugin::ModeSchema::parse("{not json", "m").error().message, Catch::Contains("is not JSON"));
+  CHECK_THAT(plugin::ModeSchema::parse(R"([{"name": "x", "type": "vector"}])", "m").error().message,
+             Catch::Contains("unknown type vector"));
+  CHECK_THAT(plugin::ModeSchema::parse(R"([{"name": "x", "type": "number", "range": [0, 1], "default": 3}])", "m").error().message,
+             Catch::Contains("a default that must be at most 1"));
+  CHECK_FALSE(plugin::ModeSchema::parse(nullptr, "m").value().described());
+}
+
+TEST_CASE("no mode name remains in tools/: what the tools choose is data, what they offer comes from schemas", "[plugin]") {
+  // The modes this tree builds, by their folders; a name in quotes ("dvr", "pcvr.", "dicvr@") in a
+  // source of tools/ (the mode template aside) would mean a tool knows that mode.
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(test::source_dir() / "modes"))
+    if (fs::exists(e.path() / "CMakeLists.txt") && e.path().filename() != "optics") names.push_back(e.path().filename());
+  REQUIRE(names.size() >= 5);
+  std::vector<std::string> hits;
+  for (const auto& e : fs::recursive_directory_iterator(test::source_dir() / "tools")) {
+    if (!e.is_regular_file() || e.path().string().find("mode-template") != std::string::npos) continue;
+    const auto ext = e.path().extension();
+    if (ext != ".cpp" && ext != ".hpp" && ext != ".h") continue;
+    std::ifstream f(e.path());
+    std::string line;
+    for (int n = 1; std::getline(f, line); ++n)
+      for (const auto& m : names)
+        for (const char* after : {"\"", ".", "@"})
+          if (line.find("\"" + m + after) != std::string::npos)
+            hits.push_back(fmt::format("{}:{}: {}", e.path().lexically_relative(test::source_dir()).string(), n, line));
+  }
+  INFO(fmt::format("{} lines name a mode:\n{}", hits.size(), fmt::join(hits, "\n")));
+  CHECK(hits.empty());
 }

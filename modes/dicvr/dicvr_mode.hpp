@@ -71,6 +71,17 @@ class DicvrMode final : public Mode {
     passes_.set_output(planner, ip_, value, "dopd", unit_);
   }
 
+  static const char* schema() {
+    static const std::string s = "[" + InterferenceParams::schema_items(MultiWavelength) + R"ifo(,
+      {"name": "shear_voxels", "type": "number", "unit": "voxel", "range": [-1e4, 1e4], "default": 1, "ui": {"min": 0.01, "max": 5},
+       "doc": "the shear's amount in voxels of the smallest spacing"},
+      {"name": "shear_angle_deg", "type": "number", "unit": "deg", "default": 45, "ui": {"min": -180, "max": 180},
+       "doc": "the shear's direction, counter-clockwise from the image's +x axis as seen on screen"},
+      {"name": "form", "type": "choice", "choices": ["sheared-pair", "pixel-difference"], "default": "sheared-pair",
+       "doc": "the sheared pair of rays (exact at sub-voxel shears) or the method's difference of OPD pixels"}])ifo";
+    return s.c_str();
+  }
+
   std::string describe() const override {
     auto j = ip_.describe();
     j["shear_voxels"] = shear_voxels_;

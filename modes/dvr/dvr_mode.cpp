@@ -19,6 +19,7 @@ class DvrMode final : public interfero::mode::Mode {
   }
 
   std::string describe() const override { return "{}"; }
+  static const char* schema() { return "[]"; }
 };
 
 }  // namespace

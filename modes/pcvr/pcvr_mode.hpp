@@ -8,7 +8,7 @@
 // Outputs: RGBA in [0, 2] (display range [0, 2]); EXR channel `opd` in the volume's length unit;
 //          the wavelength used (chosen by the auto rule or given) as the scalar `wavelength`.
 // Parameters: wavelength (length units, or "auto"), phase_rad, modulation, fringe_filter,
-//             fringe_footprint_px (see interfero/plugin/interference_mode.hpp for units, defaults and why).
+//             fringe_footprint_px (see interfero/modes/interference.hpp for units, defaults and why).
 // PCVR-MW: wavelength_points [[x, y, lambda], ...] (normalised image coordinates, length units)
 //          instead of wavelength; lambda(x) is interpolated over the screen with the method's weights
 //          and the EXR carries the `wavelength` channel.
@@ -36,6 +36,10 @@ class PcvrMode final : public Mode {
   }
 
   std::string describe() const override { return ip_.describe().dump(); }
+  static const char* schema() {
+    static const std::string s = "[" + InterferenceParams::schema_items(MultiWavelength) + "]";
+    return s.c_str();
+  }
 
  private:
   InterferenceParams ip_;

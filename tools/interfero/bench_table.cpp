@@ -1,5 +1,7 @@
 #include "bench_table.hpp"
 
+#include "assets.hpp"
+
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
@@ -31,10 +33,14 @@ Status cmd_bench_table(const GlobalOptions& g, const BenchOptions& b, const std:
       {"cell 160^3 uint16", {{"phantom", "cell"}, {"size", 160}}, b.frames},
       {"microvilli 512x512x192 float32", {{"phantom", "microvilli"}, {"dims", {512, 512, 192}}}, b.frames}};
   if (only_small) specimens.erase(specimens.begin());
-  const nlohmann::ordered_json& modes = default_mode_params();  // the five modes as the default scene has them
+  // The table's modes (assets/bench/bench.json) as the default scene has them.
+  nlohmann::ordered_json modes = nlohmann::ordered_json::object();
+  for (const auto& name : bench_choices()["table_modes"]) modes[name.get<std::string>()] = default_mode_params()[name.get<std::string>()];
   nlohmann::json out = nlohmann::json::array();
-  std::printf("640x480, step 1 voxel, three-quarter view turning 1 degree a frame; median ms (ratio to DVR)\n");
-  std::printf("%-44s %16s %16s %16s %16s %16s\n", "specimen", "DVR", "PCVR", "PCVR-MW", "DICVR", "DICVR-MW");
+  std::printf("640x480, step 1 voxel, three-quarter view turning 1 degree a frame; median ms (ratio to the first mode)\n");
+  std::printf("%-44s", "specimen");
+  for (const auto& [name, params] : modes.items()) std::printf(" %16s", name.c_str());
+  std::printf("\n");
   for (const auto& sp : specimens) {
     nlohmann::ordered_json scene = {{"interfero_scene", 1}, {"volume", sp.volume}, {"size", {640, 480}},
                                     {"step_voxels", 1.0}, {"modes", modes}};
@@ -60,7 +66,7 @@ Status cmd_bench_table(const GlobalOptions& g, const BenchOptions& b, const std:
     size_t i = 0;
     for (const auto& [name, params] : modes.items()) {
       std::printf(" %8.1f (%4.2f)", ms[i], ms[i] / ms[0]);
-      row[name] = {{"median_ms", ms[i]}, {"ratio_to_dvr", ms[i] / ms[0]}};
+      row[name] = {{"median_ms", ms[i]}, {"ratio_to_first", ms[i] / ms[0]}};
       ++i;
     }
     std::printf("\n");

@@ -1,6 +1,6 @@
 #pragma once
-// `interfero bench --table`: the method's timing table (DVR, PCVR, PCVR-MW, DICVR, DICVR-MW on three
-// specimens of the method's sizes, 640x480, step 1 voxel) with each mode's ratio to DVR.
+// `interfero bench --table`: the method's timing table (the modes assets/bench/bench.json names, on
+// three specimens of the method's sizes, 640x480, step 1 voxel) with each mode's ratio to the first.
 #include <string>
 
 #include "commands.hpp"

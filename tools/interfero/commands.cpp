@@ -1,5 +1,7 @@
 #include "commands.hpp"
 
+#include "assets.hpp"
+
 #include <interfero/io/image_io.hpp>
 #include <interfero/io/nrrd.hpp>
 #include <interfero/gpu/context.hpp>
@@ -181,7 +183,8 @@ Result<std::vector<BenchResult>> run_bench(Session& s, const BenchOptions& b) {
     IFO_TRY_STATUS(s.renderer->add_mode(*loaded, m.params.dump()));
     IFO_TRY(r, time_frames(s, m.name, b));
     results.push_back(r);
-    if (m.name == "dvr" || m.name == "pcvr") {
+    const auto& noskip = bench_choices()["noskip_modes"];
+    if (std::find(noskip.begin(), noskip.end(), m.name) != noskip.end()) {
       // The same frames without empty-space skipping (it is exact, so only the time differs).
       s.frame.skip_empty = false;
       auto nr = time_frames(s, m.name + ":noskip", b);
@@ -189,9 +192,11 @@ Result<std::vector<BenchResult>> run_bench(Session& s, const BenchOptions& b) {
       if (!nr) return nr.error();
       results.push_back(nr.value());
     }
-    if (m.name != "pcvr" && m.name != "dicvr") continue;
-    // The same mode when only the wavelength changes between frames (the camera stays): the rays
-    // must not be cast again, only the interference pass runs.
+    // A mode with one wavelength (its schema's `wavelength`, a length or auto), when only the
+    // wavelength changes between frames (the camera stays): the rays must not be cast again, only
+    // the interference pass runs.
+    const plugin::ParamSchema* lambda = loaded->schema().find("wavelength");
+    if (!lambda || lambda->type != "length_or_auto") continue;
     std::vector<double> ms;
     s.set_azimuth_offset(0);
     for (int i = 0; i < b.warmup + b.frames; ++i) {
@@ -248,7 +253,7 @@ Result<std::vector<BenchResult>> run_bench(Session& s, const BenchOptions& b) {
 
 Result<Ceiling> run_ceiling(Session& s, const BenchOptions& b) {
   s.renderer->clear_modes();
-  IFO_TRY(loaded, s.registry->load("dvr"));
+  IFO_TRY(loaded, s.registry->load(bench_choices()["ceiling_mode"].get<std::string>()));
   IFO_TRY_STATUS(s.renderer->add_mode(*loaded, "{}"));
   s.frame.bare_sampling = true;
   std::vector<render::ModeImage> first;

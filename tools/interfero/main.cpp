@@ -6,6 +6,7 @@
 #include "commands.hpp"
 
 #include <CLI/CLI.hpp>
+#include <interfero/plugin/mode_registry.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
@@ -21,10 +22,27 @@ int report(const Error& e) {
   return e.kind == ErrorKind::Input ? 1 : 2;
 }
 
+// The modes on the search path and their parameters, from their schemas (render --help).
+std::string modes_help() {
+  interfero::plugin::ModeRegistry registry(interfero::plugin::ModeRegistry::default_search_dirs());
+  std::string s = "\nModes (set their parameters in the scene or with --param MODE.KEY=VALUE):\n";
+  for (const auto& name : registry.available()) {
+    auto loaded = registry.load(name);
+    s += loaded ? loaded.value()->schema().help(name) : "  " + name + ": " + loaded.error().message + "\n";
+  }
+  return s;
+}
+
 void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
+  c->footer(modes_help);
   c->add_option("scene", r.scene_file, "Scene file (JSON); default: the bundled cell specimen");
   c->add_option("--volume", r.volume_file, "Volume file (NRRD), overriding the scene's");
-  c->add_option("--mode", r.modes, "Mode to render (repeatable): dvr, pcvr, dicvr, pcvr-mw, dicvr-mw")->take_all();
+  c->add_option("--mode", r.modes, "Mode to render (repeatable); the modes found and their parameters are listed below")
+      ->take_all();
+  c->add_option("--param", r.params,
+                "A mode's parameter (repeatable): MODE.KEY=VALUE, VALUE as JSON or a bare word, checked against the "
+                "mode's schema (the modes and their parameters are listed below)")
+      ->take_all();
   c->add_option("--size", r.size, "Output size WxH in pixels (default 640x480; an axis view: the volume's cross-section)");
   if (with_view)
     c->add_option("--view", r.view,
@@ -38,14 +56,15 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
                 "fit one image; a small value forces bricks, for tests)");
   c->add_option("--step", r.step_voxels, "Ray step in voxels of the smallest spacing (default 1)");
   c->add_option("--wavelength", r.wavelength,
-                "PCVR/DICVR wavelength lambda in the volume's length unit (the OPD's unit), or auto (default): "
-                "the image's OPD range (1st to 99th percentile) spans lambda/4");
-  c->add_option("--phase", r.phase_rad, "Phase-plate offset phi in radians (default pi/2, a quarter-wave plate)");
+                "Sets `wavelength` of every mode that takes it: lambda in the volume's length unit (the OPD's "
+                "unit), or auto: the image's OPD range (1st to 99th percentile) spans lambda/4");
+  c->add_option("--phase", r.phase_rad, "Sets `phase_rad` of every mode that takes it: the phase-plate offset phi (rad)");
   c->add_option("--modulation", r.modulation,
-                "Modulation mu in [0, 1]: weight of the interference image against DVR (default 0.5; 1 = no DVR)");
+                "Sets `modulation` of every mode that takes it: mu in [0, 1], the interference image's weight "
+                "against DVR (1 = no DVR)");
   c->add_option("--shear", r.shear,
-                "DICVR shear AMOUNT[,ANGLE_DEG]: amount in voxels of the smallest spacing (default 1), angle "
-                "counter-clockwise from the image's +x axis as seen on screen (default 45)");
+                "Sets `shear_voxels` and `shear_angle_deg` of every mode that takes them: AMOUNT[,ANGLE_DEG], "
+                "voxels of the smallest spacing, degrees counter-clockwise from the image's +x axis on screen");
   c->add_option("--lens", r.lenses,
                 "A lens (repeatable, later on top): MODE:circle:CX,CY,R or MODE:rect:X,Y,W,H, pixels of the output, "
                 "origin top left; the context is the scene's first mode")
@@ -55,7 +74,8 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
                 "centre (0 = the middle); only the slab is integrated");
   c->add_option("--slab-normal", r.slab_normal, "The slicer's normal NX,NY,NZ (default +z; snaps to an axis within 3 deg)");
   c->add_option("--wavelength-point", r.wavelength_points,
-                "Multi-wavelength control point X,Y,LAMBDA (repeatable): pixels, length units (pcvr-mw, dicvr-mw)")
+                "A control point X,Y,LAMBDA (repeatable; pixels, length units) of `wavelength_points` of every mode "
+                "and lens that takes them")
       ->take_all();
   c->add_option("--index-contrast", r.index_contrast,
                 "Index difference delta_n at the top of the data range (n = 1 + f(D), f linear from the data's min; "
@@ -98,8 +118,8 @@ int main(int argc, char** argv) {
   bench->add_option("--out", bench_out, "Folder for the sweep's CSV and plot (default out/bench)");
   bool bench_readers = false, bench_table = false, bench_table_small = false;
   bench->add_flag("--table", bench_table,
-                  "The method's timing table: DVR, PCVR, PCVR-MW, DICVR, DICVR-MW on 1747x1742x221, 160^3 and "
-                  "512x512x192 specimens, 640x480, step 1, with each mode's ratio to DVR");
+                  "The method's timing table: the modes of assets/bench/bench.json on 1747x1742x221, 160^3 and "
+                  "512x512x192 specimens, 640x480, step 1, with each mode's ratio to the first");
   bench->add_flag("--table-small", bench_table_small, "The table without the 2.7 GB tomogram");
   bench->add_flag("--readers", bench_readers,
                   "Time opening a 512x512x192 float32 file (NRRD, MRC, NIfTI, raw) against reading its bytes; the "

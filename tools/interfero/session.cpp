@@ -1,5 +1,8 @@
 #include "session.hpp"
 
+#include "assets.hpp"
+#include "param_overrides.hpp"
+
 #include <interfero/io/image_io.hpp>
 #include <interfero/render/composite.hpp>
 #include <interfero/io/volume_io.hpp>
@@ -47,13 +50,6 @@ void apply_camera(Session& s, double az_offset) {
 }
 }  // namespace
 
-namespace {
-bool is_interference_mode(const std::string& m) {
-  return m == "pcvr" || m == "dicvr" || m == "pcvr-mw" || m == "dicvr-mw";
-}
-bool is_dic_mode(const std::string& m) { return m == "dicvr" || m == "dicvr-mw"; }
-}  // namespace
-
 Result<std::vector<double>> parse_numbers(const std::string& text, size_t n, const std::string& flag,
                                           const std::string& form) {
   std::vector<double> out;
@@ -73,7 +69,7 @@ Result<std::vector<double>> parse_numbers(const std::string& text, size_t n, con
   return out;
 }
 
-Status apply_pixel_tools(const RenderOptions& r, scene::Scene& sc, int width, int height) {
+Status apply_pixel_tools(const RenderOptions& r, scene::Scene& sc, int width, int height, plugin::ModeRegistry& registry) {
   if (!r.lenses.empty()) {
     sc.lenses.clear();
     for (const auto& text : r.lenses) {
@@ -109,59 +105,25 @@ Status apply_pixel_tools(const RenderOptions& r, scene::Scene& sc, int width, in
       if (!(v[2] > 0)) return input_error(fmt::format("--wavelength-point '{}': lambda must be positive", text));
       pts.push_back({v[0] / width, v[1] / height, v[2]});
     }
-    for (auto& m : sc.modes)
-      if (m.name == "pcvr-mw" || m.name == "dicvr-mw") m.params["wavelength_points"] = pts;
-    for (auto& l : sc.lenses)
-      if (l.mode == "pcvr-mw" || l.mode == "dicvr-mw") l.params["wavelength_points"] = pts;
+    // Every mode (and lens) that takes control points gets them.
+    IFO_TRY_STATUS(apply_overrides({{"", "wavelength_points", pts, "--wavelength-point", true}}, sc, registry));
   }
   return Ok{};
 }
 
-Status apply_optics_overrides(const RenderOptions& r, scene::Scene& sc) {
-  nlohmann::json over = nlohmann::json::object(), shear = nlohmann::json::object();
-  if (!r.wavelength.empty()) {
-    if (r.wavelength == "auto") {
-      over["wavelength"] = "auto";
-    } else {
-      char* end = nullptr;
-      const double l = std::strtod(r.wavelength.c_str(), &end);
-      if (end == r.wavelength.c_str() || *end != '\0' || !(l > 0) || !std::isfinite(l))
-        return input_error(fmt::format("--wavelength '{}': expected a positive length or auto", r.wavelength));
-      over["wavelength"] = l;
-    }
-  }
-  if (r.phase_rad) {
-    if (!std::isfinite(*r.phase_rad)) return input_error("--phase: must be finite");
-    over["phase_rad"] = *r.phase_rad;
-  }
-  if (r.modulation) {
-    if (!(*r.modulation >= 0 && *r.modulation <= 1))
-      return input_error(fmt::format("--modulation {}: must lie in [0, 1]", *r.modulation));
-    over["modulation"] = *r.modulation;
-  }
-  if (!r.shear.empty()) {
-    static const std::regex re(R"(^\s*([-+0-9.eE]+)\s*(,\s*([-+0-9.eE]+)\s*)?$)");
-    std::smatch m;
-    if (!std::regex_match(r.shear, m, re))
-      return input_error(fmt::format("--shear '{}': expected AMOUNT[,ANGLE_DEG], e.g. 0.5,45", r.shear));
-    try {
-      shear["shear_voxels"] = std::stod(m[1]);
-      if (m[3].matched) shear["shear_angle_deg"] = std::stod(m[3]);
-    } catch (...) {
-      return input_error(fmt::format("--shear '{}': not a number", r.shear));
-    }
-  }
+Status apply_optics_overrides(const RenderOptions& r, scene::Scene& sc, plugin::ModeRegistry& registry) {
   if (r.index_contrast) {
     if (!std::isfinite(*r.index_contrast) || std::abs(*r.index_contrast) > 10)
       return input_error("--index-contrast: must be a finite index difference of at most 10");
     sc.index_map.points.clear();
     sc.index_map.delta_n = *r.index_contrast;
   }
-  for (auto& m : sc.modes) {
-    if (is_interference_mode(m.name)) m.params.update(over);
-    if (is_dic_mode(m.name)) m.params.update(shear);
+  IFO_TRY(overrides, optics_aliases(r));
+  for (const auto& text : r.params) {
+    IFO_TRY(o, parse_param(text));
+    overrides.push_back(std::move(o));
   }
-  return Ok{};
+  return apply_overrides(overrides, sc, registry);
 }
 
 Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const scene::VolumeStats& stats) {
@@ -173,18 +135,7 @@ Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const
   return m;
 }
 
-const nlohmann::ordered_json& default_mode_params() {
-  // As in assets/scenes/default.json (a test checks that they agree).
-  static const nlohmann::ordered_json modes = nlohmann::ordered_json::parse(R"({
-    "dvr": {},
-    "pcvr": {"wavelength": "auto", "phase_rad": 1.5707963267948966, "modulation": 0.5},
-    "pcvr-mw": {"wavelength_points": [[0.3, 0.35, 2.5], [0.7, 0.65, 8.0]], "modulation": 0.5},
-    "dicvr": {"shear_voxels": 1.0, "shear_angle_deg": 45, "wavelength": "auto", "phase_rad": 1.5707963267948966,
-              "modulation": 0.5},
-    "dicvr-mw": {"wavelength_points": [[0.3, 0.35, 0.15], [0.7, 0.65, 0.6]], "shear_voxels": 1.0, "modulation": 0.5}
-  })");
-  return modes;
-}
+const nlohmann::ordered_json& default_mode_params() { return default_scene_json()["modes"]; }
 
 void Session::set_azimuth_offset(double degrees) { apply_camera(*this, degrees); }
 
@@ -226,7 +177,9 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     }
   }
   if (!r.view.empty()) s.scene.camera = {r.view, false, 45, 30, 30};
-  IFO_TRY_STATUS(apply_optics_overrides(r, s.scene));
+  // The modes' schemas say which of them an option applies to (the plugins are opened, not run).
+  s.registry = std::make_unique<plugin::ModeRegistry>(plugin::ModeRegistry::default_search_dirs());
+  IFO_TRY_STATUS(apply_optics_overrides(r, s.scene, *s.registry));
   if (!r.slab.empty() || !r.slab_normal.empty()) {
     scene::SlicerSpec sl = s.scene.slicer.value_or(scene::SlicerSpec{});
     if (!r.slab.empty()) {
@@ -293,7 +246,7 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
   }
   s.frame.width = (*size)[0];
   s.frame.height = (*size)[1];
-  IFO_TRY_STATUS(apply_pixel_tools(r, s.scene, s.frame.width, s.frame.height));
+  IFO_TRY_STATUS(apply_pixel_tools(r, s.scene, s.frame.width, s.frame.height, *s.registry));
   if (s.scene.slicer) {
     auto slab = scene::make_slab(*s.scene.slicer, s.volume.extent());
     if (!slab) return input_error("$.slicer: " + slab.error().message);
@@ -313,7 +266,7 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
     IFO_TRY(ctx, gpu::Context::create({g.validate, g.device}));
     s.ctx = std::move(ctx);
   }
-  s.registry = std::make_unique<plugin::ModeRegistry>(plugin::ModeRegistry::default_search_dirs());
+  if (!s.registry) s.registry = std::make_unique<plugin::ModeRegistry>(plugin::ModeRegistry::default_search_dirs());
   IFO_TRY(renderer, render::Renderer::create(*s.ctx));
   s.renderer = std::move(renderer);
   if (!r.storage.empty() && r.storage != "auto" && r.storage != "r16")
@@ -333,6 +286,7 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
   s.renderer->set_index_map(s.index_map);
   for (const auto& m : s.scene.modes) {
     IFO_TRY(loaded, s.registry->load(m.name));
+    IFO_TRY_STATUS(loaded->schema().validate(m.params, "$.modes." + m.name));
     IFO_TRY_STATUS(s.renderer->add_mode(*loaded, m.params.dump()));
     s.mode_instances.push_back(m.name);
   }
@@ -340,6 +294,7 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
   for (size_t k = 0; k < s.scene.lenses.size(); ++k) {
     const auto& l = s.scene.lenses[k];
     IFO_TRY(loaded, s.registry->load(l.mode));
+    IFO_TRY_STATUS(loaded->schema().validate(l.params, fmt::format("$.lenses[{}].params", k)));
     const IfoRegion region = l.circle ? render::circle_region(l.cx, l.cy, l.r, l.feather, s.frame.width, s.frame.height)
                                       : render::rect_region(l.x, l.y, l.w, l.h, l.feather);
     auto st = s.renderer->add_mode(*loaded, l.params.dump(), region);

@@ -33,7 +33,8 @@ struct RenderOptions {
   std::string storage;    // "", "auto", "r16" (float data quantised to R16_UNORM, with its error logged)
   std::optional<double> brick_mb;  // largest brick image, MB (1e6 bytes); forces bricks when small
   std::optional<double> step_voxels;
-  // Optics overrides (applied to the interference modes: pcvr, dicvr and their -mw variants).
+  // Mode parameters: --param MODE.KEY=VALUE, and aliases set on every mode whose schema has the key.
+  std::vector<std::string> params;
   std::string wavelength;  // length units, or "auto"
   std::optional<double> phase_rad, modulation, index_contrast;
   std::string shear;  // "AMOUNT[,ANGLE_DEG]", amount in voxels of the smallest spacing
@@ -69,7 +70,7 @@ struct Session final {
   std::unique_ptr<render::Renderer> renderer;
   render::FrameSettings frame;
   scene::IndexMap index_map;
-  std::vector<std::string> mode_instances;  // per rendered image: "dvr", "pcvr@lens1", ...
+  std::vector<std::string> mode_instances;  // per rendered image: "<mode>", "<mode>@lens1", ...
   std::string context;                      // the mode under the lenses
 
   // Rebuilds the camera for an azimuth offset (bench turns the camera 1 degree a frame).
@@ -79,12 +80,13 @@ struct Session final {
 Result<std::vector<double>> parse_numbers(const std::string& text, size_t n, const std::string& flag,
                                           const std::string& form);
 // Writes --lens and --wavelength-point (pixels of the output size) into the scene, normalised.
-Status apply_pixel_tools(const RenderOptions& r, scene::Scene& sc, int width, int height);
+Status apply_pixel_tools(const RenderOptions& r, scene::Scene& sc, int width, int height, plugin::ModeRegistry& registry);
 // Writes DIR/composite.png and .exr: the lenses over the context mode.
 Status write_composite(const Session& s, const std::vector<render::ModeImage>& images,
                        const std::filesystem::path& dir, const std::string& stem, bool exr = true);
-// Writes --wavelength/--phase/--modulation/--shear/--index-contrast into the scene.
-Status apply_optics_overrides(const RenderOptions& r, scene::Scene& sc);
+// Writes --index-contrast, --param and its aliases (--wavelength, --phase, --modulation, --shear)
+// into the scene, each mode's by its schema.
+Status apply_optics_overrides(const RenderOptions& r, scene::Scene& sc, plugin::ModeRegistry& registry);
 // The scene's index map on this volume's data range.
 Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const scene::VolumeStats& stats);
 Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r);

@@ -5,6 +5,8 @@
 // DIR/sweep.csv and DIR/sweep.svg and prints the observed convergence order.
 #include "commands.hpp"
 
+#include "assets.hpp"
+
 #include <interfero/optics/interference.hpp>
 #include <interfero/optics/reference_dvr.hpp>
 #include <interfero/optics/reference_opd.hpp>
@@ -16,6 +18,26 @@
 #include <numbers>
 
 namespace interfero::tool {
+
+namespace {
+
+// The sweep's reference kind for a mode ("emission-absorption", "opd", "sheared-opd"; "" for none) and the name of the
+// field it compares ("OPD", "dOPD"; "" for the image only).
+const nlohmann::json* sweep_entry(const std::string& mode) {
+  for (const auto& e : bench_choices()["sweep"])
+    if (e["mode"] == mode) return &e;
+  return nullptr;
+}
+std::string sweep_reference(const std::string& mode) {
+  const auto* e = sweep_entry(mode);
+  return e ? (*e)["reference"].get<std::string>() : "";
+}
+std::string sweep_field(const std::string& mode) {
+  const auto* e = sweep_entry(mode);
+  return e ? (*e)["field"].get<std::string>() : "";
+}
+
+}  // namespace
 
 namespace {
 
@@ -118,8 +140,7 @@ std::string svg_plot(const std::vector<Row>& rows, const std::vector<std::string
       s += fmt::format("<line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"{}\" stroke-width=\"2\"{}/>\n", W - R + 12,
                        legend_y, W - R + 40, legend_y, col, kind == 1 ? " stroke-dasharray=\"6,4\"" : "");
       s += fmt::format("<text x=\"{}\" y=\"{}\">{} {}</text>\n", W - R + 46, legend_y + 4, mode,
-                       kind == 0 ? (mode == "dicvr" ? "dOPD (rel. RMS)" : mode == "dvr" ? "image (RMS)" : "OPD (rel. RMS)")
-                                 : "image (RMS)");
+                       kind == 0 && !sweep_field(mode).empty() ? sweep_field(mode) + " (rel. RMS)" : std::string("image (RMS)"));
       legend_y += 20;
     }
   }
@@ -149,8 +170,10 @@ Status cmd_sweep(const GlobalOptions& g, const RenderOptions& ro, const BenchOpt
   optics::ExactOpd exact(s.volume, s.stats, s.index_map);
   std::vector<double> opd_ref;
   for (const auto& m : modes) {
-    const bool pc = m.name == "pcvr", dic = m.name == "dicvr";
-    if (!pc && !dic && m.name != "dvr") {
+    // Which exact reference a mode is compared with: data (assets/bench/bench.json), not names here.
+    const std::string ref = sweep_reference(m.name);
+    const bool pc = ref == "opd", dic = ref == "sheared-opd";
+    if (!pc && !dic && ref != "emission-absorption") {
       spdlog::warn("sweep: no exact reference for mode {}; skipped", m.name);
       continue;
     }
@@ -226,9 +249,9 @@ Status cmd_sweep(const GlobalOptions& g, const RenderOptions& ro, const BenchOpt
                 r.field_max, r.field_rel_rms, r.image_rms, r.image_max);
   }
   for (const auto& m : names) {
-    if (m != "dvr")
+    if (!sweep_field(m).empty())
       std::printf("observed convergence order, %s %s: %.2f (least squares over steps 2..0.25)\n", m.c_str(),
-                  m == "dicvr" ? "dOPD" : "OPD", order(rows, m, false));
+                  sweep_field(m).c_str(), order(rows, m, false));
     std::printf("observed convergence order, %s image: %.2f\n", m.c_str(), order(rows, m, true));
   }
   std::ofstream svg(std::filesystem::path(out_dir) / "sweep.svg");

@@ -47,6 +47,11 @@ class Mode final : public interfero::mode::Mode {
     planner.set_output(interfero::mode::Output(color, 0.0f, 1.0f));
   }
 
+  // The parameters as the tools see them (--param @NAME@.tint=[1,0.5,0.5], the viewer's panel).
+  static const char* schema() {
+    return R"ifo([{"name": "tint", "type": "color", "default": [1, 0.8, 0.6], "doc": "the tint [r, g, b], each in [0, 1]"}])ifo";
+  }
+
   std::string describe() const override {
     return "{\"tint\": [" + std::to_string(tint_[0]) + ", " + std::to_string(tint_[1]) + ", " +
            std::to_string(tint_[2]) + "]}";

@@ -47,7 +47,9 @@ Result<std::unique_ptr<LoadedMode>> load_mode_file(const fs::path& file, const s
     return refuse("its mode table has a missing name or function");
   if (!expected_name.empty() && expected_name != table->name)
     return refuse(fmt::format("provides mode '{}', not '{}'", table->name, expected_name));
-  return std::make_unique<LoadedMode>(file, handle, table);
+  auto schema = ModeSchema::parse(table->params_schema, table->name);
+  if (!schema) return refuse(schema.error().message);
+  return std::make_unique<LoadedMode>(file, handle, table, std::move(schema).value());
 }
 
 ModeRegistry::ModeRegistry(std::vector<fs::path> search_dirs) : dirs_(std::move(search_dirs)) {}

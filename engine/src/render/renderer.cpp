@@ -167,6 +167,21 @@ struct Renderer::Impl {
   VkCommandBuffer cb = VK_NULL_HANDLE;
   IfoHostApi host{};
 
+  // The frame's box and rays, what every step of a frame reads.
+  struct FrameGeometry {
+    std::array<double, 3> extent;
+    double min_spacing;
+    scene::RayBasis basis;
+  };
+  // The steps of Renderer::render (defined below, beside the helpers they use).
+  Result<std::vector<IfoPlanBuilder>> plan_modes(const FrameSettings& s, const FrameGeometry& g);
+  Status add_ray_cast(graph::FrameGraph& graph, const FrameSettings& s, const FrameGeometry& geo, const std::string& key,
+                      CastRequest& rc, const EmptyMaps& empty, bool skip);
+  Status add_mode_passes(graph::FrameGraph& graph, const FrameSettings& s, const FrameGeometry& geo,
+                         std::vector<IfoPlanBuilder>& plans);
+  void run(graph::FrameGraph& graph, const std::vector<std::string>& sinks);
+  Result<std::vector<ModeImage>> read_back(const FrameSettings& s, std::vector<IfoPlanBuilder>& plans);
+
   struct ModeInstance {
     const plugin::LoadedMode* loaded;
     IfoMode* mode;
@@ -514,21 +529,11 @@ double pixel_size(const FrameSettings& s, const std::array<double, 3>& extent) {
 }
 }  // namespace
 
-Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
-  Impl& I = *impl_;
-  if (!I.volume) return internal_error("render: no volume was set");
-  if (s.width <= 0 || s.height <= 0 || s.width > 16384 || s.height > 16384)
-    return input_error(fmt::format("image size {}x{} is out of range (1 to 16384 pixels a side)", s.width, s.height));
-  const auto extent = [&] {
-    std::array<double, 3> e;
-    for (int a = 0; a < 3; ++a) e[a] = double(I.volume_info.dims[a]) * I.volume_info.spacing[a];
-    return e;
-  }();
-  const double min_spacing = I.volume_info.min_spacing();
-
-  I.scan_overrides();
-
-  // 1. Every mode plans its frame, with the scene's shared optics in the frame info.
+// 1. Every mode plans its frame through the plan host, with the scene's shared optics in the frame info.
+Result<std::vector<IfoPlanBuilder>> Renderer::Impl::plan_modes(const FrameSettings& s, const FrameGeometry& geo) {
+  Impl& I = *this;
+  const auto& extent = geo.extent;
+  const double min_spacing = geo.min_spacing;
   std::vector<IfoTfPoint> tf_points;
   for (const auto& p : I.tf.points())
     tf_points.push_back({float(p.t), float(p.rgba[0]), float(p.rgba[1]), float(p.rgba[2]), float(p.rgba[3])});
@@ -577,241 +582,228 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     }
     if (!b.output) return internal_error(fmt::format("mode {} named no output image", b.mode));
   }
+  return plans;
 
-  // 2. One ray-cast pass per region (and shear), computing every channel asked for there once.
-  std::vector<CastRequest> requests;
-  for (auto& b : plans) requests.insert(requests.end(), b.casts.begin(), b.casts.end());
-  CastPlan cast_plan = merge_casts(requests);
-  auto& casts = cast_plan.casts;
-  const auto& alias = cast_plan.alias;
-  for (auto& [key, rc] : casts)
-    if (rc.channels.size() > kMaxChannelsPerCast)
-      return input_error(fmt::format("the modes ask for {} different channels over one region ({}); one fused ray loop "
-                                     "holds at most {}",
-                                     rc.channels.size(), key, kMaxChannelsPerCast));
-  auto resolve = [&](std::string& name) {
-    if (auto it = alias.find(name); it != alias.end()) name = it->second;
+}
+
+// The ray-cast pass of one cast: its channels' fused loop over its region, one dispatch (or one a
+// brick a sweep), the pixels outside the box's projection filled with the empty-ray values.
+Status Renderer::Impl::add_ray_cast(graph::FrameGraph& graph_, const FrameSettings& s, const FrameGeometry& geo,
+                                    const std::string& key, CastRequest& rc, const EmptyMaps& empty, bool skip) {
+  Impl& I = *this;
+  const auto& extent = geo.extent;
+  const double min_spacing = geo.min_spacing;
+  const scene::RayBasis& basis = geo.basis;
+  RayParamsGpu p{};
+  put_frame_common(p, basis, extent, s.step_voxels * min_spacing, min_spacing, I.volume->norm());
+  put3d(p.o64, basis.o);
+  put3d(p.o_dx64, basis.o_dx);
+  put3d(p.o_dy64, basis.o_dy);
+  put3d(p.d64, basis.d);
+  put3d(p.d_dx64, basis.d_dx);
+  put3d(p.d_dy64, basis.d_dy);
+  p.norm[2] = float(s.termination_alpha);
+  const glm::dvec3 shear = double(rc.shear_right) * s.camera.right + double(rc.shear_down) * s.camera.down;
+  put3(p.shear, shear);
+  put3d(p.shear64, shear);
+  if (s.slab) {
+    put3d(p.slab64, s.slab->normal);
+    p.slab64[3] = s.slab->plane;
+    put3(p.slab, s.slab->normal, float(s.slab->plane));
+    p.slab_half[0] = float(s.slab->half);
+  }
+  // Only the pixels whose rays can meet the box (or the twin's box) are cast; the rest get what a
+  // missing ray leaves (each channel's stored value of its empty state: the background for DVR).
+  const glm::dvec3 box_hi(extent[0], extent[1], extent[2]);
+  const std::array<int, 4> region_px = rc.rect;
+  rc.rect = intersect_rects(rc.rect, projected_box(s, glm::dvec3(0.0), box_hi, shear));
+  for (int i = 0; i < 4; ++i) p.region[i] = rc.rect[i];
+  if (rc.region.kind == IFO_REGION_CIRCLE) {
+    // Centre and radius in pixels, plus a margin of two pixels for the fringe filter's neighbours.
+    p.circle[0] = 0.5f * (rc.region.x0 + rc.region.x1) * float(s.width);
+    p.circle[1] = 0.5f * (rc.region.y0 + rc.region.y1) * float(s.height);
+    p.circle[2] = 0.5f * (rc.region.y1 - rc.region.y0) * float(s.height) + 2.0f;
+    p.circle[3] = 1.0f;
+  }
+  const bool step_is_ref = s.step_voxels == 1.0;
+  const ChannelProgram prog = channel_program(rc.channels);
+  const std::vector<std::array<float, 4>> channel_params = prog.params;
+
+  graph::PassDesc pass;
+  pass.name = "raycast:" + key;
+  pass.inputs = {"volume"};
+  pass.outputs = rc.names;
+  uint64_t h = graph::hash_bytes(&p, sizeof p);
+  h = graph::hash_bytes(prog.glsl.data(), prog.glsl.size(), h);
+  h = graph::hash_bytes(channel_params.data(), channel_params.size() * sizeof(channel_params[0]), h);
+  h = graph::hash_bytes(&s.width, sizeof s.width, h);
+  h = graph::hash_bytes(&s.height, sizeof s.height, h);
+  h = graph::hash_bytes(&s.bare_sampling, sizeof s.bare_sampling, h);
+  h = graph::hash_bytes(&skip, sizeof skip, h);
+  const bool has_slab = s.slab.has_value();
+  h = graph::hash_bytes(&has_slab, sizeof has_slab, h);
+  pass.param_hash = h;
+  const bool bricked = I.volume->bricked();
+  const int brick_axis = bricked ? I.volume->plan().layout.axis : -1;
+  // Skipping costs a lookup a cell: a cast uses it only where some cells are empty for its channels.
+  const int mask = empty.mask.at(key);
+  const bool skip_cast = skip && mask > 0 && I.empty_share(uint8_t(mask)) >= kMinEmptyFraction;
+  if (skip_cast) {
+    const auto& g = I.volume->ranges();
+    for (int a = 0; a < 3; ++a) {
+      p.cells[a] = float(1.0 / (double(ValueRangeGrid::kCell) * I.volume_info.spacing[a]));
+      p.cell_dims[a] = int32_t(g.cells[a]);
+    }
+    p.cells[3] = float(mask);
+  }
+  auto pipe = I.raycast_pipeline(prog, rc.channels.size(), step_is_ref, s.bare_sampling, s.slab.has_value(), brick_axis,
+                                 skip_cast);
+  if (!pipe) return pipe.error();
+  gpu::ComputePipeline* pipeline = pipe.value();
+  struct OutputImage {
+    std::string name;
+    VkFormat format;
+    std::array<float, 4> identity;
   };
-  for (auto& b : plans) {
-    for (auto& mp : b.passes)
-      for (auto& in : mp.inputs) resolve(in);
-    resolve(b.output->color);
-    for (auto& e : b.output->extra_resources) resolve(e);
-    for (auto& e : b.output->scalar_resources) resolve(e);
+  std::vector<OutputImage> outputs;
+  for (size_t i = 0; i < rc.channels.size(); ++i)
+    outputs.push_back({rc.names[i], pass_format(rc.channels[i].format), combine_identity(rc.channels[i].combine)});
+  const std::array<int, 4> rect = rc.rect;
+  const int W = s.width, H = s.height;
+  // A bricked volume: one dispatch a brick a sweep (ray_loop.glsl, BRICK_AXIS), each over the
+  // pixels its brick (and the twin's) projects to; the sweep's last dispatch covers the cast's
+  // whole region, for the background.
+  std::vector<BrickDispatch> brick_passes;
+  if (bricked) {
+    const auto& L = I.volume->plan().layout;
+    brick_passes = brick_sweep(L, I.volume_info.spacing[L.axis], I.volume->slot_length(), {basis.d, basis.d_dx, basis.d_dy},
+                               rect, region_px, box_hi,
+                               [&](const glm::dvec3& lo, const glm::dvec3& hi) { return projected_box(s, lo, hi, shear); });
   }
-
-  graph_.begin_frame();
-  const scene::RayBasis basis = s.camera.ray_basis(s.width, s.height);
-  const bool skip = s.skip_empty && !s.bare_sampling;
-  // Each distinct empty map of the frame's channels gets a bit of the occupancy grid (8 at most;
-  // a channel beyond them, or without an empty map, keeps its cast from skipping).
-  const EmptyMaps empty = assign_empty_maps(casts);
-  if (skip && !empty.maps.empty()) I.update_occupancy(empty.maps);
-  for (auto& [cast_name, rc] : casts) {
-    const std::string key = cast_name;  // (clang 14 cannot capture a structured binding)
-    RayParamsGpu p{};
-    put_frame_common(p, basis, extent, s.step_voxels * min_spacing, min_spacing, I.volume->norm());
-    put3d(p.o64, basis.o);
-    put3d(p.o_dx64, basis.o_dx);
-    put3d(p.o_dy64, basis.o_dy);
-    put3d(p.d64, basis.d);
-    put3d(p.d_dx64, basis.d_dx);
-    put3d(p.d_dy64, basis.d_dy);
-    p.norm[2] = float(s.termination_alpha);
-    const glm::dvec3 shear = double(rc.shear_right) * s.camera.right + double(rc.shear_down) * s.camera.down;
-    put3(p.shear, shear);
-    put3d(p.shear64, shear);
-    if (s.slab) {
-      put3d(p.slab64, s.slab->normal);
-      p.slab64[3] = s.slab->plane;
-      put3(p.slab, s.slab->normal, float(s.slab->plane));
-      p.slab_half[0] = float(s.slab->half);
+  pass.bind_outputs = [&I, outputs, W, H] {
+    uint64_t token = 0;
+    for (const auto& o : outputs) {
+      const uint64_t g = I.bind_image(o.name, o.format, W, H);
+      token = graph::hash_bytes(&g, sizeof g, token);
     }
-    // Only the pixels whose rays can meet the box (or the twin's box) are cast; the rest get what a
-    // missing ray leaves (each channel's stored value of its empty state: the background for DVR).
-    const glm::dvec3 box_hi(extent[0], extent[1], extent[2]);
-    const std::array<int, 4> region_px = rc.rect;
-    rc.rect = intersect_rects(rc.rect, projected_box(s, glm::dvec3(0.0), box_hi, shear));
-    for (int i = 0; i < 4; ++i) p.region[i] = rc.rect[i];
-    if (rc.region.kind == IFO_REGION_CIRCLE) {
-      // Centre and radius in pixels, plus a margin of two pixels for the fringe filter's neighbours.
-      p.circle[0] = 0.5f * (rc.region.x0 + rc.region.x1) * float(s.width);
-      p.circle[1] = 0.5f * (rc.region.y0 + rc.region.y1) * float(s.height);
-      p.circle[2] = 0.5f * (rc.region.y1 - rc.region.y0) * float(s.height) + 2.0f;
-      p.circle[3] = 1.0f;
+    return token;
+  };
+  pass.execute = [&I, p, pipeline, outputs, rect, region_px, W, H, brick_passes, skip_cast, channel_params] {
+    std::vector<gpu::BindingValue> v;
+    v.push_back({0, gpu::BindingKind::SampledImage, VK_NULL_HANDLE, I.linear.handle(),
+                 VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL});
+    gpu::BindingValue ubo{2, gpu::BindingKind::UniformBuffer};
+    ubo.buffer = I.uniforms.handle();
+    ubo.range = sizeof p;
+    v.push_back(ubo);
+    gpu::BindingValue cp{7, gpu::BindingKind::UniformBuffer};
+    cp.buffer = I.uniforms.handle();
+    cp.range = channel_params.size() * sizeof(channel_params[0]);
+    cp.offset = I.push_uniform(channel_params.data(), size_t(cp.range));
+    v.push_back(cp);
+    const bool is_bricked = !brick_passes.empty();
+    // Bricks accumulate into the outputs: they start at each combine's identity everywhere. A
+    // lens's image outside its region is never shown; it is cleared so that it holds no old frame.
+    const bool partial = region_px != std::array<int, 4>{0, 0, W, H};
+    for (size_t i = 0; i < outputs.size(); ++i) {
+      gpu::Image& out = I.image(outputs[i].name, outputs[i].format, W, H);
+      I.ready(out);
+      if (is_bricked) I.clear(out, outputs[i].identity);
+      else if (partial) I.clear(out);
+      v.push_back({uint32_t(kFirstOutputBinding + i), gpu::BindingKind::StorageImage, out.view(), VK_NULL_HANDLE,
+                   VK_IMAGE_LAYOUT_GENERAL});
     }
-    const bool step_is_ref = s.step_voxels == 1.0;
-    const ChannelProgram prog = channel_program(rc.channels);
-    const std::vector<std::array<float, 4>> channel_params = prog.params;
-
-    graph::PassDesc pass;
-    pass.name = "raycast:" + key;
-    pass.inputs = {"volume"};
-    pass.outputs = rc.names;
-    uint64_t h = graph::hash_bytes(&p, sizeof p);
-    h = graph::hash_bytes(prog.glsl.data(), prog.glsl.size(), h);
-    h = graph::hash_bytes(channel_params.data(), channel_params.size() * sizeof(channel_params[0]), h);
-    h = graph::hash_bytes(&s.width, sizeof s.width, h);
-    h = graph::hash_bytes(&s.height, sizeof s.height, h);
-    h = graph::hash_bytes(&s.bare_sampling, sizeof s.bare_sampling, h);
-    h = graph::hash_bytes(&skip, sizeof skip, h);
-    const bool has_slab = s.slab.has_value();
-    h = graph::hash_bytes(&has_slab, sizeof has_slab, h);
-    pass.param_hash = h;
-    const bool bricked = I.volume->bricked();
-    const int brick_axis = bricked ? I.volume->plan().layout.axis : -1;
-    // Skipping costs a lookup a cell: a cast uses it only where some cells are empty for its channels.
-    const int mask = empty.mask.at(key);
-    const bool skip_cast = skip && mask > 0 && I.empty_share(uint8_t(mask)) >= kMinEmptyFraction;
     if (skip_cast) {
-      const auto& g = I.volume->ranges();
-      for (int a = 0; a < 3; ++a) {
-        p.cells[a] = float(1.0 / (double(ValueRangeGrid::kCell) * I.volume_info.spacing[a]));
-        p.cell_dims[a] = int32_t(g.cells[a]);
-      }
-      p.cells[3] = float(mask);
+      gpu::BindingValue occ{6, gpu::BindingKind::StorageBuffer};
+      occ.buffer = I.occupancy.handle();
+      occ.range = I.occupancy.size();
+      v.push_back(occ);
     }
-    auto pipe = I.raycast_pipeline(prog, rc.channels.size(), step_is_ref, s.bare_sampling, s.slab.has_value(), brick_axis,
-                                   skip_cast);
-    if (!pipe) return pipe.error();
-    gpu::ComputePipeline* pipeline = pipe.value();
-    struct OutputImage {
-      std::string name;
-      VkFormat format;
-      std::array<float, 4> identity;
+    auto dispatch_with = [&](std::vector<gpu::BindingValue>& b, const RayParamsGpu& params, const std::array<int, 4>& r,
+                             VkImageView volume_view) {
+      b[0].view = volume_view;
+      b[1].offset = I.push_uniform(&params, sizeof params);
+      const uint32_t gx = uint32_t(r[2] - r[0] + 7) / 8, gy = uint32_t(r[3] - r[1] + 7) / 8;
+      if (gx > 0 && gy > 0) pipeline->dispatch(I.cb, I.arena, b, gx, gy, 1);
+      I.barrier();
     };
-    std::vector<OutputImage> outputs;
-    for (size_t i = 0; i < rc.channels.size(); ++i)
-      outputs.push_back({rc.names[i], pass_format(rc.channels[i].format), combine_identity(rc.channels[i].combine)});
-    const std::array<int, 4> rect = rc.rect;
-    const int W = s.width, H = s.height;
-    // A bricked volume: one dispatch a brick a sweep (raycast.comp, BRICK_AXIS), each over the
-    // pixels its brick (and the twin's) projects to; the sweep's last dispatch covers the cast's
-    // whole region, for the background.
-    std::vector<BrickDispatch> brick_passes;
-    if (bricked) {
-      const auto& L = I.volume->plan().layout;
-      brick_passes = brick_sweep(L, I.volume_info.spacing[L.axis], I.volume->slot_length(), {basis.d, basis.d_dx, basis.d_dy},
-                                 rect, region_px, box_hi,
-                                 [&](const glm::dvec3& lo, const glm::dvec3& hi) { return projected_box(s, lo, hi, shear); });
-    }
-    pass.bind_outputs = [&I, outputs, W, H] {
-      uint64_t token = 0;
-      for (const auto& o : outputs) {
-        const uint64_t g = I.bind_image(o.name, o.format, W, H);
-        token = graph::hash_bytes(&g, sizeof g, token);
-      }
-      return token;
+    auto dispatch = [&](const RayParamsGpu& params, const std::array<int, 4>& r, VkImageView volume_view) {
+      dispatch_with(v, params, r, volume_view);
     };
-    pass.execute = [&I, p, pipeline, outputs, rect, region_px, W, H, brick_passes, skip_cast, channel_params] {
-      std::vector<gpu::BindingValue> v;
-      v.push_back({0, gpu::BindingKind::SampledImage, VK_NULL_HANDLE, I.linear.handle(),
-                   VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL});
-      gpu::BindingValue ubo{2, gpu::BindingKind::UniformBuffer};
-      ubo.buffer = I.uniforms.handle();
-      ubo.range = sizeof p;
-      v.push_back(ubo);
-      gpu::BindingValue cp{7, gpu::BindingKind::UniformBuffer};
-      cp.buffer = I.uniforms.handle();
-      cp.range = channel_params.size() * sizeof(channel_params[0]);
-      cp.offset = I.push_uniform(channel_params.data(), size_t(cp.range));
-      v.push_back(cp);
-      const bool is_bricked = !brick_passes.empty();
-      // Bricks accumulate into the outputs: they start at each combine's identity everywhere. A
-      // lens's image outside its region is never shown; it is cleared so that it holds no old frame.
-      const bool partial = region_px != std::array<int, 4>{0, 0, W, H};
-      for (size_t i = 0; i < outputs.size(); ++i) {
-        gpu::Image& out = I.image(outputs[i].name, outputs[i].format, W, H);
-        I.ready(out);
-        if (is_bricked) I.clear(out, outputs[i].identity);
-        else if (partial) I.clear(out);
-        v.push_back({uint32_t(kFirstOutputBinding + i), gpu::BindingKind::StorageImage, out.view(), VK_NULL_HANDLE,
-                     VK_IMAGE_LAYOUT_GENERAL});
-      }
-      if (skip_cast) {
-        gpu::BindingValue occ{6, gpu::BindingKind::StorageBuffer};
-        occ.buffer = I.occupancy.handle();
-        occ.range = I.occupancy.size();
-        v.push_back(occ);
-      }
-      auto dispatch_with = [&](std::vector<gpu::BindingValue>& b, const RayParamsGpu& params, const std::array<int, 4>& r,
-                               VkImageView volume) {
-        b[0].view = volume;
-        b[1].offset = I.push_uniform(&params, sizeof params);
-        const uint32_t gx = uint32_t(r[2] - r[0] + 7) / 8, gy = uint32_t(r[3] - r[1] + 7) / 8;
-        if (gx > 0 && gy > 0) pipeline->dispatch(I.cb, I.arena, b, gx, gy, 1);
-        I.barrier();
-      };
-      auto dispatch = [&](const RayParamsGpu& params, const std::array<int, 4>& r, VkImageView volume) {
-        dispatch_with(v, params, r, volume);
-      };
-      if (!is_bricked) {
-        if (rect != region_px) {
-          // The region's pixels no ray of the box reaches hold what an empty ray stores (each
-          // channel's store of its combine's identity: the background for DVR). Computed by one
-          // invocation into 1x1 images and blitted over the region: a dispatch over the region
-          // cost lavapipe 13-30 ms a frame (thousands of workgroups doing next to nothing).
-          RayParamsGpu fill = p;
-          fill.brick_sweep[2] = 1.0f;
-          fill.circle[3] = 0.0f;
-          const bool blit = std::all_of(outputs.begin(), outputs.end(), [&](const auto& o) { return I.can_blit(o.format); });
-          if (blit) {
-            std::vector<gpu::BindingValue> vm = v;
-            std::vector<gpu::Image*> miss;
-            for (size_t i = 0; i < outputs.size(); ++i) {
-              gpu::Image& m = I.miss_image(outputs[i].format, i);
-              I.ready(m);
-              miss.push_back(&m);
-              for (auto& b : vm)
-                if (b.binding == kFirstOutputBinding + i) b.view = m.view();
-            }
-            for (int i = 0; i < 4; ++i) fill.region[i] = i < 2 ? 0 : 1;
-            dispatch_with(vm, fill, {0, 0, 1, 1}, I.volume->image().view());
-            for (size_t i = 0; i < outputs.size(); ++i) {
-              gpu::Image& out = I.image(outputs[i].name, outputs[i].format, W, H);
-              // (the layouts a transfer wants; the transitions carry the barriers)
-              miss[i]->transition(I.cb, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
-              out.transition(I.cb, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
-              VkImageBlit region{};
-              region.srcSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-              region.srcOffsets[1] = {1, 1, 1};
-              region.dstSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-              region.dstOffsets[0] = {region_px[0], region_px[1], 0};
-              region.dstOffsets[1] = {region_px[2], region_px[3], 1};
-              vkCmdBlitImage(I.cb, miss[i]->handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, out.handle(),
-                             VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region, VK_FILTER_NEAREST);
-              out.transition(I.cb, VK_IMAGE_LAYOUT_GENERAL);
-            }
-          } else {
-            for (int i = 0; i < 4; ++i) fill.region[i] = region_px[i];
-            dispatch(fill, region_px, I.volume->image().view());
+    if (!is_bricked) {
+      if (rect != region_px) {
+        // The region's pixels no ray of the box reaches hold what an empty ray stores (each
+        // channel's store of its combine's identity: the background for DVR). Computed by one
+        // invocation into 1x1 images and blitted over the region: a dispatch over the region
+        // cost lavapipe 13-30 ms a frame (thousands of workgroups doing next to nothing).
+        RayParamsGpu fill = p;
+        fill.brick_sweep[2] = 1.0f;
+        fill.circle[3] = 0.0f;
+        const bool blit = std::all_of(outputs.begin(), outputs.end(), [&](const auto& o) { return I.can_blit(o.format); });
+        if (blit) {
+          std::vector<gpu::BindingValue> vm = v;
+          std::vector<gpu::Image*> miss;
+          for (size_t i = 0; i < outputs.size(); ++i) {
+            gpu::Image& m = I.miss_image(outputs[i].format, i);
+            I.ready(m);
+            miss.push_back(&m);
+            for (auto& b : vm)
+              if (b.binding == kFirstOutputBinding + i) b.view = m.view();
           }
+          for (int i = 0; i < 4; ++i) fill.region[i] = i < 2 ? 0 : 1;
+          dispatch_with(vm, fill, {0, 0, 1, 1}, I.volume->image().view());
+          for (size_t i = 0; i < outputs.size(); ++i) {
+            gpu::Image& out = I.image(outputs[i].name, outputs[i].format, W, H);
+            // (the layouts a transfer wants; the transitions carry the barriers)
+            miss[i]->transition(I.cb, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+            out.transition(I.cb, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
+            VkImageBlit region{};
+            region.srcSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+            region.srcOffsets[1] = {1, 1, 1};
+            region.dstSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+            region.dstOffsets[0] = {region_px[0], region_px[1], 0};
+            region.dstOffsets[1] = {region_px[2], region_px[3], 1};
+            vkCmdBlitImage(I.cb, miss[i]->handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, out.handle(),
+                           VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region, VK_FILTER_NEAREST);
+            out.transition(I.cb, VK_IMAGE_LAYOUT_GENERAL);
+          }
+        } else {
+          for (int i = 0; i < 4; ++i) fill.region[i] = region_px[i];
+          dispatch(fill, region_px, I.volume->image().view());
         }
-        dispatch(p, rect, I.volume->image().view());
-        return;
       }
-      for (const auto& bd : brick_passes) {
-        if (!I.volume->resident(bd.brick)) {
-          // Streaming: what was recorded may still read the slot about to be refilled.
-          I.flush();
-          I.volume->make_resident(I.ctx, bd.brick);
-        }
-        RayParamsGpu q = p;
-        q.brick[0] = bd.owned_lo;
-        q.brick[1] = bd.owned_hi;
-        q.brick[2] = bd.tex_lo;
-        q.brick[3] = bd.tex_inv_len;
-        q.brick_sweep[0] = float(bd.sweep);
-        q.brick_sweep[1] = bd.last ? 1.0f : 0.0f;
-        for (int i = 0; i < 4; ++i) q.region[i] = bd.rect[i];
-        dispatch(q, bd.rect, I.volume->image(bd.brick).view());
+      dispatch(p, rect, I.volume->image().view());
+      return;
+    }
+    for (const auto& bd : brick_passes) {
+      if (!I.volume->resident(bd.brick)) {
+        // Streaming: what was recorded may still read the slot about to be refilled.
+        I.flush();
+        I.volume->make_resident(I.ctx, bd.brick);
       }
-    };
-    graph_.add_pass(std::move(pass));
-  }
+      RayParamsGpu q = p;
+      q.brick[0] = bd.owned_lo;
+      q.brick[1] = bd.owned_hi;
+      q.brick[2] = bd.tex_lo;
+      q.brick[3] = bd.tex_inv_len;
+      q.brick_sweep[0] = float(bd.sweep);
+      q.brick_sweep[1] = bd.last ? 1.0f : 0.0f;
+      for (int i = 0; i < 4; ++i) q.region[i] = bd.rect[i];
+      dispatch(q, bd.rect, I.volume->image(bd.brick).view());
+    }
+  };
+  graph_.add_pass(std::move(pass));
+  return Ok{};
+}
 
-  // 3. The modes' own passes. Each sees the frame (ifo_frame.glsl) at binding 14, and an input named
-  // "volume" is the volume itself (sampler3D, trilinear), for modes that bring their own ray loop.
+// 3. The modes' own passes. Each sees the frame (ifo_frame.glsl) at binding 14, and an input named
+// "volume" is the volume itself (sampler3D, trilinear), for modes that bring their own ray loop.
+Status Renderer::Impl::add_mode_passes(graph::FrameGraph& graph_, const FrameSettings& s, const FrameGeometry& geo,
+                                       std::vector<IfoPlanBuilder>& plans) {
+  Impl& I = *this;
+  const auto& extent = geo.extent;
+  const double min_spacing = geo.min_spacing;
+  const scene::RayBasis& basis = geo.basis;
   FrameUniformGpu fu{};
   put_frame_common(fu, basis, extent, s.step_voxels * min_spacing, min_spacing, I.volume->norm());
   put3(fu.background, glm::dvec3(s.background[0], s.background[1], s.background[2]), 1.0f);
@@ -884,23 +876,19 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       graph_.add_pass(std::move(pass));
     }
 
-  // 4. Cull what no output reads, run what is stale, read the outputs back.
-  std::vector<std::string> sinks;
-  for (auto& b : plans) {
-    sinks.push_back(b.output->color);
-    for (auto& e : b.output->extra_resources) sinks.push_back(e);
-    for (auto& e : b.output->scalar_resources) sinks.push_back(e);
-  }
-  std::sort(sinks.begin(), sinks.end());
-  sinks.erase(std::unique(sinks.begin(), sinks.end()), sinks.end());
-  IFO_TRY_STATUS(graph_.compile(sinks));
+  return Ok{};
+}
 
+// 4a. Runs what is stale and copies every sink that changed into its read-back buffer; then the
+// frame's unused resources go (render/resource_pool.hpp).
+void Renderer::Impl::run(graph::FrameGraph& graph_, const std::vector<std::string>& sinks) {
+  Impl& I = *this;
   I.arena.reset();
   I.uniform_cursor = 0;
   {
-    I.cb = ctx_.begin_commands();
+    I.cb = ctx.begin_commands();
     graph_.execute();
-    VkCommandBuffer cb = I.cb;  // (a streamed volume's passes may have moved on to a new one)
+    VkCommandBuffer out_cb = I.cb;  // (a streamed volume's passes may have moved on to a new one)
     for (const auto& sink : sinks) {
       gpu::Image* found = I.images.find(sink);
       IFO_CHECK(found, "output {} was never produced", sink);
@@ -913,18 +901,18 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
       if (*bound.tag == version) continue;
       *bound.tag = version;
       // Left in TRANSFER_SRC; the next pass that writes it moves it back to GENERAL.
-      if (im.layout() != VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL) im.transition(cb, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+      if (im.layout() != VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL) im.transition(out_cb, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
       VkBufferImageCopy region{};
       region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
       region.imageExtent = {im.desc().width, im.desc().height, 1};
-      vkCmdCopyImageToBuffer(cb, im.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, buf.handle(), 1, &region);
+      vkCmdCopyImageToBuffer(out_cb, im.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, buf.handle(), 1, &region);
     }
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0,
+    vkCmdPipelineBarrier(out_cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0,
                          nullptr);
-    ctx_.submit_and_wait(cb);
+    ctx.submit_and_wait(out_cb);
     I.cb = VK_NULL_HANDLE;
   }
   // The frame's work is done: what it did not use can go (render/resource_pool.hpp).
@@ -933,7 +921,11 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
   trim_pipelines(I.raycast_pipelines, kMaxPipelines, I.frames);
   trim_pipelines(I.pass_pipelines, kMaxPipelines, I.frames);
   ++I.frames;
+}
 
+// 4b. What each mode names as its image, read back into host memory.
+Result<std::vector<ModeImage>> Renderer::Impl::read_back(const FrameSettings& s, std::vector<IfoPlanBuilder>& plans) {
+  Impl& I = *this;
   std::vector<ModeImage> out;
   for (size_t m = 0; m < plans.size(); ++m) {
     auto& b = plans[m];
@@ -973,6 +965,68 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
     out.push_back(std::move(img));
   }
   return out;
+}
+
+Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
+  Impl& I = *impl_;
+  if (!I.volume) return internal_error("render: no volume was set");
+  if (s.width <= 0 || s.height <= 0 || s.width > 16384 || s.height > 16384)
+    return input_error(fmt::format("image size {}x{} is out of range (1 to 16384 pixels a side)", s.width, s.height));
+  const auto extent = [&] {
+    std::array<double, 3> e;
+    for (int a = 0; a < 3; ++a) e[a] = double(I.volume_info.dims[a]) * I.volume_info.spacing[a];
+    return e;
+  }();
+  I.scan_overrides();
+
+  const Impl::FrameGeometry g{extent, I.volume_info.min_spacing(), s.camera.ray_basis(s.width, s.height)};
+  IFO_TRY(plans, I.plan_modes(s, g));
+
+  // 2. One ray-cast pass per region (and shear), computing every channel asked for there once.
+  std::vector<CastRequest> requests;
+  for (auto& b : plans) requests.insert(requests.end(), b.casts.begin(), b.casts.end());
+  CastPlan cast_plan = merge_casts(requests);
+  auto& casts = cast_plan.casts;
+  const auto& alias = cast_plan.alias;
+  for (auto& [key, rc] : casts)
+    if (rc.channels.size() > kMaxChannelsPerCast)
+      return input_error(fmt::format("the modes ask for {} different channels over one region ({}); one fused ray loop "
+                                     "holds at most {}",
+                                     rc.channels.size(), key, kMaxChannelsPerCast));
+  auto resolve = [&](std::string& name) {
+    if (auto it = alias.find(name); it != alias.end()) name = it->second;
+  };
+  for (auto& b : plans) {
+    for (auto& mp : b.passes)
+      for (auto& in : mp.inputs) resolve(in);
+    resolve(b.output->color);
+    for (auto& e : b.output->extra_resources) resolve(e);
+    for (auto& e : b.output->scalar_resources) resolve(e);
+  }
+
+  graph_.begin_frame();
+  const bool skip = s.skip_empty && !s.bare_sampling;
+  // Each distinct empty map of the frame's channels gets a bit of the occupancy grid (8 at most;
+  // a channel beyond them, or without an empty map, keeps its cast from skipping).
+  const EmptyMaps empty = assign_empty_maps(casts);
+  if (skip && !empty.maps.empty()) I.update_occupancy(empty.maps);
+  for (auto& [cast_name, rc] : casts) IFO_TRY_STATUS(I.add_ray_cast(graph_, s, g, cast_name, rc, empty, skip));
+  IFO_TRY_STATUS(I.add_mode_passes(graph_, s, g, plans));
+
+  // 4. Cull what no output reads, run what is stale, read the outputs back.
+  std::vector<std::string> sinks;
+  for (auto& b : plans) {
+    sinks.push_back(b.output->color);
+    for (auto& e : b.output->extra_resources) sinks.push_back(e);
+    for (auto& e : b.output->scalar_resources) sinks.push_back(e);
+  }
+  std::sort(sinks.begin(), sinks.end());
+  sinks.erase(std::unique(sinks.begin(), sinks.end()), sinks.end());
+  IFO_TRY_STATUS(graph_.compile(sinks));
+
+  I.run(graph_, sinks);
+
+  return I.read_back(s, plans);
 }
 
 }  // namespace interfero::render

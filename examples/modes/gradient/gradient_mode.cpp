@@ -39,6 +39,10 @@ class GradientMode final : public Mode {
     planner.set_output(Output(color, 0.0f, 1.0f));
   }
   std::string describe() const override { return "{\"gain\": " + std::to_string(gain_) + "}"; }
+  static const char* schema() {
+    return R"ifo([{"name": "gain", "type": "number", "positive": true, "default": 4, "ui": {"min": 0.1, "max": 50, "log": true},
+                "doc": "brightness per unit of integrated gradient, relative to the box depth"}])ifo";
+  }
 
  private:
   float gain_ = 4;

@@ -28,6 +28,7 @@ class MipMode final : public Mode {
     planner.set_output(Output(color, 0.0f, 1.0f).extra(max, "max", "normalised value"));
   }
   std::string describe() const override { return "{}"; }
+  static const char* schema() { return "[]"; }
 };
 
 }  // namespace

@@ -43,6 +43,10 @@ class XrayMode final : public Mode {
                                            frame.region);
     planner.set_output(Output(color, 0.0f, 1.0f));
   }
+  static const char* schema() {
+    return R"ifo([{"name": "absorption", "type": "map", "unit": "1/length", "default": [[0.1, 0], [1, 0.05]],
+                "doc": "kappa(v): [v, kappa] points, v in [0, 1] ascending, kappa >= 0 per length unit"}])ifo";
+  }
   std::string describe() const override {
     std::string j = "{\"absorption\": [";
     for (size_t i = 0; i < kappa_.size(); ++i)

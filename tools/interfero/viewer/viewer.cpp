@@ -2,6 +2,7 @@
 
 #include "curve_editor.hpp"
 #include "slicer_view.hpp"
+#include "../assets.hpp"
 
 #define GLFW_INCLUDE_VULKAN
 #include <GLFW/glfw3.h>
@@ -181,6 +182,7 @@ class Viewer {
   int lens_at(double x, double y) const;
   // Multi-wavelength control points of the context mode ([x, y, λ], normalised), or null.
   nlohmann::json* wavelength_points();
+  const plugin::ModeSchema* schema_of(const std::string& mode);
   int wavelength_point_at(double x, double y);
   Status add_wavelength_point(double u, double v);
   void edit_transfer_function();
@@ -793,10 +795,19 @@ void Viewer::on_scroll(double dy) {
   dirty_ = true;
 }
 
+// The context mode's screen points (its schema's first screen_points parameter: the control points
+// of a multi-wavelength mode's λ), or null.
 nlohmann::json* Viewer::wavelength_points() {
   nlohmann::json* p = context_params();
-  if (!p || !p->contains("wavelength_points") || !(*p)["wavelength_points"].is_array()) return nullptr;
-  return &(*p)["wavelength_points"];
+  const plugin::ModeSchema* schema = schema_of(s_.context);
+  if (!p || !schema) return nullptr;
+  for (const auto& q : schema->params())
+    if (q.type == "screen_points") {
+      if (!p->contains(q.name) && q.default_value.is_array()) (*p)[q.name] = q.default_value;
+      if (!(*p)[q.name].is_array()) return nullptr;
+      return &(*p)[q.name];
+    }
+  return nullptr;
 }
 
 // The control point whose marker is within 10 pixels of (x, y) (window pixels), or -1.
@@ -979,36 +990,57 @@ void Viewer::draw_wavelength_markers() {
   }
 }
 
-// The optics of an interference mode (the context's or a lens's): λ (automatic or a value; a
-// multi-wavelength mode has control points instead), φ, μ, and a DIC mode's shear.
-bool edit_mode_params(const std::string& mode, nlohmann::json& p) {
-  if (mode == "dvr") return false;
+// A mode's parameters (the context's or a lens's), one widget each, from the mode's schema: the
+// panel knows no mode. Screen points are placed on the image (edit_wavelength_points), maps are
+// shown as they are.
+bool edit_mode_params(const plugin::ModeSchema& schema, nlohmann::json& p) {
   bool changed = false;
-  const bool multi = p.contains("wavelength_points");
-  if (!multi) {
-    bool autol = !p.contains("wavelength") || p["wavelength"].is_string();
-    if (ImGui::Checkbox("automatic wavelength", &autol)) {
-      p["wavelength"] = autol ? nlohmann::json("auto") : nlohmann::json(1.0);
-      changed = true;
-    }
-    if (!autol && p["wavelength"].is_number()) {
-      float lambda = p["wavelength"].get<float>();
-      if (ImGui::SliderFloat("lambda", &lambda, 0.01f, 20.0f, "%.3f", ImGuiSliderFlags_Logarithmic)) {
-        p["wavelength"] = lambda;
+  for (const auto& q : schema.params()) {
+    const char* name = q.name.c_str();
+    const nlohmann::json value = p.contains(q.name) ? p[q.name] : q.default_value;
+    const std::string label = q.unit.empty() ? q.name : q.name + " (" + q.unit + ")";
+    if (q.type == "number" && value.is_number()) {
+      float x = value.get<float>();
+      if (ImGui::SliderFloat(label.c_str(), &x, float(q.ui_min), float(q.ui_max), "%.3f",
+                             q.ui_log ? ImGuiSliderFlags_Logarithmic : 0) &&
+          plugin::ModeSchema::check(q, x).empty())
+        p[q.name] = x, changed = true;
+    } else if (q.type == "bool" && value.is_boolean()) {
+      bool b = value.get<bool>();
+      if (ImGui::Checkbox(label.c_str(), &b)) p[q.name] = b, changed = true;
+    } else if (q.type == "choice" && value.is_string()) {
+      const std::string cur = value.get<std::string>();
+      if (ImGui::BeginCombo(label.c_str(), cur.c_str())) {
+        for (const auto& c : q.choices)
+          if (ImGui::Selectable(c.c_str(), c == cur) && c != cur) p[q.name] = c, changed = true;
+        ImGui::EndCombo();
+      }
+    } else if (q.type == "length_or_auto") {
+      bool autol = !value.is_number();
+      if (ImGui::Checkbox(fmt::format("automatic {}", name).c_str(), &autol)) {
+        p[q.name] = autol ? nlohmann::json("auto") : nlohmann::json(1.0);
         changed = true;
       }
+      if (!autol && value.is_number()) {
+        float x = value.get<float>();
+        if (ImGui::SliderFloat(label.c_str(), &x, float(q.ui_min), float(q.ui_max), "%.3f",
+                               q.ui_log ? ImGuiSliderFlags_Logarithmic : 0) && x > 0)
+          p[q.name] = x, changed = true;
+      }
+    } else if (q.type == "color" && value.is_array() && value.size() == 3) {
+      float c[3] = {value[0].get<float>(), value[1].get<float>(), value[2].get<float>()};
+      if (ImGui::ColorEdit3(label.c_str(), c)) p[q.name] = {c[0], c[1], c[2]}, changed = true;
+    } else if (q.type == "map") {
+      ImGui::TextWrapped("%s: %s", name, value.dump().c_str());
     }
-    float phi = p.value("phase_rad", 1.5707964f);
-    if (ImGui::SliderFloat("phi (rad)", &phi, 0.0f, 6.2831853f)) p["phase_rad"] = phi, changed = true;
-  }
-  float mu = p.value("modulation", 0.5f);
-  if (ImGui::SliderFloat("mu", &mu, 0.0f, 1.0f)) p["modulation"] = mu, changed = true;
-  if (mode.rfind("dicvr", 0) == 0) {
-    float sh = p.value("shear_voxels", 1.0f), ang = p.value("shear_angle_deg", 45.0f);
-    if (ImGui::SliderFloat("shear (voxels)", &sh, 0.01f, 5.0f)) p["shear_voxels"] = sh, changed = true;
-    if (ImGui::SliderFloat("shear angle", &ang, -180.0f, 180.0f)) p["shear_angle_deg"] = ang, changed = true;
+    if (!q.doc.empty() && ImGui::IsItemHovered()) ImGui::SetTooltip("%s", q.doc.c_str());
   }
   return changed;
+}
+
+const plugin::ModeSchema* Viewer::schema_of(const std::string& mode) {
+  auto loaded = s_.registry->load(mode);
+  return loaded ? &loaded.value()->schema() : nullptr;
 }
 
 // A collapsing panel section, closed at first (unless a script opened it).
@@ -1043,8 +1075,8 @@ void Viewer::draw_ui() {
           s_.context = m.name;
           apply_edit();
         }
-      if (nlohmann::json* p = context_params()) {
-        if (edit_mode_params(s_.context, *p)) apply_edit();
+      if (nlohmann::json* p = context_params(); p && schema_of(s_.context)) {
+        if (edit_mode_params(*schema_of(s_.context), *p)) apply_edit();
         if (wavelength_points()) edit_wavelength_points();
       }
     }
@@ -1101,8 +1133,9 @@ void Viewer::draw_ui() {
           float r = float(l.r);
           if (ImGui::SliderFloat("radius", &r, 0.01f, 0.5f)) l.r = r, changed = true;
         }
-        if (l.mode != "dvr" && ImGui::TreeNode("parameters")) {
-          changed |= edit_mode_params(l.mode, l.params);
+        const plugin::ModeSchema* ls = schema_of(l.mode);
+        if (ls && !ls->params().empty() && ImGui::TreeNode("parameters")) {
+          changed |= edit_mode_params(*ls, l.params);
           ImGui::TreePop();
         }
         if (ImGui::Button("remove")) {
@@ -1115,7 +1148,13 @@ void Viewer::draw_ui() {
       }
       if (ImGui::Button("add a lens")) {
         scene::LensSpec l;
-        l.mode = s_.context == "pcvr" ? "dicvr" : "pcvr";
+        // The scene's first mode other than the context (the context itself when it is the only one).
+        l.mode = s_.context;
+        for (const auto& m : s_.scene.modes)
+          if (m.name != s_.context) {
+            l.mode = m.name;
+            break;
+          }
         for (const auto& m : s_.scene.modes)
           if (m.name == l.mode) l.params = m.params;
         l.r = 0.15;
@@ -1584,7 +1623,8 @@ Status cmd_view(const GlobalOptions& g, const RenderOptions& r, const ViewOption
   RenderOptions ro = r;
   // Without a scene, the bundled specimen with every mode to switch between, each with the default
   // scene's parameters (the multi-wavelength modes need their control points).
-  if (ro.scene_file.empty() && ro.modes.empty()) ro.modes = {"dvr", "pcvr", "dicvr", "pcvr-mw", "dicvr-mw"};
+  if (ro.scene_file.empty() && ro.modes.empty())
+    for (const auto& m : bench_choices()["viewer_modes"]) ro.modes.push_back(m.get<std::string>());
   ro.default_params = true;
   int fw = 0, fh = 0;
   glfwGetFramebufferSize(window, &fw, &fh);

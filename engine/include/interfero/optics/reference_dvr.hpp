@@ -1,5 +1,5 @@
 #pragma once
-// Double-precision CPU reference of the DVR ray loop's discrete model (see raycast.comp): the same
+// Double-precision CPU reference of the DVR ray loop's discrete model (see ray_loop.glsl and modes/optics/shaders/dvr_color.glsl): the same
 // rays, the same segments and midpoint samples, trilinear interpolation of the stored texels with
 // Vulkan's texel-centre convention and clamp-to-edge, the same piecewise-linear transfer function,
 // the same opacity correction and termination. What differs is only float vs double arithmetic.

@@ -348,6 +348,15 @@ inline void write_error(IfoMessage* err, const char* what) {
   std::snprintf(err->text, sizeof(err->text), "%s", what);
 }
 
+// A mode class describes its parameters with `static const char* schema()` returning the JSON
+// array of mode_abi.h's params_schema (docs/writing-a-mode.md, "Parameters"); without one the
+// table's schema is NULL.
+template <class T>
+const char* schema_of() {
+  if constexpr (requires { T::schema(); }) return T::schema();
+  else return nullptr;
+}
+
 template <class T>
 struct Exporter {
   static IfoStatus create(const IfoHostApi* host, const char* params_json, IfoMode** out, IfoMessage* err) {
@@ -418,6 +427,6 @@ struct Exporter {
                                        &::interfero::mode::detail::Exporter<CLASS>::destroy,              \
                                        &::interfero::mode::detail::Exporter<CLASS>::plan,                 \
                                        &::interfero::mode::detail::Exporter<CLASS>::describe,             \
-                                       nullptr};                                                          \
+                                       ::interfero::mode::detail::schema_of<CLASS>()};                    \
     return &table;                                                                                        \
   }

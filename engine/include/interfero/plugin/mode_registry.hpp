@@ -4,6 +4,7 @@
 
 #include <interfero/core/error.hpp>
 #include <interfero/plugin/mode_abi.h>
+#include <interfero/plugin/mode_schema.hpp>
 
 #include <filesystem>
 #include <map>
@@ -15,18 +16,21 @@ namespace interfero::plugin {
 
 class LoadedMode {
  public:
-  LoadedMode(std::filesystem::path path, void* handle, const IfoModeTable* table)
-      : path_(std::move(path)), handle_(handle), table_(table) {}
+  LoadedMode(std::filesystem::path path, void* handle, const IfoModeTable* table, ModeSchema schema)
+      : path_(std::move(path)), handle_(handle), table_(table), schema_(std::move(schema)) {}
   ~LoadedMode();
   LoadedMode(const LoadedMode&) = delete;
   LoadedMode& operator=(const LoadedMode&) = delete;
   const std::filesystem::path& path() const { return path_; }
   const IfoModeTable& table() const { return *table_; }
+  // Its parameters, from the table's params_schema (checked when the plugin was opened).
+  const ModeSchema& schema() const { return schema_; }
 
  private:
   std::filesystem::path path_;
   void* handle_;
   const IfoModeTable* table_;
+  ModeSchema schema_;
 };
 
 // The file a mode named `name` lives in: libifo-mode-<name>.so

@@ -38,7 +38,7 @@ struct FrameSettings {
   // Benchmark ceiling: the ray loop only samples the volume (no transfer function, no early
   // termination); the DVR colour channel then holds (sum of samples, path length, 0, 0).
   bool bare_sampling = false;
-  // Empty-space skipping (raycast.comp, SKIP_EMPTY): exact, so off only to compare against.
+  // Empty-space skipping (ray_loop.glsl, SKIP_EMPTY): exact, so off only to compare against.
   bool skip_empty = true;
   // The specimen slicer: only the slab is integrated, for every channel.
   std::optional<scene::Slab> slab;

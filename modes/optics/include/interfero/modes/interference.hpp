@@ -88,6 +88,28 @@ struct InterferenceParams {
     return ip;
   }
 
+  // The parameters above as mode_abi.h's params_schema entries (a JSON array's items, no brackets).
+  static std::string schema_items(bool multi_wavelength) {
+    std::string s;
+    if (multi_wavelength)
+      s += R"ifo({"name": "wavelength_points", "type": "screen_points", "unit": "length", "min_points": 1, "max_points": 32,
+               "positive": true, "default": [[0.5, 0.5, 1.0]],
+               "doc": "control points [x, y, lambda]: x, y normalised image coordinates, lambda a length; lambda(x) is interpolated over the screen"},)ifo";
+    else
+      s += R"ifo({"name": "wavelength", "type": "length_or_auto", "unit": "length", "positive": true, "default": "auto",
+               "ui": {"min": 0.01, "max": 20, "log": true},
+               "doc": "wavelength lambda in the volume's length unit, or auto: the OPD range (1st to 99th percentile) spans lambda/4"},)ifo";
+    s += R"ifo({"name": "phase_rad", "type": "number", "unit": "rad", "default": 1.5707963267948966, "ui": {"min": 0, "max": 6.2831853},
+             "doc": "phase-plate offset phi; pi/2 (a quarter-wave plate) makes the response to a small OPD linear"},
+            {"name": "modulation", "type": "number", "unit": "", "range": [0, 1], "default": 0.5,
+             "doc": "mu: the interference image's weight against the DVR image (1: no DVR)"},
+            {"name": "fringe_filter", "type": "bool", "default": true,
+             "doc": "fringes finer than a pixel fade to their mean instead of aliasing"},
+            {"name": "fringe_footprint_px", "type": "number", "unit": "px", "range": [0, 16], "positive": true, "default": 1,
+             "ui": {"min": 0.5, "max": 4}, "doc": "the fringe filter's averaging box (1: the detector pixel; 2: band-limited at Nyquist)"})ifo";
+    return s;
+  }
+
   nlohmann::json describe() const {
     nlohmann::json j;
     if (multi_wavelength) {
