@@ -94,8 +94,9 @@ TEST_CASE("bad NRRD files give one clear error naming the file", "[nrrd]") {
   CHECK_THAT(error_of(dir / "trunc.nrrd"), Catch::Contains("truncated") && Catch::Contains("trunc.nrrd"));
   write_file(dir / "type.nrrd", "NRRD0004\ntype: complex\ndimension: 3\nsizes: 1 1 1\nencoding: raw\n\n", "x");
   CHECK_THAT(error_of(dir / "type.nrrd"), Catch::Contains("type 'complex' is not supported"));
-  write_file(dir / "dim.nrrd", "NRRD0004\ntype: uchar\ndimension: 2\nsizes: 1 1\nencoding: raw\n\n", "x");
-  CHECK_THAT(error_of(dir / "dim.nrrd"), Catch::Contains("2-dimensional"));
+  // (2-D images are one-slice volumes now: tests/test_metaimage.cpp; four dimensions are refused.)
+  write_file(dir / "dim.nrrd", "NRRD0004\ntype: uchar\ndimension: 4\nsizes: 1 1 1 1\nencoding: raw\n\n", "x");
+  CHECK_THAT(error_of(dir / "dim.nrrd"), Catch::Contains("4-dimensional"));
   write_file(dir / "huge.nrrd", "NRRD0004\ntype: float\ndimension: 3\nsizes: 100000 100000 100000\nendian: little\nencoding: gzip\n\n", "abc");
   CHECK_THAT(error_of(dir / "huge.nrrd"), Catch::Contains("not a valid voxel count") || Catch::Contains("corrupt"));
   write_file(dir / "biggz.nrrd", "NRRD0004\ntype: float\ndimension: 3\nsizes: 1000 1000 1000\nendian: little\nencoding: gzip\n\n", "abc");

@@ -60,18 +60,23 @@ Result<std::vector<double>> parse_numbers(const std::string& s, size_t n, const 
 }
 
 // "(a,b,c) (d,e,f) (g,h,i)" -> the length of each vector.
-Result<std::array<double, 3>> parse_space_directions(const std::string& s) {
-  std::array<double, 3> len{};
+// The lengths of the first `n` space directions (each of 2 or 3 components: a 2-D image's space
+// may be 2-D or 3-D).
+Result<std::array<double, 3>> parse_space_directions(const std::string& s, int n) {
+  std::array<double, 3> len{1, 1, 1};
   size_t pos = 0;
-  for (int a = 0; a < 3; ++a) {
+  for (int a = 0; a < n; ++a) {
     size_t open = s.find('(', pos), close = s.find(')', open);
     if (open == std::string::npos || close == std::string::npos)
-      return input_error(fmt::format("space directions '{}' must hold three vectors", s));
+      return input_error(fmt::format("space directions '{}' must hold {} vectors", s, n));
     std::string inner = s.substr(open + 1, close - open - 1);
     std::replace(inner.begin(), inner.end(), ',', ' ');
     auto v = parse_numbers(inner, 3, "a space direction");
+    if (!v) v = parse_numbers(inner, 2, "a space direction");
     if (!v) return v.error();
-    len[a] = std::sqrt(v.value()[0] * v.value()[0] + v.value()[1] * v.value()[1] + v.value()[2] * v.value()[2]);
+    double sum = 0;
+    for (double c : v.value()) sum += c * c;
+    len[a] = std::sqrt(sum);
     pos = close + 1;
   }
   return len;
@@ -105,7 +110,7 @@ Result<ByteBuffer> gunzip(const ByteBuffer& in, uint64_t expected, const std::st
 
 }  // namespace
 
-Result<scene::Volume> read_nrrd(const fs::path& file, ReadProgress* progress) {
+Result<scene::Volume> read_nrrd(const fs::path& file, ReadProgress* progress, std::vector<std::string>* notes) {
   const std::string name = file.string();
   std::ifstream f(file, std::ios::binary);
   if (!f) return input_error(fmt::format("{}: cannot be opened", name));
@@ -148,10 +153,12 @@ Result<scene::Volume> read_nrrd(const fs::path& file, ReadProgress* progress) {
   } catch (...) {
     return input_error(fmt::format("{}: dimension '{}' is not a number", name, dim_s));
   }
-  if (dim != 3) return input_error(fmt::format("{}: a {}-dimensional NRRD; Interfero reads 3D scalar volumes", name, dim));
-  IFO_TRY(sizes, parse_numbers(sizes_s, 3, fmt::format("{}: sizes", name)));
-  std::array<int64_t, 3> dims{};
-  for (int a = 0; a < 3; ++a) {
+  if (dim != 3 && dim != 2)
+    return input_error(fmt::format("{}: a {}-dimensional NRRD; Interfero reads 2-D scalar images and 3-D scalar volumes",
+                                   name, dim));
+  IFO_TRY(sizes, parse_numbers(sizes_s, size_t(dim), fmt::format("{}: sizes", name)));
+  std::array<int64_t, 3> dims{1, 1, 1};
+  for (int a = 0; a < dim; ++a) {
     if (!(sizes[a] >= 1) || sizes[a] != std::floor(sizes[a]) || sizes[a] > 1e6)
       return input_error(fmt::format("{}: size {} along {} is not a valid voxel count", name, sizes[a], "xyz"[a]));
     dims[a] = int64_t(sizes[a]);
@@ -171,12 +178,17 @@ Result<scene::Volume> read_nrrd(const fs::path& file, ReadProgress* progress) {
   scene::Volume v;
   v.dims = dims;
   if (auto it = fields.find("spacings"); it != fields.end()) {
-    IFO_TRY(sp, parse_numbers(it->second, 3, fmt::format("{}: spacings", name)));
-    for (int a = 0; a < 3; ++a) v.spacing[a] = sp[a];
+    IFO_TRY(sp, parse_numbers(it->second, size_t(dim), fmt::format("{}: spacings", name)));
+    for (int a = 0; a < dim; ++a) v.spacing[a] = sp[a];
   } else if (auto it2 = fields.find("space directions"); it2 != fields.end()) {
-    auto len = parse_space_directions(it2->second);
+    auto len = parse_space_directions(it2->second, dim);
     if (!len) return input_error(fmt::format("{}: {}", name, len.error().message));
     v.spacing = len.value();
+  }
+  if (dim == 2) {
+    v.spacing[2] = v.spacing[0];  // one voxel thick, as thick as a pixel is wide
+    if (notes)
+      notes->push_back(fmt::format("a 2-D image, read as a one-slice volume ({}x{}x1, z spacing = x spacing)", dims[0], dims[1]));
   }
   if (auto it = fields.find("space units"); it != fields.end()) {
     std::string u = it->second;

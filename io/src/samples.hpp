@@ -13,14 +13,14 @@
 
 namespace interfero::io::detail {
 
-enum class Sample { U8, I8, U16, I16, U32, I32, F32, F64 };
+enum class Sample { U8, I8, U16, I16, U32, I32, U64, I64, F32, F64 };
 
 inline int sample_bytes(Sample s) {
   switch (s) {
     case Sample::U8: case Sample::I8: return 1;
     case Sample::U16: case Sample::I16: return 2;
     case Sample::U32: case Sample::I32: case Sample::F32: return 4;
-    case Sample::F64: return 8;
+    case Sample::U64: case Sample::I64: case Sample::F64: return 8;
   }
   return 1;
 }
@@ -67,6 +67,8 @@ inline void decode_samples(scene::Volume& v, uint64_t first, const std::byte* sr
       case Sample::I16: { int16_t x; load(i, &x); val = x; break; }
       case Sample::U32: { uint32_t x; load(i, &x); val = x; break; }
       case Sample::I32: { int32_t x; load(i, &x); val = x; break; }
+      case Sample::U64: { uint64_t x; load(i, &x); val = double(x); break; }
+      case Sample::I64: { int64_t x; load(i, &x); val = double(x); break; }
       case Sample::F32: { float x; load(i, &x); val = x; break; }
       case Sample::F64: { double x; load(i, &x); val = x; break; }
     }

@@ -1,6 +1,7 @@
 #include <interfero/io/volume_io.hpp>
 
 #include <interfero/io/dicom.hpp>
+#include <interfero/io/metaimage.hpp>
 #include <interfero/io/nifti.hpp>
 #include <interfero/io/nrrd.hpp>
 #include <interfero/io/raw_sidecar.hpp>
@@ -153,7 +154,8 @@ Result<scene::Volume> open_folder(const fs::path& dir, VolumeFileInfo& fi, ReadP
 }
 }  // namespace
 
-Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, ReadProgress* progress) {
+Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, ReadProgress* progress,
+                                  const VolumeReadOptions& options) {
   const std::string name = file.string();
   std::error_code ec;
   if (!fs::exists(file, ec)) return input_error(fmt::format("{}: no such file", name));
@@ -167,7 +169,7 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
   if (probe.gcount() == 0) return input_error(fmt::format("{}: the file is empty", name));
   if (std::string(magic, 4) == "NRRD") {
     fi.format = "NRRD";
-    return read_nrrd(file, progress);
+    return read_nrrd(file, progress, &fi.notes);
   }
   IFO_TRY(bytes, read_all(file, progress));
   if (is_gzip(bytes)) {
@@ -175,6 +177,25 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
     IFO_TRY(plain, gunzip_bounded(bytes, uint64_t(bytes.size()) * 1100 + (1u << 20), name));
     bytes = std::move(plain);
     fi.gzip = true;
+  }
+  if (looks_like_metaimage(bytes)) {
+    fi.format = "MetaImage";
+    // Data files beside the header, by name relative to its folder; never the header itself.
+    const MetaFileReader read_beside = [&](const std::string& data_name) -> Result<ByteBuffer> {
+      const fs::path p = file.parent_path() / data_name;
+      std::error_code e2;
+      if (!fs::exists(p, e2)) return input_error(fmt::format("{}: its data file {} does not exist", name, p.string()));
+      if (fs::equivalent(p, file, e2)) return input_error(fmt::format("{}: names itself as its data file", name));
+      fi.data_files.push_back(p);
+      return read_all(p, progress);
+    };
+    MetaImageInfo mi;
+    auto v = read_metaimage(bytes, name, read_beside, options.channel, &mi);
+    if (v) {
+      fi.notes = mi.notes;
+      fi.metaimage = std::move(mi);
+    }
+    return v;
   }
   if (looks_like_mrc(bytes)) {
     fi.format = "MRC";
@@ -237,7 +258,7 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
     fi.format = "DICOM";
     return read_dicom_series({DicomFile{name, bytes}}, name);
   }
-  return input_error(fmt::format("{}: not a volume format Interfero reads (NRRD, MRC/CCP4, NIfTI, TIFF, DICOM, raw "
+  return input_error(fmt::format("{}: not a volume format Interfero reads (NRRD, MetaImage, MRC/CCP4, NIfTI, TIFF, DICOM, raw "
                                  "with a JSON sidecar named {}.json)",
                                  name, file.filename().string()));
 }

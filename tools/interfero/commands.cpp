@@ -55,9 +55,10 @@ Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::str
   return check_validation(s);
 }
 
-Status cmd_info(const std::string& file, bool json) {
+Status cmd_info(const std::string& file, bool json, const std::string& channel) {
   io::VolumeFileInfo fi;
-  IFO_TRY(v, io::open_volume(file, &fi));
+  IFO_TRY(ch, parse_channel(channel));
+  IFO_TRY(v, io::open_volume(file, &fi, nullptr, {ch}));
   const auto st = scene::compute_stats(v);
   // Where the format stores statistics, print both and warn when they disagree with the data.
   std::vector<std::string> disagree;
@@ -103,7 +104,16 @@ Status cmd_info(const std::string& file, bool json) {
                         {"resident_bytes", plan.resident_bytes},
                         {"host_bytes", v.data.size() + (plan.streamed ? plan.texel_bytes : 0)},
                         {"format", fi.format},
-                        {"gzip", fi.gzip}};
+                        {"gzip", fi.gzip},
+                        {"notes", fi.notes}};
+    if (fi.metaimage)
+      j["metaimage"] = {{"ndims", fi.metaimage->ndims},
+                        {"channels", fi.metaimage->channels},
+                        {"offset", fi.metaimage->offset},
+                        {"transform_matrix", fi.metaimage->matrix},
+                        {"anatomical_orientation", fi.metaimage->orientation},
+                        {"data_file", fi.metaimage->data_file},
+                        {"compressed", fi.metaimage->compressed}};
     if (fi.header_stats)
       j["header_stats"] = {{"dmin", fi.header_stats->dmin},
                            {"dmax", fi.header_stats->dmax},
@@ -124,6 +134,15 @@ Status cmd_info(const std::string& file, bool json) {
     if (fi.header_stats)
       std::printf("header      DMIN %g DMAX %g DMEAN %g RMS %g%s\n", fi.header_stats->dmin, fi.header_stats->dmax,
                   fi.header_stats->dmean, fi.header_stats->rms, disagree.empty() ? " (agrees with the data)" : " (disagrees: see the warnings)");
+    if (fi.metaimage) {
+      const auto& m = *fi.metaimage;
+      std::printf("data        %s%s\n", m.data_file.c_str(), m.compressed ? " (zlib)" : "");
+      std::printf("offset      %g %g %g\n", m.offset[0], m.offset[1], m.offset[2]);
+      std::printf("transform   %g %g %g / %g %g %g / %g %g %g\n", m.matrix[0], m.matrix[1], m.matrix[2], m.matrix[3],
+                  m.matrix[4], m.matrix[5], m.matrix[6], m.matrix[7], m.matrix[8]);
+      if (!m.orientation.empty()) std::printf("orientation %s\n", m.orientation.c_str());
+    }
+    for (const auto& n : fi.notes) std::printf("note        %s\n", n.c_str());
     std::printf("on device   %s\n", memory.c_str());
     std::printf("in memory   %.1f MiB%s\n", double(v.data.size() + (plan.streamed ? plan.texel_bytes : 0)) / (1 << 20),
                 plan.streamed ? " (the volume, and its texels for streaming)" : "");

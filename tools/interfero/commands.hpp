@@ -28,7 +28,8 @@ Status cmd_sweep(const GlobalOptions& g, const RenderOptions& r, const BenchOpti
 
 Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir, bool opd_map,
                   int turntable = 0);
-Status cmd_info(const std::string& file, bool json);
+// `channel`: --channel (a channel of a multi-channel image: an index, or R, G, B).
+Status cmd_info(const std::string& file, bool json, const std::string& channel = "");
 Status cmd_phantom(const std::string& name, int64_t size, const std::string& out);
 Result<std::vector<BenchResult>> run_bench(Session& s, const BenchOptions& b);
 Status cmd_bench(const GlobalOptions& g, const RenderOptions& r, const BenchOptions& b);

@@ -47,6 +47,7 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
   if (with_view)
     c->add_option("--view", r.view,
                   "Orthographic view along an axis: +x -x +y -y +z -z (+z: image x along +x, rows down along +y)");
+  c->add_option("--channel", r.channel, "A multi-channel image's channel to read: an index from 0, or R, G, B");
   c->add_option("--nonfinite", r.nonfinite, "NaN/Inf voxels: error (default) or zero (replace, with a warning)");
   c->add_option("--storage", r.storage,
                 "Device storage of float data: auto (R32F, exact) or r16 (quantised over the data range; the "
@@ -143,6 +144,8 @@ int main(int argc, char** argv) {
   auto* info = app.add_subcommand("info", "Dimensions, spacing, type and statistics of a volume file");
   info->add_option("file", info_file, "Volume file")->required();
   info->add_flag("--json", info_json, "Print JSON");
+  std::string info_channel;
+  info->add_option("--channel", info_channel, "A multi-channel image's channel to read: an index from 0, or R, G, B");
 
   std::string phantom_name, phantom_out;
   int64_t phantom_size = 160;
@@ -191,7 +194,7 @@ int main(int argc, char** argv) {
     else if (*bench && bench_readers) st = tool::cmd_bench_readers(bench_out, std::max(bo.frames / 4, 3), bo.json);
     else if (*bench && !sweep.empty()) st = tool::cmd_sweep(g, ro, bo, bench_out);
     else if (*bench) st = tool::cmd_bench(g, ro, bo);
-    else if (*info) st = tool::cmd_info(info_file, info_json);
+    else if (*info) st = tool::cmd_info(info_file, info_json, info_channel);
     else if (*phantom) st = tool::cmd_phantom(phantom_name, phantom_size, phantom_out);
     else if (*demo) st = tool::cmd_demo(g, ro, demo_out);
     if (!st) return report(st.error());

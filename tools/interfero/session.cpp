@@ -50,6 +50,17 @@ void apply_camera(Session& s, double az_offset) {
 }
 }  // namespace
 
+Result<int> parse_channel(const std::string& text) {
+  if (text.empty()) return -1;
+  if (text == "R" || text == "r") return 0;
+  if (text == "G" || text == "g") return 1;
+  if (text == "B" || text == "b") return 2;
+  char* stop = nullptr;
+  const long c = std::strtol(text.c_str(), &stop, 10);
+  if (*stop != '\0' || c < 0 || c > 63) return input_error(fmt::format("--channel '{}': expected an index from 0 to 63, or R, G, B", text));
+  return int(c);
+}
+
 Result<std::vector<double>> parse_numbers(const std::string& text, size_t n, const std::string& flag,
                                           const std::string& form) {
   std::vector<double> out;
@@ -219,10 +230,14 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
 
   // The volume.
   if (!s.scene.volume.file.empty()) {
-    IFO_TRY(v, io::open_volume(s.scene.volume.file, nullptr, progress));
+    IFO_TRY(channel, parse_channel(r.channel));
+    io::VolumeFileInfo fi;
+    IFO_TRY(v, io::open_volume(s.scene.volume.file, &fi, progress, {channel}));
     s.volume = std::move(v);
     s.volume_label = s.scene.volume.file;
     s.inputs.push_back(s.scene.volume.file);
+    for (const auto& d : fi.data_files) s.inputs.push_back(d);  // (a .mhd's .raw is an input too)
+    for (const auto& n : fi.notes) spdlog::info("{}: {}", s.scene.volume.file, n);
   } else {
     const auto& pd = s.scene.volume.phantom_dims;
     auto v = pd[0] > 0 ? scene::make_phantom(s.scene.volume.phantom, pd)

@@ -30,6 +30,7 @@ struct RenderOptions {
   std::string size;  // "WxH"
   std::string view;  // "+z" etc.
   std::string nonfinite;  // "", "error", "zero"
+  std::string channel;    // a multi-channel image's channel: "", an index, R, G, B
   std::string storage;    // "", "auto", "r16" (float data quantised to R16_UNORM, with its error logged)
   std::optional<double> brick_mb;  // largest brick image, MB (1e6 bytes); forces bricks when small
   std::optional<double> step_voxels;
@@ -77,6 +78,8 @@ struct Session final {
   void set_azimuth_offset(double degrees);
 };
 
+// --channel: "" -> -1 (none), R/G/B -> 0/1/2, or an index from 0 to 63.
+Result<int> parse_channel(const std::string& text);
 Result<std::vector<double>> parse_numbers(const std::string& text, size_t n, const std::string& flag,
                                           const std::string& form);
 // Writes --lens and --wavelength-point (pixels of the output size) into the scene, normalised.

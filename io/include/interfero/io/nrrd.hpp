@@ -1,10 +1,12 @@
 #pragma once
 // NRRD volumes (http://teem.sourceforge.net/nrrd/format.html): attached (.nrrd) and detached
-// (.nhdr + data file) headers, raw and gzip encodings, little and big endian, 3D scalar data,
+// (.nhdr + data file) headers, raw and gzip encodings, little and big endian, 2-D and 3-D scalar data,
 // spacings / space directions. Integer types wider than 16 bits, signed types and doubles are
 // converted to float32 (the device stores uint8/uint16 as R16 and everything else as R32F).
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include <interfero/core/error.hpp>
 #include <interfero/io/read_progress.hpp>
@@ -12,7 +14,9 @@
 
 namespace interfero::io {
 
-Result<scene::Volume> read_nrrd(const std::filesystem::path& file, ReadProgress* progress = nullptr);
+// A 2-D NRRD is read as a one-slice volume, saying so in `notes`.
+Result<scene::Volume> read_nrrd(const std::filesystem::path& file, ReadProgress* progress = nullptr,
+                                std::vector<std::string>* notes = nullptr);
 // Writes an attached NRRD, raw or gzip; refuses to overwrite `protect` (the input's path).
 Status write_nrrd(const std::filesystem::path& file, const scene::Volume& v, bool gzip);
 

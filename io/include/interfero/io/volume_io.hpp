@@ -9,8 +9,10 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 #include <interfero/core/error.hpp>
+#include <interfero/io/metaimage.hpp>
 #include <interfero/io/mrc.hpp>
 #include <interfero/io/nifti.hpp>
 #include <interfero/io/read_progress.hpp>
@@ -19,15 +21,22 @@
 namespace interfero::io {
 
 struct VolumeFileInfo {
-  std::string format;                    // "NRRD", "MRC", "NIfTI", "TIFF", "DICOM", "raw"
+  std::string format;                    // "NRRD", "MRC", "NIfTI", "TIFF", "DICOM", "raw", "MetaImage"
   bool gzip = false;
   std::optional<MrcHeaderStats> header_stats;  // what the file says of its data (MRC)
   std::optional<NiftiInfo> nifti;
+  std::optional<MetaImageInfo> metaimage;
+  std::vector<std::string> notes;              // how the file was read, for `info` (a 2-D image as one slice, ...)
+  std::vector<std::filesystem::path> data_files;  // files read beside it (they are inputs too)
+};
+
+struct VolumeReadOptions {
+  int channel = -1;  // which channel of a multi-channel image (-1: refuse one)
 };
 
 // `progress` (may be null) counts the bytes read, for a progress bar on another thread.
 Result<scene::Volume> open_volume(const std::filesystem::path& file, VolumeFileInfo* info = nullptr,
-                                  ReadProgress* progress = nullptr);
+                                  ReadProgress* progress = nullptr, const VolumeReadOptions& options = {});
 
 // Inflates a gzip stream, refusing to produce more than `limit` bytes (a small file must not make
 // the program allocate without bound).
