@@ -30,11 +30,19 @@ using Bytes = std::vector<uint8_t>;
 
 constexpr int kW = 5, kH = 4;
 
-// Little-endian element writer; explicit VR unless `vr` is null.
+// Element writer, little endian (big endian with `big`: the tags, lengths and binary values);
+// explicit VR unless `vr` is null.
 struct Writer {
   Bytes b;
-  void u16(uint16_t v) { b.push_back(uint8_t(v)), b.push_back(uint8_t(v >> 8)); }
-  void u32(uint32_t v) { u16(uint16_t(v)), u16(uint16_t(v >> 16)); }
+  bool big = false;
+  void u16(uint16_t v) {
+    if (big) b.push_back(uint8_t(v >> 8)), b.push_back(uint8_t(v));
+    else b.push_back(uint8_t(v)), b.push_back(uint8_t(v >> 8));
+  }
+  void u32(uint32_t v) {
+    if (big) u16(uint16_t(v >> 16)), u16(uint16_t(v));
+    else u16(uint16_t(v)), u16(uint16_t(v >> 16));
+  }
   void raw(const Bytes& v) { b.insert(b.end(), v.begin(), v.end()); }
   void element(uint16_t g, uint16_t e, const char* vr, const Bytes& value, uint32_t length = ~0u - 1) {
     const uint32_t len = length == ~0u - 1 ? uint32_t(value.size()) : length;
@@ -49,6 +57,12 @@ struct Writer {
       } else {
         u16(uint16_t(len));
       }
+    }
+    // Binary values of 16-bit words (US, OW) in the writer's byte order.
+    const std::string v = vr ? vr : "";
+    if (big && (v == "US" || v == "OW")) {
+      for (size_t i = 0; i + 1 < value.size(); i += 2) b.push_back(value[i + 1]), b.push_back(value[i]);
+      return;
     }
     raw(value);
   }
@@ -77,6 +91,8 @@ struct Options {
   bool odd_lengths = false;     // UI and LO values of odd length, unpadded
   bool private_un = false;      // private tags of VR UN, one with a sequence of undefined length
   bool implicit_data = false;   // the data set in implicit VR little endian (1.2.840.10008.1.2)
+  bool big_endian = false;      // the data set in explicit VR big endian (1.2.840.10008.1.2.2)
+  bool tiff_preamble = false;   // a TIFF header in the preamble ("dual-personality" files)
   Bytes trailing;               // bytes after the Pixel Data element
 };
 
@@ -89,7 +105,7 @@ Bytes make_file(const Options& o) {
   mel(0x0001, o.version_vr, {0, 1});
   mel(0x0002, "UI", uid(sop));
   mel(0x0003, "UI", uid(inst));
-  mel(0x0010, "UI", uid(o.implicit_data ? "1.2.840.10008.1.2" : "1.2.840.10008.1.2.1"));
+  mel(0x0010, "UI", uid(o.implicit_data ? "1.2.840.10008.1.2" : o.big_endian ? "1.2.840.10008.1.2.2" : "1.2.840.10008.1.2.1"));
   mel(0x0012, "UI", uid("1.2.826.0.1.3680043.2.1143"));
   Bytes len4;
   {
@@ -101,6 +117,7 @@ Bytes make_file(const Options& o) {
   meta.raw(body.b);
 
   Writer dw;
+  dw.big = o.big_endian;
   struct DataSet {
     Writer& w;
     bool implicit;
@@ -146,6 +163,11 @@ Bytes make_file(const Options& o) {
   Bytes file;
   if (o.preamble) {
     file.assign(128, 0);
+    if (o.tiff_preamble) {
+      // A little-endian TIFF header whose first IFD is at byte 8: what TIFF viewers open.
+      const uint8_t tiff[8] = {'I', 'I', 42, 0, 8, 0, 0, 0};
+      std::copy(tiff, tiff + 8, file.begin());
+    }
     file.insert(file.end(), {'D', 'I', 'C', 'M'});
   }
   file.insert(file.end(), meta.b.begin(), meta.b.end());
@@ -234,6 +256,12 @@ TEST_CASE("DICOM: the element walk is never stricter than GDCM on real-world qui
       {"file meta group in implicit VR", with([](Options& o) { o.implicit_meta = true; })},
       {"(0002,0001) written as UN", with([](Options& o) { o.version_vr = "UN"; })},
       {"(0002,0001) written as OW", with([](Options& o) { o.version_vr = "OW"; })},
+      {"explicit VR big endian", with([](Options& o) { o.big_endian = true; })},
+      {"a TIFF header in the preamble", with([](Options& o) { o.tiff_preamble = true; })},
+      {"explicit VR big endian, a TIFF header in the preamble", with([](Options& o) {
+         o.big_endian = true;
+         o.tiff_preamble = true;
+       })},
       {"every quirk at once", with([](Options& o) {
          o.preamble = false;
          o.odd_lengths = true;

@@ -275,8 +275,9 @@ Status check_image_attributes(const DicomFile& f) {
       ms != gdcm::MediaStorage::MS_END && !gdcm::MediaStorage::IsImage(ms))
     return input_error(fmt::format("{}: its SOP class ({}) is not an image", f.name,
                                    gdcm::MediaStorage::GetMSString(ms) ? gdcm::MediaStorage::GetMSString(ms) : "?"));
-  const bool big = reader.GetFile().GetHeader().GetDataSetTransferSyntax() == gdcm::TransferSyntax::ExplicitVRBigEndian;
-  // An unsigned short attribute: absent (-1), or its value; a malformed one is an error.
+  // An unsigned short attribute: absent (-1), or its value; a malformed one is an error. GDCM's
+  // reader has already brought a big-endian data set's values into the machine's byte order
+  // (swapping them again read Samples per Pixel 1 as 256 and refused every big-endian image).
   auto us = [&](uint16_t g, uint16_t e, const char* what) -> Result<int> {
     const gdcm::Tag tag(g, e);
     if (!ds.FindDataElement(tag)) return -1;
@@ -285,7 +286,7 @@ Status check_image_attributes(const DicomFile& f) {
       return input_error(fmt::format("{}: {} is malformed", f.name, what));
     uint16_t v;
     std::memcpy(&v, bv->GetPointer(), 2);
-    return int(big ? __builtin_bswap16(v) : v);
+    return int(v);
   };
   IFO_TRY(spp, us(0x0028, 0x0002, "SamplesPerPixel"));
   IFO_TRY(rows, us(0x0028, 0x0010, "Rows"));

@@ -227,13 +227,15 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
     if (v) fi.nifti = ni;
     return v;
   }
-  if (looks_like_tiff(bytes)) {
-    fi.format = "TIFF";
-    return read_tiff_stack({TiffFile{name, bytes}}, name);
-  }
+  // DICM at byte 128 before a TIFF header at 0: Part 10 lets the preamble hold anything, and
+  // "dual-personality" files put a TIFF header there so that TIFF viewers show a thumbnail.
   if (looks_like_dicom(bytes)) {
     fi.format = "DICOM";
     return read_dicom_series({DicomFile{name, bytes}}, name);
+  }
+  if (looks_like_tiff(bytes)) {
+    fi.format = "TIFF";
+    return read_tiff_stack({TiffFile{name, bytes}}, name);
   }
   if (!bytes.empty() && std::to_integer<char>(bytes[0]) == '{') {
     // A sidecar opened directly.
