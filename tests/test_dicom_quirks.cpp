@@ -78,6 +78,13 @@ Bytes uid(std::string s, bool pad = true) {
 }
 Bytes us(uint16_t v) { return {uint8_t(v), uint8_t(v >> 8)}; }
 
+// A segmentation's 0/1 pattern, irregular so that a wrong bit order shows.
+std::vector<uint8_t> base_mask() {
+  std::vector<uint8_t> m(kW * kH);
+  for (int i = 0; i < kW * kH; ++i) m[size_t(i)] = uint8_t((i * 7 + i / 3) % 5 < 2);
+  return m;
+}
+
 std::vector<int16_t> base_pixels() {
   std::vector<int16_t> px(kW * kH);
   for (int i = 0; i < kW * kH; ++i) px[size_t(i)] = int16_t(37 * i - 200);
@@ -93,6 +100,8 @@ struct Options {
   bool implicit_data = false;   // the data set in implicit VR little endian (1.2.840.10008.1.2)
   bool big_endian = false;      // the data set in explicit VR big endian (1.2.840.10008.1.2.2)
   bool tiff_preamble = false;   // a TIFF header in the preamble ("dual-personality" files)
+  bool no_meta = false;         // no preamble and no file meta group: the data set alone (old archives)
+  bool one_bit = false;         // BitsAllocated 1: a segmentation, pixels packed eight to a byte
   Bytes trailing;               // bytes after the Pixel Data element
 };
 
@@ -150,17 +159,28 @@ Bytes make_file(const Options& o) {
   ds.element(0x0028, 0x0010, "US", us(kH));
   ds.element(0x0028, 0x0011, "US", us(kW));
   ds.element(0x0028, 0x0030, "DS", text("0.5\\0.25"));
-  ds.element(0x0028, 0x0100, "US", us(16));
-  ds.element(0x0028, 0x0101, "US", us(16));
-  ds.element(0x0028, 0x0102, "US", us(15));
-  ds.element(0x0028, 0x0103, "US", us(1));
-  const auto px = base_pixels();
-  Bytes pixel(px.size() * 2);
-  std::memcpy(pixel.data(), px.data(), pixel.size());
-  ds.element(0x7fe0, 0x0010, "OW", pixel);
+  const int bits = o.one_bit ? 1 : 16;
+  ds.element(0x0028, 0x0100, "US", us(uint16_t(bits)));
+  ds.element(0x0028, 0x0101, "US", us(uint16_t(bits)));
+  ds.element(0x0028, 0x0102, "US", us(uint16_t(bits - 1)));
+  ds.element(0x0028, 0x0103, "US", us(o.one_bit ? 0 : 1));
+  if (o.one_bit) {
+    // The first pixel in the least significant bit of the first byte; padded to an even length.
+    Bytes packed(((kW * kH + 7) / 8 + 1) & ~size_t(1), 0);
+    const auto mask = base_mask();
+    for (size_t i = 0; i < mask.size(); ++i)
+      if (mask[i]) packed[i / 8] = uint8_t(packed[i / 8] | (1u << (i % 8)));
+    ds.element(0x7fe0, 0x0010, "OB", packed);
+  } else {
+    const auto px = base_pixels();
+    Bytes pixel(px.size() * 2);
+    std::memcpy(pixel.data(), px.data(), pixel.size());
+    ds.element(0x7fe0, 0x0010, "OW", pixel);
+  }
   ds.raw(o.trailing);
 
   Bytes file;
+  if (o.no_meta) return dw.b;  // the data set alone
   if (o.preamble) {
     file.assign(128, 0);
     if (o.tiff_preamble) {
@@ -257,6 +277,10 @@ TEST_CASE("DICOM: the element walk is never stricter than GDCM on real-world qui
       {"(0002,0001) written as UN", with([](Options& o) { o.version_vr = "UN"; })},
       {"(0002,0001) written as OW", with([](Options& o) { o.version_vr = "OW"; })},
       {"explicit VR big endian", with([](Options& o) { o.big_endian = true; })},
+      {"no File Meta Information (an old archive's data set alone)", with([](Options& o) {
+         o.no_meta = true;
+         o.implicit_data = true;
+       })},
       {"a TIFF header in the preamble", with([](Options& o) { o.tiff_preamble = true; })},
       {"explicit VR big endian, a TIFF header in the preamble", with([](Options& o) {
          o.big_endian = true;
@@ -313,4 +337,25 @@ TEST_CASE("DICOM: the element walk is never stricter than GDCM on real-world qui
   // with Debian 12's GDCM 3.0.21: not 6 or 7 zero bytes, nor text, nor zeros after a padding
   // element, after the pixel data, nor the unsafe length).
   CHECK(gdcm_read >= 12);
+}
+
+TEST_CASE("DICOM: a one-bit segmentation is read as 0/1 bytes, the first pixel in the lowest bit", "[dicom]") {
+  const fs::path dir = test::scratch_dir("dicom-one-bit");
+  for (bool implicit : {false, true}) {
+    INFO((implicit ? "implicit" : "explicit") << " VR");
+    Options o;
+    o.one_bit = true;
+    o.implicit_data = implicit;
+    const Bytes bytes = make_file(o);
+    const fs::path file = dir / (implicit ? "implicit.dcm" : "explicit.dcm");
+    std::ofstream(file, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    auto vol = io::open_volume(file);
+    INFO((vol.ok() ? std::string("read") : vol.error().message));
+    REQUIRE(vol.ok());
+    REQUIRE(vol->dims == std::array<int64_t, 3>{kW, kH, 1});
+    REQUIRE(vol->type == scene::VoxelType::U8);
+    const auto want = base_mask();
+    CHECK(std::vector<uint8_t>(reinterpret_cast<const uint8_t*>(vol->data.data()),
+                               reinterpret_cast<const uint8_t*>(vol->data.data()) + want.size()) == want);
+  }
 }

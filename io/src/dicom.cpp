@@ -60,6 +60,7 @@ Result<detail::Sample> sample_for(const gdcm::PixelFormat& pf, const std::string
     return input_error(fmt::format("{}: {} samples per pixel; Interfero reads grey-level images", name,
                                    pf.GetSamplesPerPixel()));
   switch (pf.GetScalarType()) {
+    case gdcm::PixelFormat::SINGLEBIT:  // unpacked into 0/1 bytes by read_slice
     case gdcm::PixelFormat::UINT8: return S::U8;
     case gdcm::PixelFormat::INT8: return S::I8;
     case gdcm::PixelFormat::UINT12:
@@ -310,8 +311,8 @@ Status check_image_attributes(const DicomFile& f) {
   }
   if (rows == 0 || cols == 0 || rows == -1 || cols == -1)
     return input_error(fmt::format("{}: no image (Rows {} Columns {})", f.name, rows, cols));
-  if (alloc != -1 && alloc != 8 && alloc != 16 && alloc != 32 && alloc != 64)
-    return input_error(fmt::format("{}: BitsAllocated {} is not supported (8, 16, 32, 64)", f.name, alloc));
+  if (alloc != -1 && alloc != 1 && alloc != 8 && alloc != 16 && alloc != 32 && alloc != 64)
+    return input_error(fmt::format("{}: BitsAllocated {} is not supported (1, 8, 16, 32, 64)", f.name, alloc));
   const int a = alloc == -1 ? 16 : alloc;
   if (stored != -1 && (stored < 1 || stored > a))
     return input_error(fmt::format("{}: BitsStored {} does not fit BitsAllocated {}", f.name, stored, a));
@@ -333,7 +334,9 @@ Status check_image_attributes(const DicomFile& f) {
         const gdcm::ByteValue* fv = ds.GetDataElement(gdcm::Tag(0x0028, 0x0008)).GetByteValue();
         if (fv && fv->GetPointer()) frames = std::strtol(std::string(fv->GetPointer(), fv->GetLength()).c_str(), nullptr, 10);
       }
-      const uint64_t need = uint64_t(rows) * uint64_t(cols) * uint64_t(std::max(frames, 1L)) * uint64_t(a / 8);
+      const uint64_t pixels = uint64_t(rows) * uint64_t(cols) * uint64_t(std::max(frames, 1L));
+      // (1-bit pixels are packed, eight to a byte: segmentations)
+      const uint64_t need = a == 1 ? (pixels + 7) / 8 : pixels * uint64_t(a / 8);
       if (uint64_t(bv->GetLength()) < need)
         return input_error(fmt::format("{}: the pixel data holds {} bytes where {}x{}x{} {}-bit pixels need {}", f.name,
                                        uint64_t(bv->GetLength()), cols, rows, frames, a, need));
@@ -375,6 +378,24 @@ Status check_image_attributes(const DicomFile& f) {
   return Ok{};
 }
 
+// The pixels of a multi-bit image, as GDCM decodes them, and the rescale.
+Status decode_pixels(const gdcm::Image& im, const DicomFile& f, uint64_t pixels, detail::Sample sample, Slice& s) {
+  const uint64_t need = pixels * uint64_t(detail::sample_bytes(sample));
+  // Compressed pixel data expands at most ~1000:1 (JPEG-LS/RLE of a constant image): a small file
+  // claiming a huge image is corrupt.
+  if (need > uint64_t(f.bytes.size()) * 1100 + (1u << 20) || im.GetBufferLength() != need)
+    return input_error(fmt::format("{}: the header claims {}x{}x{} pixels, more than the file holds", f.name, s.dims[0],
+                                   s.dims[1], s.dims[2]));
+  s.pixels.resize(need);
+  if (!im.GetBuffer(reinterpret_cast<char*>(s.pixels.data())))
+    return input_error(fmt::format("{}: the pixel data cannot be decoded", f.name));
+  s.rescale = {im.GetSlope(), im.GetIntercept()};
+  if (!std::isfinite(s.rescale.slope) || !std::isfinite(s.rescale.intercept) || s.rescale.slope == 0)
+    return input_error(fmt::format("{}: rescale slope {} / intercept {} are not usable", f.name, s.rescale.slope,
+                                   s.rescale.intercept));
+  return Ok{};
+}
+
 Result<Slice> read_slice(const DicomFile& f) {
   IFO_TRY_STATUS(check_image_attributes(f));
   MemBuf buf(f.bytes);
@@ -394,19 +415,25 @@ Result<Slice> read_slice(const DicomFile& f) {
       return input_error(fmt::format("{}: image size {}x{}x{} is not valid", f.name, s.dims[0], s.dims[1], s.dims[2]));
   IFO_TRY(sample, sample_for(im.GetPixelFormat(), f.name));
   s.sample = sample;
-  const uint64_t need = uint64_t(s.dims[0]) * s.dims[1] * s.dims[2] * detail::sample_bytes(sample);
-  // Compressed pixel data expands at most ~1000:1 (JPEG-LS/RLE of a constant image): a small file
-  // claiming a huge image is corrupt.
-  if (need > uint64_t(f.bytes.size()) * 1100 + (1u << 20) || im.GetBufferLength() != need)
-    return input_error(fmt::format("{}: the header claims {}x{}x{} pixels, more than the file holds", f.name, s.dims[0],
-                                   s.dims[1], s.dims[2]));
-  s.pixels.resize(need);
-  if (!im.GetBuffer(reinterpret_cast<char*>(s.pixels.data())))
-    return input_error(fmt::format("{}: the pixel data cannot be decoded", f.name));
-  s.rescale = {im.GetSlope(), im.GetIntercept()};
-  if (!std::isfinite(s.rescale.slope) || !std::isfinite(s.rescale.intercept) || s.rescale.slope == 0)
-    return input_error(fmt::format("{}: rescale slope {} / intercept {} are not usable", f.name, s.rescale.slope,
-                                   s.rescale.intercept));
+  const uint64_t pixels = uint64_t(s.dims[0]) * s.dims[1] * s.dims[2];
+  if (im.GetPixelFormat().GetScalarType() == gdcm::PixelFormat::SINGLEBIT) {
+    // A segmentation: eight pixels a byte, the first in the least significant bit (PS3.5 8.1.1);
+    // read as 0/1 bytes.
+    // (GDCM hands over the element's bytes, padded to an even length.)
+    const uint64_t packed = (pixels + 7) / 8, given = im.GetBufferLength();
+    if (given < packed || given > packed + 1 || given > uint64_t(f.bytes.size()))
+      return input_error(fmt::format("{}: the header claims {}x{}x{} one-bit pixels, more than the file holds", f.name,
+                                     s.dims[0], s.dims[1], s.dims[2]));
+    ByteBuffer bits(static_cast<size_t>(given));
+    if (!im.GetBuffer(reinterpret_cast<char*>(bits.data())))
+      return input_error(fmt::format("{}: the pixel data cannot be decoded", f.name));
+    s.pixels.resize(static_cast<size_t>(pixels));
+    for (uint64_t i = 0; i < pixels; ++i)
+      s.pixels[size_t(i)] = std::byte((std::to_integer<uint8_t>(bits[size_t(i / 8)]) >> (i % 8)) & 1u);
+    s.rescale = {1.0, 0.0};
+  } else {
+    IFO_TRY_STATUS(decode_pixels(im, f, pixels, sample, s));
+  }
   for (int a = 0; a < 3; ++a) {
     s.spacing[a] = im.GetSpacing(a);
     s.origin[a] = im.GetOrigin(a);
@@ -443,6 +470,27 @@ bool looks_like_dicom_without_preamble(std::span<const std::byte> b) {
   if ((v0 == 'U' && v1 == 'L') || (v0 == 'O' && v1 == 'B')) return true;
   const uint32_t len = uint32_t(at(4)) | uint32_t(at(5)) << 8 | uint32_t(at(6)) << 16 | uint32_t(at(7)) << 24;
   return len == (at(2) == 0 ? 4u : 2u);
+}
+
+bool looks_like_dicom_dataset(std::span<const std::byte> b) {
+  // A data set from byte 0 in implicit VR little endian (old archives wrote no preamble and no file
+  // meta group): ascending tags from group 0008 whose lengths fit the file, for its first elements.
+  // An explicit VR element read this way has its VR's letters in its length, which never fits.
+  auto u16 = [&](size_t i) { return uint32_t(std::to_integer<uint8_t>(b[i])) | uint32_t(std::to_integer<uint8_t>(b[i + 1])) << 8; };
+  size_t pos = 0;
+  uint32_t last = 0;
+  int n = 0;
+  while (pos + 8 <= b.size() && n < 6) {
+    const uint32_t group = u16(pos), tag = group << 16 | u16(pos + 2), len = u16(pos + 4) | u16(pos + 6) << 16;
+    if (n == 0 && group != 0x0008) return false;
+    if (tag <= last) return false;
+    if (group == 0x7fe0 || len == 0xffffffffu) return n >= 2;  // the pixel data, or a sequence: enough seen
+    if (len > b.size() - pos - 8) return false;
+    last = tag;
+    pos += 8 + size_t(len);
+    ++n;
+  }
+  return n >= 3;
 }
 
 Result<scene::Volume> read_dicom_series(const std::vector<DicomFile>& files, const std::string& name) {
@@ -607,12 +655,27 @@ Result<scene::Volume> read_series(const std::vector<DicomFile>& files, const std
   std::vector<DicomFile> standard = files;
   for (auto& f : standard) {
     if (looks_like_dicom(f.bytes)) continue;
-    if (!looks_like_dicom_without_preamble(f.bytes))
+    // A data set with no file meta group at all gets one naming implicit VR little endian, the
+    // only transfer syntax such files were written in: (0002,0000), (0002,0001), (0002,0010).
+    static const uint8_t kImplicitMeta[] = {2, 0, 0, 0, 'U', 'L', 4, 0, 40, 0, 0, 0,                      // group length 40
+                                            2, 0, 1, 0, 'O', 'B', 0, 0, 2, 0, 0, 0, 0, 1,                // version
+                                            2, 0, 0x10, 0, 'U', 'I', 18, 0, '1', '.', '2', '.', '8', '4', '0', '.', '1',
+                                            '0', '0', '0', '8', '.', '1', '.', '2', 0};                  // transfer syntax
+    size_t meta = 0;
+    if (looks_like_dicom_without_preamble(f.bytes)) {
+      spdlog::warn("{}: a DICOM file without its 128-byte preamble and DICM marker", f.name);
+    } else if (looks_like_dicom_dataset(f.bytes)) {
+      spdlog::warn("{}: a DICOM data set without File Meta Information (an old archive's): read as implicit VR little "
+                   "endian",
+                   f.name);
+      meta = sizeof kImplicitMeta;
+    } else {
       return input_error(fmt::format("{}: not a DICOM file (no DICM marker, no file meta information)", f.name));
-    spdlog::warn("{}: a DICOM file without its 128-byte preamble and DICM marker", f.name);
-    auto& p = prefixed.emplace_back(132 + f.bytes.size());
+    }
+    auto& p = prefixed.emplace_back(132 + meta + f.bytes.size());
     std::memcpy(p.data() + 128, "DICM", 4);
-    std::memcpy(p.data() + 132, f.bytes.data(), f.bytes.size());
+    std::memcpy(p.data() + 132, kImplicitMeta, meta);
+    std::memcpy(p.data() + 132 + meta, f.bytes.data(), f.bytes.size());
     f.bytes = p;
   }
   // Our own checks run here, in this process (the fuzzer sees them); GDCM only in the child, on the

@@ -132,7 +132,7 @@ Result<scene::Volume> open_folder(const fs::path& dir, VolumeFileInfo& fi, ReadP
     IFO_TRY(bytes, read_all(p, progress, true));
     if (looks_like_dicom(bytes)) ++dicom;
     else if (looks_like_tiff(bytes)) ++tiff;
-    else if (looks_like_dicom_without_preamble(bytes)) ++dicom;
+    else if (looks_like_dicom_without_preamble(bytes) || looks_like_dicom_dataset(bytes)) ++dicom;
     else continue;
     contents.push_back(std::move(bytes));
     names.push_back(p.string());
@@ -256,7 +256,7 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
     return read_raw(as_text(side), bytes, name);
   }
   // Last: the weakest signature (a file meta group at offset 0).
-  if (looks_like_dicom_without_preamble(bytes)) {
+  if (looks_like_dicom_without_preamble(bytes) || looks_like_dicom_dataset(bytes)) {
     fi.format = "DICOM";
     return read_dicom_series({DicomFile{name, bytes}}, name);
   }

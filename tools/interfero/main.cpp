@@ -131,6 +131,7 @@ int main(int argc, char** argv) {
   auto* view = app.add_subcommand("view", "The interactive viewer (a window; under Xvfb in tests)");
   view->add_option("scene", view_ro.scene_file, "Scene file (JSON); default: the bundled cell specimen");
   view->add_option("--volume", view_ro.volume_file, "Volume file, overriding the scene's");
+  view->add_option("--channel", view_ro.channel, "A multi-channel image's channel to read: an index from 0, or R, G, B");
   view->add_option("--script", vo.script, "Run the commands of FILE, one a frame (see tools/interfero/viewer/viewer.cpp)");
   view->add_option("--screenshot", vo.screenshot, "With --frames: write the last frame here (PNG and EXR) and exit");
   view->add_option("--frames", vo.frames, "Exit after N frames (0: when the window closes)");

@@ -25,6 +25,9 @@ bool looks_like_dicom(std::span<const std::byte> bytes);
 // A file that starts with the file meta group itself (no preamble, no "DICM"; old writers): weaker
 // evidence, so content detection asks it after every other format.
 bool looks_like_dicom_without_preamble(std::span<const std::byte> bytes);
+// A data set with no preamble and no file meta group (old archives): implicit VR little endian
+// elements from byte 0. The weakest signature: content detection tries it last.
+bool looks_like_dicom_dataset(std::span<const std::byte> bytes);
 Result<scene::Volume> read_dicom_series(const std::vector<DicomFile>& files, const std::string& name);
 
 }  // namespace interfero::io
