@@ -7,6 +7,8 @@
 // GDCM refuses or aborts on some padding variants that other readers take; we read those too.
 #include "test_support.hpp"
 
+#include <zlib.h>
+
 #include <interfero/io/dicom.hpp>
 #include <interfero/io/volume_io.hpp>
 
@@ -91,6 +93,21 @@ std::vector<int16_t> base_pixels() {
   return px;
 }
 
+// The data set through raw deflate (no zlib header), as the deflated transfer syntax stores it.
+Bytes raw_deflate(const Bytes& in) {
+  z_stream zs{};
+  REQUIRE(deflateInit2(&zs, 9, Z_DEFLATED, -15, 8, Z_DEFAULT_STRATEGY) == Z_OK);
+  Bytes out(deflateBound(&zs, uLong(in.size())));
+  zs.next_in = const_cast<Bytef*>(in.data());
+  zs.avail_in = uInt(in.size());
+  zs.next_out = out.data();
+  zs.avail_out = uInt(out.size());
+  REQUIRE(deflate(&zs, Z_FINISH) == Z_STREAM_END);
+  out.resize(out.size() - zs.avail_out);
+  deflateEnd(&zs);
+  return out;
+}
+
 struct Options {
   bool preamble = true;
   bool implicit_meta = false;   // group 0002 in implicit VR (old writers)
@@ -102,6 +119,7 @@ struct Options {
   bool tiff_preamble = false;   // a TIFF header in the preamble ("dual-personality" files)
   bool no_meta = false;         // no preamble and no file meta group: the data set alone (old archives)
   bool one_bit = false;         // BitsAllocated 1: a segmentation, pixels packed eight to a byte
+  bool deflated = false;        // deflated explicit VR little endian (1.2.840.10008.1.2.1.99)
   Bytes trailing;               // bytes after the Pixel Data element
 };
 
@@ -114,7 +132,10 @@ Bytes make_file(const Options& o) {
   mel(0x0001, o.version_vr, {0, 1});
   mel(0x0002, "UI", uid(sop));
   mel(0x0003, "UI", uid(inst));
-  mel(0x0010, "UI", uid(o.implicit_data ? "1.2.840.10008.1.2" : o.big_endian ? "1.2.840.10008.1.2.2" : "1.2.840.10008.1.2.1"));
+  mel(0x0010, "UI", uid(o.implicit_data ? "1.2.840.10008.1.2"
+                        : o.big_endian ? "1.2.840.10008.1.2.2"
+                        : o.deflated   ? "1.2.840.10008.1.2.1.99"
+                                       : "1.2.840.10008.1.2.1"));
   mel(0x0012, "UI", uid("1.2.826.0.1.3680043.2.1143"));
   Bytes len4;
   {
@@ -179,6 +200,7 @@ Bytes make_file(const Options& o) {
   }
   ds.raw(o.trailing);
 
+  if (o.deflated) dw.b = raw_deflate(dw.b);
   Bytes file;
   if (o.no_meta) return dw.b;  // the data set alone
   if (o.preamble) {
@@ -277,6 +299,11 @@ TEST_CASE("DICOM: the element walk is never stricter than GDCM on real-world qui
       {"(0002,0001) written as UN", with([](Options& o) { o.version_vr = "UN"; })},
       {"(0002,0001) written as OW", with([](Options& o) { o.version_vr = "OW"; })},
       {"explicit VR big endian", with([](Options& o) { o.big_endian = true; })},
+      {"deflated explicit VR little endian", with([](Options& o) { o.deflated = true; })},
+      {"deflated, without the preamble", with([](Options& o) {
+         o.deflated = true;
+         o.preamble = false;
+       })},
       {"no File Meta Information (an old archive's data set alone)", with([](Options& o) {
          o.no_meta = true;
          o.implicit_data = true;

@@ -23,6 +23,8 @@
 
 #include "samples.hpp"
 
+#include <zlib.h>
+
 namespace interfero::io {
 
 namespace {
@@ -644,6 +646,75 @@ Result<std::vector<Slice>> read_slices_isolated(const std::vector<DicomFile>& fi
   return slices;
 }
 
+// Deflated explicit VR little endian (1.2.840.10008.1.2.1.99) is the data set through raw deflate
+// after a plain file meta group. Returns the file in explicit VR little endian (the meta group
+// rewritten to say so, the data set inflated, bounded: deflate expands at most ~1032:1), or nothing
+// when the file is not deflated. `f` must have its preamble.
+Result<std::optional<std::vector<std::byte>>> inflate_deflated(std::span<const std::byte> b, const std::string& name) {
+  auto u16 = [&](size_t i) { return uint32_t(std::to_integer<uint8_t>(b[i])) | uint32_t(std::to_integer<uint8_t>(b[i + 1])) << 8; };
+  size_t pos = 132;
+  std::vector<std::byte> meta;
+  bool deflated = false;
+  auto put = [&](const void* p, size_t n) {
+    const auto* c = static_cast<const std::byte*>(p);
+    meta.insert(meta.end(), c, c + n);
+  };
+  while (pos + 8 <= b.size() && u16(pos) == 0x0002) {
+    const uint32_t elem = u16(pos + 2);
+    const char v0 = char(b[pos + 4]), v1 = char(b[pos + 5]);
+    const bool long_form = (v0 == 'O' && v1 == 'B') || (v0 == 'U' && v1 == 'N') || (v0 == 'O' && v1 == 'W');
+    const size_t head = long_form ? 12 : 8;
+    if (pos + head > b.size()) return std::optional<std::vector<std::byte>>{};
+    const uint32_t len = long_form ? (u16(pos + 8) | u16(pos + 10) << 16) : u16(pos + 6);
+    if (len > b.size() - pos - head) return std::optional<std::vector<std::byte>>{};  // the walk reports it
+    if (elem == 0x0010) {
+      std::string ts(reinterpret_cast<const char*>(b.data() + pos + head), len);
+      while (!ts.empty() && (ts.back() == '\0' || ts.back() == ' ')) ts.pop_back();
+      deflated = ts == "1.2.840.10008.1.2.1.99";
+    }
+    if (elem != 0x0000 && elem != 0x0010) put(b.data() + pos, head + len);
+    pos += head + len;
+  }
+  if (!deflated) return std::optional<std::vector<std::byte>>{};
+  // The meta group again, naming explicit VR little endian, with its length.
+  static const uint8_t kTs[] = {2, 0, 0x10, 0, 'U', 'I', 20, 0, '1', '.', '2', '.', '8', '4', '0', '.', '1', '0',
+                                '0', '0', '8', '.', '1', '.', '2', '.', '1', 0};
+  put(kTs, sizeof kTs);
+  const uint32_t group = uint32_t(meta.size());
+  const uint8_t gl[12] = {2, 0, 0, 0, 'U', 'L', 4, 0, uint8_t(group), uint8_t(group >> 8), uint8_t(group >> 16), uint8_t(group >> 24)};
+  std::vector<std::byte> out(b.begin(), b.begin() + 132);
+  out.insert(out.end(), reinterpret_cast<const std::byte*>(gl), reinterpret_cast<const std::byte*>(gl) + 12);
+  out.insert(out.end(), meta.begin(), meta.end());
+  const size_t start = out.size();
+  const uint64_t limit = uint64_t(b.size() - pos) * 1100 + (1u << 20);
+  z_stream zs{};
+  if (inflateInit2(&zs, -15) != Z_OK) return internal_error("zlib init failed");
+  zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(b.data() + pos));
+  zs.avail_in = uInt(std::min<size_t>(b.size() - pos, UINT32_MAX));
+  int rc = Z_OK;
+  while (rc != Z_STREAM_END) {
+    if (out.size() - start >= limit) {
+      inflateEnd(&zs);
+      return input_error(fmt::format("{}: the deflated data set expands beyond {} bytes; the file is corrupt", name, limit));
+    }
+    const size_t before = out.size(), chunk = size_t(std::min<uint64_t>(limit - (before - start), 1u << 20));
+    out.resize(before + chunk);
+    zs.next_out = reinterpret_cast<Bytef*>(out.data() + before);
+    zs.avail_out = uInt(chunk);
+    rc = inflate(&zs, Z_NO_FLUSH);
+    out.resize(before + (chunk - zs.avail_out));
+    if (rc == Z_BUF_ERROR && zs.avail_in == 0) break;
+    if (rc != Z_OK && rc != Z_STREAM_END) {
+      inflateEnd(&zs);
+      return input_error(fmt::format("{}: the deflated data set is corrupt ({})", name, zs.msg ? zs.msg : "inflate failed"));
+    }
+  }
+  inflateEnd(&zs);
+  if (rc != Z_STREAM_END) return input_error(fmt::format("{}: the deflated data set is truncated", name));
+  spdlog::debug("{}: deflated data set, {} bytes inflated to {}", name, b.size() - pos, out.size() - start);
+  return std::optional<std::vector<std::byte>>{std::move(out)};
+}
+
 Result<scene::Volume> read_series(const std::vector<DicomFile>& files, const std::string& name) {
   if (files.empty()) return input_error(fmt::format("{}: no DICOM files", name));
   gdcm::Trace::SetWarning(false);
@@ -677,6 +748,12 @@ Result<scene::Volume> read_series(const std::vector<DicomFile>& files, const std
     std::memcpy(p.data() + 132, kImplicitMeta, meta);
     std::memcpy(p.data() + 132 + meta, f.bytes.data(), f.bytes.size());
     f.bytes = p;
+  }
+  // A deflated data set is inflated first: our walk and GDCM then see explicit VR little endian.
+  for (auto& f : standard) {
+    IFO_TRY(inflated, inflate_deflated(f.bytes, f.name));
+    if (!inflated) continue;
+    f.bytes = prefixed.emplace_back(std::move(*inflated));
   }
   // Our own checks run here, in this process (the fuzzer sees them); GDCM only in the child, on the
   // data set without what follows it.
