@@ -228,6 +228,12 @@ TEST_CASE("NIfTI: bad headers are one clear error", "[nifti]") {
   const short minus = -4;
   std::memcpy(neg.data() + 42, &minus, 2);
   CHECK_THAT(io::read_nifti(neg, "n.nii").error().message, Catch::Contains("not a valid voxel count"));
+  // A CIFTI file uses the container for a matrix over brain structures: refused, saying so.
+  auto cifti = b;
+  const short dense_connectivity = 3001;
+  std::memcpy(cifti.data() + 68, &dense_connectivity, 2);  // intent_code
+  CHECK_THAT(io::read_nifti(cifti, "x.dconn.nii").error().message,
+             Catch::Contains("a CIFTI file (NIfTI intent code 3001)") && Catch::Contains("not a spatial volume"));
 }
 
 TEST_CASE("TIFF: multi-page stacks, 8/16/32-bit and float, tiled, compressed, ImageJ spacing", "[tiff]") {

@@ -81,7 +81,7 @@ Result<scene::Volume> read_nifti(std::span<const std::byte> bytes, const std::st
   info.version = version;
   // The fields checked here, in the header's own types, before niftilib interprets anything.
   int64_t dim[8];
-  int datatype, bitpix;
+  int datatype, bitpix, intent;
   double pixdim[8], vox_offset;
   nifti_1_header h1{};
   nifti_2_header h2{};
@@ -92,6 +92,7 @@ Result<scene::Volume> read_nifti(std::span<const std::byte> bytes, const std::st
     for (int i = 0; i < 8; ++i) dim[i] = h1.dim[i], pixdim[i] = h1.pixdim[i];
     datatype = h1.datatype;
     bitpix = h1.bitpix;
+    intent = h1.intent_code;
     vox_offset = h1.vox_offset;
     info.pair = std::memcmp(h1.magic, "ni1", 3) == 0;
   } else {
@@ -100,10 +101,18 @@ Result<scene::Volume> read_nifti(std::span<const std::byte> bytes, const std::st
     for (int i = 0; i < 8; ++i) dim[i] = h2.dim[i], pixdim[i] = h2.pixdim[i];
     datatype = h2.datatype;
     bitpix = h2.bitpix;
+    intent = h2.intent_code;
     vox_offset = double(h2.vox_offset);
     info.pair = std::memcmp(h2.magic, "ni2", 3) == 0;
   }
   info.datatype = datatype;
+  // CIFTI (intent codes 3000-3099: connectivity matrices, dense or parcellated time series and
+  // scalars over brain structures) uses the NIfTI-2 container for data that is not a spatial
+  // volume: a 10x10 dense connectivity matrix was read as a 1x1x1 volume of 100 "volumes".
+  if (intent >= 3000 && intent <= 3099)
+    return input_error(fmt::format("{}: a CIFTI file (NIfTI intent code {}): a matrix over brain structures, not a "
+                                   "spatial volume",
+                                   name, intent));
   if (dim[0] < 1 || dim[0] > 7) return input_error(fmt::format("{}: dim[0] = {} is not a dimension count (1-7)", name, dim[0]));
   for (int a = 1; a <= 3; ++a) {
     if (a > dim[0]) dim[a] = 1;
