@@ -87,6 +87,28 @@ std::vector<uint8_t> base_mask() {
   return m;
 }
 
+// A colour image's stored samples (8-bit): RGB interleaved or planar, or YBR_FULL interleaved
+// (from the same RGB by PS3.3 C.7.6.3.1.2's forward transform, rounded).
+std::array<double, 3> base_rgb(int i) { return {double((i * 11) % 256), double((i * 29 + 7) % 256), double((i * 53 + 3) % 256)}; }
+Bytes base_colour(const std::string& kind) {
+  const int n = kW * kH;
+  Bytes b(size_t(3 * n));
+  for (int i = 0; i < n; ++i) {
+    const auto c = base_rgb(i);
+    double v[3] = {c[0], c[1], c[2]};
+    if (kind == "YBR_FULL") {
+      v[0] = 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2];
+      v[1] = -0.168736 * c[0] - 0.331264 * c[1] + 0.5 * c[2] + 128;
+      v[2] = 0.5 * c[0] - 0.418688 * c[1] - 0.081312 * c[2] + 128;
+    }
+    for (int k = 0; k < 3; ++k) {
+      const auto x = uint8_t(std::clamp(std::lround(v[k]), 0L, 255L));
+      b[kind == "RGB planar" ? size_t(k * n + i) : size_t(3 * i + k)] = x;
+    }
+  }
+  return b;
+}
+
 std::vector<int16_t> base_pixels() {
   std::vector<int16_t> px(kW * kH);
   for (int i = 0; i < kW * kH; ++i) px[size_t(i)] = int16_t(37 * i - 200);
@@ -120,6 +142,7 @@ struct Options {
   bool no_meta = false;         // no preamble and no file meta group: the data set alone (old archives)
   bool one_bit = false;         // BitsAllocated 1: a segmentation, pixels packed eight to a byte
   bool deflated = false;        // deflated explicit VR little endian (1.2.840.10008.1.2.1.99)
+  const char* colour = nullptr; // a colour image: "RGB", "RGB planar" or "YBR_FULL" (8-bit samples)
   Bytes trailing;               // bytes after the Pixel Data element
 };
 
@@ -175,17 +198,21 @@ Bytes make_file(const Options& o) {
   }
   ds.element(0x0020, 0x0032, "DS", text("0\\0\\5"));
   ds.element(0x0020, 0x0037, "DS", text("1\\0\\0\\0\\1\\0"));
-  ds.element(0x0028, 0x0002, "US", us(1));
-  ds.element(0x0028, 0x0004, "CS", text("MONOCHROME2"));
+  const std::string colour = o.colour ? o.colour : "";
+  ds.element(0x0028, 0x0002, "US", us(colour.empty() ? 1 : 3));
+  ds.element(0x0028, 0x0004, "CS", text(colour.empty() ? "MONOCHROME2" : colour == "YBR_FULL" ? "YBR_FULL" : "RGB"));
+  if (!colour.empty()) ds.element(0x0028, 0x0006, "US", us(colour == "RGB planar" ? 1 : 0));
   ds.element(0x0028, 0x0010, "US", us(kH));
   ds.element(0x0028, 0x0011, "US", us(kW));
   ds.element(0x0028, 0x0030, "DS", text("0.5\\0.25"));
-  const int bits = o.one_bit ? 1 : 16;
+  const int bits = o.one_bit ? 1 : !colour.empty() ? 8 : 16;
   ds.element(0x0028, 0x0100, "US", us(uint16_t(bits)));
   ds.element(0x0028, 0x0101, "US", us(uint16_t(bits)));
   ds.element(0x0028, 0x0102, "US", us(uint16_t(bits - 1)));
-  ds.element(0x0028, 0x0103, "US", us(o.one_bit ? 0 : 1));
-  if (o.one_bit) {
+  ds.element(0x0028, 0x0103, "US", us(o.one_bit || !colour.empty() ? 0 : 1));
+  if (!colour.empty()) {
+    ds.element(0x7fe0, 0x0010, "OB", base_colour(colour));
+  } else if (o.one_bit) {
     // The first pixel in the least significant bit of the first byte; padded to an even length.
     Bytes packed(((kW * kH + 7) / 8 + 1) & ~size_t(1), 0);
     const auto mask = base_mask();
@@ -384,5 +411,49 @@ TEST_CASE("DICOM: a one-bit segmentation is read as 0/1 bytes, the first pixel i
     const auto want = base_mask();
     CHECK(std::vector<uint8_t>(reinterpret_cast<const uint8_t*>(vol->data.data()),
                                reinterpret_cast<const uint8_t*>(vol->data.data()) + want.size()) == want);
+  }
+}
+
+TEST_CASE("DICOM: colour images as their luminance, or one channel (RGB interleaved and planar, YBR_FULL)", "[dicom]") {
+  const fs::path dir = test::scratch_dir("dicom-colour");
+  for (const char* kind : {"RGB", "RGB planar", "YBR_FULL"}) {
+    INFO(kind);
+    Options o;
+    o.colour = kind;
+    const Bytes bytes = make_file(o);
+    const fs::path file = dir / (std::string(kind) == "RGB" ? "rgb.dcm" : std::string(kind) == "YBR_FULL" ? "ybr.dcm" : "planar.dcm");
+    std::ofstream(file, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    // The RGB the file holds, as an independent decoder sees it: the stored bytes, and for YBR_FULL
+    // the inverse transform of the stored (rounded) values.
+    const Bytes stored = base_colour(kind);
+    auto rgb = [&](int i) {
+      std::array<double, 3> c{};
+      for (int k = 0; k < 3; ++k) c[size_t(k)] = stored[std::string(kind) == "RGB planar" ? size_t(k * kW * kH + i) : size_t(3 * i + k)];
+      if (std::string(kind) == "YBR_FULL") {
+        const double y = c[0], cb = c[1] - 128, cr = c[2] - 128;
+        c = {std::clamp(y + 1.402 * cr, 0.0, 255.0), std::clamp(y - 0.344136 * cb - 0.714136 * cr, 0.0, 255.0),
+             std::clamp(y + 1.772 * cb, 0.0, 255.0)};
+      }
+      return c;
+    };
+    auto grey = io::open_volume(file);
+    INFO((grey.ok() ? std::string("read") : grey.error().message));
+    REQUIRE(grey.ok());
+    REQUIRE(grey->dims == std::array<int64_t, 3>{kW, kH, 1});
+    REQUIRE(grey->type == scene::VoxelType::F32);
+    for (int i = 0; i < kW * kH; ++i) {
+      const auto c = rgb(i);
+      CHECK(grey->value(uint64_t(i)) == Approx(0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]).margin(1e-3));
+    }
+    // One channel: the stored type, exactly (after YBR -> RGB, rounded).
+    for (int ch = 0; ch < 3; ++ch) {
+      auto one = io::open_volume(file, nullptr, nullptr, {ch});
+      REQUIRE(one.ok());
+      REQUIRE(one->type == scene::VoxelType::U8);
+      for (int i = 0; i < kW * kH; ++i) CHECK(one->value(uint64_t(i)) == double(std::lround(rgb(i)[size_t(ch)])));
+    }
+    auto bad = io::open_volume(file, nullptr, nullptr, {3});
+    REQUIRE_FALSE(bad.ok());
+    CHECK_THAT(bad.error().message, Catch::Contains("a colour image has 3 (R, G, B)"));
   }
 }

@@ -54,12 +54,13 @@ struct Slice {
   double cosines[6] = {1, 0, 0, 0, 1, 0};
   double position = 0;  // along the slice normal
   std::vector<std::byte> pixels;
+  int colour = 0;  // 1: a colour image's luminance, 2: one of its channels
 };
 
 Result<detail::Sample> sample_for(const gdcm::PixelFormat& pf, const std::string& name) {
   using S = detail::Sample;
-  if (pf.GetSamplesPerPixel() != 1)
-    return input_error(fmt::format("{}: {} samples per pixel; Interfero reads grey-level images", name,
+  if (pf.GetSamplesPerPixel() != 1 && pf.GetSamplesPerPixel() != 3)
+    return input_error(fmt::format("{}: {} samples per pixel; Interfero reads grey-level and colour (3) images", name,
                                    pf.GetSamplesPerPixel()));
   switch (pf.GetScalarType()) {
     case gdcm::PixelFormat::SINGLEBIT:  // unpacked into 0/1 bytes by read_slice
@@ -299,17 +300,21 @@ Status check_image_attributes(const DicomFile& f) {
   IFO_TRY(high, us(0x0028, 0x0102, "HighBit"));
   IFO_TRY(repr, us(0x0028, 0x0103, "PixelRepresentation"));
   IFO_TRY(planar, us(0x0028, 0x0006, "PlanarConfiguration"));
-  if (spp != -1 && spp != 1)
-    return input_error(fmt::format("{}: {} samples per pixel; Interfero reads grey-level images", f.name, spp));
+  if (spp != -1 && spp != 1 && spp != 3)
+    return input_error(fmt::format("{}: {} samples per pixel; Interfero reads grey-level and colour (3) images", f.name, spp));
   // PhotometricInterpretation: grey levels only. A PALETTE COLOR image without its lookup tables
   // trips an assertion in GDCM's pixmap reader (found by fuzzing).
   if (const gdcm::Tag pi_tag(0x0028, 0x0004); ds.FindDataElement(pi_tag)) {
     const gdcm::ByteValue* bv = ds.GetDataElement(pi_tag).GetByteValue();
     std::string pi = bv && bv->GetPointer() ? std::string(bv->GetPointer(), bv->GetLength()) : "";
     while (!pi.empty() && (pi.back() == ' ' || pi.back() == '\0')) pi.pop_back();
-    if (pi != "MONOCHROME1" && pi != "MONOCHROME2")
-      return input_error(fmt::format("{}: PhotometricInterpretation '{}'; Interfero reads grey-level (MONOCHROME) images",
+    const bool colour = spp == 3;
+    if (!colour && pi != "MONOCHROME1" && pi != "MONOCHROME2")
+      return input_error(fmt::format("{}: PhotometricInterpretation '{}'; Interfero reads grey-level (MONOCHROME) and "
+                                     "colour (RGB, YBR_FULL, YBR_FULL_422) images",
                                      f.name, pi));
+    if (colour && pi != "RGB" && pi != "YBR_FULL" && pi != "YBR_FULL_422")
+      return input_error(fmt::format("{}: a colour image in '{}'; Interfero reads RGB, YBR_FULL and YBR_FULL_422", f.name, pi));
   }
   if (rows == 0 || cols == 0 || rows == -1 || cols == -1)
     return input_error(fmt::format("{}: no image (Rows {} Columns {})", f.name, rows, cols));
@@ -338,7 +343,7 @@ Status check_image_attributes(const DicomFile& f) {
       }
       const uint64_t pixels = uint64_t(rows) * uint64_t(cols) * uint64_t(std::max(frames, 1L));
       // (1-bit pixels are packed, eight to a byte: segmentations)
-      const uint64_t need = a == 1 ? (pixels + 7) / 8 : pixels * uint64_t(a / 8);
+      const uint64_t need = a == 1 ? (pixels + 7) / 8 : pixels * uint64_t(a / 8) * uint64_t(spp == 3 ? 3 : 1);
       if (uint64_t(bv->GetLength()) < need)
         return input_error(fmt::format("{}: the pixel data holds {} bytes where {}x{}x{} {}-bit pixels need {}", f.name,
                                        uint64_t(bv->GetLength()), cols, rows, frames, a, need));
@@ -380,9 +385,56 @@ Status check_image_attributes(const DicomFile& f) {
   return Ok{};
 }
 
+// A colour image as one sample a pixel: RGB (YBR_FULL converted first, PS3.3 C.7.6.3.1.2), interleaved
+// or planar, reduced to its luminance (Rec. 709 weights, as float) with a warning, or to the channel
+// asked for (0 R, 1 G, 2 B, in the stored type).
+Status colour_to_one(const gdcm::Image& im, const DicomFile& f, uint64_t pixels, int channel, Slice& s) {
+  if (s.sample != detail::Sample::U8 && s.sample != detail::Sample::U16)
+    return input_error(fmt::format("{}: a colour image of {}-byte samples; Interfero reads 8- and 16-bit colour", f.name,
+                                   detail::sample_bytes(s.sample)));
+  if (channel > 2) return input_error(fmt::format("{}: --channel {} asked for, a colour image has 3 (R, G, B)", f.name, channel));
+  const bool planar = im.GetPlanarConfiguration() == 1;
+  const std::string pi = gdcm::PhotometricInterpretation::GetPIString(im.GetPhotometricInterpretation());
+  const bool ybr = pi.rfind("YBR_FULL", 0) == 0;
+  const bool wide = s.sample == detail::Sample::U16;
+  const double full = wide ? 65535.0 : 255.0, half = wide ? 32768.0 : 128.0;
+  auto at = [&](uint64_t i, int c) -> double {
+    const uint64_t k = planar ? uint64_t(c) * pixels + i : i * 3 + uint64_t(c);
+    if (wide) {
+      uint16_t v;
+      std::memcpy(&v, s.pixels.data() + k * 2, 2);
+      return v;
+    }
+    return std::to_integer<uint8_t>(s.pixels[size_t(k)]);
+  };
+  std::vector<std::byte> out(static_cast<size_t>(pixels * (channel < 0 ? 4 : (wide ? 2 : 1))));
+  for (uint64_t i = 0; i < pixels; ++i) {
+    double rgb[3] = {at(i, 0), at(i, 1), at(i, 2)};
+    if (ybr) {
+      const double y = rgb[0], cb = rgb[1] - half, cr = rgb[2] - half;
+      rgb[0] = std::clamp(y + 1.402 * cr, 0.0, full);
+      rgb[1] = std::clamp(y - 0.344136 * cb - 0.714136 * cr, 0.0, full);
+      rgb[2] = std::clamp(y + 1.772 * cb, 0.0, full);
+    }
+    if (channel < 0) {
+      const float l = float(0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]);
+      std::memcpy(out.data() + i * 4, &l, 4);
+    } else if (wide) {
+      const uint16_t v = uint16_t(std::lround(rgb[channel]));
+      std::memcpy(out.data() + i * 2, &v, 2);
+    } else {
+      out[size_t(i)] = std::byte(uint8_t(std::lround(rgb[channel])));
+    }
+  }
+  s.pixels = std::move(out);
+  if (channel < 0) s.sample = detail::Sample::F32;
+  s.colour = channel < 0 ? 1 : 2;
+  return Ok{};
+}
+
 // The pixels of a multi-bit image, as GDCM decodes them, and the rescale.
 Status decode_pixels(const gdcm::Image& im, const DicomFile& f, uint64_t pixels, detail::Sample sample, Slice& s) {
-  const uint64_t need = pixels * uint64_t(detail::sample_bytes(sample));
+  const uint64_t need = pixels * uint64_t(detail::sample_bytes(sample)) * im.GetPixelFormat().GetSamplesPerPixel();
   // Compressed pixel data expands at most ~1000:1 (JPEG-LS/RLE of a constant image): a small file
   // claiming a huge image is corrupt.
   if (need > uint64_t(f.bytes.size()) * 1100 + (1u << 20) || im.GetBufferLength() != need)
@@ -398,7 +450,7 @@ Status decode_pixels(const gdcm::Image& im, const DicomFile& f, uint64_t pixels,
   return Ok{};
 }
 
-Result<Slice> read_slice(const DicomFile& f) {
+Result<Slice> read_slice(const DicomFile& f, int channel) {
   IFO_TRY_STATUS(check_image_attributes(f));
   MemBuf buf(f.bytes);
   std::istream in(&buf);
@@ -435,6 +487,7 @@ Result<Slice> read_slice(const DicomFile& f) {
     s.rescale = {1.0, 0.0};
   } else {
     IFO_TRY_STATUS(decode_pixels(im, f, pixels, sample, s));
+    if (im.GetPixelFormat().GetSamplesPerPixel() == 3) IFO_TRY_STATUS(colour_to_one(im, f, pixels, channel, s));
   }
   for (int a = 0; a < 3; ++a) {
     s.spacing[a] = im.GetSpacing(a);
@@ -455,7 +508,7 @@ Result<Slice> read_slice(const DicomFile& f) {
 }  // namespace
 
 namespace {
-Result<scene::Volume> read_series(const std::vector<DicomFile>& files, const std::string& name);
+Result<scene::Volume> read_series(const std::vector<DicomFile>& files, const std::string& name, int channel);
 }  // namespace
 
 bool looks_like_dicom(std::span<const std::byte> b) {
@@ -495,10 +548,10 @@ bool looks_like_dicom_dataset(std::span<const std::byte> b) {
   return n >= 3;
 }
 
-Result<scene::Volume> read_dicom_series(const std::vector<DicomFile>& files, const std::string& name) {
+Result<scene::Volume> read_dicom_series(const std::vector<DicomFile>& files, const std::string& name, int channel) {
   // GDCM reports some damage by throwing (std::bad_alloc among them, for a length it believed).
   try {
-    return read_series(files, name);
+    return read_series(files, name, channel);
   } catch (const std::exception& e) {
     return input_error(fmt::format("{}: GDCM failed on the file: {}", name, e.what()));
   }
@@ -537,15 +590,16 @@ bool read_exact(int fd, void* p, size_t n) {
 struct SliceRecord {
   uint32_t dims[3];
   int32_t sample;
+  int32_t colour;  // Slice::colour
   double slope, intercept, spacing[3], origin[3], cosines[6], position;
   uint64_t pixel_bytes;
 };
 
-[[noreturn]] void decode_in_child(int fd, const std::vector<DicomFile>& files) {
+[[noreturn]] void decode_in_child(int fd, const std::vector<DicomFile>& files, int channel) {
   for (const auto& f : files) {
     Result<Slice> r = input_error("");
     try {
-      r = read_slice(f);
+      r = read_slice(f, channel);
     } catch (const std::exception& e) {
       r = input_error(fmt::format("{}: GDCM failed on the file: {}", f.name, e.what()));
     }
@@ -566,6 +620,7 @@ struct SliceRecord {
       rec.origin[a] = sl.origin[a];
     }
     rec.sample = int32_t(sl.sample);
+    rec.colour = sl.colour;
     rec.slope = sl.rescale.slope;
     rec.intercept = sl.rescale.intercept;
     for (int i = 0; i < 6; ++i) rec.cosines[i] = sl.cosines[i];
@@ -576,7 +631,7 @@ struct SliceRecord {
   _exit(0);
 }
 
-Result<std::vector<Slice>> read_slices_isolated(const std::vector<DicomFile>& files, const std::string& name) {
+Result<std::vector<Slice>> read_slices_isolated(const std::vector<DicomFile>& files, const std::string& name, int channel) {
   int fds[2];
   if (::pipe(fds) != 0) return internal_error(fmt::format("{}: cannot make a pipe for the DICOM decoder", name));
   const pid_t pid = ::fork();
@@ -595,7 +650,7 @@ Result<std::vector<Slice>> read_slices_isolated(const std::vector<DicomFile>& fi
       ::dup2(null, 1);
       ::dup2(null, 2);
     }
-    decode_in_child(fds[1], files);
+    decode_in_child(fds[1], files, channel);
   }
   ::close(fds[1]);
   std::vector<Slice> slices;
@@ -623,6 +678,7 @@ Result<std::vector<Slice>> read_slices_isolated(const std::vector<DicomFile>& fi
       sl.origin[a] = rec.origin[a];
     }
     sl.sample = detail::Sample(rec.sample);
+    sl.colour = rec.colour;
     sl.rescale = {rec.slope, rec.intercept};
     for (int i = 0; i < 6; ++i) sl.cosines[i] = rec.cosines[i];
     sl.position = rec.position;
@@ -715,7 +771,7 @@ Result<std::optional<std::vector<std::byte>>> inflate_deflated(std::span<const s
   return std::optional<std::vector<std::byte>>{std::move(out)};
 }
 
-Result<scene::Volume> read_series(const std::vector<DicomFile>& files, const std::string& name) {
+Result<scene::Volume> read_series(const std::vector<DicomFile>& files, const std::string& name, int channel) {
   if (files.empty()) return input_error(fmt::format("{}: no DICOM files", name));
   gdcm::Trace::SetWarning(false);
   gdcm::Trace::SetError(false);
@@ -763,7 +819,11 @@ Result<scene::Volume> read_series(const std::vector<DicomFile>& files, const std
       spdlog::debug("{}: {} bytes after the data set (padding) are not read", f.name, f.bytes.size() - end);
     f.bytes = f.bytes.first(end);
   }
-  IFO_TRY(decoded, read_slices_isolated(standard, name));
+  IFO_TRY(decoded, read_slices_isolated(standard, name, channel));
+  if (!decoded.empty() && decoded.front().colour == 1)
+    spdlog::warn("{}: a colour image, read as its luminance (Rec. 709 weights); --channel R, G or B reads one channel", name);
+  else if (!decoded.empty() && decoded.front().colour == 2)
+    spdlog::info("{}: a colour image, channel {} read", name, "RGB"[std::clamp(channel, 0, 2)]);
   std::vector<Slice> slices;
   for (auto& s : decoded) {
     if (!slices.empty()) {

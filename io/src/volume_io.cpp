@@ -113,7 +113,7 @@ bool natural_less(const std::string& a, const std::string& b) {
 
 // A folder: a DICOM series, or TIFF slices in natural name order. Hidden files and files of other
 // kinds (a DICOMDIR, notes) are left out; mixing DICOM and TIFF is an error.
-Result<scene::Volume> open_folder(const fs::path& dir, VolumeFileInfo& fi, ReadProgress* progress) {
+Result<scene::Volume> open_folder(const fs::path& dir, VolumeFileInfo& fi, ReadProgress* progress, const VolumeReadOptions& options) {
   const std::string name = dir.string();
   std::vector<fs::path> paths;
   std::error_code ec;
@@ -142,7 +142,7 @@ Result<scene::Volume> open_folder(const fs::path& dir, VolumeFileInfo& fi, ReadP
     fi.format = "DICOM";
     std::vector<DicomFile> files;
     for (size_t i = 0; i < contents.size(); ++i) files.push_back({names[i], contents[i]});
-    return read_dicom_series(files, name);
+    return read_dicom_series(files, name, options.channel);
   }
   if (tiff) {
     fi.format = "TIFF";
@@ -161,7 +161,7 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
   if (!fs::exists(file, ec)) return input_error(fmt::format("{}: no such file", name));
   VolumeFileInfo local;
   VolumeFileInfo& fi = info ? *info : local;
-  if (fs::is_directory(file, ec)) return open_folder(file, fi, progress);
+  if (fs::is_directory(file, ec)) return open_folder(file, fi, progress, options);
   std::ifstream probe(file, std::ios::binary);
   if (!probe) return input_error(fmt::format("{}: cannot be opened (permission?)", name));
   char magic[4] = {};
@@ -231,7 +231,7 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
   // "dual-personality" files put a TIFF header there so that TIFF viewers show a thumbnail.
   if (looks_like_dicom(bytes)) {
     fi.format = "DICOM";
-    return read_dicom_series({DicomFile{name, bytes}}, name);
+    return read_dicom_series({DicomFile{name, bytes}}, name, options.channel);
   }
   if (looks_like_tiff(bytes)) {
     fi.format = "TIFF";
@@ -258,7 +258,7 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
   // Last: the weakest signature (a file meta group at offset 0).
   if (looks_like_dicom_without_preamble(bytes) || looks_like_dicom_dataset(bytes)) {
     fi.format = "DICOM";
-    return read_dicom_series({DicomFile{name, bytes}}, name);
+    return read_dicom_series({DicomFile{name, bytes}}, name, options.channel);
   }
   return input_error(fmt::format("{}: not a volume format Interfero reads (NRRD, MetaImage, MRC/CCP4, NIfTI, TIFF, DICOM, raw "
                                  "with a JSON sidecar named {}.json)",

@@ -28,6 +28,7 @@ bool looks_like_dicom_without_preamble(std::span<const std::byte> bytes);
 // A data set with no preamble and no file meta group (old archives): implicit VR little endian
 // elements from byte 0. The weakest signature: content detection tries it last.
 bool looks_like_dicom_dataset(std::span<const std::byte> bytes);
-Result<scene::Volume> read_dicom_series(const std::vector<DicomFile>& files, const std::string& name);
+// `channel`: a colour image's channel (0 R, 1 G, 2 B); -1 reads its luminance (Rec. 709), with a warning.
+Result<scene::Volume> read_dicom_series(const std::vector<DicomFile>& files, const std::string& name, int channel = -1);
 
 }  // namespace interfero::io
