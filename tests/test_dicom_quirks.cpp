@@ -143,6 +143,7 @@ struct Options {
   bool one_bit = false;         // BitsAllocated 1: a segmentation, pixels packed eight to a byte
   bool deflated = false;        // deflated explicit VR little endian (1.2.840.10008.1.2.1.99)
   const char* colour = nullptr; // a colour image: "RGB", "RGB planar" or "YBR_FULL" (8-bit samples)
+  std::vector<double> frame_z;  // an enhanced multi-frame image: each frame's z in its per-frame groups
   Bytes trailing;               // bytes after the Pixel Data element
 };
 
@@ -210,7 +211,32 @@ Bytes make_file(const Options& o) {
   ds.element(0x0028, 0x0101, "US", us(uint16_t(bits)));
   ds.element(0x0028, 0x0102, "US", us(uint16_t(bits - 1)));
   ds.element(0x0028, 0x0103, "US", us(o.one_bit || !colour.empty() ? 0 : 1));
-  if (!colour.empty()) {
+  if (!o.frame_z.empty()) {
+    // Frame k holds the base image plus 1000 k; its position in (5200,9230) > (0020,9113) > (0020,0032).
+    Writer items;
+    for (double z : o.frame_z) {
+      Writer ipp;
+      ipp.element(0x0020, 0x0032, "DS", text(fmt::format("0\\0\\{}", z)));
+      Writer plane;
+      plane.u16(0xfffe), plane.u16(0xe000), plane.u32(uint32_t(ipp.b.size()));
+      plane.raw(ipp.b);
+      Writer frame;
+      frame.element(0x0020, 0x9113, "SQ", plane.b);
+      items.u16(0xfffe), items.u16(0xe000), items.u32(uint32_t(frame.b.size()));
+      items.raw(frame.b);
+    }
+    ds.element(0x0028, 0x0008, "IS", text(std::to_string(o.frame_z.size())));
+    ds.element(0x5200, 0x9230, "SQ", items.b);
+    Bytes pixel;
+    for (size_t k = 0; k < o.frame_z.size(); ++k) {
+      auto px = base_pixels();
+      for (auto& v : px) v = int16_t(v + 1000 * int(k));
+      const size_t at = pixel.size();
+      pixel.resize(at + px.size() * 2);
+      std::memcpy(pixel.data() + at, px.data(), px.size() * 2);
+    }
+    ds.element(0x7fe0, 0x0010, "OW", pixel);
+  } else if (!colour.empty()) {
     ds.element(0x7fe0, 0x0010, "OB", base_colour(colour));
   } else if (o.one_bit) {
     // The first pixel in the least significant bit of the first byte; padded to an even length.
@@ -456,4 +482,27 @@ TEST_CASE("DICOM: colour images as their luminance, or one channel (RGB interlea
     REQUIRE_FALSE(bad.ok());
     CHECK_THAT(bad.error().message, Catch::Contains("a colour image has 3 (R, G, B)"));
   }
+}
+
+TEST_CASE("DICOM: an enhanced multi-frame image is ordered by its per-frame positions", "[dicom]") {
+  const fs::path dir = test::scratch_dir("dicom-multiframe");
+  Options o;
+  o.frame_z = {10.0, 0.0, 5.0, 15.0};  // stored out of order
+  const Bytes bytes = make_file(o);
+  const fs::path file = dir / "enhanced.dcm";
+  std::ofstream(file, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+  auto vol = io::open_volume(file);
+  INFO((vol.ok() ? std::string("read") : vol.error().message));
+  REQUIRE(vol.ok());
+  REQUIRE(vol->dims == std::array<int64_t, 3>{kW, kH, 4});
+  CHECK(vol->spacing[2] == Approx(5.0));
+  CHECK(vol->origin[2] == Approx(0.0));
+  // Sorted by z: stored frames 1 (z 0), 2 (z 5), 0 (z 10), 3 (z 15).
+  const int stored[4] = {1, 2, 0, 3};
+  const auto base = base_pixels();
+  for (int k = 0; k < 4; ++k)
+    for (int i = 0; i < kW * kH; ++i) {
+      INFO("slice " << k << " pixel " << i);
+      CHECK(vol->value(uint64_t(k * kW * kH + i)) == double(base[size_t(i)] + 1000 * stored[k]));
+    }
 }

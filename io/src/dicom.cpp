@@ -4,6 +4,7 @@
 #include <gdcmImageReader.h>
 #include <gdcmMediaStorage.h>
 #include <gdcmReader.h>
+#include <gdcmSequenceOfItems.h>
 #include <gdcmTrace.h>
 #include <spdlog/spdlog.h>
 
@@ -55,6 +56,7 @@ struct Slice {
   double position = 0;  // along the slice normal
   std::vector<std::byte> pixels;
   int colour = 0;  // 1: a colour image's luminance, 2: one of its channels
+  int frames_sorted = 0;  // a multi-frame image ordered by its per-frame positions: 1, with uneven gaps 2
 };
 
 Result<detail::Sample> sample_for(const gdcm::PixelFormat& pf, const std::string& name) {
@@ -450,6 +452,74 @@ Status decode_pixels(const gdcm::Image& im, const DicomFile& f, uint64_t pixels,
   return Ok{};
 }
 
+// Three numbers of a DS attribute ("x\\y\\z"), or nothing.
+std::optional<std::array<double, 3>> ds_triple(const gdcm::DataSet& ds, const gdcm::Tag& tag) {
+  if (!ds.FindDataElement(tag)) return std::nullopt;
+  const gdcm::ByteValue* bv = ds.GetDataElement(tag).GetByteValue();
+  if (!bv || !bv->GetPointer()) return std::nullopt;
+  std::string text(bv->GetPointer(), bv->GetLength());
+  std::replace(text.begin(), text.end(), '\\', ' ');
+  std::istringstream in(text);
+  std::array<double, 3> v{};
+  for (double& x : v)
+    if (!(in >> x) || !std::isfinite(x)) return std::nullopt;
+  return v;
+}
+
+// The first item's data set of a sequence attribute, or null.
+const gdcm::DataSet* first_item(const gdcm::DataSet& ds, const gdcm::Tag& tag) {
+  if (!ds.FindDataElement(tag)) return nullptr;
+  gdcm::SmartPointer<gdcm::SequenceOfItems> sq = ds.GetDataElement(tag).GetValueAsSQ();
+  if (!sq || sq->GetNumberOfItems() < 1) return nullptr;
+  return &sq->GetItem(1).GetNestedDataSet();
+}
+
+// An enhanced multi-frame image (CT, MR, ...) keeps each frame's position in its per-frame functional
+// groups (5200,9230) > Plane Position (0020,9113) > ImagePositionPatient; the frames are stored in any
+// order. Ordered along the slice normal `n` as a series is, the z spacing from their median gap and
+// the origin from the first; without a position for every frame, the file's order stays.
+Status order_frames(const gdcm::DataSet& ds, const DicomFile& f, const double n[3], Slice& s) {
+  const gdcm::Tag per_frame(0x5200, 0x9230), plane_position(0x0020, 0x9113), ipp(0x0020, 0x0032);
+  if (!ds.FindDataElement(per_frame)) return Ok{};
+  gdcm::SmartPointer<gdcm::SequenceOfItems> sq = ds.GetDataElement(per_frame).GetValueAsSQ();
+  const unsigned frames = s.dims[2];
+  if (!sq || sq->GetNumberOfItems() != frames) return Ok{};
+  struct Frame {
+    double position;
+    std::array<double, 3> ipp;
+    unsigned index;
+  };
+  std::vector<Frame> order;
+  for (unsigned k = 0; k < frames; ++k) {
+    const gdcm::DataSet* pos = first_item(sq->GetItem(k + 1).GetNestedDataSet(), plane_position);
+    const auto p = pos ? ds_triple(*pos, ipp) : std::nullopt;
+    if (!p) return Ok{};
+    order.push_back({n[0] * (*p)[0] + n[1] * (*p)[1] + n[2] * (*p)[2], *p, k});
+  }
+  std::stable_sort(order.begin(), order.end(), [](const Frame& a, const Frame& b) { return a.position < b.position; });
+  std::vector<double> gaps;
+  for (size_t k = 1; k < order.size(); ++k) {
+    gaps.push_back(order[k].position - order[k - 1].position);
+    if (!(gaps.back() > 1e-6))
+      return input_error(fmt::format("{}: frames {} and {} lie at the same position ({} mm along the normal)", f.name,
+                                     order[k - 1].index + 1, order[k].index + 1, order[k].position));
+  }
+  std::vector<double> sorted = gaps;
+  std::nth_element(sorted.begin(), sorted.begin() + long(sorted.size() / 2), sorted.end());
+  const double dz = sorted[sorted.size() / 2];
+  const auto [lo, hi] = std::minmax_element(gaps.begin(), gaps.end());
+  const size_t frame_bytes = s.pixels.size() / frames;
+  std::vector<std::byte> reordered(s.pixels.size());
+  for (size_t k = 0; k < order.size(); ++k)
+    std::memcpy(reordered.data() + k * frame_bytes, s.pixels.data() + size_t(order[k].index) * frame_bytes, frame_bytes);
+  s.pixels = std::move(reordered);
+  s.spacing[2] = dz;
+  for (int a = 0; a < 3; ++a) s.origin[a] = order.front().ipp[size_t(a)];
+  s.position = order.front().position;
+  s.frames_sorted = *hi - *lo > 0.01 * dz ? 2 : 1;
+  return Ok{};
+}
+
 Result<Slice> read_slice(const DicomFile& f, int channel) {
   IFO_TRY_STATUS(check_image_attributes(f));
   MemBuf buf(f.bytes);
@@ -502,6 +572,7 @@ Result<Slice> read_slice(const DicomFile& f, int channel) {
   const double n[3] = {r[1] * r[5] - r[2] * r[4], r[2] * r[3] - r[0] * r[5], r[0] * r[4] - r[1] * r[3]};
   s.position = n[0] * s.origin[0] + n[1] * s.origin[1] + n[2] * s.origin[2];
   if (!std::isfinite(s.position)) return input_error(fmt::format("{}: ImageOrientationPatient is not usable", f.name));
+  if (s.dims[2] > 1) IFO_TRY_STATUS(order_frames(reader.GetFile().GetDataSet(), f, n, s));
   return s;
 }
 
@@ -591,6 +662,7 @@ struct SliceRecord {
   uint32_t dims[3];
   int32_t sample;
   int32_t colour;  // Slice::colour
+  int32_t frames_sorted;  // Slice::frames_sorted
   double slope, intercept, spacing[3], origin[3], cosines[6], position;
   uint64_t pixel_bytes;
 };
@@ -621,6 +693,7 @@ struct SliceRecord {
     }
     rec.sample = int32_t(sl.sample);
     rec.colour = sl.colour;
+    rec.frames_sorted = sl.frames_sorted;
     rec.slope = sl.rescale.slope;
     rec.intercept = sl.rescale.intercept;
     for (int i = 0; i < 6; ++i) rec.cosines[i] = sl.cosines[i];
@@ -679,6 +752,7 @@ Result<std::vector<Slice>> read_slices_isolated(const std::vector<DicomFile>& fi
     }
     sl.sample = detail::Sample(rec.sample);
     sl.colour = rec.colour;
+    sl.frames_sorted = rec.frames_sorted;
     sl.rescale = {rec.slope, rec.intercept};
     for (int i = 0; i < 6; ++i) sl.cosines[i] = rec.cosines[i];
     sl.position = rec.position;
@@ -820,6 +894,10 @@ Result<scene::Volume> read_series(const std::vector<DicomFile>& files, const std
     f.bytes = f.bytes.first(end);
   }
   IFO_TRY(decoded, read_slices_isolated(standard, name, channel));
+  if (!decoded.empty() && decoded.front().frames_sorted)
+    spdlog::info("{}: {} frames ordered by their per-frame positions, {} mm apart{}", name, decoded.front().dims[2],
+                 decoded.front().spacing[2],
+                 decoded.front().frames_sorted == 2 ? " (the median: the gaps vary; missing frames?)" : "");
   if (!decoded.empty() && decoded.front().colour == 1)
     spdlog::warn("{}: a colour image, read as its luminance (Rec. 709 weights); --channel R, G or B reads one channel", name);
   else if (!decoded.empty() && decoded.front().colour == 2)
