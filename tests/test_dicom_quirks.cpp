@@ -12,7 +12,9 @@
 #include <interfero/io/dicom.hpp>
 #include <interfero/io/volume_io.hpp>
 
+#include <gdcmImageChangeTransferSyntax.h>
 #include <gdcmImageReader.h>
+#include <gdcmImageWriter.h>
 #include <gdcmTrace.h>
 
 #include <csignal>
@@ -505,4 +507,50 @@ TEST_CASE("DICOM: an enhanced multi-frame image is ordered by its per-frame posi
       INFO("slice " << k << " pixel " << i);
       CHECK(vol->value(uint64_t(k * kW * kH + i)) == double(base[size_t(i)] + 1000 * stored[k]));
     }
+}
+
+TEST_CASE("DICOM: the compressed transfer syntaxes GDCM writes decode to the base image's voxels", "[dicom]") {
+  // Each lossless syntax, written from the base file by GDCM's own encoder in this process (the same
+  // library Debian's gdcmconv is), then read through open_volume, whose decoding runs in the child.
+  const fs::path dir = test::scratch_dir("dicom-syntaxes");
+  const Bytes base = make_file({});
+  const fs::path base_file = dir / "base.dcm";
+  std::ofstream(base_file, std::ios::binary).write(reinterpret_cast<const char*>(base.data()), std::streamsize(base.size()));
+  gdcm::Trace::SetWarning(false);
+  gdcm::Trace::SetError(false);
+  struct Syntax {
+    const char* name;
+    gdcm::TransferSyntax::TSType ts;
+  };
+  int written = 0;
+  for (const Syntax& sx : {Syntax{"RLE lossless", gdcm::TransferSyntax::RLELossless},
+                           Syntax{"JPEG lossless (process 14, SV1)", gdcm::TransferSyntax::JPEGLosslessProcess14_1},
+                           Syntax{"JPEG-LS lossless", gdcm::TransferSyntax::JPEGLSLossless}}) {
+    // (JPEG 2000 is left out: Debian 12's GDCM 3.0.21 crashes encoding this 5x4 image to it in
+    // process, a heap corruption; decoding JPEG 2000 files is GDCM's, in the child, as before.)
+    INFO(sx.name);
+    gdcm::ImageReader reader;
+    reader.SetFileName(base_file.string().c_str());
+    REQUIRE(reader.Read());
+    gdcm::ImageChangeTransferSyntax change;
+    change.SetTransferSyntax(gdcm::TransferSyntax(sx.ts));
+    change.SetInput(reader.GetImage());
+    REQUIRE(change.Change());
+    gdcm::ImageWriter writer;
+    const fs::path out = dir / (std::to_string(written) + ".dcm");
+    writer.SetFileName(out.string().c_str());
+    writer.SetFile(reader.GetFile());
+    writer.SetImage(change.GetOutput());
+    REQUIRE(writer.Write());
+    ++written;
+    io::VolumeFileInfo fi;
+    auto vol = io::open_volume(out, &fi);
+    INFO((vol.ok() ? std::string("read") : vol.error().message));
+    REQUIRE(vol.ok());
+    CHECK(fi.format == "DICOM");
+    REQUIRE(vol->dims == std::array<int64_t, 3>{kW, kH, 1});
+    const auto want = base_pixels();
+    for (int i = 0; i < kW * kH; ++i) CHECK(vol->value(uint64_t(i)) == double(want[size_t(i)]));
+  }
+  CHECK(written == 3);
 }
