@@ -32,7 +32,7 @@ namespace {
 
 using Bytes = std::vector<uint8_t>;
 
-constexpr int kW = 5, kH = 4;
+constexpr int kW = 6, kH = 4;  // (an even width: YBR_FULL_422 subsamples pixel pairs)
 
 // Element writer, little endian (big endian with `big`: the tags, lengths and binary values);
 // explicit VR unless `vr` is null.
@@ -98,7 +98,7 @@ Bytes base_colour(const std::string& kind) {
   for (int i = 0; i < n; ++i) {
     const auto c = base_rgb(i);
     double v[3] = {c[0], c[1], c[2]};
-    if (kind == "YBR_FULL") {
+    if (kind.rfind("YBR_FULL", 0) == 0) {
       v[0] = 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2];
       v[1] = -0.168736 * c[0] - 0.331264 * c[1] + 0.5 * c[2] + 128;
       v[2] = 0.5 * c[0] - 0.418688 * c[1] - 0.081312 * c[2] + 128;
@@ -107,6 +107,17 @@ Bytes base_colour(const std::string& kind) {
       const auto x = uint8_t(std::clamp(std::lround(v[k]), 0L, 255L));
       b[kind == "RGB planar" ? size_t(k * n + i) : size_t(3 * i + k)] = x;
     }
+  }
+  if (kind == "YBR_FULL_422") {
+    // Pairs of pixels share their chroma (the pair's first's): Y1 Y2 Cb Cr, two bytes a pixel.
+    Bytes sub(size_t(2 * n));
+    for (int i = 0; i < n; i += 2) {
+      sub[size_t(2 * i)] = b[size_t(3 * i)];
+      sub[size_t(2 * i + 1)] = b[size_t(3 * (i + 1))];
+      sub[size_t(2 * i + 2)] = b[size_t(3 * i + 1)];
+      sub[size_t(2 * i + 3)] = b[size_t(3 * i + 2)];
+    }
+    return sub;
   }
   return b;
 }
@@ -203,7 +214,7 @@ Bytes make_file(const Options& o) {
   ds.element(0x0020, 0x0037, "DS", text("1\\0\\0\\0\\1\\0"));
   const std::string colour = o.colour ? o.colour : "";
   ds.element(0x0028, 0x0002, "US", us(colour.empty() ? 1 : 3));
-  ds.element(0x0028, 0x0004, "CS", text(colour.empty() ? "MONOCHROME2" : colour == "YBR_FULL" ? "YBR_FULL" : "RGB"));
+  ds.element(0x0028, 0x0004, "CS", text(colour.empty() ? "MONOCHROME2" : colour.rfind("YBR", 0) == 0 ? colour : "RGB"));
   if (!colour.empty()) ds.element(0x0028, 0x0006, "US", us(colour == "RGB planar" ? 1 : 0));
   ds.element(0x0028, 0x0010, "US", us(kH));
   ds.element(0x0028, 0x0011, "US", us(kW));
@@ -442,22 +453,30 @@ TEST_CASE("DICOM: a one-bit segmentation is read as 0/1 bytes, the first pixel i
   }
 }
 
-TEST_CASE("DICOM: colour images as their luminance, or one channel (RGB interleaved and planar, YBR_FULL)", "[dicom]") {
+TEST_CASE("DICOM: colour images as their luminance, or one channel (RGB interleaved and planar, YBR_FULL, YBR_FULL_422)", "[dicom]") {
   const fs::path dir = test::scratch_dir("dicom-colour");
-  for (const char* kind : {"RGB", "RGB planar", "YBR_FULL"}) {
+  for (const char* kind : {"RGB", "RGB planar", "YBR_FULL", "YBR_FULL_422"}) {
     INFO(kind);
     Options o;
     o.colour = kind;
     const Bytes bytes = make_file(o);
-    const fs::path file = dir / (std::string(kind) == "RGB" ? "rgb.dcm" : std::string(kind) == "YBR_FULL" ? "ybr.dcm" : "planar.dcm");
+    std::string stem = kind;
+    std::replace(stem.begin(), stem.end(), ' ', '_');
+    const fs::path file = dir / (stem + ".dcm");
     std::ofstream(file, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
     // The RGB the file holds, as an independent decoder sees it: the stored bytes, and for YBR_FULL
     // the inverse transform of the stored (rounded) values.
     const Bytes stored = base_colour(kind);
     auto rgb = [&](int i) {
       std::array<double, 3> c{};
-      for (int k = 0; k < 3; ++k) c[size_t(k)] = stored[std::string(kind) == "RGB planar" ? size_t(k * kW * kH + i) : size_t(3 * i + k)];
-      if (std::string(kind) == "YBR_FULL") {
+      if (std::string(kind) == "YBR_FULL_422") {
+        const int pair = i / 2 * 2;
+        c = {double(stored[size_t(2 * pair + (i - pair))]), double(stored[size_t(2 * pair + 2)]),
+             double(stored[size_t(2 * pair + 3)])};
+      } else {
+        for (int k = 0; k < 3; ++k) c[size_t(k)] = stored[std::string(kind) == "RGB planar" ? size_t(k * kW * kH + i) : size_t(3 * i + k)];
+      }
+      if (std::string(kind).rfind("YBR_FULL", 0) == 0) {
         const double y = c[0], cb = c[1] - 128, cr = c[2] - 128;
         c = {std::clamp(y + 1.402 * cr, 0.0, 255.0), std::clamp(y - 0.344136 * cb - 0.714136 * cr, 0.0, 255.0),
              std::clamp(y + 1.772 * cb, 0.0, 255.0)};
@@ -526,7 +545,7 @@ TEST_CASE("DICOM: the compressed transfer syntaxes GDCM writes decode to the bas
   for (const Syntax& sx : {Syntax{"RLE lossless", gdcm::TransferSyntax::RLELossless},
                            Syntax{"JPEG lossless (process 14, SV1)", gdcm::TransferSyntax::JPEGLosslessProcess14_1},
                            Syntax{"JPEG-LS lossless", gdcm::TransferSyntax::JPEGLSLossless}}) {
-    // (JPEG 2000 is left out: Debian 12's GDCM 3.0.21 crashes encoding this 5x4 image to it in
+    // (JPEG 2000 is left out: Debian 12's GDCM 3.0.21 crashes encoding a 5x4 image to it in
     // process, a heap corruption; decoding JPEG 2000 files is GDCM's, in the child, as before.)
     INFO(sx.name);
     gdcm::ImageReader reader;

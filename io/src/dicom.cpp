@@ -304,12 +304,14 @@ Status check_image_attributes(const DicomFile& f) {
   IFO_TRY(planar, us(0x0028, 0x0006, "PlanarConfiguration"));
   if (spp != -1 && spp != 1 && spp != 3)
     return input_error(fmt::format("{}: {} samples per pixel; Interfero reads grey-level and colour (3) images", f.name, spp));
-  // PhotometricInterpretation: grey levels only. A PALETTE COLOR image without its lookup tables
-  // trips an assertion in GDCM's pixmap reader (found by fuzzing).
+  // PhotometricInterpretation: grey levels, or RGB and full-range YBR colour. A PALETTE COLOR image
+  // without its lookup tables trips an assertion in GDCM's pixmap reader (found by fuzzing).
+  std::string photometric;
   if (const gdcm::Tag pi_tag(0x0028, 0x0004); ds.FindDataElement(pi_tag)) {
     const gdcm::ByteValue* bv = ds.GetDataElement(pi_tag).GetByteValue();
     std::string pi = bv && bv->GetPointer() ? std::string(bv->GetPointer(), bv->GetLength()) : "";
     while (!pi.empty() && (pi.back() == ' ' || pi.back() == '\0')) pi.pop_back();
+    photometric = pi;
     const bool colour = spp == 3;
     if (!colour && pi != "MONOCHROME1" && pi != "MONOCHROME2")
       return input_error(fmt::format("{}: PhotometricInterpretation '{}'; Interfero reads grey-level (MONOCHROME) and "
@@ -345,7 +347,8 @@ Status check_image_attributes(const DicomFile& f) {
       }
       const uint64_t pixels = uint64_t(rows) * uint64_t(cols) * uint64_t(std::max(frames, 1L));
       // (1-bit pixels are packed, eight to a byte: segmentations)
-      const uint64_t need = a == 1 ? (pixels + 7) / 8 : pixels * uint64_t(a / 8) * uint64_t(spp == 3 ? 3 : 1);
+      uint64_t need = a == 1 ? (pixels + 7) / 8 : pixels * uint64_t(a / 8) * uint64_t(spp == 3 ? 3 : 1);
+      if (spp == 3 && photometric == "YBR_FULL_422") need = pixels * uint64_t(a / 8) * 2;  // chroma shared by pairs
       if (uint64_t(bv->GetLength()) < need)
         return input_error(fmt::format("{}: the pixel data holds {} bytes where {}x{}x{} {}-bit pixels need {}", f.name,
                                        uint64_t(bv->GetLength()), cols, rows, frames, a, need));
@@ -436,7 +439,26 @@ Status colour_to_one(const gdcm::Image& im, const DicomFile& f, uint64_t pixels,
 
 // The pixels of a multi-bit image, as GDCM decodes them, and the rescale.
 Status decode_pixels(const gdcm::Image& im, const DicomFile& f, uint64_t pixels, detail::Sample sample, Slice& s) {
-  const uint64_t need = pixels * uint64_t(detail::sample_bytes(sample)) * im.GetPixelFormat().GetSamplesPerPixel();
+  const uint64_t bytes = uint64_t(detail::sample_bytes(sample));
+  // Uncompressed YBR_FULL_422: pairs of pixels share their chroma, Y1 Y2 Cb Cr (PS3.3 C.7.6.3.1.2):
+  // expanded to three samples a pixel for colour_to_one.
+  if (im.GetPhotometricInterpretation() == gdcm::PhotometricInterpretation::YBR_FULL_422 &&
+      im.GetPixelFormat().GetSamplesPerPixel() == 3 && bytes == 1 && s.dims[0] % 2 == 0 &&
+      im.GetBufferLength() == pixels * 2) {
+    std::vector<std::byte> sub(static_cast<size_t>(pixels * 2));
+    if (!im.GetBuffer(reinterpret_cast<char*>(sub.data())))
+      return input_error(fmt::format("{}: the pixel data cannot be decoded", f.name));
+    s.pixels.resize(static_cast<size_t>(pixels * 3));
+    for (uint64_t i = 0; i < pixels; i += 2)
+      for (uint64_t k = 0; k < 2; ++k) {
+        s.pixels[size_t(3 * (i + k))] = sub[size_t(2 * i + k)];
+        s.pixels[size_t(3 * (i + k) + 1)] = sub[size_t(2 * i + 2)];
+        s.pixels[size_t(3 * (i + k) + 2)] = sub[size_t(2 * i + 3)];
+      }
+    s.rescale = {1.0, 0.0};
+    return Ok{};
+  }
+  const uint64_t need = pixels * bytes * im.GetPixelFormat().GetSamplesPerPixel();
   // Compressed pixel data expands at most ~1000:1 (JPEG-LS/RLE of a constant image): a small file
   // claiming a huge image is corrupt.
   if (need > uint64_t(f.bytes.size()) * 1100 + (1u << 20) || im.GetBufferLength() != need)
