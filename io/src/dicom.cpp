@@ -1,4 +1,5 @@
 #include <interfero/io/dicom.hpp>
+#include <interfero/io/volume_io.hpp>
 
 #include <gdcmImage.h>
 #include <gdcmImageReader.h>
@@ -23,8 +24,6 @@
 #include <unistd.h>
 
 #include "samples.hpp"
-
-#include <zlib.h>
 
 namespace interfero::io {
 
@@ -838,31 +837,8 @@ Result<std::optional<std::vector<std::byte>>> inflate_deflated(std::span<const s
   out.insert(out.end(), reinterpret_cast<const std::byte*>(gl), reinterpret_cast<const std::byte*>(gl) + 12);
   out.insert(out.end(), meta.begin(), meta.end());
   const size_t start = out.size();
-  const uint64_t limit = uint64_t(b.size() - pos) * 1100 + (1u << 20);
-  z_stream zs{};
-  if (inflateInit2(&zs, -15) != Z_OK) return internal_error("zlib init failed");
-  zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(b.data() + pos));
-  zs.avail_in = uInt(std::min<size_t>(b.size() - pos, UINT32_MAX));
-  int rc = Z_OK;
-  while (rc != Z_STREAM_END) {
-    if (out.size() - start >= limit) {
-      inflateEnd(&zs);
-      return input_error(fmt::format("{}: the deflated data set expands beyond {} bytes; the file is corrupt", name, limit));
-    }
-    const size_t before = out.size(), chunk = size_t(std::min<uint64_t>(limit - (before - start), 1u << 20));
-    out.resize(before + chunk);
-    zs.next_out = reinterpret_cast<Bytef*>(out.data() + before);
-    zs.avail_out = uInt(chunk);
-    rc = inflate(&zs, Z_NO_FLUSH);
-    out.resize(before + (chunk - zs.avail_out));
-    if (rc == Z_BUF_ERROR && zs.avail_in == 0) break;
-    if (rc != Z_OK && rc != Z_STREAM_END) {
-      inflateEnd(&zs);
-      return input_error(fmt::format("{}: the deflated data set is corrupt ({})", name, zs.msg ? zs.msg : "inflate failed"));
-    }
-  }
-  inflateEnd(&zs);
-  if (rc != Z_STREAM_END) return input_error(fmt::format("{}: the deflated data set is truncated", name));
+  IFO_TRY(data, inflate_bounded(b.subspan(pos), uint64_t(b.size() - pos) * 1100 + (1u << 20), name, true));
+  out.insert(out.end(), data.begin(), data.end());
   spdlog::debug("{}: deflated data set, {} bytes inflated to {}", name, b.size() - pos, out.size() - start);
   return std::optional<std::vector<std::byte>>{std::move(out)};
 }

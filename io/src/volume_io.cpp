@@ -19,16 +19,22 @@ namespace interfero::io {
 namespace fs = std::filesystem;
 
 Result<ByteBuffer> gunzip_bounded(std::span<const std::byte> in, uint64_t limit, const std::string& name) {
+  return inflate_bounded(in, limit, name, false);
+}
+
+Result<ByteBuffer> inflate_bounded(std::span<const std::byte> in, uint64_t limit, const std::string& name, bool raw) {
+  const char* what = raw ? "deflated data" : "gzip data";
   ByteBuffer out;
   z_stream zs{};
-  if (inflateInit2(&zs, 15 + 32) != Z_OK) return internal_error("zlib init failed");
+  // Raw deflate has no header; otherwise zlib or gzip, detected from the header.
+  if (inflateInit2(&zs, raw ? -15 : 15 + 32) != Z_OK) return internal_error("zlib init failed");
   zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(in.data()));
   zs.avail_in = uInt(std::min<size_t>(in.size(), UINT32_MAX));
   int rc = Z_OK;
   while (rc != Z_STREAM_END) {
     if (out.size() >= limit) {
       inflateEnd(&zs);
-      return input_error(fmt::format("{}: the gzip data expands beyond {} bytes; the file is corrupt", name, limit));
+      return input_error(fmt::format("{}: the {} expands beyond {} bytes; the file is corrupt", name, what, limit));
     }
     const size_t chunk = size_t(std::min<uint64_t>(limit - out.size(), 1u << 24));
     const size_t before = out.size();
@@ -40,11 +46,11 @@ Result<ByteBuffer> gunzip_bounded(std::span<const std::byte> in, uint64_t limit,
     if (rc == Z_BUF_ERROR && zs.avail_in == 0) break;  // truncated stream
     if (rc != Z_OK && rc != Z_STREAM_END) {
       inflateEnd(&zs);
-      return input_error(fmt::format("{}: the gzip data is corrupt ({})", name, zs.msg ? zs.msg : "inflate failed"));
+      return input_error(fmt::format("{}: the {} is corrupt ({})", name, what, zs.msg ? zs.msg : "inflate failed"));
     }
   }
   inflateEnd(&zs);
-  if (rc != Z_STREAM_END) return input_error(fmt::format("{}: the gzip data is truncated", name));
+  if (rc != Z_STREAM_END) return input_error(fmt::format("{}: the {} is truncated", name, what));
   return out;
 }
 

@@ -41,5 +41,8 @@ Result<scene::Volume> open_volume(const std::filesystem::path& file, VolumeFileI
 // Inflates a gzip stream, refusing to produce more than `limit` bytes (a small file must not make
 // the program allocate without bound).
 Result<ByteBuffer> gunzip_bounded(std::span<const std::byte> in, uint64_t limit, const std::string& name);
+// The same for zlib streams too (header detected), or with `raw` for raw deflate (no header: the
+// deflated DICOM transfer syntax).
+Result<ByteBuffer> inflate_bounded(std::span<const std::byte> in, uint64_t limit, const std::string& name, bool raw);
 
 }  // namespace interfero::io
