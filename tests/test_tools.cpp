@@ -193,6 +193,34 @@ TEST_CASE("multi-wavelength: the wavelength image equals the CPU evaluation of t
   REQUIRE_VALIDATION_CLEAN();
 }
 
+TEST_CASE("multi-wavelength: the whole interference image against an independent evaluation with lambda per pixel",
+          "[mw][gpu]") {
+  // Three control points, the device's own OPD and DVR, and the CPU interference with the CPU's
+  // wavelength field (u = d / lambda(x), the fringe filter's differences included), filter off and on.
+  auto c = test::make_case(scene::make_phantom("blobs", 24).take(), 64, 48);
+  const std::vector<std::array<double, 3>> pts = {{0.1 * 64, 0.2 * 48, 0.3}, {0.8 * 64, 0.9 * 48, 1.5}, {0.5 * 64, 0.1 * 48, 0.7}};
+  const auto lambda = optics::wavelength_field(pts, 64, 48);
+  auto dvr = test::render_one(c, "dvr");
+  for (bool filter : {false, true}) {
+    INFO("fringe filter " << filter);
+    auto img = test::render_one(c, "pcvr-mw",
+                                fmt::format(R"({{"wavelength_points": [[0.1, 0.2, 0.3], [0.8, 0.9, 1.5], [0.5, 0.1, 0.7]],
+                                               "phase_rad": 0.9, "modulation": 0.6, "fringe_filter": {}}})",
+                                            filter ? "true" : "false"));
+    optics::InterferenceSettings s{1.0, 0.9, 0.6, filter, 1.0};
+    const auto ref = optics::reference_interference(test::channel(img, "opd"), test::to_double(dvr.rgba), 64, 48, s, lambda);
+    auto e = test::compare_rgba(img.rgba, ref);
+    // Measured on lavapipe: 3.2e-7 (filter off) and 3.0e-7 (on), float rounding of u and the cosine.
+    INFO("max |error| " << e.max_abs << " (tolerance 1e-5)");
+    CHECK(e.max_abs <= 1e-5);
+    // The same with one lambda for the whole image would be wrong: the test sees the field.
+    const auto flat = optics::reference_interference(test::channel(img, "opd"), test::to_double(dvr.rgba), 64, 48, s,
+                                                     std::vector<double>(64 * 48, 0.7));
+    CHECK(test::compare_rgba(img.rgba, flat).max_abs > 1e-2);
+  }
+  REQUIRE_VALIDATION_CLEAN();
+}
+
 TEST_CASE("a lens mode's automatic wavelength is taken over the lens's own region", "[lens][gpu]") {
   auto c = test::make_case(scene::make_phantom("cell", 40).take(), 96, 72);
   auto r = render::Renderer::create(test::gpu_context()).take();

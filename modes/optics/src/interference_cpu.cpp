@@ -15,8 +15,16 @@ double sinc_held(double x) {
 
 std::vector<double> reference_interference(const std::vector<double>& value, const std::vector<double>& dvr, int w,
                                            int h, const InterferenceSettings& s) {
+  return reference_interference(value, dvr, w, h, s, {});
+}
+
+std::vector<double> reference_interference(const std::vector<double>& value, const std::vector<double>& dvr, int w,
+                                           int h, const InterferenceSettings& s, const std::vector<double>& lambda) {
   std::vector<double> out(size_t(4) * w * h);
-  auto u = [&](int x, int y) { return value[size_t(y) * w + x] / s.wavelength; };
+  auto u = [&](int x, int y) {
+    const size_t i = size_t(y) * w + x;
+    return value[i] / (lambda.empty() ? s.wavelength : lambda[i]);
+  };
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       double a = 1.0;

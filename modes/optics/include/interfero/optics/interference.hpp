@@ -19,6 +19,10 @@ struct InterferenceSettings {
 // value: width*height (OPD or dOPD); dvr: 4 per pixel or empty (mu = 1). Returns RGBA.
 std::vector<double> reference_interference(const std::vector<double>& value, const std::vector<double>& dvr, int width,
                                            int height, const InterferenceSettings& s);
+// The same with lambda per pixel (width*height, the multi-wavelength field) instead of s.wavelength:
+// u = d / lambda(x), so the fringe filter's change of u includes lambda's own variation.
+std::vector<double> reference_interference(const std::vector<double>& value, const std::vector<double>& dvr, int width,
+                                           int height, const InterferenceSettings& s, const std::vector<double>& lambda);
 
 // The automatic wavelength rule on exact data: 4 * (P99 - P1) over every `stride`-th pixel.
 double auto_wavelength(const std::vector<double>& value, int width, int height, int stride = 2);
