@@ -32,9 +32,9 @@ int main(int argc, char** argv) {
   if (!r->device_plan() || r->device_plan()->layout.pieces() < 3) return fail("the volume was not cut into bricks");
   auto mode = plugin::load_mode_file(argv[1], "xray");
   if (!mode) return fail(mode.error().message);
-  // kappa per length unit, linear in the value. (A map with kinks inside the data range sends the
-  // reference into its adaptive path, which takes minutes for this image: the numerics issue's.)
-  const char* params = R"({"absorption": [[0, 0], [1, 0.06]]})";
+  // kappa per length unit: zero below 10 % of the range, a kink at 50 % (the reference's adaptive
+  // path integrates across the kinks).
+  const char* params = R"({"absorption": [[0.1, 0], [0.5, 0.02], [1, 0.08]]})";
   if (!r->add_mode(*mode.value(), params).ok()) return fail("add_mode");
 
   render::FrameSettings f;
@@ -50,14 +50,15 @@ int main(int argc, char** argv) {
   auto img = r->render(f);
   if (!img) return fail(img.error().message);
 
-  auto kappa = scene::IndexMap::create({{0.0, 0.0}, {1.0, 0.06}}).take();
+  auto kappa = scene::IndexMap::create({{0.1, 0.0}, {0.5, 0.02}, {1.0, 0.08}}).take();
   optics::ExactOpd exact(v, st, kappa);
   exact.set_slab(slab);
   const auto integral = exact.image(f.camera, f.width, f.height);
   // The midpoint rule at step 0.25 voxel against the exact integral: second order, about 1e-4 of
   // the integral (the OPD tests' figure at this step) and the slab's faces cut segments the
-  // device samples at their midpoints too. Measured on lavapipe: 1.6e-4 at worst, 4.5e-6 on average;
-  // allowed: 1e-3 and 5e-5.
+  // device samples at their midpoints too, and a segment across one of the map's kinks is first order.
+  // Measured on lavapipe: 2.2e-4 at worst, 6.4e-6 on average (253 of 1920 pixels absorb); allowed:
+  // 1e-3 and 5e-5.
   double worst = 0, sum = 0, inside = 0;
   for (size_t i = 0; i < integral.size(); ++i) {
     const double t_ref = std::exp(-integral[i]);
@@ -68,7 +69,7 @@ int main(int argc, char** argv) {
   }
   std::printf("xray: %zu bricks, %g pixels absorb, transmission error max %.3g mean %.3g\n",
               r->device_plan()->layout.pieces(), inside, worst, sum / double(integral.size()));
-  if (inside < 0.2 * double(integral.size())) return fail("too few pixels see the specimen for the test to mean anything");
+  if (inside < 0.1 * double(integral.size())) return fail("too few pixels see the specimen for the test to mean anything");
   if (worst > 1e-3 || sum / double(integral.size()) > 5e-5) return fail("transmission differs from the reference");
   if (!ctx->validation_messages().empty()) return fail("validation: " + ctx->validation_messages().front());
   return 0;
