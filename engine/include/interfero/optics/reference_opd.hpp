@@ -7,7 +7,8 @@
 // linear over the values a piece takes (checked against the cell's corner values, which bound the
 // trilinear interpolant), f(D(t)) is a cubic and Simpson's rule on the piece is exact. Where a kink
 // of f (a point of the index map) may lie inside, the piece is integrated by adaptive Simpson to
-// 1e-12 of the piece's integral (each half given half the tolerance). Sums are in double. Rays are the same rays the device casts.
+// 1e-12 of the piece's integral (each half given half the tolerance). Sums are in double. Rays
+// are the same rays the device casts.
 
 #include <array>
 #include <vector>
