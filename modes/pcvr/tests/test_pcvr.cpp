@@ -56,6 +56,32 @@ TEST_CASE("OPD: relative RMS error <= 1e-3 at step 1 voxel, second order as the 
   REQUIRE_VALIDATION_CLEAN();
 }
 
+TEST_CASE("OPD with an index map kinked inside cells against the exact integral (its adaptive path)", "[pcvr][opd][gpu]") {
+  // f is 0 below 30 % of the range, then two slopes with a kink at 60 %: inside the smooth phantom's
+  // cells, so the reference integrates across the kinks adaptively, and the midpoint rule is first
+  // order on the segments a kink cuts.
+  auto c = test::make_case(scene::make_phantom("smooth", 48).take(), 64, 48);
+  c.index_map = scene::IndexMap::create({{0.0, 0.0}, {0.3, 0.0}, {0.6, 0.02}, {1.0, 0.03}}).take();
+  const auto ref = exact_opd(c);
+  std::vector<double> errors;
+  for (double step : {1.0, 0.5, 0.25}) {
+    c.frame.step_voxels = step;
+    auto img = test::render_one(c, "pcvr", params(1.0, 0.0, 1.0));
+    auto e = test::compare_field(test::channel(img, "opd"), ref);
+    INFO("step " << step << ": relative RMS error " << e.rel_rms() << ", max " << e.max_abs << " (reference RMS " << e.ref_rms << ")");
+    CHECK(e.ref_rms > 0.05);
+    errors.push_back(e.rel_rms());
+  }
+  INFO("relative RMS errors at steps 1, 0.5, 0.25: " << errors[0] << ", " << errors[1] << ", " << errors[2]);
+  // Measured on lavapipe: 7.8e-4, 2.1e-4, 5.0e-5 (order 1.9 and 2.0: the segments a kink cuts are
+  // too few to show their first order in the RMS). Asserted: order at least 1.3 a halving, and the
+  // linear map's bound at step 1.
+  CHECK(errors[1] <= 0.4 * errors[0]);
+  CHECK(errors[2] <= 0.4 * errors[1]);
+  CHECK(errors[0] <= 1e-3);
+  REQUIRE_VALIDATION_CLEAN();
+}
+
 TEST_CASE("OPD matches the exact integral on the cell specimen, camera inside, face-parallel rays", "[pcvr][opd][gpu]") {
   auto c = test::make_case(scene::make_phantom("cell", 40).take(), 48, 36);
   c.frame.step_voxels = 0.25;
