@@ -29,15 +29,16 @@ TEST_CASE("value ranges cover each cell's trilinear footprint", "[occupancy]") {
   CHECK(g.hi[1] == 1.0f);
   CHECK(g.hi[2] == 1.0f);
   CHECK(g.hi[3] == 0.0f);
-  // Peer-style transfer function: opacity 0 up to t = 0.1; index map f = 0 there too.
-  auto tf = scene::TransferFunction::create({{0.0, {0, 0, 0, 0}}, {0.1, {0, 0, 0, 0}}, {1.0, {1, 1, 1, 0.2}}}).take();
-  auto im = scene::IndexMap::create({{0.0, 0.0}, {0.1, 0.0}, {1.0, 0.03}}).take();
+  // The empty maps of a peer-style transfer function's opacity (0 up to t = 0.1; bit 0) and of its
+  // index map (f = 0 there too; bit 1), as the DVR and OPD channels declare them.
+  const std::vector<std::vector<IfoMapPoint>> maps = {{{0.0f, 0.0f}, {0.1f, 0.0f}, {1.0f, 0.2f}},
+                                                      {{0.0f, 0.0f}, {0.1f, 0.0f}, {1.0f, 0.03f}}};
   g.hi[3] = 0.1f;  // exactly at the kink: the 1e-6 margin reaches past it, so occupied
-  auto occ = render::classify_cells(g, tf, im);
-  CHECK(occ[1] == (render::kOccupiedOpacity | render::kOccupiedIndex));
-  CHECK(occ[3] == (render::kOccupiedOpacity | render::kOccupiedIndex));
+  auto occ = render::classify_cells(g, maps);
+  CHECK(occ[1] == 3);
+  CHECK(occ[3] == 3);
   g.hi[3] = 0.09f;
-  occ = render::classify_cells(g, tf, im);
+  occ = render::classify_cells(g, maps);
   CHECK(occ[3] == 0);
   CHECK(occ[0] == 0);
 }

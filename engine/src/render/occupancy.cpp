@@ -114,12 +114,4 @@ std::vector<uint8_t> classify_cells(const ValueRangeGrid& g, const std::vector<s
   return occ;
 }
 
-std::vector<uint8_t> classify_cells(const ValueRangeGrid& g, const scene::TransferFunction& tf,
-                                    const scene::IndexMap& index_map) {
-  std::vector<IfoMapPoint> opacity, index;
-  for (const auto& p : tf.points()) opacity.push_back({float(p.t), float(std::max(p.rgba[3], 0.0))});
-  for (const auto& p : index_map.points()) index.push_back({float(p.t), float(p.f)});
-  return classify_cells(g, {opacity, index});
-}
-
 }  // namespace interfero::render

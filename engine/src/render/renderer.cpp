@@ -144,13 +144,12 @@ struct Renderer::Impl {
   std::array<uint64_t, 2> occupancy_for{~0ull, ~0ull};  // the volume version and the maps' hash it holds
   std::vector<uint8_t> occupancy_bytes;                 // the same on the host
   std::map<uint8_t, double> empty_fraction;             // by mask: the share of cells a cast could skip
-  std::vector<std::vector<IfoMapPoint>> occupancy_maps; // bit k's map
   scene::Volume volume_info;  // dims, spacing, unit (no data)
   uint64_t volume_version = 0;
+  // The scene's shared optics, handed to the modes in the frame info; a change reaches the graph
+  // through the channels that carry them in their parameters (no external version to bump).
   scene::TransferFunction tf = scene::TransferFunction::default_tf();
-  uint64_t tf_version = 0;
   scene::IndexMap index_map;
-  uint64_t index_version = 0;
   struct CachedPipeline {
     gpu::ComputePipeline pipeline;
     uint64_t last_used = 0;  // the frame count when a frame last used it
@@ -287,7 +286,6 @@ struct Renderer::Impl {
     const auto& g = volume->ranges();
     const auto t0 = std::chrono::steady_clock::now();
     occupancy_bytes = classify_cells(g, maps);
-    occupancy_maps = maps;
     const auto& bytes = occupancy_bytes;
     const VkDeviceSize size = (bytes.size() + 3) / 4 * 4;
     if (!occupancy || occupancy.size() != size)
@@ -446,12 +444,10 @@ Status Renderer::set_volume(const scene::Volume& volume, const scene::VolumeStat
 
 void Renderer::set_index_map(const scene::IndexMap& map) {
   impl_->index_map = map;
-  graph_.set_external("index_map", ++impl_->index_version);
 }
 
 void Renderer::set_transfer_function(const scene::TransferFunction& tf) {
   impl_->tf = tf;
-  graph_.set_external("transfer_function", ++impl_->tf_version);
 }
 
 Status Renderer::add_mode(const plugin::LoadedMode& mode, const std::string& params_json) {
@@ -812,10 +808,6 @@ Status Renderer::Impl::add_mode_passes(graph::FrameGraph& graph_, const FrameSet
   const uint64_t frame_hash = graph::hash_bytes(&fu, sizeof fu);
   for (auto& b : plans)
     for (auto& mp : b.passes) {
-      if (I.volume->bricked() && std::find(mp.inputs.begin(), mp.inputs.end(), "volume") != mp.inputs.end())
-        return input_error(fmt::format("mode {} samples the volume in its own pass, and this volume is bricked ({} "
-                                       "bricks); only the engine's ray cast renders bricked volumes",
-                                       b.mode, I.volume->bricks()));
       const int OW = mp.out_w ? int(mp.out_w) : s.width, OH = mp.out_h ? int(mp.out_h) : s.height;
       auto pipe = I.pass_pipeline(mp, s.width, s.height, OW, OH);
       if (!pipe) return pipe.error();

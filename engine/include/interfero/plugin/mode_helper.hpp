@@ -104,7 +104,6 @@ class Pass {
     height_ = height;
     return *this;
   }
-  size_t output_count() const { return outputs_.size(); }
   const std::string& name() const { return name_; }
   // The C descriptor, valid while this Pass lives.
   IfoPassDesc desc() {

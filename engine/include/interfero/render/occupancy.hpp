@@ -1,10 +1,10 @@
 #pragma once
 // The empty-space grid: per cell of the brick layout (8 voxels a side; 16 skipped less: 51 against 47 ms on the peer scene), the range of normalised
 // values trilinear samples inside the cell can take (the voxels of its footprint: the cell plus one
-// voxel beyond each face), and from it, for the current transfer function and index map, which
-// cells can contribute to DVR (opacity > 0 somewhere in the range) or to the OPDs (f != 0). The
-// range is computed once per volume; the classification is redone on a transfer-function or
-// index-map change (`interfero bench` reports what that costs).
+// voxel beyond each face), and from it, for the frame's channels' empty maps, which cells each
+// channel can add something in (its map non-zero somewhere in the range: the transfer function's
+// opacity for DVR, the index map for the OPDs). The range is computed once per volume; the
+// classification is redone when a map changes (`interfero bench` reports what that costs).
 
 #include <array>
 #include <cstdint>
@@ -13,8 +13,6 @@
 
 #include <interfero/plugin/mode_abi.h>
 #include <interfero/scene/brick_layout.hpp>
-#include <interfero/scene/index_map.hpp>
-#include <interfero/scene/transfer_function.hpp>
 
 namespace interfero::render {
 
@@ -33,14 +31,8 @@ ValueRangeGrid value_ranges_f32(std::span<const float> texels, const std::array<
                                 double offset);
 
 // One byte a cell, bit k set where map k (a piecewise-linear map of the normalised value, a
-// channel's empty map) is non-zero somewhere over the cell's range: at most 8 maps.
+// channel's empty map) is non-zero somewhere over the cell's range: at most 8 maps. A margin of 1e-6
+// in t around each range keeps a sample the filter rounds a hair outside it classified with it.
 std::vector<uint8_t> classify_cells(const ValueRangeGrid& g, const std::vector<std::vector<IfoMapPoint>>& maps);
-enum : uint8_t { kOccupiedOpacity = 1, kOccupiedIndex = 2 };
-
-// The same for the transfer function's opacity (bit kOccupiedOpacity) and the index map
-// (kOccupiedIndex), float points as the channels declare them. A margin of 1e-6 in t around each range
-// keeps a sample the filter rounds a hair outside it classified with it.
-std::vector<uint8_t> classify_cells(const ValueRangeGrid& g, const scene::TransferFunction& tf,
-                                    const scene::IndexMap& index_map);
 
 }  // namespace interfero::render

@@ -10,8 +10,6 @@
 namespace interfero::modes {
 
 mode::Channel dvr_color_channel(const IfoFrameInfo& frame);
-
-
 mode::Channel opd_channel(const IfoFrameInfo& frame);
 mode::Channel dopd_channel(const IfoFrameInfo& frame);
 
