@@ -228,6 +228,9 @@ TEST_CASE("MetaImage: bad headers and data are one clear error, before anything 
   bad("huge.mha", "NDims = 3\nDimSize = 100000 100000 100\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n", eight,
       "holds 8 bytes of data");
   bad("missing.mhd", ok + "ElementDataFile = nowhere.raw\n", {}, "nowhere.raw does not exist");
+  write_file(dir / "short.raw", "", eight);
+  bad("skip.mhd", ok + "HeaderSize = 100\nElementDataFile = short.raw\n", {}, "HeaderSize is beyond short.raw");
+  bad("skip.mha", ok + "HeaderSize = 100000\nElementDataFile = LOCAL\n", eight, "HeaderSize is beyond the file");
   bad("self.mhd", ok + "ElementDataFile = self.mhd\n", {}, "names itself as its data file");
   bad("ascii.mha", ok + "BinaryData = False\nElementDataFile = LOCAL\n", eight, "ASCII data is not read");
   bad("list.mhd", ok + "ElementDataFile = LIST\na.raw\n", {}, "a LIST of 1 files for 2 slices");

@@ -288,11 +288,12 @@ Result<scene::Volume> read_metaimage(std::span<const std::byte> file, const std:
         return input_error(fmt::format("{}: {} inflates to {} bytes, {} needs {}", name, what, plain.size(), kv["dimsize"], want));
       return plain;
     }
-    if (data.size() < want || (header_size > 0 && data.size() - uint64_t(header_size) < want))
+    const uint64_t skip = header_size > 0 ? uint64_t(header_size) : 0;
+    if (skip > data.size()) return input_error(fmt::format("{}: HeaderSize is beyond {}", name, what));
+    if (data.size() - skip < want)
       return input_error(fmt::format("{}: {} holds {} bytes of data, DimSize {} of {} needs {}", name, what,
-                                     data.size() - std::min<uint64_t>(data.size(), uint64_t(std::max<int64_t>(header_size, 0))),
-                                     kv["dimsize"], *et, want));
-    const size_t start = header_size == -1 ? data.size() - size_t(want) : size_t(header_size);
+                                     data.size() - skip, kv["dimsize"], *et, want));
+    const size_t start = header_size == -1 ? data.size() - size_t(want) : size_t(skip);
     ByteBuffer out(static_cast<size_t>(want));
     std::memcpy(out.data(), data.data() + start, size_t(want));
     return out;
@@ -301,20 +302,10 @@ Result<scene::Volume> read_metaimage(std::span<const std::byte> file, const std:
   const auto tw = words(target);
   if (lower(target) == "local") {
     info.data_file = "LOCAL";
-    // HeaderSize counts from the file's start in MetaIO; with LOCAL data the header itself is the
-    // usual prefix, so 0 means "right after the header".
-    const auto rest = file.subspan(header_end);
-    const int64_t saved = header_size;
-    if (header_size > 0) {
-      if (uint64_t(header_size) > file.size()) return input_error(fmt::format("{}: HeaderSize is beyond the file", name));
-      header_size = 0;
-      IFO_TRY(p, payload(file.subspan(size_t(saved)), need, "the file"));
-      raw = std::move(p);
-    } else {
-      IFO_TRY(p, payload(header_size == -1 ? file : rest, need, "the file"));
-      raw = std::move(p);
-    }
-    header_size = saved;
+    // HeaderSize counts from the file's start in MetaIO (and -1 from its end); with LOCAL data the
+    // header itself is the usual prefix, so 0 means "right after the header".
+    IFO_TRY(p, payload(header_size == 0 ? file.subspan(header_end) : file, need, "the file"));
+    raw = std::move(p);
   } else if (!tw.empty() && lower(tw[0]) == "list") {
     // Slice files, one a line after the header (or on the same line after LIST).
     if (compressed) return bad("ElementDataFile", "a LIST of compressed files is not read");
