@@ -20,6 +20,7 @@
 #include <csignal>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <fcntl.h>
 #include <sys/wait.h>
@@ -216,6 +217,7 @@ Bytes make_file(const Options& o) {
   ds.element(0x0028, 0x0002, "US", us(colour.empty() ? 1 : 3));
   ds.element(0x0028, 0x0004, "CS", text(colour.empty() ? "MONOCHROME2" : colour.rfind("YBR", 0) == 0 ? colour : "RGB"));
   if (!colour.empty()) ds.element(0x0028, 0x0006, "US", us(colour == "RGB planar" ? 1 : 0));
+  if (!o.frame_z.empty()) ds.element(0x0028, 0x0008, "IS", text(std::to_string(o.frame_z.size())));
   ds.element(0x0028, 0x0010, "US", us(kH));
   ds.element(0x0028, 0x0011, "US", us(kW));
   ds.element(0x0028, 0x0030, "DS", text("0.5\\0.25"));
@@ -238,7 +240,6 @@ Bytes make_file(const Options& o) {
       items.u16(0xfffe), items.u16(0xe000), items.u32(uint32_t(frame.b.size()));
       items.raw(frame.b);
     }
-    ds.element(0x0028, 0x0008, "IS", text(std::to_string(o.frame_z.size())));
     ds.element(0x5200, 0x9230, "SQ", items.b);
     Bytes pixel;
     for (size_t k = 0; k < o.frame_z.size(); ++k) {
@@ -310,15 +311,69 @@ int gdcm_decodes(const fs::path& file) {
   return WEXITSTATUS(status) == 0 ? 1 : 0;
 }
 
+// A file of any image: preamble, an explicit VR little endian meta group naming `ts`, and the
+// elements `body` writes (in ascending tag order, in `ts`'s byte order).
+Bytes file_with(const std::string& sop, const std::string& ts, const std::function<void(Writer&)>& body) {
+  Writer m;
+  m.element(2, 0x0001, "OB", {0, 1});
+  m.element(2, 0x0002, "UI", uid(sop));
+  m.element(2, 0x0003, "UI", uid("1.2.826.0.1.3680043.2.1125.1.43"));
+  m.element(2, 0x0010, "UI", uid(ts));
+  Writer head;
+  head.element(2, 0, "UL", {uint8_t(m.b.size()), uint8_t(m.b.size() >> 8), 0, 0});
+  Writer ds;
+  ds.big = ts == "1.2.840.10008.1.2.2";
+  ds.element(0x0008, 0x0016, "UI", uid(sop));
+  body(ds);
+  Bytes file(128, 0);
+  file.insert(file.end(), {'D', 'I', 'C', 'M'});
+  file.insert(file.end(), head.b.begin(), head.b.end());
+  file.insert(file.end(), m.b.begin(), m.b.end());
+  file.insert(file.end(), ds.b.begin(), ds.b.end());
+  return file;
+}
+fs::path save(const fs::path& dir, const std::string& stem, const Bytes& bytes) {
+  const fs::path file = dir / (stem + ".dcm");
+  std::ofstream(file, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+  return file;
+}
+// An item of a sequence holding the elements `body` writes.
+Bytes item(const std::function<void(Writer&)>& body) {
+  Writer in;
+  body(in);
+  Writer w;
+  w.u16(0xfffe), w.u16(0xe000), w.u32(uint32_t(in.b.size()));
+  w.raw(in.b);
+  return w.b;
+}
+Bytes words(const std::vector<uint32_t>& v, int bytes) {
+  Bytes out;
+  for (uint32_t x : v)
+    for (int k = 0; k < bytes; ++k) out.push_back(uint8_t(x >> (8 * k)));
+  return out;
+}
+void grey_image(Writer& w, int frames, int alloc, int stored, int high, int repr) {
+  w.element(0x0028, 0x0002, "US", us(1));
+  w.element(0x0028, 0x0004, "CS", text("MONOCHROME2"));
+  if (frames) w.element(0x0028, 0x0008, "IS", text(std::to_string(frames)));
+  w.element(0x0028, 0x0010, "US", us(kH));
+  w.element(0x0028, 0x0011, "US", us(kW));
+  w.element(0x0028, 0x0030, "DS", text("0.5\\0.25"));
+  w.element(0x0028, 0x0100, "US", us(uint16_t(alloc)));
+  w.element(0x0028, 0x0101, "US", us(uint16_t(stored)));
+  w.element(0x0028, 0x0102, "US", us(uint16_t(high)));
+  w.element(0x0028, 0x0103, "US", us(uint16_t(repr)));
+}
+
 Bytes zeros(size_t n) { return Bytes(n, 0); }
 Bytes trailing_padding_element(size_t n) {
   Writer w;
   w.element(0xfffc, 0xfffc, "OB", Bytes(n, 0));
   return w.b;
 }
-Bytes element_beyond_the_file() {
+Bytes element_beyond_the_file(uint16_t group) {
   Writer w;
-  w.element(0x0009, 0x1010, "OB", {}, 0x7ffffff0u);
+  w.element(group, 0x1010, "OB", {}, 0x7ffffff0u);
   return w.b;
 }
 
@@ -386,8 +441,11 @@ TEST_CASE("DICOM: the element walk is never stricter than GDCM on real-world qui
          o.trailing = trailing_padding_element(8);
          o.trailing.resize(o.trailing.size() + 3, 0);
        })},
-      {"an element after the pixel data that claims 2 GB", with([](Options& o) { o.trailing = element_beyond_the_file(); }),
+      {"an element after the pixel data that claims 2 GB", with([](Options& o) { o.trailing = element_beyond_the_file(0x7fe1); }),
        "an element longer than the file"},
+      // (a tag below the pixel data's after it: the data set has ended, these bytes are not read)
+      {"an element out of order after the pixel data that claims 2 GB",
+       with([](Options& o) { o.trailing = element_beyond_the_file(0x0009); })},
   };
   int gdcm_read = 0;
   for (const auto& v : variants) {
@@ -426,9 +484,9 @@ TEST_CASE("DICOM: the element walk is never stricter than GDCM on real-world qui
     CHECK(opened.ok());
     CHECK(fi.format == "DICOM");
   }
-  // The differential test means something only where GDCM reads most of the variants (12 of the 17
-  // with Debian 12's GDCM 3.0.21: not 6 or 7 zero bytes, nor text, nor zeros after a padding
-  // element, after the pixel data, nor the unsafe length).
+  // The differential test means something only where GDCM reads most of the variants (with Debian
+  // 12's GDCM 3.0.21 not 6 or 7 zero bytes, nor text, nor zeros after a padding element, after the
+  // pixel data, nor the lengths beyond the file).
   CHECK(gdcm_read >= 12);
 }
 
@@ -545,8 +603,8 @@ TEST_CASE("DICOM: the compressed transfer syntaxes GDCM writes decode to the bas
   for (const Syntax& sx : {Syntax{"RLE lossless", gdcm::TransferSyntax::RLELossless},
                            Syntax{"JPEG lossless (process 14, SV1)", gdcm::TransferSyntax::JPEGLosslessProcess14_1},
                            Syntax{"JPEG-LS lossless", gdcm::TransferSyntax::JPEGLSLossless}}) {
-    // (JPEG 2000 is left out: Debian 12's GDCM 3.0.21 crashes encoding a 5x4 image to it in
-    // process, a heap corruption; decoding JPEG 2000 files is GDCM's, in the child, as before.)
+    // (JPEG 2000: the next test, on a larger image; Debian 12's GDCM 3.0.21 crashes encoding this
+    // 6x4 one to it, a segmentation fault.)
     INFO(sx.name);
     gdcm::ImageReader reader;
     reader.SetFileName(base_file.string().c_str());
@@ -572,4 +630,221 @@ TEST_CASE("DICOM: the compressed transfer syntaxes GDCM writes decode to the bas
     for (int i = 0; i < kW * kH; ++i) CHECK(vol->value(uint64_t(i)) == double(want[size_t(i)]));
   }
   CHECK(written == 3);
+}
+
+TEST_CASE("DICOM: native pixel data keeps the bits BitsStored gives, at HighBit, sign-extended when signed", "[dicom]") {
+  // Stored values v; the words around them hold overlay bits and noise, which must not show.
+  const fs::path dir = test::scratch_dir("dicom-bits-stored");
+  std::vector<int> want(kW * kH);
+  for (int i = 0; i < kW * kH; ++i) want[size_t(i)] = (i * 173) % 4096 - 2048;  // 12-bit signed
+  struct Case {
+    const char* name;
+    int stored, high, repr;
+    const char* ts;
+  };
+  for (const Case c : {Case{"signed 12 of 16 at bit 11, overlay bits above", 12, 11, 1, "1.2.840.10008.1.2.1"},
+                       Case{"unsigned 10 of 16 at bit 13, noise below and above", 10, 13, 0, "1.2.840.10008.1.2.1"},
+                       Case{"signed 12 of 16, big endian", 12, 11, 1, "1.2.840.10008.1.2.2"}}) {
+    INFO(c.name);
+    std::vector<uint32_t> raw, expect;
+    for (int i = 0; i < kW * kH; ++i) {
+      const int v = c.repr ? want[size_t(i)] : (want[size_t(i)] + 2048) % 1024;
+      const int shift = c.high + 1 - c.stored;
+      const uint32_t bits = (uint32_t(v) & ((1u << c.stored) - 1)) << shift;
+      const uint32_t noise = (0xA5A5u & ~(((1u << c.stored) - 1) << shift)) & 0xffffu;
+      raw.push_back(bits | noise);
+      expect.push_back(uint32_t(v));
+    }
+    const Bytes bytes = file_with("1.2.840.10008.5.1.4.1.1.2", c.ts, [&](Writer& w) {
+      grey_image(w, 0, 16, c.stored, c.high, c.repr);
+      w.element(0x7fe0, 0x0010, "OW", words(raw, 2));
+    });
+    auto vol = io::open_volume(save(dir, std::to_string(c.stored) + "-" + std::to_string(c.high) + c.ts, bytes));
+    INFO((vol.ok() ? std::string("read") : vol.error().message));
+    REQUIRE(vol.ok());
+    REQUIRE(vol->dims == std::array<int64_t, 3>{kW, kH, 1});
+    for (int i = 0; i < kW * kH; ++i) {
+      INFO("pixel " << i);
+      CHECK(vol->value(uint64_t(i)) == double(c.repr ? int(expect[size_t(i)]) : int(expect[size_t(i)])));
+    }
+  }
+}
+
+TEST_CASE("DICOM: an RT dose is read by us: 32-bit doses times DoseGridScaling, frames at GridFrameOffsetVector", "[dicom]") {
+  // RT Dose Storage, uncompressed. Debian 12's GDCM 3.0.21 alone aborts on the one-frame case (an
+  // assertion; INFO below), which no longer matters: native pixel data never reaches it.
+  const fs::path dir = test::scratch_dir("dicom-rt-dose");
+  const std::string sop = "1.2.840.10008.5.1.4.1.1.481.2";
+  const double scaling = 1.5e-4;
+  struct Case {
+    const char* name;
+    int frames;
+    const char* offsets;
+    const char* error = nullptr;
+  };
+  for (const Case c : {Case{"three frames, relative offsets, descending", 3, "0\\-2.5\\-5"},
+                       Case{"three frames, absolute offsets", 3, "20\\17.5\\15"},
+                       Case{"one frame", 1, "0"},
+                       Case{"two offsets for three frames", 3, "0\\2.5", "GridFrameOffsetVector has 2 offsets for 3 frames"}}) {
+    INFO(c.name);
+    std::vector<uint32_t> px;
+    for (int k = 0; k < c.frames; ++k)
+      for (int i = 0; i < kW * kH; ++i) px.push_back(uint32_t(100000 * k + 977 * i));
+    const Bytes bytes = file_with(sop, "1.2.840.10008.1.2.1", [&](Writer& w) {
+      w.element(0x0008, 0x0060, "CS", text("RTDOSE"));
+      w.element(0x0020, 0x0032, "DS", text("-10\\5\\20"));
+      w.element(0x0020, 0x0037, "DS", text("1\\0\\0\\0\\1\\0"));
+      grey_image(w, c.frames, 32, 32, 31, 0);
+      w.element(0x3004, 0x0002, "CS", text("GY"));
+      w.element(0x3004, 0x000c, "DS", text(c.offsets));
+      w.element(0x3004, 0x000e, "DS", text("1.5e-4"));
+      w.element(0x7fe0, 0x0010, "OW", words(px, 4));
+    });
+    const fs::path file = save(dir, std::to_string(c.frames) + "-" + std::to_string(std::strlen(c.offsets)), bytes);
+    const int gdcm = gdcm_decodes(file);  // (its pixels differ from base_pixels: 0 is a read too)
+    INFO("GDCM alone: " << (gdcm == -1 ? "aborts" : "returns"));
+    auto vol = io::open_volume(file);
+    if (c.error) {
+      REQUIRE_FALSE(vol.ok());
+      CHECK_THAT(vol.error().message, Catch::Contains(c.error));
+      continue;
+    }
+    INFO((vol.ok() ? std::string("read") : vol.error().message));
+    REQUIRE(vol.ok());
+    REQUIRE(vol->dims == std::array<int64_t, 3>{kW, kH, c.frames});
+    REQUIRE(vol->type == scene::VoxelType::F32);
+    if (c.frames == 3) {
+      // Frames at z 20, 17.5, 15: the volume starts at the last, 2.5 mm apart.
+      CHECK(vol->spacing[2] == Approx(2.5));
+      CHECK(vol->origin[2] == Approx(15.0));
+    }
+    CHECK(vol->origin[0] == Approx(-10.0));
+    for (int z = 0; z < c.frames; ++z)
+      for (int i = 0; i < kW * kH; ++i) {
+        const int frame = c.frames - 1 - z;
+        INFO("slice " << z << " pixel " << i);
+        CHECK(vol->value(uint64_t(z * kW * kH + i)) == Approx((100000.0 * frame + 977.0 * i) * scaling).epsilon(1e-6));
+      }
+  }
+}
+
+TEST_CASE("DICOM: an enhanced object's shared pixel measures, per-frame rescale, and Float Pixel Data", "[dicom]") {
+  const fs::path dir = test::scratch_dir("dicom-enhanced");
+  SECTION("shared functional groups give the spacing and the orientation; each frame its own rescale") {
+    const double slope[3] = {0.5, 2.0, 1.0}, intercept[3] = {-10, 0, 300};
+    const double z[3] = {4.0, 0.0, 2.0};
+    std::vector<uint32_t> px;
+    for (int k = 0; k < 3; ++k)
+      for (int i = 0; i < kW * kH; ++i) px.push_back(uint32_t(10 * k + i));
+    const Bytes bytes = file_with("1.2.840.10008.5.1.4.1.1.4.1", "1.2.840.10008.1.2.1", [&](Writer& w) {
+      w.element(0x0028, 0x0002, "US", us(1));
+      w.element(0x0028, 0x0004, "CS", text("MONOCHROME2"));
+      w.element(0x0028, 0x0008, "IS", text("3"));
+      w.element(0x0028, 0x0010, "US", us(kH));
+      w.element(0x0028, 0x0011, "US", us(kW));
+      w.element(0x0028, 0x0100, "US", us(16));
+      w.element(0x0028, 0x0101, "US", us(16));
+      w.element(0x0028, 0x0102, "US", us(15));
+      w.element(0x0028, 0x0103, "US", us(0));
+      Writer shared;
+      shared.raw(item([](Writer& g) {
+        g.element(0x0020, 0x9116, "SQ", item([](Writer& o) { o.element(0x0020, 0x0037, "DS", text("1\\0\\0\\0\\1\\0")); }));
+        g.element(0x0028, 0x9110, "SQ", item([](Writer& m) {
+                    m.element(0x0018, 0x0050, "DS", text("2"));
+                    m.element(0x0028, 0x0030, "DS", text("0.3\\0.4"));
+                  }));
+      }));
+      w.element(0x5200, 0x9229, "SQ", shared.b);
+      Writer frames;
+      for (int k = 0; k < 3; ++k)
+        frames.raw(item([&](Writer& g) {
+          g.element(0x0020, 0x9113, "SQ", item([&](Writer& p) { p.element(0x0020, 0x0032, "DS", text(fmt::format("1\\2\\{}", z[k]))); }));
+          g.element(0x0028, 0x9145, "SQ", item([&](Writer& r) {
+                      r.element(0x0028, 0x1052, "DS", text(fmt::format("{}", intercept[k])));
+                      r.element(0x0028, 0x1053, "DS", text(fmt::format("{}", slope[k])));
+                    }));
+        }));
+      w.element(0x5200, 0x9230, "SQ", frames.b);
+      w.element(0x7fe0, 0x0010, "OW", words(px, 2));
+    });
+    auto vol = io::open_volume(save(dir, "enhanced", bytes));
+    INFO((vol.ok() ? std::string("read") : vol.error().message));
+    REQUIRE(vol.ok());
+    REQUIRE(vol->dims == std::array<int64_t, 3>{kW, kH, 3});
+    CHECK(vol->spacing[0] == Approx(0.4));
+    CHECK(vol->spacing[1] == Approx(0.3));
+    CHECK(vol->spacing[2] == Approx(2.0));
+    CHECK(vol->origin[2] == Approx(0.0));
+    const int stored_frame[3] = {1, 2, 0};  // z 0, 2, 4
+    for (int s = 0; s < 3; ++s)
+      for (int i = 0; i < kW * kH; ++i) {
+        const int k = stored_frame[s];
+        INFO("slice " << s << " pixel " << i);
+        CHECK(vol->value(uint64_t(s * kW * kH + i)) == Approx((10.0 * k + i) * slope[k] + intercept[k]));
+      }
+  }
+  SECTION("Float Pixel Data (7FE0,0008), little and big endian") {
+    for (const char* ts : {"1.2.840.10008.1.2.1", "1.2.840.10008.1.2.2"}) {
+      INFO(ts);
+      std::vector<uint32_t> px;
+      for (int i = 0; i < kW * kH; ++i) {
+        const float v = -1.25f * float(i) + 0.1f;
+        uint32_t u;
+        std::memcpy(&u, &v, 4);
+        px.push_back(u);
+      }
+      const bool big = std::string(ts) == "1.2.840.10008.1.2.2";
+      Bytes value = words(px, 4);
+      if (big)
+        for (size_t i = 0; i < value.size(); i += 4) std::reverse(value.begin() + long(i), value.begin() + long(i) + 4);
+      const Bytes bytes = file_with("1.2.840.10008.5.1.4.1.1.30", ts, [&](Writer& w) {
+        w.element(0x0028, 0x0002, "US", us(1));
+        w.element(0x0028, 0x0004, "CS", text("MONOCHROME2"));
+        w.element(0x0028, 0x0010, "US", us(kH));
+        w.element(0x0028, 0x0011, "US", us(kW));
+        w.element(0x0028, 0x0100, "US", us(32));
+        w.element(0x7fe0, 0x0008, "OF", value);
+      });
+      auto vol = io::open_volume(save(dir, big ? "float-be" : "float-le", bytes));
+      INFO((vol.ok() ? std::string("read") : vol.error().message));
+      REQUIRE(vol.ok());
+      REQUIRE(vol->type == scene::VoxelType::F32);
+      for (int i = 0; i < kW * kH; ++i) CHECK(vol->value(uint64_t(i)) == double(-1.25f * float(i) + 0.1f));
+    }
+  }
+}
+
+TEST_CASE("DICOM: JPEG 2000 lossless, as GDCM writes it, decodes to the image's voxels", "[dicom]") {
+  // A 16x16 image (GDCM's JPEG 2000 encoder crashes on 6x4; 16x16, 64x64, 128x96 encode),
+  // written by GDCM in this process, read through open_volume (decoded by GDCM in the child).
+  const fs::path dir = test::scratch_dir("dicom-j2k");
+  gdcm::Trace::SetWarning(false);
+  gdcm::Trace::SetError(false);
+  const int w = 16, h = 16;
+  gdcm::ImageWriter writer;
+  gdcm::Image& im = writer.GetImage();
+  im.SetNumberOfDimensions(2);
+  im.SetDimension(0, w);
+  im.SetDimension(1, h);
+  im.SetPhotometricInterpretation(gdcm::PhotometricInterpretation::MONOCHROME2);
+  im.SetPixelFormat(gdcm::PixelFormat(gdcm::PixelFormat::INT16));
+  std::vector<int16_t> px(size_t(w * h));
+  for (int i = 0; i < w * h; ++i) px[size_t(i)] = int16_t((i * 211) % 3001 - 1500);
+  gdcm::DataElement de(gdcm::Tag(0x7fe0, 0x0010));
+  de.SetByteValue(reinterpret_cast<const char*>(px.data()), uint32_t(px.size() * 2));
+  im.SetDataElement(de);
+  gdcm::ImageChangeTransferSyntax change;
+  change.SetTransferSyntax(gdcm::TransferSyntax(gdcm::TransferSyntax::JPEG2000Lossless));
+  change.SetInput(im);
+  REQUIRE(change.Change());
+  writer.SetImage(change.GetOutput());
+  const fs::path out = dir / "j2k.dcm";
+  writer.SetFileName(out.string().c_str());
+  REQUIRE(writer.Write());
+  io::VolumeFileInfo fi;
+  auto vol = io::open_volume(out, &fi);
+  INFO((vol.ok() ? std::string("read") : vol.error().message));
+  REQUIRE(vol.ok());
+  REQUIRE(vol->dims == std::array<int64_t, 3>{w, h, 1});
+  for (int i = 0; i < w * h; ++i) CHECK(vol->value(uint64_t(i)) == double(px[size_t(i)]));
 }

@@ -352,19 +352,18 @@ TEST_CASE("DICOM: duplicate positions, mismatched slices, non-DICOM bytes are on
 }
 
 TEST_CASE("DICOM: the fuzzer's findings are one clear error, not an abort or an overflow", "[dicom]") {
-  // Each aborted inside GDCM (an assertion) or overflowed its raw codec before the checks in
-  // io/src/dicom.cpp, or (regression-2: no transfer syntax, data that looks big-endian) made it
-  // allocate 3.9 GB; regression-8: PALETTE COLOR without its lookup tables; regression-9: a SOP
-  // class GDCM knows as something other than an image.
-  // regression-10 and 11 are stopped by nothing but the decoder's own process: an assertion in a
-  // GDCM codec (BitsStored != BitsAllocated) and a 4 GB allocation from a byte-order guess.
-  for (int k : {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11}) {
+  // 1-11 each aborted inside GDCM (an assertion), overflowed its raw codec, or made it allocate
+  // gigabytes, when GDCM decoded every file; native pixel data is ours to decode now, and our own
+  // walk refuses them (most for tags out of order: a damaged tag). 12 and 13 are compressed (JPEG
+  // lossless, RLE) with damaged pixel data: GDCM's codec asserts (12) or crashes (13, SIGSEGV) in
+  // the decoder's process, which only that process stops.
+  for (int k : {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13}) {
     const auto file = test::source_dir() / "fuzz/corpus/dicom" / ("regression-" + std::to_string(k) + ".dcm");
     auto bytes = read_file(file);
     REQUIRE(bytes.size() > 132);
     auto v = io::read_dicom_series({{file.string(), bytes}}, file.string());
     INFO(file.string() << ": " << (v.ok() ? "read" : v.error().message));
-    CHECK_FALSE(v.ok());
-    if (k == 10) CHECK_THAT(v.error().message, Catch::Contains("GDCM aborted while decoding it"));
+    REQUIRE_FALSE(v.ok());
+    if (k >= 12) CHECK_THAT(v.error().message, Catch::Contains("GDCM aborted while decoding it"));
   }
 }

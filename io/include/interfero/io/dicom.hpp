@@ -1,9 +1,11 @@
 #pragma once
-// DICOM series with GDCM: the files of a folder (or one multi-frame file), one image each, sorted
+// DICOM series: the files of a folder (or one multi-frame file), one image each, sorted
 // by their position along the slice normal (ImagePositionPatient projected on the cross product
 // of ImageOrientationPatient's row and column directions). Rescale slope/intercept are applied
 // per slice (data becomes float32 then, e.g. Hounsfield units); spacing in mm from PixelSpacing
-// and the slices' positions (SliceThickness only for a single slice). Files are parsed from memory.
+// and the slices' positions (SpacingBetweenSlices, else SliceThickness, for a single slice). Native
+// pixel data is decoded here; compressed syntaxes by GDCM in a child process. Files are parsed from
+// memory.
 
 #include <cstddef>
 #include <span>
