@@ -74,6 +74,15 @@ float ifo_sample(vec3 p) {
   return clamp(textureLod(u_volume, c, 0.0).r * P.norm.x + P.norm.y, 0.0, 1.0);
 }
 
+vec3 g_shear;  // the twin's offset in float (the core's per-sample difference)
+
+#ifdef IFO_PL_EXACT
+#include "pl_exact.glsl"
+#define IFO_SEG(a, b) g_seg_a = (a); g_seg_b = (b)
+#else
+#define IFO_SEG(a, b)
+#endif
+
 float ifo_inv_ref_length() { return P.inv_extent.w; }
 float ifo_step() { return P.extent.w; }
 vec3 ifo_ray_dir() { return g_ray_dir; }

@@ -108,8 +108,6 @@ void occupied_segments(vec3 origin, vec3 dir, float step, vec3 shift, inout int 
 bool owned(vec3 p) { return p[BRICK_AXIS] >= P.brick.x && p[BRICK_AXIS] < P.brick.y; }
 #endif
 
-vec3 g_shear;  // the twin's offset in float (the core's per-sample difference)
-
 // A segment inside both rays (or the only ray): primary sample at p, twin at p + shear.
 // Returns true when nothing more along this ray can change any channel.
 bool core_segment(vec3 p, float L, const bool full) {
@@ -119,8 +117,12 @@ bool core_segment(vec3 p, float L, const bool full) {
 #ifdef IFO_TWIN
   const bool own_s = owned(p + g_shear);
   if (own_p != own_s) {
-    if (own_p) ifo_primary(ifo_sample(p), p, L, full);
-    else ifo_twin(ifo_sample(p + g_shear), p + g_shear, L);
+    if (own_p) {
+      ifo_primary(ifo_sample(p), p, L, full);
+    } else {
+      IFO_SEG(g_seg_a + g_shear, g_seg_b + g_shear);
+      ifo_twin(ifo_sample(p + g_shear), p + g_shear, L);
+    }
     return false;
   }
 #endif
@@ -151,7 +153,10 @@ void edge_segment(vec3 entry, vec3 dir, vec3 shear, float a, float b, float t0p,
 #else
   if (bp > ap)
 #endif
+  {
+    IFO_SEG(entry + ap * dir, entry + bp * dir);
     ifo_primary(ifo_sample(pp), pp, bp - ap, false);
+  }
   const float as = max(a, t0s), bs = min(b, t1s);
   const vec3 ps = entry + shear + (0.5 * (as + bs)) * dir;
 #ifdef BRICK_AXIS
@@ -159,7 +164,10 @@ void edge_segment(vec3 entry, vec3 dir, vec3 shear, float a, float b, float t0p,
 #else
   if (bs > as)
 #endif
+  {
+    IFO_SEG(entry + shear + as * dir, entry + shear + bs * dir);
     ifo_twin(ifo_sample(ps), ps, bs - as);
+  }
 }
 #endif
 
@@ -297,8 +305,14 @@ void main() {
 #ifdef SKIP_EMPTY
     occupied_segments(core_entry, dir, step, shear_f, ka, kb);
 #endif
-    for (int k = ka; k < kb; ++k) core_segment(core_entry + dir * ((float(k) + 0.5) * step), step, true);
-    if (tail > 0.0) core_segment(core_entry + dir * (float(n_full) * step + 0.5 * tail), tail, false);
+    for (int k = ka; k < kb; ++k) {
+      IFO_SEG(core_entry + dir * (float(k) * step), core_entry + dir * (float(k + 1) * step));
+      core_segment(core_entry + dir * ((float(k) + 0.5) * step), step, true);
+    }
+    if (tail > 0.0) {
+      IFO_SEG(core_entry + dir * (float(n_full) * step), core_entry + dir * (float(n_full) * step + tail));
+      core_segment(core_entry + dir * (float(n_full) * step + 0.5 * tail), tail, false);
+    }
     // Tail: [c1, u1], one ray inside.
     for (float a = c1; a < u1; a += step) edge_segment(entry, dir, shear_f, a, min(a + step, u1), p0, p1, s0, s1);
   }
@@ -322,9 +336,14 @@ void main() {
 #ifdef SKIP_EMPTY
     occupied_segments(entry, dir, step, vec3(0.0), ka, kb);
 #endif
-    for (int k = ka; k < kb && !done; ++k)
+    for (int k = ka; k < kb && !done; ++k) {
+      IFO_SEG(entry + dir * (float(k) * step), entry + dir * (float(k + 1) * step));
       if (core_segment(entry + dir * ((float(k) + 0.5) * step), step, true)) done = true;
-    if (!done && tail > 0.0) core_segment(entry + dir * (float(n_full) * step + 0.5 * tail), tail, false);
+    }
+    if (!done && tail > 0.0) {
+      IFO_SEG(entry + dir * (float(n_full) * step), entry + dir * (float(n_full) * step + tail));
+      core_segment(entry + dir * (float(n_full) * step + 0.5 * tail), tail, false);
+    }
   }
 #endif
 #ifdef BRICK_AXIS

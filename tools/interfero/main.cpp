@@ -56,6 +56,10 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
                 "Cut the volume into bricks of at most this many MB on the device (default: only when it does not "
                 "fit one image; a small value forces bricks, for tests)");
   c->add_option("--step", r.step_voxels, "Ray step in voxels of the smallest spacing (default 1)");
+  c->add_option("--integrator", r.integrator,
+                "How piecewise-linear channels (the OPD, X-ray attenuation) integrate: midpoint (a sample a step, "
+                "like every channel) or exact (the trilinear field's integral through the map, at any step; "
+                "docs/numerics.md)");
   c->add_option("--wavelength", r.wavelength,
                 "Sets `wavelength` of every mode that takes it: lambda in the volume's length unit (the OPD's "
                 "unit), or auto: the image's OPD range (1st to 99th percentile) spans lambda/4");

@@ -268,6 +268,10 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     s.frame.slab = slab.value();
   }
   s.frame.step_voxels = s.scene.step_voxels;
+  if (r.integrator == "exact") s.frame.integrator = render::Integrator::Exact;
+  else if (r.integrator == "midpoint") s.frame.integrator = render::Integrator::Midpoint;
+  else if (!r.integrator.empty())
+    return input_error(fmt::format("--integrator {}: midpoint or exact", r.integrator));
   s.frame.background = s.scene.background;
   apply_camera(s, 0.0);
   return s;
@@ -366,6 +370,7 @@ Status write_mode_outputs(const Session& s, const render::ModeImage& img, const 
                                        s.frame.camera.forward.x, s.frame.camera.forward.y, s.frame.camera.forward.z,
                                        s.frame.camera.fov_y_deg)},
       {"interfero.step_voxels", fmt::format("{}", s.frame.step_voxels)},
+      {"interfero.integrator", s.frame.integrator == render::Integrator::Exact ? "exact" : "midpoint"},
       {"interfero.display_range", fmt::format("{} {}", img.display_lo, img.display_hi)}};
   for (const auto& [name, value] : img.scalars) {
     attrs["interfero." + name] = fmt::format("{:.9g}", value);

@@ -34,6 +34,7 @@ struct RenderOptions {
   std::string storage;    // "", "auto", "r16" (float data quantised to R16_UNORM, with its error logged)
   std::optional<double> brick_mb;  // largest brick image, MB (1e6 bytes); forces bricks when small
   std::optional<double> step_voxels;
+  std::string integrator;  // "", "midpoint", "exact": how piecewise-linear channels integrate
   // Mode parameters: --param MODE.KEY=VALUE, and aliases set on every mode whose schema has the key.
   std::vector<std::string> params;
   std::string wavelength;  // length units, or "auto"

@@ -62,7 +62,7 @@ std::string to_vec4(uint32_t n, const std::string& x) {
 
 // The hooks of a piecewise-linear channel: its map from its parameters, copied to registers per ray
 // (lavapipe does not hoist uniform-array loads out of the sample loop: 125 against 98 ms a frame).
-std::string pl_hooks(size_t ramps) {
+std::string pl_hooks(size_t ramps, bool exact) {
   const size_t n = std::max<size_t>(ramps, 1);
   std::string s = fmt::format("float IFO_CH(base);\nvec3 IFO_CH(ramp)[{}];\n", n);
   s += "void IFO_CH(init)() {\n  IFO_CH(base) = IFO_PARAM(0).x;\n";
@@ -70,10 +70,60 @@ std::string pl_hooks(size_t ramps) {
   s += "float IFO_CH(map)(float v) {\n  float f = IFO_CH(base);\n";
   s += fmt::format("  for (int i = 0; i < {}; ++i) f += IFO_CH(ramp)[i].z * clamp((v - IFO_CH(ramp)[i].x) * IFO_CH(ramp)[i].y, 0.0, 1.0);\n", ramps);
   s += "  return f;\n}\n";
-  s += "vec4 IFO_CH(sample)(float v, vec3 p, float L, const bool full) { return vec4(IFO_CH(map)(v) * L); }\n";
-  s += "vec4 IFO_CH(sample_pair)(float v, float vt, vec3 p, float L, const bool full) {\n"
-       "  return vec4((IFO_CH(map)(v) - IFO_CH(map)(vt)) * L);\n}\n";
-  s += "vec4 IFO_CH(sample_twin)(float vt, vec3 p, float L) { return vec4(-IFO_CH(map)(vt) * L); }\n";
+  if (!exact) {
+    s += "vec4 IFO_CH(sample)(float v, vec3 p, float L, const bool full) { return vec4(IFO_CH(map)(v) * L); }\n";
+    s += "vec4 IFO_CH(sample_pair)(float v, float vt, vec3 p, float L, const bool full) {\n"
+         "  return vec4((IFO_CH(map)(v) - IFO_CH(map)(vt)) * L);\n}\n";
+    s += "vec4 IFO_CH(sample_twin)(float vt, vec3 p, float L) { return vec4(-IFO_CH(map)(vt) * L); }\n";
+    return s;
+  }
+  // Exact (engine/shaders/pl_exact.glsl): the map's integral over each lattice piece of the segment
+  // [g_seg_a, g_seg_b]; a twin's segment is the same one shifted by the shear.
+  s += "float IFO_CH(piece)(vec3 d, float S) {\n  float r = IFO_CH(base) * S;\n";
+  s += fmt::format("  for (int i = 0; i < {}; ++i) r += IFO_CH(ramp)[i].z * ifo_ramp_integral(d, S, IFO_CH(ramp)[i].x, "
+                   "IFO_CH(ramp)[i].y);\n  return r;\n}}\n",
+                   ramps);
+  s += R"(float IFO_CH(exact)(vec3 a, vec3 b) {
+  const float len = distance(a, b);
+  if (!(len > 0.0)) return 0.0;
+  const vec3 qa = ifo_lattice(a);
+  const vec3 dq = (ifo_lattice(b) - qa) / len;  // lattice units per length unit
+  ivec3 cell = ivec3(floor(qa));
+  ivec3 stepv = ivec3(0);
+  vec3 t_next = vec3(3.0e38), t_delta = vec3(3.0e38);
+  for (int ax = 0; ax < 3; ++ax) {
+    if (dq[ax] > 0.0) {
+      stepv[ax] = 1;
+      t_next[ax] = (float(cell[ax] + 1) - qa[ax]) / dq[ax];
+      t_delta[ax] = 1.0 / dq[ax];
+    } else if (dq[ax] < 0.0) {
+      // (on a plane going down: the cell below)
+      if (float(cell[ax]) == qa[ax]) cell[ax] -= 1;
+      stepv[ax] = -1;
+      t_next[ax] = (float(cell[ax]) - qa[ax]) / dq[ax];
+      t_delta[ax] = -1.0 / dq[ax];
+    }
+  }
+  float s = 0.0, total = 0.0;
+  for (int guard = 0; guard < 4096; ++guard) {
+    const float e = min(min(t_next.x, t_next.y), min(t_next.z, len));
+    if (e > s) {
+      total += IFO_CH(piece)(ifo_load_piece(cell, qa + dq * s - vec3(cell), dq), e - s);
+      s = e;
+    }
+    if (e >= len) break;
+    if (t_next.x <= t_next.y && t_next.x <= t_next.z) { cell.x += stepv.x; t_next.x += t_delta.x; }
+    else if (t_next.y <= t_next.z) { cell.y += stepv.y; t_next.y += t_delta.y; }
+    else { cell.z += stepv.z; t_next.z += t_delta.z; }
+  }
+  return total;
+}
+vec4 IFO_CH(sample)(float v, vec3 p, float L, const bool full) { return vec4(IFO_CH(exact)(g_seg_a, g_seg_b)); }
+vec4 IFO_CH(sample_pair)(float v, float vt, vec3 p, float L, const bool full) {
+  return vec4(IFO_CH(exact)(g_seg_a, g_seg_b) - IFO_CH(exact)(g_seg_a + g_shear, g_seg_b + g_shear));
+}
+vec4 IFO_CH(sample_twin)(float vt, vec3 p, float L) { return vec4(-IFO_CH(exact)(g_seg_a, g_seg_b)); }
+)";
   return s;
 }
 
@@ -159,7 +209,7 @@ std::array<float, 4> combine_identity(uint32_t combine) {
   return {0, 0, 0, 0};
 }
 
-ChannelProgram channel_program(const std::vector<ChannelSpec>& channels) {
+ChannelProgram channel_program(const std::vector<ChannelSpec>& channels, bool exact) {
   ChannelProgram prog;
   prog.can_terminate = !channels.empty();
   for (const auto& c : channels) {
@@ -179,7 +229,8 @@ ChannelProgram channel_program(const std::vector<ChannelSpec>& channels) {
       prog.params.insert(prog.params.end(), r.ramps.begin(), r.ramps.end());
       const size_t own = prog.params.size();
       prog.params.insert(prog.params.end(), c.params.begin(), c.params.end());
-      g += pl_hooks(r.ramps.size());
+      g += pl_hooks(r.ramps.size(), exact);
+      prog.pl_exact = prog.pl_exact || exact;
       // A store of the channel's own reads its parameters after the map's.
       g += fmt::format("#undef IFO_PARAM\n#define IFO_PARAM(k) ifo_channel_params[{} + (k)]\n", own);
       g += c.source.empty() ? std::string("vec4 IFO_CH(store)(vec4 s) { return s; }\n") : "#line 1\n" + c.source + "\n";
@@ -260,6 +311,7 @@ std::string ray_cast_source(const ChannelProgram& prog, size_t channels, const R
   def("IFO_CHANNELS", std::to_string(channels));
   def("IFO_PARAM_VEC4S", std::to_string(prog.params.size()));
   if (prog.twin) def("IFO_TWIN", "1");
+  if (prog.pl_exact) def("IFO_PL_EXACT", "1");
   if (prog.can_terminate) def("IFO_CAN_TERMINATE", "1");
   if (v.step_is_ref) def("IFO_STEP_IS_REF", "1");
   if (v.bare) def("BARE_SAMPLING", "1");

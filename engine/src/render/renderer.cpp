@@ -622,7 +622,15 @@ Status Renderer::Impl::add_ray_cast(graph::FrameGraph& graph_, const FrameSettin
     p.circle[3] = 1.0f;
   }
   const bool step_is_ref = s.step_voxels == 1.0;
-  const ChannelProgram prog = channel_program(rc.channels);
+  const ChannelProgram prog = channel_program(rc.channels, s.integrator == Integrator::Exact);
+  // An exact channel reads the cells its whole segment crosses, half a step either side of the
+  // sample point: bricks and empty-space cells cover half a voxel beyond their faces.
+  if (prog.pl_exact && s.step_voxels > 1.0) {
+    if (I.volume->bricked())
+      return input_error(fmt::format("the exact integrator on a bricked volume needs a step of at most one voxel (--step {})",
+                                     s.step_voxels));
+    skip = false;
+  }
   const std::vector<std::array<float, 4>> channel_params = prog.params;
 
   graph::PassDesc pass;

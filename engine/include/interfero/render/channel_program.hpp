@@ -40,10 +40,13 @@ struct ChannelProgram {
   std::string glsl;
   std::vector<std::array<float, 4>> params;  // binding 7, every channel's IFO_PARAM(k) at its offset
   bool twin = false, can_terminate = false;
+  bool pl_exact = false;  // some piecewise-linear channel is integrated exactly (IFO_PL_EXACT)
 };
 constexpr uint32_t kFirstOutputBinding = 8;
 constexpr uint32_t kMaxChannelsPerCast = 8;
-ChannelProgram channel_program(const std::vector<ChannelSpec>& channels);
+// `exact`: piecewise-linear channels integrate their map exactly along each segment
+// (engine/shaders/pl_exact.glsl) instead of at its midpoint.
+ChannelProgram channel_program(const std::vector<ChannelSpec>& channels, bool exact = false);
 
 // The whole ray-cast shader for a cast: #version, the variant's defines, ray_head.glsl, the glue,
 // ray_loop.glsl (the includes resolve from the engine's shader folder).

@@ -28,10 +28,16 @@
 
 namespace interfero::render {
 
+// How piecewise-linear channels (the OPD's index map, the X-ray example's attenuation) integrate
+// along a ray: at each segment's midpoint like every channel, or exactly (the trilinear field's
+// integral through the map, engine/shaders/pl_exact.glsl; docs/numerics.md).
+enum class Integrator { Midpoint, Exact };
+
 struct FrameSettings {
   int width = 640, height = 480;
   scene::Camera camera;
   double step_voxels = 1.0;  // in voxels of the smallest spacing
+  Integrator integrator = Integrator::Midpoint;
   std::array<double, 3> background{0, 0, 0};
   // Front-to-back compositing stops once the accumulated opacity reaches this.
   double termination_alpha = 0.999;
