@@ -122,3 +122,21 @@ TEST_CASE("bricked float volumes along a non-cell-multiple axis, slab clipped", 
   const Outputs ref = render_modes(c, {});
   require_same(ref, render_modes(c, {texels / 4, 0}), "float, slab");
 }
+
+TEST_CASE("bricked volumes with the exact integrator: the OPD and dOPD of one image, slab clipped", "[bricks][exact][gpu]") {
+  // The exact integrator reads every cell a segment crosses, up to half a step beyond the sample
+  // that decides the brick: with a step of one voxel that stays inside the half voxel of halo.
+  auto c = test::make_case(scene::make_phantom("cell", 56).take(), 96, 72);
+  c.frame.integrator = render::Integrator::Exact;
+  const uint64_t texels = c.volume.voxel_count() * 2;
+  for (const auto& [label, azimuth, elevation] :
+       {std::tuple{"three-quarter view", 45.0, 30.0}, std::tuple{"from below", 200.0, -50.0}}) {
+    c.frame.camera = scene::orbit_camera(c.volume.extent(), azimuth, elevation, 30);
+    c.frame.slab.reset();
+    const Outputs ref = render_modes(c, {});
+    require_same(ref, render_modes(c, {texels / 3, 0}), std::string(label) + ", exact");
+    c.frame.slab = scene::Slab{glm::normalize(glm::dvec3(0.3, 0.2, 1.0)), 28.0, 14.0};
+    const Outputs slab_ref = render_modes(c, {});
+    require_same(slab_ref, render_modes(c, {texels / 3, 0}), std::string(label) + ", exact, slab");
+  }
+}

@@ -117,7 +117,8 @@ int main(int argc, char** argv) {
   bench->add_flag("--json", bo.json, "Print one JSON object");
   std::string sweep, bench_out = "out/bench";
   bench->add_option("--sweep", sweep,
-                    "step: render each mode at steps 2, 1, 0.5, 0.25 voxel; report ms per frame beside the error "
+                    "step: render each mode at steps 2, 1, 0.5, 0.25 voxel (and the OPD/dOPD modes with the exact "
+                    "integrator at 4, 2, 1); report ms per frame beside the error "
                     "against the exact reference; write DIR/sweep.csv and DIR/sweep.svg")
       ->check(CLI::IsMember({"step"}));
   bench->add_option("--out", bench_out, "Folder for the sweep's CSV and plot (default out/bench)");

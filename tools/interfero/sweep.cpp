@@ -204,16 +204,25 @@ Status cmd_sweep(const GlobalOptions& g, const RenderOptions& ro, const BenchOpt
     } else {
       image_ref = dvr_ref;
     }
-    for (double step : steps) {
+    // The midpoint rule at each step; for a mode whose field is a piecewise-linear channel (the OPD,
+    // the dOPD), the exact integrator too, at steps where the midpoint rule is far off.
+    std::vector<std::pair<double, render::Integrator>> runs;
+    for (double step : steps) runs.push_back({step, render::Integrator::Midpoint});
+    if (pc || dic) {
+      names.push_back(m.name + "+exact");
+      for (double step : {4.0, 2.0, 1.0}) runs.push_back({step, render::Integrator::Exact});
+    }
+    for (const auto& [step, integrator] : runs) {
       s.renderer->clear_modes();
       IFO_TRY(loaded, s.registry->load(m.name));
       IFO_TRY_STATUS(s.renderer->add_mode(*loaded, params.dump()));
       s.frame.step_voxels = step;
+      s.frame.integrator = integrator;
       s.set_azimuth_offset(0);
       IFO_TRY(images, s.renderer->render(s.frame));
       const auto& img = images.front();
       Row row;
-      row.mode = m.name;
+      row.mode = integrator == render::Integrator::Exact ? m.name + "+exact" : m.name;
       row.step = step;
       const Err ie = compare(img.rgba, image_ref, 4, 3);
       row.image_rms = ie.rms;
@@ -231,10 +240,11 @@ Status cmd_sweep(const GlobalOptions& g, const RenderOptions& ro, const BenchOpt
       if (!timed) return timed.error();
       row.median_ms = timed->median_ms;
       rows.push_back(row);
-      spdlog::info("sweep: {} step {}: {:.1f} ms", m.name, step, row.median_ms);
+      spdlog::info("sweep: {} step {}: {:.1f} ms", row.mode, step, row.median_ms);
     }
   }
   s.frame.step_voxels = s.scene.step_voxels;
+  s.frame.integrator = render::Integrator::Midpoint;
 
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
@@ -249,6 +259,7 @@ Status cmd_sweep(const GlobalOptions& g, const RenderOptions& ro, const BenchOpt
                 r.field_max, r.field_rel_rms, r.image_rms, r.image_max);
   }
   for (const auto& m : names) {
+    if (m.size() > 6 && m.compare(m.size() - 6, 6, "+exact") == 0) continue;  // (no order: exact at every step)
     if (!sweep_field(m).empty())
       std::printf("observed convergence order, %s %s: %.2f (least squares over steps 2..0.25)\n", m.c_str(),
                   sweep_field(m).c_str(), order(rows, m, false));
