@@ -41,24 +41,32 @@ float ifo_f(float s) {
   return mix(y.x, y.y, u.x);
 }
 
-// Loads cell `cell` as the current piece's and returns f' along it as a quadratic
-// (d.x + d.y s + d.z s^2): only where f turns and Newton's steps need it.
-vec3 ifo_load_piece(ivec3 cell, vec3 u0, vec3 du) {
+float g_cell_min, g_cell_max;  // bounds of f on the current piece (its cell's extreme corners)
+
+// Loads cell `cell` as the current piece's (its corners, their bounds, u along the piece).
+void ifo_load_piece(ivec3 cell, vec3 u0, vec3 du) {
   const ivec3 hi = textureSize(u_volume, 0) - 1;
   g_cell_lo = vec4(ifo_texel(cell, hi), ifo_texel(cell + ivec3(1, 0, 0), hi), ifo_texel(cell + ivec3(0, 1, 0), hi),
                    ifo_texel(cell + ivec3(1, 1, 0), hi));
   g_cell_hi = vec4(ifo_texel(cell + ivec3(0, 0, 1), hi), ifo_texel(cell + ivec3(1, 0, 1), hi),
                    ifo_texel(cell + ivec3(0, 1, 1), hi), ifo_texel(cell + ivec3(1, 1, 1), hi));
+  const vec4 lo4 = min(g_cell_lo, g_cell_hi), hi4 = max(g_cell_lo, g_cell_hi);
+  g_cell_min = min(min(lo4.x, lo4.y), min(lo4.z, lo4.w));
+  g_cell_max = max(max(hi4.x, hi4.y), max(hi4.z, hi4.w));
   g_u0 = u0;
   g_du = du;
+}
+
+// f' along the current piece as a quadratic (d.x + d.y s + d.z s^2): only where f may cross a
+// ramp's end inside the piece (where it turns, and Newton's steps).
+vec3 ifo_piece_slope() {
   // f = k0 + k1 x + k2 y + k3 z + k4 xy + k5 yz + k6 xz + k7 xyz in local coordinates, then along u(s).
   const float v000 = g_cell_lo.x, v100 = g_cell_lo.y, v010 = g_cell_lo.z, v110 = g_cell_lo.w;
   const float v001 = g_cell_hi.x, v101 = g_cell_hi.y, v011 = g_cell_hi.z, v111 = g_cell_hi.w;
   const float k1 = v100 - v000, k2 = v010 - v000, k3 = v001 - v000;
   const float k4 = v110 - v010 - v100 + v000, k5 = v011 - v001 - v010 + v000, k6 = v101 - v001 - v100 + v000;
   const float k7 = v111 - v011 - v101 - v110 + v100 + v001 + v010 - v000;
-  const float x0 = u0.x, y0 = u0.y, z0 = u0.z, dx = du.x, dy = du.y, dz = du.z;
-  // The cubic's s, s^2, s^3 coefficients; f' from them.
+  const float x0 = g_u0.x, y0 = g_u0.y, z0 = g_u0.z, dx = g_du.x, dy = g_du.y, dz = g_du.z;
   const float c1 = k1 * dx + k2 * dy + k3 * dz + k4 * (x0 * dy + dx * y0) + k5 * (y0 * dz + dy * z0) +
                    k6 * (x0 * dz + dx * z0) + k7 * (dx * y0 * z0 + x0 * dy * z0 + x0 * y0 * dz);
   const float c2 = k4 * dx * dy + k5 * dy * dz + k6 * dx * dz + k7 * (dx * dy * z0 + dx * y0 * dz + x0 * dy * dz);

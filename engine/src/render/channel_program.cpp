@@ -41,7 +41,7 @@ std::string check_map(const IfoMapPoint* pts, uint32_t n, const char* what, bool
 // (they add nothing). The same form the transfer function and the index map always had.
 struct Ramps {
   float base = 0;
-  std::vector<std::array<float, 4>> ramps;  // v_i, 1 / dv_i (huge for a jump), dy_i, 0
+  std::vector<std::array<float, 4>> ramps;  // v_i, 1 / dv_i (huge for a jump), dy_i, v_i+1
 };
 Ramps ramps_of(const std::vector<IfoMapPoint>& m) {
   Ramps r;
@@ -49,7 +49,8 @@ Ramps ramps_of(const std::vector<IfoMapPoint>& m) {
   for (size_t i = 0; i + 1 < m.size(); ++i) {
     if (m[i + 1].y == m[i].y) continue;
     const double dv = double(m[i + 1].v) - double(m[i].v);
-    r.ramps.push_back({m[i].v, dv > 0 ? float(1.0 / dv) : 3.0e38f, float(double(m[i + 1].y) - double(m[i].y)), 0.0f});
+    // (v1, the ramp's end, for the exact integrator's bounds tests: v0 for a jump)
+    r.ramps.push_back({m[i].v, dv > 0 ? float(1.0 / dv) : 3.0e38f, float(double(m[i + 1].y) - double(m[i].y)), m[i + 1].v});
   }
   return r;
 }
@@ -64,9 +65,9 @@ std::string to_vec4(uint32_t n, const std::string& x) {
 // (lavapipe does not hoist uniform-array loads out of the sample loop: 125 against 98 ms a frame).
 std::string pl_hooks(size_t ramps, bool exact) {
   const size_t n = std::max<size_t>(ramps, 1);
-  std::string s = fmt::format("float IFO_CH(base);\nvec3 IFO_CH(ramp)[{}];\n", n);
+  std::string s = fmt::format("float IFO_CH(base);\nvec4 IFO_CH(ramp)[{}];\n", n);
   s += "void IFO_CH(init)() {\n  IFO_CH(base) = IFO_PARAM(0).x;\n";
-  s += fmt::format("  for (int i = 0; i < {}; ++i) IFO_CH(ramp)[i] = IFO_PARAM(1 + i).xyz;\n}}\n", ramps);
+  s += fmt::format("  for (int i = 0; i < {}; ++i) IFO_CH(ramp)[i] = IFO_PARAM(1 + i);\n}}\n", ramps);
   s += "float IFO_CH(map)(float v) {\n  float f = IFO_CH(base);\n";
   s += fmt::format("  for (int i = 0; i < {}; ++i) f += IFO_CH(ramp)[i].z * clamp((v - IFO_CH(ramp)[i].x) * IFO_CH(ramp)[i].y, 0.0, 1.0);\n", ramps);
   s += "  return f;\n}\n";
@@ -79,9 +80,29 @@ std::string pl_hooks(size_t ramps, bool exact) {
   }
   // Exact (engine/shaders/pl_exact.glsl): the map's integral over each lattice piece of the segment
   // [g_seg_a, g_seg_b]; a twin's segment is the same one shifted by the shear.
-  s += "float IFO_CH(piece)(vec3 d, float S) {\n  float r = IFO_CH(base) * S;\n";
-  s += fmt::format("  for (int i = 0; i < {}; ++i) r += IFO_CH(ramp)[i].z * ifo_ramp_integral(d, S, IFO_CH(ramp)[i].x, "
-                   "IFO_CH(ramp)[i].y);\n  return r;\n}}\n",
+  // A ramp the piece's bounds (its cell's corners) leave below, above or inside costs nothing or
+  // the one integral of f the piece shares; only a ramp's end inside the bounds needs the crossings.
+  s += fmt::format(R"(float IFO_CH(piece)(float S) {{
+  float r = IFO_CH(base) * S, integral_f = 0.0;
+  bool have_integral = false;
+  for (int i = 0; i < {}; ++i) {{
+    const vec4 q = IFO_CH(ramp)[i];  // v0, k, dy, v1
+    if (g_cell_max <= q.x) continue;
+    if (g_cell_min >= q.w) {{
+      r += q.z * S;
+    }} else if (g_cell_min >= q.x && g_cell_max <= q.w) {{
+      if (!have_integral) {{
+        integral_f = ifo_f_int(0.0, S);
+        have_integral = true;
+      }}
+      r += q.z * q.y * (integral_f - q.x * S);
+    }} else {{
+      r += q.z * ifo_ramp_integral(ifo_piece_slope(), S, q.x, q.y);
+    }}
+  }}
+  return r;
+}}
+)",
                    ramps);
   s += R"(float IFO_CH(exact)(vec3 a, vec3 b) {
   const float len = distance(a, b);
@@ -108,7 +129,10 @@ std::string pl_hooks(size_t ramps, bool exact) {
   for (int guard = 0; guard < 4096; ++guard) {
     const float e = min(min(t_next.x, t_next.y), min(t_next.z, len));
     if (e > s) {
-      total += IFO_CH(piece)(ifo_load_piece(cell, qa + dq * s - vec3(cell), dq), e - s);
+      // (all eight corners a piece: keeping the face two cells share was measured 2.3x slower on
+      // lavapipe, whose SIMD lanes then run every axis's branch)
+      ifo_load_piece(cell, qa + dq * s - vec3(cell), dq);
+      total += IFO_CH(piece)(e - s);
       s = e;
     }
     if (e >= len) break;
