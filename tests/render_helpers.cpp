@@ -71,7 +71,12 @@ std::vector<double> to_double(const std::vector<float>& v) { return {v.begin(), 
 
 std::vector<double> channel(const render::ModeImage& img, const std::string& name) {
   for (const auto& e : img.extra)
-    if (e.name == name) return to_double(e.values);
+    if (e.name == name) {
+      std::vector<double> v = to_double(e.values);
+      // (a compensated channel: both words, added in double)
+      for (size_t i = 0; i < e.low.size() && i < v.size(); ++i) v[i] += double(e.low[i]);
+      return v;
+    }
   FAIL("mode image has no channel " << name);
   return {};
 }

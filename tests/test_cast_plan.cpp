@@ -71,7 +71,7 @@ TEST_CASE("plan host: channels get handles, refusals carry their reason back", "
   Builder other(1);
   CHECK(other.b.name_of(h[0]) == nullptr);
 
-  // Malformed: a map going back in v, over with one float, an unknown flag, the reserved pair.
+  // Malformed: a map going back in v, over with one float, an unknown flag, a pair without room.
   auto back = pl_channel("org.test.back", {{0.5f, 0}, {0.2f, 1}});
   CHECK(m.cast({back}, kFull, h, why) == IFO_ERROR_INTERNAL);
   CHECK_THAT(std::string(why.text), Catch::Contains("goes back in v at point 1"));
@@ -81,9 +81,12 @@ TEST_CASE("plan host: channels get handles, refusals carry their reason back", "
   over.combine = IFO_COMBINE_OVER;
   CHECK(m.cast({over}, kFull, h, why) == IFO_ERROR_INTERNAL);
   CHECK_THAT(std::string(why.text), Catch::Contains("its state is 4 floats, not 1"));
+  // The compensated pair needs room for its two words; given it, the channel is taken.
   auto pair = pl_channel("org.test.pair", kMap, IFO_CHANNEL_COMPENSATED_OUTPUT);
   CHECK(m.cast({pair}, kFull, h, why) == IFO_ERROR_INTERNAL);
-  CHECK_THAT(std::string(why.text), Catch::Contains("not provided by this host yet"));
+  CHECK_THAT(std::string(why.text), Catch::Contains("needs a one-float \"sum\" channel with an RGBA32F output"));
+  pair.output_format = IFO_FORMAT_RGBA32F;
+  CHECK(m.cast({pair}, kFull, h, why) == IFO_OK);
   // The user's mistake stays an input error.
   CHECK(m.cast({pl_channel("org.test.dopd", kMap, IFO_CHANNEL_TWIN)}, kFull, h, why, std::nanf(""), 0) == IFO_ERROR_INPUT);
   CHECK_THAT(std::string(why.text), Catch::Contains("a non-finite shear"));
@@ -153,7 +156,7 @@ TEST_CASE("merging: one cast per region and shear, each channel once, shared cha
   CHECK(e.mask.at(lensed.key) == 1);
 }
 
-TEST_CASE("a channel without an empty map keeps its cast from skipping; more than 8 maps do too", "[plan]") {
+TEST_CASE("a channel without an empty map keeps its cast from skipping, and more than 8 maps do too", "[plan]") {
   std::map<std::string, CastRequest> casts;
   ChannelSpec never;
   never.identity = "never";

@@ -163,7 +163,7 @@ TEST_CASE("graph resources pool by shape: a name keeps its resource while used, 
   CHECK(pool.bytes() == 0);
 }
 
-TEST_CASE("a pass whose outputs moved to another resource runs again; undeclared passes are forgotten", "[graph][pool]") {
+TEST_CASE("a pass whose outputs moved to another resource runs again, and undeclared passes are forgotten", "[graph][pool]") {
   FrameGraph g;
   g.set_external("volume", 1);
   int runs = 0;

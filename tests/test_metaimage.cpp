@@ -187,7 +187,7 @@ TEST_CASE("MetaImage and NRRD 2-D images are one-slice volumes, with a note", "[
   }
 }
 
-TEST_CASE("MetaImage: channels are refused with their count or one is picked; the transform is reported", "[metaimage]") {
+TEST_CASE("MetaImage: channels are refused with their count or one is picked, and the transform is reported", "[metaimage]") {
   const auto dir = test::scratch_dir("mha_channels");
   write_file(dir / "rgb.mha",
              "ObjectType = Image\nNDims = 3\nDimSize = 2 1 1\nOffset = 1 2 3\nTransformMatrix = 0 1 0 1 0 0 0 0 1\n"

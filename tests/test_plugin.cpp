@@ -88,7 +88,7 @@ TEST_CASE("INTERFERO_PLUGIN_PATH folders come before the binary's own", "[plugin
   CHECK(dirs[2].filename() == "modes");
 }
 
-TEST_CASE("the built-in modes describe their parameters; a malformed schema is refused", "[plugin]") {
+TEST_CASE("the built-in modes describe their parameters, and a malformed schema is refused", "[plugin]") {
   auto pcvr = plugin::load_mode_file(modes_dir() / "libifo-mode-pcvr.so", "pcvr");
   REQUIRE(pcvr.ok());
   const auto& ps = pcvr.value()->schema();

@@ -87,7 +87,7 @@ TEST_CASE("two modes asking for the same channel share one ray-cast pass", "[gra
   REQUIRE_VALIDATION_CLEAN();
 }
 
-TEST_CASE("mode parameter errors name the JSON path; exceptions never cross the boundary", "[plugin][gpu]") {
+TEST_CASE("mode parameter errors name the JSON path, and exceptions never cross the boundary", "[plugin][gpu]") {
   auto v = scene::make_phantom("blobs", 8).take();
   auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "blobs").take();
   auto r = make_renderer(v, st);
@@ -109,7 +109,7 @@ TEST_CASE("mode parameter errors name the JSON path; exceptions never cross the 
   REQUIRE_VALIDATION_CLEAN();
 }
 
-TEST_CASE("a request the host refuses is logged, and its reason reaches the mode; an input mistake stays an input error", "[plugin][gpu]") {
+TEST_CASE("a request the host refuses is logged, and its reason reaches the mode, and an input mistake stays an input error", "[plugin][gpu]") {
   auto v = scene::make_phantom("blobs", 8).take();
   auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "blobs").take();
   auto mode = test::test_registry().load("culltest").value();

@@ -112,7 +112,7 @@ TEST_CASE("viewer: --screenshot FILE --frames N renders N frames, writes the las
   CHECK(std::abs(int(img.rgba[mid]) - int(img.rgba[corner])) + std::abs(int(img.rgba[mid + 1]) - int(img.rgba[corner + 1])) > 10);
 }
 
-TEST_CASE("viewer: an edit the modes refuse is shown and undone; the last good state stays", "[viewer]") {
+TEST_CASE("viewer: an edit the modes refuse is shown and undone, and the last good state stays", "[viewer]") {
   const fs::path dir = test::scratch_dir("viewer_edit_refused");
   {
     std::ofstream s(dir / "edit.txt");
@@ -268,7 +268,7 @@ TEST_CASE("viewer: real X input orbits, places a wavelength point (Ctrl+click) a
   CHECK(saved["camera"]["pan"][1].get<double>() == Approx(0.0).margin(0.003));
 }
 
-TEST_CASE("viewer: a volume file loads behind a progress bar that counts its bytes; a bad one is one error", "[viewer]") {
+TEST_CASE("viewer: a volume file loads behind a progress bar that counts its bytes, and a bad one is one error", "[viewer]") {
   const fs::path dir = test::scratch_dir("viewer_progress");
   // 192^3 float32 (28.3 MB) with a JSON sidecar.
   const int n = 192;
@@ -318,7 +318,7 @@ TEST_CASE("viewer: the panel docks on either side and hides", "[viewer]") {
   CHECK(right_left_side < 0.5);  // with the panel on the right, the left strip is the bare image
 }
 
-TEST_CASE("viewer: a lens's own parameters; a scene saved and loaded again restores the image", "[viewer]") {
+TEST_CASE("viewer: a lens's own parameters, and a scene saved and loaded again restores the image", "[viewer]") {
   const fs::path dir = test::scratch_dir("viewer_load");
   {
     std::ofstream s(dir / "load.txt");

@@ -387,7 +387,12 @@ Status write_mode_outputs(const Session& s, const render::ModeImage& img, const 
     for (size_t i = 0; i < n; ++i) ch.values[i] = img.rgba[4 * i + c];
     chans.push_back(std::move(ch));
   }
-  for (const auto& e : img.extra) chans.push_back({e.name, e.unit, e.values});
+  for (const auto& e : img.extra) {
+    chans.push_back({e.name, e.unit, e.values});
+    // A compensated value's remainder beside it: name + name_lo, added in double, is the value to
+    // about twice float's precision (an OPD of 1e4 wavelengths keeps its phase).
+    if (!e.low.empty()) chans.push_back({e.name + "_lo", e.unit + ", the remainder of " + e.name, e.low});
+  }
   IFO_TRY_STATUS(io::write_exr(dir / (stem + ".exr"), img.width, img.height, chans, attrs, s.inputs));
   std::map<std::string, std::string> text = {{"Software", "interfero"},
                                              {"interfero.mode", img.mode},

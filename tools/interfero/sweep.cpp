@@ -52,7 +52,15 @@ struct Err {
   double rms = 0, max = 0, ref_rms = 0;
 };
 
-Err compare(const std::vector<float>& got, const std::vector<double>& ref, size_t stride = 1, size_t channels = 1) {
+// A field channel's values, with a compensated channel's remainder added in double.
+std::vector<double> two_words(const render::ExtraChannel& e) {
+  std::vector<double> v(e.values.begin(), e.values.end());
+  for (size_t i = 0; i < e.low.size(); ++i) v[i] += double(e.low[i]);
+  return v;
+}
+
+template <class T>
+Err compare(const std::vector<T>& got, const std::vector<double>& ref, size_t stride = 1, size_t channels = 1) {
   Err e;
   double s2 = 0, r2 = 0;
   size_t n = 0;
@@ -228,7 +236,7 @@ Status cmd_sweep(const GlobalOptions& g, const RenderOptions& ro, const BenchOpt
       row.image_rms = ie.rms;
       row.image_max = ie.max;
       if (!field_ref.empty()) {
-        const Err fe = compare(img.extra.front().values, field_ref);
+        const Err fe = compare(two_words(img.extra.front()), field_ref);
         row.field_rms = fe.rms;
         row.field_max = fe.max;
         row.field_rel_rms = fe.ref_rms > 0 ? fe.rms / fe.ref_rms : 0;

@@ -191,10 +191,12 @@ ChannelCheck check_channel(const IfoChannelDesc& d) {
   s.state_size = d.state_size;
   if (s.combine == IFO_COMBINE_OVER && s.state_size != 4)
     return fail(fmt::format("{}: an \"over\" channel composites (rgb * a, a): its state is 4 floats, not {}", who, s.state_size));
-  constexpr uint32_t known = IFO_CHANNEL_TWIN | IFO_CHANNEL_WHOLE_RAY;
-  if (d.flags & IFO_CHANNEL_COMPENSATED_OUTPUT)
-    return fail(who + ": IFO_CHANNEL_COMPENSATED_OUTPUT (the two-word sum) is not provided by this host yet");
+  constexpr uint32_t known = IFO_CHANNEL_TWIN | IFO_CHANNEL_WHOLE_RAY | IFO_CHANNEL_COMPENSATED_OUTPUT;
   if (d.flags & ~known) return fail(fmt::format("{}: unknown flags 0x{:x}", who, d.flags & ~known));
+  if ((d.flags & IFO_CHANNEL_COMPENSATED_OUTPUT) &&
+      (d.combine != IFO_COMBINE_SUM || d.state_size != 1 || d.output_format != IFO_FORMAT_RGBA32F))
+    return fail(who + ": IFO_CHANNEL_COMPENSATED_OUTPUT needs a one-float \"sum\" channel with an RGBA32F output "
+                      "(x: the rounded sum, y: its remainder)");
   s.flags = d.flags;
   if (s.twin() && s.combine != IFO_COMBINE_SUM)
     return fail(fmt::format("{}: a twin channel sums (primary minus twin); combine \"{}\" has no difference", who,
@@ -279,7 +281,12 @@ ChannelProgram channel_program(const std::vector<ChannelSpec>& channels, bool ex
     g += fmt::format("layout(set = 0, binding = {}, {}) uniform IFO_OUT_ACCESS image2D ifo_out{};\n", kFirstOutputBinding + i,
                      c.format == IFO_FORMAT_R32F ? "r32f" : "rgba32f", i);
     begin += fmt::format("  ifo_s{} = {}({:.9g});\n  ch{}_init();\n", i, T, id[0], i);
-    load += fmt::format("  ifo_s{} = imageLoad(ifo_out{}, px){};\n", i, i, sw);
+    if (c.compensated()) {
+      // Both words carried between bricks: the sum and its compensation.
+      load += fmt::format("  {{\n    const vec4 t = imageLoad(ifo_out{0}, px);\n    ifo_s{0} = t.x;\n    ifo_c{0} = t.y;\n  }}\n", i);
+    } else {
+      load += fmt::format("  ifo_s{} = imageLoad(ifo_out{}, px){};\n", i, i, sw);
+    }
     std::string add;  // how a contribution x (a vec4 expression) joins the state
     std::string fin = fmt::format("ifo_s{}", i);
     switch (c.combine) {
@@ -294,6 +301,10 @@ ChannelProgram channel_program(const std::vector<ChannelSpec>& channels, bool ex
         add = fmt::format("ifo_add{}(({}){})", i, "{}", sw);
         fin = fmt::format("ifo_fin{}", i);
         end += fmt::format("  precise {} ifo_fin{} = ifo_s{} - ifo_c{};\n", T, i, i, i);
+        if (c.compensated()) {
+          // The two words: the rounded sum and what rounding it left (an exact two-sum).
+          end += fmt::format("  precise float ifo_lo{0} = (ifo_s{0} - ifo_fin{0}) - ifo_c{0};\n", i);
+        }
         break;
       case IFO_COMBINE_OVER:
         add = fmt::format("ifo_s{0} += (1.0 - ifo_s{0}.a) * ({1})", i, "{}");
@@ -312,7 +323,12 @@ ChannelProgram channel_program(const std::vector<ChannelSpec>& channels, bool ex
     } else {
       pair += "  " + pri + ";\n";
     }
-    end += fmt::format("  imageStore(ifo_out{}, px, last ? ch{}_store({}) : {});\n", i, i, to_vec4(n, fin), to_vec4(n, fin));
+    if (c.compensated())
+      end += fmt::format("  imageStore(ifo_out{0}, px, last ? ch{0}_store(vec4(ifo_fin{0}, ifo_lo{0}, 0.0, 0.0)) : "
+                         "vec4(ifo_s{0}, ifo_c{0}, 0.0, 0.0));\n",
+                         i);
+    else
+      end += fmt::format("  imageStore(ifo_out{}, px, last ? ch{}_store({}) : {});\n", i, i, to_vec4(n, fin), to_vec4(n, fin));
   }
   g += "#ifdef BARE_SAMPLING\nvec2 g_bare = vec2(0.0);\n#endif\n";
   g += "void ifo_begin() {\n" + begin + "}\n";

@@ -124,6 +124,7 @@ struct Renderer::Impl {
   std::filesystem::path override_dir;
   std::unique_ptr<gpu::ShaderCompiler> override_compiler;
   uint64_t override_stamp = 0;  // hash of the folder's file names, sizes and times
+  bool force_float_float = false;  // passes take the float-float path even with float64 (tests)
   gpu::ShaderCompiler& pass_compiler() { return override_compiler ? *override_compiler : compiler; }
   void scan_overrides() {
     override_stamp = 0;
@@ -356,7 +357,8 @@ struct Renderer::Impl {
 
   Result<gpu::ComputePipeline*> pass_pipeline(const IfoPlanBuilder::Pass& pass, int w, int h, int ow, int oh) {
     // The layout depends on the input and output counts, the defines on the sizes.
-    const int shape[6] = {w, h, ow, oh, int(pass.inputs.size()), int(pass.outputs.size() + 100 * !pass.params.empty())};
+    const int shape[7] = {w, h, ow, oh, int(pass.inputs.size()), int(pass.outputs.size() + 100 * !pass.params.empty()),
+                          int(force_float_float)};
     const uint64_t key = graph::hash_bytes(shape, sizeof shape, graph::hash_bytes(pass.source.data(), pass.source.size())) ^
                          override_stamp;
     if (auto it = pass_pipelines.find(key); it != pass_pipelines.end()) {
@@ -372,12 +374,17 @@ struct Renderer::Impl {
         source.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
       }
     }
-    auto spirv = pass_compiler().compile_compute({pass.source_name, source},
-                                          {{"IFO_ABI_VERSION", std::to_string(IFO_MODE_ABI_VERSION)},
-                                           {"IFO_WIDTH", std::to_string(w)},
-                                           {"IFO_HEIGHT", std::to_string(h)},
-                                           {"IFO_OUT_WIDTH", std::to_string(ow)},
-                                           {"IFO_OUT_HEIGHT", std::to_string(oh)}});
+    // IFO_HAS_FLOAT64: the device has shaderFloat64 (enabled on the context), so a pass may take
+    // its last digits in double; IFO_FORCE_FLOAT_FLOAT asks for the float-float fallback instead
+    // (tests of that path on a device with float64).
+    std::map<std::string, std::string> defines = {{"IFO_ABI_VERSION", std::to_string(IFO_MODE_ABI_VERSION)},
+                                                                {"IFO_WIDTH", std::to_string(w)},
+                                                                {"IFO_HEIGHT", std::to_string(h)},
+                                                                {"IFO_OUT_WIDTH", std::to_string(ow)},
+                                                                {"IFO_OUT_HEIGHT", std::to_string(oh)}};
+    if (ctx.has_float64()) defines["IFO_HAS_FLOAT64"] = "1";
+    if (force_float_float) defines["IFO_FORCE_FLOAT_FLOAT"] = "1";
+    auto spirv = pass_compiler().compile_compute({pass.source_name, source}, defines);
     if (!spirv) return spirv.error();
     std::vector<gpu::BindingSlot> slots;
     uint32_t b = 0;
@@ -407,6 +414,7 @@ Result<std::unique_ptr<Renderer>> Renderer::create(gpu::Context& ctx) {
 }
 
 void Renderer::set_brick_budget(const BrickBudget& budget) { impl_->budget = budget; }
+void Renderer::force_float_float(bool on) { impl_->force_float_float = on; }
 
 ResourceStats Renderer::resource_stats() const {
   ResourceStats st;
@@ -951,14 +959,26 @@ Result<std::vector<ModeImage>> Renderer::Impl::read_back(const FrameSettings& s,
     }
     for (size_t e = 0; e < b.output->extra_resources.size(); ++e) {
       const auto& ex = I.images.find(b.output->extra_resources[e])->desc();
-      if (ex.format != VK_FORMAT_R32_SFLOAT || int(ex.width) != s.width || int(ex.height) != s.height)
-        return internal_error(fmt::format("mode {}: extra channel {} is not an R32F image of the frame's size", b.mode,
-                                          b.output->extra_resources[e]));
+      // R32F, or a compensated channel's RGBA32F two words (x the value, y its remainder).
+      const bool two_words = ex.format == VK_FORMAT_R32G32B32A32_SFLOAT;
+      if ((ex.format != VK_FORMAT_R32_SFLOAT && !two_words) || int(ex.width) != s.width || int(ex.height) != s.height)
+        return internal_error(fmt::format("mode {}: extra channel {} is not an R32F (or two-word RGBA32F) image of the "
+                                          "frame's size",
+                                          b.mode, b.output->extra_resources[e]));
       ExtraChannel ch;
       ch.name = b.output->extra_names[e];
       ch.unit = b.output->extra_units[e];
       ch.values.resize(n);
-      std::memcpy(ch.values.data(), I.readback.find(b.output->extra_resources[e])->mapped(), n * sizeof(float));
+      const auto* mapped = static_cast<const float*>(I.readback.find(b.output->extra_resources[e])->mapped());
+      if (two_words) {
+        ch.low.resize(n);
+        for (size_t i = 0; i < n; ++i) {
+          ch.values[i] = mapped[4 * i];
+          ch.low[i] = mapped[4 * i + 1];
+        }
+      } else {
+        std::memcpy(ch.values.data(), mapped, n * sizeof(float));
+      }
       img.extra.push_back(std::move(ch));
     }
     img.params_json = I.modes[m].loaded->table().describe(I.modes[m].mode);

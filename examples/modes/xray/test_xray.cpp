@@ -71,6 +71,26 @@ int main(int argc, char** argv) {
               r->device_plan()->layout.pieces(), inside, worst, sum / double(integral.size()));
   if (inside < 0.1 * double(integral.size())) return fail("too few pixels see the specimen for the test to mean anything");
   if (worst > 1e-3 || sum / double(integral.size()) > 5e-5) return fail("transmission differs from the reference");
+  // The same through the exact integrator (docs/numerics.md) at a step of one voxel, the most a
+  // bricked volume allows it: the attenuation integral exact to rounding, the slab's faces and the
+  // map's kinks included.
+  f.integrator = render::Integrator::Exact;
+  f.step_voxels = 1.0;
+  auto exact_img = r->render(f);
+  if (!exact_img) return fail(exact_img.error().message);
+  double exact_worst = 0, exact_sum = 0;
+  for (size_t i = 0; i < integral.size(); ++i) {
+    const double d = std::abs(double(exact_img->front().rgba[4 * i + 3]) - std::exp(-integral[i]));
+    exact_worst = std::max(exact_worst, d);
+    exact_sum += d;
+  }
+  std::printf("xray, exact integrator at step 1: transmission error max %.3g mean %.3g\n", exact_worst,
+              exact_sum / double(integral.size()));
+  // Measured on lavapipe: max 8.0e-5, mean 1.8e-7 (the midpoint rule at step 0.25: 2.2e-4 and
+  // 6.4e-6). The worst pixels are the device-against-reference floor of this noisy specimen
+  // (docs/numerics.md: the device's and the reference's rays differ slightly), not the integrator.
+  if (exact_worst > 1.5e-4 || exact_sum / double(integral.size()) > 1e-6)
+    return fail("the exact integrator's transmission differs from the reference");
   if (!ctx->validation_messages().empty()) return fail("validation: " + ctx->validation_messages().front());
   return 0;
 }

@@ -24,11 +24,20 @@ layout(set = 0, binding = 15, std140) uniform Params {
   ivec4 region;  // pixel rectangle [x0, x1) x [y0, y1) this mode covers
 } P;
 
+// The value's two words (an R32F value has no second: g reads 0).
+vec2 value2_at(ivec2 q) { return texelFetch(in_value, q, 0).rg; }
 float value_at(ivec2 q) { return texelFetch(in_value, q, 0).r; }
 
 // u = d / lambda at a pixel; in the multi-wavelength variants lambda varies over the screen, and the
 // fringe filter's per-pixel change of u includes that variation.
-float g_inv_lambda;
+float g_inv_lambda, g_lambda;
+float lambda_at(ivec2 q) {
+#ifdef LAMBDA_IMAGE
+  return texelFetch(in_lambda, q, 0).r;
+#else
+  return g_lambda;
+#endif
+}
 float u_at(ivec2 q) {
 #ifdef LAMBDA_IMAGE
   return value_at(q) / texelFetch(in_lambda, q, 0).r;
@@ -45,11 +54,11 @@ void main() {
     return;
   }
 #if defined(AUTO_LAMBDA)
-  g_inv_lambda = 1.0 / texelFetch(in_lambda, ivec2(0), 0).r;
+  g_lambda = texelFetch(in_lambda, ivec2(0), 0).r;
 #else
-  g_inv_lambda = 1.0 / P.optics.x;
+  g_lambda = P.optics.x;
 #endif
-  const float u = u_at(px);
+  g_inv_lambda = 1.0 / g_lambda;
   float atten = 1.0;
   if (P.optics.w > 0.0) {
     // Per-pixel change of u along each image axis: central differences, one-sided at the region's edge.
@@ -60,7 +69,7 @@ void main() {
     atten = ifo_sinc_held(P.optics.w * dx) * ifo_sinc_held(P.optics.w * dy);
   }
   const float mu = P.optics.z;
-  vec3 c = vec3(mu * ifo_two_beam(u, P.optics.y, atten));
+  vec3 c = vec3(mu * ifo_two_beam(ifo_reduced_phase(value2_at(px), lambda_at(px), P.optics.y), atten));
 #ifdef HAS_DVR
   c += (1.0 - mu) * texelFetch(in_dvr, px, 0).rgb;
 #endif

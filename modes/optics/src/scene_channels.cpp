@@ -38,12 +38,20 @@ mode::Channel dvr_color_channel(const IfoFrameInfo& frame) {
       .empty(opacity);
 }
 
+// Both carry their compensated sum out of the loop (x: the OPD rounded to float, y: the rest):
+// the interference pass forms d / lambda from both, so a thick specimen keeps its fringe phase.
 mode::Channel opd_channel(const IfoFrameInfo& frame) {
-  return mode::Channel("org.interfero.opd").map(mode::index_map(frame));
+  return mode::Channel("org.interfero.opd")
+      .map(mode::index_map(frame))
+      .flags(IFO_CHANNEL_COMPENSATED_OUTPUT)
+      .format(IFO_FORMAT_RGBA32F);
 }
 
 mode::Channel dopd_channel(const IfoFrameInfo& frame) {
-  return mode::Channel("org.interfero.dopd").map(mode::index_map(frame)).flags(IFO_CHANNEL_TWIN);
+  return mode::Channel("org.interfero.dopd")
+      .map(mode::index_map(frame))
+      .flags(IFO_CHANNEL_TWIN | IFO_CHANNEL_COMPENSATED_OUTPUT)
+      .format(IFO_FORMAT_RGBA32F);
 }
 
 }  // namespace interfero::modes

@@ -124,9 +124,13 @@ TEST_CASE("the interference pass matches its CPU reference on the device's own O
   REQUIRE_VALIDATION_CLEAN();
 }
 
-TEST_CASE("stiff: d/lambda up to 1e4, fringe phase within 1e-2 fringe of the exact reference", "[pcvr][stiff][gpu]") {
+TEST_CASE("stiff: d/lambda up to 1e4, fringe phase within 1e-3 fringe and intensity within 1e-3 of the exact reference", "[pcvr][stiff][gpu]") {
   // D linear along the rays (z), so the midpoint rule at step 0.5 integrates every segment exactly:
-  // what is left is summation and phase arithmetic in float, which Kahan + `precise` + fract() must hold.
+  // what is left is the float arithmetic along the ray (Kahan-compensated, carried out as two words)
+  // and the phase (u = d / lambda from both words in double, or float-float; phi inside the range
+  // reduction). Measured on lavapipe: phase 3.8e-4 fringe, intensity 2.2e-4 (midpoint); the
+  // tolerances fail without the range reduction (the cosine's argument ~6e4 rad in float: ~4e-3),
+  // with d rounded to one float word (6e-4 fringe: ~4e-3 in intensity), or without Kahan.
   auto v = scene::make_volume({8, 8, 256}, scene::VoxelType::F32);
   auto* p = reinterpret_cast<float*>(v.data.data());
   for (int z = 0; z < 256; ++z)
@@ -138,19 +142,35 @@ TEST_CASE("stiff: d/lambda up to 1e4, fringe phase within 1e-2 fringe of the exa
   double dmax = 0;
   for (double d : ref) dmax = std::max(dmax, d);
   const double lambda = dmax / 1e4;
-  auto img = test::render_one(c, "pcvr", params(lambda, 0.0, 1.0));
-  const auto opd = test::channel(img, "opd");
-  double worst = 0;
-  for (size_t i = 0; i < ref.size(); ++i) worst = std::max(worst, std::abs(opd[i] - ref[i]) / lambda);
-  // The intensity, too: I = 1 + cos(2 pi d/lambda) at mu = 1, phi = 0, against the exact phase.
-  double worst_i = 0;
-  for (size_t i = 0; i < ref.size(); ++i)
-    worst_i = std::max(worst_i, std::abs(img.rgba[4 * i] - (1.0 + std::cos(2 * std::numbers::pi * ref[i] / lambda))));
-  INFO("max d/lambda " << dmax / lambda << "; worst phase error " << worst << " fringe (tolerance 1e-2); worst intensity error "
-                       << worst_i << " (tolerance 2 pi 1e-2)");
-  CHECK(dmax / lambda >= 0.99e4);
-  CHECK(worst <= 1e-2);
-  CHECK(worst_i <= 2 * std::numbers::pi * 1e-2);
+  for (const auto integrator : {render::Integrator::Midpoint, render::Integrator::Exact}) {
+    for (const bool float_float : {false, true}) {
+      c.frame.integrator = integrator;
+      const std::string what = std::string(integrator == render::Integrator::Exact ? "exact" : "midpoint") +
+                               (float_float ? ", float-float phase" : ", double phase");
+      for (const double phase : {0.0, 2.5}) {
+        auto r = render::Renderer::create(test::gpu_context()).take();
+        r->force_float_float(float_float);
+        REQUIRE(r->set_volume(c.volume, c.stats).ok());
+        r->set_index_map(c.index_map);
+        REQUIRE(r->add_mode(*test::test_registry().load("pcvr").value(), params(lambda, phase, 1.0)).ok());
+        auto imgs = r->render(c.frame);
+        REQUIRE(imgs.ok());
+        const auto& img = imgs->front();
+        const auto opd = test::channel(img, "opd");
+        double worst = 0, worst_i = 0;
+        for (size_t i = 0; i < ref.size(); ++i) {
+          worst = std::max(worst, std::abs(opd[i] - ref[i]) / lambda);
+          // I = 1 + cos(2 pi d/lambda + phi) at mu = 1, against the exact phase.
+          worst_i = std::max(worst_i, std::abs(img.rgba[4 * i] - (1.0 + std::cos(2 * std::numbers::pi * ref[i] / lambda + phase))));
+        }
+        INFO(what << ", phi " << phase << ": max d/lambda " << dmax / lambda << "; worst phase error " << worst
+                  << " fringe (tolerance 1e-3); worst intensity error " << worst_i << " (tolerance 1e-3)");
+        CHECK(dmax / lambda >= 0.99e4);
+        CHECK(worst <= 1e-3);
+        CHECK(worst_i <= 1e-3);
+      }
+    }
+  }
   REQUIRE_VALIDATION_CLEAN();
 }
 
@@ -206,7 +226,7 @@ TEST_CASE("automatic wavelength: the OPD range spans lambda/4", "[pcvr][gpu]") {
   REQUIRE_VALIDATION_CLEAN();
 }
 
-TEST_CASE("changing lambda, phi or mu re-runs only the interference pass; mu = 1 drops the DVR channel", "[pcvr][graph][gpu]") {
+TEST_CASE("changing lambda, phi or mu re-runs only the interference pass, and mu = 1 drops the DVR channel", "[pcvr][graph][gpu]") {
   auto c = test::make_case(scene::make_phantom("blobs", 24).take(), 32, 24);
   auto r = render::Renderer::create(test::gpu_context()).take();
   REQUIRE(r->set_volume(c.volume, c.stats).ok());
@@ -222,8 +242,13 @@ TEST_CASE("changing lambda, phi or mu re-runs only the interference pass; mu = 1
   frame_with(params(0.5, 0.0, 0.5));
   CHECK(g.stats(cast).executed == 1);
   CHECK(g.stats("pcvr.interfere").executed == 1);
+  // (a cast's outputs are named cast:identity#key)
+  auto has_dvr = [](const std::vector<std::string>& names) {
+    return std::any_of(names.begin(), names.end(),
+                       [](const std::string& n) { return n.find(":org.interfero.dvr.color#") != std::string::npos; });
+  };
   auto outs = g.outputs(cast);
-  CHECK(std::find(outs.begin(), outs.end(), "ray.full.dvr") != outs.end());
+  CHECK(has_dvr(outs));
   frame_with(params(0.7, 0.0, 0.5));  // lambda
   frame_with(params(0.7, 1.0, 0.5));  // phi
   frame_with(params(0.7, 1.0, 0.8));  // mu within (0, 1)
@@ -231,7 +256,7 @@ TEST_CASE("changing lambda, phi or mu re-runs only the interference pass; mu = 1
   CHECK(g.stats("pcvr.interfere").executed == 4);
   frame_with(params(0.7, 1.0, 1.0));  // mu = 1: no DVR needed, the cast runs once without it
   outs = g.outputs(cast);
-  CHECK(std::find(outs.begin(), outs.end(), "ray.full.dvr") == outs.end());
+  CHECK_FALSE(has_dvr(outs));
   CHECK(g.stats(cast).executed == 2);
   frame_with(params(0.9, 1.0, 1.0));
   CHECK(g.stats(cast).executed == 2);

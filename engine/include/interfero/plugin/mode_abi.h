@@ -93,8 +93,10 @@ typedef enum IfoIntegrand { IFO_INTEGRAND_GLSL = 1, IFO_INTEGRAND_PIECEWISE_LINE
 typedef enum IfoChannelFlags {
   IFO_CHANNEL_TWIN = 1u << 0,      /* sample the sheared twin ray too (the cast request's shear) */
   IFO_CHANNEL_WHOLE_RAY = 1u << 1, /* no early termination on this channel's account */
-  /* Reserved for the compensated pair (sum and compensation, two words) carried out of the loop;
-   * this host refuses it with a message. */
+  /* A one-float "sum" channel whose output carries the compensated sum as two words: an RGBA32F
+   * image with x the sum rounded to float and y what that rounding left (x + y, formed in double,
+   * is the sum to about twice float's precision); z, w zero. For integrals whose last digits matter
+   * (an OPD of 1e4 wavelengths). */
   IFO_CHANNEL_COMPENSATED_OUTPUT = 1u << 2
 } IfoChannelFlags;
 

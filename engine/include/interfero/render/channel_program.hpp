@@ -21,6 +21,7 @@ struct ChannelSpec {
   float neighbourhood_voxels = 0;
 
   bool twin() const { return (flags & IFO_CHANNEL_TWIN) != 0; }
+  bool compensated() const { return (flags & IFO_CHANNEL_COMPENSATED_OUTPUT) != 0; }
   // OVER without IFO_CHANNEL_WHOLE_RAY: the ray may stop on this channel's account.
   bool terminates() const { return combine == IFO_COMBINE_OVER && !(flags & IFO_CHANNEL_WHOLE_RAY); }
   // What makes two requests the same channel (everything but the region and the shear).

@@ -53,6 +53,9 @@ struct FrameSettings {
 struct ExtraChannel {
   std::string name, unit;
   std::vector<float> values;  // width * height, row-major, rows going down
+  // A compensated channel's remainder (IFO_CHANNEL_COMPENSATED_OUTPUT): the value is values + low,
+  // added in double; empty otherwise.
+  std::vector<float> low;
 };
 
 struct ModeImage {
@@ -83,6 +86,9 @@ class Renderer {
 
   // Bricks (render/volume_texture.hpp): the budget applies from the next set_volume on.
   void set_brick_budget(const BrickBudget& budget);
+  // Mode passes that take digits in double where the device has shaderFloat64 take their
+  // float-float fallback instead (IFO_FORCE_FLOAT_FLOAT): so a device with float64 tests that path.
+  void force_float_float(bool on);
   // Shader hot reload for the modes' passes: a `.comp` file in `dir` named like a pass's source
   // replaces it, and `dir` is searched first for includes (e.g. interfere_pass.glsl); an edit there
   // recompiles on the next frame, and a compile error is that frame's error (file and line).
