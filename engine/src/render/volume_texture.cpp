@@ -85,13 +85,26 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
                  range / 65535.0, 0.5 * range / 65535.0, 0.5 / 65535.0);
     t.norm_.scale = 1.0;  // texel (R16_UNORM reads q / 65535) is t
     t.norm_.offset = 0.0;
+  } else if (v.type == scene::VoxelType::F32 && std::abs(t.norm_.offset) > 1.0) {
+    // Float data far from zero against its range (a density on a large baseline, 1000 + x): the
+    // texels are stored already normalised, t = (v - min) / range formed in double, so the
+    // shader's texel * scale + offset does not cancel (at an offset of 1e4 ranges it would keep
+    // only ~1e-3 of the range, and a tiny-shear difference less).
+    widened.resize(v.voxel_count() * 4);
+    const auto* src = reinterpret_cast<const float*>(v.data.data());
+    auto* dst = reinterpret_cast<float*>(widened.data());
+    for (uint64_t i = 0; i < v.voxel_count(); ++i) dst[i] = float(double(src[i]) * t.norm_.scale + t.norm_.offset);
+    spdlog::info("float32 data {:.3g} of its ranges from zero: stored normalised to its range on the device",
+                 std::abs(t.norm_.offset));
+    t.norm_.scale = 1.0;
+    t.norm_.offset = 0.0;
   } else if (v.type == scene::VoxelType::U8) {
     widened.resize(v.voxel_count() * 2);
     const auto* src = reinterpret_cast<const uint8_t*>(v.data.data());
     auto* dst = reinterpret_cast<uint16_t*>(widened.data());
     for (uint64_t i = 0; i < v.voxel_count(); ++i) dst[i] = uint16_t(src[i] * 257u);
   }
-  const bool widened_texels = quantise || v.type == scene::VoxelType::U8;
+  const bool widened_texels = !widened.empty();
   const std::span<const std::byte> texels = widened_texels ? std::span<const std::byte>(widened)
                                                            : std::span<const std::byte>(v.data);
   if (v.type == scene::VoxelType::F32 && !quantise)

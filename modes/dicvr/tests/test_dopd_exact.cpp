@@ -43,3 +43,36 @@ TEST_CASE("exact integrator: sheared-pair dOPD at 1, 0.1 and 0.01 voxel, axis-al
   }
   REQUIRE_VALIDATION_CLEAN();
 }
+
+TEST_CASE("a float volume on a large baseline: the sub-voxel dOPD as accurate as without it", "[dicvr][stiff][gpu]") {
+  // The smooth specimen as float32, and again plus 1e4 ranges (a density on a large baseline), each
+  // against the exact sheared difference of its own data (in double). Uploaded as it is, the device
+  // would filter texels of ~1e4 ranges, whose float rounding (1e-3 of the range) differs between
+  // the ray and its twin 0.01 voxel away; stored normalised, both volumes are filtered in [0, 1].
+  auto plain = scene::make_phantom("smooth", 40).take();
+  auto stats = scene::sanitize_volume(plain, scene::NonFinitePolicy::Error, "t").take();
+  REQUIRE(plain.type == scene::VoxelType::F32);
+  auto shifted = plain;
+  const double range = stats.max - stats.min;
+  auto* p = reinterpret_cast<float*>(shifted.data.data());
+  for (uint64_t i = 0; i < shifted.voxel_count(); ++i) p[i] = float(double(p[i]) + 1e4 * range);
+  const double shear = 0.01, angle = 30.0;
+  const std::string params = fmt::format(
+      R"({{"shear_voxels": {}, "shear_angle_deg": {}, "form": "sheared-pair", "wavelength": 1, "modulation": 1}})", shear, angle);
+  auto error_of = [&](const scene::Volume& v, render::Integrator integrator) {
+    auto c = test::make_case(v, 48, 36);
+    c.frame.integrator = integrator;
+    optics::ExactOpd ref(c.volume, c.stats, c.index_map);
+    const double a = angle * std::numbers::pi / 180.0, L = shear * c.volume.min_spacing();
+    return test::compare_field(test::channel(test::render_one(c, "dicvr", params), "dopd"),
+                               ref.sheared_difference(c.frame.camera, c.frame.width, c.frame.height, L * std::cos(a), -L * std::sin(a)));
+  };
+  for (const auto integrator : {render::Integrator::Midpoint, render::Integrator::Exact}) {
+    const auto ea = error_of(plain, integrator), eb = error_of(shifted, integrator);
+    INFO((integrator == render::Integrator::Exact ? "exact" : "midpoint") << ": dOPD at a 0.01-voxel shear, relative RMS "
+         << ea.rel_rms() << " without the baseline, " << eb.rel_rms() << " with it (max " << eb.max_abs << ")");
+    CHECK(ea.ref_rms > 0);
+    CHECK(eb.rel_rms() <= 2 * ea.rel_rms() + 1e-4);
+  }
+  REQUIRE_VALIDATION_CLEAN();
+}
