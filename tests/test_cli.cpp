@@ -272,3 +272,18 @@ TEST_CASE("a cryo-EM map's length unit carries through to the OPD channel", "[cl
   CHECK_THAT(info.out, Catch::Contains("MRC") && Catch::Contains("1.5 x 1.5 x 1.5 angstrom"));
   CHECK_THAT(info.err, Catch::Contains("the header's statistics disagree"));  // DMIN.. were left 0
 }
+
+TEST_CASE("a fringe phase beyond float's digits is warned about once", "[cli][gpu]") {
+  const fs::path dir = interfero::test::scratch_dir("cli_phase");
+  // The default specimen's OPD reaches 1.6 voxel: lambda 1e-7 voxel puts d / lambda at 1.6e7 > 2^22.
+  Run r = run("render --mode pcvr --mode dicvr --size 32x24 --wavelength 1e-7 --out " + (dir / "out").string(), "phase_lost");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  CHECK(count_lines(r.err, "warning: pcvr: d / lambda reaches") == 1);
+  int mentions = 0;
+  for (size_t at = r.err.find("beyond 2^22"); at != std::string::npos; at = r.err.find("beyond 2^22", at + 1)) ++mentions;
+  CHECK(mentions == 1);
+  Run ok = run("render --mode pcvr --size 32x24 --wavelength 0.5 --out " + (dir / "ok").string(), "phase_kept");
+  REQUIRE(ok.code == 0);
+  CHECK(ok.err.find("beyond 2^22") == std::string::npos);
+}

@@ -1,4 +1,5 @@
 #include "commands.hpp"
+#include "phase_check.hpp"
 
 #include "assets.hpp"
 
@@ -45,6 +46,7 @@ Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::str
   IFO_TRY(images, s.renderer->render(s.frame));
   for (const auto& img : images) {
     if (img.region.kind != IFO_REGION_FULL) continue;  // lens instances appear in the composite
+    warn_if_phase_lost(img);
     IFO_TRY_STATUS(write_mode_outputs(s, img, out_dir, img.mode, opd_map));
     spdlog::info("wrote {}/{}.png and .exr ({}x{})", out_dir, img.mode, img.width, img.height);
   }

@@ -3,6 +3,7 @@
 #include "curve_editor.hpp"
 #include "slicer_view.hpp"
 #include "../assets.hpp"
+#include "../phase_check.hpp"
 
 #define GLFW_INCLUDE_VULKAN
 #include <GLFW/glfw3.h>
@@ -510,6 +511,7 @@ Status Viewer::render_scene() {
   }
   render_error_.clear();
   images_out_ = std::move(images).value();
+  for (const auto& img : images_out_) tool::warn_if_phase_lost(img);
   std::vector<const render::ModeImage*> lenses;
   for (size_t i = 1; i < images_out_.size(); ++i) lenses.push_back(&images_out_[i]);
   composed_ = render::composite_lenses(images_out_.front(), lenses);
