@@ -1,7 +1,9 @@
 // The automatic wavelength: lambda = span * (P_hi - P_lo) of a scalar image over a region, the
 // method's rule of thumb being that the OPD range spans about lambda/4 (span = 4).
-// One workgroup of 64 invocations: a strided min/max, then a 1024-bin histogram, then the two
-// percentiles read off the cumulative histogram (accurate to 1/1024 of the range).
+// One workgroup of 64 invocations: a strided min/max, then a 1024-bin histogram, the two bins the
+// percentiles fall in read off its cumulative counts, then each of those bins histogrammed again in
+// 1024 sub-bins: the percentiles to 1/1024^2 of the range, so a few extreme values (gold fiducials
+// a hundred times the specimen's OPD) no longer squeeze P1..P99 into one or two bins.
 // Bindings: 0 input image, 1 output (1x1 R32F), 15 Params. Include after `#version 450`.
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 0, binding = 0) uniform sampler2D in_value;
@@ -19,6 +21,9 @@ const int BINS = 1024;
 shared float s_lo[64], s_hi[64];
 shared uint s_hist[BINS];
 shared uint s_count[64];
+shared int s_bin[2];
+shared uint s_below[2];
+shared float s_percentile[2];
 
 void main() {
   const uint tid = gl_LocalInvocationIndex;
@@ -58,24 +63,59 @@ void main() {
   }
   barrier();
   if (tid == 0u) {
+    // The bins holding the two percentiles, and the counts below them.
     const float total = float(s_count[0]);
-    const float target_lo = P.cfg.x * total, target_hi = P.cfg.y * total;
-    float p_lo = vmin, p_hi = vmax;
+    const float target[2] = {P.cfg.x * total, P.cfg.y * total};
     uint cum = 0u;
-    bool found_lo = false;
-    for (int b = 0; b < BINS; ++b) {
-      cum += s_hist[b];
-      const float edge = vmin + float(b + 1) / scale;
-      if (!found_lo && float(cum) >= target_lo) {
-        p_lo = vmin + float(b) / max(scale, 1e-30);
-        found_lo = true;
+    int found = 0;
+    for (int b = 0; b < BINS && found < 2; ++b) {
+      const uint next = cum + s_hist[b];
+      while (found < 2 && float(next) >= target[found]) {
+        s_bin[found] = b;
+        s_below[found] = cum;
+        ++found;
       }
-      if (float(cum) >= target_hi) {
-        p_hi = min(edge, vmax);
-        break;
-      }
+      cum = next;
     }
-    float lambda = P.cfg.z * (p_hi - p_lo);
+    for (; found < 2; ++found) {
+      s_bin[found] = BINS - 1;
+      s_below[found] = cum;
+    }
+  }
+  barrier();
+  // Each percentile's bin again, in BINS sub-bins: lower percentile at its sub-bin's left edge,
+  // upper at its right edge, as the single level took the bins'.
+  for (int k = 0; k < 2; ++k) {
+    for (uint b = tid; b < BINS; b += 64) s_hist[b] = 0u;
+    barrier();
+    const int bin = s_bin[k];
+    const float edge = vmin + float(bin) / max(scale, 1e-30);
+    const float sub = scale * float(BINS);
+    for (int i = int(tid); i < n; i += 64) {
+      const ivec2 q = P.region.xy + stride * ivec2(i % w, i / w);
+      if (!in_region(q)) continue;
+      const float v = texelFetch(in_value, q, 0).r;
+      if (min(int((v - vmin) * scale), BINS - 1) != bin) continue;
+      atomicAdd(s_hist[clamp(int((v - edge) * sub), 0, BINS - 1)], 1u);
+    }
+    barrier();
+    if (tid == 0u) {
+      const float target = (k == 0 ? P.cfg.x : P.cfg.y) * float(s_count[0]);
+      uint cum = s_below[k];
+      int sb = BINS - 1;
+      for (int b = 0; b < BINS; ++b) {
+        cum += s_hist[b];
+        if (float(cum) >= target) {
+          sb = b;
+          break;
+        }
+      }
+      s_percentile[k] = k == 0 ? edge + float(sb) / max(sub, 1e-30) : min(edge + float(sb + 1) / max(sub, 1e-30), vmax);
+    }
+    barrier();
+  }
+  if (tid == 0u) {
+    float lambda = P.cfg.z * (s_percentile[1] - s_percentile[0]);
     // No range at all (a constant or empty image): one length unit, so the phase stays defined.
     if (!(lambda > 0.0) || s_count[0] == 0u) lambda = 1.0;
     imageStore(out_lambda, ivec2(0), vec4(lambda, 0.0, 0.0, 0.0));

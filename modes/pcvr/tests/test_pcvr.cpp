@@ -220,9 +220,38 @@ TEST_CASE("automatic wavelength: the OPD range spans lambda/4", "[pcvr][gpu]") {
   REQUIRE(img.scalars.count("wavelength") == 1);
   const double gpu = img.scalars.at("wavelength");
   const double cpu = optics::auto_wavelength(test::channel(img, "opd"), c.frame.width, c.frame.height, 2);
-  INFO("auto wavelength: device " << gpu << ", CPU rule on the same OPD " << cpu << " (tolerance 1 %)");
-  CHECK(std::abs(gpu - cpu) <= 0.01 * cpu);
+  INFO("auto wavelength: device " << gpu << ", CPU rule on the same OPD " << cpu << " (tolerance 1e-3)");
+  CHECK(std::abs(gpu - cpu) <= 1e-3 * cpu);
   CHECK(gpu > 0);
+  REQUIRE_VALIDATION_CLEAN();
+}
+
+TEST_CASE("automatic wavelength: a few gold beads do not squeeze the specimen's P1..P99 into a bin or two", "[pcvr][gpu]") {
+  // The cell specimen as float, with three 2x2x2 beads at 1000x its maximum (gold fiducials): under
+  // 1 % of the pixels see a bead, whose OPD is ~100x the specimen's, so the specimen's percentiles
+  // lie in ~1 % of the OPD's full range: ten bins of a single 1024-bin histogram (an error of up to
+  // 10 %), resolved by the second level to 1e-4 of the specimen's range.
+  auto cell = scene::make_phantom("cell", 40).take();
+  auto v = scene::make_volume(cell.dims, scene::VoxelType::F32);
+  auto* p = reinterpret_cast<float*>(v.data.data());
+  double vmax = 0;
+  for (uint64_t i = 0; i < v.voxel_count(); ++i) vmax = std::max(vmax, cell.value(i));
+  for (uint64_t i = 0; i < v.voxel_count(); ++i) p[i] = float(cell.value(i));
+  for (const auto& b : {std::array<int, 3>{10, 12, 14}, std::array<int, 3>{28, 20, 22}, std::array<int, 3>{18, 30, 8}})
+    for (int z = 0; z < 2; ++z)
+      for (int y = 0; y < 2; ++y)
+        for (int x = 0; x < 2; ++x) p[(size_t(b[2] + z) * 40 + size_t(b[1] + y)) * 40 + size_t(b[0] + x)] = float(1000 * vmax);
+  auto c = test::make_case(std::move(v), 64, 48);
+  auto img = test::render_one(c, "pcvr", R"({"wavelength": "auto"})");
+  const auto opd = test::channel(img, "opd");
+  const double gpu = img.scalars.at("wavelength");
+  const double cpu = optics::auto_wavelength(opd, c.frame.width, c.frame.height, 2);
+  double full = 0;
+  for (double d : opd) full = std::max(full, d);
+  INFO("auto wavelength: device " << gpu << ", CPU rule " << cpu << "; the OPD's full range " << full
+                                  << ", lambda/4 of it " << cpu / (4 * full));
+  CHECK(cpu / 4 < 0.05 * full);  // the beads do dominate the range
+  CHECK(std::abs(gpu - cpu) <= 1e-3 * cpu);
   REQUIRE_VALIDATION_CLEAN();
 }
 
