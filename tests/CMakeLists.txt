@@ -1,6 +1,6 @@
 # Test plugins: built beside the tests, never into the product's modes folder.
 set(INTERFERO_TEST_PLUGIN_DIR ${CMAKE_BINARY_DIR}/test-plugins)
-foreach(p badabi oldabi smalltable noentry culltest)
+foreach(p badabi oldabi smalltable noentry culltest weights)
   if(p STREQUAL "badabi")
     set(src plugins/bad_abi_mode.cpp)
   elseif(p STREQUAL "oldabi")
@@ -9,6 +9,8 @@ foreach(p badabi oldabi smalltable noentry culltest)
     set(src plugins/small_table_mode.cpp)
   elseif(p STREQUAL "noentry")
     set(src plugins/no_entry_mode.cpp)
+  elseif(p STREQUAL "weights")
+    set(src plugins/weights_mode.cpp)
   else()
     set(src plugins/culltest_mode.cpp)
   endif()
@@ -47,7 +49,7 @@ interfero_test_binary(interfero_tests test-scratch GPU SOURCES
   render_helpers.cpp
   test_frame_graph.cpp test_scene.cpp test_volume.cpp test_nrrd.cpp test_plugin.cpp
   test_shader_compiler.cpp test_renderer.cpp test_golden.cpp test_cli.cpp test_tools.cpp test_readers.cpp
-  test_formats.cpp test_dicom_quirks.cpp test_bricks.cpp test_occupancy.cpp test_cast_plan.cpp test_metaimage.cpp test_viewer.cpp test_hot_reload.cpp
+  test_formats.cpp test_dicom_quirks.cpp test_bricks.cpp test_filter_weights.cpp test_occupancy.cpp test_cast_plan.cpp test_metaimage.cpp test_viewer.cpp test_hot_reload.cpp
   ${INTERFERO_MODE_TESTS})
 target_link_libraries(interfero_tests PRIVATE interfero_warnings)
 
