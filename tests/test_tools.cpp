@@ -245,3 +245,52 @@ TEST_CASE("a lens mode's automatic wavelength is taken over the lens's own regio
   CHECK(std::abs(gpu - cpu) <= 0.01 * cpu);
   REQUIRE_VALIDATION_CLEAN();
 }
+
+TEST_CASE("two beams of unequal amplitude, and a DIC bias retardation per pixel's lambda, against an independent evaluation",
+          "[mw][gpu]") {
+  // The method's Eq. 2 with a phase ring's transmittance t: I = 2 (1 + t^2 + 2 t cos delta) / (1 + t)^2.
+  // A bias retardation b sets phi = 2 pi b / lambda at each pixel's lambda: in the multi-wavelength
+  // variant it differs from any fixed phi.
+  auto c = test::make_case(scene::make_phantom("blobs", 24).take(), 64, 48);
+  auto dvr = test::render_one(c, "dvr");
+  for (double t : {1.0, 0.5, 0.2, 0.0}) {
+    INFO("amplitude ratio " << t);
+    auto img = test::render_one(c, "pcvr", fmt::format(R"({{"wavelength": 0.6, "phase_rad": 1.2, "modulation": 0.7,
+                                                           "amplitude_ratio": {}}})", t));
+    optics::InterferenceSettings s{0.6, 1.2, 0.7, true, 1.0};
+    s.amplitude_ratio = t;
+    const auto ref = optics::reference_interference(test::channel(img, "opd"), test::to_double(dvr.rgba), 64, 48, s);
+    const auto e = test::compare_rgba(img.rgba, ref);
+    INFO("max |error| " << e.max_abs << " (tolerance 1e-5)");
+    CHECK(e.max_abs <= 1e-5);
+    // The contrast falls with t: the equal-beam form would be wrong below t = 1.
+    s.amplitude_ratio = 1.0;
+    if (t < 1.0) CHECK(test::compare_rgba(img.rgba, optics::reference_interference(test::channel(img, "opd"),
+                                                                                    test::to_double(dvr.rgba), 64, 48, s))
+                           .max_abs > 1e-2);
+  }
+  const std::vector<std::array<double, 3>> pts = {{0.1 * 64, 0.2 * 48, 0.3}, {0.8 * 64, 0.9 * 48, 1.5}, {0.5 * 64, 0.1 * 48, 0.7}};
+  const auto lambda = optics::wavelength_field(pts, 64, 48);
+  auto img = test::render_one(c, "dicvr-mw", R"({"wavelength_points": [[0.1, 0.2, 0.3], [0.8, 0.9, 1.5], [0.5, 0.1, 0.7]],
+                                                 "bias_retardation": 0.12, "modulation": 1, "shear_voxels": 0.5})");
+  optics::InterferenceSettings s{1.0, 0.0, 1.0, true, 1.0};
+  s.bias_retardation = 0.12;
+  const auto ref = optics::reference_interference(test::channel(img, "dopd"), {}, 64, 48, s, lambda);
+  const auto e = test::compare_rgba(img.rgba, ref);
+  INFO("DICVR-MW with a bias retardation of 0.12 length units: max |error| " << e.max_abs << " (tolerance 1e-5)");
+  CHECK(e.max_abs <= 1e-5);
+  // No single phi gives that image: the bias's phase changes with lambda over the screen.
+  double best = 1e9;
+  for (double phi = 0; phi < 6.3; phi += 0.05) {
+    optics::InterferenceSettings f{1.0, phi, 1.0, true, 1.0};
+    best = std::min(best, test::compare_rgba(img.rgba, optics::reference_interference(test::channel(img, "dopd"), {}, 64, 48, f, lambda)).max_abs);
+  }
+  INFO("the closest fixed phi is off by " << best);
+  CHECK(best > 1e-2);
+  // Both at once is a mistake, one line.
+  auto r = render::Renderer::create(test::gpu_context()).take();
+  auto both = r->add_mode(*test::test_registry().load("dicvr").value(), R"({"phase_rad": 1, "bias_retardation": 0.1})");
+  REQUIRE_FALSE(both.ok());
+  CHECK_THAT(both.error().message, Catch::Contains("not both"));
+  REQUIRE_VALIDATION_CLEAN();
+}

@@ -22,6 +22,7 @@ layout(set = 0, binding = 15, std140) uniform Params {
   vec4 optics;   // x: wavelength (length units; unused with AUTO_LAMBDA), y: phase phi (rad), z: modulation mu,
                  // w: fringe-filter footprint in pixels (0 = off; 1 = the pixel box, what a detector records)
   ivec4 region;  // pixel rectangle [x0, x1) x [y0, y1) this mode covers
+  vec4 beams;    // x: amplitude ratio t; y: bias retardation (length units), used when z > 0.5
 } P;
 
 // The value's two words (an R32F value has no second: g reads 0).
@@ -69,7 +70,10 @@ void main() {
     atten = ifo_sinc_held(P.optics.w * dx) * ifo_sinc_held(P.optics.w * dy);
   }
   const float mu = P.optics.z;
-  vec3 c = vec3(mu * ifo_two_beam(ifo_reduced_phase(value2_at(px), lambda_at(px), P.optics.y), atten));
+  const float lambda = lambda_at(px);
+  // phi: the plate's, or a DIC bias retardation's at this pixel's lambda.
+  const float phi = P.beams.z > 0.5 ? 2.0 * IFO_PI * P.beams.y / lambda : P.optics.y;
+  vec3 c = vec3(mu * ifo_two_beam(ifo_reduced_phase(value2_at(px), lambda, phi), atten, P.beams.x));
 #ifdef HAS_DVR
   c += (1.0 - mu) * texelFetch(in_dvr, px, 0).rgb;
 #endif

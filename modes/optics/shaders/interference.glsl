@@ -57,7 +57,10 @@ float ifo_reduced_phase(vec2 d2, float lambda, float phase) {
 }
 #endif
 
-// 1 + atten * cos(2 pi u + phase) from the reduced phase r (ifo_reduced_phase).
-float ifo_two_beam(float r, float atten) { return 1.0 - atten * cos(2.0 * IFO_PI * r); }
+// Two beams of amplitude ratio t: 2 (1 + t^2 + 2 t atten cos(2 pi u + phase)) / (1 + t)^2 from the
+// reduced phase r (ifo_reduced_phase; cos(2 pi r) = -cos(2 pi u + phase)). t = 1: 1 + atten cos(...).
+float ifo_two_beam(float r, float atten, float t) {
+  return 2.0 * (1.0 + t * t - 2.0 * t * atten * cos(2.0 * IFO_PI * r)) / ((1.0 + t) * (1.0 + t));
+}
 
 #endif

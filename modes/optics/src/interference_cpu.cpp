@@ -34,7 +34,11 @@ std::vector<double> reference_interference(const std::vector<double>& value, con
         const double dy = yd > yu ? (u(x, yd) - u(x, yu)) / (yd - yu) : 0.0;
         a = sinc_held(s.fringe_footprint_px * dx) * sinc_held(s.fringe_footprint_px * dy);
       }
-      const double fringe = 1.0 + a * std::cos(2.0 * std::numbers::pi * u(x, y) + s.phase_rad);
+      const double l = lambda.empty() ? s.wavelength : lambda[size_t(y) * w + x];
+      const double phi = s.bias_retardation ? 2.0 * std::numbers::pi * *s.bias_retardation / l : s.phase_rad;
+      const double t = s.amplitude_ratio;
+      const double fringe =
+          2.0 * (1.0 + t * t + 2.0 * t * a * std::cos(2.0 * std::numbers::pi * u(x, y) + phi)) / ((1.0 + t) * (1.0 + t));
       double* px = &out[size_t(4) * (size_t(y) * w + x)];
       for (int c = 0; c < 3; ++c)
         px[c] = s.modulation * fringe + (dvr.empty() ? 0.0 : (1.0 - s.modulation) * dvr[size_t(4) * (size_t(y) * w + x) + c]);

@@ -34,6 +34,13 @@ struct InterferenceParams {
   // that pixel size records; fringes between Nyquist and twice Nyquist keep up to 64 % of their
   // contrast). 2 band-limits at Nyquist: every fringe finer than two pixels fades to its mean.
   double fringe_footprint_px = 1.0;
+  // The two beams' amplitude ratio t in [0, 1] (a phase ring's transmittance): I = 2 (1 + t^2 +
+  // 2 t cos delta) / (1 + t)^2, the method's Eq. 2 with unequal beams, normalised so that its maximum
+  // stays 2; t = 1 is the equal-beam form, t = 0 no interference (I = 2).
+  double amplitude_ratio = 1.0;
+  // DIC bias retardation (de Senarmont compensation), length units: phi = 2 pi bias / lambda at
+  // each pixel's lambda, so it differs from a fixed phi wherever lambda varies. Exclusive with phase_rad.
+  std::optional<double> bias_retardation;
   // Multi-wavelength variants: control points (x, y normalised image coordinates, lambda length units).
   bool multi_wavelength = false;
   std::vector<std::array<double, 3>> wavelength_points;
@@ -73,8 +80,18 @@ struct InterferenceParams {
         throw ParamError("$.wavelength: must be a positive length or \"auto\"");
       }
     }
+    if (p.has("phase_rad") && p.has("bias_retardation"))
+      throw ParamError("$.bias_retardation: give the bias retardation or phase_rad, not both (the bias sets phi per "
+                       "pixel's wavelength)");
     ip.phase_rad = p.number("phase_rad", ip.phase_rad);
     if (!std::isfinite(ip.phase_rad)) throw ParamError("$.phase_rad: must be finite");
+    if (p.has("bias_retardation")) {
+      const double b = p.number("bias_retardation", 0.0);
+      if (!std::isfinite(b)) throw ParamError("$.bias_retardation: must be a finite length");
+      ip.bias_retardation = b;
+    }
+    ip.amplitude_ratio = p.number("amplitude_ratio", ip.amplitude_ratio);
+    if (!(ip.amplitude_ratio >= 0 && ip.amplitude_ratio <= 1)) throw ParamError("$.amplitude_ratio: must lie in [0, 1]");
     ip.modulation = p.number("modulation", ip.modulation);
     if (!(ip.modulation >= 0 && ip.modulation <= 1)) throw ParamError("$.modulation: must lie in [0, 1]");
     if (p.has("fringe_filter")) {
@@ -101,6 +118,10 @@ struct InterferenceParams {
                "doc": "wavelength lambda in the volume's length unit, or auto: the OPD range (1st to 99th percentile) spans lambda/4"},)ifo";
     s += R"ifo({"name": "phase_rad", "type": "number", "unit": "rad", "default": 1.5707963267948966, "ui": {"min": 0, "max": 6.2831853},
              "doc": "phase-plate offset phi; pi/2 (a quarter-wave plate) makes the response to a small OPD linear"},
+            {"name": "bias_retardation", "type": "number", "unit": "length", "optional": true,
+             "doc": "DIC bias retardation (de Senarmont): phi = 2 pi bias / lambda at each pixel's lambda; instead of phase_rad"},
+            {"name": "amplitude_ratio", "type": "number", "unit": "", "range": [0, 1], "default": 1,
+             "doc": "t, the two beams' amplitude ratio (a phase ring's transmittance): I = 2 (1 + t^2 + 2 t cos delta) / (1 + t)^2"},
             {"name": "modulation", "type": "number", "unit": "", "range": [0, 1], "default": 0.5,
              "doc": "mu: the interference image's weight against the DVR image (1: no DVR)"},
             {"name": "fringe_filter", "type": "bool", "default": true,
@@ -118,7 +139,9 @@ struct InterferenceParams {
       j["wavelength"] = *wavelength;
     else
       j["wavelength"] = "auto";
-    j["phase_rad"] = phase_rad;
+    if (bias_retardation) j["bias_retardation"] = *bias_retardation;
+    else j["phase_rad"] = phase_rad;
+    j["amplitude_ratio"] = amplitude_ratio;
     j["modulation"] = modulation;
     j["fringe_filter"] = fringe_filter;
     j["fringe_footprint_px"] = fringe_footprint_px;
@@ -199,8 +222,10 @@ struct InterferencePasses {
     struct {
       float optics[4];
       int32_t region[4];
+      float beams[4];
     } params = {{float(ip.wavelength.value_or(0.0)), float(ip.phase_rad), float(ip.modulation), ip.fringe_filter ? float(ip.fringe_footprint_px) : 0.0f},
-                {rect[0], rect[1], rect[2], rect[3]}};
+                {rect[0], rect[1], rect[2], rect[3]},
+                {float(ip.amplitude_ratio), float(ip.bias_retardation.value_or(0.0)), ip.bias_retardation ? 1.0f : 0.0f, 0.0f}};
     Pass pass("interfere", source_interfere.c_str(), "interfere_pass.glsl");
     for (const auto& in : inputs) pass.input(in);
     color = planner.add_pass(pass.output("color", IFO_FORMAT_RGBA32F).params(params))[0];

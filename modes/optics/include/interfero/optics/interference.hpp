@@ -4,6 +4,7 @@
 // with dx, dy central differences of d/lambda (one-sided at the region's edges).
 
 #include <array>
+#include <optional>
 #include <vector>
 
 namespace interfero::optics {
@@ -14,6 +15,8 @@ struct InterferenceSettings {
   double wavelength = 1, phase_rad = 0, modulation = 0.5;
   bool fringe_filter = true;
   double fringe_footprint_px = 1.0;
+  double amplitude_ratio = 1.0;            // t: I = 2 (1 + t^2 + 2 t a cos delta) / (1 + t)^2
+  std::optional<double> bias_retardation;  // instead of phase_rad: phi = 2 pi bias / lambda per pixel
 };
 
 // value: width*height (OPD or dOPD); dvr: 4 per pixel or empty (mu = 1). Returns RGBA.
