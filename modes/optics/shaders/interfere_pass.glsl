@@ -23,6 +23,8 @@ layout(set = 0, binding = 15, std140) uniform Params {
                  // w: fringe-filter footprint in pixels (0 = off; 1 = the pixel box, what a detector records)
   ivec4 region;  // pixel rectangle [x0, x1) x [y0, y1) this mode covers
   vec4 beams;    // x: amplitude ratio t; y: bias retardation (length units), used when z > 0.5
+  vec4 white_cfg;  // WHITE_LIGHT: x: nm per length unit; y > 0.5: crossed polars
+  vec4 white[81];  // WHITE_LIGHT: xyz the linear-sRGB weight of each 5 nm sample, w its wavelength (nm)
 } P;
 
 // The value's two words (an R32F value has no second: g reads 0).
@@ -70,6 +72,42 @@ void main() {
     atten = ifo_sinc_held(P.optics.w * dx) * ifo_sinc_held(P.optics.w * dy);
   }
   const float mu = P.optics.z;
+#ifdef WHITE_LIGHT
+  // White light: the two-beam (or crossed-polars) intensity at each of 81 wavelengths, weighted by
+  // the illuminant and the colour-matching functions into linear sRGB (white_light.hpp); the fringe
+  // filter per wavelength, from the retardation's change across the pixel (nm).
+  {
+    const float nm = P.white_cfg.x;
+    float gx = 0.0, gy = 0.0;
+    if (P.optics.w > 0.0) {
+      const int xl = max(px.x - 1, P.region.x), xr = min(px.x + 1, P.region.z - 1);
+      const int yu = max(px.y - 1, P.region.y), yd = min(px.y + 1, P.region.w - 1);
+      gx = xr > xl ? nm * (value_at(ivec2(xr, px.y)) - value_at(ivec2(xl, px.y))) / float(xr - xl) : 0.0;
+      gy = yd > yu ? nm * (value_at(ivec2(px.x, yd)) - value_at(ivec2(px.x, yu))) / float(yd - yu) : 0.0;
+    }
+    const vec2 d2 = value2_at(px);
+    vec3 sum = vec3(0.0);
+    for (int i = 0; i < 81; ++i) {
+      const float lnm = P.white[i].w;
+      const float a = P.optics.w > 0.0 ? ifo_sinc_held(P.optics.w * gx / lnm) * ifo_sinc_held(P.optics.w * gy / lnm) : 1.0;
+      float I;
+      if (P.white_cfg.y > 0.5) {
+        // sin^2(pi Gamma / lambda) = (1 + cos(2 pi r)) / 2, r the reduced phase of Gamma / lambda
+        I = 0.5 * (1.0 + a * cos(2.0 * IFO_PI * ifo_reduced_phase(d2, lnm / nm, 0.0)));
+      } else {
+        const float phi = P.beams.z > 0.5 ? 2.0 * IFO_PI * P.beams.y * nm / lnm : P.optics.y;
+        I = ifo_two_beam(ifo_reduced_phase(d2, lnm / nm, phi), a, P.beams.x);
+      }
+      sum += P.white[i].xyz * I;
+    }
+    vec3 cw = P.optics.z * sum;
+#ifdef HAS_DVR
+    cw += (1.0 - P.optics.z) * texelFetch(in_dvr, px, 0).rgb;
+#endif
+    imageStore(out_color, px, vec4(cw, 1.0));
+    return;
+  }
+#endif
   const float lambda = lambda_at(px);
   // phi: the plate's, or a DIC bias retardation's at this pixel's lambda.
   const float phi = P.beams.z > 0.5 ? 2.0 * IFO_PI * P.beams.y / lambda : P.optics.y;

@@ -7,6 +7,7 @@
 // The shaders live in modes/optics/shaders/; the build puts them beside the engine's in the shader
 // folder the host compiles from (so a hot-reload folder can replace them too).
 
+#include <interfero/optics/white_light.hpp>
 #include <interfero/plugin/mode_helper.hpp>
 
 #include <algorithm>
@@ -41,6 +42,14 @@ struct InterferenceParams {
   // DIC bias retardation (de Senarmont compensation), length units: phi = 2 pi bias / lambda at
   // each pixel's lambda, so it differs from a fixed phi wherever lambda varies. Exclusive with phase_rad.
   std::optional<double> bias_retardation;
+  // White light (optics/white_light.hpp): "monochromatic" (lambda), or "D65" / "A": the intensity
+  // summed over 380-780 nm under that illuminant, the OPD a real retardation of nm_per_unit nm per
+  // length unit; crossed_polars: sin^2(pi Gamma / lambda), the Michel-Levy chart, instead of the
+  // mode's two-beam form.
+  std::string spectrum = "monochromatic";
+  double nm_per_unit = 0.0;
+  bool crossed_polars = false;
+  bool white() const { return spectrum != "monochromatic"; }
   // Multi-wavelength variants: control points (x, y normalised image coordinates, lambda length units).
   bool multi_wavelength = false;
   std::vector<std::array<double, 3>> wavelength_points;
@@ -92,6 +101,24 @@ struct InterferenceParams {
     }
     ip.amplitude_ratio = p.number("amplitude_ratio", ip.amplitude_ratio);
     if (!(ip.amplitude_ratio >= 0 && ip.amplitude_ratio <= 1)) throw ParamError("$.amplitude_ratio: must lie in [0, 1]");
+    ip.spectrum = p.string("spectrum", ip.spectrum);
+    if (ip.spectrum != "monochromatic" && ip.spectrum != "D65" && ip.spectrum != "A")
+      throw ParamError("$.spectrum: must be \"monochromatic\", \"D65\" or \"A\"");
+    if (p.has("crossed_polars")) {
+      const auto& c = p.raw("crossed_polars");
+      if (!c.is_boolean()) throw ParamError("$.crossed_polars: must be true or false");
+      ip.crossed_polars = c.get<bool>();
+    }
+    if (ip.white()) {
+      if (multi_wavelength) throw ParamError("$.spectrum: white light is a single-wavelength mode's; this one takes wavelength_points");
+      if (p.has("wavelength")) throw ParamError("$.wavelength: white light sums 380-780 nm; give nm_per_unit instead");
+      ip.nm_per_unit = p.number("nm_per_unit", 0.0);
+      if (!(ip.nm_per_unit > 0) || !std::isfinite(ip.nm_per_unit))
+        throw ParamError("$.nm_per_unit: white light needs the length unit in nm (a positive number)");
+      ip.wavelength = 1.0;  // unused: each sample's lambda
+    } else if (ip.crossed_polars) {
+      throw ParamError("$.crossed_polars: crossed polars are a white-light form (spectrum \"D65\" or \"A\")");
+    }
     ip.modulation = p.number("modulation", ip.modulation);
     if (!(ip.modulation >= 0 && ip.modulation <= 1)) throw ParamError("$.modulation: must lie in [0, 1]");
     if (p.has("fringe_filter")) {
@@ -122,6 +149,12 @@ struct InterferenceParams {
              "doc": "DIC bias retardation (de Senarmont): phi = 2 pi bias / lambda at each pixel's lambda; instead of phase_rad"},
             {"name": "amplitude_ratio", "type": "number", "unit": "", "range": [0, 1], "default": 1,
              "doc": "t, the two beams' amplitude ratio (a phase ring's transmittance): I = 2 (1 + t^2 + 2 t cos delta) / (1 + t)^2"},
+            {"name": "spectrum", "type": "choice", "choices": ["monochromatic", "D65", "A"], "default": "monochromatic",
+             "doc": "monochromatic at lambda, or white light under CIE illuminant D65 or A (380-780 nm, the CIE 1931 observer)"},
+            {"name": "nm_per_unit", "type": "number", "unit": "nm", "optional": true, "positive": true,
+             "doc": "white light: the volume's length unit in nm, so the OPD is a real retardation"},
+            {"name": "crossed_polars", "type": "bool", "default": false,
+             "doc": "white light between crossed polars: sin^2(pi retardation / lambda), the Michel-Levy colours"},
             {"name": "modulation", "type": "number", "unit": "", "range": [0, 1], "default": 0.5,
              "doc": "mu: the interference image's weight against the DVR image (1: no DVR)"},
             {"name": "fringe_filter", "type": "bool", "default": true,
@@ -142,6 +175,12 @@ struct InterferenceParams {
     if (bias_retardation) j["bias_retardation"] = *bias_retardation;
     else j["phase_rad"] = phase_rad;
     j["amplitude_ratio"] = amplitude_ratio;
+    j["spectrum"] = spectrum;
+    if (white()) {
+      j.erase("wavelength");
+      j["nm_per_unit"] = nm_per_unit;
+      j["crossed_polars"] = crossed_polars;
+    }
     j["modulation"] = modulation;
     j["fringe_filter"] = fringe_filter;
     j["fringe_footprint_px"] = fringe_footprint_px;
@@ -184,7 +223,7 @@ struct InterferencePasses {
                                    .output("wavelength", IFO_FORMAT_R32F)
                                    .params(params))[0];
     }
-    if (!ip.wavelength) {
+    if (!ip.wavelength && !ip.white()) {
       source_lambda = "#version 450\n#extension GL_GOOGLE_include_directive : require\n#include \"robust_range.glsl\"\n";
       struct {
         int32_t region[4];
@@ -209,7 +248,9 @@ struct InterferencePasses {
       defines += "#define HAS_DVR 1\n#define B_DVR " + std::to_string(inputs.size()) + "\n";
       inputs.push_back(dvr);
     }
-    if (!ip.wavelength) {
+    if (ip.white()) {
+      defines += "#define WHITE_LIGHT 1\n";
+    } else if (!ip.wavelength) {
       defines += "#define AUTO_LAMBDA 1\n#define B_LAMBDA " + std::to_string(inputs.size()) + "\n";
       inputs.push_back(lambda);
     } else if (ip.multi_wavelength) {
@@ -223,9 +264,18 @@ struct InterferencePasses {
       float optics[4];
       int32_t region[4];
       float beams[4];
+      float white_cfg[4];
+      float white[optics::kWhiteSamples][4];
     } params = {{float(ip.wavelength.value_or(0.0)), float(ip.phase_rad), float(ip.modulation), ip.fringe_filter ? float(ip.fringe_footprint_px) : 0.0f},
                 {rect[0], rect[1], rect[2], rect[3]},
-                {float(ip.amplitude_ratio), float(ip.bias_retardation.value_or(0.0)), ip.bias_retardation ? 1.0f : 0.0f, 0.0f}};
+                {float(ip.amplitude_ratio), float(ip.bias_retardation.value_or(0.0)), ip.bias_retardation ? 1.0f : 0.0f, 0.0f},
+                {float(ip.nm_per_unit), ip.crossed_polars ? 1.0f : 0.0f, 0.0f, 0.0f},
+                {}};
+    if (ip.white()) {
+      const auto w = optics::white_weights(ip.spectrum == "A" ? optics::Illuminant::A : optics::Illuminant::D65);
+      for (int i = 0; i < optics::kWhiteSamples; ++i)
+        for (int k = 0; k < 4; ++k) params.white[i][k] = float(k < 3 ? w[size_t(i)].rgb[size_t(k)] : w[size_t(i)].nm);
+    }
     Pass pass("interfere", source_interfere.c_str(), "interfere_pass.glsl");
     for (const auto& in : inputs) pass.input(in);
     color = planner.add_pass(pass.output("color", IFO_FORMAT_RGBA32F).params(params))[0];
@@ -236,10 +286,10 @@ struct InterferencePasses {
   // multi-wavelength variants, and the automatic wavelength as the scalar `wavelength`.
   void set_output(Planner& planner, const InterferenceParams& ip, IfoResource value, const char* value_name,
                   const std::string& unit) const {
-    Output out(color, 0.0f, 2.0f);
+    Output out(color, 0.0f, ip.crossed_polars ? 1.0f : 2.0f);  // (crossed polars: sin^2 in [0, 1])
     out.extra(value, value_name, unit);
     if (ip.multi_wavelength) out.extra(field, "wavelength", unit);
-    if (!ip.wavelength) out.scalar(lambda, "wavelength");
+    if (!ip.wavelength && !ip.white()) out.scalar(lambda, "wavelength");
     planner.set_output(out);
   }
 };
