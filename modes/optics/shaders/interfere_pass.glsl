@@ -22,7 +22,8 @@ layout(set = 0, binding = 15, std140) uniform Params {
   vec4 optics;   // x: wavelength (length units; unused with AUTO_LAMBDA), y: phase phi (rad), z: modulation mu,
                  // w: fringe-filter footprint in pixels (0 = off; 1 = the pixel box, what a detector records)
   ivec4 region;  // pixel rectangle [x0, x1) x [y0, y1) this mode covers
-  vec4 beams;    // x: amplitude ratio t; y: bias retardation (length units), used when z > 0.5
+  vec4 beams;    // x: amplitude ratio t; y: bias retardation (length units), used when z > 0.5;
+                 // w: the given wavelength's remainder (optics.x + beams.w is it in double)
   vec4 white_cfg;  // WHITE_LIGHT: x: nm per length unit; y > 0.5: crossed polars
   vec4 white[81];  // WHITE_LIGHT: xyz the linear-sRGB weight of each 5 nm sample, w its wavelength (nm)
 } P;
@@ -109,9 +110,14 @@ void main() {
   }
 #endif
   const float lambda = lambda_at(px);
+#if defined(AUTO_LAMBDA) || defined(LAMBDA_IMAGE)
+  const vec2 lambda2 = vec2(lambda, 0.0);
+#else
+  const vec2 lambda2 = vec2(lambda, P.beams.w);
+#endif
   // phi: the plate's, or a DIC bias retardation's at this pixel's lambda.
   const float phi = P.beams.z > 0.5 ? 2.0 * IFO_PI * P.beams.y / lambda : P.optics.y;
-  vec3 c = vec3(mu * ifo_two_beam(ifo_reduced_phase(value2_at(px), lambda, phi), atten, P.beams.x));
+  vec3 c = vec3(mu * ifo_two_beam(ifo_reduced_phase(value2_at(px), lambda2, phi), atten, P.beams.x));
 #ifdef HAS_DVR
   c += (1.0 - mu) * texelFetch(in_dvr, px, 0).rgb;
 #endif

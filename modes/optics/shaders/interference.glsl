@@ -25,12 +25,15 @@ float ifo_sinc_held(float x) {
   return sin(IFO_PI * x) / (IFO_PI * x);
 }
 
-// r = fract(d / lambda + phase / 2 pi) - 1/2 for d = d2.x + d2.y.
+// r = fract(d / lambda + phase / 2 pi) - 1/2 for d = d2.x + d2.y and lambda = l2.x + l2.y (a
+// wavelength the user gave keeps its double digits in two words; one computed here has l2.y = 0).
 #if defined(IFO_HAS_FLOAT64) && !defined(IFO_FORCE_FLOAT_FLOAT)
-float ifo_reduced_phase(vec2 d2, float lambda, float phase) {
-  const double u = (double(d2.x) + double(d2.y)) / double(lambda) + double(phase) / (2.0LF * 3.14159265358979323846LF);
+float ifo_reduced_phase(vec2 d2, vec2 l2, float phase) {
+  const double u = (double(d2.x) + double(d2.y)) / (double(l2.x) + double(l2.y)) +
+                   double(phase) / (2.0LF * 3.14159265358979323846LF);
   return float(u - floor(u)) - 0.5;
 }
+float ifo_reduced_phase(vec2 d2, float lambda, float phase) { return ifo_reduced_phase(d2, vec2(lambda, 0.0), phase); }
 #else
 // a = hi + lo with at most 12 significant bits each (Veltkamp's split), so products of halves are exact.
 void ifo_split(float a, out float hi, out float lo) {
@@ -39,11 +42,12 @@ void ifo_split(float a, out float hi, out float lo) {
   hi = h;
   lo = a - h;
 }
-float ifo_reduced_phase(vec2 d2, float lambda, float phase) {
-  // u = q + (hi - q lambda + lo) / lambda with q = hi / lambda rounded. The remainder hi - q lambda
+float ifo_reduced_phase(vec2 d2, vec2 l2, float phase) {
+  // u = q + (hi - q lambda + lo - q lambda_lo) / lambda with q = hi / lambda rounded. The remainder hi - q lambda
   // is formed exactly from Dekker's exact product q lambda = p + e (GLSL's fma was measured not to
   // be fused on lavapipe: with it the remainder kept q lambda's rounding, 2.9e-3 in intensity at
   // u = 1e4), and fract(q) is exact in float.
+  const float lambda = l2.x;
   precise float q = d2.x / lambda;
   float qh, ql, lh, ll;
   ifo_split(q, qh, ql);
@@ -51,10 +55,11 @@ float ifo_reduced_phase(vec2 d2, float lambda, float phase) {
   precise float p = q * lambda;
   precise float e = ((qh * lh - p) + qh * ll + ql * lh) + ql * ll;
   precise float rem = (d2.x - p) - e;
-  precise float u_lo = (rem + d2.y) / lambda;
+  precise float u_lo = (rem + d2.y - q * l2.y) / lambda;
   precise float r = fract(q) + (u_lo + phase / (2.0 * IFO_PI));
   return fract(r) - 0.5;
 }
+float ifo_reduced_phase(vec2 d2, float lambda, float phase) { return ifo_reduced_phase(d2, vec2(lambda, 0.0), phase); }
 #endif
 
 // Two beams of amplitude ratio t: 2 (1 + t^2 + 2 t atten cos(2 pi u + phase)) / (1 + t)^2 from the

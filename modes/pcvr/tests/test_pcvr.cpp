@@ -124,13 +124,15 @@ TEST_CASE("the interference pass matches its CPU reference on the device's own O
   REQUIRE_VALIDATION_CLEAN();
 }
 
-TEST_CASE("stiff: d/lambda up to 1e4, fringe phase within 1e-3 fringe and intensity within 1e-3 of the exact reference", "[pcvr][stiff][gpu]") {
+TEST_CASE("stiff: d/lambda 1 to 1e4, the OPD's phase within 1e-3 fringe and the phase arithmetic within 2e-6", "[pcvr][stiff][gpu]") {
   // D linear along the rays (z), so the midpoint rule at step 0.5 integrates every segment exactly:
   // what is left is the float arithmetic along the ray (Kahan-compensated, carried out as two words)
-  // and the phase (u = d / lambda from both words in double, or float-float; phi inside the range
-  // reduction). Measured on lavapipe: phase 3.8e-4 fringe, intensity 2.2e-4 (midpoint); the
-  // tolerances fail without the range reduction (the cosine's argument ~6e4 rad in float: ~4e-3),
-  // with d rounded to one float word (6e-4 fringe: ~4e-3 in intensity), or without Kahan.
+  // and the phase (u = d / lambda from both words and lambda's own two in double, or float-float;
+  // phi inside the range reduction). Measured on lavapipe at d/lambda 1, 1e2, 1e4: the OPD's phase
+  // error 3.8e-8, 3.8e-6, 3.8e-4 fringe (midpoint; exact 2.3e-8 .. 2.3e-4: the float pieces' own
+  // rounding, 2e-8..4e-8 of d), the phase arithmetic's intensity error at most 3.6e-7. The tolerances
+  // fail without the range reduction (the cosine's argument ~6e4 rad in float), with d cut to one
+  // float word, or without Kahan.
   auto v = scene::make_volume({8, 8, 256}, scene::VoxelType::F32);
   auto* p = reinterpret_cast<float*>(v.data.data());
   for (int z = 0; z < 256; ++z)
@@ -141,7 +143,8 @@ TEST_CASE("stiff: d/lambda up to 1e4, fringe phase within 1e-3 fringe and intens
   const auto ref = exact_opd(c);
   double dmax = 0;
   for (double d : ref) dmax = std::max(dmax, d);
-  const double lambda = dmax / 1e4;
+  for (const double order : {1.0, 1e2, 1e4}) {
+  const double lambda = dmax / order;
   for (const auto integrator : {render::Integrator::Midpoint, render::Integrator::Exact}) {
     for (const bool float_float : {false, true}) {
       c.frame.integrator = integrator;
@@ -157,19 +160,27 @@ TEST_CASE("stiff: d/lambda up to 1e4, fringe phase within 1e-3 fringe and intens
         REQUIRE(imgs.ok());
         const auto& img = imgs->front();
         const auto opd = test::channel(img, "opd");
-        double worst = 0, worst_i = 0;
+        double worst = 0, worst_i = 0, worst_exact_i = 0;
         for (size_t i = 0; i < ref.size(); ++i) {
+          // The ray loop: the OPD (both words) against the exact integral, in fringes.
           worst = std::max(worst, std::abs(opd[i] - ref[i]) / lambda);
-          // I = 1 + cos(2 pi d/lambda + phi) at mu = 1, against the exact phase.
-          worst_i = std::max(worst_i, std::abs(img.rgba[4 * i] - (1.0 + std::cos(2 * std::numbers::pi * ref[i] / lambda + phase))));
+          // The phase arithmetic alone: I = 1 + cos(2 pi d/lambda + phi) at mu = 1 on the device's own
+          // OPD, formed in double here.
+          worst_i = std::max(worst_i, std::abs(img.rgba[4 * i] - (1.0 + std::cos(2 * std::numbers::pi * opd[i] / lambda + phase))));
+          // And against the exact phase: the sum of both (2 pi times the OPD's error at most).
+          worst_exact_i =
+              std::max(worst_exact_i, std::abs(img.rgba[4 * i] - (1.0 + std::cos(2 * std::numbers::pi * ref[i] / lambda + phase))));
         }
-        INFO(what << ", phi " << phase << ": max d/lambda " << dmax / lambda << "; worst phase error " << worst
-                  << " fringe (tolerance 1e-3); worst intensity error " << worst_i << " (tolerance 1e-3)");
-        CHECK(dmax / lambda >= 0.99e4);
+        INFO(what << ", phi " << phase << ": max d/lambda " << dmax / lambda << "; worst phase error of the OPD " << worst
+                  << " fringe (tolerance 1e-3); intensity error of the phase arithmetic " << worst_i
+                  << " (tolerance 2e-6; measured at most 3.6e-7); against the exact phase " << worst_exact_i << " (tolerance 2 pi 1e-3)");
+        CHECK(dmax / lambda >= 0.99 * order);
         CHECK(worst <= 1e-3);
-        CHECK(worst_i <= 1e-3);
+        CHECK(worst_i <= 2e-6);
+        CHECK(worst_exact_i <= 2 * std::numbers::pi * 1e-3);
       }
     }
+  }
   }
   REQUIRE_VALIDATION_CLEAN();
 }

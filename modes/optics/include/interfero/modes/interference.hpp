@@ -268,7 +268,9 @@ struct InterferencePasses {
       float white[optics::kWhiteSamples][4];
     } params = {{float(ip.wavelength.value_or(0.0)), float(ip.phase_rad), float(ip.modulation), ip.fringe_filter ? float(ip.fringe_footprint_px) : 0.0f},
                 {rect[0], rect[1], rect[2], rect[3]},
-                {float(ip.amplitude_ratio), float(ip.bias_retardation.value_or(0.0)), ip.bias_retardation ? 1.0f : 0.0f, 0.0f},
+                {float(ip.amplitude_ratio), float(ip.bias_retardation.value_or(0.0)), ip.bias_retardation ? 1.0f : 0.0f,
+                 // (the wavelength's remainder: a given lambda keeps its double digits)
+                 float(ip.wavelength.value_or(0.0) - double(float(ip.wavelength.value_or(0.0))))},
                 {float(ip.nm_per_unit), ip.crossed_polars ? 1.0f : 0.0f, 0.0f, 0.0f},
                 {}};
     if (ip.white()) {
