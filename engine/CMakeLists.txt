@@ -14,6 +14,7 @@ add_library(interfero_engine STATIC
   src/scene/camera.cpp
   src/scene/transfer_function.cpp
   src/scene/index_map.cpp
+  src/scene/medium.cpp
   src/scene/slicer.cpp
   src/scene/brick_layout.cpp
   src/scene/phantom.cpp

@@ -359,7 +359,7 @@ TEST_CASE("viewer: lenses keep their place when the window is resized", "[viewer
   {
     std::ofstream s(dir / "resize.txt");
     s << "mode pcvr\nwait 1\nscreenshot " << (dir / "a0.png").string() << "\n"
-      << "lens add dicvr 0.3 0.4 0.12\nwait 1\nscreenshot " << (dir / "a1.png").string() << "\n"
+      << "lens add dicvr 0.5 0.5 0.12\nwait 1\nscreenshot " << (dir / "a1.png").string() << "\n"
       << "resize 900 500\nwait 3\nscreenshot " << (dir / "b1.png").string() << "\n"
       << "lens remove 0\nwait 1\nscreenshot " << (dir / "b0.png").string() << "\nquit\n";
   }
@@ -370,11 +370,12 @@ TEST_CASE("viewer: lenses keep their place when the window is resized", "[viewer
              b0 = io::read_png(dir / "b0.png").take(), b1 = io::read_png(dir / "b1.png").take();
   REQUIRE(b1.width == 900);
   REQUIRE(b1.height == 500);
-  // In each size, the lens is where its normalised centre and radius (image heights) say.
+  // In each size, the lens is where its normalised centre and radius (image heights) say. (It sits
+  // on the specimen: in the medium, where the OPD is zero, DICVR and PCVR look the same.)
   for (auto [with, without] : {std::pair{&a1, &a0}, std::pair{&b1, &b0}}) {
     const double aspect = double(with->width) / with->height;
     auto lens = [&](double margin) {
-      return [=](double x, double y) { return std::hypot((x - 0.3) * aspect, y - 0.4) < 0.12 + margin; };
+      return [=](double x, double y) { return std::hypot((x - 0.5) * aspect, y - 0.5) < 0.12 + margin; };
     };
     const double inside = mean_diff(*without, *with, lens(-0.02), true);
     const double outside = mean_diff(*without, *with, lens(0.02), false);

@@ -9,6 +9,7 @@
 #include <interfero/render/composite.hpp>
 #include <interfero/render/volume_texture.hpp>
 #include <interfero/io/volume_io.hpp>
+#include <interfero/scene/medium.hpp>
 #include <interfero/scene/phantom.hpp>
 
 #include <nlohmann/json.hpp>
@@ -62,6 +63,7 @@ Status cmd_info(const std::string& file, bool json, const std::string& channel) 
   IFO_TRY(ch, parse_channel(channel));
   IFO_TRY(v, io::open_volume(file, &fi, nullptr, {ch}));
   const auto st = scene::compute_stats(v);
+  const auto medium = scene::estimate_medium(v, st);
   // Where the format stores statistics, print both and warn when they disagree with the data.
   std::vector<std::string> disagree;
   if (fi.header_stats) {
@@ -108,6 +110,7 @@ Status cmd_info(const std::string& file, bool json, const std::string& channel) 
                         {"format", fi.format},
                         {"gzip", fi.gzip},
                         {"notes", fi.notes}};
+    j["medium"] = {{"median", medium.median}, {"spread", medium.noise}, {"level", medium.level}, {"usable", medium.usable}};
     if (fi.metaimage)
       j["metaimage"] = {{"ndims", fi.metaimage->ndims},
                         {"channels", fi.metaimage->channels},
@@ -133,6 +136,9 @@ Status cmd_info(const std::string& file, bool json, const std::string& channel) 
     std::printf("min/max     %g / %g\n", st.min, st.max);
     std::printf("mean/std    %g / %g\n", st.mean, st.std);
     if (st.nonfinite) std::printf("non-finite  %llu voxels\n", (unsigned long long)st.nonfinite);
+    // (the default index map's zero: scene/medium.hpp)
+    if (medium.usable) std::printf("medium      %s\n", medium.describe().c_str());
+    else std::printf("medium      none at the border (median %g): the default index map starts at the minimum\n", medium.median);
     if (fi.header_stats)
       std::printf("header      DMIN %g DMAX %g DMEAN %g RMS %g%s\n", fi.header_stats->dmin, fi.header_stats->dmax,
                   fi.header_stats->dmean, fi.header_stats->rms, disagree.empty() ? " (agrees with the data)" : " (disagrees: see the warnings)");

@@ -6,6 +6,7 @@
 #include <interfero/io/image_io.hpp>
 #include <interfero/render/composite.hpp>
 #include <interfero/io/volume_io.hpp>
+#include <interfero/scene/medium.hpp>
 #include <interfero/scene/phantom.hpp>
 
 #include <spdlog/spdlog.h>
@@ -137,10 +138,27 @@ Status apply_optics_overrides(const RenderOptions& r, scene::Scene& sc, plugin::
   return apply_overrides(overrides, sc, registry);
 }
 
-Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const scene::VolumeStats& stats) {
+Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const scene::Volume& volume,
+                                          const scene::VolumeStats& stats) {
+  // Without a lo, f = 0 ends at the medium's level (optical path differences are relative to it), or
+  // at the data's minimum when asked or when the border is no medium.
+  double lo = stats.min;
+  if (spec.lo) {
+    lo = *spec.lo;
+  } else if (spec.points.empty() && spec.from == "medium") {
+    const auto medium = scene::estimate_medium(volume, stats);
+    if (medium.usable) {
+      lo = medium.level;
+      spdlog::info("index map: {}", medium.describe());
+    } else {
+      spdlog::warn("index map: the volume's border (median {:.6g}) is no medium below the specimen; f = 0 at the "
+                   "data's minimum instead",
+                   medium.median);
+    }
+  }
   auto m = spec.points.empty()
-               ? scene::IndexMap::linear(spec.delta_n, spec.lo.value_or(stats.min),
-                                         spec.hi.value_or(stats.max > stats.min ? stats.max : stats.min + 1), stats)
+               ? scene::IndexMap::linear(spec.delta_n, lo, spec.hi.value_or(stats.max > stats.min ? stats.max : stats.min + 1),
+                                         stats)
                : scene::IndexMap::curve(spec.points, stats);
   if (!m) return input_error("$.index_map: " + m.error().message);
   return m;
@@ -300,7 +318,7 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
   s.renderer->set_brick_budget(budget);
   IFO_TRY_STATUS(s.renderer->set_volume(s.volume, s.stats));
   s.renderer->set_transfer_function(s.scene.transfer_function);
-  IFO_TRY(index_map, resolve_index_map(s.scene.index_map, s.stats));
+  IFO_TRY(index_map, resolve_index_map(s.scene.index_map, s.volume, s.stats));
   s.index_map = index_map;
   s.renderer->set_index_map(s.index_map);
   for (const auto& m : s.scene.modes) {

@@ -92,7 +92,8 @@ Status write_composite(const Session& s, const std::vector<render::ModeImage>& i
 // into the scene, each mode's by its schema.
 Status apply_optics_overrides(const RenderOptions& r, scene::Scene& sc, plugin::ModeRegistry& registry);
 // The scene's index map on this volume's data range.
-Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const scene::VolumeStats& stats);
+Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const scene::Volume& volume,
+                                          const scene::VolumeStats& stats);
 Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r);
 // The same on a device the caller made (the viewer's, which presents to a window).
 Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r, std::unique_ptr<gpu::Context> ctx);

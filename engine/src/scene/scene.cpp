@@ -146,6 +146,9 @@ Status parse_index_map(const json& j, Scene& s) {
     IFO_TRY(hi, r.number("hi", 0, -1e300, 1e300));
     s.index_map.hi = hi;
   }
+  IFO_TRY(from, r.string("from", "medium"));
+  if (from != "medium" && from != "minimum") return input_error("$.index_map.from: must be \"medium\" or \"minimum\"");
+  s.index_map.from = from;
   if (r.has("points")) {
     if (r.has("delta_n") || r.has("lo") || r.has("hi"))
       return input_error("$.index_map: give either \"points\" or \"delta_n\"/\"lo\"/\"hi\", not both");
@@ -317,6 +320,7 @@ nlohmann::ordered_json scene_to_json(const Scene& s) {
     j["index_map"] = {{"points", pts}};
   } else {
     nlohmann::json im = {{"delta_n", s.index_map.delta_n}};
+    if (s.index_map.from != "medium") im["from"] = s.index_map.from;
     if (s.index_map.lo) im["lo"] = *s.index_map.lo;
     if (s.index_map.hi) im["hi"] = *s.index_map.hi;
     j["index_map"] = im;

@@ -58,7 +58,10 @@ struct CameraSpec {
 
 struct IndexMapSpec {
   double delta_n = 0.03;  // index difference at hi: cytoplasm vs water is about 0.02-0.05
-  std::optional<double> lo, hi;  // data units; default the data's min and max
+  std::optional<double> lo, hi;  // data units; default lo: the medium's level (`from`), hi: the data's max
+  // Where f = 0 ends without a `lo`: "medium" (scene/medium.hpp: just above the border's noise; the
+  // data's minimum when the border is no medium) or "minimum" (the data's minimum).
+  std::string from = "medium";
   std::vector<std::pair<double, double>> points;  // a curve (data value, f) instead
 };
 

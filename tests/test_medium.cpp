@@ -1,0 +1,47 @@
+// The medium's estimate (scene/medium.hpp), which the default index map starts from.
+#include "test_support.hpp"
+
+#include <interfero/scene/medium.hpp>
+#include <interfero/scene/phantom.hpp>
+
+#include <random>
+
+using namespace interfero;
+
+TEST_CASE("the medium: its level covers the border's noise and leaves the specimen its range", "[medium]") {
+  SECTION("a bright cube in uniform noise of 0..100") {
+    auto v = scene::make_volume({40, 40, 40}, scene::VoxelType::F32);
+    auto* p = reinterpret_cast<float*>(v.data.data());
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> noise(0.0f, 100.0f);
+    for (int z = 0; z < 40; ++z)
+      for (int y = 0; y < 40; ++y)
+        for (int x = 0; x < 40; ++x) {
+          const bool cube = x >= 12 && x < 28 && y >= 12 && y < 28 && z >= 12 && z < 28;
+          p[(z * 40 + y) * 40 + x] = cube ? 1000.0f + noise(rng) : noise(rng);
+        }
+    const auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "t").take();
+    const auto m = scene::estimate_medium(v, st);
+    INFO(m.describe());
+    CHECK(m.usable);
+    CHECK(m.median == Approx(50).margin(3));
+    CHECK(m.level >= 100.0);  // every voxel of the medium at or below it: its cells are empty for the OPD
+    CHECK(m.level < 200.0);   // and the specimen keeps its range
+  }
+  SECTION("the bundled cell specimen") {
+    auto v = scene::make_phantom("cell", 96).take();
+    const auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "t").take();
+    const auto m = scene::estimate_medium(v, st);
+    INFO(m.describe());
+    CHECK(m.usable);
+    CHECK(m.level > 0.02 * st.max);  // above the medium's noise (up to 2.6 % of the range at 160^3)
+    CHECK(m.level < 0.15 * st.max);
+  }
+  SECTION("a specimen that fills the box has no medium at its border") {
+    auto v = scene::make_volume({20, 20, 20}, scene::VoxelType::F32);
+    auto* p = reinterpret_cast<float*>(v.data.data());
+    for (int i = 0; i < 8000; ++i) p[i] = float(500 + (i * 37) % 500);
+    const auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "t").take();
+    CHECK_FALSE(scene::estimate_medium(v, st).usable);
+  }
+}
