@@ -48,6 +48,10 @@ double ExactOpd::piece(const glm::dvec3& o, const glm::dvec3& d, double a, doubl
   // map with kinks inside the data range never finished: a 2x2 image of the cell phantom with kinks
   // at 0.2 and 0.6 ran for more than 100 s; now an 8x8 image takes 1 ms.)
   const double tol = 1e-12 * std::max(std::abs(simpson), (b - a) * (std::abs(fa) + std::abs(fm) + std::abs(fb))) + 1e-300;
+  // A budget of subdivisions a piece: the depth limit alone allows 2^40 of them, and on data whose
+  // values are quantised (float data on a large baseline) with kinks inside cells the recursion ran
+  // for most of an hour; past the budget the remaining intervals take their Richardson estimate.
+  int budget = 1 << 16;
   std::function<double(double, double, double, double, double, double, double, int)> adapt =
       [&](double x0, double x1, double f0, double fmid, double f1, double whole, double t, int depth) -> double {
     const double xm = 0.5 * (x0 + x1);
@@ -55,7 +59,7 @@ double ExactOpd::piece(const glm::dvec3& o, const glm::dvec3& d, double a, doubl
     const double left = (xm - x0) / 6.0 * (f0 + 4.0 * fl + fmid);
     const double right = (x1 - xm) / 6.0 * (fmid + 4.0 * fr + f1);
     const double both = left + right;
-    if (depth <= 0 || std::abs(both - whole) <= 15.0 * t) return both + (both - whole) / 15.0;
+    if (depth <= 0 || --budget <= 0 || std::abs(both - whole) <= 15.0 * t) return both + (both - whole) / 15.0;
     return adapt(x0, xm, f0, fl, fmid, left, 0.5 * t, depth - 1) + adapt(xm, x1, fmid, fr, f1, right, 0.5 * t, depth - 1);
   };
   return adapt(a, b, fa, fm, fb, simpson, tol, 40);
