@@ -139,10 +139,11 @@ TEST_CASE("lenses: inside equals the standalone mode, outside the context, the r
       const double dr = render::lens_distance(rect, 96, 72, x + 0.5, y + 0.5);
       if (std::abs(dc) < 2 || std::abs(dr) < 2) continue;  // the outlines
       if (wr == 1.0) {  // the later lens wins where they overlap
-        REQUIRE(comp[4 * i] == Approx(std::clamp(images[2].rgba[4 * i] / 2.0, 0.0, 1.0)).margin(1e-6));
+        // (each image normalised by its own display range: [0, 1 + mu] for the interference modes)
+        REQUIRE(comp[4 * i] == Approx(std::clamp(images[2].rgba[4 * i] / images[2].display_hi, 0.0f, 1.0f)).margin(1e-6));
         later += wc > 0;
       } else if (wc == 1.0) {
-        REQUIRE(comp[4 * i] == Approx(std::clamp(standalone.rgba[4 * i] / 2.0, 0.0, 1.0)).margin(1e-6));
+        REQUIRE(comp[4 * i] == Approx(std::clamp(standalone.rgba[4 * i] / standalone.display_hi, 0.0f, 1.0f)).margin(1e-6));
         ++inside;
       } else if (wc == 0.0 && wr == 0.0) {
         REQUIRE(comp[4 * i] == Approx(std::clamp(context.rgba[4 * i], 0.0f, 1.0f)).margin(1e-6));

@@ -5,7 +5,7 @@
 //   I' = 2 mu cos^2(pi d / lambda + phi / 2) + (1 - mu) I_dvr,   d = integral of f(D) ds (OPD)
 //
 // Inputs:  channels OPD and (for mu < 1) DVR colour over this mode's region.
-// Outputs: RGBA in [0, 2] (display range [0, 2]); EXR channel `opd` in the volume's length unit;
+// Outputs: RGBA in [0, 1 + mu] (the display range); EXR channel `opd` in the volume's length unit;
 //          the wavelength used (chosen by the auto rule or given) as the scalar `wavelength`.
 // Parameters: wavelength (length units, or "auto"), phase_rad, modulation, fringe_filter,
 //             fringe_footprint_px (see interfero/modes/interference.hpp for units, defaults and why).

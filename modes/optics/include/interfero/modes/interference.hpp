@@ -283,12 +283,15 @@ struct InterferencePasses {
     color = planner.add_pass(pass.output("color", IFO_FORMAT_RGBA32F).params(params))[0];
   }
 
-  // The interference image as the mode's output: display range [0, 2]; the value (OPD or dOPD) as
+  // The interference image as the mode's output: display range [0, 1 + mu]; the value (OPD or dOPD) as
   // the EXR channel `value_name` in `unit`, the wavelength field as `wavelength` in the
   // multi-wavelength variants, and the automatic wavelength as the scalar `wavelength`.
   void set_output(Planner& planner, const InterferenceParams& ip, IfoResource value, const char* value_name,
                   const std::string& unit) const {
-    Output out(color, 0.0f, ip.crossed_polars ? 1.0f : 2.0f);  // (crossed polars: sin^2 in [0, 1])
+    // The image's range: mu I + (1 - mu) I_dvr with I in [0, 2] reaches 1 + mu, so mu -> 0 shows
+    // the DVR image as DVR does and a lens at mu = 0.5 is not dimmed against its context by a fixed
+    // [0, 2]; between crossed polars I = sin^2 stays in [0, 1].
+    Output out(color, 0.0f, ip.crossed_polars ? 1.0f : float(1.0 + ip.modulation));
     out.extra(value, value_name, unit);
     if (ip.multi_wavelength) out.extra(field, "wavelength", unit);
     if (!ip.wavelength && !ip.white()) out.scalar(lambda, "wavelength");
