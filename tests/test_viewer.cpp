@@ -2,6 +2,8 @@
 // slicer's slab and saves the scene; the screenshots change where (and only where) they should.
 #include "test_support.hpp"
 
+#include <unistd.h>
+
 #include <interfero/io/image_io.hpp>
 
 #include <nlohmann/json.hpp>
@@ -18,8 +20,16 @@ using namespace interfero;
 
 namespace {
 
+// xvfb-run -a looks for a free display from 99 up, and two test processes started together can both
+// take the same one (one X server then fails to start: the flakes seen under ctest -j). Each run
+// starts its search from its own number: the process id and a counter.
+std::string xvfb_server_num() {
+  static int calls = 0;
+  return std::to_string(100 + (int(::getpid()) * 16 + calls++) % 20000);
+}
+
 int run_viewer(const std::string& args, const fs::path& dir) {
-  const std::string cmd = "xvfb-run -a -s '-screen 0 1280x800x24' " + std::string(INTERFERO_BIN) +
+  const std::string cmd = "xvfb-run -a -n " + xvfb_server_num() + " -s '-screen 0 1280x800x24' " + std::string(INTERFERO_BIN) +
                           " --validate view --window 640 " + args + " >" + (dir / "log").string() + " 2>&1";
   const int status = std::system(cmd.c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
