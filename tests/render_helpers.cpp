@@ -72,9 +72,8 @@ std::vector<double> to_double(const std::vector<float>& v) { return {v.begin(), 
 std::vector<double> channel(const render::ModeImage& img, const std::string& name) {
   for (const auto& e : img.extra)
     if (e.name == name) {
-      std::vector<double> v = to_double(e.values);
-      // (a compensated channel: both words, added in double)
-      for (size_t i = 0; i < e.low.size() && i < v.size(); ++i) v[i] += double(e.low[i]);
+      std::vector<double> v(e.values.size());
+      for (size_t i = 0; i < v.size(); ++i) v[i] = e.value(i);  // (a compensated channel: both words)
       return v;
     }
   FAIL("mode image has no channel " << name);

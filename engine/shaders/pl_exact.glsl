@@ -17,13 +17,7 @@ vec3 g_seg_a, g_seg_b;
 
 // Lattice coordinates of a world position: voxel i's centre at i (the sampler's coordinates
 // minus one half), in the bound image (a brick's own along BRICK_AXIS).
-vec3 ifo_lattice(vec3 p) {
-  vec3 c = p * P.inv_extent.xyz;
-#ifdef BRICK_AXIS
-  c[BRICK_AXIS] = (p[BRICK_AXIS] - P.brick.z) * P.brick.w;
-#endif
-  return c * vec3(textureSize(u_volume, 0)) - 0.5;
-}
+vec3 ifo_lattice(vec3 p) { return ifo_texcoord(p) * vec3(textureSize(u_volume, 0)) - 0.5; }
 
 float ifo_texel(ivec3 i, ivec3 hi) { return texelFetch(u_volume, clamp(i, ivec3(0), hi), 0).r * P.norm.x + P.norm.y; }
 

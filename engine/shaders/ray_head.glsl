@@ -66,13 +66,16 @@ layout(set = 0, binding = 7, std140) uniform ChannelParams { vec4 ifo_channel_pa
 
 vec3 g_ray_dir;
 
-float ifo_sample(vec3 p) {
+// The bound image's normalised coordinates of world position p (a brick's own along BRICK_AXIS).
+vec3 ifo_texcoord(vec3 p) {
   vec3 c = p * P.inv_extent.xyz;
 #ifdef BRICK_AXIS
   c[BRICK_AXIS] = (p[BRICK_AXIS] - P.brick.z) * P.brick.w;
 #endif
-  return clamp(textureLod(u_volume, c, 0.0).r * P.norm.x + P.norm.y, 0.0, 1.0);
+  return c;
 }
+
+float ifo_sample(vec3 p) { return clamp(textureLod(u_volume, ifo_texcoord(p), 0.0).r * P.norm.x + P.norm.y, 0.0, 1.0); }
 
 vec3 g_shear;  // the twin's offset in float (the core's per-sample difference)
 

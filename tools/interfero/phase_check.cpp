@@ -24,7 +24,7 @@ double max_fringe_order(const render::ModeImage& img) {
   }
   double worst = 0;
   for (size_t i = 0; i < value->values.size(); ++i) {
-    const double d = double(value->values[i]) + (i < value->low.size() ? double(value->low[i]) : 0.0);
+    const double d = value->value(i);
     const double l = lambda_field && i < lambda_field->values.size() ? double(lambda_field->values[i]) : lambda;
     if (l > 0) worst = std::max(worst, std::abs(d) / l);
   }

@@ -52,10 +52,10 @@ struct Err {
   double rms = 0, max = 0, ref_rms = 0;
 };
 
-// A field channel's values, with a compensated channel's remainder added in double.
+// A field channel's values, both words of a compensated one.
 std::vector<double> two_words(const render::ExtraChannel& e) {
-  std::vector<double> v(e.values.begin(), e.values.end());
-  for (size_t i = 0; i < e.low.size(); ++i) v[i] += double(e.low[i]);
+  std::vector<double> v(e.values.size());
+  for (size_t i = 0; i < v.size(); ++i) v[i] = e.value(i);
   return v;
 }
 

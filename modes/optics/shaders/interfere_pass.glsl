@@ -50,6 +50,13 @@ float u_at(ivec2 q) {
 #endif
 }
 
+// The neighbours a central difference at px uses (x left, x right, y up, y down), one-sided at the
+// region's edge.
+ivec4 neighbours(ivec2 px) {
+  return ivec4(max(px.x - 1, P.region.x), min(px.x + 1, P.region.z - 1), max(px.y - 1, P.region.y),
+               min(px.y + 1, P.region.w - 1));
+}
+
 void main() {
   const ivec2 px = ivec2(gl_GlobalInvocationID.xy);
   if (px.x >= IFO_OUT_WIDTH || px.y >= IFO_OUT_HEIGHT) return;
@@ -65,11 +72,10 @@ void main() {
   g_inv_lambda = 1.0 / g_lambda;
   float atten = 1.0;
   if (P.optics.w > 0.0) {
-    // Per-pixel change of u along each image axis: central differences, one-sided at the region's edge.
-    const int xl = max(px.x - 1, P.region.x), xr = min(px.x + 1, P.region.z - 1);
-    const int yu = max(px.y - 1, P.region.y), yd = min(px.y + 1, P.region.w - 1);
-    const float dx = xr > xl ? (u_at(ivec2(xr, px.y)) - u_at(ivec2(xl, px.y))) / float(xr - xl) : 0.0;
-    const float dy = yd > yu ? (u_at(ivec2(px.x, yd)) - u_at(ivec2(px.x, yu))) / float(yd - yu) : 0.0;
+    // Per-pixel change of u along each image axis.
+    const ivec4 nb = neighbours(px);
+    const float dx = nb.y > nb.x ? (u_at(ivec2(nb.y, px.y)) - u_at(ivec2(nb.x, px.y))) / float(nb.y - nb.x) : 0.0;
+    const float dy = nb.w > nb.z ? (u_at(ivec2(px.x, nb.w)) - u_at(ivec2(px.x, nb.z))) / float(nb.w - nb.z) : 0.0;
     atten = ifo_sinc_held(P.optics.w * dx) * ifo_sinc_held(P.optics.w * dy);
   }
   const float mu = P.optics.z;
@@ -81,10 +87,9 @@ void main() {
     const float nm = P.white_cfg.x;
     float gx = 0.0, gy = 0.0;
     if (P.optics.w > 0.0) {
-      const int xl = max(px.x - 1, P.region.x), xr = min(px.x + 1, P.region.z - 1);
-      const int yu = max(px.y - 1, P.region.y), yd = min(px.y + 1, P.region.w - 1);
-      gx = xr > xl ? nm * (value_at(ivec2(xr, px.y)) - value_at(ivec2(xl, px.y))) / float(xr - xl) : 0.0;
-      gy = yd > yu ? nm * (value_at(ivec2(px.x, yd)) - value_at(ivec2(px.x, yu))) / float(yd - yu) : 0.0;
+      const ivec4 nb = neighbours(px);
+      gx = nb.y > nb.x ? nm * (value_at(ivec2(nb.y, px.y)) - value_at(ivec2(nb.x, px.y))) / float(nb.y - nb.x) : 0.0;
+      gy = nb.w > nb.z ? nm * (value_at(ivec2(px.x, nb.w)) - value_at(ivec2(px.x, nb.z))) / float(nb.w - nb.z) : 0.0;
     }
     const vec2 d2 = value2_at(px);
     vec3 sum = vec3(0.0);

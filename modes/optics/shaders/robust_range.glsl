@@ -17,6 +17,16 @@ layout(set = 0, binding = 15, std140) uniform Params {
 // Pixels of the region's rectangle outside a circular lens are not part of the lens.
 bool in_region(ivec2 q) { return P.circle.w < 0.5 || distance(vec2(q) + 0.5, P.circle.xy) <= P.circle.z; }
 
+// The i-th pixel of the strided walk over the region (w pixels a row): its value, unless a circular
+// lens leaves it out.
+bool strided_value(int i, int stride, int w, out float v) {
+  const ivec2 q = P.region.xy + stride * ivec2(i % w, i / w);
+  v = 0.0;
+  if (!in_region(q)) return false;
+  v = texelFetch(in_value, q, 0).r;
+  return true;
+}
+
 const int BINS = 1024;
 shared float s_lo[64], s_hi[64];
 shared uint s_hist[BINS];
@@ -33,9 +43,8 @@ void main() {
   float lo = 3.0e38, hi = -3.0e38;
   uint count = 0u;
   for (int i = int(tid); i < n; i += 64) {
-    const ivec2 q = P.region.xy + stride * ivec2(i % w, i / w);
-    if (!in_region(q)) continue;
-    const float v = texelFetch(in_value, q, 0).r;
+    float v;
+    if (!strided_value(i, stride, w, v)) continue;
     lo = min(lo, v);
     hi = max(hi, v);
     ++count;
@@ -56,9 +65,8 @@ void main() {
   const float vmin = s_lo[0], vmax = s_hi[0];
   const float scale = vmax > vmin ? float(BINS) / (vmax - vmin) : 0.0;
   for (int i = int(tid); i < n; i += 64) {
-    const ivec2 q = P.region.xy + stride * ivec2(i % w, i / w);
-    if (!in_region(q)) continue;
-    const float v = texelFetch(in_value, q, 0).r;
+    float v;
+    if (!strided_value(i, stride, w, v)) continue;
     atomicAdd(s_hist[min(int((v - vmin) * scale), BINS - 1)], 1u);
   }
   barrier();
@@ -92,9 +100,8 @@ void main() {
     const float edge = vmin + float(bin) / max(scale, 1e-30);
     const float sub = scale * float(BINS);
     for (int i = int(tid); i < n; i += 64) {
-      const ivec2 q = P.region.xy + stride * ivec2(i % w, i / w);
-      if (!in_region(q)) continue;
-      const float v = texelFetch(in_value, q, 0).r;
+      float v;
+      if (!strided_value(i, stride, w, v)) continue;
       if (min(int((v - vmin) * scale), BINS - 1) != bin) continue;
       atomicAdd(s_hist[clamp(int((v - edge) * sub), 0, BINS - 1)], 1u);
     }

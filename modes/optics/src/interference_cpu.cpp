@@ -1,5 +1,7 @@
 #include <interfero/optics/interference.hpp>
 
+#include "pixel_filter.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -29,9 +31,7 @@ std::vector<double> reference_interference(const std::vector<double>& value, con
     for (int x = 0; x < w; ++x) {
       double a = 1.0;
       if (s.fringe_filter) {
-        const int xl = std::max(x - 1, 0), xr = std::min(x + 1, w - 1), yu = std::max(y - 1, 0), yd = std::min(y + 1, h - 1);
-        const double dx = xr > xl ? (u(xr, y) - u(xl, y)) / (xr - xl) : 0.0;
-        const double dy = yd > yu ? (u(x, yd) - u(x, yu)) / (yd - yu) : 0.0;
+        const auto [dx, dy] = detail::pixel_change(u, x, y, w, h);
         a = sinc_held(s.fringe_footprint_px * dx) * sinc_held(s.fringe_footprint_px * dy);
       }
       const double l = lambda.empty() ? s.wavelength : lambda[size_t(y) * w + x];

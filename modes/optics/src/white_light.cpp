@@ -1,5 +1,9 @@
 #include <interfero/optics/white_light.hpp>
 
+#include <interfero/optics/interference.hpp>
+
+#include "pixel_filter.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -86,13 +90,6 @@ std::array<WhiteSample, kWhiteSamples> white_weights(Illuminant il) {
 
 namespace {
 
-double sinc_held(double x) {
-  x = std::abs(x);
-  if (x >= 1.0) return 0.0;
-  if (x < 1e-3) return 1.0 - std::numbers::pi * std::numbers::pi * x * x / 6.0;
-  return std::sin(std::numbers::pi * x) / (std::numbers::pi * x);
-}
-
 // `gx`, `gy`: the retardation's change across the pixel (nm), for the fringe filter (footprint 0: off).
 std::array<double, 3> colour(double gamma_nm, const WhiteLightSettings& s, const std::array<WhiteSample, kWhiteSamples>& w,
                              double footprint, double gx, double gy) {
@@ -126,9 +123,7 @@ std::vector<double> reference_white_interference(const std::vector<double>& valu
   auto at = [&](int x, int y) { return value[size_t(y) * w + x] * s.nm_per_unit; };
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
-      const int xl = std::max(x - 1, 0), xr = std::min(x + 1, w - 1), yu = std::max(y - 1, 0), yd = std::min(y + 1, h - 1);
-      const double gx = xr > xl ? (at(xr, y) - at(xl, y)) / (xr - xl) : 0.0;
-      const double gy = yd > yu ? (at(x, yd) - at(x, yu)) / (yd - yu) : 0.0;
+      const auto [gx, gy] = detail::pixel_change(at, x, y, w, h);
       const auto c = colour(at(x, y), s, weights, footprint, gx, gy);
       double* px = &out[size_t(4) * (size_t(y) * w + x)];
       for (int k = 0; k < 3; ++k)

@@ -56,6 +56,8 @@ struct ExtraChannel {
   // A compensated channel's remainder (IFO_CHANNEL_COMPENSATED_OUTPUT): the value is values + low,
   // added in double; empty otherwise.
   std::vector<float> low;
+  // Pixel i's value, both words added in double.
+  double value(size_t i) const { return double(values[i]) + (i < low.size() ? double(low[i]) : 0.0); }
 };
 
 struct ModeImage {
