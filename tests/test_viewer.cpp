@@ -28,8 +28,12 @@ std::string xvfb_server_num() {
   return std::to_string(100 + (int(::getpid()) * 16 + calls++) % 20000);
 }
 
+// The X authority file is the test's own (-f): without one, xvfb-run makes a temporary folder and
+// exits 5 when it cannot remove it afterwards, which a fresh Debian root showed once — a failure of
+// the harness that read as the viewer's exit code. Xvfb's own messages go to xvfb.log.
 int run_viewer(const std::string& args, const fs::path& dir) {
-  const std::string cmd = "xvfb-run -a -n " + xvfb_server_num() + " -s '-screen 0 1280x800x24' " + std::string(INTERFERO_BIN) +
+  const std::string cmd = "xvfb-run -a -n " + xvfb_server_num() + " -f " + (dir / "Xauthority").string() + " -e " +
+                          (dir / "xvfb.log").string() + " -s '-screen 0 1280x800x24' " + std::string(INTERFERO_BIN) +
                           " --validate view --window 640 " + args + " >" + (dir / "log").string() + " 2>&1";
   const int status = std::system(cmd.c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;

@@ -6,8 +6,9 @@
 set -euo pipefail
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
 # (-n: each run starts its search for a free display from its own number, so runs started together
-# by ctest -j do not race for the same one)
-xvfb-run -a -n $((100 + $$ % 20000)) -s "-screen 0 1280x800x24" bash -c '
+# by ctest -j do not race for the same one; -f: our own authority file, so xvfb-run has no temporary
+# folder whose removal can fail and turn into its exit code 5)
+xvfb-run -a -n $((100 + $$ % 20000)) -f "$2/Xauthority" -e "$2/xvfb.log" -s "-screen 0 1280x800x24" bash -c '
   "$0" --validate --log-level debug view --window 800 --script "$1/input.txt" >"$1/log" 2>&1 & pid=$!
   for i in $(seq 1 600); do [ -f "$1/before.png" ] && break; sleep 0.1; done
   [ -f "$1/before.png" ] || { echo "error: the viewer wrote no first screenshot" >&2; cat "$1/log" >&2; kill $pid; exit 1; }
