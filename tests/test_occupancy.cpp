@@ -4,9 +4,13 @@
 #include "test_support.hpp"
 
 #include <interfero/render/occupancy.hpp>
+#include <interfero/scene/camera.hpp>
 #include <interfero/scene/phantom.hpp>
 
+#include <algorithm>
 #include <cmath>
+
+#include <glm/glm.hpp>
 
 using namespace interfero;
 
@@ -78,4 +82,92 @@ TEST_CASE("empty-space skipping changes no channel", "[occupancy][gpu]") {
     CHECK(eo.max_abs <= 1e-6);
     CHECK(ed.max_abs <= 1e-6);
   }
+}
+
+TEST_CASE("the occupied extent is the cells a full-frame mode's channels can add to, and the fitted orbit frames it",
+          "[occupancy][gpu]") {
+  // A ball of radius 6 voxels off-centre in an empty 64^3 box; DVR sees t > 0.1 only.
+  scene::Volume v = scene::make_volume({64, 64, 64}, scene::VoxelType::F32);
+  auto* f = reinterpret_cast<float*>(v.data.data());
+  const glm::dvec3 ball(18.5, 20.5, 44.5);
+  for (int64_t z = 0; z < 64; ++z)
+    for (int64_t y = 0; y < 64; ++y)
+      for (int64_t x = 0; x < 64; ++x)
+        f[(z * 64 + y) * 64 + x] = glm::length(glm::dvec3(x + 0.5, y + 0.5, z + 0.5) - ball) < 6.0 ? 1.0f : 0.0f;
+  auto c = test::make_case(std::move(v), 160, 120);
+  c.tf = scene::TransferFunction::create({{0.0, {1, 1, 1, 0}}, {0.1, {1, 1, 1, 0}}, {1.0, {1, 1, 1, 0.5}}}).take();
+  auto r = render::Renderer::create(test::gpu_context()).take();
+  REQUIRE(r->set_volume(c.volume, c.stats).ok());
+  r->set_transfer_function(c.tf);
+  r->set_index_map(c.index_map);
+  REQUIRE(r->add_mode(*test::test_registry().load("dvr").value(), "{}").ok());
+  auto occ = r->occupied_extent(c.frame);
+  REQUIRE(occ.ok());
+  REQUIRE(occ->has_value());
+  const auto& o = **occ;
+  INFO("occupied [" << o.lo.x << ", " << o.hi.x << "] x [" << o.lo.y << ", " << o.hi.y << "] x [" << o.lo.z << ", "
+                    << o.hi.z << "], " << o.corners.size() << " hull corners");
+  // The ball spans [12.5, 24.5] x [14.5, 26.5] x [38.5, 50.5]: cells of 8 voxels, with the footprint's
+  // one voxel beyond each face, give [8, 32] x [8, 32] x [32, 56].
+  CHECK(o.lo == glm::dvec3(8, 8, 32));
+  CHECK(o.hi == glm::dvec3(32, 32, 56));
+  CHECK(!o.corners.empty());
+
+  // Fitted at the frame's angles with a 5 % margin: the ball fills the frame without touching its edge.
+  const double aspect = double(c.frame.width) / c.frame.height;
+  const auto fit = scene::fit_orbit(o.corners, 0.5 * (o.lo + o.hi), 45, 30, 30, aspect, 0.05);
+  c.frame.camera = scene::orbit_camera(fit, 45, 30, 30, aspect, scene::Projection::Perspective, 200);
+  auto images = r->render(c.frame);
+  REQUIRE(images.ok());
+  const auto& img = images->front();
+  int x0 = img.width, x1 = -1, y0 = img.height, y1 = -1;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x)
+      if (img.rgba[4 * (size_t(y) * img.width + x) + 3] > 0.01f) x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+  INFO("the ball's pixels: x " << x0 << ".." << x1 << ", y " << y0 << ".." << y1 << " of " << img.width << "x" << img.height);
+  REQUIRE(x1 >= 0);
+  // The cells' hull is twice the ball's width here (a 12-voxel ball in 24-voxel cells' hull: the grid's
+  // granularity is 8 voxels), so the ball fills about 0.37 of the height, the hull 0.95; the box's
+  // sphere (orbit_camera) would show the ball at 0.11 of the height.
+  CHECK(y1 - y0 + 1 > 0.3 * img.height);
+  CHECK(x0 > 0);
+  CHECK(y0 > 0);
+  CHECK(x1 < img.width - 1);
+  CHECK(y1 < img.height - 1);
+  REQUIRE_VALIDATION_CLEAN();
+}
+
+TEST_CASE("a fitted orbit puts every point inside the frame, the nearest on the margin, at any later angle the same distance",
+          "[camera]") {
+  std::vector<glm::dvec3> pts;
+  for (int k = 0; k < 8; ++k) pts.push_back({(k & 1) ? 30.0 : 10.0, (k & 2) ? 25.0 : 5.0, (k & 4) ? 12.0 : 2.0});
+  const glm::dvec3 centre(20, 15, 7);
+  for (const auto proj : {scene::Projection::Perspective, scene::Projection::Orthographic}) {
+    const auto fit = scene::fit_orbit(pts, centre, 45, 30, 30, 4.0 / 3.0, 0.05);
+    const auto cam = scene::orbit_camera(fit, 45, 30, 30, 4.0 / 3.0, proj, 100);
+    // Each point's normalised image position in [-1, 1]^2 (x right, y down).
+    double worst = 0;
+    for (const auto& p : pts) {
+      const glm::dvec3 q = p - cam.position;
+      double u, w;
+      if (proj == scene::Projection::Perspective) {
+        const double ty = std::tan(15.0 * 3.14159265358979323846 / 180.0);
+        const double z = glm::dot(q, cam.forward);
+        REQUIRE(z > 0);
+        u = glm::dot(q, cam.right) / z / (ty * 4.0 / 3.0);
+        w = glm::dot(q, cam.down) / z / ty;
+      } else {
+        u = glm::dot(q, cam.right) / (0.5 * cam.ortho_width);
+        w = glm::dot(q, cam.down) / (0.5 * cam.ortho_height);
+      }
+      worst = std::max({worst, std::abs(u), std::abs(w)});
+    }
+    INFO((proj == scene::Projection::Perspective ? "perspective" : "orthographic") << ": the outermost point at " << worst);
+    CHECK(worst == Approx(0.95).margin(1e-9));
+  }
+  const auto fit = scene::fit_orbit(pts, centre, 45, 30, 30, 4.0 / 3.0, 0.05);
+  const auto a = scene::orbit_camera(fit, 45, 30, 30, 4.0 / 3.0, scene::Projection::Perspective, 100);
+  const auto b = scene::orbit_camera(fit, 170, 30, 30, 4.0 / 3.0, scene::Projection::Perspective, 100);
+  CHECK(glm::length(a.position - centre) == Approx(fit.distance));
+  CHECK(glm::length(b.position - centre) == Approx(fit.distance));
 }

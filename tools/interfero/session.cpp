@@ -32,10 +32,17 @@ namespace {
 void apply_camera(Session& s, double az_offset) {
   const auto& c = s.scene.camera;
   const auto extent = s.volume.extent();
-  const glm::dvec3 centre(extent[0] / 2, extent[1] / 2, extent[2] / 2);
+  glm::dvec3 centre(extent[0] / 2, extent[1] / 2, extent[2] / 2);
   scene::Camera cam;
   if (!c.view.empty()) {
     cam = scene::axis_view(extent, c.view).take();
+  } else if (s.framed) {
+    // The occupied extent as framed when the session started; zoom and pan about its centre.
+    centre = s.framed->centre;
+    const double diag = std::sqrt(extent[0] * extent[0] + extent[1] * extent[1] + extent[2] * extent[2]);
+    cam = scene::orbit_camera(*s.framed, c.azimuth_deg + az_offset, c.elevation_deg, c.fov_deg,
+                              double(s.frame.width) / double(s.frame.height),
+                              c.orthographic ? scene::Projection::Orthographic : scene::Projection::Perspective, diag + 1.0);
   } else {
     cam = scene::orbit_camera(extent, c.azimuth_deg + az_offset, c.elevation_deg, c.fov_deg);
     if (c.orthographic) {
@@ -338,6 +345,23 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
     if (!st) return input_error(fmt::format("$.lenses[{}]: {}", k, st.error().message));
   }
   s.context = s.scene.context.empty() ? s.scene.modes.front().name : s.scene.context;
+  s.framed.reset();
+  if (s.scene.camera.view.empty() && s.scene.camera.fit == "occupied") {
+    // Fitted once, at the scene's own angles, with 5 % of the half frame free: turning the camera
+    // afterwards (turntables, the viewer's drag) keeps this distance.
+    IFO_TRY(occ, s.renderer->occupied_extent(s.frame));
+    if (occ) {
+      const auto& c = s.scene.camera;
+      s.framed = scene::fit_orbit(occ->corners, 0.5 * (occ->lo + occ->hi), c.azimuth_deg, c.elevation_deg, c.fov_deg,
+                                  double(s.frame.width) / double(s.frame.height), 0.05);
+      const auto e = s.volume.extent();
+      spdlog::debug("camera: framing the occupied extent [{:.4g}, {:.4g}] x [{:.4g}, {:.4g}] x [{:.4g}, {:.4g}] of the box "
+                    "{:.4g} x {:.4g} x {:.4g} ({} hull corners): distance {:.4g}",
+                    occ->lo.x, occ->hi.x, occ->lo.y, occ->hi.y, occ->lo.z, occ->hi.z, e[0], e[1], e[2],
+                    occ->corners.size(), s.framed->distance);
+    }
+    apply_camera(s, 0.0);
+  }
   spdlog::debug("device {}, volume {} ({}x{}x{} {}), {}x{} pixels", s.ctx->device_name(), s.volume_label,
                 s.volume.dims[0], s.volume.dims[1], s.volume.dims[2], scene::voxel_type_name(s.volume.type),
                 s.frame.width, s.frame.height);

@@ -74,6 +74,9 @@ struct Session final {
   scene::IndexMap index_map;
   std::vector<std::string> mode_instances;  // per rendered image: "<mode>", "<mode>@lens1", ...
   std::string context;                      // the mode under the lenses
+  // What the orbit camera frames (camera.fit "occupied"): the full-frame modes' occupied extent,
+  // found when the session starts; empty: the volume's box.
+  std::optional<scene::OrbitFit> framed;
 
   // Rebuilds the camera for an azimuth offset (bench turns the camera 1 degree a frame).
   void set_azimuth_offset(double degrees);

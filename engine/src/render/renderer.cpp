@@ -987,6 +987,57 @@ Result<std::vector<ModeImage>> Renderer::Impl::read_back(const FrameSettings& s,
   return out;
 }
 
+Result<std::optional<Renderer::Occupied>> Renderer::occupied_extent(const FrameSettings& s) {
+  Impl& I = *impl_;
+  if (!I.volume) return internal_error("occupied_extent: no volume was set");
+  const auto& dims = I.volume_info.dims;
+  const auto& sp = I.volume_info.spacing;
+  const std::array<double, 3> extent{double(dims[0]) * sp[0], double(dims[1]) * sp[1], double(dims[2]) * sp[2]};
+  const Impl::FrameGeometry g{extent, I.volume_info.min_spacing(), s.camera.ray_basis(s.width, s.height)};
+  IFO_TRY(plans, I.plan_modes(s, g));
+  std::vector<std::vector<IfoMapPoint>> maps;
+  bool whole = false;
+  for (const auto& b : plans) {
+    if (I.modes[b.index].region.kind != IFO_REGION_FULL) continue;
+    for (const auto& rc : b.casts)
+      for (const auto& c : rc.channels) {
+        if (c.never_empty) whole = true;
+        else maps.push_back(c.empty_map);
+      }
+  }
+  const auto& grid = I.volume->ranges();
+  const auto& n = grid.cells;
+  std::vector<uint8_t> occupied;
+  if (whole || maps.size() > 8) occupied.assign(grid.count(), 1);
+  else if (!maps.empty()) occupied = classify_cells(grid, maps);
+  auto at = [&](int64_t i, int64_t j, int64_t k) {
+    return i >= 0 && j >= 0 && k >= 0 && i < n[0] && j < n[1] && k < n[2] && occupied[size_t((k * n[1] + j) * n[0] + i)];
+  };
+  // A cell's corner in world units (the last cell ends at the volume's face).
+  auto corner = [&](const std::array<int64_t, 3>& c) {
+    glm::dvec3 p;
+    for (int a = 0; a < 3; ++a) p[a] = double(std::min(c[a] * ValueRangeGrid::kCell, dims[a])) * sp[a];
+    return p;
+  };
+  Occupied o;
+  std::array<int64_t, 3> lo{n[0], n[1], n[2]}, hi{-1, -1, -1};
+  for (int64_t k = 0; k < n[2]; ++k)
+    for (int64_t j = 0; j < n[1]; ++j)
+      for (int64_t i = 0; i < n[0]; ++i) {
+        if (!at(i, j, k)) continue;
+        const std::array<int64_t, 3> c{i, j, k};
+        for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], c[a]), hi[a] = std::max(hi[a], c[a]);
+        // Only cells with an empty face neighbour can hold a point of the occupancy's hull.
+        if (at(i - 1, j, k) && at(i + 1, j, k) && at(i, j - 1, k) && at(i, j + 1, k) && at(i, j, k - 1) && at(i, j, k + 1))
+          continue;
+        for (int q = 0; q < 8; ++q) o.corners.push_back(corner({i + (q & 1), j + ((q >> 1) & 1), k + ((q >> 2) & 1)}));
+      }
+  if (hi[0] < 0) return std::optional<Occupied>();
+  o.lo = corner(lo);
+  o.hi = corner({hi[0] + 1, hi[1] + 1, hi[2] + 1});
+  return std::optional<Occupied>(std::move(o));
+}
+
 Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
   Impl& I = *impl_;
   if (!I.volume) return internal_error("render: no volume was set");

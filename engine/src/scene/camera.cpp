@@ -1,5 +1,6 @@
 #include <interfero/scene/camera.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -44,6 +45,48 @@ Camera orbit_camera(const std::array<double, 3>& extent, double azimuth_deg, dou
   const double dist = R / std::sin(0.5 * fov_y_deg * deg);
   const glm::dvec3 eye = c + dist * glm::dvec3(std::cos(el) * std::sin(az), -std::cos(el) * std::cos(az), std::sin(el));
   return look_at(eye, c, glm::dvec3(0, 0, 1), fov_y_deg);
+}
+
+namespace {
+glm::dvec3 away_from(double azimuth_deg, double elevation_deg) {
+  const double deg = std::numbers::pi / 180.0;
+  const double az = azimuth_deg * deg, el = elevation_deg * deg;
+  return {std::cos(el) * std::sin(az), -std::cos(el) * std::cos(az), std::sin(el)};
+}
+}  // namespace
+
+OrbitFit fit_orbit(const std::vector<glm::dvec3>& points, const glm::dvec3& centre, double azimuth_deg,
+                   double elevation_deg, double fov_y_deg, double aspect, double margin) {
+  const Camera cam = look_at(centre + away_from(azimuth_deg, elevation_deg), centre, glm::dvec3(0, 0, 1), fov_y_deg);
+  const double keep = 1.0 - std::clamp(margin, 0.0, 0.9);
+  const double ty = std::tan(0.5 * fov_y_deg * std::numbers::pi / 180.0) * keep, tx = ty * aspect;
+  OrbitFit f;
+  f.centre = centre;
+  double dist = 0, half_w = 0, half_h = 0;
+  for (const auto& p : points) {
+    const glm::dvec3 q = p - centre;
+    const double x = glm::dot(q, cam.right), y = glm::dot(q, cam.down), z = glm::dot(q, cam.forward);
+    // The point at depth dist + z lies inside the frame when |x| <= tx (dist + z) and |y| <= ty (dist + z).
+    dist = std::max({dist, std::abs(x) / tx - z, std::abs(y) / ty - z});
+    half_w = std::max(half_w, std::abs(x));
+    half_h = std::max(half_h, std::abs(y));
+  }
+  f.distance = std::max(dist, 1e-9);
+  f.ortho_height = std::max({2.0 * half_h, 2.0 * half_w / aspect, 1e-12}) / keep;
+  return f;
+}
+
+Camera orbit_camera(const OrbitFit& fit, double azimuth_deg, double elevation_deg, double fov_y_deg, double aspect,
+                    Projection projection, double reach) {
+  const glm::dvec3 away = away_from(azimuth_deg, elevation_deg);
+  Camera cam = look_at(fit.centre + fit.distance * away, fit.centre, glm::dvec3(0, 0, 1), fov_y_deg);
+  if (projection == Projection::Orthographic) {
+    cam.projection = Projection::Orthographic;
+    cam.position = fit.centre + reach * away;
+    cam.ortho_height = fit.ortho_height;
+    cam.ortho_width = fit.ortho_height * aspect;
+  }
+  return cam;
 }
 
 Camera zoom_and_pan(Camera c, const glm::dvec3& centre, double zoom, double pan_x, double pan_y) {

@@ -106,13 +106,17 @@ Status parse_camera(const json& j, Scene& s) {
     IFO_TRY(p, number_array(r.at("pan"), "$.camera.pan", 2, -100, 100));
     pan = {p[0], p[1]};
   }
+  IFO_TRY(fit, r.string("fit", "occupied"));
+  if (fit != "occupied" && fit != "box")
+    return input_error(fmt::format("$.camera.fit: '{}' is neither \"occupied\" nor \"box\"", fit));
   if (proj != "perspective" && proj != "orthographic")
     return input_error(fmt::format("$.camera.projection: '{}' is neither \"perspective\" nor \"orthographic\"", proj));
   static const std::set<std::string> views = {"", "+x", "-x", "+y", "-y", "+z", "-z"};
   if (!views.count(view)) return input_error(fmt::format("$.camera.view: '{}' is not one of +x -x +y -y +z -z", view));
-  if (!view.empty() && (r.has("azimuth_deg") || r.has("elevation_deg") || r.has("fov_deg") || r.has("projection")))
-    return input_error("$.camera: an axis \"view\" is orthographic and takes no angles or projection");
-  s.camera = {view, proj == "orthographic", az, el, fov, zoom, pan};
+  if (!view.empty() && (r.has("azimuth_deg") || r.has("elevation_deg") || r.has("fov_deg") || r.has("projection") ||
+                        r.has("fit")))
+    return input_error("$.camera: an axis \"view\" is orthographic, one pixel a voxel, and takes no angles, projection or fit");
+  s.camera = {view, proj == "orthographic", az, el, fov, zoom, pan, fit};
   return r.finish();
 }
 
@@ -311,6 +315,7 @@ nlohmann::ordered_json scene_to_json(const Scene& s) {
                    {"fov_deg", s.camera.fov_deg}};
   if (s.camera.zoom != 1) j["camera"]["zoom"] = s.camera.zoom;
   if (s.camera.pan != std::array<double, 2>{0, 0}) j["camera"]["pan"] = s.camera.pan;
+  if (s.camera.view.empty() && s.camera.fit != "occupied") j["camera"]["fit"] = s.camera.fit;
   nlohmann::json tf = nlohmann::json::array();
   for (const auto& p : s.transfer_function.points()) tf.push_back({{"t", p.t}, {"rgba", p.rgba}});
   j["transfer_function"] = tf;

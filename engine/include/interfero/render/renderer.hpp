@@ -112,6 +112,16 @@ class Renderer {
   // Renders every mode added, in the order added.
   Result<std::vector<ModeImage>> render(const FrameSettings& settings);
 
+  // Where the full-frame modes' channels can add something: the cells of the empty-space grid where
+  // one of their empty maps is non-zero (a channel without one occupies the whole box), or nothing
+  // when every cell is empty. Host work only: the modes plan, nothing runs. The default orbit camera
+  // frames it (lenses are left out: they show a region of this frame).
+  struct Occupied {
+    glm::dvec3 lo{0}, hi{0};          // the occupied cells' bounding box (world)
+    std::vector<glm::dvec3> corners;  // the corners of the occupied cells on the occupancy's surface
+  };
+  Result<std::optional<Occupied>> occupied_extent(const FrameSettings& settings);
+
   ResourceStats resource_stats() const;
 
   graph::FrameGraph& graph() { return graph_; }

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <string>
+#include <vector>
 
 #include <glm/glm.hpp>
 
@@ -39,6 +40,25 @@ Camera look_at(glm::dvec3 eye, glm::dvec3 target, glm::dvec3 up, double fov_y_de
 // -cos el cos az, sin el), up +z, distance R/sin(fov/2) with R half the box diagonal (the box fills
 // the view), looking at the box centre.
 Camera orbit_camera(const std::array<double, 3>& extent, double azimuth_deg, double elevation_deg, double fov_y_deg);
+
+// An orbit about `centre` at a fixed distance (perspective) or image height (orthographic), so that
+// turning the camera (a turntable, a drag in the viewer) keeps the framing chosen once.
+struct OrbitFit {
+  glm::dvec3 centre{0};
+  double distance = 1;      // perspective: eye to centre, length units
+  double ortho_height = 1;  // orthographic: image height, length units
+};
+
+// The orbit that fits `points` (world; e.g. the occupied cells' corners) to a frame of `aspect` =
+// width / height seen from orbit_camera's angles: about `centre`, as close as the points allow with
+// `margin` (a fraction of the half frame, e.g. 0.05) free on every side of the nearest-fitting
+// point. The perspective eye may end up inside the volume's box (rays then start at the eye).
+OrbitFit fit_orbit(const std::vector<glm::dvec3>& points, const glm::dvec3& centre, double azimuth_deg,
+                   double elevation_deg, double fov_y_deg, double aspect, double margin);
+// The camera of `fit` at these angles (orthographic rays start a `reach` before the centre: more
+// than the volume's diagonal, so nothing is cut).
+Camera orbit_camera(const OrbitFit& fit, double azimuth_deg, double elevation_deg, double fov_y_deg, double aspect,
+                    Projection projection, double reach);
 
 // Magnifies `c` by `zoom` about the image centre and moves the point `centre` (world) by `pan`
 // image heights across the image (x right, y down): the viewer's zoom and pan. Perspective keeps its

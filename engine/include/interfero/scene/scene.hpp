@@ -54,6 +54,10 @@ struct CameraSpec {
   // y down), so a pan of (0.1, 0) shows the specimen a tenth of the image height to the right.
   double zoom = 1;
   std::array<double, 2> pan{0, 0};
+  // What an orbit frames: "occupied" (the box where the full-frame modes' channels can add
+  // something, 5 % of the half frame free around it) or "box" (the volume's bounding sphere fills
+  // the view: the benchmark's and the peer's camera).
+  std::string fit = "occupied";
 };
 
 struct IndexMapSpec {
