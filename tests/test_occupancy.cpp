@@ -94,6 +94,9 @@ TEST_CASE("the occupied extent is the cells a full-frame mode's channels can add
     for (int64_t y = 0; y < 64; ++y)
       for (int64_t x = 0; x < 64; ++x)
         f[(z * 64 + y) * 64 + x] = glm::length(glm::dvec3(x + 0.5, y + 0.5, z + 0.5) - ball) < 6.0 ? 1.0f : 0.0f;
+  // Two noise spikes far from it (a medium's): occupied cells, but not the specimen to frame.
+  f[(2 * 64 + 60) * 64 + 60] = 1.0f;
+  f[(60 * 64 + 60) * 64 + 3] = 1.0f;
   auto c = test::make_case(std::move(v), 160, 120);
   c.tf = scene::TransferFunction::create({{0.0, {1, 1, 1, 0}}, {0.1, {1, 1, 1, 0}}, {1.0, {1, 1, 1, 0.5}}}).take();
   auto r = render::Renderer::create(test::gpu_context()).take();
@@ -112,6 +115,7 @@ TEST_CASE("the occupied extent is the cells a full-frame mode's channels can add
   CHECK(o.lo == glm::dvec3(8, 8, 32));
   CHECK(o.hi == glm::dvec3(32, 32, 56));
   CHECK(!o.corners.empty());
+  CHECK(o.left_out >= 2);  // the spikes' cells (a voxel on a cell's face occupies its neighbour too)
 
   // Fitted at the frame's angles with a 5 % margin: the ball fills the frame without touching its edge.
   const double aspect = double(c.frame.width) / c.frame.height;

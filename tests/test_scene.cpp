@@ -115,7 +115,12 @@ TEST_CASE("the bundled default scene is valid and matches the built-in defaults"
   CHECK(s->lenses[0].mode == "pcvr");
   CHECK(s->lenses[1].mode == "dicvr");
   CHECK(s->context == "dvr");
-  for (const char* k : {"modes", "lenses", "context"}) {
+  // The bundled scene turns the PNG auto-contrast on (a newcomer's first pictures); a scene without
+  // "png" keeps each mode's own display range.
+  REQUIRE(s->png_auto_contrast.has_value());
+  CHECK(*s->png_auto_contrast == std::array<double, 2>{0.5, 99.5});
+  CHECK(!builtin.png_auto_contrast.has_value());
+  for (const char* k : {"modes", "lenses", "context", "png"}) {
     got.erase(k);
     want.erase(k);
   }

@@ -19,6 +19,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <tuple>
 
 namespace interfero::tool {
 
@@ -27,10 +28,18 @@ Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::str
   if (turntable < 0 || turntable > 3600) return input_error("--turntable: 1 to 3600 frames");
   IFO_TRY(s, open_session(g, r));
   if (turntable > 0) {
-    // N frames around the volume's vertical axis (+z), PNG only: DIR/<mode>-NNN.png.
+    // N frames around the volume's vertical axis (+z), PNG only: DIR/<mode>-NNN.png. An
+    // auto-contrast is chosen on the first frame and kept, so the movie does not flicker.
+    std::vector<std::pair<float, float>> ranges;
     for (int f = 0; f < turntable; ++f) {
       s.set_azimuth_offset(360.0 * f / turntable);
       IFO_TRY(images, s.renderer->render(s.frame));
+      if (f == 0) {
+        apply_auto_contrast(s, images);
+        for (const auto& img : images) ranges.emplace_back(img.display_lo, img.display_hi);
+      }
+      for (size_t i = 0; i < images.size() && i < ranges.size(); ++i)
+        std::tie(images[i].display_lo, images[i].display_hi) = ranges[i];
       const std::string num = fmt::format("{:03d}", f);
       std::error_code ec;
       std::filesystem::create_directories(out_dir, ec);
@@ -45,6 +54,7 @@ Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::str
     return check_validation(s);
   }
   IFO_TRY(images, s.renderer->render(s.frame));
+  apply_auto_contrast(s, images);
   for (const auto& img : images) {
     if (img.region.kind != IFO_REGION_FULL) continue;  // lens instances appear in the composite
     warn_if_phase_lost(img);
@@ -339,6 +349,7 @@ Status cmd_bench(const GlobalOptions& g, const RenderOptions& r, const BenchOpti
 Status cmd_demo(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir) {
   IFO_TRY(s, open_session(g, r));
   IFO_TRY(images, s.renderer->render(s.frame));
+  apply_auto_contrast(s, images);
   for (const auto& img : images)
     if (img.region.kind == IFO_REGION_FULL) IFO_TRY_STATUS(write_mode_outputs(s, img, out_dir, img.mode));
   if (!s.scene.lenses.empty()) IFO_TRY_STATUS(write_composite(s, images, out_dir, "composite"));

@@ -63,7 +63,7 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
   c->add_option("--wavelength", r.wavelength,
                 "Sets `wavelength` of every mode that takes it: lambda in the volume's length unit (the OPD's "
                 "unit), or auto: the image's OPD range (1st to 99th percentile) spans lambda/4");
-  c->add_option("--phase", r.phase_rad, "Sets `phase_rad` of every mode that takes it: the phase-plate offset phi (rad)");
+  c->add_option("--phase", r.phase, "Sets `phase_rad` of every mode that takes it: the phase-plate offset phi (rad), or auto (the specimen's OPD midpoint on the cosine's linear part)");
   c->add_option("--modulation", r.modulation,
                 "Sets `modulation` of every mode that takes it: mu in [0, 1], the interference image's weight "
                 "against DVR (1 = no DVR)");
@@ -82,8 +82,11 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
                 "A control point X,Y,LAMBDA (repeatable; pixels, length units) of `wavelength_points` of every mode "
                 "and lens that takes them")
       ->take_all();
+  c->add_flag("--auto-contrast", r.auto_contrast,
+              "PNGs map the 0.5th to 99.5th percentile of each image's luminance to black and white (the scene's "
+              "png.auto_contrast; the EXR stays linear)");
   c->add_option("--index-contrast", r.index_contrast,
-                "Index difference delta_n at the top of the data range (n = 1 + f(D), f linear from the data's min; "
+                "Index difference delta_n at the top of the data range (n = 1 + f(D), f linear from the medium's level, or the data's minimum with index_map.from \"minimum\"; "
                 "default 0.03)");
 }
 

@@ -22,9 +22,16 @@ Result<std::vector<ParamOverride>> optics_aliases(const RenderOptions& r) {
     }
     out.push_back({"", "wavelength", v, "--wavelength"});
   }
-  if (r.phase_rad) {
-    if (!std::isfinite(*r.phase_rad)) return input_error("--phase: must be finite");
-    out.push_back({"", "phase_rad", *r.phase_rad, "--phase"});
+  if (!r.phase.empty()) {
+    nlohmann::json v = "auto";
+    if (r.phase != "auto") {
+      char* end = nullptr;
+      const double phi = std::strtod(r.phase.c_str(), &end);
+      if (end == r.phase.c_str() || *end != '\0' || !std::isfinite(phi))
+        return input_error(fmt::format("--phase '{}': expected a phase in rad or auto", r.phase));
+      v = phi;
+    }
+    out.push_back({"", "phase_rad", v, "--phase"});
   }
   if (r.modulation) {
     if (!(*r.modulation >= 0 && *r.modulation <= 1))

@@ -213,6 +213,7 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     }
   }
   if (!r.view.empty()) s.scene.camera = {r.view, false, 45, 30, 30};
+  if (r.auto_contrast) s.scene.png_auto_contrast = std::array<double, 2>{0.5, 99.5};
   // The modes' schemas say which of them an option applies to (the plugins are opened, not run).
   s.registry = std::make_unique<plugin::ModeRegistry>(plugin::ModeRegistry::default_search_dirs());
   IFO_TRY_STATUS(apply_optics_overrides(r, s.scene, *s.registry));
@@ -356,9 +357,10 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
                                   double(s.frame.width) / double(s.frame.height), 0.05);
       const auto e = s.volume.extent();
       spdlog::debug("camera: framing the occupied extent [{:.4g}, {:.4g}] x [{:.4g}, {:.4g}] x [{:.4g}, {:.4g}] of the box "
-                    "{:.4g} x {:.4g} x {:.4g} ({} hull corners): distance {:.4g}",
+                    "{:.4g} x {:.4g} x {:.4g} ({} hull corners; {} occupied cells in groups too small to frame): "
+                    "distance {:.4g}",
                     occ->lo.x, occ->hi.x, occ->lo.y, occ->hi.y, occ->lo.z, occ->hi.z, e[0], e[1], e[2],
-                    occ->corners.size(), s.framed->distance);
+                    occ->corners.size(), occ->left_out, s.framed->distance);
     }
     apply_camera(s, 0.0);
   }
@@ -366,6 +368,36 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
                 s.volume.dims[0], s.volume.dims[1], s.volume.dims[2], scene::voxel_type_name(s.volume.type),
                 s.frame.width, s.frame.height);
   return Ok{};
+}
+
+void apply_auto_contrast(const Session& s, std::vector<render::ModeImage>& images) {
+  if (!s.scene.png_auto_contrast) return;
+  const auto [p_lo, p_hi] = *s.scene.png_auto_contrast;
+  for (auto& img : images) {
+    const int x0 = std::clamp(int(std::floor(img.region.x0 * img.width)), 0, img.width),
+              x1 = std::clamp(int(std::ceil(img.region.x1 * img.width)), 0, img.width),
+              y0 = std::clamp(int(std::floor(img.region.y0 * img.height)), 0, img.height),
+              y1 = std::clamp(int(std::ceil(img.region.y1 * img.height)), 0, img.height);
+    std::vector<float> lum;
+    lum.reserve(size_t(std::max(0, x1 - x0)) * size_t(std::max(0, y1 - y0)));
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) {
+        const float* p = &img.rgba[4 * (size_t(y) * size_t(img.width) + size_t(x))];
+        lum.push_back(0.2126f * p[0] + 0.7152f * p[1] + 0.0722f * p[2]);
+      }
+    if (lum.empty()) continue;
+    auto at = [&](double pct) {
+      const size_t k = std::min(lum.size() - 1, size_t(pct / 100.0 * double(lum.size())));
+      std::nth_element(lum.begin(), lum.begin() + std::ptrdiff_t(k), lum.end());
+      return lum[k];
+    };
+    const float lo = at(p_lo), hi = at(p_hi);
+    if (!(hi > lo)) continue;  // a flat image keeps the mode's range
+    spdlog::info("{}: PNG auto-contrast: P{:g}..P{:g} of the luminance, {:.4g}..{:.4g} (the mode's range {:g}..{:g})",
+                 img.instance, p_lo, p_hi, lo, hi, img.display_lo, img.display_hi);
+    img.display_lo = lo;
+    img.display_hi = hi;
+  }
 }
 
 Status check_validation(const Session& s) {
@@ -414,6 +446,10 @@ Status write_mode_outputs(const Session& s, const render::ModeImage& img, const 
       {"interfero.step_voxels", fmt::format("{}", s.frame.step_voxels)},
       {"interfero.integrator", s.frame.integrator == render::Integrator::Exact ? "exact" : "midpoint"},
       {"interfero.display_range", fmt::format("{} {}", img.display_lo, img.display_hi)}};
+  if (s.scene.png_auto_contrast)
+    attrs["interfero.png_auto_contrast"] =
+        fmt::format("P{:g} P{:g} of the luminance (display_range)", (*s.scene.png_auto_contrast)[0],
+                    (*s.scene.png_auto_contrast)[1]);
   for (const auto& [name, value] : img.scalars) {
     attrs["interfero." + name] = fmt::format("{:.9g}", value);
     if (name == "wavelength")
@@ -439,6 +475,7 @@ Status write_mode_outputs(const Session& s, const render::ModeImage& img, const 
   std::map<std::string, std::string> text = {{"Software", "interfero"},
                                              {"interfero.mode", img.mode},
                                              {"interfero.display_range", attrs["interfero.display_range"]}};
+  if (attrs.count("interfero.png_auto_contrast")) text["interfero.png_auto_contrast"] = attrs["interfero.png_auto_contrast"];
   IFO_TRY_STATUS(io::write_png(dir / (stem + ".png"), img.width, img.height, img.rgba, img.display_lo, img.display_hi,
                                text, s.inputs));
   if (opd_map) {

@@ -38,7 +38,8 @@ struct RenderOptions {
   // Mode parameters: --param MODE.KEY=VALUE, and aliases set on every mode whose schema has the key.
   std::vector<std::string> params;
   std::string wavelength;  // length units, or "auto"
-  std::optional<double> phase_rad, modulation, index_contrast;
+  std::string phase;  // rad, or "auto"
+  std::optional<double> modulation, index_contrast;
   std::string shear;  // "AMOUNT[,ANGLE_DEG]", amount in voxels of the smallest spacing
   // Tools, in pixels of the output size (origin top left), overriding the scene's.
   std::vector<std::string> lenses;             // MODE:circle:CX,CY,R | MODE:rect:X,Y,W,H
@@ -48,6 +49,8 @@ struct RenderOptions {
   // Modes named in `modes` that the scene does not give parameters take the bundled default scene's
   // (the viewer's default set includes the multi-wavelength modes, which need control points).
   bool default_params = false;
+  // --auto-contrast: the scene's png.auto_contrast at the 0.5th and 99.5th percentiles.
+  bool auto_contrast = false;
 };
 
 // Each mode's parameters in the bundled default scene (assets/scenes/default.json).
@@ -106,6 +109,10 @@ Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r, std
 // given), loads the modes and uploads the volume.
 Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress = nullptr);
 Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r, std::unique_ptr<gpu::Context> ctx);
+// The scene's PNG auto-contrast (png.auto_contrast): each image's display range becomes the
+// percentiles of the luminance (Rec. 709 weights on the linear values) over its region's rectangle.
+// The EXR's values stay linear; the range chosen is logged and written to both files' metadata.
+void apply_auto_contrast(const Session& s, std::vector<render::ModeImage>& images);
 // Fails the run when the validation layer said anything (a validation message is a bug).
 Status check_validation(const Session& s);
 Result<std::array<int, 2>> parse_size(const std::string& s);

@@ -203,7 +203,12 @@ Status cmd_sweep(const GlobalOptions& g, const RenderOptions& ro, const BenchOpt
         params["wavelength"] = optics::auto_wavelength(field_ref, s.frame.width, s.frame.height);
       optics::InterferenceSettings is;
       is.wavelength = params["wavelength"].get<double>();
-      is.phase_rad = params.value("phase_rad", std::numbers::pi / 2);
+      if (params.contains("phase_rad") && params["phase_rad"] == "auto")
+        is.phase_rad = std::numbers::pi / 2 - 2 * std::numbers::pi *
+                                                  optics::auto_phase_midpoint(field_ref, s.frame.width, s.frame.height) /
+                                                  is.wavelength;
+      else
+        is.phase_rad = params.value("phase_rad", std::numbers::pi / 2);
       is.modulation = params.value("modulation", 0.5);
       is.fringe_filter = params.value("fringe_filter", true);
       is.fringe_footprint_px = params.value("fringe_footprint_px", 1.0);

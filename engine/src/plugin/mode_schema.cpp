@@ -8,7 +8,7 @@ namespace interfero::plugin {
 
 namespace {
 
-const char* const kTypes[] = {"number", "bool", "choice", "length_or_auto", "screen_points", "map", "color"};
+const char* const kTypes[] = {"number", "number_or_auto", "bool", "choice", "length_or_auto", "screen_points", "map", "color"};
 
 bool finite_number(const nlohmann::json& v) { return v.is_number() && std::isfinite(v.get<double>()); }
 
@@ -78,6 +78,10 @@ std::string ModeSchema::check(const ParamSchema& p, const nlohmann::json& v) {
     return "";
   };
   if (p.type == "number") return finite_number(v) ? in_range(v.get<double>()) : "must be a number";
+  if (p.type == "number_or_auto") {
+    if (v.is_string()) return v.get<std::string>() == "auto" ? "" : "must be a number or \"auto\"";
+    return finite_number(v) ? in_range(v.get<double>()) : "must be a number or \"auto\"";
+  }
   if (p.type == "bool") return v.is_boolean() ? "" : "must be true or false";
   if (p.type == "choice") {
     if (v.is_string() && std::find(p.choices.begin(), p.choices.end(), v.get<std::string>()) != p.choices.end()) return "";

@@ -1002,14 +1002,23 @@ Result<std::optional<Renderer::Occupied>> Renderer::occupied_extent(const FrameS
     for (const auto& rc : b.casts)
       for (const auto& c : rc.channels) {
         if (c.never_empty) whole = true;
-        else maps.push_back(c.empty_map);
+        else if (std::none_of(maps.begin(), maps.end(), [&](const std::vector<IfoMapPoint>& m) {
+                   return m.size() == c.empty_map.size() &&
+                          std::memcmp(m.data(), c.empty_map.data(), m.size() * sizeof(IfoMapPoint)) == 0;
+                 }))
+          maps.push_back(c.empty_map);
       }
   }
   const auto& grid = I.volume->ranges();
   const auto& n = grid.cells;
-  std::vector<uint8_t> occupied;
-  if (whole || maps.size() > 8) occupied.assign(grid.count(), 1);
-  else if (!maps.empty()) occupied = classify_cells(grid, maps);
+  // Occupied for any map: classify_cells takes 8 maps a pass (a bit each).
+  std::vector<uint8_t> occupied(grid.count(), whole ? 1 : 0);
+  for (size_t m0 = 0; !whole && m0 < maps.size(); m0 += 8) {
+    const std::vector<std::vector<IfoMapPoint>> some(maps.begin() + std::ptrdiff_t(m0),
+                                                     maps.begin() + std::ptrdiff_t(std::min(maps.size(), m0 + 8)));
+    const auto bits = classify_cells(grid, some);
+    for (size_t c = 0; c < bits.size(); ++c) occupied[c] |= bits[c] ? 1 : 0;
+  }
   auto at = [&](int64_t i, int64_t j, int64_t k) {
     return i >= 0 && j >= 0 && k >= 0 && i < n[0] && j < n[1] && k < n[2] && occupied[size_t((k * n[1] + j) * n[0] + i)];
   };
@@ -1019,12 +1028,50 @@ Result<std::optional<Renderer::Occupied>> Renderer::occupied_extent(const FrameS
     for (int a = 0; a < 3; ++a) p[a] = double(std::min(c[a] * ValueRangeGrid::kCell, dims[a])) * sp[a];
     return p;
   };
+  // The specimen, not the medium's noise: a spike above the medium's level occupies a cell or two far
+  // from everything else. Connected groups of occupied cells (26 neighbours) smaller than 1 % of the
+  // largest, or than 4 cells, are left out of the framing (they still render).
+  const size_t cells = occupied.size();
+  std::vector<int32_t> group(cells, -1);
+  std::vector<size_t> sizes;
+  std::vector<size_t> stack;
+  for (size_t c0 = 0; c0 < cells; ++c0) {
+    if (!occupied[c0] || group[c0] >= 0) continue;
+    const int32_t id = int32_t(sizes.size());
+    size_t size = 0;
+    group[c0] = id;
+    stack.assign(1, c0);
+    while (!stack.empty()) {
+      const size_t c = stack.back();
+      stack.pop_back();
+      ++size;
+      const int64_t i = int64_t(c % size_t(n[0])), j = int64_t(c / size_t(n[0]) % size_t(n[1])),
+                    k = int64_t(c / size_t(n[0] * n[1]));
+      for (int dk = -1; dk <= 1; ++dk)
+        for (int dj = -1; dj <= 1; ++dj)
+          for (int di = -1; di <= 1; ++di) {
+            if (!at(i + di, j + dj, k + dk)) continue;
+            const size_t q = size_t(((k + dk) * n[1] + (j + dj)) * n[0] + (i + di));
+            if (group[q] < 0) group[q] = id, stack.push_back(q);
+          }
+    }
+    sizes.push_back(size);
+  }
+  const size_t largest = sizes.empty() ? 0 : *std::max_element(sizes.begin(), sizes.end());
+  const size_t keep_at = std::max<size_t>(std::min<size_t>(4, largest), (largest + 99) / 100);
+  auto kept = [&](int64_t i, int64_t j, int64_t k) {
+    return at(i, j, k) && sizes[size_t(group[size_t((k * n[1] + j) * n[0] + i)])] >= keep_at;
+  };
   Occupied o;
   std::array<int64_t, 3> lo{n[0], n[1], n[2]}, hi{-1, -1, -1};
   for (int64_t k = 0; k < n[2]; ++k)
     for (int64_t j = 0; j < n[1]; ++j)
       for (int64_t i = 0; i < n[0]; ++i) {
         if (!at(i, j, k)) continue;
+        if (!kept(i, j, k)) {
+          ++o.left_out;
+          continue;
+        }
         const std::array<int64_t, 3> c{i, j, k};
         for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], c[a]), hi[a] = std::max(hi[a], c[a]);
         // Only cells with an empty face neighbour can hold a point of the occupancy's hull.

@@ -255,6 +255,20 @@ Result<Scene> parse_scene(const std::string& text, const std::filesystem::path& 
     IFO_TRY(bg, number_array(r.at("background"), "$.background", 3, 0, 1));
     s.background = {bg[0], bg[1], bg[2]};
   }
+  if (r.has("png")) {
+    IFO_TRY(pr, ObjectReader::of(r.at("png"), "$.png"));
+    if (pr.has("auto_contrast")) {
+      const json& a = pr.at("auto_contrast");
+      if (a.is_boolean()) {
+        if (a.get<bool>()) s.png_auto_contrast = std::array<double, 2>{0.5, 99.5};
+      } else {
+        IFO_TRY(p, number_array(a, "$.png.auto_contrast", 2, 0, 100));
+        if (!(p[0] < p[1])) return input_error("$.png.auto_contrast: the lower percentile must be below the upper");
+        s.png_auto_contrast = std::array<double, 2>{p[0], p[1]};
+      }
+    }
+    IFO_TRY_STATUS(pr.finish());
+  }
   IFO_TRY(step, r.number("step_voxels", 1.0, 1e-3, 64));
   s.step_voxels = step;
   if (r.has("size")) {
@@ -331,6 +345,7 @@ nlohmann::ordered_json scene_to_json(const Scene& s) {
     j["index_map"] = im;
   }
   j["background"] = s.background;
+  if (s.png_auto_contrast) j["png"] = {{"auto_contrast", *s.png_auto_contrast}};
   j["step_voxels"] = s.step_voxels;
   if (s.size) j["size"] = *s.size;
   nlohmann::ordered_json modes = nlohmann::ordered_json::object();

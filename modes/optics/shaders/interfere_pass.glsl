@@ -4,7 +4,10 @@
 //   HAS_DVR      the DVR colour is an input (mu < 1)
 //   AUTO_LAMBDA  lambda comes from a 1x1 image written by robust_range.glsl
 //   LAMBDA_IMAGE lambda per pixel from the wavelength field (wavelength_field.glsl), at B_LAMBDA
-//   B_DVR, B_LAMBDA, B_OUT   binding numbers (inputs first, in the order declared to the host)
+//   AUTO_PHASE   phi = pi/2 - 2 pi (d_mid / lambda), d_mid the specimen's OPD midpoint from a 1x1
+//                image at B_PHASE (robust_range.glsl, SPECIMEN_MIDPOINT): d_mid sits on the cosine's
+//                linear part at every pixel's lambda
+//   B_DVR, B_LAMBDA, B_PHASE, B_OUT   binding numbers (inputs first, in the order declared to the host)
 // Bindings: 0 the value image (OPD or dOPD, length units), then the optional inputs, then the output.
 #extension GL_GOOGLE_include_directive : require
 #include "interference.glsl"
@@ -16,6 +19,9 @@ layout(set = 0, binding = B_DVR) uniform sampler2D in_dvr;
 #endif
 #if defined(AUTO_LAMBDA) || defined(LAMBDA_IMAGE)
 layout(set = 0, binding = B_LAMBDA) uniform sampler2D in_lambda;
+#endif
+#ifdef AUTO_PHASE
+layout(set = 0, binding = B_PHASE) uniform sampler2D in_phase_mid;
 #endif
 layout(set = 0, binding = B_OUT, rgba32f) uniform writeonly image2D out_color;
 layout(set = 0, binding = 15, std140) uniform Params {
@@ -120,8 +126,16 @@ void main() {
 #else
   const vec2 lambda2 = vec2(lambda, P.beams.w);
 #endif
-  // phi: the plate's, or a DIC bias retardation's at this pixel's lambda.
+  // phi: the plate's, a DIC bias retardation's at this pixel's lambda, or the automatic phase's.
+#ifdef AUTO_PHASE
+  // cos^2(pi d / lambda + phi / 2) is steepest where its argument is pi/4: phi = pi/2 - 2 pi d_mid /
+  // lambda, with d_mid / lambda reduced first (ifo_reduced_phase gives fract - 1/2; a 2 pi multiple
+  // is no change). Intensity then falls as the OPD grows through d_mid: positive phase contrast.
+  const float r_mid = ifo_reduced_phase(vec2(texelFetch(in_phase_mid, ivec2(0), 0).r, 0.0), lambda2, 0.0) + 0.5;
+  const float phi = 0.5 * IFO_PI - 2.0 * IFO_PI * r_mid;
+#else
   const float phi = P.beams.z > 0.5 ? 2.0 * IFO_PI * P.beams.y / lambda : P.optics.y;
+#endif
   vec3 c = vec3(mu * ifo_two_beam(ifo_reduced_phase(value2_at(px), lambda2, phi), atten, P.beams.x));
 #ifdef HAS_DVR
   c += (1.0 - mu) * texelFetch(in_dvr, px, 0).rgb;

@@ -4,6 +4,10 @@
 // percentiles fall in read off its cumulative counts, then each of those bins histogrammed again in
 // 1024 sub-bins: the percentiles to 1/1024^2 of the range, so a few extreme values (gold fiducials
 // a hundred times the specimen's OPD) no longer squeeze P1..P99 into one or two bins.
+// With SPECIMEN_MIDPOINT defined, the automatic phase's statistic instead: only pixels whose value is
+// not 0 count (the specimen's: with the index map referenced to the medium, a ray through the medium
+// alone has an OPD of exactly 0), and the output is the midpoint (P_lo + P_hi) / 2 of their range
+// (0 when there are none).
 // Bindings: 0 input image, 1 output (1x1 R32F), 15 Params. Include after `#version 450`.
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 0, binding = 0) uniform sampler2D in_value;
@@ -24,7 +28,11 @@ bool strided_value(int i, int stride, int w, out float v) {
   v = 0.0;
   if (!in_region(q)) return false;
   v = texelFetch(in_value, q, 0).r;
+#ifdef SPECIMEN_MIDPOINT
+  return v != 0.0;
+#else
   return true;
+#endif
 }
 
 const int BINS = 1024;
@@ -121,6 +129,10 @@ void main() {
     }
     barrier();
   }
+#ifdef SPECIMEN_MIDPOINT
+  if (tid == 0u) imageStore(out_lambda, ivec2(0), vec4(s_count[0] == 0u ? 0.0 : 0.5 * (s_percentile[0] + s_percentile[1]), 0.0, 0.0, 0.0));
+  return;
+#endif
   if (tid == 0u) {
     float lambda = P.cfg.z * (s_percentile[1] - s_percentile[0]);
     // No range at all (a constant or empty image): one length unit, so the phase stays defined.

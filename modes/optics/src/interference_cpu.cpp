@@ -58,6 +58,17 @@ double auto_wavelength(const std::vector<double>& value, int w, int h, int strid
   return l > 0 ? l : 1.0;
 }
 
+double auto_phase_midpoint(const std::vector<double>& value, int w, int h, int stride) {
+  std::vector<double> v;
+  for (int y = 0; y < h; y += stride)
+    for (int x = 0; x < w; x += stride)
+      if (value[size_t(y) * w + x] != 0.0) v.push_back(value[size_t(y) * w + x]);
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  auto q = [&](double p) { return v[std::min(v.size() - 1, size_t(p * double(v.size())))]; };
+  return 0.5 * (q(0.01) + q(0.99));
+}
+
 }  // namespace interfero::optics
 
 namespace interfero::optics {

@@ -6,8 +6,10 @@
 
 #include <interfero/optics/interference.hpp>
 #include <interfero/optics/reference_opd.hpp>
+#include <interfero/scene/medium.hpp>
 #include <interfero/scene/phantom.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -351,4 +353,44 @@ TEST_CASE("PCVR degenerate and extreme inputs", "[pcvr][stiff][gpu]") {
   CHECK(tiny.rgba[4 * centre] == Approx(1.0).margin(1e-3));
   CHECK(huge.rgba[4 * centre] == Approx(2.0).margin(1e-3));
   REQUIRE_VALIDATION_CLEAN();
+}
+
+TEST_CASE("automatic phase: the specimen's OPD midpoint sits where the cosine is steepest", "[pcvr][gpu]") {
+  // The index map referenced to the medium (the default): rays through the medium alone have an OPD of 0.
+  auto c = test::make_case(scene::make_phantom("cell", 40).take(), 64, 48);
+  const auto medium = scene::estimate_medium(c.volume, c.stats);
+  REQUIRE(medium.usable);
+  c.index_map = scene::IndexMap::linear(0.03, medium.level, c.stats.max, c.stats).take();
+  auto img = test::render_one(c, "pcvr", R"({"wavelength": "auto", "phase_rad": "auto", "modulation": 1, "fringe_filter": false})");
+  const auto opd = test::channel(img, "opd");
+  const size_t medium_pixels = size_t(std::count(opd.begin(), opd.end(), 0.0));
+  REQUIRE(img.scalars.count("phase_centre_opd") == 1);
+  const double mid = img.scalars.at("phase_centre_opd"), lambda = img.scalars.at("wavelength");
+  const double cpu = optics::auto_phase_midpoint(opd, c.frame.width, c.frame.height, 2);
+  INFO("OPD midpoint of the specimen's pixels: device " << mid << ", CPU rule " << cpu << "; lambda " << lambda << "; "
+                                                        << medium_pixels << " of " << opd.size() << " pixels at 0");
+  CHECK(medium_pixels > opd.size() / 10);  // the medium is part of the frame and left out of the statistic
+  CHECK(std::abs(mid - cpu) <= 1e-3 * cpu);
+  CHECK(mid > 0);
+  // The image is the interference reference at phi = pi/2 - 2 pi mid / lambda: 2 cos^2 = 1 at the midpoint.
+  optics::InterferenceSettings s{lambda, std::numbers::pi / 2 - 2 * std::numbers::pi * mid / lambda, 1.0, false, 1.0};
+  const auto ref = optics::reference_interference(opd, {}, c.frame.width, c.frame.height, s);
+  const auto e = test::compare_rgba(img.rgba, ref);
+  INFO("max |error| against the reference " << e.max_abs << " (tolerance 1e-4)");
+  CHECK(e.max_abs <= 1e-4);
+  REQUIRE_VALIDATION_CLEAN();
+}
+
+TEST_CASE("automatic phase: refused where one pixel has no single wavelength, and a bad word is one error", "[pcvr]") {
+  auto loaded = test::test_registry().load("pcvr");
+  REQUIRE(loaded.ok());
+  auto bad = loaded.value()->schema().validate(nlohmann::json::parse(R"({"phase_rad": "automatic"})"), "$.modes.pcvr");
+  REQUIRE(!bad.ok());
+  CHECK_THAT(bad.error().message, Catch::Contains("phase_rad"));
+  auto c = test::make_case(scene::make_phantom("cell", 24).take(), 16, 12);
+  auto r = render::Renderer::create(test::gpu_context()).take();
+  REQUIRE(r->set_volume(c.volume, c.stats).ok());
+  auto white = r->add_mode(*loaded.value(), R"({"phase_rad": "auto", "spectrum": "D65", "nm_per_unit": 50})");
+  REQUIRE(!white.ok());
+  CHECK_THAT(white.error().message, Catch::Contains("one wavelength a pixel"));
 }

@@ -1017,16 +1017,18 @@ bool edit_mode_params(const plugin::ModeSchema& schema, nlohmann::json& p) {
           if (ImGui::Selectable(c.c_str(), c == cur) && c != cur) p[q.name] = c, changed = true;
         ImGui::EndCombo();
       }
-    } else if (q.type == "length_or_auto") {
+    } else if (q.type == "length_or_auto" || q.type == "number_or_auto") {
       bool autol = !value.is_number();
       if (ImGui::Checkbox(fmt::format("automatic {}", name).c_str(), &autol)) {
-        p[q.name] = autol ? nlohmann::json("auto") : nlohmann::json(1.0);
+        // Leaving "auto": the schema's default if it is a number, else 1.
+        p[q.name] = autol ? nlohmann::json("auto") : q.default_value.is_number() ? q.default_value : nlohmann::json(1.0);
         changed = true;
       }
       if (!autol && value.is_number()) {
         float x = value.get<float>();
         if (ImGui::SliderFloat(label.c_str(), &x, float(q.ui_min), float(q.ui_max), "%.3f",
-                               q.ui_log ? ImGuiSliderFlags_Logarithmic : 0) && x > 0)
+                               q.ui_log ? ImGuiSliderFlags_Logarithmic : 0) &&
+            plugin::ModeSchema::check(q, x).empty())
           p[q.name] = x, changed = true;
       }
     } else if (q.type == "color" && value.is_array() && value.size() == 3) {

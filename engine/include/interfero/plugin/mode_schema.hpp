@@ -7,7 +7,8 @@
 //   {"name": "modulation", "type": "number", "unit": "", "range": [0, 1], "default": 0.5,
 //    "ui": {"min": 0, "max": 1, "log": false}, "doc": "one line"}
 // types: number (range [lo, hi] inclusive, "positive": true for > 0), bool, choice ("choices"),
-//        length_or_auto (a positive length in the volume's unit, or "auto"), screen_points
+//        length_or_auto (a positive length in the volume's unit, or "auto"), number_or_auto (a
+//        number in range, or "auto"), screen_points
 //        ([[x, y, value], ...], x and y normalised image coordinates; min_points, max_points; the
 //        viewer places them with Ctrl+click), map ([[v, y], ...], v ascending in [0, 1]), color ([r, g, b]).
 #include <optional>

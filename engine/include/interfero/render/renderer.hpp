@@ -114,11 +114,14 @@ class Renderer {
 
   // Where the full-frame modes' channels can add something: the cells of the empty-space grid where
   // one of their empty maps is non-zero (a channel without one occupies the whole box), or nothing
-  // when every cell is empty. Host work only: the modes plan, nothing runs. The default orbit camera
-  // frames it (lenses are left out: they show a region of this frame).
+  // when every cell is empty. Connected groups (26 neighbours) of fewer than 4 cells or 1 % of the
+  // largest group are left out: the medium's noise spikes, not the specimen. Host work only: the
+  // modes plan, nothing runs. The default orbit camera frames it (lenses are left out: they show a
+  // region of this frame).
   struct Occupied {
-    glm::dvec3 lo{0}, hi{0};          // the occupied cells' bounding box (world)
-    std::vector<glm::dvec3> corners;  // the corners of the occupied cells on the occupancy's surface
+    glm::dvec3 lo{0}, hi{0};          // the kept cells' bounding box (world)
+    std::vector<glm::dvec3> corners;  // the corners of the kept cells on the occupancy's surface
+    size_t left_out = 0;              // occupied cells in groups too small to frame
   };
   Result<std::optional<Occupied>> occupied_extent(const FrameSettings& settings);
 

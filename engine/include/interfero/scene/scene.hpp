@@ -6,11 +6,13 @@
 //   "volume": {"phantom": "cell", "size": 160}   or   {"file": "specimen.nrrd"},
 //   "nonfinite": "error" | "zero",
 //   "camera": {"projection": "perspective"|"orthographic", "azimuth_deg": 45, "elevation_deg": 30,
-//              "fov_deg": 30}   or   {"view": "+z"},   either with "zoom": 1, "pan": [x, y] (image heights)
+//              "fov_deg": 30, "fit": "occupied"|"box"}   or   {"view": "+z"},   either with "zoom": 1,
+//              "pan": [x, y] (image heights)
 //   "transfer_function": [{"t": 0.1, "rgba": [r, g, b, opacity_per_voxel]}, ...],
 //   "index_map": {"delta_n": 0.03, "lo": D0, "hi": D1}   (lo/hi default: the data range)
 //             or {"points": [[D, f], ...]}            (f = n - 1 of the specimen minus the medium's)
 //   "background": [r, g, b],
+//   "png": {"auto_contrast": [0.5, 99.5]}   (or true: those percentiles; PNGs only, the EXR stays linear)
 //   "step_voxels": 1.0,
 //   "size": [640, 480],              (omit: 640x480, or the volume's cross-section for an axis view)
 //   "modes": {"dvr": {}, ...}        (each mode's own parameters, in order)
@@ -90,6 +92,9 @@ struct Scene {
   TransferFunction transfer_function = TransferFunction::default_tf();
   IndexMapSpec index_map;
   std::array<double, 3> background{0, 0, 0};
+  // PNG auto-contrast: each image's display range becomes these percentiles (%) of its pixels'
+  // luminance; empty: the mode's own range.
+  std::optional<std::array<double, 2>> png_auto_contrast;
   double step_voxels = 1.0;
   std::optional<std::array<int, 2>> size;
   std::vector<ModeSpec> modes{{"dvr", nlohmann::json::object()}};

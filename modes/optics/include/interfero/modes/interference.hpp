@@ -3,6 +3,7 @@
 // the optical parameters with their defaults and checks, and the passes that turn an OPD-like image
 // (length units) into the interference image:
 //   [autolambda]  robust_range.glsl: lambda = 4 * (P99 - P1) of the value over the mode's region
+//   [autophase]   robust_range.glsl: the midpoint of P1..P99 over the pixels whose value is not 0
 //   interfere     interfere_pass.glsl: I' = 2 mu cos^2(pi d/lambda + phi/2) + (1 - mu) I_dvr
 // The shaders live in modes/optics/shaders/; the build puts them beside the engine's in the shader
 // folder the host compiles from (so a hot-reload folder can replace them too).
@@ -25,6 +26,9 @@ struct InterferenceParams {
   // Phase-plate offset phi (rad). Default pi/2, Zernike's quarter-wave plate: the response to a small
   // OPD is then linear (I = mu (1 - sin(2 pi d/lambda)) + ...), not quadratic as at phi = 0.
   double phase_rad = 1.5707963267948966;
+  // "auto": phi per pixel such that the specimen's OPD midpoint (pixels whose value is not 0: above
+  // the medium's, with the medium-referenced index map) sits where the cosine is steepest.
+  bool auto_phase = false;
   // Modulation mu in [0, 1]: the interference image's weight against the DVR image. Default 0.5:
   // equal weight, so the fringes carry the phase while the DVR keeps the absorbing structure legible;
   // at mu = 1 the DVR pass is not needed and the graph culls it.
@@ -92,8 +96,13 @@ struct InterferenceParams {
     if (p.has("phase_rad") && p.has("bias_retardation"))
       throw ParamError("$.bias_retardation: give the bias retardation or phase_rad, not both (the bias sets phi per "
                        "pixel's wavelength)");
-    ip.phase_rad = p.number("phase_rad", ip.phase_rad);
-    if (!std::isfinite(ip.phase_rad)) throw ParamError("$.phase_rad: must be finite");
+    if (p.has("phase_rad") && p.raw("phase_rad").is_string()) {
+      if (p.raw("phase_rad").get<std::string>() != "auto") throw ParamError("$.phase_rad: must be a number or \"auto\"");
+      ip.auto_phase = true;
+    } else {
+      ip.phase_rad = p.number("phase_rad", ip.phase_rad);
+      if (!std::isfinite(ip.phase_rad)) throw ParamError("$.phase_rad: must be finite");
+    }
     if (p.has("bias_retardation")) {
       const double b = p.number("bias_retardation", 0.0);
       if (!std::isfinite(b)) throw ParamError("$.bias_retardation: must be a finite length");
@@ -116,6 +125,8 @@ struct InterferenceParams {
       if (!(ip.nm_per_unit > 0) || !std::isfinite(ip.nm_per_unit))
         throw ParamError("$.nm_per_unit: white light needs the length unit in nm (a positive number)");
       ip.wavelength = 1.0;  // unused: each sample's lambda
+      if (ip.auto_phase)
+        throw ParamError("$.phase_rad: the automatic phase needs one wavelength a pixel; white light sums 380-780 nm");
     } else if (ip.crossed_polars) {
       throw ParamError("$.crossed_polars: crossed polars are a white-light form (spectrum \"D65\" or \"A\")");
     }
@@ -143,8 +154,8 @@ struct InterferenceParams {
       s += R"ifo({"name": "wavelength", "type": "length_or_auto", "unit": "length", "positive": true, "default": "auto",
                "ui": {"min": 0.01, "max": 20, "log": true},
                "doc": "wavelength lambda in the volume's length unit, or auto: the OPD range (1st to 99th percentile) spans lambda/4"},)ifo";
-    s += R"ifo({"name": "phase_rad", "type": "number", "unit": "rad", "default": 1.5707963267948966, "ui": {"min": 0, "max": 6.2831853},
-             "doc": "phase-plate offset phi; pi/2 (a quarter-wave plate) makes the response to a small OPD linear"},
+    s += R"ifo({"name": "phase_rad", "type": "number_or_auto", "unit": "rad", "default": 1.5707963267948966, "ui": {"min": 0, "max": 6.2831853},
+             "doc": "phase-plate offset phi; pi/2 (a quarter-wave plate) makes the response to a small OPD linear; auto puts the specimen's OPD midpoint there"},
             {"name": "bias_retardation", "type": "number", "unit": "length", "optional": true,
              "doc": "DIC bias retardation (de Senarmont): phi = 2 pi bias / lambda at each pixel's lambda; instead of phase_rad"},
             {"name": "amplitude_ratio", "type": "number", "unit": "", "range": [0, 1], "default": 1,
@@ -173,6 +184,7 @@ struct InterferenceParams {
     else
       j["wavelength"] = "auto";
     if (bias_retardation) j["bias_retardation"] = *bias_retardation;
+    else if (auto_phase) j["phase_rad"] = "auto";
     else j["phase_rad"] = phase_rad;
     j["amplitude_ratio"] = amplitude_ratio;
     j["spectrum"] = spectrum;
@@ -200,12 +212,13 @@ inline std::array<int, 4> region_pixels(const IfoFrameInfo& f) {
 // Declares [autolambda] and interfere. `dvr` is IFO_RESOURCE_NONE when mu = 1 (no DVR input). The
 // handles are this frame's; the sources must outlive the plan call: keep this object in the mode.
 struct InterferencePasses {
-  IfoResource color = IFO_RESOURCE_NONE, lambda = IFO_RESOURCE_NONE, field = IFO_RESOURCE_NONE;
-  std::string source_interfere, source_lambda, source_field;
+  IfoResource color = IFO_RESOURCE_NONE, lambda = IFO_RESOURCE_NONE, field = IFO_RESOURCE_NONE,
+              phase_mid = IFO_RESOURCE_NONE;
+  std::string source_interfere, source_lambda, source_field, source_phase;
 
   void add(Planner& planner, const IfoFrameInfo& frame, IfoResource value, IfoResource dvr, const InterferenceParams& ip) {
     const auto rect = region_pixels(frame);
-    lambda = field = IFO_RESOURCE_NONE;
+    lambda = field = phase_mid = IFO_RESOURCE_NONE;
     if (ip.multi_wavelength) {
       // The wavelength image: once per frame, cached while the points and the size stay.
       source_field = "#version 450\n#extension GL_GOOGLE_include_directive : require\n#include \"wavelength_field.glsl\"\n";
@@ -223,24 +236,35 @@ struct InterferencePasses {
                                    .output("wavelength", IFO_FORMAT_R32F)
                                    .params(params))[0];
     }
+    // The percentile passes' parameters: P1 and P99 over the mode's region (a lens's circle, not its
+    // rectangle), every second pixel each way.
+    struct {
+      int32_t region[4];
+      float cfg[4];
+      float circle[4];
+    } range_params = {{rect[0], rect[1], rect[2], rect[3]}, {0.01f, 0.99f, 4.0f, 2.0f}, {0, 0, 0, 0}};
+    if (frame.region.kind == IFO_REGION_CIRCLE) {
+      range_params.circle[0] = 0.5f * (frame.region.x0 + frame.region.x1) * float(frame.width);
+      range_params.circle[1] = 0.5f * (frame.region.y0 + frame.region.y1) * float(frame.height);
+      range_params.circle[2] = 0.5f * (frame.region.y1 - frame.region.y0) * float(frame.height);
+      range_params.circle[3] = 1.0f;
+    }
     if (!ip.wavelength && !ip.white()) {
       source_lambda = "#version 450\n#extension GL_GOOGLE_include_directive : require\n#include \"robust_range.glsl\"\n";
-      struct {
-        int32_t region[4];
-        float cfg[4];
-        float circle[4];
-      } params = {{rect[0], rect[1], rect[2], rect[3]}, {0.01f, 0.99f, 4.0f, 2.0f}, {0, 0, 0, 0}};
-      if (frame.region.kind == IFO_REGION_CIRCLE) {  // the percentiles over the lens, not its rectangle
-        params.circle[0] = 0.5f * (frame.region.x0 + frame.region.x1) * float(frame.width);
-        params.circle[1] = 0.5f * (frame.region.y0 + frame.region.y1) * float(frame.height);
-        params.circle[2] = 0.5f * (frame.region.y1 - frame.region.y0) * float(frame.height);
-        params.circle[3] = 1.0f;
-      }
       lambda = planner.add_pass(Pass("autolambda", source_lambda.c_str(), "robust_range.glsl")
                                     .input(value)
                                     .output("lambda", IFO_FORMAT_R32F)
-                                    .params(params)
+                                    .params(range_params)
                                     .size(1, 1))[0];
+    }
+    if (ip.auto_phase) {
+      source_phase = "#version 450\n#extension GL_GOOGLE_include_directive : require\n#define SPECIMEN_MIDPOINT 1\n"
+                     "#include \"robust_range.glsl\"\n";
+      phase_mid = planner.add_pass(Pass("autophase", source_phase.c_str(), "robust_range.glsl")
+                                       .input(value)
+                                       .output("phase_mid", IFO_FORMAT_R32F)
+                                       .params(range_params)
+                                       .size(1, 1))[0];
     }
     std::vector<IfoResource> inputs = {value};
     std::string defines;
@@ -256,6 +280,10 @@ struct InterferencePasses {
     } else if (ip.multi_wavelength) {
       defines += "#define LAMBDA_IMAGE 1\n#define B_LAMBDA " + std::to_string(inputs.size()) + "\n";
       inputs.push_back(field);
+    }
+    if (ip.auto_phase) {
+      defines += "#define AUTO_PHASE 1\n#define B_PHASE " + std::to_string(inputs.size()) + "\n";
+      inputs.push_back(phase_mid);
     }
     defines += "#define B_OUT " + std::to_string(inputs.size()) + "\n";
     source_interfere = "#version 450\n#extension GL_GOOGLE_include_directive : require\n" + defines +
@@ -285,7 +313,8 @@ struct InterferencePasses {
 
   // The interference image as the mode's output: display range [0, 1 + mu]; the value (OPD or dOPD) as
   // the EXR channel `value_name` in `unit`, the wavelength field as `wavelength` in the
-  // multi-wavelength variants, and the automatic wavelength as the scalar `wavelength`.
+  // multi-wavelength variants, the automatic wavelength as the scalar `wavelength`, and the automatic
+  // phase's OPD midpoint (length units) as the scalar `phase_centre_opd`.
   void set_output(Planner& planner, const InterferenceParams& ip, IfoResource value, const char* value_name,
                   const std::string& unit) const {
     // The image's range: mu I + (1 - mu) I_dvr with I in [0, 2] reaches 1 + mu, so mu -> 0 shows
@@ -295,6 +324,7 @@ struct InterferencePasses {
     out.extra(value, value_name, unit);
     if (ip.multi_wavelength) out.extra(field, "wavelength", unit);
     if (!ip.wavelength && !ip.white()) out.scalar(lambda, "wavelength");
+    if (ip.auto_phase) out.scalar(phase_mid, "phase_centre_opd");
     planner.set_output(out);
   }
 };

@@ -29,6 +29,9 @@ std::vector<double> reference_interference(const std::vector<double>& value, con
 
 // The automatic wavelength rule on exact data: 4 * (P99 - P1) over every `stride`-th pixel.
 double auto_wavelength(const std::vector<double>& value, int width, int height, int stride = 2);
+// The automatic phase's OPD midpoint on exact data: (P1 + P99) / 2 over every `stride`-th pixel whose
+// value is not 0 (0 when none is); phi = pi/2 - 2 pi midpoint / lambda.
+double auto_phase_midpoint(const std::vector<double>& value, int width, int height, int stride = 2);
 
 }  // namespace interfero::optics
 
