@@ -5,6 +5,7 @@
 #include <interfero/io/image_io.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -286,4 +287,65 @@ TEST_CASE("a fringe phase beyond float's digits is warned about once", "[cli][gp
   Run ok = run("render --mode pcvr --size 32x24 --wavelength 0.5 --out " + (dir / "ok").string(), "phase_kept");
   REQUIRE(ok.code == 0);
   CHECK(ok.err.find("beyond 2^22") == std::string::npos);
+}
+
+TEST_CASE("a volume whose medium is mid-range: the default transfer function starts at the medium's level, and the PNG "
+          "auto-contrast leaves the EXR linear",
+          "[cli][gpu]") {
+  // A cryo-EM-like map: zero-mean noise (sigma 0.25) everywhere and a ball of density 2. The medium
+  // sits at t ~ 0.35 of the data range, above the default function's opacity onset at t = 0.18.
+  const fs::path dir = interfero::test::scratch_dir("cli_medium_tf_data");
+  {
+    const int n = 32;
+    std::vector<float> v(size_t(n) * n * n);
+    uint32_t seed = 12345;
+    auto uniform = [&] { return ((seed = seed * 1664525u + 1013904223u) >> 8) / 16777216.0; };
+    for (int z = 0; z < n; ++z)
+      for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) {
+          const double g = std::sqrt(-2 * std::log(uniform() + 1e-12)) * std::cos(6.283185307179586 * uniform());
+          const double r2 = (x - 16) * (x - 16) + (y - 16) * (y - 16) + (z - 16) * (z - 16);
+          v[(size_t(z) * n + size_t(y)) * n + size_t(x)] = float((r2 < 64 ? 2.0 : 0.0) + 0.25 * g);
+        }
+    std::ofstream f(dir / "map.nrrd", std::ios::binary);
+    f << "NRRD0004\ntype: float\ndimension: 3\nsizes: 32 32 32\nendian: little\nencoding: raw\n\n";
+    f.write(reinterpret_cast<const char*>(v.data()), std::streamsize(v.size() * sizeof(float)));
+  }
+  auto corner_alpha = [&](const std::string& out) {
+    auto exr = interfero::io::read_exr(dir / out / "dvr.exr");
+    REQUIRE(exr.ok());
+    const auto& a = exr->channels.at("A");
+    return std::max({a[0], a[size_t(exr->width - 1)], a[a.size() - 1]});  // three corners: the medium only
+  };
+  // Along +z every pixel's ray crosses the box, the corners' only the medium.
+  Run r = run("render --view +z --volume " + (dir / "map.nrrd").string() + " --out " + (dir / "a").string(), "medium_tf");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  CHECK_THAT(r.err, Catch::Contains("transfer function: the default's, from the medium's level"));
+  CHECK(corner_alpha("a") < 1e-3);
+  // The default function as it is, on the data range: the medium's noise glows.
+  {
+    std::ofstream(dir / "scene.json") << R"({"interfero_scene": 1, "volume": {"file": "map.nrrd"},
+      "transfer_function": [{"t": 0.0, "rgba": [0, 0, 0, 0]}, {"t": 0.18, "rgba": [0.3, 0.4, 0.6, 0]},
+                            {"t": 0.22, "rgba": [0.3, 0.4, 0.6, 0.002]}, {"t": 0.45, "rgba": [0.55, 0.3, 0.85, 0.012]},
+                            {"t": 0.6, "rgba": [0.25, 1, 0.55, 0.1]}, {"t": 0.78, "rgba": [1, 0.8, 0.35, 0.06]},
+                            {"t": 1.0, "rgba": [1, 0.25, 0.2, 0.7]}], "camera": {"view": "+z"}})";
+  }
+  Run raw = run("render " + (dir / "scene.json").string() + " --out " + (dir / "b").string(), "medium_tf_given");
+  INFO(raw.err);
+  REQUIRE(raw.code == 0);
+  CHECK(corner_alpha("b") > 1e-2);
+  // --auto-contrast: the PNG's display range moves, the EXR's values do not.
+  Run ac = run("render --view +z --auto-contrast --volume " + (dir / "map.nrrd").string() + " --out " +
+                   (dir / "c").string(),
+               "medium_tf_contrast");
+  REQUIRE(ac.code == 0);
+  CHECK_THAT(ac.err, Catch::Contains("PNG auto-contrast: P0.1..P99.9"));
+  auto e1 = interfero::io::read_exr(dir / "a" / "dvr.exr"), e2 = interfero::io::read_exr(dir / "c" / "dvr.exr");
+  REQUIRE((e1.ok() && e2.ok()));
+  CHECK(e1->channels.at("R") == e2->channels.at("R"));
+  CHECK(e2->attributes.count("interfero.png_auto_contrast") == 1);
+  auto p1 = interfero::io::read_png(dir / "a" / "dvr.png"), p2 = interfero::io::read_png(dir / "c" / "dvr.png");
+  REQUIRE((p1.ok() && p2.ok()));
+  CHECK(p1->rgba != p2->rgba);
 }

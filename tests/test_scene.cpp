@@ -118,7 +118,7 @@ TEST_CASE("the bundled default scene is valid and matches the built-in defaults"
   // The bundled scene turns the PNG auto-contrast on (a newcomer's first pictures); a scene without
   // "png" keeps each mode's own display range.
   REQUIRE(s->png_auto_contrast.has_value());
-  CHECK(*s->png_auto_contrast == std::array<double, 2>{0.5, 99.5});
+  CHECK(*s->png_auto_contrast == std::array<double, 2>{0.1, 99.9});
   CHECK(!builtin.png_auto_contrast.has_value());
   for (const char* k : {"modes", "lenses", "context", "png"}) {
     got.erase(k);

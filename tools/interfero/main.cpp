@@ -83,7 +83,7 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
                 "and lens that takes them")
       ->take_all();
   c->add_flag("--auto-contrast", r.auto_contrast,
-              "PNGs map the 0.5th to 99.5th percentile of each image's luminance to black and white (the scene's "
+              "PNGs map the 0.1st to 99.9th percentile of each image's luminance to black and white (the scene's "
               "png.auto_contrast; the EXR stays linear)");
   c->add_option("--index-contrast", r.index_contrast,
                 "Index difference delta_n at the top of the data range (n = 1 + f(D), f linear from the medium's level, or the data's minimum with index_map.from \"minimum\"; "

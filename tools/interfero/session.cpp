@@ -213,7 +213,7 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     }
   }
   if (!r.view.empty()) s.scene.camera = {r.view, false, 45, 30, 30};
-  if (r.auto_contrast) s.scene.png_auto_contrast = std::array<double, 2>{0.5, 99.5};
+  if (r.auto_contrast) s.scene.png_auto_contrast = std::array<double, 2>{0.1, 99.9};
   // The modes' schemas say which of them an option applies to (the plugins are opened, not run).
   s.registry = std::make_unique<plugin::ModeRegistry>(plugin::ModeRegistry::default_search_dirs());
   IFO_TRY_STATUS(apply_optics_overrides(r, s.scene, *s.registry));
@@ -325,6 +325,24 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
   }
   s.renderer->set_brick_budget(budget);
   IFO_TRY_STATUS(s.renderer->set_volume(s.volume, s.stats));
+  if (!s.scene.transfer_function_given && s.scene.index_map.from == "medium" && s.stats.max > s.stats.min) {
+    // The default transfer function, tuned to the bundled cell whose medium sits at the data's
+    // minimum, starts its opacity at t = 0.18 of the data range. Another volume's medium (CT's air
+    // at -1000 HU of a range to 3000, a cryo-EM map's zero-mean noise in the middle of its range)
+    // would glow: its t axis goes onto [the medium's level, 1] instead.
+    const auto medium = scene::estimate_medium(s.volume, s.stats);
+    if (medium.usable) {
+      const double t0 = std::clamp((medium.level - s.stats.min) / (s.stats.max - s.stats.min), 0.0, 0.9);
+      std::vector<scene::TfPoint> pts = s.scene.transfer_function.points();
+      for (auto& p : pts) p.t = t0 + p.t * (1.0 - t0);
+      pts.insert(pts.begin(), scene::TfPoint{0.0, pts.front().rgba});
+      if (auto tf = scene::TransferFunction::create(pts)) {
+        s.scene.transfer_function = tf.value();
+        s.scene.transfer_function_given = true;
+        spdlog::info("transfer function: the default's, from the medium's level (t = {:.4g} of the data range) up", t0);
+      }
+    }
+  }
   s.renderer->set_transfer_function(s.scene.transfer_function);
   IFO_TRY(index_map, resolve_index_map(s.scene.index_map, s.volume, s.stats));
   s.index_map = index_map;

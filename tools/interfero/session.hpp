@@ -49,7 +49,7 @@ struct RenderOptions {
   // Modes named in `modes` that the scene does not give parameters take the bundled default scene's
   // (the viewer's default set includes the multi-wavelength modes, which need control points).
   bool default_params = false;
-  // --auto-contrast: the scene's png.auto_contrast at the 0.5th and 99.5th percentiles.
+  // --auto-contrast: the scene's png.auto_contrast at the 0.1st and 99.9th percentiles.
   bool auto_contrast = false;
 };
 

@@ -1019,8 +1019,12 @@ Result<std::optional<Renderer::Occupied>> Renderer::occupied_extent(const FrameS
     const auto bits = classify_cells(grid, some);
     for (size_t c = 0; c < bits.size(); ++c) occupied[c] |= bits[c] ? 1 : 0;
   }
+  // 1: occupied, 2: occupied but too sparse to frame (below); `at` asks for the first, `dense_at` for frame-worthy.
   auto at = [&](int64_t i, int64_t j, int64_t k) {
     return i >= 0 && j >= 0 && k >= 0 && i < n[0] && j < n[1] && k < n[2] && occupied[size_t((k * n[1] + j) * n[0] + i)];
+  };
+  auto dense_at = [&](int64_t i, int64_t j, int64_t k) {
+    return at(i, j, k) && occupied[size_t((k * n[1] + j) * n[0] + i)] == 1;
   };
   // A cell's corner in world units (the last cell ends at the volume's face).
   auto corner = [&](const std::array<int64_t, 3>& c) {
@@ -1028,15 +1032,34 @@ Result<std::optional<Renderer::Occupied>> Renderer::occupied_extent(const FrameS
     for (int a = 0; a < 3; ++a) p[a] = double(std::min(c[a] * ValueRangeGrid::kCell, dims[a])) * sp[a];
     return p;
   };
-  // The specimen, not the medium's noise: a spike above the medium's level occupies a cell or two far
-  // from everything else. Connected groups of occupied cells (26 neighbours) smaller than 1 % of the
-  // largest, or than 4 cells, are left out of the framing (they still render).
+  // The specimen, not the medium's noise. A noise spike above the medium's level occupies the cells
+  // around it; Gaussian noise with the level at 3.5 sigma occupies about a fifth of the medium's cells
+  // (a cell's footprint is ~1000 voxels), too many for connected groups to tell apart. So a cell frames
+  // only when at least 9 of its 26 neighbours are occupied too (a cell on a flat surface of the
+  // specimen has 17; a random fifth gives 9 or more to about 5 %), and connected groups of those
+  // (26 neighbours) smaller than 1 % of the largest, or than 4 cells, are left out. Left out of the
+  // framing only: they still render.
+  {
+    std::vector<uint8_t> dense(occupied.size(), 0);
+    for (int64_t k = 0; k < n[2]; ++k)
+      for (int64_t j = 0; j < n[1]; ++j)
+        for (int64_t i = 0; i < n[0]; ++i) {
+          if (!at(i, j, k)) continue;
+          int around = 0;
+          for (int dk = -1; dk <= 1; ++dk)
+            for (int dj = -1; dj <= 1; ++dj)
+              for (int di = -1; di <= 1; ++di) around += (di || dj || dk) && at(i + di, j + dj, k + dk);
+          dense[size_t((k * n[1] + j) * n[0] + i)] = around >= 9;
+        }
+    for (size_t c = 0; c < occupied.size(); ++c)
+      if (occupied[c] && !dense[c]) occupied[c] = 2;  // occupied, too sparse to frame
+  }
   const size_t cells = occupied.size();
   std::vector<int32_t> group(cells, -1);
   std::vector<size_t> sizes;
   std::vector<size_t> stack;
   for (size_t c0 = 0; c0 < cells; ++c0) {
-    if (!occupied[c0] || group[c0] >= 0) continue;
+    if (occupied[c0] != 1 || group[c0] >= 0) continue;
     const int32_t id = int32_t(sizes.size());
     size_t size = 0;
     group[c0] = id;
@@ -1050,7 +1073,7 @@ Result<std::optional<Renderer::Occupied>> Renderer::occupied_extent(const FrameS
       for (int dk = -1; dk <= 1; ++dk)
         for (int dj = -1; dj <= 1; ++dj)
           for (int di = -1; di <= 1; ++di) {
-            if (!at(i + di, j + dj, k + dk)) continue;
+            if (!dense_at(i + di, j + dj, k + dk)) continue;
             const size_t q = size_t(((k + dk) * n[1] + (j + dj)) * n[0] + (i + di));
             if (group[q] < 0) group[q] = id, stack.push_back(q);
           }
@@ -1060,7 +1083,7 @@ Result<std::optional<Renderer::Occupied>> Renderer::occupied_extent(const FrameS
   const size_t largest = sizes.empty() ? 0 : *std::max_element(sizes.begin(), sizes.end());
   const size_t keep_at = std::max<size_t>(std::min<size_t>(4, largest), (largest + 99) / 100);
   auto kept = [&](int64_t i, int64_t j, int64_t k) {
-    return at(i, j, k) && sizes[size_t(group[size_t((k * n[1] + j) * n[0] + i)])] >= keep_at;
+    return dense_at(i, j, k) && sizes[size_t(group[size_t((k * n[1] + j) * n[0] + i)])] >= keep_at;
   };
   Occupied o;
   std::array<int64_t, 3> lo{n[0], n[1], n[2]}, hi{-1, -1, -1};
@@ -1074,8 +1097,9 @@ Result<std::optional<Renderer::Occupied>> Renderer::occupied_extent(const FrameS
         }
         const std::array<int64_t, 3> c{i, j, k};
         for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], c[a]), hi[a] = std::max(hi[a], c[a]);
-        // Only cells with an empty face neighbour can hold a point of the occupancy's hull.
-        if (at(i - 1, j, k) && at(i + 1, j, k) && at(i, j - 1, k) && at(i, j + 1, k) && at(i, j, k - 1) && at(i, j, k + 1))
+        // Only cells with a face neighbour left out can hold a point of the kept cells' hull.
+        if (kept(i - 1, j, k) && kept(i + 1, j, k) && kept(i, j - 1, k) && kept(i, j + 1, k) && kept(i, j, k - 1) &&
+            kept(i, j, k + 1))
           continue;
         for (int q = 0; q < 8; ++q) o.corners.push_back(corner({i + (q & 1), j + ((q >> 1) & 1), k + ((q >> 2) & 1)}));
       }

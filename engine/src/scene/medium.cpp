@@ -37,8 +37,11 @@ MediumEstimate estimate_medium(const Volume& v, const VolumeStats& stats) {
   m.median = q(0.5);
   m.noise = 0.5 * (q(0.8413) - q(0.1587));
   m.level = q(0.99) + 0.5 * (q(0.99) - m.median);
-  // The specimen must keep most of the range above the medium's level.
-  m.usable = std::isfinite(m.level) && stats.max > stats.min && m.level < stats.min + 0.5 * (stats.max - stats.min);
+  // The specimen must keep most of what lies above the medium's typical value: the level in the lower
+  // half from the border's median to the data's maximum (not from the data's minimum: a cryo-EM map's
+  // zero-mean noise reaches as far below the medium as above it, and would push the level past the
+  // range's middle).
+  m.usable = std::isfinite(m.level) && stats.max > stats.min && m.level < m.median + 0.5 * (stats.max - m.median);
   return m;
 }
 

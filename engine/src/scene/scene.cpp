@@ -135,6 +135,7 @@ Status parse_tf(const json& j, Scene& s) {
   auto tf = TransferFunction::create(std::move(pts));
   if (!tf) return input_error("$.transfer_function: " + tf.error().message);
   s.transfer_function = std::move(tf).value();
+  s.transfer_function_given = true;
   return Ok{};
 }
 
@@ -260,7 +261,7 @@ Result<Scene> parse_scene(const std::string& text, const std::filesystem::path& 
     if (pr.has("auto_contrast")) {
       const json& a = pr.at("auto_contrast");
       if (a.is_boolean()) {
-        if (a.get<bool>()) s.png_auto_contrast = std::array<double, 2>{0.5, 99.5};
+        if (a.get<bool>()) s.png_auto_contrast = std::array<double, 2>{0.1, 99.9};
       } else {
         IFO_TRY(p, number_array(a, "$.png.auto_contrast", 2, 0, 100));
         if (!(p[0] < p[1])) return input_error("$.png.auto_contrast: the lower percentile must be below the upper");

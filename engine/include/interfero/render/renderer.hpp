@@ -114,8 +114,9 @@ class Renderer {
 
   // Where the full-frame modes' channels can add something: the cells of the empty-space grid where
   // one of their empty maps is non-zero (a channel without one occupies the whole box), or nothing
-  // when every cell is empty. Connected groups (26 neighbours) of fewer than 4 cells or 1 % of the
-  // largest group are left out: the medium's noise spikes, not the specimen. Host work only: the
+  // when every cell is empty. The framing keeps the cells with 9 or more of their 26 neighbours
+  // occupied, in connected groups of at least 4 cells and 1 % of the largest: the specimen, not the
+  // medium's noise spikes (renderer.cpp says why). Host work only: the
   // modes plan, nothing runs. The default orbit camera frames it (lenses are left out: they show a
   // region of this frame).
   struct Occupied {

@@ -12,7 +12,7 @@
 //   "index_map": {"delta_n": 0.03, "lo": D0, "hi": D1}   (lo/hi default: the data range)
 //             or {"points": [[D, f], ...]}            (f = n - 1 of the specimen minus the medium's)
 //   "background": [r, g, b],
-//   "png": {"auto_contrast": [0.5, 99.5]}   (or true: those percentiles; PNGs only, the EXR stays linear)
+//   "png": {"auto_contrast": [0.1, 99.9]}   (or true: those percentiles; PNGs only, the EXR stays linear)
 //   "step_voxels": 1.0,
 //   "size": [640, 480],              (omit: 640x480, or the volume's cross-section for an axis view)
 //   "modes": {"dvr": {}, ...}        (each mode's own parameters, in order)
@@ -90,6 +90,9 @@ struct Scene {
   NonFinitePolicy nonfinite = NonFinitePolicy::Error;
   CameraSpec camera;
   TransferFunction transfer_function = TransferFunction::default_tf();
+  // False until a scene file names one: the default's t axis is then mapped onto [the medium's
+  // level, 1] (tools/interfero/session.cpp), so the medium and its noise stay transparent.
+  bool transfer_function_given = false;
   IndexMapSpec index_map;
   std::array<double, 3> background{0, 0, 0};
   // PNG auto-contrast: each image's display range becomes these percentiles (%) of its pixels'
