@@ -349,3 +349,40 @@ TEST_CASE("a volume whose medium is mid-range: the default transfer function sta
   REQUIRE((p1.ok() && p2.ok()));
   CHECK(p1->rgba != p2->rgba);
 }
+
+TEST_CASE("float data's device format is chosen from what the scene's modes need, and said in the log", "[cli][gpu]") {
+  const fs::path dir = interfero::test::scratch_dir("cli_storage_data");
+  {
+    // A smooth ball (1 inside, 0 outside, a two-voxel ramp) in float32.
+    const int n = 24;
+    std::vector<float> v(size_t(n) * n * n);
+    for (int z = 0; z < n; ++z)
+      for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) {
+          const double r = std::sqrt((x - 12.0) * (x - 12.0) + (y - 12.0) * (y - 12.0) + (z - 12.0) * (z - 12.0));
+          v[(size_t(z) * n + size_t(y)) * n + size_t(x)] = float(std::clamp((8.0 - r) / 2.0, 0.0, 1.0));
+        }
+    std::ofstream f(dir / "ball.nrrd", std::ios::binary);
+    f << "NRRD0004\ntype: float\ndimension: 3\nsizes: 24 24 24\nendian: little\nencoding: raw\n\n";
+    f.write(reinterpret_cast<const char*>(v.data()), std::streamsize(v.size() * sizeof(float)));
+  }
+  const std::string base = "render --mode dicvr --size 32x24 --volume " + (dir / "ball.nrrd").string() + " --out " + (dir / "o").string();
+  auto log_of = [&](const std::string& extra, const std::string& name) {
+    Run r = run(base + extra, name);
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    return r.err;
+  };
+  // The defaults (a one-voxel shear, the automatic wavelength): R16 would be allowed, but R32F fits
+  // the device and filters faster on lavapipe.
+  CHECK_THAT(log_of("", "storage_auto"), Catch::Contains("storage: float32 data as R32F: the float texels fit the device"));
+  // With 20 kB for the bricks (the float texels are 55 kB) R32F would stream: R16, as the rounding allows.
+  const std::string small = " --device-mb 0.02";
+  CHECK_THAT(log_of(small, "storage_stream"), Catch::Contains("storage: float32 data as R16: the float texels would stream; R16's rounding is"));
+  CHECK_THAT(log_of(small + " --shear 0.5", "storage_shear"), Catch::Contains("storage: float32 data as R32F: a shear of 0.5 voxel"));
+  CHECK_THAT(log_of(small + " --integrator exact", "storage_exact"), Catch::Contains("as R32F: the exact integrator"));
+  // A fixed wavelength a thousand times below the OPD's scale: a stiff specimen's phase needs float.
+  CHECK_THAT(log_of(small + " --wavelength 0.0001", "storage_stiff"), Catch::Contains("as R32F: lambda 0.0001"));
+  CHECK_THAT(log_of(" --storage float", "storage_float"), Catch::Contains("as R32F, as asked"));
+  expect_input_error(base + " --storage half", "storage_bad", "--storage 'half': expected auto, r16 or float");
+}

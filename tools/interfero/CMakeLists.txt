@@ -16,7 +16,7 @@ add_custom_command(OUTPUT ${_assets_header}
           -P ${PROJECT_SOURCE_DIR}/cmake/EmbedShaders.cmake
   DEPENDS ${_assets} ${PROJECT_SOURCE_DIR}/cmake/EmbedShaders.cmake
   COMMENT "embedding the default scene and the benchmark's choices")
-add_executable(interfero main.cpp session.cpp param_overrides.cpp phase_check.cpp commands.cpp sweep.cpp bench_readers.cpp bench_table.cpp
+add_executable(interfero main.cpp session.cpp storage_choice.cpp param_overrides.cpp phase_check.cpp commands.cpp sweep.cpp bench_readers.cpp bench_table.cpp
                assets.cpp viewer/viewer.cpp viewer/curve_editor.cpp viewer/slicer_view.cpp ${_assets_header})
 target_include_directories(interfero PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(interfero PRIVATE interfero_io interfero_engine interfero_mode_optics CLI11::CLI11 interfero_imgui_backends

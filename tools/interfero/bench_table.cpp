@@ -42,8 +42,10 @@ Status cmd_bench_table(const GlobalOptions& g, const BenchOptions& b, const std:
   for (const auto& [name, params] : modes.items()) std::printf(" %16s", name.c_str());
   std::printf("\n");
   for (const auto& sp : specimens) {
+    // The table's fixed view (the box's bounding sphere filling the frame), not the default framing
+    // of the occupied extent: the same rays in every version compared.
     nlohmann::ordered_json scene = {{"interfero_scene", 1}, {"volume", sp.volume}, {"size", {640, 480}},
-                                    {"step_voxels", 1.0}, {"modes", modes}};
+                                    {"camera", {{"fit", "box"}}}, {"step_voxels", 1.0}, {"modes", modes}};
     const fs::path file = fs::path(dir) / "table-scene.json";
     { std::ofstream(file) << scene.dump(2); }
     RenderOptions r;

@@ -50,8 +50,12 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
   c->add_option("--channel", r.channel, "A multi-channel image's channel to read: an index from 0, or R, G, B");
   c->add_option("--nonfinite", r.nonfinite, "NaN/Inf voxels: error (default) or zero (replace, with a warning)");
   c->add_option("--storage", r.storage,
-                "Device storage of float data: auto (R32F, exact) or r16 (quantised over the data range; the "
-                "error is logged)");
+                "Device storage of float data: auto (the default: R16 where its rounding is far below what the "
+                "scene's modes need and R32F would stream bricks, else R32F; the choice and its figures are logged), "
+                "r16 (quantised over the data range) or float (R32F, exact)");
+  c->add_option("--device-mb", r.device_mb,
+                "Device memory the volume's bricks may hold at once, MB (default: 3/4 of the largest heap); a larger "
+                "volume streams its bricks");
   c->add_option("--brick-mb", r.brick_mb,
                 "Cut the volume into bricks of at most this many MB on the device (default: only when it does not "
                 "fit one image; a small value forces bricks, for tests)");

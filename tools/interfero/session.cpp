@@ -2,6 +2,7 @@
 
 #include "assets.hpp"
 #include "param_overrides.hpp"
+#include "storage_choice.hpp"
 
 #include <interfero/io/image_io.hpp>
 #include <interfero/render/composite.hpp>
@@ -11,6 +12,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <memory>
@@ -175,6 +177,22 @@ const nlohmann::ordered_json& default_mode_params() { return default_scene_json(
 
 void Session::set_azimuth_offset(double degrees) { apply_camera(*this, degrees); }
 
+Status Session::ensure_storage() {
+  if (storage != "auto" || volume.type != scene::VoxelType::F32 || !renderer) return Ok{};
+  render::BrickBudget as_float_budget = budget;
+  as_float_budget.quantise_float_to_r16 = false;
+  IFO_TRY(as_float, render::plan_device_volume(ctx->limits(), volume, as_float_budget));
+  const auto choice = choose_storage(scene, volume, index_map, frame.integrator, !as_float.streamed);
+  if (choice.r16 == budget.quantise_float_to_r16) return Ok{};
+  budget.quantise_float_to_r16 = choice.r16;
+  const auto t0 = std::chrono::steady_clock::now();
+  renderer->set_brick_budget(budget);
+  IFO_TRY_STATUS(renderer->set_volume(volume, stats));
+  spdlog::info("storage: float32 data now as {} ({}); uploading it again took {:.0f} ms", choice.r16 ? "R16" : "R32F",
+               choice.why, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  return Ok{};
+}
+
 Session& Session::operator=(Session&& other) noexcept {
   if (this == &other) return *this;
   // (Session is final and has no const or reference members: ending and restarting its lifetime in
@@ -314,17 +332,20 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
   if (!s.registry) s.registry = std::make_unique<plugin::ModeRegistry>(plugin::ModeRegistry::default_search_dirs());
   IFO_TRY(renderer, render::Renderer::create(*s.ctx));
   s.renderer = std::move(renderer);
-  if (!r.storage.empty() && r.storage != "auto" && r.storage != "r16")
-    return input_error(fmt::format("--storage '{}': expected auto or r16", r.storage));
+  if (!r.storage.empty() && r.storage != "auto" && r.storage != "r16" && r.storage != "float")
+    return input_error(fmt::format("--storage '{}': expected auto, r16 or float", r.storage));
+  s.storage = r.storage.empty() ? "auto" : r.storage;
   render::BrickBudget budget;
-  budget.quantise_float_to_r16 = r.storage == "r16";
+  if (r.device_mb) {
+    if (!(*r.device_mb >= 0.001 && *r.device_mb <= 1e8))
+      return input_error(fmt::format("--device-mb {}: expected a size in MB from 0.001 to 1e8", *r.device_mb));
+    budget.resident_bytes = uint64_t(*r.device_mb * 1e6);
+  }
   if (r.brick_mb) {
     if (!(*r.brick_mb >= 0.001 && *r.brick_mb <= 1e7))
       return input_error(fmt::format("--brick-mb {}: expected a size in MB from 0.001 to 1e7", *r.brick_mb));
     budget.max_brick_bytes = uint64_t(*r.brick_mb * 1e6);
   }
-  s.renderer->set_brick_budget(budget);
-  IFO_TRY_STATUS(s.renderer->set_volume(s.volume, s.stats));
   if (!s.scene.transfer_function_given && s.scene.index_map.from == "medium" && s.stats.max > s.stats.min) {
     // The default transfer function, tuned to the bundled cell whose medium sits at the data's
     // minimum, starts its opacity at t = 0.18 of the data range. Another volume's medium (CT's air
@@ -343,9 +364,24 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
       }
     }
   }
-  s.renderer->set_transfer_function(s.scene.transfer_function);
+  // The index map and the transfer function before the upload: the storage choice reads them.
   IFO_TRY(index_map, resolve_index_map(s.scene.index_map, s.volume, s.stats));
   s.index_map = index_map;
+  if (s.volume.type == scene::VoxelType::F32) {
+    if (s.storage == "auto") {
+      IFO_TRY(as_float, render::plan_device_volume(s.ctx->limits(), s.volume, budget));
+      const auto choice = choose_storage(s.scene, s.volume, s.index_map, s.frame.integrator, !as_float.streamed);
+      budget.quantise_float_to_r16 = choice.r16;
+      spdlog::info("storage: float32 data as {}: {}", choice.r16 ? "R16" : "R32F", choice.why);
+    } else {
+      budget.quantise_float_to_r16 = s.storage == "r16";
+      spdlog::info("storage: float32 data as {}, as asked (--storage {})", s.storage == "r16" ? "R16" : "R32F", s.storage);
+    }
+  }
+  s.budget = budget;
+  s.renderer->set_brick_budget(budget);
+  IFO_TRY_STATUS(s.renderer->set_volume(s.volume, s.stats));
+  s.renderer->set_transfer_function(s.scene.transfer_function);
   s.renderer->set_index_map(s.index_map);
   for (const auto& m : s.scene.modes) {
     IFO_TRY(loaded, s.registry->load(m.name));

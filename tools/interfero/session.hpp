@@ -31,8 +31,9 @@ struct RenderOptions {
   std::string view;  // "+z" etc.
   std::string nonfinite;  // "", "error", "zero"
   std::string channel;    // a multi-channel image's channel: "", an index, R, G, B
-  std::string storage;    // "", "auto", "r16" (float data quantised to R16_UNORM, with its error logged)
+  std::string storage;    // "", "auto" (storage_choice.hpp), "r16" or "float": float data's device format
   std::optional<double> brick_mb;  // largest brick image, MB (1e6 bytes); forces bricks when small
+  std::optional<double> device_mb;  // device memory for resident bricks, MB; beyond it bricks stream
   std::optional<double> step_voxels;
   std::string integrator;  // "", "midpoint", "exact": how piecewise-linear channels integrate
   // Mode parameters: --param MODE.KEY=VALUE, and aliases set on every mode whose schema has the key.
@@ -83,6 +84,13 @@ struct Session final {
 
   // Rebuilds the camera for an azimuth offset (bench turns the camera 1 degree a frame).
   void set_azimuth_offset(double degrees);
+
+  // Float data's device format: "auto" (chosen from the scene, storage_choice.hpp), "r16", "float".
+  std::string storage = "auto";
+  render::BrickBudget budget;  // as last given to the renderer
+  // Under "auto", chooses again from the scene as it is now (a mode edited to a sub-voxel shear needs
+  // float) and uploads the volume again when the choice changed, logging what that cost.
+  Status ensure_storage();
 };
 
 // --channel: "" -> -1 (none), R/G/B -> 0/1/2, or an index from 0 to 63.

@@ -80,7 +80,7 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
       dst[i] = uint16_t(std::lround(tt * 65535.0));
     }
     const double range = stats.max - stats.min;
-    spdlog::warn("float32 data stored as R16 as asked: values quantised to steps of {:.3g} (range / 65535), error "
+    spdlog::info("float32 data stored as R16: values quantised to steps of {:.3g} (range / 65535), error "
                  "at most {:.3g} in the data's units ({:.2g} of its range)",
                  range / 65535.0, 0.5 * range / 65535.0, 0.5 / 65535.0);
     t.norm_.scale = 1.0;  // texel (R16_UNORM reads q / 65535) is t

@@ -451,6 +451,8 @@ void Viewer::destroy_swapchain() {
 // The renderer holds the context mode and one instance per lens (lens regions depend on the image
 // size through the circle's aspect, so they are rebuilt with it).
 Status Viewer::rebuild_modes() {
+  // An edit that needs float texels (a sub-voxel shear) uploads the volume again first.
+  IFO_TRY_STATUS(s_.ensure_storage());
   s_.renderer->clear_modes();
   const nlohmann::json* params = context_params();
   IFO_TRY(loaded, s_.registry->load(s_.context));

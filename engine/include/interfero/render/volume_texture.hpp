@@ -27,9 +27,9 @@ struct VolumeNormalisation {
 struct BrickBudget {
   uint64_t max_brick_bytes = 0;  // largest image; 0: the device's largest allocation
   uint64_t resident_bytes = 0;   // all images together; 0: 3/4 of the device's largest heap
-  // Float data as R16_UNORM, quantised over the data range (only when the user asks: the error,
-  // half a step of range/65535, is logged). Halves the bytes; R32F filtering costs 15-65 % more on
-  // lavapipe (LAVAPIPE.md).
+  // Float data as R16_UNORM, quantised over the data range (the error, half a step of range/65535,
+  // is logged; tools/interfero/storage_choice.hpp decides when a scene can take it). Halves the
+  // bytes (on lavapipe R16 filtering measured about 17 % slower: docs/numerics.md, "Storage").
   bool quantise_float_to_r16 = false;
 };
 
