@@ -87,6 +87,22 @@ TEST_CASE("the frame graph re-runs a pass only when its parameters or inputs cha
   CHECK(c.cast == 4);
 }
 
+TEST_CASE("a pass that reads one resource at two bindings is cached like any other", "[graph]") {
+  // DICVR's grid twin binds the OPD image twice when the shear has no band along one axis.
+  FrameGraph g;
+  int runs = 0;
+  g.set_external("volume", 1);
+  for (int frame = 0; frame < 3; ++frame) {
+    g.begin_frame();
+    g.add_pass({"cast", {"volume"}, {"opd"}, 1, [] {}});
+    g.add_pass({"difference", {"opd", "opd", "opd"}, {"dopd"}, 1, [&] { ++runs; }});
+    REQUIRE(g.compile({"dopd"}).ok());
+    g.execute();
+  }
+  CHECK(runs == 1);
+  CHECK(g.stats("difference").cached == 2);
+}
+
 TEST_CASE("the frame graph refuses broken graphs", "[graph]") {
   FrameGraph g;
   g.begin_frame();

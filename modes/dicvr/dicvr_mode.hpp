@@ -10,14 +10,20 @@
 // Outputs: RGBA in [0, 2]; EXR channel `dopd` in the volume's length unit; scalar `wavelength`.
 // Parameters: shear_voxels (amount, voxels of the smallest spacing, default 1), shear_angle_deg
 //             (counter-clockwise from the image's +x axis as seen on screen, default 45), form
-//             ("sheared-pair" | "pixel-difference"), and the interference parameters (wavelength,
-//             phase_rad = the bias, modulation, fringe_filter).
+//             ("sheared-pair" | "pixel-difference"), grid_twin (default true: in an orthographic frame
+//             whose shear is whole pixel steps the twin is the neighbouring pixel's own ray: one
+//             cast, grid_difference.comp), and the interference parameters (wavelength, phase_rad =
+//             the bias, modulation, fringe_filter).
 #include <interfero/modes/interference.hpp>
 #include <interfero/modes/scene_channels.hpp>
 
 #include "dicvr_shaders.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstddef>
+#include <optional>
 
 namespace interfero::modes {
 
@@ -35,6 +41,28 @@ class DicvrMode final : public Mode {
     form_ = p.string("form", "sheared-pair");
     if (form_ != "sheared-pair" && form_ != "pixel-difference")
       throw ParamError("$.form: must be \"sheared-pair\" or \"pixel-difference\"");
+    if (p.has("grid_twin")) {
+      const auto& g = p.raw("grid_twin");
+      if (!g.is_boolean()) throw ParamError("$.grid_twin: must be true or false");
+      grid_twin_ = g.get<bool>();
+    }
+  }
+
+  // The sheared pair's twin is another pixel's own ray when every ray is parallel and the shear is a
+  // whole number of pixel steps (an axis view with a shear of whole voxels along an image axis): then
+  // k, that number along image x and y. Not over a circular lens (its rectangle's corners cast no ray).
+  std::optional<std::array<int, 2>> grid_shift(const IfoFrameInfo& frame, double right, double down) const {
+    if (!grid_twin_ || form_ != "sheared-pair") return std::nullopt;
+    if (frame.struct_size < offsetof(IfoFrameInfo, pixel_step) + sizeof(frame.pixel_step) || !frame.orthographic)
+      return std::nullopt;
+    if (frame.region.kind == IFO_REGION_CIRCLE || !(frame.pixel_step[0] > 0) || !(frame.pixel_step[1] > 0))
+      return std::nullopt;
+    const double kx = right / frame.pixel_step[0], ky = down / frame.pixel_step[1];
+    const double rx = std::round(kx), ry = std::round(ky);
+    if (std::abs(kx - rx) > 1e-6 || std::abs(ky - ry) > 1e-6 || (rx == 0 && ry == 0)) return std::nullopt;
+    const auto rect = region_pixels(frame);
+    if (std::abs(rx) >= rect[2] - rect[0] || std::abs(ry) >= rect[3] - rect[1]) return std::nullopt;
+    return std::array<int, 2>{int(rx), int(ry)};
   }
 
   void plan(const IfoFrameInfo& frame, Planner& planner) override {
@@ -46,7 +74,39 @@ class DicvrMode final : public Mode {
     unit_ = frame.length_unit ? frame.length_unit : "";
     std::vector<Channel> channels;
     IfoResource value = IFO_RESOURCE_NONE, dvr = IFO_RESOURCE_NONE;
-    if (form_ == "sheared-pair") {
+    const auto k = grid_shift(frame, amount * std::cos(a), -amount * std::sin(a));
+    used_grid_ = k.has_value();
+    if (k) {
+      // One cast of the OPD (shared with a PCVR over the same region), the pair only over the bands
+      // where p + k leaves the region (one pixel wider than needed: the host rounds regions outward).
+      channels.push_back(modes::opd_channel(frame));
+      if (need_dvr) channels.push_back(modes::dvr_color_channel(frame));
+      const auto got = planner.cast(channels, frame.region);
+      if (need_dvr) dvr = got[1];
+      const auto rect = region_pixels(frame);
+      const float w = float(frame.width), h = float(frame.height);
+      auto band = [&](bool along_x) -> IfoResource {
+        const int kk = along_x ? (*k)[0] : (*k)[1];
+        if (kk == 0) return got[0];
+        const int lo = along_x ? rect[0] : rect[1], hi = along_x ? rect[2] : rect[3];
+        const int b0 = kk > 0 ? std::max(lo, hi - kk - 1) : lo, b1 = kk > 0 ? hi : std::min(hi, lo - kk + 1);
+        IfoRegion r{IFO_REGION_RECT, float(rect[0]) / w, float(rect[1]) / h, float(rect[2]) / w, float(rect[3]) / h, 0};
+        if (along_x) r.x0 = float(b0) / w, r.x1 = float(b1) / w;
+        else r.y0 = float(b0) / h, r.y1 = float(b1) / h;
+        return planner.cast({modes::dopd_channel(frame)}, r, right, down)[0];
+      };
+      const IfoResource band_x = band(true), band_y = band(false);
+      struct {
+        int32_t k[4];
+        int32_t region[4];
+      } params = {{(*k)[0], (*k)[1], 0, 0}, {rect[0], rect[1], rect[2], rect[3]}};
+      value = planner.add_pass(Pass("grid_difference", dicvr_shaders::k_grid_difference, dicvr_shaders::k_grid_difference_name)
+                                   .input(got[0])
+                                   .input(band_x)
+                                   .input(band_y)
+                                   .output("dopd", IFO_FORMAT_RGBA32F)
+                                   .params(params))[0];
+    } else if (form_ == "sheared-pair") {
       channels.push_back(modes::dopd_channel(frame));
       if (need_dvr) channels.push_back(modes::dvr_color_channel(frame));
       const auto got = planner.cast(channels, frame.region, right, down);
@@ -78,7 +138,9 @@ class DicvrMode final : public Mode {
       {"name": "shear_angle_deg", "type": "number", "unit": "deg", "default": 45, "ui": {"min": -180, "max": 180},
        "doc": "the shear's direction, counter-clockwise from the image's +x axis as seen on screen"},
       {"name": "form", "type": "choice", "choices": ["sheared-pair", "pixel-difference"], "default": "sheared-pair",
-       "doc": "the sheared pair of rays (exact at sub-voxel shears) or the method's difference of OPD pixels"}])ifo";
+       "doc": "the sheared pair of rays (exact at sub-voxel shears) or the method's difference of OPD pixels"},
+      {"name": "grid_twin", "type": "bool", "default": true,
+       "doc": "sheared pair: where every ray is parallel and the shear is whole pixel steps, take the twin from the neighbouring pixel's own ray (the same rays, one cast)"}])ifo";
     return s.c_str();
   }
 
@@ -87,6 +149,9 @@ class DicvrMode final : public Mode {
     j["shear_voxels"] = shear_voxels_;
     j["shear_angle_deg"] = angle_deg_;
     j["form"] = form_;
+    j["grid_twin"] = grid_twin_;
+    // What the last frame did (the twin from the pixel grid, or a second ray a sample).
+    j["twin"] = form_ != "sheared-pair" ? "none" : used_grid_ ? "pixel grid" : "sheared ray";
     return j.dump();
   }
 
@@ -94,6 +159,7 @@ class DicvrMode final : public Mode {
   InterferenceParams ip_;
   InterferencePasses passes_;
   double shear_voxels_ = 1.0, angle_deg_ = 45.0;
+  bool grid_twin_ = true, used_grid_ = false;
   std::string form_, unit_;
 };
 

@@ -80,8 +80,10 @@ void FrameGraph::execute() {
   for (auto& pass : passes_) {
     Record& rec = records_[pass.name];
     const uint64_t token = pass.bind_outputs ? pass.bind_outputs() : 0;
+    // (A pass may read one resource at two bindings: the record holds each name once.)
+    const std::set<std::string> distinct(pass.inputs.begin(), pass.inputs.end());
     bool stale = !rec.valid || rec.param_hash != pass.param_hash || rec.output_token != token ||
-                 rec.input_versions.size() != pass.inputs.size();
+                 rec.input_versions.size() != distinct.size();
     for (const auto& in : pass.inputs) {
       auto it = rec.input_versions.find(in);
       if (it == rec.input_versions.end() || it->second != versions_[in]) stale = true;

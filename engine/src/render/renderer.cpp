@@ -571,6 +571,9 @@ Result<std::vector<IfoPlanBuilder>> Renderer::Impl::plan_modes(const FrameSettin
     info.termination_alpha = float(s.termination_alpha);
     info.bricked = b.bricked ? 1u : 0u;
     info.slab = b.slab ? 1u : 0u;
+    info.orthographic = s.camera.projection == scene::Projection::Orthographic ? 1u : 0u;
+    info.pixel_step[0] = info.orthographic ? s.camera.ortho_width / s.width : 0.0;
+    info.pixel_step[1] = info.orthographic ? s.camera.ortho_height / s.height : 0.0;
     for (int a = 0; a < 3; ++a) {
       info.camera_right[a] = float(s.camera.right[a]);
       info.camera_down[a] = float(s.camera.down[a]);

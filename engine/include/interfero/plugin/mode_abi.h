@@ -217,6 +217,11 @@ typedef struct IfoFrameInfo {
   uint32_t bricked;             /* 1 when the volume is cut into bricks (own-loop passes are refused) */
   uint32_t slab;                /* 1 when the slicer's slab is active (own-loop passes are refused) */
   float camera_right[3], camera_down[3], camera_forward[3]; /* the camera's unit axes (world) */
+  /* Appended (read them only when struct_size covers them): */
+  uint32_t orthographic; /* 1 when every ray of the frame is parallel (an orthographic camera) */
+  /* Orthographic: the world distance, length units, between neighbouring pixels' rays along
+   * camera_right and camera_down (a twin ray shifted by whole steps is another pixel's ray). */
+  double pixel_step[2];
 } IfoFrameInfo;
 
 typedef struct IfoPlanBuilder IfoPlanBuilder; /* host-owned, opaque */
