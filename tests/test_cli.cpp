@@ -385,4 +385,10 @@ TEST_CASE("float data's device format is chosen from what the scene's modes need
   CHECK_THAT(log_of(small + " --wavelength 0.0001", "storage_stiff"), Catch::Contains("as R32F: lambda 0.0001"));
   CHECK_THAT(log_of(" --storage float", "storage_float"), Catch::Contains("as R32F, as asked"));
   expect_input_error(base + " --storage half", "storage_bad", "--storage 'half': expected auto, r16 or float");
+  // Integer data: the same texels either way; on lavapipe (a CPU device) as R32F, which filters faster.
+  const std::string cell = "render --mode dvr --size 32x24 --out " + (dir / "i").string();
+  Run ints = run(cell, "storage_ints");
+  CHECK_THAT(ints.err, Catch::Contains("storage: uint16 data as R32F (the same texel values as R16"));
+  Run ints16 = run(cell + " --storage r16", "storage_ints_r16");
+  CHECK_THAT(ints16.err, Catch::Contains("storage: uint16 data as R16, as asked"));
 }

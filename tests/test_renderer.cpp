@@ -148,3 +148,32 @@ TEST_CASE("a request the host refuses is logged, and its reason reaches the mode
   }
   REQUIRE_VALIDATION_CLEAN();
 }
+
+TEST_CASE("integer data as R32F holds the texels R16 reads: every channel the same, and bricks too", "[renderer][gpu]") {
+  // uint16 (the cell) and uint8 data: R32F texels float(q / 65535) and float(q * 257 / 65535) are
+  // what R16_UNORM's read gives, so only the filter's float arithmetic may differ.
+  auto u16 = scene::make_phantom("cell", 48).take();
+  auto u8 = scene::make_volume(u16.dims, scene::VoxelType::U8);
+  for (uint64_t i = 0; i < u16.voxel_count(); ++i) reinterpret_cast<uint8_t*>(u8.data.data())[i] = uint8_t(u16.value(i) / 257.0);
+  for (auto* v : {&u16, &u8}) {
+    auto c = test::make_case(*v, 64, 48);
+    render::BrickBudget r16, r32;
+    r32.integers_as_float = true;
+    const auto a = test::render_dvr_pcvr_dicvr(c, r16), b = test::render_dvr_pcvr_dicvr(c, r32);
+    render::BrickBudget bricks = r32;
+    bricks.max_brick_bytes = c.volume.voxel_count() * 4 / 3;  // three bricks of float texels
+    const auto d = test::render_dvr_pcvr_dicvr(c, bricks);
+    const auto e_dvr = test::compare_rgba(b.dvr, test::to_double(a.dvr));
+    const auto e_opd = test::compare_field(b.opd, a.opd), e_dopd = test::compare_field(b.dopd, a.dopd);
+    const auto e_bricks = test::compare_field(d.opd, a.opd);
+    INFO(scene::voxel_type_name(v->type) << ": DVR max |diff| " << e_dvr.max_abs << ", OPD " << e_opd.max_abs << ", dOPD "
+                                         << e_dopd.max_abs << ", OPD on " << d.bricks << " bricks " << e_bricks.max_abs
+                                         << " (OPD RMS " << e_opd.ref_rms << ")");
+    CHECK(e_opd.ref_rms > 0.1);
+    CHECK(d.bricks >= 2);
+    CHECK(e_dvr.max_abs <= 1e-6);
+    CHECK(e_opd.max_abs <= 1e-5 * std::max(1.0, e_opd.ref_rms));
+    CHECK(e_dopd.max_abs <= 1e-5 * std::max(1.0, e_opd.ref_rms));
+    CHECK(e_bricks.max_abs <= 1e-5 * std::max(1.0, e_opd.ref_rms));
+  }
+}

@@ -378,6 +378,22 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
       spdlog::info("storage: float32 data as {}, as asked (--storage {})", s.storage == "r16" ? "R16" : "R32F", s.storage);
     }
   }
+  if (s.volume.type != scene::VoxelType::F32) {
+    // Integer data is exact either way: R32F holds the very texels R16 would read. On a CPU device
+    // (lavapipe) R32F filters 12-20 % faster (docs/numerics.md, "Storage"), so take it there when
+    // it stays resident; a GPU keeps R16 (half the bandwidth; not measured here).
+    VkPhysicalDeviceProperties props{};
+    vkGetPhysicalDeviceProperties(s.ctx->physical_device(), &props);
+    render::BrickBudget as_float = budget;
+    as_float.integers_as_float = true;
+    IFO_TRY(plan, render::plan_device_volume(s.ctx->limits(), s.volume, as_float));
+    const bool cpu = props.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
+    budget.integers_as_float = s.storage == "float" || (s.storage == "auto" && cpu && !plan.streamed);
+    spdlog::info("storage: {} data as {}{}", scene::voxel_type_name(s.volume.type), budget.integers_as_float ? "R32F" : "R16",
+                 s.storage != "auto" ? fmt::format(", as asked (--storage {})", s.storage)
+                 : budget.integers_as_float ? " (the same texel values as R16; on this CPU device R32F filters faster)"
+                 : cpu ? " (R32F would stream bricks)" : " (a GPU: half the bandwidth of R32F)");
+  }
   s.budget = budget;
   s.renderer->set_brick_budget(budget);
   IFO_TRY_STATUS(s.renderer->set_volume(s.volume, s.stats));

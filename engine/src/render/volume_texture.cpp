@@ -35,7 +35,8 @@ VolumeNormalisation normalisation(const scene::Volume& v, const scene::VolumeSta
 
 Result<DevicePlan> plan_device_volume(const gpu::DeviceLimits& lim, const scene::Volume& v, const BrickBudget& budget) {
   DevicePlan p;
-  const uint64_t tex = v.type == scene::VoxelType::F32 && !budget.quantise_float_to_r16 ? 4 : 2;
+  const bool is_float = v.type == scene::VoxelType::F32;
+  const uint64_t tex = (is_float && !budget.quantise_float_to_r16) || (!is_float && budget.integers_as_float) ? 4 : 2;
   p.texel_bytes = v.voxel_count() * tex;
   uint64_t max_brick = budget.max_brick_bytes ? budget.max_brick_bytes : lim.max_memory_allocation;
   if (max_brick == 0) max_brick = 1ull << 31;
@@ -66,8 +67,9 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
   t.plan_ = plan;
   t.norm_ = normalisation(v, stats);
   const bool quantise = v.type == scene::VoxelType::F32 && budget.quantise_float_to_r16;
-  t.format_ = quantise ? VK_FORMAT_R16_UNORM : storage_format(v.type);
-  t.texel_size_ = v.type == scene::VoxelType::F32 && !quantise ? 4 : 2;
+  const bool ints_as_float = v.type != scene::VoxelType::F32 && budget.integers_as_float;
+  t.format_ = quantise ? VK_FORMAT_R16_UNORM : ints_as_float ? VK_FORMAT_R32_SFLOAT : storage_format(v.type);
+  t.texel_size_ = (v.type == scene::VoxelType::F32 && !quantise) || ints_as_float ? 4 : 2;
   // Texels: uint8 widened to uint16 (R16_UNORM: v * 257 / 65535 = v / 255 exactly), float
   // quantised when asked (to t itself, so the map becomes the identity), others as read.
   ByteBuffer widened;
@@ -98,6 +100,11 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
                  std::abs(t.norm_.offset));
     t.norm_.scale = 1.0;
     t.norm_.offset = 0.0;
+  } else if (ints_as_float) {
+    // The texel R16_UNORM would read, as a float: the map t = texel * scale + offset stays.
+    widened.resize(v.voxel_count() * 4);
+    auto* dst = reinterpret_cast<float*>(widened.data());
+    for (uint64_t i = 0; i < v.voxel_count(); ++i) dst[i] = float(stored_texel(v, i));
   } else if (v.type == scene::VoxelType::U8) {
     widened.resize(v.voxel_count() * 2);
     const auto* src = reinterpret_cast<const uint8_t*>(v.data.data());
@@ -107,7 +114,7 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
   const bool widened_texels = !widened.empty();
   const std::span<const std::byte> texels = widened_texels ? std::span<const std::byte>(widened)
                                                            : std::span<const std::byte>(v.data);
-  if (v.type == scene::VoxelType::F32 && !quantise)
+  if ((v.type == scene::VoxelType::F32 && !quantise) || ints_as_float)
     t.ranges_ = value_ranges_f32({reinterpret_cast<const float*>(texels.data()), v.voxel_count()}, v.dims,
                                  t.norm_.scale, t.norm_.offset);
   else

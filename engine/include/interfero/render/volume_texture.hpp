@@ -31,6 +31,10 @@ struct BrickBudget {
   // is logged; tools/interfero/storage_choice.hpp decides when a scene can take it). Halves the
   // bytes (on lavapipe R16 filtering measured about 17 % slower: docs/numerics.md, "Storage").
   bool quantise_float_to_r16 = false;
+  // Integer data as R32F holding the very texel values R16_UNORM would read (q / 65535, or
+  // q * 257 / 65535 for uint8), so every result is the same up to the filter's float arithmetic:
+  // twice the bytes, and on lavapipe 12-20 % faster to filter (docs/numerics.md, "Storage").
+  bool integers_as_float = false;
 };
 
 // The texel values the device stores for voxel `i` (what the filter interpolates), and the map.
