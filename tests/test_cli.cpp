@@ -352,20 +352,7 @@ TEST_CASE("a volume whose medium is mid-range: the default transfer function sta
 
 TEST_CASE("float data's device format is chosen from what the scene's modes need, and said in the log", "[cli][gpu]") {
   const fs::path dir = interfero::test::scratch_dir("cli_storage_data");
-  {
-    // A smooth ball (1 inside, 0 outside, a two-voxel ramp) in float32.
-    const int n = 24;
-    std::vector<float> v(size_t(n) * n * n);
-    for (int z = 0; z < n; ++z)
-      for (int y = 0; y < n; ++y)
-        for (int x = 0; x < n; ++x) {
-          const double r = std::sqrt((x - 12.0) * (x - 12.0) + (y - 12.0) * (y - 12.0) + (z - 12.0) * (z - 12.0));
-          v[(size_t(z) * n + size_t(y)) * n + size_t(x)] = float(std::clamp((8.0 - r) / 2.0, 0.0, 1.0));
-        }
-    std::ofstream f(dir / "ball.nrrd", std::ios::binary);
-    f << "NRRD0004\ntype: float\ndimension: 3\nsizes: 24 24 24\nendian: little\nencoding: raw\n\n";
-    f.write(reinterpret_cast<const char*>(v.data()), std::streamsize(v.size() * sizeof(float)));
-  }
+  interfero::test::write_ball_nrrd(dir / "ball.nrrd", 24);
   const std::string base = "render --mode dicvr --size 32x24 --volume " + (dir / "ball.nrrd").string() + " --out " + (dir / "o").string();
   auto log_of = [&](const std::string& extra, const std::string& name) {
     Run r = run(base + extra, name);

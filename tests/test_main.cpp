@@ -3,7 +3,11 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
+#include <fstream>
+#include <vector>
 #include <memory>
 
 namespace interfero::test {
@@ -19,6 +23,20 @@ gpu::Context& gpu_context() {
     return std::move(r).value();
   }();
   return *ctx;
+}
+
+void write_ball_nrrd(const std::filesystem::path& file, int n) {
+  std::vector<float> v(size_t(n) * size_t(n) * size_t(n));
+  const double c = 0.5 * n, r = n / 3.0;
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const double d = std::sqrt((x - c) * (x - c) + (y - c) * (y - c) + (z - c) * (z - c));
+        v[(size_t(z) * size_t(n) + size_t(y)) * size_t(n) + size_t(x)] = float(std::clamp((r - d) / 2.0, 0.0, 1.0));
+      }
+  std::ofstream f(file, std::ios::binary);
+  f << "NRRD0004\ntype: float\ndimension: 3\nsizes: " << n << " " << n << " " << n << "\nendian: little\nencoding: raw\n\n";
+  f.write(reinterpret_cast<const char*>(v.data()), std::streamsize(v.size() * sizeof(float)));
 }
 
 std::filesystem::path scratch_dir(const std::string& name) {

@@ -20,6 +20,10 @@ std::filesystem::path scratch_dir(const std::string& name);
 // The source tree (for golden images and assets).
 std::filesystem::path source_dir();
 
+// A float32 NRRD of n^3 voxels: a ball of radius n / 3 about the centre, 1 inside and 0 outside with
+// a two-voxel ramp (the CLI's and the viewer's storage tests).
+void write_ball_nrrd(const std::filesystem::path& file, int n);
+
 }  // namespace interfero::test
 
 // Every GPU test ends with this: a validation message is a bug.

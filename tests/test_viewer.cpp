@@ -524,17 +524,7 @@ TEST_CASE("viewer: an edit that needs float texels uploads the volume again, and
   const fs::path dir = test::scratch_dir("viewer_storage");
   {
     // A float ball; with 20 kB for bricks its float texels (55 kB) would stream, so R16 to start.
-    const int n = 24;
-    std::vector<float> v(size_t(n) * n * n);
-    for (int z = 0; z < n; ++z)
-      for (int y = 0; y < n; ++y)
-        for (int x = 0; x < n; ++x) {
-          const double r = std::sqrt((x - 12.0) * (x - 12.0) + (y - 12.0) * (y - 12.0) + (z - 12.0) * (z - 12.0));
-          v[(size_t(z) * n + size_t(y)) * n + size_t(x)] = float(std::clamp((8.0 - r) / 2.0, 0.0, 1.0));
-        }
-    std::ofstream f(dir / "ball.nrrd", std::ios::binary);
-    f << "NRRD0004\ntype: float\ndimension: 3\nsizes: 24 24 24\nendian: little\nencoding: raw\n\n";
-    f.write(reinterpret_cast<const char*>(v.data()), std::streamsize(v.size() * sizeof(float)));
+    test::write_ball_nrrd(dir / "ball.nrrd", 24);
     std::ofstream(dir / "s.txt") << "mode dicvr\nwait 1\nset shear_voxels 0.5\nwait 1\nquit\n";
   }
   const int code = run_viewer("--volume " + (dir / "ball.nrrd").string() + " --device-mb 0.02 --script " +
