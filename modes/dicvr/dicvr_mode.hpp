@@ -72,18 +72,22 @@ class DicvrMode final : public Mode {
     // Counter-clockwise on screen, whose rows go down: +angle turns from +x towards screen up (-down).
     const float right = float(amount * std::cos(a)), down = float(-amount * std::sin(a));
     unit_ = frame.length_unit ? frame.length_unit : "";
-    std::vector<Channel> channels;
     IfoResource value = IFO_RESOURCE_NONE, dvr = IFO_RESOURCE_NONE;
     const auto k = grid_shift(frame, amount * std::cos(a), -amount * std::sin(a));
     used_grid_ = k.has_value();
-    if (k) {
-      // One cast of the OPD (shared with a PCVR over the same region), the pair only over the bands
-      // where p + k leaves the region (one pixel wider than needed: the host rounds regions outward).
-      channels.push_back(modes::opd_channel(frame));
-      if (need_dvr) channels.push_back(modes::dvr_color_channel(frame));
-      const auto got = planner.cast(channels, frame.region);
-      if (need_dvr) dvr = got[1];
-      const auto rect = region_pixels(frame);
+    // The channel the ray cast carries: the sheared pair's dOPD, or (the grid's twin, the method's
+    // pixel difference) the OPD, which a pass then differences.
+    const bool pair = form_ == "sheared-pair" && !k;
+    std::vector<Channel> channels = {pair ? modes::dopd_channel(frame) : modes::opd_channel(frame)};
+    if (need_dvr) channels.push_back(modes::dvr_color_channel(frame));
+    const auto got = pair ? planner.cast(channels, frame.region, right, down) : planner.cast(channels, frame.region);
+    if (need_dvr) dvr = got[1];
+    const auto rect = region_pixels(frame);
+    if (pair) {
+      value = got[0];
+    } else if (k) {
+      // The OPD cast is shared with a PCVR over the same region; the pair only over the bands where
+      // p + k leaves the region (one pixel wider than needed: the host rounds regions outward).
       const float w = float(frame.width), h = float(frame.height);
       auto band = [&](bool along_x) -> IfoResource {
         const int kk = along_x ? (*k)[0] : (*k)[1];
@@ -106,18 +110,7 @@ class DicvrMode final : public Mode {
                                    .input(band_y)
                                    .output("dopd", IFO_FORMAT_RGBA32F)
                                    .params(params))[0];
-    } else if (form_ == "sheared-pair") {
-      channels.push_back(modes::dopd_channel(frame));
-      if (need_dvr) channels.push_back(modes::dvr_color_channel(frame));
-      const auto got = planner.cast(channels, frame.region, right, down);
-      value = got[0];
-      if (need_dvr) dvr = got[1];
     } else {
-      channels.push_back(modes::opd_channel(frame));
-      if (need_dvr) channels.push_back(modes::dvr_color_channel(frame));
-      const auto got = planner.cast(channels, frame.region);
-      if (need_dvr) dvr = got[1];
-      const auto rect = region_pixels(frame);
       struct {
         float shear_px[4];
         int32_t region[4];

@@ -9,28 +9,27 @@
 
 namespace interfero::tool {
 
+namespace {
+// A flag's value that is a finite number (positive when asked) or the word auto: as JSON, for the
+// mode's schema to check again.
+Result<nlohmann::json> number_or_auto(const std::string& text, const char* flag, const char* what, bool positive) {
+  if (text == "auto") return nlohmann::json("auto");
+  char* end = nullptr;
+  const double x = std::strtod(text.c_str(), &end);
+  if (end == text.c_str() || *end != '\0' || !std::isfinite(x) || (positive && !(x > 0)))
+    return input_error(fmt::format("{} '{}': expected {} or auto", flag, text, what));
+  return nlohmann::json(x);
+}
+}  // namespace
+
 Result<std::vector<ParamOverride>> optics_aliases(const RenderOptions& r) {
   std::vector<ParamOverride> out;
   if (!r.wavelength.empty()) {
-    nlohmann::json v = "auto";
-    if (r.wavelength != "auto") {
-      char* end = nullptr;
-      const double l = std::strtod(r.wavelength.c_str(), &end);
-      if (end == r.wavelength.c_str() || *end != '\0' || !(l > 0) || !std::isfinite(l))
-        return input_error(fmt::format("--wavelength '{}': expected a positive length or auto", r.wavelength));
-      v = l;
-    }
+    IFO_TRY(v, number_or_auto(r.wavelength, "--wavelength", "a positive length", true));
     out.push_back({"", "wavelength", v, "--wavelength"});
   }
   if (!r.phase.empty()) {
-    nlohmann::json v = "auto";
-    if (r.phase != "auto") {
-      char* end = nullptr;
-      const double phi = std::strtod(r.phase.c_str(), &end);
-      if (end == r.phase.c_str() || *end != '\0' || !std::isfinite(phi))
-        return input_error(fmt::format("--phase '{}': expected a phase in rad or auto", r.phase));
-      v = phi;
-    }
+    IFO_TRY(v, number_or_auto(r.phase, "--phase", "a phase in rad", false));
     out.push_back({"", "phase_rad", v, "--phase"});
   }
   if (r.modulation) {

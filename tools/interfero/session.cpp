@@ -6,6 +6,7 @@
 
 #include <interfero/io/image_io.hpp>
 #include <interfero/render/composite.hpp>
+#include <interfero/render/plan_host.hpp>
 #include <interfero/io/volume_io.hpp>
 #include <interfero/scene/medium.hpp>
 #include <interfero/scene/phantom.hpp>
@@ -147,7 +148,7 @@ Status apply_optics_overrides(const RenderOptions& r, scene::Scene& sc, plugin::
   return apply_overrides(overrides, sc, registry);
 }
 
-Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const scene::Volume& volume,
+Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const scene::MediumEstimate& medium,
                                           const scene::VolumeStats& stats) {
   // Without a lo, f = 0 ends at the medium's level (optical path differences are relative to it), or
   // at the data's minimum when asked or when the border is no medium.
@@ -155,7 +156,6 @@ Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const
   if (spec.lo) {
     lo = *spec.lo;
   } else if (spec.points.empty() && spec.from == "medium") {
-    const auto medium = scene::estimate_medium(volume, stats);
     if (medium.usable) {
       lo = medium.level;
       spdlog::info("index map: {}", medium.describe());
@@ -177,12 +177,19 @@ const nlohmann::ordered_json& default_mode_params() { return default_scene_json(
 
 void Session::set_azimuth_offset(double degrees) { apply_camera(*this, degrees); }
 
+namespace {
+// Under --storage auto, float data's format for the scene as it is: the rounding's criterion, and
+// whether R32F texels would stay resident under `budget`.
+Result<StorageChoice> auto_float_storage(const Session& s, render::BrickBudget budget) {
+  budget.quantise_float_to_r16 = false;
+  IFO_TRY(as_float, render::plan_device_volume(s.ctx->limits(), s.volume, budget));
+  return choose_storage(s.scene, s.volume, s.index_map, s.frame.integrator, !as_float.streamed);
+}
+}  // namespace
+
 Status Session::ensure_storage() {
   if (storage != "auto" || volume.type != scene::VoxelType::F32 || !renderer) return Ok{};
-  render::BrickBudget as_float_budget = budget;
-  as_float_budget.quantise_float_to_r16 = false;
-  IFO_TRY(as_float, render::plan_device_volume(ctx->limits(), volume, as_float_budget));
-  const auto choice = choose_storage(scene, volume, index_map, frame.integrator, !as_float.streamed);
+  IFO_TRY(choice, auto_float_storage(*this, budget));
   if (choice.r16 == budget.quantise_float_to_r16) return Ok{};
   budget.quantise_float_to_r16 = choice.r16;
   const auto t0 = std::chrono::steady_clock::now();
@@ -346,14 +353,14 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
       return input_error(fmt::format("--brick-mb {}: expected a size in MB from 0.001 to 1e7", *r.brick_mb));
     budget.max_brick_bytes = uint64_t(*r.brick_mb * 1e6);
   }
+  s.medium = scene::estimate_medium(s.volume, s.stats);
   if (!s.scene.transfer_function_given && s.scene.index_map.from == "medium" && s.stats.max > s.stats.min) {
     // The default transfer function, tuned to the bundled cell whose medium sits at the data's
     // minimum, starts its opacity at t = 0.18 of the data range. Another volume's medium (CT's air
     // at -1000 HU of a range to 3000, a cryo-EM map's zero-mean noise in the middle of its range)
     // would glow: its t axis goes onto [the medium's level, 1] instead.
-    const auto medium = scene::estimate_medium(s.volume, s.stats);
-    if (medium.usable) {
-      const double t0 = std::clamp((medium.level - s.stats.min) / (s.stats.max - s.stats.min), 0.0, 0.9);
+    if (s.medium.usable) {
+      const double t0 = std::clamp((s.medium.level - s.stats.min) / (s.stats.max - s.stats.min), 0.0, 0.9);
       std::vector<scene::TfPoint> pts = s.scene.transfer_function.points();
       for (auto& p : pts) p.t = t0 + p.t * (1.0 - t0);
       pts.insert(pts.begin(), scene::TfPoint{0.0, pts.front().rgba});
@@ -365,12 +372,11 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
     }
   }
   // The index map and the transfer function before the upload: the storage choice reads them.
-  IFO_TRY(index_map, resolve_index_map(s.scene.index_map, s.volume, s.stats));
+  IFO_TRY(index_map, resolve_index_map(s.scene.index_map, s.medium, s.stats));
   s.index_map = index_map;
   if (s.volume.type == scene::VoxelType::F32) {
     if (s.storage == "auto") {
-      IFO_TRY(as_float, render::plan_device_volume(s.ctx->limits(), s.volume, budget));
-      const auto choice = choose_storage(s.scene, s.volume, s.index_map, s.frame.integrator, !as_float.streamed);
+      IFO_TRY(choice, auto_float_storage(s, budget));
       budget.quantise_float_to_r16 = choice.r16;
       spdlog::info("storage: float32 data as {}: {}", choice.r16 ? "R16" : "R32F", choice.why);
     } else {
@@ -444,10 +450,7 @@ void apply_auto_contrast(const Session& s, std::vector<render::ModeImage>& image
   if (!s.scene.png_auto_contrast) return;
   const auto [p_lo, p_hi] = *s.scene.png_auto_contrast;
   for (auto& img : images) {
-    const int x0 = std::clamp(int(std::floor(img.region.x0 * img.width)), 0, img.width),
-              x1 = std::clamp(int(std::ceil(img.region.x1 * img.width)), 0, img.width),
-              y0 = std::clamp(int(std::floor(img.region.y0 * img.height)), 0, img.height),
-              y1 = std::clamp(int(std::ceil(img.region.y1 * img.height)), 0, img.height);
+    const auto [x0, y0, x1, y1] = render::region_rect(img.region, img.width, img.height);
     std::vector<float> lum;
     lum.reserve(size_t(std::max(0, x1 - x0)) * size_t(std::max(0, y1 - y0)));
     for (int y = y0; y < y1; ++y)

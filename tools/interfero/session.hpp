@@ -13,6 +13,7 @@
 #include <interfero/io/read_progress.hpp>
 #include <interfero/plugin/mode_registry.hpp>
 #include <interfero/render/renderer.hpp>
+#include <interfero/scene/medium.hpp>
 #include <interfero/scene/scene.hpp>
 
 namespace interfero::tool {
@@ -76,6 +77,9 @@ struct Session final {
   std::unique_ptr<render::Renderer> renderer;
   render::FrameSettings frame;
   scene::IndexMap index_map;
+  // The medium's estimate (scene/medium.hpp), made once when the session starts: the default index
+  // map and the default transfer function both start at its level.
+  scene::MediumEstimate medium;
   std::vector<std::string> mode_instances;  // per rendered image: "<mode>", "<mode>@lens1", ...
   std::string context;                      // the mode under the lenses
   // What the orbit camera frames (camera.fit "occupied"): the full-frame modes' occupied extent,
@@ -106,7 +110,7 @@ Status write_composite(const Session& s, const std::vector<render::ModeImage>& i
 // into the scene, each mode's by its schema.
 Status apply_optics_overrides(const RenderOptions& r, scene::Scene& sc, plugin::ModeRegistry& registry);
 // The scene's index map on this volume's data range.
-Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const scene::Volume& volume,
+Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const scene::MediumEstimate& medium,
                                           const scene::VolumeStats& stats);
 Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r);
 // The same on a device the caller made (the viewer's, which presents to a window).

@@ -51,14 +51,16 @@ CastPlan merge_casts(const std::vector<CastRequest>& requests) {
   return plan;
 }
 
+bool same_map(const std::vector<IfoMapPoint>& a, const std::vector<IfoMapPoint>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(IfoMapPoint)) == 0;
+}
+
 EmptyMaps assign_empty_maps(const std::map<std::string, CastRequest>& casts) {
   EmptyMaps e;
   auto bit_of = [&](const ChannelSpec& c) -> int {
     if (c.never_empty) return -1;
     for (size_t k = 0; k < e.maps.size(); ++k)
-      if (e.maps[k].size() == c.empty_map.size() &&
-          std::memcmp(e.maps[k].data(), c.empty_map.data(), c.empty_map.size() * sizeof(IfoMapPoint)) == 0)
-        return int(k);
+      if (same_map(e.maps[k], c.empty_map)) return int(k);
     if (e.maps.size() == 8) return -1;  // one byte a cell
     e.maps.push_back(c.empty_map);
     return int(e.maps.size() - 1);

@@ -1005,10 +1005,7 @@ Result<std::optional<Renderer::Occupied>> Renderer::occupied_extent(const FrameS
     for (const auto& rc : b.casts)
       for (const auto& c : rc.channels) {
         if (c.never_empty) whole = true;
-        else if (std::none_of(maps.begin(), maps.end(), [&](const std::vector<IfoMapPoint>& m) {
-                   return m.size() == c.empty_map.size() &&
-                          std::memcmp(m.data(), c.empty_map.data(), m.size() * sizeof(IfoMapPoint)) == 0;
-                 }))
+        else if (std::none_of(maps.begin(), maps.end(), [&](const auto& m) { return same_map(m, c.empty_map); }))
           maps.push_back(c.empty_map);
       }
   }
@@ -1022,12 +1019,10 @@ Result<std::optional<Renderer::Occupied>> Renderer::occupied_extent(const FrameS
     const auto bits = classify_cells(grid, some);
     for (size_t c = 0; c < bits.size(); ++c) occupied[c] |= bits[c] ? 1 : 0;
   }
-  // 1: occupied, 2: occupied but too sparse to frame (below); `at` asks for the first, `dense_at` for frame-worthy.
-  auto at = [&](int64_t i, int64_t j, int64_t k) {
-    return i >= 0 && j >= 0 && k >= 0 && i < n[0] && j < n[1] && k < n[2] && occupied[size_t((k * n[1] + j) * n[0] + i)];
-  };
-  auto dense_at = [&](int64_t i, int64_t j, int64_t k) {
-    return at(i, j, k) && occupied[size_t((k * n[1] + j) * n[0] + i)] == 1;
+  auto inside = [&](int64_t i, int64_t j, int64_t k) { return i >= 0 && j >= 0 && k >= 0 && i < n[0] && j < n[1] && k < n[2]; };
+  auto idx = [&](int64_t i, int64_t j, int64_t k) { return size_t((k * n[1] + j) * n[0] + i); };
+  auto at = [&](const std::vector<uint8_t>& cells, int64_t i, int64_t j, int64_t k) {
+    return inside(i, j, k) && cells[idx(i, j, k)] != 0;
   };
   // A cell's corner in world units (the last cell ends at the volume's face).
   auto corner = [&](const std::array<int64_t, 3>& c) {
@@ -1042,27 +1037,22 @@ Result<std::optional<Renderer::Occupied>> Renderer::occupied_extent(const FrameS
   // specimen has 17; a random fifth gives 9 or more to about 5 %), and connected groups of those
   // (26 neighbours) smaller than 1 % of the largest, or than 4 cells, are left out. Left out of the
   // framing only: they still render.
-  {
-    std::vector<uint8_t> dense(occupied.size(), 0);
-    for (int64_t k = 0; k < n[2]; ++k)
-      for (int64_t j = 0; j < n[1]; ++j)
-        for (int64_t i = 0; i < n[0]; ++i) {
-          if (!at(i, j, k)) continue;
-          int around = 0;
-          for (int dk = -1; dk <= 1; ++dk)
-            for (int dj = -1; dj <= 1; ++dj)
-              for (int di = -1; di <= 1; ++di) around += (di || dj || dk) && at(i + di, j + dj, k + dk);
-          dense[size_t((k * n[1] + j) * n[0] + i)] = around >= 9;
-        }
-    for (size_t c = 0; c < occupied.size(); ++c)
-      if (occupied[c] && !dense[c]) occupied[c] = 2;  // occupied, too sparse to frame
-  }
-  const size_t cells = occupied.size();
-  std::vector<int32_t> group(cells, -1);
+  std::vector<uint8_t> dense(occupied.size(), 0);
+  for (int64_t k = 0; k < n[2]; ++k)
+    for (int64_t j = 0; j < n[1]; ++j)
+      for (int64_t i = 0; i < n[0]; ++i) {
+        if (!occupied[idx(i, j, k)]) continue;
+        int around = 0;
+        for (int dk = -1; dk <= 1; ++dk)
+          for (int dj = -1; dj <= 1; ++dj)
+            for (int di = -1; di <= 1; ++di) around += (di || dj || dk) && at(occupied, i + di, j + dj, k + dk);
+        dense[idx(i, j, k)] = around >= 9;
+      }
+  std::vector<int32_t> group(occupied.size(), -1);
   std::vector<size_t> sizes;
   std::vector<size_t> stack;
-  for (size_t c0 = 0; c0 < cells; ++c0) {
-    if (occupied[c0] != 1 || group[c0] >= 0) continue;
+  for (size_t c0 = 0; c0 < occupied.size(); ++c0) {
+    if (!dense[c0] || group[c0] >= 0) continue;
     const int32_t id = int32_t(sizes.size());
     size_t size = 0;
     group[c0] = id;
@@ -1076,8 +1066,8 @@ Result<std::optional<Renderer::Occupied>> Renderer::occupied_extent(const FrameS
       for (int dk = -1; dk <= 1; ++dk)
         for (int dj = -1; dj <= 1; ++dj)
           for (int di = -1; di <= 1; ++di) {
-            if (!dense_at(i + di, j + dj, k + dk)) continue;
-            const size_t q = size_t(((k + dk) * n[1] + (j + dj)) * n[0] + (i + di));
+            if (!at(dense, i + di, j + dj, k + dk)) continue;
+            const size_t q = idx(i + di, j + dj, k + dk);
             if (group[q] < 0) group[q] = id, stack.push_back(q);
           }
     }
@@ -1086,14 +1076,14 @@ Result<std::optional<Renderer::Occupied>> Renderer::occupied_extent(const FrameS
   const size_t largest = sizes.empty() ? 0 : *std::max_element(sizes.begin(), sizes.end());
   const size_t keep_at = std::max<size_t>(std::min<size_t>(4, largest), (largest + 99) / 100);
   auto kept = [&](int64_t i, int64_t j, int64_t k) {
-    return dense_at(i, j, k) && sizes[size_t(group[size_t((k * n[1] + j) * n[0] + i)])] >= keep_at;
+    return at(dense, i, j, k) && sizes[size_t(group[idx(i, j, k)])] >= keep_at;
   };
   Occupied o;
   std::array<int64_t, 3> lo{n[0], n[1], n[2]}, hi{-1, -1, -1};
   for (int64_t k = 0; k < n[2]; ++k)
     for (int64_t j = 0; j < n[1]; ++j)
       for (int64_t i = 0; i < n[0]; ++i) {
-        if (!at(i, j, k)) continue;
+        if (!occupied[idx(i, j, k)]) continue;
         if (!kept(i, j, k)) {
           ++o.left_out;
           continue;

@@ -37,16 +37,6 @@ Camera look_at(glm::dvec3 eye, glm::dvec3 target, glm::dvec3 up, double fov_y_de
   return c;
 }
 
-Camera orbit_camera(const std::array<double, 3>& extent, double azimuth_deg, double elevation_deg, double fov_y_deg) {
-  const glm::dvec3 c(extent[0] / 2, extent[1] / 2, extent[2] / 2);
-  const double R = 0.5 * std::sqrt(extent[0] * extent[0] + extent[1] * extent[1] + extent[2] * extent[2]);
-  const double deg = std::numbers::pi / 180.0;
-  const double az = azimuth_deg * deg, el = elevation_deg * deg;
-  const double dist = R / std::sin(0.5 * fov_y_deg * deg);
-  const glm::dvec3 eye = c + dist * glm::dvec3(std::cos(el) * std::sin(az), -std::cos(el) * std::cos(az), std::sin(el));
-  return look_at(eye, c, glm::dvec3(0, 0, 1), fov_y_deg);
-}
-
 namespace {
 glm::dvec3 away_from(double azimuth_deg, double elevation_deg) {
   const double deg = std::numbers::pi / 180.0;
@@ -54,6 +44,15 @@ glm::dvec3 away_from(double azimuth_deg, double elevation_deg) {
   return {std::cos(el) * std::sin(az), -std::cos(el) * std::cos(az), std::sin(el)};
 }
 }  // namespace
+
+Camera orbit_camera(const std::array<double, 3>& extent, double azimuth_deg, double elevation_deg, double fov_y_deg) {
+  const glm::dvec3 c(extent[0] / 2, extent[1] / 2, extent[2] / 2);
+  const double R = 0.5 * std::sqrt(extent[0] * extent[0] + extent[1] * extent[1] + extent[2] * extent[2]);
+  const double deg = std::numbers::pi / 180.0;
+  const double dist = R / std::sin(0.5 * fov_y_deg * deg);
+  const glm::dvec3 eye = c + dist * away_from(azimuth_deg, elevation_deg);
+  return look_at(eye, c, glm::dvec3(0, 0, 1), fov_y_deg);
+}
 
 OrbitFit fit_orbit(const std::vector<glm::dvec3>& points, const glm::dvec3& centre, double azimuth_deg,
                    double elevation_deg, double fov_y_deg, double aspect, double margin) {

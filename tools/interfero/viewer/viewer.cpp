@@ -853,7 +853,7 @@ Status Viewer::apply_transfer_function(std::vector<scene::TfPoint> points) {
 Status Viewer::apply_index_map(std::vector<std::pair<double, double>> points) {
   scene::IndexMapSpec spec;
   spec.points = std::move(points);
-  IFO_TRY(m, resolve_index_map(spec, s_.volume, s_.stats));
+  IFO_TRY(m, resolve_index_map(spec, s_.medium, s_.stats));
   s_.scene.index_map = spec;
   s_.index_map = m;
   s_.renderer->set_index_map(m);

@@ -36,6 +36,9 @@ struct CastPlan {
 };
 CastPlan merge_casts(const std::vector<CastRequest>& requests);
 
+// Two empty maps are the same map when their points are the same bytes.
+bool same_map(const std::vector<IfoMapPoint>& a, const std::vector<IfoMapPoint>& b);
+
 struct EmptyMaps {
   std::vector<std::vector<IfoMapPoint>> maps;  // bit k's map, at most 8
   std::map<std::string, int> mask;             // by cast key; -1: the cast cannot skip
