@@ -10,10 +10,6 @@
 
 namespace interfero::render {
 
-VkFormat storage_format(scene::VoxelType t) {
-  return t == scene::VoxelType::F32 ? VK_FORMAT_R32_SFLOAT : VK_FORMAT_R16_UNORM;
-}
-
 double stored_texel(const scene::Volume& v, uint64_t i) {
   switch (v.type) {
     case scene::VoxelType::U8: return double(float(v.value(i) * 257.0 / 65535.0));
@@ -33,10 +29,17 @@ VolumeNormalisation normalisation(const scene::Volume& v, const scene::VolumeSta
   return n;
 }
 
+namespace {
+// Whether the device holds the volume as R32F texels (else R16_UNORM): float data unless quantised,
+// integer data when asked.
+bool float_texels(const scene::Volume& v, const BrickBudget& budget) {
+  return v.type == scene::VoxelType::F32 ? !budget.quantise_float_to_r16 : budget.integers_as_float;
+}
+}  // namespace
+
 Result<DevicePlan> plan_device_volume(const gpu::DeviceLimits& lim, const scene::Volume& v, const BrickBudget& budget) {
   DevicePlan p;
-  const bool is_float = v.type == scene::VoxelType::F32;
-  const uint64_t tex = (is_float && !budget.quantise_float_to_r16) || (!is_float && budget.integers_as_float) ? 4 : 2;
+  const uint64_t tex = float_texels(v, budget) ? 4 : 2;
   p.texel_bytes = v.voxel_count() * tex;
   uint64_t max_brick = budget.max_brick_bytes ? budget.max_brick_bytes : lim.max_memory_allocation;
   if (max_brick == 0) max_brick = 1ull << 31;
@@ -68,8 +71,9 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
   t.norm_ = normalisation(v, stats);
   const bool quantise = v.type == scene::VoxelType::F32 && budget.quantise_float_to_r16;
   const bool ints_as_float = v.type != scene::VoxelType::F32 && budget.integers_as_float;
-  t.format_ = quantise ? VK_FORMAT_R16_UNORM : ints_as_float ? VK_FORMAT_R32_SFLOAT : storage_format(v.type);
-  t.texel_size_ = (v.type == scene::VoxelType::F32 && !quantise) || ints_as_float ? 4 : 2;
+  const bool as_float = float_texels(v, budget);
+  t.format_ = as_float ? VK_FORMAT_R32_SFLOAT : VK_FORMAT_R16_UNORM;
+  t.texel_size_ = as_float ? 4 : 2;
   // Texels: uint8 widened to uint16 (R16_UNORM: v * 257 / 65535 = v / 255 exactly), float
   // quantised when asked (to t itself, so the map becomes the identity), others as read.
   ByteBuffer widened;
@@ -114,7 +118,7 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
   const bool widened_texels = !widened.empty();
   const std::span<const std::byte> texels = widened_texels ? std::span<const std::byte>(widened)
                                                            : std::span<const std::byte>(v.data);
-  if ((v.type == scene::VoxelType::F32 && !quantise) || ints_as_float)
+  if (as_float)
     t.ranges_ = value_ranges_f32({reinterpret_cast<const float*>(texels.data()), v.voxel_count()}, v.dims,
                                  t.norm_.scale, t.norm_.offset);
   else

@@ -38,7 +38,6 @@ struct BrickBudget {
 };
 
 // The texel values the device stores for voxel `i` (what the filter interpolates), and the map.
-VkFormat storage_format(scene::VoxelType t);
 double stored_texel(const scene::Volume& v, uint64_t i);
 VolumeNormalisation normalisation(const scene::Volume& v, const scene::VolumeStats& stats);
 
