@@ -73,6 +73,7 @@ if(INTERFERO_FUZZ)
   return()
 endif()
 add_subdirectory(modes)
+add_subdirectory(ui)
 add_subdirectory(tools/interfero)
 
 # The SDK: `cmake --install` puts the binary with its modes and shaders under bin/, the public

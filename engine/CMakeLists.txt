@@ -27,6 +27,7 @@ add_library(interfero_engine STATIC
   src/render/cast_plan.cpp
   src/render/plan_host.cpp
   src/render/renderer.cpp
+  src/render/composite_pass.cpp
   src/render/composite.cpp)
 target_include_directories(interfero_engine PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                            $<INSTALL_INTERFACE:include> PRIVATE src)

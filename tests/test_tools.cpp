@@ -168,6 +168,90 @@ TEST_CASE("lenses: inside equals the standalone mode, outside the context, the r
   REQUIRE_VALIDATION_CLEAN();
 }
 
+TEST_CASE("the device's lens compositor equals composite_lenses, and reads back only what is asked", "[lens][gpu]") {
+  auto c = test::make_case(scene::make_phantom("cell", 40).take(), 96, 72);
+  auto r = render::Renderer::create(test::gpu_context()).take();
+  REQUIRE(r->set_volume(c.volume, c.stats).ok());
+  r->set_index_map(c.index_map);
+  const std::string p = R"({"wavelength": 0.8, "modulation": 0.7})";
+  REQUIRE(r->add_mode(*test::test_registry().load("pcvr").value(), p).ok());
+  REQUIRE(r->add_mode(*test::test_registry().load("dvr").value(), "{}", render::circle_region(0.45, 0.5, 0.3, 0.05, 96, 72)).ok());
+  REQUIRE(r->add_mode(*test::test_registry().load("dicvr").value(), R"({"wavelength": 0.3})",
+                      render::rect_region(0.6, 0.1, 0.5, 0.4, 0.0)).ok());
+  REQUIRE(r->add_mode(*test::test_registry().load("pcvr").value(), p, render::circle_region(0.2, 0.2, 0.0, 0.0, 96, 72)).ok());
+  render::FrameOutputs out;
+  out.composite = true;
+  out.read_composite = true;
+  auto frame = r->render(c.frame, out).take();
+  REQUIRE(frame.images.size() == 4);
+  REQUIRE(frame.composite.size() == size_t(4) * 96 * 72);
+  auto max_diff = [](const std::vector<float>& a, const std::vector<float>& b) {
+    double d = 0;
+    for (size_t i = 0; i < a.size(); ++i) d = std::max(d, double(std::abs(a[i] - b[i])));
+    return d;
+  };
+  const auto ref = render::composite_lenses(frame.images[0], {&frame.images[1], &frame.images[2], &frame.images[3]});
+  // Float on the device, double on the host: the same image to float rounding (lavapipe, 2026-12-18:
+  // the measured maximum is in the note below).
+  const double d0 = max_diff(frame.composite, ref);
+  INFO("max |device - reference| " << d0);
+  CHECK(d0 < 2e-5);
+  // Display ranges given by the caller (the PNG auto-contrast) replace the modes' own.
+  out.display_ranges = {{0.1f, 0.9f}, {0.0f, 0.5f}, {0.2f, 1.2f}, {0.0f, 1.0f}};
+  frame = r->render(c.frame, out).take();
+  auto ranged = frame.images;
+  for (size_t i = 0; i < ranged.size(); ++i) {
+    ranged[i].display_lo = out.display_ranges[i][0];
+    ranged[i].display_hi = out.display_ranges[i][1];
+  }
+  const auto ref2 = render::composite_lenses(ranged[0], {&ranged[1], &ranged[2], &ranged[3]});
+  CHECK(max_diff(frame.composite, ref2) < 2e-5);
+  CHECK(max_diff(frame.composite, ref) > 1e-2);
+  // The sRGB image the viewer presents is the same composite, encoded.
+  gpu::Image* shown = r->composite_display();
+  REQUIRE(shown);
+  CHECK(shown->desc().format == VK_FORMAT_R8G8B8A8_UNORM);
+  auto& ctx = test::gpu_context();
+  auto buf = gpu::Buffer::create(ctx, size_t(4) * 96 * 72, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+  ctx.submit_and_wait([&](VkCommandBuffer cb) {
+    shown->transition(cb, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+    VkBufferImageCopy region{};
+    region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    region.imageExtent = {96, 72, 1};
+    vkCmdCopyImageToBuffer(cb, shown->handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, buf.handle(), 1, &region);
+  });
+  const auto* px = static_cast<const uint8_t*>(buf.mapped());
+  int worst = 0;
+  for (size_t i = 0; i < size_t(96) * 72; ++i)
+    for (int k = 0; k < 3; ++k) {
+      const double v = std::clamp(double(ref2[4 * i + k]), 0.0, 1.0);
+      const double e = v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1 / 2.4) - 0.055;
+      worst = std::max(worst, std::abs(int(px[4 * i + k]) - int(std::lround(255 * e))));
+    }
+  CHECK(worst <= 1);  // (the device may round or truncate a float to 8 bits)
+  // Nothing but the composite and the scalars comes back when the images are not asked for.
+  out.images = render::FrameOutputs::Images::None;
+  out.display_ranges.clear();
+  frame = r->render(c.frame, out).take();
+  REQUIRE(frame.images.size() == 4);
+  for (const auto& img : frame.images) {
+    CHECK(img.rgba.empty());
+    CHECK(img.extra.empty());
+  }
+  CHECK(max_diff(frame.composite, ref) < 2e-5);
+  out.images = render::FrameOutputs::Images::FullFrame;
+  frame = r->render(c.frame, out).take();
+  CHECK(frame.images[0].rgba.size() == size_t(4) * 96 * 72);
+  CHECK(frame.images[1].rgba.empty());
+  // More lenses than the compositor takes: one clear error.
+  for (int k = 0; k < 6; ++k)
+    REQUIRE(r->add_mode(*test::test_registry().load("dvr").value(), "{}", render::circle_region(0.1 * k, 0.5, 0.1, 0, 96, 72)).ok());
+  auto refused = r->render(c.frame, out);
+  REQUIRE(!refused.ok());
+  CHECK_THAT(refused.error().message, Catch::Contains("at most 8"));
+  REQUIRE_VALIDATION_CLEAN();
+}
+
 TEST_CASE("multi-wavelength: the wavelength image equals the CPU evaluation of the weights", "[mw][gpu]") {
   auto c = test::make_case(scene::make_phantom("blobs", 24).take(), 64, 48);
   auto img = test::render_one(c, "pcvr-mw", R"({"wavelength_points": [[0.1, 0.2, 2.0], [0.8, 0.9, 9.0], [0.5, 0.1, 4.0]]})");

@@ -1,6 +1,6 @@
 #include "bench_table.hpp"
 
-#include "assets.hpp"
+#include <interfero/ui/assets.hpp>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>

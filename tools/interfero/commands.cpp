@@ -1,7 +1,7 @@
 #include "commands.hpp"
-#include "phase_check.hpp"
+#include <interfero/ui/phase_check.hpp>
 
-#include "assets.hpp"
+#include <interfero/ui/assets.hpp>
 
 #include <interfero/io/image_io.hpp>
 #include <interfero/io/nrrd.hpp>
@@ -33,7 +33,8 @@ Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::str
     std::vector<std::pair<float, float>> ranges;
     for (int f = 0; f < turntable; ++f) {
       s.set_azimuth_offset(360.0 * f / turntable);
-      IFO_TRY(images, s.renderer->render(s.frame));
+      IFO_TRY(frame, s.renderer->render(s.frame, written_outputs(s)));
+      auto& images = frame.images;
       if (f == 0) {
         apply_auto_contrast(s, images);
         for (const auto& img : images) ranges.emplace_back(img.display_lo, img.display_hi);
@@ -48,12 +49,18 @@ Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::str
           IFO_TRY_STATUS(io::write_png(std::filesystem::path(out_dir) / (img.mode + "-" + num + ".png"), img.width,
                                        img.height, img.rgba, img.display_lo, img.display_hi, {{"Software", "interfero"}},
                                        s.inputs));
-      if (!s.scene.lenses.empty()) IFO_TRY_STATUS(write_composite(s, images, out_dir, "composite-" + num, false));
+      if (!s.scene.lenses.empty()) {
+        IFO_TRY(rgba, device_composite(s, images));
+        IFO_TRY_STATUS(write_composite(s, images, rgba, out_dir, "composite-" + num, false));
+      }
     }
     spdlog::info("wrote {} turntable frames per mode to {}", turntable, out_dir);
     return check_validation(s);
   }
-  IFO_TRY(images, s.renderer->render(s.frame));
+  // Read back: what is written (the full-frame images; a lens shows only in the composite, which is
+  // composited on the device).
+  IFO_TRY(frame, s.renderer->render(s.frame, written_outputs(s)));
+  auto& images = frame.images;
   apply_auto_contrast(s, images);
   for (const auto& img : images) {
     if (img.region.kind != IFO_REGION_FULL) continue;  // lens instances appear in the composite
@@ -62,7 +69,8 @@ Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::str
     spdlog::info("wrote {}/{}.png and .exr ({}x{})", out_dir, img.mode, img.width, img.height);
   }
   if (!s.scene.lenses.empty()) {
-    IFO_TRY_STATUS(write_composite(s, images, out_dir, "composite"));
+    IFO_TRY(rgba, device_composite(s, images));
+    IFO_TRY_STATUS(write_composite(s, images, rgba, out_dir, "composite"));
     spdlog::info("wrote {}/composite.png and .exr ({} lenses over {})", out_dir, s.scene.lenses.size(), s.context);
   }
   return check_validation(s);
@@ -348,11 +356,15 @@ Status cmd_bench(const GlobalOptions& g, const RenderOptions& r, const BenchOpti
 
 Status cmd_demo(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir) {
   IFO_TRY(s, open_session(g, r));
-  IFO_TRY(images, s.renderer->render(s.frame));
+  IFO_TRY(frame, s.renderer->render(s.frame, written_outputs(s)));
+  auto& images = frame.images;
   apply_auto_contrast(s, images);
   for (const auto& img : images)
     if (img.region.kind == IFO_REGION_FULL) IFO_TRY_STATUS(write_mode_outputs(s, img, out_dir, img.mode));
-  if (!s.scene.lenses.empty()) IFO_TRY_STATUS(write_composite(s, images, out_dir, "composite"));
+  if (!s.scene.lenses.empty()) {
+    IFO_TRY(rgba, device_composite(s, images));
+    IFO_TRY_STATUS(write_composite(s, images, rgba, out_dir, "composite"));
+  }
   BenchOptions b;
   b.frames = 10;
   b.warmup = 2;

@@ -1,7 +1,10 @@
 #pragma once
-#include "session.hpp"
+#include <interfero/ui/session.hpp>
 
 namespace interfero::tool {
+
+// The session (scene, device, modes, renderer) and its helpers are the ui library's.
+using namespace interfero::ui;
 
 struct BenchOptions {
   int frames = 20;

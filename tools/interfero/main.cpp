@@ -2,7 +2,7 @@
 // Exit codes: 0 success; 1 bad input or arguments (one `error:` line on stderr); 2 internal failure.
 #include "bench_readers.hpp"
 #include "bench_table.hpp"
-#include "viewer/viewer.hpp"
+#include <interfero/ui/viewer.hpp>
 #include "commands.hpp"
 
 #include <CLI/CLI.hpp>

@@ -5,7 +5,7 @@
 // DIR/sweep.csv and DIR/sweep.svg and prints the observed convergence order.
 #include "commands.hpp"
 
-#include "assets.hpp"
+#include <interfero/ui/assets.hpp>
 
 #include <interfero/optics/interference.hpp>
 #include <interfero/optics/reference_dvr.hpp>

@@ -1,5 +1,7 @@
 #include <interfero/render/renderer.hpp>
 
+#include "renderer_impl.hpp"
+
 #include <interfero/core/paths.hpp>
 #include <interfero/render/cast_plan.hpp>
 #include <interfero/render/plan_host.hpp>
@@ -23,383 +25,6 @@
 
 namespace interfero::render {
 
-namespace {
-
-// std140 mirror of RayParams in ray_head.glsl.
-struct RayParamsGpu {
-  double o64[4], o_dx64[4], o_dy64[4], d64[4], d_dx64[4], d_dy64[4], shear64[4], slab64[4];
-  float o[4], o_dx[4], o_dy[4];
-  float d[4], d_dx[4], d_dy[4];
-  float extent[4];
-  float inv_extent[4];
-  float norm[4];
-  int32_t region[4];
-  float shear[4];
-  float slab[4];
-  float slab_half[4];
-  float circle[4];
-  float brick[4];
-  float brick_sweep[4];
-  float cells[4];
-  int32_t cell_dims[4];
-};
-// std140 mirror of IfoFrame in ifo_frame.glsl.
-struct FrameUniformGpu {
-  float o[4], o_dx[4], o_dy[4], d[4], d_dx[4], d_dy[4];
-  float extent[4], inv_extent[4], norm[4], background[4];
-  int32_t size[4];
-};
-
-
-void put3d(double* dst, const glm::dvec3& v) {
-  dst[0] = v.x;
-  dst[1] = v.y;
-  dst[2] = v.z;
-  dst[3] = 0;
-}
-
-void put3(float* dst, const glm::dvec3& v, float w = 0) {
-  dst[0] = float(v.x);
-  dst[1] = float(v.y);
-  dst[2] = float(v.z);
-  dst[3] = w;
-}
-
-// The fields the ray-cast block and the frame block share: the ray basis, the box, the opacity
-// reference and the normalisation (both structs name them alike).
-template <class Block>
-void put_frame_common(Block& p, const scene::RayBasis& basis, const std::array<double, 3>& extent, double step,
-                      double min_spacing, const VolumeNormalisation& norm) {
-  put3(p.o, basis.o);
-  put3(p.o_dx, basis.o_dx);
-  put3(p.o_dy, basis.o_dy);
-  put3(p.d, basis.d);
-  put3(p.d_dx, basis.d_dx);
-  put3(p.d_dy, basis.d_dy);
-  put3(p.extent, glm::dvec3(extent[0], extent[1], extent[2]), float(step));
-  put3(p.inv_extent, glm::dvec3(1.0 / extent[0], 1.0 / extent[1], 1.0 / extent[2]), float(1.0 / min_spacing));
-  p.norm[0] = float(norm.scale);
-  p.norm[1] = float(norm.offset);
-}
-
-// Below this share of empty cells, skipping's lookups cost more than they save (measured on the
-// default cell scene, which has none: the lookups alone cost ~10-20 % of a frame).
-constexpr double kMinEmptyFraction = 0.05;
-
-// A frame-graph image's shape: what the pool reuses an image by.
-struct ImageShape {
-  VkFormat format = VK_FORMAT_UNDEFINED;
-  int width = 0, height = 0;
-  bool operator==(const ImageShape&) const = default;
-};
-
-// Compiled pipelines kept per kind, least recently used dropped first: the modes' passes are
-// compiled per frame size (IFO_WIDTH/IFO_HEIGHT), so every window size and reduced drag size
-// makes one, and the ray cast per variant (channels, segment counts, flags). On lavapipe a compiled
-// pipeline holds about 3-5 MB of host memory (its JIT code), so the cap is what bounds a long
-// session's growth: 16 of each covers the four sizes of a drag for a few lenses' passes.
-constexpr size_t kMaxPipelines = 16;
-
-VkFormat pass_format(uint32_t f) { return f == IFO_FORMAT_R32F ? VK_FORMAT_R32_SFLOAT : VK_FORMAT_R32G32B32A32_SFLOAT; }
-
-// Never what `frame` itself used: a frame of more passes than the cap would compile them all again
-// every frame.
-template <class Map>
-void trim_pipelines(Map& pipelines, size_t keep, uint64_t frame) {
-  while (pipelines.size() > keep) {
-    auto oldest = std::min_element(pipelines.begin(), pipelines.end(),
-                                   [](const auto& a, const auto& b) { return a.second.last_used < b.second.last_used; });
-    if (oldest->second.last_used == frame) break;
-    pipelines.erase(oldest);
-  }
-}
-
-}  // namespace
-
-struct Renderer::Impl {
-  gpu::Context& ctx;
-  gpu::ShaderCompiler compiler;
-  // Shader hot reload (a mode writer's edit-see loop): files in this folder replace a pass's source
-  // of the same name and are searched first for includes; any edit there recompiles every pass.
-  std::filesystem::path override_dir;
-  std::unique_ptr<gpu::ShaderCompiler> override_compiler;
-  uint64_t override_stamp = 0;  // hash of the folder's file names, sizes and times
-  bool force_float_float = false;  // passes take the float-float path even with float64 (tests)
-  gpu::ShaderCompiler& pass_compiler() { return override_compiler ? *override_compiler : compiler; }
-  void scan_overrides() {
-    override_stamp = 0;
-    if (override_dir.empty()) return;
-    std::error_code ec;
-    for (const auto& e : std::filesystem::directory_iterator(override_dir, ec)) {
-      const std::string name = e.path().filename().string();
-      const auto t = e.last_write_time(ec).time_since_epoch().count();
-      const auto size = e.is_regular_file(ec) ? e.file_size(ec) : 0;
-      override_stamp = graph::hash_bytes(name.data(), name.size(), override_stamp ^ uint64_t(t) ^ (uint64_t(size) << 20));
-    }
-  }
-  gpu::DescriptorArena arena;
-  gpu::Sampler linear, nearest;
-  std::optional<VolumeTexture> volume;
-  BrickBudget budget;
-  gpu::Buffer occupancy;  // one byte a cell, bit k for the frame's k-th empty map, four to a word
-  std::array<uint64_t, 2> occupancy_for{~0ull, ~0ull};  // the volume version and the maps' hash it holds
-  std::vector<uint8_t> occupancy_bytes;                 // the same on the host
-  std::map<uint8_t, double> empty_fraction;             // by mask: the share of cells a cast could skip
-  scene::Volume volume_info;  // dims, spacing, unit (no data)
-  uint64_t volume_version = 0;
-  // The scene's shared optics, handed to the modes in the frame info; a change reaches the graph
-  // through the channels that carry them in their parameters (no external version to bump).
-  scene::TransferFunction tf = scene::TransferFunction::default_tf();
-  scene::IndexMap index_map;
-  struct CachedPipeline {
-    gpu::ComputePipeline pipeline;
-    uint64_t last_used = 0;  // the frame count when a frame last used it
-  };
-  uint64_t frames = 0;
-  std::map<uint64_t, CachedPipeline> raycast_pipelines;  // by variant (channels, TF segments, step)
-  std::map<uint64_t, CachedPipeline> pass_pipelines;     // by source hash and sizes
-  // Frame-graph images and read-back buffers, bound to resource names and pooled by shape. A
-  // read-back buffer's tag is the graph version of the image it holds a copy of.
-  ResourcePool<gpu::Image, ImageShape> images;
-  ResourcePool<gpu::Buffer, VkDeviceSize> readback;
-  gpu::Buffer uniforms;
-  VkDeviceSize uniform_cursor = 0, uniform_align = 256;
-  VkCommandBuffer cb = VK_NULL_HANDLE;
-  IfoHostApi host{};
-
-  // The frame's box and rays, what every step of a frame reads.
-  struct FrameGeometry {
-    std::array<double, 3> extent;
-    double min_spacing;
-    scene::RayBasis basis;
-  };
-  // The steps of Renderer::render (defined below, beside the helpers they use).
-  Result<std::vector<IfoPlanBuilder>> plan_modes(const FrameSettings& s, const FrameGeometry& g);
-  Status add_ray_cast(graph::FrameGraph& graph, const FrameSettings& s, const FrameGeometry& geo, const std::string& key,
-                      CastRequest& rc, const EmptyMaps& empty, bool skip);
-  Status add_mode_passes(graph::FrameGraph& graph, const FrameSettings& s, const FrameGeometry& geo,
-                         std::vector<IfoPlanBuilder>& plans);
-  void run(graph::FrameGraph& graph, const std::vector<std::string>& sinks);
-  Result<std::vector<ModeImage>> read_back(const FrameSettings& s, std::vector<IfoPlanBuilder>& plans);
-
-  struct ModeInstance {
-    const plugin::LoadedMode* loaded;
-    IfoMode* mode;
-    IfoRegion region;
-    std::string instance;
-  };
-  std::vector<ModeInstance> modes;
-
-  explicit Impl(gpu::Context& c)
-      : ctx(c),
-        compiler({shader_dir()}),
-        arena(c),
-        linear(gpu::Sampler::create(c, VK_FILTER_LINEAR)),
-        nearest(gpu::Sampler::create(c, VK_FILTER_NEAREST)),
-        images([&c](const ImageShape& shape) { return make_graph_image(c, shape); },
-               [](const ImageShape& shape) {
-                 return uint64_t(shape.width) * uint64_t(shape.height) * gpu::Image::texel_size(shape.format);
-               }),
-        readback([&c](VkDeviceSize bytes) { return gpu::Buffer::create(c, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true); },
-                 [](VkDeviceSize bytes) { return uint64_t(bytes); }) {
-    // A frame's uniform blocks: a few dozen passes, or (bricks) a pass a brick a sweep.
-    uniforms = gpu::Buffer::create(c, 1 << 20, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true);
-    VkPhysicalDeviceProperties p;
-    vkGetPhysicalDeviceProperties(c.physical_device(), &p);
-    uniform_align = std::max<VkDeviceSize>(p.limits.minUniformBufferOffsetAlignment, 16);
-  }
-
-  ~Impl() {
-    for (auto& m : modes) m.loaded->table().destroy(m.mode);
-  }
-
-  VkDeviceSize push_uniform(const void* data, size_t size) {
-    VkDeviceSize off = (uniform_cursor + uniform_align - 1) / uniform_align * uniform_align;
-    IFO_CHECK(off + size <= uniforms.size(), "uniform ring overflow ({} bytes)", off + size);
-    std::memcpy(static_cast<char*>(uniforms.mapped()) + off, data, size);
-    uniform_cursor = off + size;
-    return off;
-  }
-
-  static gpu::Image make_graph_image(gpu::Context& c, const ImageShape& shape) {
-    gpu::ImageDesc d;
-    d.format = shape.format;
-    d.width = uint32_t(shape.width);
-    d.height = uint32_t(shape.height);
-    d.usage = VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT |
-              VK_IMAGE_USAGE_TRANSFER_DST_BIT;
-    return gpu::Image::create(c, d);
-  }
-
-  // The image bound to a graph resource name for this frame (the pool's, by shape).
-  gpu::Image& image(const std::string& name, VkFormat format, int w, int h) {
-    return *images.bind(name, {format, w, h}).resource;
-  }
-  // The same, for a pass's bind_outputs: where the output lives this frame.
-  uint64_t bind_image(const std::string& name, VkFormat format, int w, int h) {
-    return images.bind(name, {format, w, h}).generation;
-  }
-
-  // 1x1 images a cast's fill computes its channels' empty-ray values into (channel i of a cast uses
-  // the i-th of its format: at most kMaxChannelsPerCast each, whatever the frames do).
-  std::map<VkFormat, std::deque<gpu::Image>> miss_images;  // (a deque: references stay valid as it grows)
-  gpu::Image& miss_image(VkFormat f, size_t i) {
-    auto& v = miss_images[f];
-    while (v.size() <= i) v.push_back(make_graph_image(ctx, {f, 1, 1}));
-    return v[i];
-  }
-
-  // Whether images of this format can be blitted (the fill of a cast's pixels outside the box).
-  std::map<VkFormat, bool> blit_ok;
-  bool can_blit(VkFormat f) {
-    if (auto it = blit_ok.find(f); it != blit_ok.end()) return it->second;
-    VkFormatProperties props{};
-    vkGetPhysicalDeviceFormatProperties(ctx.physical_device(), f, &props);
-    const VkFormatFeatureFlags need = VK_FORMAT_FEATURE_BLIT_SRC_BIT | VK_FORMAT_FEATURE_BLIT_DST_BIT;
-    return blit_ok[f] = (props.optimalTilingFeatures & need) == need;
-  }
-
-  // Every graph image lives in GENERAL: storage writes, sampled reads and copies all accept it.
-  void ready(gpu::Image& im) {
-    if (im.layout() != VK_IMAGE_LAYOUT_GENERAL) im.transition(cb, VK_IMAGE_LAYOUT_GENERAL);
-  }
-
-  // Pixels outside a cast's region hold 0 (the region's mode composites only inside it).
-  void clear(gpu::Image& im, const std::array<float, 4>& value = {0, 0, 0, 0}) {
-    VkClearColorValue zero{};
-    for (int c = 0; c < 4; ++c) zero.float32[c] = value[c];
-    VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-    vkCmdClearColorImage(cb, im.handle(), VK_IMAGE_LAYOUT_GENERAL, &zero, 1, &range);
-    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-    mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-    mb.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_SHADER_READ_BIT;  // (bricks read what they add to)
-    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0,
-                         nullptr, 0, nullptr);
-  }
-
-  // The occupancy grid for the current volume and the frame's empty maps (classified on the host,
-  // a byte a cell, bit k for map k, uploaded when the volume or a map changed).
-  void update_occupancy(const std::vector<std::vector<IfoMapPoint>>& maps) {
-    uint64_t h = 0;
-    for (const auto& m : maps) h = graph::hash_bytes(m.data(), m.size() * sizeof(IfoMapPoint), h ^ m.size());
-    const std::array<uint64_t, 2> key = {volume_version, h};
-    if (key == occupancy_for && occupancy) return;
-    const auto& g = volume->ranges();
-    const auto t0 = std::chrono::steady_clock::now();
-    occupancy_bytes = classify_cells(g, maps);
-    const auto& bytes = occupancy_bytes;
-    const VkDeviceSize size = (bytes.size() + 3) / 4 * 4;
-    if (!occupancy || occupancy.size() != size)
-      occupancy = gpu::Buffer::create(ctx, size, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
-    // Host-visible: written before the frame's commands are submitted, read by them.
-    std::memset(occupancy.mapped(), 0, size_t(size));
-    std::memcpy(occupancy.mapped(), bytes.data(), bytes.size());
-    occupancy_for = key;
-    empty_fraction.clear();
-    std::string shares;
-    for (size_t k = 0; k < maps.size(); ++k) shares += fmt::format("{}map {}: {:.1f} % empty", k ? ", " : "", k, 100 * empty_share(uint8_t(1u << k)));
-    spdlog::debug("empty-space grid: {} cells classified and uploaded in {:.2f} ms; {}", bytes.size(),
-                  std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(), shares);
-  }
-  // The share of cells empty for every map in `mask`.
-  double empty_share(uint8_t mask) {
-    if (auto it = empty_fraction.find(mask); it != empty_fraction.end()) return it->second;
-    const auto n = std::count_if(occupancy_bytes.begin(), occupancy_bytes.end(), [&](uint8_t b) { return !(b & mask); });
-    return empty_fraction[mask] = occupancy_bytes.empty() ? 0.0 : double(n) / double(occupancy_bytes.size());
-  }
-
-  // Submits what was recorded and goes on in a new command buffer (a streamed brick's upload
-  // must not overwrite a slot that recorded passes still read).
-  void flush() {
-    ctx.submit_and_wait(cb);
-    cb = ctx.begin_commands();
-  }
-
-  void barrier() {
-    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-    // (writes too: a brick's pass reads and rewrites what the previous brick's pass wrote)
-    mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT;
-    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                         VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &mb, 0, nullptr,
-                         0, nullptr);
-  }
-
-  // The fused loop for a cast's channels: ray_head.glsl, the channels' hooks and glue, ray_loop.glsl.
-  Result<gpu::ComputePipeline*> raycast_pipeline(const ChannelProgram& prog, size_t channels, bool step_is_ref,
-                                                 bool bare, bool slab, int brick_axis, bool skip) {
-    const uint32_t flags = uint32_t(step_is_ref) | (uint32_t(bare) << 1) | (uint32_t(slab) << 2) | (uint32_t(skip) << 3) |
-                           (uint32_t(brick_axis + 1) << 4);
-    const uint64_t key = graph::hash_bytes(prog.glsl.data(), prog.glsl.size(), graph::hash_bytes(&flags, sizeof flags)) ^
-                         (uint64_t(prog.params.size()) << 40);
-    if (auto it = raycast_pipelines.find(key); it != raycast_pipelines.end()) {
-      it->second.last_used = frames;
-      return &it->second.pipeline;
-    }
-    RayCastVariant variant;
-    variant.step_is_ref = step_is_ref;
-    variant.bare = bare;
-    variant.slab = slab;
-    variant.skip = skip;
-    variant.brick_axis = brick_axis;
-    variant.float64 = ctx.has_float64();
-    const std::string src = ray_cast_source(prog, channels, variant);
-    auto spirv = compiler.compile_compute({"ray cast (ray_head.glsl + channels + ray_loop.glsl)", src}, {});
-    if (!spirv) return spirv.error();
-    std::vector<gpu::BindingSlot> slots = {{0, gpu::BindingKind::SampledImage},
-                                           {2, gpu::BindingKind::UniformBuffer},
-                                           {7, gpu::BindingKind::UniformBuffer}};
-    for (size_t i = 0; i < channels; ++i) slots.push_back({uint32_t(kFirstOutputBinding + i), gpu::BindingKind::StorageImage});
-    if (skip) slots.push_back({6, gpu::BindingKind::StorageBuffer});
-    auto [it, _] = raycast_pipelines.emplace(key, CachedPipeline{gpu::ComputePipeline::create(ctx, spirv.value(), slots), frames});
-    return &it->second.pipeline;
-  }
-
-  Result<gpu::ComputePipeline*> pass_pipeline(const IfoPlanBuilder::Pass& pass, int w, int h, int ow, int oh) {
-    // The layout depends on the input and output counts, the defines on the sizes.
-    const int shape[7] = {w, h, ow, oh, int(pass.inputs.size()), int(pass.outputs.size() + 100 * !pass.params.empty()),
-                          int(force_float_float)};
-    const uint64_t key = graph::hash_bytes(shape, sizeof shape, graph::hash_bytes(pass.source.data(), pass.source.size())) ^
-                         override_stamp;
-    if (auto it = pass_pipelines.find(key); it != pass_pipelines.end()) {
-      it->second.last_used = frames;
-      return &it->second.pipeline;
-    }
-    std::string source = pass.source;
-    if (!override_dir.empty()) {
-      const auto file = override_dir / std::filesystem::path(pass.source_name).filename();
-      std::error_code ec;
-      if (std::filesystem::is_regular_file(file, ec) && file.extension() == ".comp") {
-        std::ifstream f(file);
-        source.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-      }
-    }
-    // IFO_HAS_FLOAT64: the device has shaderFloat64 (enabled on the context), so a pass may take
-    // its last digits in double; IFO_FORCE_FLOAT_FLOAT asks for the float-float fallback instead
-    // (tests of that path on a device with float64).
-    std::map<std::string, std::string> defines = {{"IFO_ABI_VERSION", std::to_string(IFO_MODE_ABI_VERSION)},
-                                                                {"IFO_WIDTH", std::to_string(w)},
-                                                                {"IFO_HEIGHT", std::to_string(h)},
-                                                                {"IFO_OUT_WIDTH", std::to_string(ow)},
-                                                                {"IFO_OUT_HEIGHT", std::to_string(oh)}};
-    if (ctx.has_float64()) defines["IFO_HAS_FLOAT64"] = "1";
-    if (force_float_float) defines["IFO_FORCE_FLOAT_FLOAT"] = "1";
-    auto spirv = pass_compiler().compile_compute({pass.source_name, source}, defines);
-    if (!spirv) return spirv.error();
-    std::vector<gpu::BindingSlot> slots;
-    uint32_t b = 0;
-    for (size_t i = 0; i < pass.inputs.size(); ++i) slots.push_back({b++, gpu::BindingKind::SampledImage});
-    for (size_t i = 0; i < pass.outputs.size(); ++i) slots.push_back({b++, gpu::BindingKind::StorageImage});
-    slots.push_back({14, gpu::BindingKind::UniformBuffer});  // IfoFrame (ifo_frame.glsl)
-    if (!pass.params.empty()) slots.push_back({15, gpu::BindingKind::UniformBuffer});
-    auto [it, _] = pass_pipelines.emplace(key, CachedPipeline{gpu::ComputePipeline::create(ctx, spirv.value(), slots), frames});
-    return &it->second.pipeline;
-  }
-};
-
-namespace {
-
-}  // namespace
 
 Renderer::Renderer(gpu::Context& ctx) : ctx_(ctx) {}
 Renderer::~Renderer() = default;
@@ -893,6 +518,7 @@ Status Renderer::Impl::add_mode_passes(graph::FrameGraph& graph_, const FrameSet
 // 4a. Runs what is stale and copies every sink that changed into its read-back buffer; then the
 // frame's unused resources go (render/resource_pool.hpp).
 void Renderer::Impl::run(graph::FrameGraph& graph_, const std::vector<std::string>& sinks) {
+  // (`sinks`: what is read back; the graph was compiled for these and any shown on the device)
   Impl& I = *this;
   I.arena.reset();
   I.uniform_cursor = 0;
@@ -935,7 +561,8 @@ void Renderer::Impl::run(graph::FrameGraph& graph_, const std::vector<std::strin
 }
 
 // 4b. What each mode names as its image, read back into host memory.
-Result<std::vector<ModeImage>> Renderer::Impl::read_back(const FrameSettings& s, std::vector<IfoPlanBuilder>& plans) {
+Result<std::vector<ModeImage>> Renderer::Impl::read_back(const FrameSettings& s, std::vector<IfoPlanBuilder>& plans,
+                                                         const FrameOutputs& outputs) {
   Impl& I = *this;
   std::vector<ModeImage> out;
   for (size_t m = 0; m < plans.size(); ++m) {
@@ -948,18 +575,23 @@ Result<std::vector<ModeImage>> Renderer::Impl::read_back(const FrameSettings& s,
     img.height = s.height;
     img.display_lo = b.output->lo;
     img.display_hi = b.output->hi;
-    const gpu::Buffer& cbuf = *I.readback.find(b.output->color);
-    const size_t n = size_t(s.width) * s.height;
-    if (I.images.find(b.output->color)->desc().format != VK_FORMAT_R32G32B32A32_SFLOAT)
-      return internal_error(fmt::format("mode {}: its colour output {} is not RGBA32F", b.mode, b.output->color));
-    img.rgba.resize(4 * n);
-    std::memcpy(img.rgba.data(), cbuf.mapped(), 4 * n * sizeof(float));
+    img.params_json = I.modes[m].loaded->table().describe(I.modes[m].mode);
     for (size_t e = 0; e < b.output->scalar_resources.size(); ++e) {
       const auto& res = b.output->scalar_resources[e];
       float value = 0;
       std::memcpy(&value, I.readback.find(res)->mapped(), sizeof value);
       img.scalars[b.output->scalar_names[e]] = value;
     }
+    if (!I.read_pixels(outputs, m)) {
+      out.push_back(std::move(img));
+      continue;
+    }
+    const gpu::Buffer& cbuf = *I.readback.find(b.output->color);
+    const size_t n = size_t(s.width) * s.height;
+    if (I.images.find(b.output->color)->desc().format != VK_FORMAT_R32G32B32A32_SFLOAT)
+      return internal_error(fmt::format("mode {}: its colour output {} is not RGBA32F", b.mode, b.output->color));
+    img.rgba.resize(4 * n);
+    std::memcpy(img.rgba.data(), cbuf.mapped(), 4 * n * sizeof(float));
     for (size_t e = 0; e < b.output->extra_resources.size(); ++e) {
       const auto& ex = I.images.find(b.output->extra_resources[e])->desc();
       // R32F, or a compensated channel's RGBA32F two words (x the value, y its remainder).
@@ -984,7 +616,6 @@ Result<std::vector<ModeImage>> Renderer::Impl::read_back(const FrameSettings& s,
       }
       img.extra.push_back(std::move(ch));
     }
-    img.params_json = I.modes[m].loaded->table().describe(I.modes[m].mode);
     out.push_back(std::move(img));
   }
   return out;
@@ -1103,7 +734,17 @@ Result<std::optional<Renderer::Occupied>> Renderer::occupied_extent(const FrameS
 }
 
 Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
+  IFO_TRY(frame, render(s, FrameOutputs{}));
+  return std::move(frame.images);
+}
+
+gpu::Image* Renderer::composite_display() {
+  return impl_->composited ? impl_->images.find(Impl::kCompositeDisplay) : nullptr;
+}
+
+Result<Frame> Renderer::render(const FrameSettings& s, const FrameOutputs& out) {
   Impl& I = *impl_;
+  I.composited = false;
   if (!I.volume) return internal_error("render: no volume was set");
   if (s.width <= 0 || s.height <= 0 || s.width > 16384 || s.height > 16384)
     return input_error(fmt::format("image size {}x{} is out of range (1 to 16384 pixels a side)", s.width, s.height));
@@ -1148,20 +789,40 @@ Result<std::vector<ModeImage>> Renderer::render(const FrameSettings& s) {
   for (auto& [cast_name, rc] : casts) IFO_TRY_STATUS(I.add_ray_cast(graph_, s, g, cast_name, rc, empty, skip));
   IFO_TRY_STATUS(I.add_mode_passes(graph_, s, g, plans));
 
-  // 4. Cull what no output reads, run what is stale, read the outputs back.
-  std::vector<std::string> sinks;
+  // 4. Cull what no output reads, run what is stale, read back what was asked for.
+  std::vector<std::string> read;
   for (auto& b : plans) {
-    sinks.push_back(b.output->color);
-    for (auto& e : b.output->extra_resources) sinks.push_back(e);
-    for (auto& e : b.output->scalar_resources) sinks.push_back(e);
+    if (I.read_pixels(out, b.index)) {
+      read.push_back(b.output->color);
+      for (auto& e : b.output->extra_resources) read.push_back(e);
+    }
+    for (auto& e : b.output->scalar_resources) read.push_back(e);
   }
-  std::sort(sinks.begin(), sinks.end());
-  sinks.erase(std::unique(sinks.begin(), sinks.end()), sinks.end());
+  std::vector<std::string> sinks = read;
+  if (out.composite) {
+    IFO_TRY_STATUS(I.add_composite(graph_, s, plans, out));
+    sinks.push_back(Impl::kCompositeDisplay);
+    sinks.push_back(Impl::kCompositeImage);
+    if (out.read_composite) read.push_back(Impl::kCompositeImage);
+  }
+  for (auto* v : {&read, &sinks}) {
+    std::sort(v->begin(), v->end());
+    v->erase(std::unique(v->begin(), v->end()), v->end());
+  }
   IFO_TRY_STATUS(graph_.compile(sinks));
 
-  I.run(graph_, sinks);
+  I.run(graph_, read);
+  I.composited = out.composite;
 
-  return I.read_back(s, plans);
+  Frame frame;
+  IFO_TRY(images, I.read_back(s, plans, out));
+  frame.images = std::move(images);
+  if (out.composite && out.read_composite) {
+    const size_t n = size_t(4) * size_t(s.width) * size_t(s.height);
+    frame.composite.resize(n);
+    std::memcpy(frame.composite.data(), I.readback.find(Impl::kCompositeImage)->mapped(), n * sizeof(float));
+  }
+  return frame;
 }
 
 }  // namespace interfero::render

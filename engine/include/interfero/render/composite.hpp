@@ -21,13 +21,8 @@ double lens_distance(const IfoRegion& region, int width, int height, double px, 
 IfoRegion circle_region(double cx, double cy, double r, double feather, int width, int height);
 IfoRegion rect_region(double x, double y, double w, double h, double feather);
 
-struct CompositeOptions {
-  bool outline = true;
-  float outline_rgb[3] = {1.0f, 1.0f, 1.0f};
-  double outline_px = 1.0;  // half width of the outline, pixels
-};
-
-// RGBA (linear, [0, 1] display units) of the context with the lenses over it.
+// RGBA (linear, [0, 1] display units) of the context with the lenses over it: the reference the
+// device's compositor (FrameOutputs::composite, engine/shaders/composite.comp) is tested against.
 std::vector<float> composite_lenses(const ModeImage& context, const std::vector<const ModeImage*>& lenses,
                                     const CompositeOptions& options = {});
 

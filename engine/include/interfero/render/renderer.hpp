@@ -74,6 +74,44 @@ struct ModeImage {
 
 // What the renderer holds between frames (render/resource_pool.hpp): bounded by what the last
 // frames used, whatever the lens positions and frame sizes before them.
+// Focus+context on the device: the lens compositor's look (composite.hpp has its CPU reference).
+struct CompositeOptions {
+  bool outline = true;
+  float outline_rgb[3] = {1.0f, 1.0f, 1.0f};
+  double outline_px = 1.0;  // half width of the outline, pixels
+};
+
+// What a frame brings back to the host, and whether the lenses are composited on the device.
+struct FrameOutputs {
+  // Whose colour and extra channels are read back (ModeImage::rgba and ::extra; the others' stay
+  // empty): every image, the full-frame ones (not the lenses'), or none. A mode's scalars (the
+  // automatic wavelength) always come back: a few bytes.
+  enum class Images { All, FullFrame, None };
+  Images images = Images::All;
+  // The lens compositor (engine/shaders/composite.comp) as the frame's last graph pass: the image
+  // `context` (an index into the images, in the order the modes were added; -1: the first full-frame
+  // one) with every lens image over it, in order. At most kMaxCompositeLenses lenses.
+  bool composite = false;
+  int context = -1;
+  bool read_composite = false;  // its linear RGBA32F to the host (Frame::composite)
+  CompositeOptions composite_options;
+  // The display image (composite_display) holds B, G, R, A in its R8G8B8A8 texels: a B8G8R8A8
+  // swapchain copies it as it is. (A blit that converts the channel order cost lavapipe a JIT-compiled
+  // shader and about 0.5 MB of resident memory every frame, measured 2026-12-18.)
+  bool display_bgra = false;
+  // Per image (in the order added): display ranges that replace the modes' own in the composite
+  // (the PNG auto-contrast); empty: the modes' own.
+  std::vector<std::array<float, 2>> display_ranges;
+};
+inline constexpr size_t kMaxCompositeLenses = 8;
+
+// One rendered frame: the modes' images, and the composite when it was read back (linear RGBA,
+// display-normalised, width x height, rows going down).
+struct Frame {
+  std::vector<ModeImage> images;
+  std::vector<float> composite;
+};
+
 struct ResourceStats {
   size_t images = 0, buffers = 0;  // frame-graph images and read-back buffers allocated
   uint64_t image_bytes = 0, buffer_bytes = 0;
@@ -109,8 +147,15 @@ class Renderer {
   Status add_mode(const plugin::LoadedMode& mode, const std::string& params_json, const IfoRegion& region);
   void clear_modes();
 
-  // Renders every mode added, in the order added.
+  // Renders every mode added, in the order added, and reads every image back.
   Result<std::vector<ModeImage>> render(const FrameSettings& settings);
+  // The same with a choice of what is read back and the lens compositor on the device.
+  Result<Frame> render(const FrameSettings& settings, const FrameOutputs& outputs);
+  // The last composite rendered (FrameOutputs::composite), sRGB-encoded RGBA8 (R8G8B8A8_UNORM) on the
+  // device, the frame's size, for presenting; null before one. Valid until the next render; the
+  // caller may record a transition of it (gpu::Image tracks the layout) and the next frame takes it
+  // back.
+  gpu::Image* composite_display();
 
   // Where the full-frame modes' channels can add something: the cells of the empty-space grid where
   // one of their empty maps is non-zero (a channel without one occupies the whole box), or nothing

@@ -8,9 +8,9 @@
 // Scripted sessions (`--script FILE`) drive it in tests under Xvfb.
 #include <string>
 
-#include "../session.hpp"
+#include <interfero/ui/session.hpp>
 
-namespace interfero::tool {
+namespace interfero::ui {
 
 struct ViewOptions {
   std::string script;      // commands, one a line (see viewer.cpp: run_script_line)
@@ -22,4 +22,4 @@ struct ViewOptions {
 
 Status cmd_view(const GlobalOptions& g, const RenderOptions& r, const ViewOptions& v);
 
-}  // namespace interfero::tool
+}  // namespace interfero::ui

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace interfero::tool {
+namespace interfero::ui {
 
 bool CurveEditor::draw(const char* id, std::vector<CurvePoint>& points, const std::vector<uint64_t>& histogram,
                        float height, size_t min_points, size_t max_points) {
@@ -86,4 +86,4 @@ bool CurveEditor::draw(const char* id, std::vector<CurvePoint>& points, const st
   return changed;
 }
 
-}  // namespace interfero::tool
+}  // namespace interfero::ui

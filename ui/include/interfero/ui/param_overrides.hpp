@@ -12,7 +12,7 @@
 #include <interfero/plugin/mode_registry.hpp>
 #include <interfero/scene/scene.hpp>
 
-namespace interfero::tool {
+namespace interfero::ui {
 
 struct RenderOptions;
 
@@ -31,4 +31,4 @@ Result<ParamOverride> parse_param(const std::string& text);
 // Sets each override on the scene's modes (and lenses), checked against the modes' schemas.
 Status apply_overrides(const std::vector<ParamOverride>& overrides, scene::Scene& sc, plugin::ModeRegistry& registry);
 
-}  // namespace interfero::tool
+}  // namespace interfero::ui

@@ -12,7 +12,7 @@
 
 #include <interfero/scene/slicer.hpp>
 
-namespace interfero::tool {
+namespace interfero::ui {
 
 class SlicerView {
  public:
@@ -33,4 +33,4 @@ inline std::array<double, 2> slab_planes(const scene::SlicerSpec& s) {
 // Sets the slab from its planes (in either order), at least `min_thickness` apart.
 void set_slab_planes(scene::SlicerSpec& s, double a, double b, double min_thickness);
 
-}  // namespace interfero::tool
+}  // namespace interfero::ui

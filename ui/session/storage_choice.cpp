@@ -1,4 +1,4 @@
-#include "storage_choice.hpp"
+#include <interfero/ui/storage_choice.hpp>
 
 #include <fmt/format.h>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <vector>
 
-namespace interfero::tool {
+namespace interfero::ui {
 
 namespace {
 
@@ -100,4 +100,4 @@ StorageChoice choose_storage(const scene::Scene& sc, const scene::Volume& v, con
   return c;
 }
 
-}  // namespace interfero::tool
+}  // namespace interfero::ui

@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace interfero::tool {
+namespace interfero::ui {
 
 void set_slab_planes(scene::SlicerSpec& s, double a, double b, double min_thickness) {
   double lo = std::min(a, b), hi = std::max(a, b);
@@ -115,4 +115,4 @@ bool SlicerView::draw(scene::SlicerSpec& slicer, const std::array<double, 3>& ex
   return changed;
 }
 
-}  // namespace interfero::tool
+}  // namespace interfero::ui

@@ -16,7 +16,7 @@
 #include <interfero/scene/medium.hpp>
 #include <interfero/scene/scene.hpp>
 
-namespace interfero::tool {
+namespace interfero::ui {
 
 struct GlobalOptions {
   bool validate = false;
@@ -103,9 +103,16 @@ Result<std::vector<double>> parse_numbers(const std::string& text, size_t n, con
                                           const std::string& form);
 // Writes --lens and --wavelength-point (pixels of the output size) into the scene, normalised.
 Status apply_pixel_tools(const RenderOptions& r, scene::Scene& sc, int width, int height, plugin::ModeRegistry& registry);
-// Writes DIR/composite.png and .exr: the lenses over the context mode.
-Status write_composite(const Session& s, const std::vector<render::ModeImage>& images,
+// The lenses over the context mode, composited on the device (the frame just rendered: only the
+// compositor's pass runs) with each image's display range as `images` holds it (auto-contrast), and
+// read back: linear RGBA, display-normalised.
+Result<std::vector<float>> device_composite(Session& s, const std::vector<render::ModeImage>& images);
+// Writes DIR/<stem>.png and .exr: `rgba` (device_composite), the lenses over the context mode.
+Status write_composite(const Session& s, const std::vector<render::ModeImage>& images, const std::vector<float>& rgba,
                        const std::filesystem::path& dir, const std::string& stem, bool exr = true);
+// What `render` reads back of a frame: the full-frame images (written), and the lenses' too where
+// the PNG auto-contrast takes their percentiles.
+render::FrameOutputs written_outputs(const Session& s);
 // Writes --index-contrast, --param and its aliases (--wavelength, --phase, --modulation, --shear)
 // into the scene, each mode's by its schema.
 Status apply_optics_overrides(const RenderOptions& r, scene::Scene& sc, plugin::ModeRegistry& registry);
@@ -133,4 +140,4 @@ Result<std::array<int, 2>> parse_size(const std::string& s);
 Status write_mode_outputs(const Session& s, const render::ModeImage& img, const std::filesystem::path& dir,
                           const std::string& stem, bool opd_map = false);
 
-}  // namespace interfero::tool
+}  // namespace interfero::ui

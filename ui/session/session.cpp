@@ -1,8 +1,8 @@
-#include "session.hpp"
+#include <interfero/ui/session.hpp>
 
-#include "assets.hpp"
-#include "param_overrides.hpp"
-#include "storage_choice.hpp"
+#include <interfero/ui/assets.hpp>
+#include <interfero/ui/param_overrides.hpp>
+#include <interfero/ui/storage_choice.hpp>
 
 #include <interfero/io/image_io.hpp>
 #include <interfero/render/composite.hpp>
@@ -19,7 +19,7 @@
 #include <memory>
 #include <regex>
 
-namespace interfero::tool {
+namespace interfero::ui {
 
 Result<std::array<int, 2>> parse_size(const std::string& s) {
   static const std::regex re(R"(^(\d{1,5})x(\d{1,5})$)");
@@ -450,6 +450,7 @@ void apply_auto_contrast(const Session& s, std::vector<render::ModeImage>& image
   if (!s.scene.png_auto_contrast) return;
   const auto [p_lo, p_hi] = *s.scene.png_auto_contrast;
   for (auto& img : images) {
+    if (img.rgba.empty()) continue;  // (not read back: render::FrameOutputs)
     const auto [x0, y0, x1, y1] = render::region_rect(img.region, img.width, img.height);
     std::vector<float> lum;
     lum.reserve(size_t(std::max(0, x1 - x0)) * size_t(std::max(0, y1 - y0)));
@@ -583,22 +584,49 @@ Status write_mode_outputs(const Session& s, const render::ModeImage& img, const 
   return Ok{};
 }
 
-}  // namespace interfero::tool
+}  // namespace interfero::ui
 
-namespace interfero::tool {
+namespace interfero::ui {
 
-Status write_composite(const Session& s, const std::vector<render::ModeImage>& images, const std::filesystem::path& dir,
-                       const std::string& stem, bool exr) {
-  const render::ModeImage* context = nullptr;
+render::FrameOutputs written_outputs(const Session& s) {
+  render::FrameOutputs out;
+  out.images = s.scene.png_auto_contrast ? render::FrameOutputs::Images::All : render::FrameOutputs::Images::FullFrame;
+  return out;
+}
+
+namespace {
+
+// The context mode's image: the first full-frame one of the context mode.
+int context_index(const Session& s, const std::vector<render::ModeImage>& images) {
+  for (size_t i = 0; i < images.size(); ++i)
+    if (images[i].region.kind == IFO_REGION_FULL && images[i].mode == s.context) return int(i);
+  return -1;
+}
+
+}  // namespace
+
+Result<std::vector<float>> device_composite(Session& s, const std::vector<render::ModeImage>& images) {
+  render::FrameOutputs out;
+  out.images = render::FrameOutputs::Images::None;
+  out.composite = true;
+  out.read_composite = true;
+  out.context = context_index(s, images);
+  if (out.context < 0) return internal_error("composite: the context mode rendered no image");
+  for (const auto& img : images) out.display_ranges.push_back({img.display_lo, img.display_hi});
+  IFO_TRY(frame, s.renderer->render(s.frame, out));
+  return std::move(frame.composite);
+}
+
+Status write_composite(const Session& s, const std::vector<render::ModeImage>& images, const std::vector<float>& rgba,
+                       const std::filesystem::path& dir, const std::string& stem, bool exr) {
+  const int ci = context_index(s, images);
+  if (ci < 0) return internal_error("composite: the context mode rendered no image");
+  const render::ModeImage* context = &images[size_t(ci)];
   std::vector<const render::ModeImage*> lenses;
-  for (const auto& img : images) {
-    if (img.region.kind != IFO_REGION_FULL)
-      lenses.push_back(&img);
-    else if (img.mode == s.context && !context)
-      context = &img;
-  }
-  if (!context) return internal_error("composite: the context mode rendered no image");
-  const auto rgba = render::composite_lenses(*context, lenses);
+  for (const auto& img : images)
+    if (img.region.kind != IFO_REGION_FULL) lenses.push_back(&img);
+  if (rgba.size() != size_t(4) * context->width * context->height)
+    return internal_error("composite: the composite's size is not the frame's");
   std::string lens_list;
   for (const auto* l : lenses)
     lens_list += fmt::format("{}{} [{:.4f} {:.4f} {:.4f} {:.4f}] {}", lens_list.empty() ? "" : "; ", l->instance,
@@ -627,4 +655,4 @@ Status write_composite(const Session& s, const std::vector<render::ModeImage>& i
                        {{"Software", "interfero"}, {"interfero.lenses", lens_list}}, s.inputs);
 }
 
-}  // namespace interfero::tool
+}  // namespace interfero::ui

@@ -1,13 +1,13 @@
-#include "param_overrides.hpp"
+#include <interfero/ui/param_overrides.hpp>
 
-#include "session.hpp"
+#include <interfero/ui/session.hpp>
 
 #include <spdlog/spdlog.h>
 
 #include <cmath>
 #include <regex>
 
-namespace interfero::tool {
+namespace interfero::ui {
 
 namespace {
 // A flag's value that is a finite number (positive when asked) or the word auto: as JSON, for the
@@ -109,4 +109,4 @@ Status apply_overrides(const std::vector<ParamOverride>& overrides, scene::Scene
   return Ok{};
 }
 
-}  // namespace interfero::tool
+}  // namespace interfero::ui

@@ -1,9 +1,10 @@
-#include "viewer.hpp"
+#include <interfero/ui/viewer.hpp>
 
 #include "curve_editor.hpp"
+#include "presenter.hpp"
 #include "slicer_view.hpp"
-#include "../assets.hpp"
-#include "../phase_check.hpp"
+#include <interfero/ui/assets.hpp>
+#include <interfero/ui/phase_check.hpp>
 
 #define GLFW_INCLUDE_VULKAN
 #include <GLFW/glfw3.h>
@@ -30,7 +31,7 @@
 #include <malloc.h>
 #include <unistd.h>
 
-namespace interfero::tool {
+namespace interfero::ui {
 
 namespace {
 
@@ -45,11 +46,6 @@ uint64_t resident_kib() {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-uint8_t srgb8(float linear) {
-  const double c = std::clamp(double(linear), 0.0, 1.0);
-  const double s = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055;
-  return uint8_t(std::lround(s * 255.0));
-}
 
 // Writes `text` to `file` so that a crash mid-save leaves the old file whole: a sibling temporary,
 // flushed, then renamed over it (rename is atomic on one file system).
@@ -97,31 +93,17 @@ class Viewer {
   Session& s_;
   ViewOptions opt_;
   std::string scene_file_;
-  VkDevice dev_ = VK_NULL_HANDLE;
-  VkSwapchainKHR swapchain_ = VK_NULL_HANDLE;
-  VkFormat format_ = VK_FORMAT_B8G8R8A8_UNORM;
-  VkExtent2D extent_{};
-  std::vector<VkImage> images_;
-  std::vector<VkImageView> views_;
-  std::vector<VkFramebuffer> framebuffers_;
-  VkRenderPass render_pass_ = VK_NULL_HANDLE;
-  VkDescriptorPool imgui_pool_ = VK_NULL_HANDLE;
-  VkSemaphore acquired_ = VK_NULL_HANDLE, drawn_ = VK_NULL_HANDLE;
-  VkFence fence_ = VK_NULL_HANDLE;
-  gpu::Buffer staging_;      // the composed frame, RGBA8 sRGB
-  gpu::Image frame_image_;   // the same on the device, blitted (scaled) to the swapchain image
-  bool imgui_ready_ = false;
+  std::unique_ptr<Presenter> presenter_;  // the swapchain and Dear ImGui (presenter.hpp)
+  VkExtent2D extent_{};                   // the window's size as the presenter last followed it
   bool loaded_ = false;  // the session is complete (input before that is ignored)
   GlobalOptions g_;      // what the session was opened with (a scene loaded later reuses them)
   RenderOptions r_;
   std::array<char, 1024> scene_path_{};  // the panel's scene file field
   std::string scene_io_message_;
-  bool can_grab_ = false;
   std::string grab_file_;  // the next present also writes the window's image here (PNG)
 
   // What is shown.
-  std::vector<render::ModeImage> images_out_;
-  std::vector<float> composed_;  // linear RGBA, display-normalised
+  std::vector<render::ModeImage> images_out_;  // the last frame's metadata and scalars (no pixels)
   int render_w_ = 0, render_h_ = 0;
   double render_ms_ = 0;
   bool dirty_ = true;         // the scene changed: render again
@@ -164,8 +146,7 @@ class Viewer {
   bool quit_ = false;
   int screenshots_ = 0;
 
-  Status create_swapchain();
-  void destroy_swapchain();
+  Status follow_window();
   Status rebuild_modes();
   // An edit from the panel or the mouse: rebuilds the modes; a failure is shown in the panel and
   // the scene goes back to the last state whose modes built.
@@ -204,20 +185,7 @@ class Viewer {
   nlohmann::json* context_params();
 };
 
-Viewer::~Viewer() {
-  if (dev_) vkDeviceWaitIdle(dev_);
-  if (imgui_ready_) {
-    ImGui_ImplVulkan_Shutdown();
-    ImGui_ImplGlfw_Shutdown();
-    ImGui::DestroyContext();
-  }
-  destroy_swapchain();
-  if (render_pass_) vkDestroyRenderPass(dev_, render_pass_, nullptr);
-  if (imgui_pool_) vkDestroyDescriptorPool(dev_, imgui_pool_, nullptr);
-  if (acquired_) vkDestroySemaphore(dev_, acquired_, nullptr);
-  if (drawn_) vkDestroySemaphore(dev_, drawn_, nullptr);
-  if (fence_) vkDestroyFence(dev_, fence_, nullptr);
-}
+Viewer::~Viewer() = default;
 
 std::string Viewer::title() const {
   return fmt::format("Interfero - {} - {}", scene_file_.empty() ? "default cell specimen" : scene_file_, s_.context);
@@ -230,79 +198,9 @@ nlohmann::json* Viewer::context_params() {
 }
 
 Status Viewer::init_display() {
-  dev_ = s_.ctx->device();
-  // Render pass for ImGui over the blitted frame (Dear ImGui 1.86's Vulkan backend needs one).
-  uint32_t nf = 0;
-  vkGetPhysicalDeviceSurfaceFormatsKHR(s_.ctx->physical_device(), s_.ctx->surface(), &nf, nullptr);
-  std::vector<VkSurfaceFormatKHR> formats(nf);
-  vkGetPhysicalDeviceSurfaceFormatsKHR(s_.ctx->physical_device(), s_.ctx->surface(), &nf, formats.data());
-  if (formats.empty()) return internal_error("the window surface offers no formats");
-  format_ = formats[0].format;
-  for (const auto& f : formats)
-    if (f.format == VK_FORMAT_B8G8R8A8_UNORM || f.format == VK_FORMAT_R8G8B8A8_UNORM) format_ = f.format;
-  VkAttachmentDescription att{};
-  att.format = format_;
-  att.samples = VK_SAMPLE_COUNT_1_BIT;
-  att.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
-  att.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-  att.stencilLoadOp = VK_ATTACHMENT_LOAD_OP_DONT_CARE;
-  att.stencilStoreOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
-  att.initialLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
-  att.finalLayout = VK_IMAGE_LAYOUT_PRESENT_SRC_KHR;
-  VkAttachmentReference ref{0, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL};
-  VkSubpassDescription sub{};
-  sub.pipelineBindPoint = VK_PIPELINE_BIND_POINT_GRAPHICS;
-  sub.colorAttachmentCount = 1;
-  sub.pColorAttachments = &ref;
-  VkSubpassDependency dep{};
-  dep.srcSubpass = VK_SUBPASS_EXTERNAL;
-  dep.dstSubpass = 0;
-  dep.srcStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT;
-  dep.dstStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
-  dep.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-  dep.dstAccessMask = VK_ACCESS_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
-  VkRenderPassCreateInfo rp{VK_STRUCTURE_TYPE_RENDER_PASS_CREATE_INFO};
-  rp.attachmentCount = 1;
-  rp.pAttachments = &att;
-  rp.subpassCount = 1;
-  rp.pSubpasses = &sub;
-  rp.dependencyCount = 1;
-  rp.pDependencies = &dep;
-  IFO_VK(vkCreateRenderPass(dev_, &rp, nullptr, &render_pass_));
-  VkSemaphoreCreateInfo sci{VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO};
-  IFO_VK(vkCreateSemaphore(dev_, &sci, nullptr, &acquired_));
-  IFO_VK(vkCreateSemaphore(dev_, &sci, nullptr, &drawn_));
-  VkFenceCreateInfo fci{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
-  IFO_VK(vkCreateFence(dev_, &fci, nullptr, &fence_));
-  IFO_TRY_STATUS(create_swapchain());
-
-  VkDescriptorPoolSize ps{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 16};
-  VkDescriptorPoolCreateInfo dp{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-  dp.flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT;
-  dp.maxSets = 16;
-  dp.poolSizeCount = 1;
-  dp.pPoolSizes = &ps;
-  IFO_VK(vkCreateDescriptorPool(dev_, &dp, nullptr, &imgui_pool_));
-
-  IMGUI_CHECKVERSION();
-  ImGui::CreateContext();
-  ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini beside the user's files
-  ImGui::StyleColorsDark();
-  ImGui_ImplGlfw_InitForVulkan(window_, true);
-  ImGui_ImplVulkan_InitInfo ii{};
-  ii.Instance = s_.ctx->instance();
-  ii.PhysicalDevice = s_.ctx->physical_device();
-  ii.Device = dev_;
-  ii.QueueFamily = s_.ctx->queue_family();
-  ii.Queue = s_.ctx->queue();
-  ii.DescriptorPool = imgui_pool_;
-  ii.MinImageCount = 2;
-  ii.ImageCount = uint32_t(images_.size());
-  ii.MSAASamples = VK_SAMPLE_COUNT_1_BIT;
-  ImGui_ImplVulkan_Init(&ii, render_pass_);
-  s_.ctx->submit_and_wait([](VkCommandBuffer cb) { ImGui_ImplVulkan_CreateFontsTexture(cb); });
-  ImGui_ImplVulkan_DestroyFontUploadObjects();
-  imgui_ready_ = true;
+  IFO_TRY(p, Presenter::create(window_, *s_.ctx));
+  presenter_ = std::move(p);
+  extent_ = presenter_->extent();
   if (!opt_.script.empty()) {
     std::ifstream f(opt_.script);
     if (!f) return input_error(fmt::format("{}: the script cannot be read", opt_.script));
@@ -317,9 +215,7 @@ Status Viewer::init_display() {
 }
 
 Status Viewer::show_progress(const std::string& text, float fraction) {
-  ImGui_ImplVulkan_NewFrame();
-  ImGui_ImplGlfw_NewFrame();
-  ImGui::NewFrame();
+  presenter_->begin_ui();
   const float w = std::min(520.0f, float(extent_.width) - 20.0f);
   ImGui::SetNextWindowPos(ImVec2(0.5f * (float(extent_.width) - w), 0.5f * float(extent_.height) - 40.0f), ImGuiCond_Always);
   ImGui::SetNextWindowSize(ImVec2(w, 0.0f), ImGuiCond_Always);
@@ -328,7 +224,9 @@ Status Viewer::show_progress(const std::string& text, float fraction) {
   if (fraction >= 0) ImGui::ProgressBar(fraction, ImVec2(-1.0f, 0.0f));
   ImGui::End();
   ImGui::Render();
-  return present();
+  IFO_TRY(remade, presenter_->present(nullptr));
+  if (remade) extent_ = presenter_->extent();
+  return Ok{};
 }
 
 Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
@@ -352,7 +250,8 @@ Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
   } while (worker.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready);
   IFO_TRY(session, worker.get());
   const double read_s = std::chrono::duration<double>(Clock::now() - t0).count();
-  vkDeviceWaitIdle(dev_);  // (a scene loaded in the viewer replaces a session whose work is done)
+  vkDeviceWaitIdle(s_.ctx->device());  // (a scene loaded in the viewer replaces a session whose work is done)
+  render_w_ = 0;  // (no frame of the old session is shown while the new one uploads)
   session.ctx = std::move(s_.ctx);
   s_ = std::move(session);
   g_ = g;
@@ -390,62 +289,11 @@ Status Viewer::init_scene() {
   return rebuild_modes();
 }
 
-Status Viewer::create_swapchain() {
-  VkSurfaceCapabilitiesKHR caps;
-  IFO_VK(vkGetPhysicalDeviceSurfaceCapabilitiesKHR(s_.ctx->physical_device(), s_.ctx->surface(), &caps));
-  int fw = 0, fh = 0;
-  glfwGetFramebufferSize(window_, &fw, &fh);
-  extent_ = caps.currentExtent.width != UINT32_MAX ? caps.currentExtent : VkExtent2D{uint32_t(fw), uint32_t(fh)};
-  if (extent_.width == 0 || extent_.height == 0) return Ok{};  // minimised
-  VkSwapchainCreateInfoKHR ci{VK_STRUCTURE_TYPE_SWAPCHAIN_CREATE_INFO_KHR};
-  ci.surface = s_.ctx->surface();
-  ci.minImageCount = std::max(2u, caps.minImageCount);
-  if (caps.maxImageCount) ci.minImageCount = std::min(ci.minImageCount, caps.maxImageCount);
-  ci.imageFormat = format_;
-  ci.imageColorSpace = VK_COLOR_SPACE_SRGB_NONLINEAR_KHR;
-  ci.imageExtent = extent_;
-  ci.imageArrayLayers = 1;
-  ci.imageUsage = VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
-  // (read back too, where the surface allows it: `grab` writes the window as shown, panels included)
-  can_grab_ = (caps.supportedUsageFlags & VK_IMAGE_USAGE_TRANSFER_SRC_BIT) != 0;
-  if (can_grab_) ci.imageUsage |= VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
-  ci.imageSharingMode = VK_SHARING_MODE_EXCLUSIVE;
-  ci.preTransform = caps.currentTransform;
-  ci.compositeAlpha = VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR;
-  ci.presentMode = VK_PRESENT_MODE_FIFO_KHR;  // always available
-  ci.clipped = VK_TRUE;
-  IFO_VK(vkCreateSwapchainKHR(dev_, &ci, nullptr, &swapchain_));
-  uint32_t n = 0;
-  vkGetSwapchainImagesKHR(dev_, swapchain_, &n, nullptr);
-  images_.resize(n);
-  vkGetSwapchainImagesKHR(dev_, swapchain_, &n, images_.data());
-  for (VkImage im : images_) {
-    VkImageView v = gpu::create_color_view(dev_, im, VK_IMAGE_VIEW_TYPE_2D, format_);
-    views_.push_back(v);
-    VkFramebufferCreateInfo fb{VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO};
-    fb.renderPass = render_pass_;
-    fb.attachmentCount = 1;
-    fb.pAttachments = &v;
-    fb.width = extent_.width;
-    fb.height = extent_.height;
-    fb.layers = 1;
-    VkFramebuffer f = VK_NULL_HANDLE;
-    IFO_VK(vkCreateFramebuffer(dev_, &fb, nullptr, &f));
-    framebuffers_.push_back(f);
-  }
+Status Viewer::follow_window() {
+  IFO_TRY(changed, presenter_->follow_window());
+  extent_ = presenter_->extent();
+  if (changed) dirty_ = true;
   return Ok{};
-}
-
-void Viewer::destroy_swapchain() {
-  if (!dev_) return;
-  vkDeviceWaitIdle(dev_);
-  for (auto f : framebuffers_) vkDestroyFramebuffer(dev_, f, nullptr);
-  for (auto v : views_) vkDestroyImageView(dev_, v, nullptr);
-  framebuffers_.clear();
-  views_.clear();
-  images_.clear();
-  if (swapchain_) vkDestroySwapchainKHR(dev_, swapchain_, nullptr);
-  swapchain_ = VK_NULL_HANDLE;
 }
 
 // The renderer holds the context mode and one instance per lens (lens regions depend on the image
@@ -502,7 +350,14 @@ Status Viewer::render_scene() {
     IFO_TRY_STATUS(rebuild_modes());
   }
   const auto t0 = Clock::now();
-  auto images = s_.renderer->render(s_.frame);
+  // The lenses are composited on the device and presented from there: nothing of the modes' images
+  // is read back while the window is open (a screenshot reads what it writes).
+  render::FrameOutputs out;
+  out.images = render::FrameOutputs::Images::None;
+  out.composite = true;
+  out.context = 0;  // (the context mode is added first, rebuild_modes)
+  out.display_bgra = presenter_->wants_bgra();
+  auto images = s_.renderer->render(s_.frame, out);
   if (!images) {
     // With hot reload, an edit that does not compile keeps the last good image and says why.
     if (opt_.shader_dir.empty() || images_out_.empty()) return images.error();
@@ -512,161 +367,28 @@ Status Viewer::render_scene() {
     return Ok{};
   }
   render_error_.clear();
-  images_out_ = std::move(images).value();
-  for (const auto& img : images_out_) tool::warn_if_phase_lost(img);
-  std::vector<const render::ModeImage*> lenses;
-  for (size_t i = 1; i < images_out_.size(); ++i) lenses.push_back(&images_out_[i]);
-  composed_ = render::composite_lenses(images_out_.front(), lenses);
+  images_out_ = std::move(images).value().images;  // (metadata and scalars: no pixels come back)
   render_ms_ = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   render_w_ = w;
   render_h_ = h;
   low_res_shown_ = low;
   dirty_ = false;
-  // Into the staging buffer as 8-bit sRGB, in the swapchain's channel order.
-  const size_t n = size_t(w) * size_t(h);
-  if (!staging_ || staging_.size() < n * 4)
-    staging_ = gpu::Buffer::create(*s_.ctx, n * 4, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
-  auto* px = static_cast<uint8_t*>(staging_.mapped());
-  const bool bgra = format_ == VK_FORMAT_B8G8R8A8_UNORM;
-  for (size_t i = 0; i < n; ++i) {
-    const uint8_t r = srgb8(composed_[4 * i]), g = srgb8(composed_[4 * i + 1]), b = srgb8(composed_[4 * i + 2]);
-    px[4 * i + 0] = bgra ? b : r;
-    px[4 * i + 1] = g;
-    px[4 * i + 2] = bgra ? r : b;
-    px[4 * i + 3] = 255;
-  }
-  if (!frame_image_ || int(frame_image_.desc().width) != w || int(frame_image_.desc().height) != h) {
-    gpu::ImageDesc d;
-    d.format = bgra ? VK_FORMAT_B8G8R8A8_UNORM : VK_FORMAT_R8G8B8A8_UNORM;
-    d.width = uint32_t(w);
-    d.height = uint32_t(h);
-    // (sampled too: gpu::Image gives every image a view, which needs a viewable usage)
-    d.usage = VK_IMAGE_USAGE_TRANSFER_DST_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_SAMPLED_BIT;
-    frame_image_ = gpu::Image::create(*s_.ctx, d);
-  }
   return Ok{};
 }
 
 Status Viewer::present() {
-  if (!swapchain_) return Ok{};
-  uint32_t index = 0;
-  VkResult r = vkAcquireNextImageKHR(dev_, swapchain_, UINT64_MAX, acquired_, VK_NULL_HANDLE, &index);
-  if (r == VK_ERROR_OUT_OF_DATE_KHR) {
-    destroy_swapchain();
-    return create_swapchain();
-  }
-  VkCommandBuffer cb = s_.ctx->begin_commands();
-  // The frame: staging -> frame image -> (scaled blit) -> swapchain image, then ImGui over it.
-  // (Before the first frame, while the volume loads, the swapchain image is cleared instead.)
-  const bool have_frame = render_w_ > 0 && frame_image_;
-  if (have_frame) {
-  frame_image_.transition(cb, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
-  VkBufferImageCopy copy{};
-  copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-  copy.imageExtent = {uint32_t(render_w_), uint32_t(render_h_), 1};
-  vkCmdCopyBufferToImage(cb, staging_.handle(), frame_image_.handle(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &copy);
-  frame_image_.transition(cb, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
-  }
-  VkImageMemoryBarrier to_dst{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
-  to_dst.srcAccessMask = 0;
-  to_dst.dstAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-  to_dst.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
-  to_dst.newLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
-  to_dst.srcQueueFamilyIndex = to_dst.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-  to_dst.image = images_[index];
-  to_dst.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-  vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0, nullptr, 1,
-                       &to_dst);
-  if (have_frame) {
-    VkImageBlit blit{};
-    blit.srcSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-    blit.srcOffsets[1] = {render_w_, render_h_, 1};
-    blit.dstSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-    blit.dstOffsets[1] = {int32_t(extent_.width), int32_t(extent_.height), 1};
-    vkCmdBlitImage(cb, frame_image_.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, images_[index],
-                   VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &blit, VK_FILTER_LINEAR);
-  } else {
-    const VkClearColorValue grey{{0.08f, 0.08f, 0.1f, 1.0f}};
-    const VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-    vkCmdClearColorImage(cb, images_[index], VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &grey, 1, &range);
-  }
-  VkImageMemoryBarrier to_att = to_dst;
-  to_att.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-  to_att.dstAccessMask = VK_ACCESS_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
-  to_att.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
-  to_att.newLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
-  vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, 0, 0, nullptr,
-                       0, nullptr, 1, &to_att);
-  VkRenderPassBeginInfo rb{VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO};
-  rb.renderPass = render_pass_;
-  rb.framebuffer = framebuffers_[index];
-  rb.renderArea.extent = extent_;
-  vkCmdBeginRenderPass(cb, &rb, VK_SUBPASS_CONTENTS_INLINE);
-  ImGui_ImplVulkan_RenderDrawData(ImGui::GetDrawData(), cb);
-  vkCmdEndRenderPass(cb);
-  gpu::Buffer grab;
+  gpu::Image* shown = render_w_ > 0 ? s_.renderer->composite_display() : nullptr;
+  io::PngImage grabbed;
+  IFO_TRY(remade, presenter_->present(shown, grab_file_.empty() ? nullptr : &grabbed));
+  extent_ = presenter_->extent();
+  if (remade) dirty_ = true;
   if (!grab_file_.empty()) {
-    grab = gpu::Buffer::create(*s_.ctx, size_t(extent_.width) * extent_.height * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
-    VkImageMemoryBarrier b = to_dst;
-    b.srcAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
-    b.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
-    b.oldLayout = VK_IMAGE_LAYOUT_PRESENT_SRC_KHR;
-    b.newLayout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;
-    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr,
-                         0, nullptr, 1, &b);
-    VkBufferImageCopy gc{};
-    gc.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-    gc.imageExtent = {extent_.width, extent_.height, 1};
-    vkCmdCopyImageToBuffer(cb, images_[index], VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, grab.handle(), 1, &gc);
-    b.srcAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
-    b.dstAccessMask = 0;
-    b.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;
-    b.newLayout = VK_IMAGE_LAYOUT_PRESENT_SRC_KHR;
-    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, 0, 0, nullptr, 0,
-                         nullptr, 1, &b);
-  }
-  IFO_VK(vkEndCommandBuffer(cb));
-  const VkPipelineStageFlags wait_stage = VK_PIPELINE_STAGE_TRANSFER_BIT;
-  VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
-  si.waitSemaphoreCount = 1;
-  si.pWaitSemaphores = &acquired_;
-  si.pWaitDstStageMask = &wait_stage;
-  si.commandBufferCount = 1;
-  si.pCommandBuffers = &cb;
-  si.signalSemaphoreCount = 1;
-  si.pSignalSemaphores = &drawn_;
-  IFO_VK(vkQueueSubmit(s_.ctx->queue(), 1, &si, fence_));
-  VkPresentInfoKHR pi{VK_STRUCTURE_TYPE_PRESENT_INFO_KHR};
-  pi.waitSemaphoreCount = 1;
-  pi.pWaitSemaphores = &drawn_;
-  pi.swapchainCount = 1;
-  pi.pSwapchains = &swapchain_;
-  pi.pImageIndices = &index;
-  r = vkQueuePresentKHR(s_.ctx->queue(), &pi);
-  IFO_VK(vkWaitForFences(dev_, 1, &fence_, VK_TRUE, UINT64_MAX));
-  IFO_VK(vkResetFences(dev_, 1, &fence_));
-  s_.ctx->free_commands(cb);
-  if (grab) {
-    // The swapchain's 8-bit values are already display-encoded: written as they are.
-    const size_t n = size_t(extent_.width) * extent_.height;
-    const auto* px = static_cast<const uint8_t*>(grab.mapped());
-    const bool bgra = format_ == VK_FORMAT_B8G8R8A8_UNORM;
-    io::PngImage img{int(extent_.width), int(extent_.height), std::vector<uint8_t>(n * 4)};
-    for (size_t i = 0; i < n; ++i) {
-      for (size_t c = 0; c < 3; ++c) img.rgba[4 * i + c] = px[4 * i + (bgra ? 2 - c : c)];
-      img.rgba[4 * i + 3] = 255;
-    }
     const fs::path file = grab_file_;
     grab_file_.clear();
     for (const auto& in : s_.inputs)
       if (io::same_file(in, file)) return input_error(fmt::format("{}: is an input of this session", file.string()));
-    IFO_TRY_STATUS(io::write_png_rgba8(file, img));
+    IFO_TRY_STATUS(io::write_png_rgba8(file, grabbed));
     spdlog::info("window grabbed: {}", file.string());
-  }
-  if (r == VK_ERROR_OUT_OF_DATE_KHR || r == VK_SUBOPTIMAL_KHR) {
-    destroy_swapchain();
-    IFO_TRY_STATUS(create_swapchain());
-    dirty_ = true;
   }
   return Ok{};
 }
@@ -1056,9 +778,7 @@ bool Viewer::section(const char* name) {
 }
 
 void Viewer::draw_ui() {
-  ImGui_ImplVulkan_NewFrame();
-  ImGui_ImplGlfw_NewFrame();
-  ImGui::NewFrame();
+  presenter_->begin_ui();
   if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Tab))) show_panel_ = !show_panel_;
   if (glfwGetKey(window_, GLFW_KEY_F1) == GLFW_PRESS) show_help_ = true;
   draw_wavelength_markers();
@@ -1217,10 +937,14 @@ Status Viewer::screenshot(const fs::path& png) {
     interacting_ = false;
     IFO_TRY_STATUS(render_scene());
   }
-  // The same files as `render`'s composite: the lenses over the context mode, PNG and EXR.
+  // The same files as `render`'s composite: the lenses over the context mode, PNG and EXR. The
+  // frame is on the device: rendering it again with its images read back runs no pass.
+  IFO_TRY(frame, s_.renderer->render(s_.frame));
+  for (const auto& img : frame) warn_if_phase_lost(img);
+  IFO_TRY(rgba, device_composite(s_, frame));
   fs::path exr = png;
   exr.replace_extension(".exr");
-  IFO_TRY_STATUS(write_composite(s_, images_out_, png.has_parent_path() ? png.parent_path() : fs::path("."),
+  IFO_TRY_STATUS(write_composite(s_, frame, rgba, png.has_parent_path() ? png.parent_path() : fs::path("."),
                                  png.stem().string()));
   spdlog::info("screenshot: {} and {}", png.string(), exr.string());
   return Ok{};
@@ -1250,7 +974,7 @@ Status Viewer::save_scene(const fs::path& file) {
 //   zoom FACTOR | pan DX DY (image heights) | set KEY VALUE (a context-mode parameter) | drag DX DY |
 //   tf-opacity I A (control point I's opacity) | index-scale F (the index curve times F) |
 //   wl-point U V (a λ control point, as Ctrl+click) | wl-set I LAMBDA | slab-plane 0|1 POS |
-//   load FILE (a scene) | resize W H | dock left|right | panel on|off | open SECTION | grab FILE (the window as shown) | screenshot FILE | save FILE | measure-drag N | measure-lambda | copy FROM TO |
+//   load FILE (a scene) | resize W H | dock left|right | panel on|off | open SECTION | grab FILE (the window as shown) | screenshot FILE | save FILE | measure-drag N | measure-frame N | measure-lambda | copy FROM TO |
 //   sleep MS | expect-error TEXT | quit
 Status Viewer::run_script_line(const std::string& line) {
   std::istringstream in(line);
@@ -1386,7 +1110,7 @@ Status Viewer::run_script_line(const std::string& line) {
   } else if (cmd == "grab") {
     // The window as shown (image, panels, markers), on the next frame.
     if (!(in >> grab_file_)) return bad();
-    if (!can_grab_) return input_error("this window system's swapchain cannot be read back (grab)");
+    if (!presenter_->can_grab()) return input_error("this window system's swapchain cannot be read back (grab)");
   } else if (cmd == "panel") {
     std::string a;
     in >> a;
@@ -1474,6 +1198,28 @@ Status Viewer::run_script_line(const std::string& line) {
                  render_h_, s_.context, med, 1000.0 / med);
     interacting_ = false;
     dirty_ = true;
+  } else if (cmd == "measure-frame") {
+    // N full-resolution frames, each after a camera turn of 0.5 degree (the frame a drag refines
+    // to when it stops): rays cast anew, composed and presented.
+    int n = 0;
+    if (!(in >> n) || n < 1) return bad();
+    std::vector<double> ms;
+    for (int i = 0; i < n; ++i) {
+      const auto t0 = Clock::now();
+      interacting_ = false;
+      s_.scene.camera.view.clear();
+      s_.scene.camera.azimuth_deg += 0.5;
+      s_.set_azimuth_offset(0);
+      glfwPollEvents();
+      draw_ui();
+      IFO_TRY_STATUS(render_scene());
+      IFO_TRY_STATUS(present());
+      ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    }
+    std::sort(ms.begin(), ms.end());
+    spdlog::info("measure-frame: {} frames at {}x{} ({}, {} lenses), median {:.1f} ms a frame", n, render_w_, render_h_,
+                 s_.context, s_.scene.lenses.size(), ms[ms.size() / 2]);
+    dirty_ = true;
   } else if (cmd == "measure-lambda") {
     // From a λ change to the frame on screen (the rays are not cast again).
     nlohmann::json* p = context_params();
@@ -1545,11 +1291,7 @@ Status Viewer::run() {
       glfwWaitEvents();
       continue;
     }
-    if (uint32_t(fw) != extent_.width || uint32_t(fh) != extent_.height || !swapchain_) {
-      destroy_swapchain();
-      IFO_TRY_STATUS(create_swapchain());
-      dirty_ = true;
-    }
+    IFO_TRY_STATUS(follow_window());
     // Idle for 0.25 s after a drag: refine to full resolution.
     if (interacting_ && !dragging_ && Clock::now() - last_input_ > std::chrono::milliseconds(250)) {
       interacting_ = false;
@@ -1662,4 +1404,4 @@ Status cmd_view(const GlobalOptions& g, const RenderOptions& r, const ViewOption
   return st;
 }
 
-}  // namespace interfero::tool
+}  // namespace interfero::ui

@@ -12,7 +12,7 @@
 
 #include <imgui.h>
 
-namespace interfero::tool {
+namespace interfero::ui {
 
 struct CurvePoint {
   double x = 0, y = 0;            // canvas units, [0, 1]
@@ -34,4 +34,4 @@ class CurveEditor {
   int selected_ = -1;
 };
 
-}  // namespace interfero::tool
+}  // namespace interfero::ui

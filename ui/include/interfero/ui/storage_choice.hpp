@@ -21,7 +21,7 @@
 #include <interfero/scene/index_map.hpp>
 #include <interfero/scene/scene.hpp>
 
-namespace interfero::tool {
+namespace interfero::ui {
 
 struct StorageChoice {
   bool r16 = false;
@@ -32,4 +32,4 @@ struct StorageChoice {
 StorageChoice choose_storage(const scene::Scene& sc, const scene::Volume& v, const scene::IndexMap& map,
                              render::Integrator integrator, bool float_resident);
 
-}  // namespace interfero::tool
+}  // namespace interfero::ui

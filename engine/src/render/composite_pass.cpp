@@ -1,0 +1,115 @@
+// The lens compositor as the frame's last graph pass (engine/shaders/composite.comp): the context
+// image with the lens images over it, on the device, so that a viewer presents it without reading
+// the modes' images back. render/composite.cpp is its CPU reference.
+#include "renderer_impl.hpp"
+
+#include <interfero/core/paths.hpp>
+
+#include <cstring>
+
+namespace interfero::render {
+
+namespace {
+
+// std430 mirror of CompositeParams in composite.comp.
+struct CompositeParamsGpu {
+  int32_t counts[4];  // lenses, width, height, flags (1 outline, 2 display in B, G, R order)
+  float outline[4];
+  float context_range[4];
+  float region[kMaxCompositeLenses][4];
+  float look[kMaxCompositeLenses][4];  // kind, feather, lo, hi
+};
+
+}  // namespace
+
+Status Renderer::Impl::add_composite(graph::FrameGraph& graph_, const FrameSettings& s,
+                                     const std::vector<IfoPlanBuilder>& plans, const FrameOutputs& out) {
+  Impl& I = *this;
+  int context = out.context;
+  if (context < 0)
+    for (size_t m = 0; m < modes.size() && context < 0; ++m)
+      if (modes[m].region.kind == IFO_REGION_FULL) context = int(m);
+  if (context < 0 || size_t(context) >= plans.size())
+    return internal_error("composite: no full-frame mode to lay the lenses over");
+  std::vector<size_t> lenses;
+  for (size_t m = 0; m < modes.size(); ++m)
+    if (int(m) != context && modes[m].region.kind != IFO_REGION_FULL) lenses.push_back(m);
+  if (lenses.size() > kMaxCompositeLenses)
+    return input_error(fmt::format("{} lenses: the compositor lays at most {} over the context mode", lenses.size(),
+                                   kMaxCompositeLenses));
+  auto range = [&](size_t m) -> std::array<float, 2> {
+    if (out.display_ranges.size() == plans.size()) return out.display_ranges[m];
+    return {plans[m].output->lo, plans[m].output->hi};
+  };
+  CompositeParamsGpu p{};
+  p.counts[0] = int32_t(lenses.size());
+  p.counts[1] = s.width;
+  p.counts[2] = s.height;
+  p.counts[3] = (out.composite_options.outline ? 1 : 0) | (out.display_bgra ? 2 : 0);
+  for (int c = 0; c < 3; ++c) p.outline[c] = out.composite_options.outline_rgb[c];
+  p.outline[3] = float(out.composite_options.outline_px);
+  const auto cr = range(size_t(context));
+  p.context_range[0] = cr[0];
+  p.context_range[1] = cr[1];
+  for (size_t k = 0; k < lenses.size(); ++k) {
+    const IfoRegion& g = modes[lenses[k]].region;
+    const auto lr = range(lenses[k]);
+    const float region[4] = {g.x0, g.y0, g.x1, g.y1}, look[4] = {float(g.kind), g.feather, lr[0], lr[1]};
+    std::copy(region, region + 4, p.region[k]);
+    std::copy(look, look + 4, p.look[k]);
+  }
+  if (!composite_pipeline) {
+    auto spirv = compiler.compile_compute_file(shader_dir() / "composite.comp", {});
+    if (!spirv) return spirv.error();
+    std::vector<gpu::BindingSlot> slots;
+    for (uint32_t b = 0; b <= kMaxCompositeLenses; ++b) slots.push_back({b, gpu::BindingKind::SampledImage});
+    slots.push_back({9, gpu::BindingKind::StorageImage});
+    slots.push_back({10, gpu::BindingKind::StorageImage});
+    slots.push_back({15, gpu::BindingKind::StorageBuffer});
+    composite_pipeline = gpu::ComputePipeline::create(ctx, spirv.value(), slots);
+    composite_params = gpu::Buffer::create(ctx, sizeof(CompositeParamsGpu), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+  }
+  graph::PassDesc pass;
+  pass.name = kCompositePass;
+  pass.inputs.push_back(plans[size_t(context)].output->color);
+  for (size_t m : lenses) pass.inputs.push_back(plans[m].output->color);
+  pass.outputs = {kCompositeImage, kCompositeDisplay};
+  pass.param_hash = graph::hash_bytes(&p, sizeof p);
+  const int W = s.width, H = s.height;
+  pass.bind_outputs = [&I, W, H] {
+    const uint64_t a = I.bind_image(kCompositeImage, VK_FORMAT_R32G32B32A32_SFLOAT, W, H);
+    const uint64_t b = I.bind_image(kCompositeDisplay, VK_FORMAT_R8G8B8A8_UNORM, W, H);
+    return graph::hash_bytes(&b, sizeof b, a);
+  };
+  pass.execute = [&I, inputs = pass.inputs, p, W, H] {
+    std::vector<gpu::BindingValue> v;
+    for (uint32_t b = 0; b <= kMaxCompositeLenses; ++b) {
+      // (bindings past the last lens take the context: a layout needs every slot filled)
+      gpu::Image* im = I.images.find(b < inputs.size() ? inputs[b] : inputs[0]);
+      IFO_CHECK(im, "composite input {} has no image", b < inputs.size() ? inputs[b] : inputs[0]);
+      I.ready(*im);
+      v.push_back({b, gpu::BindingKind::SampledImage, im->view(), I.nearest.handle(), VK_IMAGE_LAYOUT_GENERAL});
+    }
+    gpu::Image& composed = I.image(kCompositeImage, VK_FORMAT_R32G32B32A32_SFLOAT, W, H);
+    gpu::Image& display = I.image(kCompositeDisplay, VK_FORMAT_R8G8B8A8_UNORM, W, H);
+    I.ready(composed);
+    I.ready(display);
+    v.push_back({9, gpu::BindingKind::StorageImage, composed.view(), VK_NULL_HANDLE, VK_IMAGE_LAYOUT_GENERAL});
+    v.push_back({10, gpu::BindingKind::StorageImage, display.view(), VK_NULL_HANDLE, VK_IMAGE_LAYOUT_GENERAL});
+    // (a storage buffer, not a uniform block: lavapipe 22.3 inlines a uniform block's values that
+    // branches read into the shader and compiles it again whenever they are rebound, which cost a
+    // JIT compile and ~0.3 MB of resident memory every frame, measured 2026-12-18; host-visible,
+    // written here: the frame before has finished, Renderer::Impl::run waits for it)
+    std::memcpy(I.composite_params.mapped(), &p, sizeof p);
+    gpu::BindingValue params{15, gpu::BindingKind::StorageBuffer};
+    params.buffer = I.composite_params.handle();
+    params.range = sizeof p;
+    v.push_back(params);
+    I.composite_pipeline->dispatch(I.cb, I.arena, v, uint32_t(W + 7) / 8, uint32_t(H + 7) / 8, 1);
+    I.barrier();
+  };
+  graph_.add_pass(std::move(pass));
+  return Ok{};
+}
+
+}  // namespace interfero::render
