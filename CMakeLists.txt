@@ -59,7 +59,8 @@ find_path(NIFTI_INCLUDE_DIR nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
 # The file-format libraries, for io/ and for the tests that write files with them.
 set(INTERFERO_FORMAT_LIBS TIFF::TIFF gdcmMSFF ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY})
 
-set(INTERFERO_MODE_INCLUDE_DIR ${PROJECT_SOURCE_DIR}/engine/include)
+# A mode sees the plugin SDK and nothing else of the engine (engine/sdk/include).
+set(INTERFERO_MODE_INCLUDE_DIR ${PROJECT_SOURCE_DIR}/engine/sdk/include)
 include(cmake/InterferoMode.cmake)
 
 if(INTERFERO_TESTS)
@@ -87,7 +88,9 @@ install(DIRECTORY ${INTERFERO_SHADER_DIR}/ DESTINATION ${CMAKE_INSTALL_BINDIR}/s
 # The public headers and the engine library (Interfero::engine): a mode needs only the plugin
 # headers (it never links the engine); a program of its own (a host, a tool) links the engine.
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/engine/include/interfero DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(TARGETS interfero_engine EXPORT InterferoTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+# The plugin SDK has an include root of its own, so that a mode's include path holds nothing else.
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/engine/sdk/include/interfero DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/interfero-mode-sdk)
+install(TARGETS interfero_engine interfero_core interfero_mode_sdk interfero_reference EXPORT InterferoTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(EXPORT InterferoTargets NAMESPACE Interfero:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Interfero)
 configure_package_config_file(cmake/InterferoConfig.cmake.in ${CMAKE_BINARY_DIR}/InterferoConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Interfero

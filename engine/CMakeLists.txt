@@ -1,7 +1,41 @@
-# The engine: GPU layer, frame graph, scene model, plugin loader, CPU optics reference, renderer.
-add_library(interfero_engine STATIC
+# The engine, as three libraries with one-way dependencies (OVERVIEW.md):
+#   interfero_mode_sdk   the plugin SDK (header only): the C ABI and its C++ helper, its own include
+#                        root (sdk/include), so that a mode's include path holds nothing else;
+#   interfero_core       errors, paths and the scene's data (volume, camera, transfer function, index
+#                        map, medium, slicer, bricks, phantoms): no Vulkan, no glslang; io/ and the
+#                        fuzzers link only this;
+#   interfero_engine     the GPU layer, the frame graph, the plugin loader and the renderer;
+# and interfero_reference, the CPU references (optics/reference_*) that the tests and `bench --sweep`
+# link and the engine does not.
+add_library(interfero_mode_sdk INTERFACE)
+target_include_directories(interfero_mode_sdk INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/sdk/include>
+                           $<INSTALL_INTERFACE:include/interfero-mode-sdk>)
+target_link_libraries(interfero_mode_sdk INTERFACE nlohmann_json::nlohmann_json)
+set_target_properties(interfero_mode_sdk PROPERTIES EXPORT_NAME mode_sdk)
+add_library(Interfero::mode_sdk ALIAS interfero_mode_sdk)
+
+add_library(interfero_core STATIC
   src/core/error.cpp
   src/core/paths.cpp
+  src/scene/volume.cpp
+  src/scene/texels.cpp
+  src/scene/camera.cpp
+  src/scene/transfer_function.cpp
+  src/scene/index_map.cpp
+  src/scene/medium.cpp
+  src/scene/slicer.cpp
+  src/scene/brick_layout.cpp
+  src/scene/phantom.cpp
+  src/scene/scene.cpp)
+target_include_directories(interfero_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                           $<INSTALL_INTERFACE:include> PRIVATE src)
+target_link_libraries(interfero_core PUBLIC glm::glm fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json
+                      PRIVATE $<BUILD_INTERFACE:interfero_warnings>)
+target_compile_definitions(interfero_core PUBLIC GLM_FORCE_XYZW_ONLY)
+set_target_properties(interfero_core PROPERTIES EXPORT_NAME core)
+add_library(Interfero::core ALIAS interfero_core)
+
+add_library(interfero_engine STATIC
   src/gpu/context.cpp
   src/gpu/resources.cpp
   src/gpu/host_memory.cpp
@@ -10,17 +44,6 @@ add_library(interfero_engine STATIC
   src/graph/frame_graph.cpp
   src/plugin/mode_registry.cpp
   src/plugin/mode_schema.cpp
-  src/scene/volume.cpp
-  src/scene/camera.cpp
-  src/scene/transfer_function.cpp
-  src/scene/index_map.cpp
-  src/scene/medium.cpp
-  src/scene/slicer.cpp
-  src/scene/brick_layout.cpp
-  src/scene/phantom.cpp
-  src/scene/scene.cpp
-  src/optics/reference_dvr.cpp
-  src/optics/reference_opd.cpp
   src/render/volume_texture.cpp
   src/render/occupancy.cpp
   src/render/channel_program.cpp
@@ -32,13 +55,18 @@ add_library(interfero_engine STATIC
 target_include_directories(interfero_engine PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                            $<INSTALL_INTERFACE:include> PRIVATE src)
 target_link_libraries(interfero_engine
-  PUBLIC Vulkan::Vulkan glm::glm fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json
+  PUBLIC interfero_core interfero_mode_sdk Vulkan::Vulkan
   PRIVATE glslang::glslang glslang::SPIRV glslang::glslang-default-resource-limits ${CMAKE_DL_LIBS} Threads::Threads
           $<BUILD_INTERFACE:interfero_warnings>)
-target_compile_definitions(interfero_engine PUBLIC GLM_FORCE_XYZW_ONLY)
 # Installed (and aliased in the tree) as Interfero::engine.
 set_target_properties(interfero_engine PROPERTIES EXPORT_NAME engine)
 add_library(Interfero::engine ALIAS interfero_engine)
+
+add_library(interfero_reference STATIC src/optics/reference_dvr.cpp src/optics/reference_opd.cpp)
+target_link_libraries(interfero_reference PUBLIC interfero_core PRIVATE $<BUILD_INTERFACE:interfero_warnings>)
+set_target_properties(interfero_reference PROPERTIES EXPORT_NAME reference)
+add_library(Interfero::reference ALIAS interfero_reference)
+
 # UBSan's vptr check needs the typeinfo of the classes it sees used; Debian builds glslang without
 # RTTI, so the one file that uses glslang's classes goes without that check.
 if(INTERFERO_SANITIZE OR INTERFERO_FUZZ)

@@ -3,7 +3,7 @@ add_library(interfero_io STATIC src/nrrd.cpp src/mrc.cpp src/raw_sidecar.cpp src
             src/tiff.cpp src/dicom.cpp src/dicom_dataset.cpp src/dicom_image.cpp src/dicom_codec.cpp
             src/metaimage.cpp)
 target_include_directories(interfero_io PUBLIC include)
-target_link_libraries(interfero_io PUBLIC interfero_engine PRIVATE PNG::PNG ZLIB::ZLIB OpenEXR::OpenEXR ${INTERFERO_FORMAT_LIBS}
+target_link_libraries(interfero_io PUBLIC interfero_core PRIVATE PNG::PNG ZLIB::ZLIB OpenEXR::OpenEXR ${INTERFERO_FORMAT_LIBS}
                       interfero_warnings)
 # Third-party headers are system headers: their warnings are not ours to fix under -Werror.
 target_include_directories(interfero_io SYSTEM PRIVATE ${NIFTI_INCLUDE_DIR} ${GDCM_INCLUDE_DIRS})

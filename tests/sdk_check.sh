@@ -13,7 +13,10 @@ cmake --install "$build" --prefix "$scratch/prefix" >/dev/null
 # own path (a clone in /src or ~/src/interfero) must not count.
 leaked=$(cd "$scratch/prefix" && find . -path '*src*')
 if [ -n "$leaked" ]; then echo "FAIL: src/ leaked into the SDK: $(echo "$leaked" | head -3 | tr '\n' ' ')" >&2; exit 1; fi
-test -f "$scratch/prefix/include/interfero/plugin/mode_abi.h"
+test -f "$scratch/prefix/include/interfero-mode-sdk/interfero/plugin/mode_abi.h"
+# A mode's include root (INTERFERO_MODE_INCLUDE_DIR) holds the plugin SDK and nothing else.
+extra=$(cd "$scratch/prefix/include/interfero-mode-sdk" && find . -type f ! -path './interfero/plugin/*')
+if [ -n "$extra" ]; then echo "FAIL: the mode SDK's include root holds more: $(echo "$extra" | head -3 | tr '\n' ' ')" >&2; exit 1; fi
 # The installed binary renders the built-in interference modes (their shared GLSL is installed too).
 "$scratch/prefix/bin/interfero" --validate render --mode pcvr --mode dicvr-mw --wavelength-point 4,4,2 --size 32x24 \
   --out "$scratch/installed-out" >"$scratch/installed.log" 2>&1 || { cat "$scratch/installed.log"; exit 1; }

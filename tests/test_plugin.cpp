@@ -115,7 +115,7 @@ TEST_CASE("the built-in modes describe their parameters, and a malformed schema 
   CHECK_THAT(bad.error().message, Catch::Contains("$.modes.pcvr.gian: unknown parameter (it takes wavelength, phase_rad"));
 
   // Schemas the host refuses, with the reason.
-  CHECK_THAT(plugin::ModeSchema::parse("{not json", "m").error().message, Catch::Contains("is not JSON"));
+  CHECK_THAT(plugin::ModeSchema::parse("{not json", "m").error().message, Catch::Contains("is not valid JSON"));
   CHECK_THAT(plugin::ModeSchema::parse(R"([{"name": "x", "type": "vector"}])", "m").error().message,
              Catch::Contains("unknown type vector"));
   CHECK_THAT(plugin::ModeSchema::parse(R"([{"name": "x", "type": "number", "range": [0, 1], "default": 3}])", "m").error().message,

@@ -497,13 +497,14 @@ TEST_CASE("viewer: 500 lens positions and 50 window sizes leave host and device 
   CHECK(moved.records == warm.records);
   // Back at the first size after 50 others: no more images (a drag holds one more: the lens's last
   // position's, through one frame), the same graph state; device memory within 4 MiB of it
-  // (measured: 1.3 MiB more), pipelines at their cap (16 ray-cast, 16 pass) or below.
+  // (measured: 1.3 MiB more), pipelines at their cap (16 ray-cast, 16 pass, 4 lens-compositor) or
+  // below.
   for (const MemoryLine* m : {&sized1, &sized2, &end}) {
     CHECK(m->images <= warm.images);
     CHECK(m->buffers <= warm.buffers);
     CHECK(m->records == warm.records);
     CHECK(m->device_kib <= warm.device_kib + 4 * 1024);
-    CHECK(m->pipelines <= 32);
+    CHECK(m->pipelines <= 36);
   }
   // The host. Positions cost nothing (5.5 MB each before the pool: 2.7 GB here; 0 measured now).
   // Sizes cost their pipelines up to the cap, and then nothing more: measured +11 MiB after the

@@ -32,6 +32,7 @@ add_library(interfero_imgui_backends STATIC ${IMGUI_BACKENDS_DIR}/imgui_impl_glf
 target_include_directories(interfero_imgui_backends SYSTEM PUBLIC /usr/include/imgui PRIVATE /usr/include/imgui/backends)
 target_link_libraries(interfero_imgui_backends PUBLIC ${IMGUI_LIBRARY} ${STB_LIBRARY} glfw Vulkan::Vulkan)
 
-add_library(interfero_viewer STATIC viewer/viewer.cpp viewer/presenter.cpp
+add_library(interfero_viewer STATIC viewer/viewer.cpp viewer/presenter.cpp viewer/viewer_model.cpp
+            viewer/interaction.cpp viewer/panel.cpp viewer/script.cpp
             viewer/curve_editor.cpp viewer/slicer_view.cpp)
 target_link_libraries(interfero_viewer PUBLIC interfero_session PRIVATE interfero_imgui_backends interfero_warnings)

@@ -7,6 +7,12 @@
 // (RGBA8, what the viewer presents).
 layout(local_size_x = 8, local_size_y = 8) in;
 
+// Compiled in (render/composite_pass.cpp): the lens count, the flags (1 outline, 2 the display
+// image in B, G, R order) and the frame's size.
+#ifndef IFO_LENSES
+#error "composite.comp is compiled with IFO_LENSES, IFO_FLAGS, IFO_WIDTH and IFO_HEIGHT"
+#endif
+
 layout(binding = 0) uniform sampler2D context_image;
 layout(binding = 1) uniform sampler2D lens0;
 layout(binding = 2) uniform sampler2D lens1;
@@ -24,7 +30,7 @@ const int REGION_FULL = 0, REGION_CIRCLE = 2;
 
 // (a storage buffer: composite_pass.cpp says why)
 layout(std430, binding = 15) readonly buffer CompositeParams {
-  ivec4 counts;        // lenses, width, height, flags: 1 outline, 2 the display image in B, G, R order
+  ivec4 counts;        // (lenses, width, height, flags: the defines above are what the shader uses)
   vec4 outline;        // rgb, half width (pixels)
   vec4 context_range;  // the context's display range: lo, hi
   vec4 region[kMaxLenses];  // x0, y0, x1, y1 (normalised)
@@ -51,7 +57,7 @@ vec3 normalised(vec3 v, vec2 range) {
 // Signed distance (pixels) from the pixel centre to lens k's outline: negative inside.
 float lens_distance(int k, vec2 px) {
   const vec4 g = P.region[k];
-  const float W = float(P.counts.y), H = float(P.counts.z);
+  const float W = float(IFO_WIDTH), H = float(IFO_HEIGHT);
   const float x0 = g.x * W, x1 = g.z * W, y0 = g.y * H, y1 = g.w * H;
   if (int(P.look[k].x) == REGION_CIRCLE) return length(px - vec2(0.5 * (x0 + x1), 0.5 * (y0 + y1))) - 0.5 * (y1 - y0);
   const vec2 q = abs(px - vec2(0.5 * (x0 + x1), 0.5 * (y0 + y1))) - vec2(0.5 * (x1 - x0), 0.5 * (y1 - y0));
@@ -67,7 +73,7 @@ float lens_weight(int k, vec2 px) {
   if (int(P.look[k].x) == REGION_FULL) return 1.0;
   if (!has_size(k)) return 0.0;  // a lens of zero size shows nothing
   const float d = lens_distance(k, px);
-  const float f = P.look[k].y * float(P.counts.z);
+  const float f = P.look[k].y * float(IFO_HEIGHT);
   if (f <= 0.0) return d < 0.0 ? 1.0 : 0.0;
   const float t = clamp(-d / f, 0.0, 1.0);
   return t * t * (3.0 - 2.0 * t);
@@ -80,16 +86,16 @@ float srgb(float linear) {
 
 void main() {
   const ivec2 p = ivec2(gl_GlobalInvocationID.xy);
-  if (p.x >= P.counts.y || p.y >= P.counts.z) return;
+  if (p.x >= IFO_WIDTH || p.y >= IFO_HEIGHT) return;
   const vec2 px = vec2(p) + 0.5;
   vec3 c = normalised(texelFetch(context_image, p, 0).rgb, P.context_range.xy);
-  for (int k = 0; k < P.counts.x; ++k) {
+  for (int k = 0; k < IFO_LENSES; ++k) {
     const float w = lens_weight(k, px);
     if (w <= 0.0) continue;
     c = (1.0 - w) * c + w * normalised(lens_texel(k, p).rgb, P.look[k].zw);
   }
-  if ((P.counts.w & 1) != 0)
-    for (int k = 0; k < P.counts.x; ++k) {
+  if ((IFO_FLAGS & 1) != 0)
+    for (int k = 0; k < IFO_LENSES; ++k) {
       if (!has_size(k)) continue;
       const float d = abs(lens_distance(k, px));
       if (d < P.outline.w + 0.5) {
@@ -99,5 +105,5 @@ void main() {
     }
   imageStore(composed, p, vec4(c, 1.0));
   const vec3 e = vec3(srgb(c.r), srgb(c.g), srgb(c.b));
-  imageStore(display, p, (P.counts.w & 2) != 0 ? vec4(e.bgr, 1.0) : vec4(e, 1.0));
+  imageStore(display, p, (IFO_FLAGS & 2) != 0 ? vec4(e.bgr, 1.0) : vec4(e, 1.0));
 }

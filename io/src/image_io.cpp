@@ -120,7 +120,11 @@ Result<PngImage> read_png(const fs::path& file) {
 Status write_exr(const fs::path& file, int width, int height, const std::vector<ImageChannel>& channels,
                  const std::map<std::string, std::string>& attributes, const std::vector<fs::path>& protected_inputs) {
   IFO_TRY_STATUS(check_protected(file, protected_inputs));
+  for (const auto& ch : channels)
+    IFO_CHECK(ch.values.size() == size_t(width) * height, "EXR channel {} has {} values for {}x{}", ch.name,
+              ch.values.size(), width, height);
   const fs::path tmp = file.string() + ".part";
+  // OpenEXR reports failures by throwing: this one spot turns them into a value.
   try {
     Imf::Header header(width, height);
     header.compression() = Imf::ZIP_COMPRESSION;
@@ -131,15 +135,11 @@ Status write_exr(const fs::path& file, int width, int height, const std::vector<
     }
     Imf::FrameBuffer fb;
     for (const auto& ch : channels) {
-      IFO_CHECK(ch.values.size() == size_t(width) * height, "EXR channel {} has {} values for {}x{}", ch.name,
-                ch.values.size(), width, height);
       fb.insert(ch.name, Imf::Slice(Imf::FLOAT, (char*)ch.values.data(), sizeof(float), sizeof(float) * width));
     }
     Imf::OutputFile out(tmp.c_str(), header);
     out.setFrameBuffer(fb);
     out.writePixels(height);
-  } catch (const Failure&) {
-    throw;
   } catch (const std::exception& e) {
     std::error_code ec;
     fs::remove(tmp, ec);

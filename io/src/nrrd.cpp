@@ -1,3 +1,4 @@
+#include <interfero/core/parse_number.hpp>
 #include <interfero/io/nrrd.hpp>
 
 #include <zlib.h>
@@ -147,12 +148,9 @@ Result<scene::Volume> read_nrrd(const fs::path& file, ReadProgress* progress, st
   IFO_TRY(enc_s, need("encoding"));
   TypeInfo ti{};
   if (!parse_type(type_s, ti)) return input_error(fmt::format("{}: NRRD type '{}' is not supported", name, type_s));
-  int dim = 0;
-  try {
-    dim = std::stoi(dim_s);
-  } catch (...) {
-    return input_error(fmt::format("{}: dimension '{}' is not a number", name, dim_s));
-  }
+  const auto dim_n = parse_integer(dim_s);
+  if (!dim_n) return input_error(fmt::format("{}: dimension '{}' is not a number", name, dim_s));
+  const long long dim = *dim_n;
   if (dim != 3 && dim != 2)
     return input_error(fmt::format("{}: a {}-dimensional NRRD; Interfero reads 2-D scalar images and 3-D scalar volumes",
                                    name, dim));
@@ -229,12 +227,9 @@ Result<scene::Volume> read_nrrd(const fs::path& file, ReadProgress* progress, st
   if (file_size < data_offset) return input_error(fmt::format("{}: truncated", name));
   uint64_t available = file_size - data_offset;
   if (auto it = fields.find("byte skip"); it != fields.end()) {
-    long long skip = 0;
-    try {
-      skip = std::stoll(it->second);
-    } catch (...) {
-      return input_error(fmt::format("{}: byte skip '{}' is not a number", name, it->second));
-    }
+    const auto skip_n = parse_integer(it->second);
+    if (!skip_n) return input_error(fmt::format("{}: byte skip '{}' is not a number", name, it->second));
+    const long long skip = *skip_n;
     if (skip == -1 && enc == "raw") {
       if (available < bytes) return input_error(fmt::format("{}: truncated: {} data bytes, {} needed", name, available, bytes));
       data_offset += available - bytes;

@@ -1,3 +1,4 @@
+#include <interfero/core/json.hpp>
 #include <interfero/io/raw_sidecar.hpp>
 
 #include <nlohmann/json.hpp>
@@ -13,24 +14,18 @@
 namespace interfero::io {
 
 Result<std::filesystem::path> sidecar_data_file(const std::string& text, const std::filesystem::path& sidecar) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const std::exception& e) {
-    return input_error(fmt::format("{}: the sidecar is not valid JSON: {}", sidecar.string(), e.what()));
-  }
+  auto parsed = parse_json(text);
+  if (!parsed) return input_error(fmt::format("{}: the sidecar is {}", sidecar.string(), parsed.error().message));
+  nlohmann::json j = std::move(parsed).value();
   if (!j.is_object() || !j.contains("raw")) return std::filesystem::path();
   if (!j["raw"].is_string()) return input_error(fmt::format("{}: $.raw must be a file name", sidecar.string()));
   return sidecar.parent_path() / j["raw"].get<std::string>();
 }
 
 Result<scene::Volume> read_raw(const std::string& text, std::span<const std::byte> data, const std::string& name) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const std::exception& e) {
-    return input_error(fmt::format("{}: the sidecar is not valid JSON: {}", name, e.what()));
-  }
+  auto parsed = parse_json(text);
+  if (!parsed) return input_error(fmt::format("{}: the sidecar is {}", name, parsed.error().message));
+  nlohmann::json j = std::move(parsed).value();
   if (!j.is_object()) return input_error(fmt::format("{}: the sidecar must be a JSON object", name));
   for (const auto& [k, v] : j.items())
     if (k != "raw" && k != "dims" && k != "type" && k != "endian" && k != "spacing" && k != "unit" && k != "header_bytes")

@@ -1,3 +1,4 @@
+#include <interfero/core/parse_number.hpp>
 #include <interfero/io/tiff.hpp>
 
 #include <spdlog/spdlog.h>
@@ -207,12 +208,7 @@ Result<scene::Volume> read_tiff_stack(const std::vector<TiffFile>& files, const 
   if (imagej) {
     const std::string unit = imagej_value(desc, "unit");
     const std::string spacing = imagej_value(desc, "spacing");
-    double sz = 0;
-    try {
-      sz = spacing.empty() ? 0.0 : std::stod(spacing);
-    } catch (const std::exception&) {
-      sz = 0;
-    }
+    const double sz = parse_double(spacing).value_or(0.0);  // (no spacing, or not a number: the pixel's)
     if (has_res) {
       v.spacing = {1.0 / xres, 1.0 / yres, std::isfinite(sz) && sz > 0 ? sz : 1.0 / xres};
       v.unit = unit.empty() || unit == "pixel" ? "voxel" : unit == "micron" || unit == "\\u00B5m" ? "um" : unit;

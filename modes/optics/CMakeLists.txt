@@ -10,8 +10,8 @@ add_custom_command(OUTPUT ${gen_dir}/optics_shaders.hpp
   DEPENDS ${embedded} ${CMAKE_SOURCE_DIR}/cmake/EmbedShaders.cmake
   COMMENT "embedding the scene channels' hooks")
 add_library(interfero_mode_optics STATIC src/scene_channels.cpp src/interference_cpu.cpp src/white_light.cpp ${gen_dir}/optics_shaders.hpp)
-target_include_directories(interfero_mode_optics PUBLIC include ${CMAKE_SOURCE_DIR}/engine/include PRIVATE ${gen_dir})
-target_link_libraries(interfero_mode_optics PUBLIC nlohmann_json::nlohmann_json PRIVATE interfero_warnings)
+target_include_directories(interfero_mode_optics PUBLIC include PRIVATE ${gen_dir})
+target_link_libraries(interfero_mode_optics PUBLIC interfero_mode_sdk PRIVATE interfero_warnings)
 target_compile_features(interfero_mode_optics PUBLIC cxx_std_20)
 set_target_properties(interfero_mode_optics PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
                                                      VISIBILITY_INLINES_HIDDEN ON)

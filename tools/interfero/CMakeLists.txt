@@ -1,6 +1,6 @@
 # The command line: render, view, bench, info, phantom, demo (the session and the viewer are ui/).
 add_executable(interfero main.cpp commands.cpp sweep.cpp bench_readers.cpp bench_table.cpp)
-target_link_libraries(interfero PRIVATE interfero_viewer interfero_session interfero_mode_optics CLI11::CLI11
+target_link_libraries(interfero PRIVATE interfero_viewer interfero_session interfero_reference interfero_mode_optics CLI11::CLI11
                       interfero_warnings)
 # Modes are loaded at run time; building the tool builds them too.
 get_property(_modes GLOBAL PROPERTY INTERFERO_MODES)

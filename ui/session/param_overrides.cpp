@@ -1,3 +1,5 @@
+#include <interfero/core/json.hpp>
+#include <interfero/core/parse_number.hpp>
 #include <interfero/ui/param_overrides.hpp>
 
 #include <interfero/ui/session.hpp>
@@ -42,12 +44,11 @@ Result<std::vector<ParamOverride>> optics_aliases(const RenderOptions& r) {
     std::smatch m;
     if (!std::regex_match(r.shear, m, re))
       return input_error(fmt::format("--shear '{}': expected AMOUNT[,ANGLE_DEG], e.g. 0.5,45", r.shear));
-    try {
-      out.push_back({"", "shear_voxels", std::stod(m[1]), "--shear"});
-      if (m[3].matched) out.push_back({"", "shear_angle_deg", std::stod(m[3]), "--shear"});
-    } catch (...) {
-      return input_error(fmt::format("--shear '{}': not a number", r.shear));
-    }
+    const auto amount = parse_double(m[1].str());
+    const auto angle = m[3].matched ? parse_double(m[3].str()) : std::optional<double>(0.0);
+    if (!amount || !angle) return input_error(fmt::format("--shear '{}': not a number", r.shear));
+    out.push_back({"", "shear_voxels", *amount, "--shear"});
+    if (m[3].matched) out.push_back({"", "shear_angle_deg", *angle, "--shear"});
   }
   return out;
 }
@@ -62,11 +63,8 @@ Result<ParamOverride> parse_param(const std::string& text) {
   o.flag = "--param " + text;
   o.lenses = true;
   const std::string value = text.substr(eq + 1);
-  try {
-    o.value = nlohmann::json::parse(value);
-  } catch (...) {
-    o.value = value;  // a bare word: a string
-  }
+  auto parsed = parse_json(value);
+  o.value = parsed ? std::move(parsed).value() : nlohmann::json(value);  // (a bare word: a string)
   return o;
 }
 

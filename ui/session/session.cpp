@@ -1,3 +1,4 @@
+#include <interfero/core/parse_number.hpp>
 #include <interfero/ui/session.hpp>
 
 #include <interfero/ui/assets.hpp>
@@ -25,7 +26,7 @@ Result<std::array<int, 2>> parse_size(const std::string& s) {
   static const std::regex re(R"(^(\d{1,5})x(\d{1,5})$)");
   std::smatch m;
   if (!std::regex_match(s, m, re)) return input_error(fmt::format("--size '{}': expected WxH, e.g. 640x480", s));
-  int w = std::stoi(m[1]), h = std::stoi(m[2]);
+  const int w = int(*parse_integer(m[1].str())), h = int(*parse_integer(m[2].str()));  // (1 to 5 digits: the regex)
   if (w < 1 || h < 1 || w > 16384 || h > 16384)
     return input_error(fmt::format("--size '{}': each side must be 1 to 16384 pixels", s));
   return std::array<int, 2>{w, h};

@@ -345,10 +345,10 @@ void Context::submit_and_wait(const std::function<void(VkCommandBuffer)>& record
   submit_and_wait(cb);
 }
 
-uint32_t Context::find_memory_type(uint32_t type_bits, VkMemoryPropertyFlags props) const {
+std::optional<uint32_t> Context::find_memory_type(uint32_t type_bits, VkMemoryPropertyFlags props) const {
   for (uint32_t i = 0; i < memory_props_.memoryTypeCount; ++i)
     if ((type_bits & (1u << i)) && (memory_props_.memoryTypes[i].propertyFlags & props) == props) return i;
-  throw Failure(internal_error("no Vulkan memory type with the required properties"));
+  return std::nullopt;
 }
 
 size_t Context::validation_message_count() const {

@@ -36,13 +36,12 @@ bool allocate_imported(Context& ctx, const VkMemoryRequirements& req, VkMemoryPr
     m.release();
     return false;
   }
-  uint32_t type = UINT32_MAX;
-  try {
-    type = ctx.find_memory_type(req.memoryTypeBits & hp.memoryTypeBits, props);
-  } catch (const Failure&) {
+  const std::optional<uint32_t> found = ctx.find_memory_type(req.memoryTypeBits & hp.memoryTypeBits, props);
+  if (!found) {  // (no importable type: the caller allocates ordinary memory)
     m.release();
     return false;
   }
+  const uint32_t type = *found;
   VkImportMemoryHostPointerInfoEXT imp{VK_STRUCTURE_TYPE_IMPORT_MEMORY_HOST_POINTER_INFO_EXT};
   imp.handleType = kHostHandle;
   imp.pHostPointer = m.ptr;

@@ -43,7 +43,9 @@ Buffer Buffer::create(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage,
   } else {
     VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
     ai.allocationSize = req.size;
-    ai.memoryTypeIndex = ctx.find_memory_type(req.memoryTypeBits, props);
+    const std::optional<uint32_t> type = ctx.find_memory_type(req.memoryTypeBits, props);
+    if (!type) throw Failure(internal_error("no Vulkan memory type for a buffer with the required properties"));
+    ai.memoryTypeIndex = *type;
     IFO_VK(vkAllocateMemory(b.device_, &ai, nullptr, &b.memory_));
   }
   b.memory_bytes_ = b.host_ ? b.host_bytes_ : req.size;
@@ -79,11 +81,9 @@ Buffer Buffer::wrap_host(Context& ctx, const void* data, VkDeviceSize size, VkBu
   ai.pNext = &imp;
   ai.allocationSize = (std::max(size, req.size) + align - 1) / align * align;
   const uint32_t bits = req.memoryTypeBits & hp.memoryTypeBits;
-  try {
-    ai.memoryTypeIndex = ctx.find_memory_type(bits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT);
-  } catch (const Failure&) {
-    return {};
-  }
+  const std::optional<uint32_t> type = ctx.find_memory_type(bits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT);
+  if (!type) return {};
+  ai.memoryTypeIndex = *type;
   if (vkAllocateMemory(b.device_, &ai, nullptr, &b.memory_) != VK_SUCCESS) return {};
   b.memory_bytes_ = ai.allocationSize;
   g_device_bytes += b.memory_bytes_;
@@ -163,7 +163,9 @@ Image Image::create(Context& ctx, const ImageDesc& desc) {
   } else {
     VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
     ai.allocationSize = req.size;
-    ai.memoryTypeIndex = ctx.find_memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+    const std::optional<uint32_t> type = ctx.find_memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+    if (!type) throw Failure(internal_error("no device-local Vulkan memory type for an image"));
+    ai.memoryTypeIndex = *type;
     if (VkResult r = vkAllocateMemory(im.device_, &ai, nullptr, &im.memory_); r != VK_SUCCESS)
       throw Failure(internal_error(fmt::format("cannot allocate {} MiB of device memory for an image: {}",
                                                req.size >> 20, vk_result_name(r))));

@@ -16,7 +16,7 @@ double sample_trilinear(const scene::Volume& v, double x, double y, double z) {
     i1[a] = std::clamp<int64_t>(int64_t(f) + 1, 0, v.dims[a] - 1);
   }
   auto at = [&](int64_t ix, int64_t iy, int64_t iz) {
-    return render::stored_texel(v, uint64_t((iz * v.dims[1] + iy) * v.dims[0] + ix));
+    return scene::stored_texel(v, uint64_t((iz * v.dims[1] + iy) * v.dims[0] + ix));
   };
   const double c00 = at(i0[0], i0[1], i0[2]) * (1 - w[0]) + at(i1[0], i0[1], i0[2]) * w[0];
   const double c10 = at(i0[0], i1[1], i0[2]) * (1 - w[0]) + at(i1[0], i1[1], i0[2]) * w[0];
@@ -47,7 +47,7 @@ bool intersect_box(const glm::dvec3& o, const glm::dvec3& d, const std::array<do
 
 std::vector<double> reference_dvr(const scene::Volume& v, const scene::VolumeStats& stats,
                                   const scene::TransferFunction& tf, const ReferenceSettings& s) {
-  const auto norm = render::normalisation(v, stats);
+  const auto norm = scene::normalisation(v, stats);
   const auto extent = v.extent();
   const double min_sp = v.min_spacing();
   const double step = s.step_voxels * min_sp;

@@ -10,7 +10,7 @@
 namespace interfero::optics {
 
 ExactOpd::ExactOpd(const scene::Volume& v, const scene::VolumeStats& stats, const scene::IndexMap& f)
-    : v_(v), norm_(render::normalisation(v, stats)), f_(f), kinks_(f.kinks()) {
+    : v_(v), norm_(scene::normalisation(v, stats)), f_(f), kinks_(f.kinks()) {
   // The clamp of t to [0, 1] is a kink too.
   kinks_.push_back(0.0);
   kinks_.push_back(1.0);
@@ -32,7 +32,7 @@ double ExactOpd::piece(const glm::dvec3& o, const glm::dvec3& d, double a, doubl
   for (int c = 0; c < 8; ++c) {
     int64_t idx[3];
     for (int ax = 0; ax < 3; ++ax) idx[ax] = std::clamp<int64_t>(i0[ax] + ((c >> ax) & 1), 0, v_.dims[ax] - 1);
-    const double t = render::stored_texel(v_, uint64_t((idx[2] * v_.dims[1] + idx[1]) * v_.dims[0] + idx[0])) * norm_.scale +
+    const double t = scene::stored_texel(v_, uint64_t((idx[2] * v_.dims[1] + idx[1]) * v_.dims[0] + idx[0])) * norm_.scale +
                      norm_.offset;
     lo = std::min(lo, t);
     hi = std::max(hi, t);

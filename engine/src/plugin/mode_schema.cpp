@@ -1,3 +1,4 @@
+#include <interfero/core/json.hpp>
 #include <interfero/plugin/mode_schema.hpp>
 
 #include <fmt/format.h>
@@ -19,12 +20,9 @@ Result<ModeSchema> ModeSchema::parse(const char* text, const std::string& mode) 
   if (!text) return s;
   s.described_ = true;
   auto bad = [&](const std::string& why) { return input_error(fmt::format("mode {}: its parameter schema {}", mode, why)); };
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const std::exception& e) {
-    return bad(std::string("is not JSON: ") + e.what());
-  }
+  auto parsed = parse_json(text);
+  if (!parsed) return bad("is " + parsed.error().message);
+  const nlohmann::json j = std::move(parsed).value();
   if (!j.is_array()) return bad("is not a JSON array");
   for (size_t i = 0; i < j.size(); ++i) {
     const auto& e = j[i];

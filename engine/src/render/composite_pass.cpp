@@ -58,30 +58,49 @@ Status Renderer::Impl::add_composite(graph::FrameGraph& graph_, const FrameSetti
     std::copy(region, region + 4, p.region[k]);
     std::copy(look, look + 4, p.look[k]);
   }
-  if (!composite_pipeline) {
-    auto spirv = compiler.compile_compute_file(shader_dir() / "composite.comp", {});
+  // One pipeline per lens count, flags and frame size, which the shader takes as constants (as the
+  // modes' passes take IFO_WIDTH): its loops unroll, and a pixel of a frame without lenses does no
+  // lens work at all. (Measured on lavapipe, 2026-12-18: a λ change on screen in 77 ms with the
+  // counts read from the buffer, 40 with them compiled in.)
+  const int32_t shape[4] = {int32_t(lenses.size()), p.counts[3], s.width, s.height};
+  const uint64_t key = graph::hash_bytes(shape, sizeof shape);
+  gpu::ComputePipeline* pipeline = nullptr;
+  if (auto it = composite_pipelines.find(key); it != composite_pipelines.end()) {
+    it->second.last_used = frames;
+    pipeline = &it->second.pipeline;
+  } else {
+    const std::map<std::string, std::string> defines = {{"IFO_LENSES", std::to_string(lenses.size())},
+                                                        {"IFO_FLAGS", std::to_string(p.counts[3])},
+                                                        {"IFO_WIDTH", std::to_string(s.width)},
+                                                        {"IFO_HEIGHT", std::to_string(s.height)}};
+    auto spirv = compiler.compile_compute_file(shader_dir() / "composite.comp", defines);
     if (!spirv) return spirv.error();
     std::vector<gpu::BindingSlot> slots;
     for (uint32_t b = 0; b <= kMaxCompositeLenses; ++b) slots.push_back({b, gpu::BindingKind::SampledImage});
     slots.push_back({9, gpu::BindingKind::StorageImage});
     slots.push_back({10, gpu::BindingKind::StorageImage});
     slots.push_back({15, gpu::BindingKind::StorageBuffer});
-    composite_pipeline = gpu::ComputePipeline::create(ctx, spirv.value(), slots);
-    composite_params = gpu::Buffer::create(ctx, sizeof(CompositeParamsGpu), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+    auto [made, _] =
+        composite_pipelines.emplace(key, CachedPipeline{gpu::ComputePipeline::create(ctx, spirv.value(), slots), frames});
+    pipeline = &made->second.pipeline;
+    // (a frame size each: the window's and a drag's reduced sizes)
+    trim_pipelines(composite_pipelines, kMaxCompositePipelines, frames);
   }
+  if (!composite_params)
+    composite_params = gpu::Buffer::create(ctx, sizeof(CompositeParamsGpu), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
   graph::PassDesc pass;
   pass.name = kCompositePass;
   pass.inputs.push_back(plans[size_t(context)].output->color);
   for (size_t m : lenses) pass.inputs.push_back(plans[m].output->color);
   pass.outputs = {kCompositeImage, kCompositeDisplay};
-  pass.param_hash = graph::hash_bytes(&p, sizeof p);
+  pass.param_hash = graph::hash_bytes(&p, sizeof p, key);
   const int W = s.width, H = s.height;
   pass.bind_outputs = [&I, W, H] {
     const uint64_t a = I.bind_image(kCompositeImage, VK_FORMAT_R32G32B32A32_SFLOAT, W, H);
     const uint64_t b = I.bind_image(kCompositeDisplay, VK_FORMAT_R8G8B8A8_UNORM, W, H);
     return graph::hash_bytes(&b, sizeof b, a);
   };
-  pass.execute = [&I, inputs = pass.inputs, p, W, H] {
+  pass.execute = [&I, inputs = pass.inputs, p, W, H, pipeline] {
     std::vector<gpu::BindingValue> v;
     for (uint32_t b = 0; b <= kMaxCompositeLenses; ++b) {
       // (bindings past the last lens take the context: a layout needs every slot filled)
@@ -105,7 +124,7 @@ Status Renderer::Impl::add_composite(graph::FrameGraph& graph_, const FrameSetti
     params.buffer = I.composite_params.handle();
     params.range = sizeof p;
     v.push_back(params);
-    I.composite_pipeline->dispatch(I.cb, I.arena, v, uint32_t(W + 7) / 8, uint32_t(H + 7) / 8, 1);
+    pipeline->dispatch(I.cb, I.arena, v, uint32_t(W + 7) / 8, uint32_t(H + 7) / 8, 1);
     I.barrier();
   };
   graph_.add_pass(std::move(pass));

@@ -47,7 +47,7 @@ ResourceStats Renderer::resource_stats() const {
   st.image_bytes = impl_->images.bytes();
   st.buffers = impl_->readback.allocated();
   st.buffer_bytes = impl_->readback.bytes();
-  st.pipelines = impl_->raycast_pipelines.size() + impl_->pass_pipelines.size();
+  st.pipelines = impl_->raycast_pipelines.size() + impl_->pass_pipelines.size() + impl_->composite_pipelines.size();
   st.graph_records = graph_.records();
   return st;
 }

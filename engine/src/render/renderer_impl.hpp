@@ -104,6 +104,7 @@ struct ImageShape {
 // pipeline holds about 3-5 MB of host memory (its JIT code), so the cap is what bounds a long
 // session's growth: 16 of each covers the four sizes of a drag for a few lenses' passes.
 constexpr size_t kMaxPipelines = 16;
+constexpr size_t kMaxCompositePipelines = 4;
 
 inline VkFormat pass_format(uint32_t f) { return f == IFO_FORMAT_R32F ? VK_FORMAT_R32_SFLOAT : VK_FORMAT_R32G32B32A32_SFLOAT; }
 
@@ -193,7 +194,7 @@ struct Renderer::Impl {
   static constexpr const char* kCompositePass = "ifo.composite";
   static constexpr const char* kCompositeImage = "ifo.composite.linear";
   static constexpr const char* kCompositeDisplay = "ifo.composite.display";
-  std::optional<gpu::ComputePipeline> composite_pipeline;
+  std::map<uint64_t, CachedPipeline> composite_pipelines;  // by lens count, flags and frame size
   gpu::Buffer composite_params;  // the compositor's parameters (composite_pass.cpp says why not uniforms)
   bool composited = false;  // the last frame ran the compositor (composite_display)
   // Runs the stale passes that reach `sinks`, then copies `read` (a subset) to read-back buffers.

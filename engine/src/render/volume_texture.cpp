@@ -10,25 +10,6 @@
 
 namespace interfero::render {
 
-double stored_texel(const scene::Volume& v, uint64_t i) {
-  switch (v.type) {
-    case scene::VoxelType::U8: return double(float(v.value(i) * 257.0 / 65535.0));
-    case scene::VoxelType::U16: return double(float(v.value(i) / 65535.0));
-    case scene::VoxelType::F32: return v.value(i);
-  }
-  return 0;
-}
-
-VolumeNormalisation normalisation(const scene::Volume& v, const scene::VolumeStats& s) {
-  VolumeNormalisation n;
-  const double range = s.max - s.min;
-  if (!(range > 0)) return n;  // constant volume: t = 0 everywhere
-  const double texel_unit = v.type == scene::VoxelType::U8 ? 255.0 : v.type == scene::VoxelType::U16 ? 65535.0 : 1.0;
-  n.scale = texel_unit / range;
-  n.offset = -s.min / range;
-  return n;
-}
-
 namespace {
 // Whether the device holds the volume as R32F texels (else R16_UNORM): float data unless quantised,
 // integer data when asked.

@@ -1,3 +1,4 @@
+#include <interfero/core/json.hpp>
 #include <interfero/scene/scene.hpp>
 
 #include <algorithm>
@@ -231,12 +232,9 @@ Status parse_lenses(const json& j, Scene& s) {
 }  // namespace
 
 Result<Scene> parse_scene(const std::string& text, const std::filesystem::path& base_dir) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    return input_error(fmt::format("$: not valid JSON: {}", e.what()));
-  }
+  auto parsed = parse_json<json>(text);
+  if (!parsed) return input_error("$: " + parsed.error().message);
+  const json j = std::move(parsed).value();
   IFO_TRY(r, ObjectReader::of(j, "$"));
   if (!r.has("interfero_scene")) return input_error("$.interfero_scene: missing (the scene format version, 1)");
   const json& ver = r.at("interfero_scene");

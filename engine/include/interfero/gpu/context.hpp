@@ -4,6 +4,8 @@
 
 #include <vulkan/vulkan.h>
 
+#include <optional>
+
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -65,7 +67,8 @@ class Context {
   // Releases a command buffer from begin_commands that the caller submitted itself.
   void free_commands(VkCommandBuffer cb);
 
-  uint32_t find_memory_type(uint32_t type_bits, VkMemoryPropertyFlags props) const;
+  // The first memory type among `type_bits` with `props`, or none (the caller decides what that means).
+  std::optional<uint32_t> find_memory_type(uint32_t type_bits, VkMemoryPropertyFlags props) const;
 
   // Validation messages of severity warning or error seen so far.
   size_t validation_message_count() const;

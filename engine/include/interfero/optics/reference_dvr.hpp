@@ -7,7 +7,7 @@
 #include <array>
 #include <vector>
 
-#include <interfero/render/volume_texture.hpp>
+#include <interfero/scene/texels.hpp>
 #include <interfero/scene/camera.hpp>
 #include <interfero/scene/slicer.hpp>
 

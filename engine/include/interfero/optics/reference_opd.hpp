@@ -13,7 +13,7 @@
 #include <array>
 #include <vector>
 
-#include <interfero/render/volume_texture.hpp>
+#include <interfero/scene/texels.hpp>
 #include <interfero/scene/camera.hpp>
 #include <interfero/scene/index_map.hpp>
 #include <interfero/scene/slicer.hpp>
@@ -43,7 +43,7 @@ class ExactOpd {
  private:
   double piece(const glm::dvec3& o, const glm::dvec3& d, double a, double b) const;
   const scene::Volume& v_;
-  render::VolumeNormalisation norm_;
+  scene::VolumeNormalisation norm_;
   const scene::IndexMap& f_;
   std::vector<double> kinks_;
   std::optional<scene::Slab> slab_;

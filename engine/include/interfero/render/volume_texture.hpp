@@ -16,13 +16,15 @@
 #include <interfero/gpu/resources.hpp>
 #include <interfero/render/occupancy.hpp>
 #include <interfero/scene/brick_layout.hpp>
+#include <interfero/scene/texels.hpp>
 #include <interfero/scene/volume.hpp>
 
 namespace interfero::render {
 
-struct VolumeNormalisation {
-  double scale = 0, offset = 0;  // t = texel * scale + offset
-};
+// (the texel values and their normalisation are the scene's: CPU code computes them too)
+using scene::VolumeNormalisation;
+using scene::normalisation;
+using scene::stored_texel;
 
 struct BrickBudget {
   uint64_t max_brick_bytes = 0;  // largest image; 0: the device's largest allocation
@@ -36,10 +38,6 @@ struct BrickBudget {
   // twice the bytes, and on lavapipe 12-20 % faster to filter (docs/numerics.md, "Storage").
   bool integers_as_float = false;
 };
-
-// The texel values the device stores for voxel `i` (what the filter interpolates), and the map.
-double stored_texel(const scene::Volume& v, uint64_t i);
-VolumeNormalisation normalisation(const scene::Volume& v, const scene::VolumeStats& stats);
 
 // What a volume will take on a device, before anything is allocated (for `info`).
 struct DevicePlan {

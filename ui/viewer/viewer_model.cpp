@@ -1,0 +1,315 @@
+#include "viewer_model.hpp"
+
+#include <interfero/io/image_io.hpp>
+#include <interfero/render/composite.hpp>
+#include <interfero/ui/phase_check.hpp>
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+
+namespace interfero::ui {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Writes `text` to `file` so that a crash mid-save leaves the old file whole: a sibling temporary,
+// flushed, then renamed over it (rename is atomic on one file system).
+Status save_atomically(const fs::path& file, const std::string& text) {
+  const fs::path part = file.string() + ".part";
+  {
+    std::ofstream f(part, std::ios::binary | std::ios::trunc);
+    f << text;
+    f.flush();
+    if (!f) return input_error(fmt::format("{}: cannot be written", part.string()));
+  }
+  std::error_code ec;
+  fs::rename(part, file, ec);
+  if (ec) return input_error(fmt::format("{}: cannot replace it ({})", file.string(), ec.message()));
+  return Ok{};
+}
+
+}  // namespace
+
+std::string ViewerModel::title() const {
+  return fmt::format("Interfero - {} - {}", scene_file_.empty() ? "default cell specimen" : scene_file_, s_.context);
+}
+
+const nlohmann::json* ViewerModel::context_params() const {
+  for (const auto& m : s_.scene.modes)
+    if (m.name == s_.context) return &m.params;
+  return nullptr;
+}
+
+nlohmann::json* ViewerModel::context_params_in(scene::Scene& sc) const {
+  for (auto& m : sc.modes)
+    if (m.name == s_.context) return &m.params;
+  return nullptr;
+}
+
+const plugin::ModeSchema* ViewerModel::schema_of(const std::string& mode) const {
+  auto loaded = s_.registry->load(mode);
+  return loaded ? &loaded.value()->schema() : nullptr;
+}
+
+nlohmann::json* ViewerModel::wavelength_points_in(scene::Scene& sc) const {
+  nlohmann::json* p = context_params_in(sc);
+  const plugin::ModeSchema* schema = schema_of(s_.context);
+  if (!p || !schema) return nullptr;
+  for (const auto& q : schema->params())
+    if (q.type == "screen_points") {
+      if (!p->contains(q.name) && q.default_value.is_array()) (*p)[q.name] = q.default_value;
+      if (!(*p)[q.name].is_array()) return nullptr;
+      return &(*p)[q.name];
+    }
+  return nullptr;
+}
+
+const nlohmann::json* ViewerModel::wavelength_points() const {
+  const nlohmann::json* p = context_params();
+  const plugin::ModeSchema* schema = schema_of(s_.context);
+  if (!p || !schema) return nullptr;
+  for (const auto& q : schema->params())
+    if (q.type == "screen_points") {
+      if (!p->contains(q.name)) return q.default_value.is_array() ? &q.default_value : nullptr;
+      return (*p)[q.name].is_array() ? &(*p)[q.name] : nullptr;
+    }
+  return nullptr;
+}
+
+int ViewerModel::lens_at(double x, double y) const {
+  const double u = x / std::max(1, window_w_), v = y / std::max(1, window_h_);
+  for (int i = int(s_.scene.lenses.size()) - 1; i >= 0; --i) {
+    const auto& l = s_.scene.lenses[size_t(i)];
+    if (l.circle) {
+      const double aspect = double(window_w_) / double(std::max(1, window_h_));
+      const double dx = (u - l.cx) * aspect, dy = v - l.cy;
+      if (dx * dx + dy * dy <= l.r * l.r) return i;
+    } else if (u >= l.x && u <= l.x + l.w && v >= l.y && v <= l.y + l.h) {
+      return i;
+    }
+  }
+  return -1;
+}
+
+int ViewerModel::wavelength_point_at(double x, double y) const {
+  const nlohmann::json* pts = wavelength_points();
+  if (!pts) return -1;
+  for (size_t i = 0; i < pts->size(); ++i) {
+    const double px = (*pts)[i][0].get<double>() * window_w_, py = (*pts)[i][1].get<double>() * window_h_;
+    if (std::hypot(px - x, py - y) <= 10.0) return int(i);
+  }
+  return -1;
+}
+
+// The renderer holds the context mode and one instance per lens (lens regions depend on the image
+// size through the circle's aspect, so they are rebuilt with it).
+Status ViewerModel::rebuild() {
+  // An edit that needs float texels (a sub-voxel shear) uploads the volume again first.
+  IFO_TRY_STATUS(s_.ensure_storage());
+  s_.renderer->clear_modes();
+  const nlohmann::json* params = context_params();
+  IFO_TRY(loaded, s_.registry->load(s_.context));
+  IFO_TRY_STATUS(s_.renderer->add_mode(*loaded, params ? params->dump() : "{}"));
+  for (const auto& l : s_.scene.lenses) {
+    IFO_TRY(lm, s_.registry->load(l.mode));
+    const IfoRegion region = l.circle ? render::circle_region(l.cx, l.cy, l.r, l.feather, s_.frame.width, s_.frame.height)
+                                      : render::rect_region(l.x, l.y, l.w, l.h, l.feather);
+    IFO_TRY_STATUS(s_.renderer->add_mode(*lm, l.params.dump(), region));
+  }
+  if (s_.scene.slicer) {
+    IFO_TRY(slab, scene::make_slab(*s_.scene.slicer, s_.volume.extent()));
+    s_.frame.slab = slab;
+  } else {
+    s_.frame.slab.reset();
+  }
+  s_.set_azimuth_offset(0);
+  dirty_ = true;
+  good_scene_ = s_.scene;
+  good_context_ = s_.context;
+  return Ok{};
+}
+
+Status ViewerModel::edit(const std::function<void(scene::Scene&)>& change, Edit how) {
+  change(s_.scene);
+  if (how == Edit::View) {
+    s_.set_azimuth_offset(0);
+    dirty_ = true;
+    return Ok{};
+  }
+  Status st = rebuild();
+  if (how == Edit::Checked || st.ok()) {
+    if (st.ok()) edit_error_.clear();
+    return st;
+  }
+  edit_error_ = st.error().message;
+  spdlog::error("{} (the edit is undone)", edit_error_);
+  s_.scene = good_scene_;
+  s_.context = good_context_;
+  if (Status again = rebuild(); !again.ok()) edit_error_ += "; the last good state fails too: " + again.error().message;
+  return Ok{};
+}
+
+Status ViewerModel::set_context(const std::string& mode) {
+  if (std::none_of(s_.scene.modes.begin(), s_.scene.modes.end(), [&](const auto& x) { return x.name == mode; }))
+    return input_error(fmt::format("the scene has no mode '{}'", mode));
+  const std::string before = s_.context;
+  s_.context = mode;
+  Status st = rebuild();
+  if (!st) {
+    s_.context = before;
+    if (Status again = rebuild(); !again.ok()) spdlog::error("{}", again.error().message);
+  }
+  return st;
+}
+
+Status ViewerModel::set_transfer_function(std::vector<scene::TfPoint> points) {
+  IFO_TRY(tf, scene::TransferFunction::create(std::move(points)));
+  s_.scene.transfer_function = tf;
+  s_.renderer->set_transfer_function(tf);
+  dirty_ = true;
+  return Ok{};
+}
+
+Status ViewerModel::set_index_map(std::vector<std::pair<double, double>> points) {
+  scene::IndexMapSpec spec;
+  spec.points = std::move(points);
+  IFO_TRY(m, resolve_index_map(spec, s_.medium, s_.stats));
+  s_.scene.index_map = spec;
+  s_.index_map = m;
+  s_.renderer->set_index_map(m);
+  dirty_ = true;
+  return Ok{};
+}
+
+Status ViewerModel::add_wavelength_point(double u, double v) {
+  if (!wavelength_points()) return input_error(fmt::format("the mode {} has no wavelength control points", s_.context));
+  if (wavelength_points()->size() >= 32) return input_error("at most 32 wavelength control points");
+  double lambda = 1.0, best = 1e300;
+  for (const auto& q : *wavelength_points()) {
+    const double d = std::hypot(q[0].get<double>() - u, q[1].get<double>() - v);
+    if (d < best) best = d, lambda = q[2].get<double>();
+  }
+  IFO_TRY_STATUS(edit(
+      [&](scene::Scene& sc) {
+        wavelength_points_in(sc)->push_back({std::clamp(u, 0.0, 1.0), std::clamp(v, 0.0, 1.0), lambda});
+      },
+      Edit::Checked));
+  spdlog::info("wavelength control point {} at ({:.3f}, {:.3f}), lambda {}", wavelength_points()->size(), u, v, lambda);
+  return Ok{};
+}
+
+Status ViewerModel::session_started() {
+  if (!shader_dir_.empty()) s_.renderer->set_shader_override_dir(shader_dir_);
+  histogram_ = scene::value_histogram(s_.volume, s_.stats, 128);
+  have_frame_ = false;
+  dirty_ = true;
+  return rebuild();
+}
+
+void ViewerModel::set_window(int width, int height) {
+  if (width != window_w_ || height != window_h_) dirty_ = true;
+  window_w_ = width;
+  window_h_ = height;
+}
+
+void ViewerModel::set_interacting(bool on) {
+  interacting_ = on;
+  if (on) last_input_ = Clock::now();
+  dirty_ = true;
+}
+
+void ViewerModel::refine_when_idle() {
+  if (interacting_ && Clock::now() - last_input_ > std::chrono::milliseconds(250)) {
+    interacting_ = false;
+    dirty_ = true;
+  }
+  if (!interacting_ && low_res_shown_) dirty_ = true;
+}
+
+void ViewerModel::adapt_drag_size(double frame_ms) {
+  if (!low_res_shown_) return;
+  if (frame_ms > 95 && drag_divisor_ < 4) ++drag_divisor_;
+  if (frame_ms < 50 && drag_divisor_ > 2) --drag_divisor_;
+}
+
+Status ViewerModel::compose(bool force) {
+  if (!dirty_ && !force && have_frame_) return Ok{};
+  // A reduced size while the user drags, full once idle: half a side to start, a third or a quarter
+  // when dragged frames take more than 95 ms on screen (10 frames/s), see adapt_drag_size.
+  const bool low = interacting_;
+  const int div = low ? drag_divisor_ : 1;
+  const int w = std::max(16, window_w_ / div), h = std::max(16, window_h_ / div);
+  if (w != s_.frame.width || h != s_.frame.height) {
+    s_.frame.width = w;
+    s_.frame.height = h;
+    IFO_TRY_STATUS(rebuild());
+  }
+  const auto t0 = Clock::now();
+  // The lenses are composited on the device and presented from there: nothing of the modes' images
+  // is read back while the window is open (a screenshot reads what it writes).
+  render::FrameOutputs out;
+  out.images = render::FrameOutputs::Images::None;
+  out.composite = true;
+  out.context = 0;  // (the context mode is added first, rebuild)
+  out.display_bgra = display_bgra_;
+  auto frame = s_.renderer->render(s_.frame, out);
+  if (!frame) {
+    // With hot reload, an edit that does not compile keeps the last good image and says why.
+    if (shader_dir_.empty() || !have_frame_) return frame.error();
+    if (render_error_ != frame.error().message) spdlog::error("{}", frame.error().message);
+    render_error_ = frame.error().message;
+    dirty_ = false;
+    return Ok{};
+  }
+  render_error_.clear();
+  render_ms_ = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  render_w_ = w;
+  render_h_ = h;
+  low_res_shown_ = low;
+  have_frame_ = true;
+  dirty_ = false;
+  return Ok{};
+}
+
+Status ViewerModel::screenshot(const fs::path& png) {
+  // The composed frame at full size (a drag's reduced frame is refined first).
+  if (low_res_shown_ || dirty_) {
+    interacting_ = false;
+    IFO_TRY_STATUS(compose(true));
+  }
+  // The same files as `render`'s composite: the lenses over the context mode, PNG and EXR. The
+  // frame is on the device: rendering it again with its images read back runs no pass.
+  IFO_TRY(frame, s_.renderer->render(s_.frame));
+  for (const auto& img : frame) warn_if_phase_lost(img);
+  IFO_TRY(rgba, device_composite(s_, frame));
+  fs::path exr = png;
+  exr.replace_extension(".exr");
+  IFO_TRY_STATUS(write_composite(s_, frame, rgba, png.has_parent_path() ? png.parent_path() : fs::path("."),
+                                 png.stem().string()));
+  spdlog::info("screenshot: {} and {}", png.string(), exr.string());
+  return Ok{};
+}
+
+Status ViewerModel::save_scene(const fs::path& file) {
+  for (const auto& in : s_.inputs)
+    if (io::same_file(in, file) && file.extension() != ".json")
+      return input_error(fmt::format("{}: is an input of this session, not a scene file", file.string()));
+  std::error_code ec;
+  if (file.has_parent_path()) fs::create_directories(file.parent_path(), ec);
+  // A scene file names its volume relative to its own folder (load_scene resolves it so): the path
+  // held here is relative to the working folder, so it is rewritten for where the file goes.
+  scene::Scene out = s_.scene;
+  if (!out.volume.file.empty()) {
+    const fs::path volume = fs::absolute(out.volume.file, ec), base = fs::absolute(file, ec).parent_path();
+    if (!ec) out.volume.file = volume.lexically_proximate(base).string();
+  }
+  IFO_TRY_STATUS(save_atomically(file, scene::scene_to_json(out).dump(2) + "\n"));
+  spdlog::info("saved the scene to {}", file.string());
+  return Ok{};
+}
+
+}  // namespace interfero::ui

@@ -1,0 +1,115 @@
+#pragma once
+// The viewer's model: the only code that edits the scene and the renderer. The panel, the mouse
+// and the script all change the scene through it (edit), and compose() turns the scene as it is
+// into the frame on the device: rendered at the window's size (reduced while the user drags), the
+// lenses composited by the renderer's compositor pass, nothing of the modes' images read back.
+#include <chrono>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include <interfero/ui/session.hpp>
+
+namespace interfero::ui {
+
+class ViewerModel {
+ public:
+  using Clock = std::chrono::steady_clock;
+  ViewerModel(Session& s, std::string scene_file, std::string shader_dir)
+      : s_(s), scene_file_(std::move(scene_file)), shader_dir_(std::move(shader_dir)) {}
+
+  // How an edit reaches the renderer:
+  //   View     the camera only: the next frame renders with it;
+  //   Modes    the modes are built again; a failure (a parameter out of range) is shown and undone;
+  //   Checked  the same, but a failure is returned and kept (a script's own change stops the script).
+  enum class Edit { View, Modes, Checked };
+  Status edit(const std::function<void(scene::Scene&)>& change, Edit how);
+  Status set_context(const std::string& mode);
+  Status set_transfer_function(std::vector<scene::TfPoint> points);
+  // `points`: (data value, f) as the scene file stores them.
+  Status set_index_map(std::vector<std::pair<double, double>> points);
+  // A new wavelength control point at (u, v) (normalised) with the λ of the nearest point: the image
+  // does not change until the new point gets its own λ.
+  Status add_wavelength_point(double u, double v);
+
+  // The session took a new scene (loaded behind the viewer's progress bar): start showing it.
+  Status session_started();
+  // The window's size in pixels: full frames are rendered at it.
+  void set_window(int width, int height);
+  // A drag is under way (frames at a reduced size) or has ended; after 0.25 s without input the
+  // next frame refines to full size.
+  void set_interacting(bool on);
+  void touch() { last_input_ = Clock::now(); }
+  void refine_when_idle();
+  // After a dragged frame shown in `frame_ms` (render, compose, present): the next one's size.
+  void adapt_drag_size(double frame_ms);
+  void invalidate() { dirty_ = true; }
+  // The window's images are B8G8R8A8 (render::FrameOutputs::display_bgra).
+  void set_display_bgra(bool on) { display_bgra_ = on; }
+
+  // Renders when something changed (or `force`); the frame stays on the device (shown()).
+  Status compose(bool force = false);
+  gpu::Image* shown() { return have_frame_ ? s_.renderer->composite_display() : nullptr; }
+  // The full-size frame's files: the composite (PNG and EXR), as `render` writes them.
+  Status screenshot(const std::filesystem::path& png);
+  Status save_scene(const std::filesystem::path& file);
+
+  // What the panel, the mouse and the script read.
+  const Session& session() const { return s_; }
+  Session& session_for_loading() { return s_; }
+  const scene::Scene& scene() const { return s_.scene; }
+  const std::string& context() const { return s_.context; }
+  const std::string& scene_file() const { return scene_file_; }
+  void set_scene_file(std::string f) { scene_file_ = std::move(f); }
+  std::string title() const;
+  const nlohmann::json* context_params() const;
+  const plugin::ModeSchema* schema_of(const std::string& mode) const;
+  // The context mode's screen points (its schema's first screen_points parameter: the control
+  // points of a multi-wavelength mode's λ, [x, y, λ] normalised), or null.
+  const nlohmann::json* wavelength_points() const;
+  // The context mode's parameters inside a scene being edited (the screen points created from the
+  // schema's default when absent), for edit()'s changes.
+  nlohmann::json* context_params_in(scene::Scene& sc) const;
+  nlohmann::json* wavelength_points_in(scene::Scene& sc) const;
+  // The lens under a window pixel (the last drawn wins), or -1.
+  int lens_at(double x, double y) const;
+  // The control point whose marker is within 10 pixels of a window pixel, or -1.
+  int wavelength_point_at(double x, double y) const;
+  const std::vector<uint64_t>& histogram() const { return histogram_; }
+  bool dirty() const { return dirty_; }
+  bool interacting() const { return interacting_; }
+  bool low_res_shown() const { return low_res_shown_; }
+  int frame_width() const { return render_w_; }
+  int frame_height() const { return render_h_; }
+  double render_ms() const { return render_ms_; }
+  int window_width() const { return window_w_; }
+  int window_height() const { return window_h_; }
+  const std::string& render_error() const { return render_error_; }
+  const std::string& edit_error() const { return edit_error_; }
+  bool has_frame() const { return have_frame_; }
+
+ private:
+  Status rebuild();
+  Session& s_;
+  std::string scene_file_, shader_dir_;
+  int window_w_ = 16, window_h_ = 16;
+  std::vector<uint64_t> histogram_;  // of the normalised data value, behind both editors' curves
+  bool have_frame_ = false;
+  bool display_bgra_ = false;
+  int render_w_ = 0, render_h_ = 0;
+  double render_ms_ = 0;
+  bool dirty_ = true;         // the scene changed: render again
+  bool interacting_ = false;  // a drag is under way: render at a reduced size
+  bool low_res_shown_ = false;
+  int drag_divisor_ = 2;
+  Clock::time_point last_input_ = Clock::now();
+  std::string render_error_;  // the last frame's error (a shader that does not compile): shown, not fatal
+  std::string edit_error_;    // why the last edit was refused: shown, not fatal
+  scene::Scene good_scene_;   // the scene and context mode of the last rebuild that succeeded
+  std::string good_context_;
+};
+
+}  // namespace interfero::ui
