@@ -7,10 +7,10 @@
 // (RGBA8, what the viewer presents).
 layout(local_size_x = 8, local_size_y = 8) in;
 
-// Compiled in (render/composite_pass.cpp): the lens count, the flags (1 outline, 2 the display
-// image in B, G, R order) and the frame's size.
+// Compiled in (render/composite_pass.cpp): the lens count and the flags (1 outline, 2 the display
+// image in B, G, R order). The frame's size is the output image's.
 #ifndef IFO_LENSES
-#error "composite.comp is compiled with IFO_LENSES, IFO_FLAGS, IFO_WIDTH and IFO_HEIGHT"
+#error "composite.comp is compiled with IFO_LENSES and IFO_FLAGS"
 #endif
 
 layout(binding = 0) uniform sampler2D context_image;
@@ -57,7 +57,7 @@ vec3 normalised(vec3 v, vec2 range) {
 // Signed distance (pixels) from the pixel centre to lens k's outline: negative inside.
 float lens_distance(int k, vec2 px) {
   const vec4 g = P.region[k];
-  const float W = float(IFO_WIDTH), H = float(IFO_HEIGHT);
+  const float W = float(imageSize(composed).x), H = float(imageSize(composed).y);
   const float x0 = g.x * W, x1 = g.z * W, y0 = g.y * H, y1 = g.w * H;
   if (int(P.look[k].x) == REGION_CIRCLE) return length(px - vec2(0.5 * (x0 + x1), 0.5 * (y0 + y1))) - 0.5 * (y1 - y0);
   const vec2 q = abs(px - vec2(0.5 * (x0 + x1), 0.5 * (y0 + y1))) - vec2(0.5 * (x1 - x0), 0.5 * (y1 - y0));
@@ -73,7 +73,7 @@ float lens_weight(int k, vec2 px) {
   if (int(P.look[k].x) == REGION_FULL) return 1.0;
   if (!has_size(k)) return 0.0;  // a lens of zero size shows nothing
   const float d = lens_distance(k, px);
-  const float f = P.look[k].y * float(IFO_HEIGHT);
+  const float f = P.look[k].y * float(imageSize(composed).y);
   if (f <= 0.0) return d < 0.0 ? 1.0 : 0.0;
   const float t = clamp(-d / f, 0.0, 1.0);
   return t * t * (3.0 - 2.0 * t);
@@ -86,7 +86,7 @@ float srgb(float linear) {
 
 void main() {
   const ivec2 p = ivec2(gl_GlobalInvocationID.xy);
-  if (p.x >= IFO_WIDTH || p.y >= IFO_HEIGHT) return;
+  if (any(greaterThanEqual(p, imageSize(composed)))) return;
   const vec2 px = vec2(p) + 0.5;
   vec3 c = normalised(texelFetch(context_image, p, 0).rgb, P.context_range.xy);
   for (int k = 0; k < IFO_LENSES; ++k) {

@@ -58,11 +58,12 @@ Status Renderer::Impl::add_composite(graph::FrameGraph& graph_, const FrameSetti
     std::copy(region, region + 4, p.region[k]);
     std::copy(look, look + 4, p.look[k]);
   }
-  // One pipeline per lens count, flags and frame size, which the shader takes as constants (as the
-  // modes' passes take IFO_WIDTH): its loops unroll, and a pixel of a frame without lenses does no
-  // lens work at all. (Measured on lavapipe, 2026-12-18: a λ change on screen in 77 ms with the
-  // counts read from the buffer, 40 with them compiled in.)
-  const int32_t shape[4] = {int32_t(lenses.size()), p.counts[3], s.width, s.height};
+  // One pipeline per lens count and flags, which the shader takes as constants: its loops unroll,
+  // and a pixel of a frame without lenses does no lens work at all. (Measured on lavapipe,
+  // 2026-12-18: a λ change on screen in 77 ms with the counts read from the buffer, 40 with them
+  // compiled in.) The frame's size it takes from its output image, so that a drag's reduced sizes
+  // compile nothing more.
+  const int32_t shape[2] = {int32_t(lenses.size()), p.counts[3]};
   const uint64_t key = graph::hash_bytes(shape, sizeof shape);
   gpu::ComputePipeline* pipeline = nullptr;
   if (auto it = composite_pipelines.find(key); it != composite_pipelines.end()) {
@@ -70,9 +71,7 @@ Status Renderer::Impl::add_composite(graph::FrameGraph& graph_, const FrameSetti
     pipeline = &it->second.pipeline;
   } else {
     const std::map<std::string, std::string> defines = {{"IFO_LENSES", std::to_string(lenses.size())},
-                                                        {"IFO_FLAGS", std::to_string(p.counts[3])},
-                                                        {"IFO_WIDTH", std::to_string(s.width)},
-                                                        {"IFO_HEIGHT", std::to_string(s.height)}};
+                                                        {"IFO_FLAGS", std::to_string(p.counts[3])}};
     auto spirv = compiler.compile_compute_file(shader_dir() / "composite.comp", defines);
     if (!spirv) return spirv.error();
     std::vector<gpu::BindingSlot> slots;
@@ -83,7 +82,6 @@ Status Renderer::Impl::add_composite(graph::FrameGraph& graph_, const FrameSetti
     auto [made, _] =
         composite_pipelines.emplace(key, CachedPipeline{gpu::ComputePipeline::create(ctx, spirv.value(), slots), frames});
     pipeline = &made->second.pipeline;
-    // (a frame size each: the window's and a drag's reduced sizes)
     trim_pipelines(composite_pipelines, kMaxCompositePipelines, frames);
   }
   if (!composite_params)

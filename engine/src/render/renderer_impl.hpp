@@ -194,7 +194,7 @@ struct Renderer::Impl {
   static constexpr const char* kCompositePass = "ifo.composite";
   static constexpr const char* kCompositeImage = "ifo.composite.linear";
   static constexpr const char* kCompositeDisplay = "ifo.composite.display";
-  std::map<uint64_t, CachedPipeline> composite_pipelines;  // by lens count, flags and frame size
+  std::map<uint64_t, CachedPipeline> composite_pipelines;  // by lens count and flags
   gpu::Buffer composite_params;  // the compositor's parameters (composite_pass.cpp says why not uniforms)
   bool composited = false;  // the last frame ran the compositor (composite_display)
   // Runs the stale passes that reach `sinks`, then copies `read` (a subset) to read-back buffers.
