@@ -147,7 +147,7 @@ int main(int argc, char** argv) {
   view->add_option("--storage", view_ro.storage, "Device storage of float data: auto, r16 or float (as for render)");
   view->add_option("--device-mb", view_ro.device_mb,
                    "Device memory the volume's bricks may hold at once, MB (as for render); a larger volume streams");
-  view->add_option("--script", vo.script, "Run the commands of FILE, one a frame (see tools/interfero/viewer/viewer.cpp)");
+  view->add_option("--script", vo.script, "Run the commands of FILE, one a frame (see ui/viewer/script.hpp)");
   view->add_option("--screenshot", vo.screenshot, "With --frames: write the last frame here (PNG and EXR) and exit");
   view->add_option("--frames", vo.frames, "Exit after N frames (0: when the window closes)");
   view->add_option("--window", vo.width, "Window width in pixels (default 1024; height 720)");

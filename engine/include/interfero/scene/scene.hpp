@@ -91,7 +91,7 @@ struct Scene {
   CameraSpec camera;
   TransferFunction transfer_function = TransferFunction::default_tf();
   // False until a scene file names one: the default's t axis is then mapped onto [the medium's
-  // level, 1] (tools/interfero/session.cpp), so the medium and its noise stay transparent.
+  // level, 1] (ui/session/session.cpp), so the medium and its noise stay transparent.
   bool transfer_function_given = false;
   IndexMapSpec index_map;
   std::array<double, 3> background{0, 0, 0};
