@@ -57,7 +57,7 @@ VkDescriptorSet DescriptorArena::allocate(VkDescriptorSetLayout layout) {
   }
 }
 
-ComputePipeline ComputePipeline::create(Context& ctx, std::span<const uint32_t> spirv,
+Result<ComputePipeline> ComputePipeline::create(Context& ctx, std::span<const uint32_t> spirv,
                                         std::vector<BindingSlot> slots) {
   ComputePipeline p;
   p.device_ = ctx.device();
@@ -74,17 +74,17 @@ ComputePipeline ComputePipeline::create(Context& ctx, std::span<const uint32_t> 
   VkDescriptorSetLayoutCreateInfo lci{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
   lci.bindingCount = static_cast<uint32_t>(bindings.size());
   lci.pBindings = bindings.data();
-  IFO_VK(vkCreateDescriptorSetLayout(p.device_, &lci, nullptr, &p.set_layout_));
+  IFO_VK_TRY(vkCreateDescriptorSetLayout(p.device_, &lci, nullptr, &p.set_layout_));
   VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
   pli.setLayoutCount = 1;
   pli.pSetLayouts = &p.set_layout_;
-  IFO_VK(vkCreatePipelineLayout(p.device_, &pli, nullptr, &p.layout_));
+  IFO_VK_TRY(vkCreatePipelineLayout(p.device_, &pli, nullptr, &p.layout_));
 
   VkShaderModuleCreateInfo mci{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
   mci.codeSize = spirv.size() * sizeof(uint32_t);
   mci.pCode = spirv.data();
   VkShaderModule module = VK_NULL_HANDLE;
-  IFO_VK(vkCreateShaderModule(p.device_, &mci, nullptr, &module));
+  IFO_VK_TRY(vkCreateShaderModule(p.device_, &mci, nullptr, &module));
   VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
   ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
   ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
@@ -93,7 +93,7 @@ ComputePipeline ComputePipeline::create(Context& ctx, std::span<const uint32_t> 
   ci.layout = p.layout_;
   VkResult r = vkCreateComputePipelines(p.device_, VK_NULL_HANDLE, 1, &ci, nullptr, &p.pipeline_);
   vkDestroyShaderModule(p.device_, module, nullptr);
-  IFO_VK(r);
+  IFO_VK_TRY(r);
   return p;
 }
 

@@ -258,7 +258,7 @@ void Image::readback(Context& ctx, std::span<std::byte> out) {
   std::memcpy(out.data(), staging.mapped(), size);
 }
 
-Sampler Sampler::create(Context& ctx, VkFilter filter) {
+Result<Sampler> Sampler::create(Context& ctx, VkFilter filter) {
   Sampler s;
   s.device_ = ctx.device();
   VkSamplerCreateInfo ci{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
@@ -269,7 +269,7 @@ Sampler Sampler::create(Context& ctx, VkFilter filter) {
   ci.addressModeV = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
   ci.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
   ci.maxLod = 0.0f;
-  IFO_VK(vkCreateSampler(s.device_, &ci, nullptr, &s.sampler_));
+  IFO_VK_TRY(vkCreateSampler(s.device_, &ci, nullptr, &s.sampler_));
   return s;
 }
 

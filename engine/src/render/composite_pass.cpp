@@ -79,9 +79,9 @@ Status Renderer::Impl::add_composite(graph::FrameGraph& graph_, const FrameSetti
     slots.push_back({9, gpu::BindingKind::StorageImage});
     slots.push_back({10, gpu::BindingKind::StorageImage});
     slots.push_back({15, gpu::BindingKind::StorageBuffer});
-    auto [made, _] =
-        composite_pipelines.emplace(key, CachedPipeline{gpu::ComputePipeline::create(ctx, spirv.value(), slots), frames});
-    pipeline = &made->second.pipeline;
+    IFO_TRY(made, gpu::ComputePipeline::create(ctx, spirv.value(), slots));
+    auto [kept, _] = composite_pipelines.emplace(key, CachedPipeline{std::move(made), frames});
+    pipeline = &kept->second.pipeline;
     trim_pipelines(composite_pipelines, kMaxCompositePipelines, frames);
   }
   if (!composite_params)

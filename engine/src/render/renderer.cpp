@@ -32,6 +32,10 @@ Renderer::~Renderer() = default;
 Result<std::unique_ptr<Renderer>> Renderer::create(gpu::Context& ctx) {
   std::unique_ptr<Renderer> r(new Renderer(ctx));
   r->impl_ = std::make_unique<Impl>(ctx);
+  IFO_TRY(linear, gpu::Sampler::create(ctx, VK_FILTER_LINEAR));
+  IFO_TRY(nearest, gpu::Sampler::create(ctx, VK_FILTER_NEAREST));
+  r->impl_->linear = std::move(linear);
+  r->impl_->nearest = std::move(nearest);
   r->impl_->host = plan_host();
   r->set_transfer_function(scene::TransferFunction::default_tf());
   r->set_index_map(scene::IndexMap());

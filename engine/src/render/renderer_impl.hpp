@@ -147,7 +147,7 @@ struct Renderer::Impl {
     }
   }
   gpu::DescriptorArena arena;
-  gpu::Sampler linear, nearest;
+  gpu::Sampler linear, nearest;  // (made by Renderer::create)
   std::optional<VolumeTexture> volume;
   BrickBudget budget;
   gpu::Buffer occupancy;  // one byte a cell, bit k for the frame's k-th empty map, four to a word
@@ -219,8 +219,6 @@ struct Renderer::Impl {
       : ctx(c),
         compiler({shader_dir()}),
         arena(c),
-        linear(gpu::Sampler::create(c, VK_FILTER_LINEAR)),
-        nearest(gpu::Sampler::create(c, VK_FILTER_NEAREST)),
         images([&c](const ImageShape& shape) { return make_graph_image(c, shape); },
                [](const ImageShape& shape) {
                  return uint64_t(shape.width) * uint64_t(shape.height) * gpu::Image::texel_size(shape.format);
@@ -376,7 +374,8 @@ struct Renderer::Impl {
                                            {7, gpu::BindingKind::UniformBuffer}};
     for (size_t i = 0; i < channels; ++i) slots.push_back({uint32_t(kFirstOutputBinding + i), gpu::BindingKind::StorageImage});
     if (skip) slots.push_back({6, gpu::BindingKind::StorageBuffer});
-    auto [it, _] = raycast_pipelines.emplace(key, CachedPipeline{gpu::ComputePipeline::create(ctx, spirv.value(), slots), frames});
+    IFO_TRY(made, gpu::ComputePipeline::create(ctx, spirv.value(), slots));
+    auto [it, _] = raycast_pipelines.emplace(key, CachedPipeline{std::move(made), frames});
     return &it->second.pipeline;
   }
 
@@ -417,7 +416,8 @@ struct Renderer::Impl {
     for (size_t i = 0; i < pass.outputs.size(); ++i) slots.push_back({b++, gpu::BindingKind::StorageImage});
     slots.push_back({14, gpu::BindingKind::UniformBuffer});  // IfoFrame (ifo_frame.glsl)
     if (!pass.params.empty()) slots.push_back({15, gpu::BindingKind::UniformBuffer});
-    auto [it, _] = pass_pipelines.emplace(key, CachedPipeline{gpu::ComputePipeline::create(ctx, spirv.value(), slots), frames});
+    IFO_TRY(made, gpu::ComputePipeline::create(ctx, spirv.value(), slots));
+    auto [it, _] = pass_pipelines.emplace(key, CachedPipeline{std::move(made), frames});
     return &it->second.pipeline;
   }
 };

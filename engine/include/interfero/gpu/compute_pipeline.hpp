@@ -5,6 +5,8 @@
 #include <vulkan/vulkan.h>
 
 #include <span>
+
+#include <interfero/core/error.hpp>
 #include <vector>
 
 namespace interfero::gpu {
@@ -48,7 +50,8 @@ class DescriptorArena {
 class ComputePipeline {
  public:
   ComputePipeline() = default;
-  static ComputePipeline create(Context& ctx, std::span<const uint32_t> spirv, std::vector<BindingSlot> slots);
+  // (a driver refusal is an error value; what was made before it is released)
+  static Result<ComputePipeline> create(Context& ctx, std::span<const uint32_t> spirv, std::vector<BindingSlot> slots);
   ~ComputePipeline();
   ComputePipeline(ComputePipeline&& o) noexcept { swap(o); }
   ComputePipeline& operator=(ComputePipeline&& o) noexcept {

@@ -8,6 +8,8 @@
 #include <span>
 #include <utility>
 
+#include <interfero/core/error.hpp>
+
 namespace interfero::gpu {
 
 class Context;
@@ -132,7 +134,7 @@ class Sampler {
  public:
   Sampler() = default;
   // Linear or nearest filtering, clamp to edge on every axis, unnormalised = false.
-  static Sampler create(Context& ctx, VkFilter filter);
+  static Result<Sampler> create(Context& ctx, VkFilter filter);
   ~Sampler();
   Sampler(Sampler&& o) noexcept { std::swap(device_, o.device_), std::swap(sampler_, o.sampler_); }
   Sampler& operator=(Sampler&& o) noexcept {

@@ -18,3 +18,13 @@ const char* vk_result_name(VkResult r);
           "Vulkan call {} failed: {} ({}:{})", #call, ::interfero::gpu::vk_result_name(ifo_vk_r_), \
           __FILE__, __LINE__)));                                                          \
   } while (0)
+
+// The same as a value, in a function that returns Result or Status: a driver's refusal (device
+// memory, an unsupported request) is the caller's to report, not an exception.
+#define IFO_VK_TRY(call)                                                                  \
+  do {                                                                                    \
+    VkResult ifo_vk_r_ = (call);                                                          \
+    if (ifo_vk_r_ != VK_SUCCESS)                                                          \
+      return ::interfero::internal_error(::fmt::format("Vulkan call {} failed: {} ({}:{})", #call, \
+                                                       ::interfero::gpu::vk_result_name(ifo_vk_r_), __FILE__, __LINE__)); \
+  } while (0)
