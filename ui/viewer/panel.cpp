@@ -1,6 +1,5 @@
 #include "panel.hpp"
 
-#include <GLFW/glfw3.h>
 #include <imgui.h>
 
 #include <spdlog/spdlog.h>
