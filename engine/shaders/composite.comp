@@ -30,7 +30,6 @@ const int REGION_FULL = 0, REGION_CIRCLE = 2;
 
 // (a storage buffer: composite_pass.cpp says why)
 layout(std430, binding = 15) readonly buffer CompositeParams {
-  ivec4 counts;        // (lenses, width, height, flags: the defines above are what the shader uses)
   vec4 outline;        // rgb, half width (pixels)
   vec4 context_range;  // the context's display range: lo, hi
   vec4 region[kMaxLenses];  // x0, y0, x1, y1 (normalised)

@@ -12,8 +12,8 @@ namespace interfero::render {
 namespace {
 
 // std430 mirror of CompositeParams in composite.comp.
+// (the lens count and the flags are compiled in, the frame's size is the output image's)
 struct CompositeParamsGpu {
-  int32_t counts[4];  // lenses, width, height, flags (1 outline, 2 display in B, G, R order)
   float outline[4];
   float context_range[4];
   float region[kMaxCompositeLenses][4];
@@ -41,11 +41,8 @@ Status Renderer::Impl::add_composite(graph::FrameGraph& graph_, const FrameSetti
     if (out.display_ranges.size() == plans.size()) return out.display_ranges[m];
     return {plans[m].output->lo, plans[m].output->hi};
   };
+  const int32_t flags = (out.composite_options.outline ? 1 : 0) | (out.display_bgra ? 2 : 0);
   CompositeParamsGpu p{};
-  p.counts[0] = int32_t(lenses.size());
-  p.counts[1] = s.width;
-  p.counts[2] = s.height;
-  p.counts[3] = (out.composite_options.outline ? 1 : 0) | (out.display_bgra ? 2 : 0);
   for (int c = 0; c < 3; ++c) p.outline[c] = out.composite_options.outline_rgb[c];
   p.outline[3] = float(out.composite_options.outline_px);
   const auto cr = range(size_t(context));
@@ -63,15 +60,11 @@ Status Renderer::Impl::add_composite(graph::FrameGraph& graph_, const FrameSetti
   // 2026-12-18: a λ change on screen in 77 ms with the counts read from the buffer, 40 with them
   // compiled in.) The frame's size it takes from its output image, so that a drag's reduced sizes
   // compile nothing more.
-  const int32_t shape[2] = {int32_t(lenses.size()), p.counts[3]};
+  const int32_t shape[2] = {int32_t(lenses.size()), flags};
   const uint64_t key = graph::hash_bytes(shape, sizeof shape);
-  gpu::ComputePipeline* pipeline = nullptr;
-  if (auto it = composite_pipelines.find(key); it != composite_pipelines.end()) {
-    it->second.last_used = frames;
-    pipeline = &it->second.pipeline;
-  } else {
+  IFO_TRY(pipeline, cached_pipeline(composite_pipelines, key, [&]() -> Result<gpu::ComputePipeline> {
     const std::map<std::string, std::string> defines = {{"IFO_LENSES", std::to_string(lenses.size())},
-                                                        {"IFO_FLAGS", std::to_string(p.counts[3])}};
+                                                        {"IFO_FLAGS", std::to_string(flags)}};
     auto spirv = compiler.compile_compute_file(shader_dir() / "composite.comp", defines);
     if (!spirv) return spirv.error();
     std::vector<gpu::BindingSlot> slots;
@@ -79,11 +72,8 @@ Status Renderer::Impl::add_composite(graph::FrameGraph& graph_, const FrameSetti
     slots.push_back({9, gpu::BindingKind::StorageImage});
     slots.push_back({10, gpu::BindingKind::StorageImage});
     slots.push_back({15, gpu::BindingKind::StorageBuffer});
-    IFO_TRY(made, gpu::ComputePipeline::create(ctx, spirv.value(), slots));
-    auto [kept, _] = composite_pipelines.emplace(key, CachedPipeline{std::move(made), frames});
-    pipeline = &kept->second.pipeline;
-    trim_pipelines(composite_pipelines, kMaxCompositePipelines, frames);
-  }
+    return gpu::ComputePipeline::create(ctx, spirv.value(), slots);
+  }));
   if (!composite_params)
     composite_params = gpu::Buffer::create(ctx, sizeof(CompositeParamsGpu), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
   graph::PassDesc pass;

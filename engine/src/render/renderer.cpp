@@ -561,6 +561,7 @@ void Renderer::Impl::run(graph::FrameGraph& graph_, const std::vector<std::strin
   I.readback.end_frame();
   trim_pipelines(I.raycast_pipelines, kMaxPipelines, I.frames);
   trim_pipelines(I.pass_pipelines, kMaxPipelines, I.frames);
+  trim_pipelines(I.composite_pipelines, kMaxCompositePipelines, I.frames);
   ++I.frames;
 }
 

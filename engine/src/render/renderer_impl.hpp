@@ -348,6 +348,19 @@ struct Renderer::Impl {
                          0, nullptr);
   }
 
+  // The pipeline `cache` holds under `key`, or the one `make` compiles, kept from now on (the least
+  // recently used ones are trimmed after the frame, run()).
+  template <class Make>
+  Result<gpu::ComputePipeline*> cached_pipeline(std::map<uint64_t, CachedPipeline>& cache, uint64_t key, Make&& make) {
+    if (auto it = cache.find(key); it != cache.end()) {
+      it->second.last_used = frames;
+      return &it->second.pipeline;
+    }
+    IFO_TRY(made, make());
+    auto [it, _] = cache.emplace(key, CachedPipeline{std::move(made), frames});
+    return &it->second.pipeline;
+  }
+
   // The fused loop for a cast's channels: ray_head.glsl, the channels' hooks and glue, ray_loop.glsl.
   Result<gpu::ComputePipeline*> raycast_pipeline(const ChannelProgram& prog, size_t channels, bool step_is_ref,
                                                  bool bare, bool slab, int brick_axis, bool skip) {
@@ -355,10 +368,7 @@ struct Renderer::Impl {
                            (uint32_t(brick_axis + 1) << 4);
     const uint64_t key = graph::hash_bytes(prog.glsl.data(), prog.glsl.size(), graph::hash_bytes(&flags, sizeof flags)) ^
                          (uint64_t(prog.params.size()) << 40);
-    if (auto it = raycast_pipelines.find(key); it != raycast_pipelines.end()) {
-      it->second.last_used = frames;
-      return &it->second.pipeline;
-    }
+    return cached_pipeline(raycast_pipelines, key, [&]() -> Result<gpu::ComputePipeline> {
     RayCastVariant variant;
     variant.step_is_ref = step_is_ref;
     variant.bare = bare;
@@ -374,9 +384,8 @@ struct Renderer::Impl {
                                            {7, gpu::BindingKind::UniformBuffer}};
     for (size_t i = 0; i < channels; ++i) slots.push_back({uint32_t(kFirstOutputBinding + i), gpu::BindingKind::StorageImage});
     if (skip) slots.push_back({6, gpu::BindingKind::StorageBuffer});
-    IFO_TRY(made, gpu::ComputePipeline::create(ctx, spirv.value(), slots));
-    auto [it, _] = raycast_pipelines.emplace(key, CachedPipeline{std::move(made), frames});
-    return &it->second.pipeline;
+    return gpu::ComputePipeline::create(ctx, spirv.value(), slots);
+    });
   }
 
   Result<gpu::ComputePipeline*> pass_pipeline(const IfoPlanBuilder::Pass& pass, int w, int h, int ow, int oh) {
@@ -385,10 +394,7 @@ struct Renderer::Impl {
                           int(force_float_float)};
     const uint64_t key = graph::hash_bytes(shape, sizeof shape, graph::hash_bytes(pass.source.data(), pass.source.size())) ^
                          override_stamp;
-    if (auto it = pass_pipelines.find(key); it != pass_pipelines.end()) {
-      it->second.last_used = frames;
-      return &it->second.pipeline;
-    }
+    return cached_pipeline(pass_pipelines, key, [&]() -> Result<gpu::ComputePipeline> {
     std::string source = pass.source;
     if (!override_dir.empty()) {
       const auto file = override_dir / std::filesystem::path(pass.source_name).filename();
@@ -416,9 +422,8 @@ struct Renderer::Impl {
     for (size_t i = 0; i < pass.outputs.size(); ++i) slots.push_back({b++, gpu::BindingKind::StorageImage});
     slots.push_back({14, gpu::BindingKind::UniformBuffer});  // IfoFrame (ifo_frame.glsl)
     if (!pass.params.empty()) slots.push_back({15, gpu::BindingKind::UniformBuffer});
-    IFO_TRY(made, gpu::ComputePipeline::create(ctx, spirv.value(), slots));
-    auto [it, _] = pass_pipelines.emplace(key, CachedPipeline{std::move(made), frames});
-    return &it->second.pipeline;
+    return gpu::ComputePipeline::create(ctx, spirv.value(), slots);
+    });
   }
 };
 
