@@ -50,8 +50,7 @@ Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::str
                                        img.height, img.rgba, img.display_lo, img.display_hi, {{"Software", "interfero"}},
                                        s.inputs));
       if (!s.scene.lenses.empty()) {
-        IFO_TRY(rgba, device_composite(s, images));
-        IFO_TRY_STATUS(write_composite(s, images, rgba, out_dir, "composite-" + num, false));
+        IFO_TRY_STATUS(write_composite(s, images, out_dir, "composite-" + num, false));
       }
     }
     spdlog::info("wrote {} turntable frames per mode to {}", turntable, out_dir);
@@ -69,8 +68,7 @@ Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::str
     spdlog::info("wrote {}/{}.png and .exr ({}x{})", out_dir, img.mode, img.width, img.height);
   }
   if (!s.scene.lenses.empty()) {
-    IFO_TRY(rgba, device_composite(s, images));
-    IFO_TRY_STATUS(write_composite(s, images, rgba, out_dir, "composite"));
+    IFO_TRY_STATUS(write_composite(s, images, out_dir, "composite"));
     spdlog::info("wrote {}/composite.png and .exr ({} lenses over {})", out_dir, s.scene.lenses.size(), s.context);
   }
   return check_validation(s);
@@ -362,8 +360,7 @@ Status cmd_demo(const GlobalOptions& g, const RenderOptions& r, const std::strin
   for (const auto& img : images)
     if (img.region.kind == IFO_REGION_FULL) IFO_TRY_STATUS(write_mode_outputs(s, img, out_dir, img.mode));
   if (!s.scene.lenses.empty()) {
-    IFO_TRY(rgba, device_composite(s, images));
-    IFO_TRY_STATUS(write_composite(s, images, rgba, out_dir, "composite"));
+    IFO_TRY_STATUS(write_composite(s, images, out_dir, "composite"));
   }
   BenchOptions b;
   b.frames = 10;

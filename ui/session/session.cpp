@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <memory>
+#include <algorithm>
 #include <regex>
 
 namespace interfero::ui {
@@ -595,39 +596,25 @@ render::FrameOutputs written_outputs(const Session& s) {
   return out;
 }
 
-namespace {
-
-// The context mode's image: the first full-frame one of the context mode.
-int context_index(const Session& s, const std::vector<render::ModeImage>& images) {
-  for (size_t i = 0; i < images.size(); ++i)
-    if (images[i].region.kind == IFO_REGION_FULL && images[i].mode == s.context) return int(i);
-  return -1;
-}
-
-}  // namespace
-
-Result<std::vector<float>> device_composite(Session& s, const std::vector<render::ModeImage>& images) {
+Status write_composite(Session& s, const std::vector<render::ModeImage>& images, const std::filesystem::path& dir,
+                       const std::string& stem, bool exr) {
+  // The context mode's image: the first full-frame one of the context mode.
+  const auto ci = std::find_if(images.begin(), images.end(), [&](const render::ModeImage& img) {
+    return img.region.kind == IFO_REGION_FULL && img.mode == s.context;
+  });
+  if (ci == images.end()) return internal_error("composite: the context mode rendered no image");
+  const render::ModeImage* context = &*ci;
   render::FrameOutputs out;
   out.images = render::FrameOutputs::Images::None;
   out.composite = true;
   out.read_composite = true;
-  out.context = context_index(s, images);
-  if (out.context < 0) return internal_error("composite: the context mode rendered no image");
+  out.context = int(ci - images.begin());
   for (const auto& img : images) out.display_ranges.push_back({img.display_lo, img.display_hi});
   IFO_TRY(frame, s.renderer->render(s.frame, out));
-  return std::move(frame.composite);
-}
-
-Status write_composite(const Session& s, const std::vector<render::ModeImage>& images, const std::vector<float>& rgba,
-                       const std::filesystem::path& dir, const std::string& stem, bool exr) {
-  const int ci = context_index(s, images);
-  if (ci < 0) return internal_error("composite: the context mode rendered no image");
-  const render::ModeImage* context = &images[size_t(ci)];
+  const std::vector<float>& rgba = frame.composite;
   std::vector<const render::ModeImage*> lenses;
   for (const auto& img : images)
     if (img.region.kind != IFO_REGION_FULL) lenses.push_back(&img);
-  if (rgba.size() != size_t(4) * context->width * context->height)
-    return internal_error("composite: the composite's size is not the frame's");
   std::string lens_list;
   for (const auto* l : lenses)
     lens_list += fmt::format("{}{} [{:.4f} {:.4f} {:.4f} {:.4f}] {}", lens_list.empty() ? "" : "; ", l->instance,

@@ -46,8 +46,7 @@ void Interaction::cursor(double x, double y) {
   const double W = std::max(1, m_.window_width()), H = std::max(1, m_.window_height());
   if (panning_) {
     // The specimen follows the mouse: pan is in image heights, the image fills the window.
-    (void)m_.edit([&](scene::Scene& sc) { sc.camera.pan = {sc.camera.pan[0] + dx / H, sc.camera.pan[1] + dy / H}; },
-                  Edit::View);
+    m_.pan(dx / H, dy / H);
     return;
   }
   if (drag_point_ >= 0) {
@@ -81,14 +80,7 @@ void Interaction::cursor(double x, double y) {
         Edit::Modes);
     return;
   }
-  // Orbit: 0.4 degree a pixel.
-  (void)m_.edit(
-      [&](scene::Scene& sc) {
-        sc.camera.view.clear();
-        sc.camera.azimuth_deg -= 0.4 * dx;
-        sc.camera.elevation_deg = std::clamp(sc.camera.elevation_deg + 0.4 * dy, -89.0, 89.0);
-      },
-      Edit::View);
+  m_.orbit(-0.4 * dx, 0.4 * dy);  // 0.4 degree a pixel
 }
 
 void Interaction::scroll(double dy, bool over_ui) {
@@ -101,8 +93,7 @@ void Interaction::scroll(double dy, bool over_ui) {
                   Edit::Modes);
     return;
   }
-  // Zoom: a magnification, for every projection.
-  (void)m_.edit([&](scene::Scene& sc) { sc.camera.zoom = std::clamp(sc.camera.zoom * f, 0.05, 200.0); }, Edit::View);
+  m_.zoom(f);  // a magnification, for every projection
 }
 
 void Interaction::drag_by(double dx, double dy) {

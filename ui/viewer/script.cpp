@@ -203,11 +203,7 @@ Status Script::run(const std::string& line) {
   } else if (cmd == "orbit") {
     double da = 0, de = 0;
     if (!(in >> da >> de)) return bad();
-    return view([&](scene::Scene& sc) {
-      sc.camera.view.clear();
-      sc.camera.azimuth_deg += da;
-      sc.camera.elevation_deg = std::clamp(sc.camera.elevation_deg + de, -89.0, 89.0);
-    });
+    m_.orbit(da, de);
   } else if (cmd == "view") {
     std::string v;
     in >> v;
@@ -219,11 +215,11 @@ Status Script::run(const std::string& line) {
   } else if (cmd == "zoom") {
     double f = 1;
     if (!(in >> f) || !(f > 0)) return bad();
-    return view([&](scene::Scene& sc) { sc.camera.zoom = std::clamp(sc.camera.zoom * f, 0.05, 200.0); });
+    m_.zoom(f);
   } else if (cmd == "pan") {
     double dx = 0, dy = 0;
     if (!(in >> dx >> dy)) return bad();
-    return view([&](scene::Scene& sc) { sc.camera.pan = {sc.camera.pan[0] + dx, sc.camera.pan[1] + dy}; });
+    m_.pan(dx, dy);
   } else if (cmd == "tf-opacity") {
     size_t i = 0;
     double a = 0;

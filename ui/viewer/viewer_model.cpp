@@ -55,29 +55,30 @@ const plugin::ModeSchema* ViewerModel::schema_of(const std::string& mode) const 
   return loaded ? &loaded.value()->schema() : nullptr;
 }
 
+// The context mode's schema parameter that holds its screen points (the first screen_points one),
+// or null.
+const plugin::ParamSchema* ViewerModel::screen_points_param() const {
+  const plugin::ModeSchema* schema = schema_of(s_.context);
+  if (!schema) return nullptr;
+  for (const auto& q : schema->params())
+    if (q.type == "screen_points") return &q;
+  return nullptr;
+}
+
 nlohmann::json* ViewerModel::wavelength_points_in(scene::Scene& sc) const {
   nlohmann::json* p = context_params_in(sc);
-  const plugin::ModeSchema* schema = schema_of(s_.context);
-  if (!p || !schema) return nullptr;
-  for (const auto& q : schema->params())
-    if (q.type == "screen_points") {
-      if (!p->contains(q.name) && q.default_value.is_array()) (*p)[q.name] = q.default_value;
-      if (!(*p)[q.name].is_array()) return nullptr;
-      return &(*p)[q.name];
-    }
-  return nullptr;
+  const plugin::ParamSchema* q = screen_points_param();
+  if (!p || !q) return nullptr;
+  if (!p->contains(q->name) && q->default_value.is_array()) (*p)[q->name] = q->default_value;
+  return (*p)[q->name].is_array() ? &(*p)[q->name] : nullptr;
 }
 
 const nlohmann::json* ViewerModel::wavelength_points() const {
   const nlohmann::json* p = context_params();
-  const plugin::ModeSchema* schema = schema_of(s_.context);
-  if (!p || !schema) return nullptr;
-  for (const auto& q : schema->params())
-    if (q.type == "screen_points") {
-      if (!p->contains(q.name)) return q.default_value.is_array() ? &q.default_value : nullptr;
-      return (*p)[q.name].is_array() ? &(*p)[q.name] : nullptr;
-    }
-  return nullptr;
+  const plugin::ParamSchema* q = screen_points_param();
+  if (!p || !q) return nullptr;
+  if (!p->contains(q->name)) return q->default_value.is_array() ? &q->default_value : nullptr;
+  return (*p)[q->name].is_array() ? &(*p)[q->name] : nullptr;
 }
 
 int ViewerModel::lens_at(double x, double y) const {
@@ -151,6 +152,24 @@ Status ViewerModel::edit(const std::function<void(scene::Scene&)>& change, Edit 
   s_.context = good_context_;
   if (Status again = rebuild(); !again.ok()) edit_error_ += "; the last good state fails too: " + again.error().message;
   return Ok{};
+}
+
+void ViewerModel::orbit(double azimuth_deg, double elevation_deg) {
+  (void)edit(
+      [&](scene::Scene& sc) {
+        sc.camera.view.clear();
+        sc.camera.azimuth_deg += azimuth_deg;
+        sc.camera.elevation_deg = std::clamp(sc.camera.elevation_deg + elevation_deg, -89.0, 89.0);
+      },
+      Edit::View);
+}
+
+void ViewerModel::pan(double dx, double dy) {
+  (void)edit([&](scene::Scene& sc) { sc.camera.pan = {sc.camera.pan[0] + dx, sc.camera.pan[1] + dy}; }, Edit::View);
+}
+
+void ViewerModel::zoom(double factor) {
+  (void)edit([&](scene::Scene& sc) { sc.camera.zoom = std::clamp(sc.camera.zoom * factor, 0.05, 200.0); }, Edit::View);
 }
 
 Status ViewerModel::set_context(const std::string& mode) {
@@ -285,10 +304,9 @@ Status ViewerModel::screenshot(const fs::path& png) {
   // frame is on the device: rendering it again with its images read back runs no pass.
   IFO_TRY(frame, s_.renderer->render(s_.frame));
   for (const auto& img : frame) warn_if_phase_lost(img);
-  IFO_TRY(rgba, device_composite(s_, frame));
   fs::path exr = png;
   exr.replace_extension(".exr");
-  IFO_TRY_STATUS(write_composite(s_, frame, rgba, png.has_parent_path() ? png.parent_path() : fs::path("."),
+  IFO_TRY_STATUS(write_composite(s_, frame, png.has_parent_path() ? png.parent_path() : fs::path("."),
                                  png.stem().string()));
   spdlog::info("screenshot: {} and {}", png.string(), exr.string());
   return Ok{};

@@ -27,6 +27,11 @@ class ViewerModel {
   //   Checked  the same, but a failure is returned and kept (a script's own change stops the script).
   enum class Edit { View, Modes, Checked };
   Status edit(const std::function<void(scene::Scene&)>& change, Edit how);
+  // The camera's intents, the mouse's and the script's: an orbit by degrees (which leaves an axis
+  // view; the elevation held within ±89°), a pan by image heights, a zoom by a factor (0.05 to 200).
+  void orbit(double azimuth_deg, double elevation_deg);
+  void pan(double dx, double dy);
+  void zoom(double factor);
   Status set_context(const std::string& mode);
   Status set_transfer_function(std::vector<scene::TfPoint> points);
   // `points`: (data value, f) as the scene file stores them.
@@ -42,7 +47,6 @@ class ViewerModel {
   // A drag is under way (frames at a reduced size) or has ended; after 0.25 s without input the
   // next frame refines to full size.
   void set_interacting(bool on);
-  void touch() { last_input_ = Clock::now(); }
   void refine_when_idle();
   // After a dragged frame shown in `frame_ms` (render, compose, present): the next one's size.
   void adapt_drag_size(double frame_ms);
@@ -93,6 +97,7 @@ class ViewerModel {
 
  private:
   Status rebuild();
+  const plugin::ParamSchema* screen_points_param() const;
   Session& s_;
   std::string scene_file_, shader_dir_;
   int window_w_ = 16, window_h_ = 16;

@@ -103,13 +103,11 @@ Result<std::vector<double>> parse_numbers(const std::string& text, size_t n, con
                                           const std::string& form);
 // Writes --lens and --wavelength-point (pixels of the output size) into the scene, normalised.
 Status apply_pixel_tools(const RenderOptions& r, scene::Scene& sc, int width, int height, plugin::ModeRegistry& registry);
-// The lenses over the context mode, composited on the device (the frame just rendered: only the
-// compositor's pass runs) with each image's display range as `images` holds it (auto-contrast), and
-// read back: linear RGBA, display-normalised.
-Result<std::vector<float>> device_composite(Session& s, const std::vector<render::ModeImage>& images);
-// Writes DIR/<stem>.png and .exr: `rgba` (device_composite), the lenses over the context mode.
-Status write_composite(const Session& s, const std::vector<render::ModeImage>& images, const std::vector<float>& rgba,
-                       const std::filesystem::path& dir, const std::string& stem, bool exr = true);
+// Writes DIR/<stem>.png and .exr: the lenses over the context mode of the frame just rendered
+// (`images`), composited on the device with each image's display range as `images` holds it (the
+// auto-contrast) and read back; only the compositor's pass runs.
+Status write_composite(Session& s, const std::vector<render::ModeImage>& images, const std::filesystem::path& dir,
+                       const std::string& stem, bool exr = true);
 // What `render` reads back of a frame: the full-frame images (written), and the lenses' too where
 // the PNG auto-contrast takes their percentiles.
 render::FrameOutputs written_outputs(const Session& s);
