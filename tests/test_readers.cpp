@@ -183,6 +183,10 @@ TEST_CASE("open_volume picks MRC, gzip-compressed MRC and raw+sidecar by content
   CHECK_THAT(io::open_volume(dir / "wrongtype.json").error().message, Catch::Contains("$.type must be a string"));
   { std::ofstream(dir / "wronghb.json") << R"({"raw": "vol.raw", "dims": [2, 2, 2], "type": "uint8", "header_bytes": "x"})"; }
   CHECK_THAT(io::open_volume(dir / "wronghb.json").error().message, Catch::Contains("$.header_bytes must be"));
+  // Found by the fuzzer: a number beyond double's range is thrown by the parser as out_of_range,
+  // not parse_error; it is one error line like any other bad text.
+  { std::ofstream(dir / "huge.json") << R"({"raw": "vol.raw", "dims": [2, 2, 1e786260000], "type": "uint8"})"; }
+  CHECK_THAT(io::open_volume(dir / "huge.json").error().message, Catch::Contains("not valid JSON"));
   // A gzip bomb guard: a stream claiming more than the bound is refused, not allocated.
   auto bomb = io::gunzip_bounded(std::vector<std::byte>(b.bytes.begin(), b.bytes.end()), 10, "x");
   CHECK_FALSE(bomb.ok());
