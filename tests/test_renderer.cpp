@@ -8,6 +8,8 @@
 #include <spdlog/sinks/ringbuffer_sink.h>
 #include <spdlog/spdlog.h>
 
+#include <set>
+
 using namespace interfero;
 
 namespace {
@@ -176,4 +178,113 @@ TEST_CASE("integer data as R32F holds the texels R16 reads: every channel the sa
     CHECK(e_dopd.max_abs <= 1e-5 * std::max(1.0, e_opd.ref_rms));
     CHECK(e_bricks.max_abs <= 1e-5 * std::max(1.0, e_opd.ref_rms));
   }
+}
+
+// What the device refuses (its memory: here the context's limit, refused as a driver refuses) is an
+// error value wherever it happens — the renderer's creation, the volume's upload, a frame's images,
+// a streamed brick's slot inside the ray cast — and the renderer goes on once memory is there.
+TEST_CASE("device memory refused at any allocation is one error value, and the renderer recovers", "[renderer][gpu]") {
+  gpu::ContextOptions o;
+  o.validation = true;
+  auto made = gpu::Context::create(o);
+  REQUIRE(made.ok());
+  gpu::Context& ctx = *made.value();
+  auto refused = [](const Error& e) {
+    INFO(e.message);
+    CHECK(e.kind == ErrorKind::Internal);
+    CHECK_THAT(e.message, Catch::Contains("out of device memory"));
+  };
+  // The renderer's own uniform ring (1 MiB).
+  ctx.set_memory_limit(ctx.memory_in_use() + (256 << 10));
+  {
+    auto r = render::Renderer::create(ctx);
+    REQUIRE_FALSE(r.ok());
+    refused(r.error());
+  }
+  ctx.set_memory_limit(0);
+
+  auto v = scene::make_phantom("blobs", 24).take();
+  auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "blobs").take();
+  auto dvr = test::test_registry().load("dvr");
+  REQUIRE(dvr.ok());
+  render::FrameSettings f;
+  f.width = 48;
+  f.height = 36;
+  f.camera = scene::orbit_camera(v.extent(), 45, 30, 30);
+  auto renderer = [&](const render::BrickBudget& budget) {
+    auto r = render::Renderer::create(ctx).take();
+    r->set_brick_budget(budget);
+    return r;
+  };
+
+  // The volume's upload, then a frame too large for what is left; the frame the renderer could
+  // render before it still renders, the same.
+  auto a = renderer({});
+  ctx.set_memory_limit(ctx.memory_in_use() + 4096);
+  Status up = a->set_volume(v, st);
+  REQUIRE_FALSE(up.ok());
+  refused(up.error());
+  ctx.set_memory_limit(0);
+  REQUIRE(a->set_volume(v, st).ok());
+  REQUIRE(a->add_mode(*dvr.value(), "{}").ok());
+  auto small = a->render(f);
+  REQUIRE(small.ok());
+  ctx.set_memory_limit(ctx.memory_in_use() + (64 << 10));
+  // (the frame that fits allocates nothing more: it renders under the limit, again and again)
+  for (int i = 0; i < 3; ++i) REQUIRE(a->render(f).ok());
+  render::FrameSettings big = f;
+  big.width = 400;
+  big.height = 300;
+  auto too_big = a->render(big);
+  REQUIRE_FALSE(too_big.ok());
+  refused(too_big.error());
+  f.camera = scene::orbit_camera(v.extent(), 46, 30, 30);
+  auto moved = a->render(f);
+  REQUIRE(moved.ok());
+  f.camera = scene::orbit_camera(v.extent(), 45, 30, 30);
+  auto again = a->render(f);
+  REQUIRE(again.ok());
+  CHECK(again->front().rgba == small->front().rgba);
+  ctx.set_memory_limit(0);
+  REQUIRE(a->render(big).ok());
+
+  // A streamed volume (4 bricks through 2 slots) whose frame is refused at every allocation in
+  // turn: the limit rises 2 KiB an attempt from what the volume holds, so each site fails once —
+  // the frame's images, the brick slots and staging made inside the ray cast, the read-back.
+  const render::BrickBudget streamed{8000, 14000};
+  auto b = renderer(streamed);
+  REQUIRE(b->set_volume(v, st).ok());
+  REQUIRE(b->device_plan()->streamed);
+  REQUIRE(b->add_mode(*dvr.value(), "{}").ok());
+  const uint64_t base = ctx.memory_in_use();
+  std::set<std::string> reasons;
+  int attempts = 0;
+  Result<render::Frame> frame = internal_error("not yet");
+  for (; attempts < 400; ++attempts) {
+    ctx.set_memory_limit(base + uint64_t(attempts) * 2048);
+    frame = b->render(f, {});
+    if (frame.ok()) break;
+    refused(frame.error());
+    const std::string& m = frame.error().message;
+    reasons.insert(m.substr(m.find(" for ") + 5, m.find(" would") - m.find(" for ") - 5));
+  }
+  ctx.set_memory_limit(0);
+  REQUIRE(frame.ok());
+  std::string seen;
+  for (const auto& r : reasons) seen += r + "; ";
+  INFO("refused allocations: " << seen << " in " << attempts << " attempts");
+  CHECK(reasons.size() >= 3);
+  // (a brick slot is the one 3D image: "a 24x24x7 image"; the frame's are "…x1")
+  CHECK(std::any_of(reasons.begin(), reasons.end(), [](const std::string& r) {
+    return r.find("image") != std::string::npos && r.find("x1 image") == std::string::npos;
+  }));
+  CHECK(reasons.count("a buffer") == 1);
+  // What it rendered after all that is what a renderer that was never refused renders.
+  auto c = renderer(streamed);
+  REQUIRE(c->set_volume(v, st).ok());
+  REQUIRE(c->add_mode(*dvr.value(), "{}").ok());
+  auto clean = c->render(f);
+  REQUIRE(clean.ok());
+  CHECK(frame->images.front().rgba == clean->front().rgba);
+  CHECK(ctx.validation_message_count() == 0);
 }

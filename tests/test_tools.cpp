@@ -212,14 +212,14 @@ TEST_CASE("the device's lens compositor equals composite_lenses, and reads back 
   REQUIRE(shown);
   CHECK(shown->desc().format == VK_FORMAT_R8G8B8A8_UNORM);
   auto& ctx = test::gpu_context();
-  auto buf = gpu::Buffer::create(ctx, size_t(4) * 96 * 72, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
-  ctx.submit_and_wait([&](VkCommandBuffer cb) {
+  auto buf = gpu::Buffer::create(ctx, size_t(4) * 96 * 72, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true).take();
+  REQUIRE(ctx.submit_and_wait([&](VkCommandBuffer cb) {
     shown->transition(cb, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
     VkBufferImageCopy region{};
     region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
     region.imageExtent = {96, 72, 1};
     vkCmdCopyImageToBuffer(cb, shown->handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, buf.handle(), 1, &region);
-  });
+  }).ok());
   const auto* px = static_cast<const uint8_t*>(buf.mapped());
   int worst = 0;
   for (size_t i = 0; i < size_t(96) * 72; ++i)

@@ -155,6 +155,12 @@ TEST_CASE("viewer: a bad script line is one clear error", "[viewer]") {
   const int code = run_viewer("--script " + (dir / "bad.txt").string(), dir);
   CHECK(code == 1);
   CHECK_THAT(slurp(dir / "log"), Catch::Contains("cannot run 'frobnicate 3'"));
+  // A view the camera does not know is refused where it is given, as --view is.
+  { std::ofstream(dir / "view.txt") << "wait 1\nview sideways\n"; }
+  CHECK(run_viewer("--script " + (dir / "view.txt").string(), dir) == 1);
+  const std::string log = slurp(dir / "log");
+  CHECK_THAT(log, Catch::Contains("view.txt: --view 'sideways': expected one of"));
+  CHECK(std::count(log.begin(), log.end(), '\n') >= 1);
 }
 
 TEST_CASE("viewer: shader hot reload shows a compile error and recovers when the file is fixed", "[viewer][reload]") {

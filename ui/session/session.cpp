@@ -40,7 +40,7 @@ void apply_camera(Session& s, double az_offset) {
   glm::dvec3 centre(extent[0] / 2, extent[1] / 2, extent[2] / 2);
   scene::Camera cam;
   if (!c.view.empty()) {
-    cam = scene::axis_view(extent, c.view).take();
+    cam = scene::axis_view(extent, c.view).take();  // (a view is checked where it is set: the overrides, the script)
   } else if (s.framed) {
     // The occupied extent as framed when the session started; zoom and pan about its centre.
     centre = s.framed->centre;

@@ -67,17 +67,17 @@ Status Presenter::init() {
   rp.dependencyCount = 1;
   rp.pDependencies = &dep;
   VkRenderPass pass = VK_NULL_HANDLE;
-  IFO_VK(vkCreateRenderPass(dev_, &rp, nullptr, &pass));
+  IFO_VK_TRY(vkCreateRenderPass(dev_, &rp, nullptr, &pass));
   render_pass_ = {dev_, pass};
   VkSemaphoreCreateInfo sci{VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO};
   VkSemaphore a = VK_NULL_HANDLE, d = VK_NULL_HANDLE;
-  IFO_VK(vkCreateSemaphore(dev_, &sci, nullptr, &a));
+  IFO_VK_TRY(vkCreateSemaphore(dev_, &sci, nullptr, &a));
   acquired_ = {dev_, a};
-  IFO_VK(vkCreateSemaphore(dev_, &sci, nullptr, &d));
+  IFO_VK_TRY(vkCreateSemaphore(dev_, &sci, nullptr, &d));
   drawn_ = {dev_, d};
   VkFenceCreateInfo fci{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
   VkFence f = VK_NULL_HANDLE;
-  IFO_VK(vkCreateFence(dev_, &fci, nullptr, &f));
+  IFO_VK_TRY(vkCreateFence(dev_, &fci, nullptr, &f));
   fence_ = {dev_, f};
   IFO_TRY_STATUS(make_swapchain());
 
@@ -88,7 +88,7 @@ Status Presenter::init() {
   dp.poolSizeCount = 1;
   dp.pPoolSizes = &ps;
   VkDescriptorPool pool = VK_NULL_HANDLE;
-  IFO_VK(vkCreateDescriptorPool(dev_, &dp, nullptr, &pool));
+  IFO_VK_TRY(vkCreateDescriptorPool(dev_, &dp, nullptr, &pool));
   imgui_pool_ = {dev_, pool};
 
   IMGUI_CHECKVERSION();
@@ -108,14 +108,14 @@ Status Presenter::init() {
   ii.MSAASamples = VK_SAMPLE_COUNT_1_BIT;
   ImGui_ImplVulkan_Init(&ii, render_pass_.get());
   imgui_ready_ = true;
-  ctx_.submit_and_wait([](VkCommandBuffer cb) { ImGui_ImplVulkan_CreateFontsTexture(cb); });
+  IFO_TRY_STATUS(ctx_.submit_and_wait([](VkCommandBuffer cb) { ImGui_ImplVulkan_CreateFontsTexture(cb); }));
   ImGui_ImplVulkan_DestroyFontUploadObjects();
   return Ok{};
 }
 
 Status Presenter::make_swapchain() {
   VkSurfaceCapabilitiesKHR caps;
-  IFO_VK(vkGetPhysicalDeviceSurfaceCapabilitiesKHR(ctx_.physical_device(), ctx_.surface(), &caps));
+  IFO_VK_TRY(vkGetPhysicalDeviceSurfaceCapabilitiesKHR(ctx_.physical_device(), ctx_.surface(), &caps));
   int fw = 0, fh = 0;
   glfwGetFramebufferSize(window_, &fw, &fh);
   extent_ = caps.currentExtent.width != UINT32_MAX ? caps.currentExtent : VkExtent2D{uint32_t(fw), uint32_t(fh)};
@@ -138,14 +138,14 @@ Status Presenter::make_swapchain() {
   ci.presentMode = VK_PRESENT_MODE_FIFO_KHR;  // always available
   ci.clipped = VK_TRUE;
   VkSwapchainKHR sc = VK_NULL_HANDLE;
-  IFO_VK(vkCreateSwapchainKHR(dev_, &ci, nullptr, &sc));
+  IFO_VK_TRY(vkCreateSwapchainKHR(dev_, &ci, nullptr, &sc));
   swapchain_ = {dev_, sc};
   uint32_t n = 0;
   vkGetSwapchainImagesKHR(dev_, sc, &n, nullptr);
   images_.resize(n);
   vkGetSwapchainImagesKHR(dev_, sc, &n, images_.data());
   for (VkImage im : images_) {
-    VkImageView v = gpu::create_color_view(dev_, im, VK_IMAGE_VIEW_TYPE_2D, format_);
+    IFO_TRY(v, gpu::create_color_view(dev_, im, VK_IMAGE_VIEW_TYPE_2D, format_));
     views_.emplace_back(dev_, v);
     VkFramebufferCreateInfo fb{VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO};
     fb.renderPass = render_pass_.get();
@@ -155,7 +155,7 @@ Status Presenter::make_swapchain() {
     fb.height = extent_.height;
     fb.layers = 1;
     VkFramebuffer f = VK_NULL_HANDLE;
-    IFO_VK(vkCreateFramebuffer(dev_, &fb, nullptr, &f));
+    IFO_VK_TRY(vkCreateFramebuffer(dev_, &fb, nullptr, &f));
     framebuffers_.emplace_back(dev_, f);
   }
   return Ok{};
@@ -194,12 +194,14 @@ Result<bool> Presenter::present(gpu::Image* frame, io::PngImage* grab) {
     IFO_TRY_STATUS(make_swapchain());
     return true;
   }
-  VkCommandBuffer cb = ctx_.begin_commands();
-  // The frame: the device's composite -> (scaled blit) -> swapchain image, then ImGui over it.
-  if (frame) frame->transition(cb, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+  // What the frame needs is made before its commands are begun, so that a refusal leaves none behind.
+  if (grab && !can_grab_) return input_error("this window system's swapchain cannot be read back (grab)");
+  gpu::Buffer grabbed;
+  if (grab) {
+    IFO_TRY(made, gpu::Buffer::create(ctx_, size_t(extent_.width) * extent_.height * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true));
+    grabbed = std::move(made);
+  }
   if (frame && wants_bgra()) {
-    // The texels as they are into an image of the window's format, so that the scaled blit below
-    // converts nothing.
     const auto& d = frame->desc();
     if (!bgra_ || bgra_.desc().width != d.width || bgra_.desc().height != d.height) {
       gpu::ImageDesc b;
@@ -208,8 +210,18 @@ Result<bool> Presenter::present(gpu::Image* frame, io::PngImage* grab) {
       b.height = d.height;
       // (sampled too: gpu::Image gives every image a view, which needs a viewable usage)
       b.usage = VK_IMAGE_USAGE_TRANSFER_DST_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_SAMPLED_BIT;
-      bgra_ = gpu::Image::create(ctx_, b);
+      bgra_ = {};
+      IFO_TRY(made, gpu::Image::create(ctx_, b));
+      bgra_ = std::move(made);
     }
+  }
+  IFO_TRY(cb, ctx_.begin_commands());
+  // The frame: the device's composite -> (scaled blit) -> swapchain image, then ImGui over it.
+  if (frame) frame->transition(cb, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+  if (frame && wants_bgra()) {
+    // The texels as they are into an image of the window's format, so that the scaled blit below
+    // converts nothing.
+    const auto& d = frame->desc();
     bgra_.transition(cb, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
     VkImageCopy copy{};
     copy.srcSubresource = copy.dstSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
@@ -256,10 +268,7 @@ Result<bool> Presenter::present(gpu::Image* frame, io::PngImage* grab) {
   vkCmdBeginRenderPass(cb, &rb, VK_SUBPASS_CONTENTS_INLINE);
   ImGui_ImplVulkan_RenderDrawData(ImGui::GetDrawData(), cb);
   vkCmdEndRenderPass(cb);
-  gpu::Buffer grabbed;
   if (grab) {
-    if (!can_grab_) return input_error("this window system's swapchain cannot be read back (grab)");
-    grabbed = gpu::Buffer::create(ctx_, size_t(extent_.width) * extent_.height * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
     VkImageMemoryBarrier b = to_dst;
     b.srcAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
     b.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
@@ -278,7 +287,12 @@ Result<bool> Presenter::present(gpu::Image* frame, io::PngImage* grab) {
     vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, 0, 0, nullptr, 0,
                          nullptr, 1, &b);
   }
-  IFO_VK(vkEndCommandBuffer(cb));
+  // Until the submission the command buffer is released on a refusal (as gpu::Context does).
+  auto refused = [&](VkResult res) {
+    ctx_.free_commands(cb);
+    return res;
+  };
+  if (VkResult e = vkEndCommandBuffer(cb); e != VK_SUCCESS) IFO_VK_TRY(refused(e));
   const VkPipelineStageFlags wait_stage = VK_PIPELINE_STAGE_TRANSFER_BIT;
   VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
   si.waitSemaphoreCount = 1;
@@ -288,7 +302,7 @@ Result<bool> Presenter::present(gpu::Image* frame, io::PngImage* grab) {
   si.pCommandBuffers = &cb;
   si.signalSemaphoreCount = 1;
   si.pSignalSemaphores = drawn_.ptr();
-  IFO_VK(vkQueueSubmit(ctx_.queue(), 1, &si, fence_.get()));
+  if (VkResult e = vkQueueSubmit(ctx_.queue(), 1, &si, fence_.get()); e != VK_SUCCESS) IFO_VK_TRY(refused(e));
   VkPresentInfoKHR pi{VK_STRUCTURE_TYPE_PRESENT_INFO_KHR};
   pi.waitSemaphoreCount = 1;
   pi.pWaitSemaphores = drawn_.ptr();
@@ -296,8 +310,8 @@ Result<bool> Presenter::present(gpu::Image* frame, io::PngImage* grab) {
   pi.pSwapchains = swapchain_.ptr();
   pi.pImageIndices = &index;
   r = vkQueuePresentKHR(ctx_.queue(), &pi);
-  IFO_VK(vkWaitForFences(dev_, 1, fence_.ptr(), VK_TRUE, UINT64_MAX));
-  IFO_VK(vkResetFences(dev_, 1, fence_.ptr()));
+  IFO_VK_TRY(vkWaitForFences(dev_, 1, fence_.ptr(), VK_TRUE, UINT64_MAX));
+  IFO_VK_TRY(vkResetFences(dev_, 1, fence_.ptr()));
   ctx_.free_commands(cb);
   if (grab) {
     // The swapchain's 8-bit values are already display-encoded: taken as they are.

@@ -2,6 +2,7 @@
 
 #include <interfero/core/parse_number.hpp>
 #include <interfero/gpu/resources.hpp>
+#include <interfero/scene/camera.hpp>
 
 #include <spdlog/spdlog.h>
 
@@ -207,6 +208,10 @@ Status Script::run(const std::string& line) {
   } else if (cmd == "view") {
     std::string v;
     in >> v;
+    // (checked here, as the command line's --view is: the session builds its camera from it)
+    if (!v.empty()) {
+      if (auto c = scene::axis_view({1, 1, 1}, v); !c) return input_error(fmt::format("{}: {}", file_, c.error().message));
+    }
     return view([&](scene::Scene& sc) { sc.camera.view = v; });
   } else if (cmd == "ortho") {
     std::string a;

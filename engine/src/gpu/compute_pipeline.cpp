@@ -17,9 +17,9 @@ VkDescriptorType descriptor_type(BindingKind k) {
 }
 }  // namespace
 
-DescriptorArena::DescriptorArena(Context& ctx) : device_(ctx.device()) { pools_.push_back(make_pool()); }
+DescriptorArena::DescriptorArena(Context& ctx) : device_(ctx.device()) {}
 
-VkDescriptorPool DescriptorArena::make_pool() {
+Result<VkDescriptorPool> DescriptorArena::make_pool() {
   // A pool holds a frame of a few dozen passes; a bricked volume's frame chains more pools.
   VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 256},
                                   {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 256},
@@ -30,7 +30,7 @@ VkDescriptorPool DescriptorArena::make_pool() {
   ci.poolSizeCount = 4;
   ci.pPoolSizes = sizes;
   VkDescriptorPool pool = VK_NULL_HANDLE;
-  IFO_VK(vkCreateDescriptorPool(device_, &ci, nullptr, &pool));
+  IFO_VK_TRY(vkCreateDescriptorPool(device_, &ci, nullptr, &pool));
   return pool;
 }
 
@@ -39,12 +39,17 @@ DescriptorArena::~DescriptorArena() {
 }
 
 void DescriptorArena::reset() {
-  for (auto p : pools_) IFO_VK(vkResetDescriptorPool(device_, p, 0));
+  // (vkResetDescriptorPool returns VK_SUCCESS and nothing else: the specification has no failure.)
+  for (auto p : pools_) vkResetDescriptorPool(device_, p, 0);
   current_ = 0;
 }
 
-VkDescriptorSet DescriptorArena::allocate(VkDescriptorSetLayout layout) {
+Result<VkDescriptorSet> DescriptorArena::allocate(VkDescriptorSetLayout layout) {
   for (;;) {
+    if (current_ == pools_.size()) {
+      IFO_TRY(pool, make_pool());
+      pools_.push_back(pool);
+    }
     VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
     ai.descriptorPool = pools_[current_];
     ai.descriptorSetCount = 1;
@@ -52,8 +57,8 @@ VkDescriptorSet DescriptorArena::allocate(VkDescriptorSetLayout layout) {
     VkDescriptorSet set = VK_NULL_HANDLE;
     const VkResult r = vkAllocateDescriptorSets(device_, &ai, &set);
     if (r == VK_SUCCESS) return set;
-    if (r != VK_ERROR_OUT_OF_POOL_MEMORY && r != VK_ERROR_FRAGMENTED_POOL) IFO_VK(r);
-    if (++current_ == pools_.size()) pools_.push_back(make_pool());
+    if (r != VK_ERROR_OUT_OF_POOL_MEMORY && r != VK_ERROR_FRAGMENTED_POOL) IFO_VK_TRY(r);
+    ++current_;
   }
 }
 
@@ -104,9 +109,9 @@ ComputePipeline::~ComputePipeline() {
   if (set_layout_) vkDestroyDescriptorSetLayout(device_, set_layout_, nullptr);
 }
 
-void ComputePipeline::dispatch(VkCommandBuffer cb, DescriptorArena& arena, std::span<const BindingValue> values,
-                               uint32_t gx, uint32_t gy, uint32_t gz) const {
-  VkDescriptorSet set = arena.allocate(set_layout_);
+Status ComputePipeline::dispatch(VkCommandBuffer cb, DescriptorArena& arena, std::span<const BindingValue> values,
+                                 uint32_t gx, uint32_t gy, uint32_t gz) const {
+  IFO_TRY(set, arena.allocate(set_layout_));
   std::vector<VkWriteDescriptorSet> writes;
   std::vector<VkDescriptorImageInfo> images(values.size());
   std::vector<VkDescriptorBufferInfo> buffers(values.size());
@@ -130,6 +135,7 @@ void ComputePipeline::dispatch(VkCommandBuffer cb, DescriptorArena& arena, std::
   vkCmdBindPipeline(cb, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
   vkCmdBindDescriptorSets(cb, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set, 0, nullptr);
   vkCmdDispatch(cb, gx, gy, gz);
+  return Ok{};
 }
 
 }  // namespace interfero::gpu

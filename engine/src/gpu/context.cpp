@@ -291,9 +291,10 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& options) 
   VkCommandPoolCreateInfo pci{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
   pci.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT | VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
   pci.queueFamilyIndex = pick.family;
-  IFO_VK(vkCreateCommandPool(ctx->device_, &pci, nullptr, &ctx->command_pool_));
+  IFO_VK_TRY(vkCreateCommandPool(ctx->device_, &pci, nullptr, &ctx->command_pool_));
   VkFenceCreateInfo fci{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
-  IFO_VK(vkCreateFence(ctx->device_, &fci, nullptr, &ctx->fence_));
+  IFO_VK_TRY(vkCreateFence(ctx->device_, &fci, nullptr, &ctx->fence_));
+  ctx->memory_limit_ = options.memory_limit;
   return ctx;
 }
 
@@ -313,36 +314,46 @@ Context::~Context() {
   if (instance_) vkDestroyInstance(instance_, nullptr);
 }
 
-VkCommandBuffer Context::begin_commands() {
+Result<VkCommandBuffer> Context::begin_commands() {
   VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
   ai.commandPool = command_pool_;
   ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
   ai.commandBufferCount = 1;
   VkCommandBuffer cb = VK_NULL_HANDLE;
-  IFO_VK(vkAllocateCommandBuffers(device_, &ai, &cb));
+  IFO_VK_TRY(vkAllocateCommandBuffers(device_, &ai, &cb));
   VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
   bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-  IFO_VK(vkBeginCommandBuffer(cb, &bi));
+  if (VkResult r = vkBeginCommandBuffer(cb, &bi); r != VK_SUCCESS) {
+    free_commands(cb);
+    IFO_VK_TRY(r);
+  }
   return cb;
 }
 
-void Context::submit_and_wait(VkCommandBuffer cb) {
-  IFO_VK(vkEndCommandBuffer(cb));
+Status Context::submit_and_wait(VkCommandBuffer cb) {
+  // Until the submission, the buffer is ours to release whatever happens.
+  auto refused = [&](VkResult r) {
+    free_commands(cb);
+    return r;
+  };
+  if (VkResult r = vkEndCommandBuffer(cb); r != VK_SUCCESS) IFO_VK_TRY(refused(r));
   VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
   si.commandBufferCount = 1;
   si.pCommandBuffers = &cb;
-  IFO_VK(vkQueueSubmit(queue_, 1, &si, fence_));
-  IFO_VK(vkWaitForFences(device_, 1, &fence_, VK_TRUE, UINT64_MAX));
-  IFO_VK(vkResetFences(device_, 1, &fence_));
-  vkFreeCommandBuffers(device_, command_pool_, 1, &cb);
+  if (VkResult r = vkQueueSubmit(queue_, 1, &si, fence_); r != VK_SUCCESS) IFO_VK_TRY(refused(r));
+  // A failed wait is a lost device: the buffer may still be pending, so it is not released.
+  IFO_VK_TRY(vkWaitForFences(device_, 1, &fence_, VK_TRUE, UINT64_MAX));
+  IFO_VK_TRY(vkResetFences(device_, 1, &fence_));
+  free_commands(cb);
+  return Ok{};
 }
 
 void Context::free_commands(VkCommandBuffer cb) { vkFreeCommandBuffers(device_, command_pool_, 1, &cb); }
 
-void Context::submit_and_wait(const std::function<void(VkCommandBuffer)>& record) {
-  VkCommandBuffer cb = begin_commands();
+Status Context::submit_and_wait(const std::function<void(VkCommandBuffer)>& record) {
+  IFO_TRY(cb, begin_commands());
   record(cb);
-  submit_and_wait(cb);
+  return submit_and_wait(cb);
 }
 
 std::optional<uint32_t> Context::find_memory_type(uint32_t type_bits, VkMemoryPropertyFlags props) const {

@@ -18,7 +18,27 @@ std::atomic<uint64_t> g_device_bytes{0};
 
 uint64_t device_memory_in_use() { return g_device_bytes.load(std::memory_order_relaxed); }
 
-Buffer Buffer::create(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, bool host_visible) {
+namespace {
+// The context's memory limit (ContextOptions::memory_limit) as the driver's own refusal would be:
+// an error value naming what was asked.
+Status within_limit(const Context& ctx, uint64_t bytes, const char* what) {
+  const uint64_t limit = ctx.memory_limit(), used = ctx.memory_in_use();
+  if (limit == 0 || used + bytes <= limit) return Ok{};
+  return internal_error(fmt::format("out of device memory: {} MiB for {} would take the device past its limit of {} MiB "
+                                    "({} MiB in use)",
+                                    (bytes + (1 << 20) - 1) >> 20, what, limit >> 20, used >> 20));
+}
+
+// Adds an allocation to the process's and the context's counts (the owner's destructor takes it off).
+void count(Context& ctx, uint64_t bytes, uint64_t& memory_bytes, std::atomic<uint64_t>*& counted) {
+  memory_bytes = bytes;
+  counted = &ctx.memory_counter();
+  g_device_bytes += bytes;
+  *counted += bytes;
+}
+}  // namespace
+
+Result<Buffer> Buffer::create(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, bool host_visible) {
   Buffer b;
   b.device_ = ctx.device();
   b.size_ = size;
@@ -30,9 +50,10 @@ Buffer Buffer::create(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage,
   ext.handleTypes = detail::kHostHandle;
   const bool import = detail::import_wanted(ctx, size);
   if (import) ci.pNext = &ext;
-  IFO_VK(vkCreateBuffer(b.device_, &ci, nullptr, &b.buffer_));
+  IFO_VK_TRY(vkCreateBuffer(b.device_, &ci, nullptr, &b.buffer_));
   VkMemoryRequirements req;
   vkGetBufferMemoryRequirements(b.device_, b.buffer_, &req);
+  IFO_TRY_STATUS(within_limit(ctx, req.size, "a buffer"));
   const VkMemoryPropertyFlags props = host_visible
                                           ? (VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT)
                                           : VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT;
@@ -44,14 +65,15 @@ Buffer Buffer::create(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage,
     VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
     ai.allocationSize = req.size;
     const std::optional<uint32_t> type = ctx.find_memory_type(req.memoryTypeBits, props);
-    if (!type) throw Failure(internal_error("no Vulkan memory type for a buffer with the required properties"));
+    if (!type) return internal_error("no Vulkan memory type for a buffer with the required properties");
     ai.memoryTypeIndex = *type;
-    IFO_VK(vkAllocateMemory(b.device_, &ai, nullptr, &b.memory_));
+    if (VkResult r = vkAllocateMemory(b.device_, &ai, nullptr, &b.memory_); r != VK_SUCCESS)
+      return internal_error(fmt::format("cannot allocate {} MiB of device memory for a buffer: {}",
+                                        (req.size + (1 << 20) - 1) >> 20, vk_result_name(r)));
   }
-  b.memory_bytes_ = b.host_ ? b.host_bytes_ : req.size;
-  g_device_bytes += b.memory_bytes_;
-  IFO_VK(vkBindBufferMemory(b.device_, b.buffer_, b.memory_, 0));
-  if (host_visible) IFO_VK(vkMapMemory(b.device_, b.memory_, 0, VK_WHOLE_SIZE, 0, &b.mapped_));
+  count(ctx, b.host_ ? b.host_bytes_ : req.size, b.memory_bytes_, b.counted_);
+  IFO_VK_TRY(vkBindBufferMemory(b.device_, b.buffer_, b.memory_, 0));
+  if (host_visible) IFO_VK_TRY(vkMapMemory(b.device_, b.memory_, 0, VK_WHOLE_SIZE, 0, &b.mapped_));
   return b;
 }
 
@@ -71,7 +93,8 @@ Buffer Buffer::wrap_host(Context& ctx, const void* data, VkDeviceSize size, VkBu
   ci.size = size;
   ci.usage = usage;
   ci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
-  IFO_VK(vkCreateBuffer(b.device_, &ci, nullptr, &b.buffer_));
+  // (Any refusal here is an empty Buffer: the caller then stages the bytes as it would without import.)
+  if (vkCreateBuffer(b.device_, &ci, nullptr, &b.buffer_) != VK_SUCCESS) return {};
   VkMemoryRequirements req;
   vkGetBufferMemoryRequirements(b.device_, b.buffer_, &req);
   VkImportMemoryHostPointerInfoEXT imp{VK_STRUCTURE_TYPE_IMPORT_MEMORY_HOST_POINTER_INFO_EXT};
@@ -84,10 +107,10 @@ Buffer Buffer::wrap_host(Context& ctx, const void* data, VkDeviceSize size, VkBu
   const std::optional<uint32_t> type = ctx.find_memory_type(bits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT);
   if (!type) return {};
   ai.memoryTypeIndex = *type;
+  if (!within_limit(ctx, ai.allocationSize, "imported host memory").ok()) return {};
   if (vkAllocateMemory(b.device_, &ai, nullptr, &b.memory_) != VK_SUCCESS) return {};
-  b.memory_bytes_ = ai.allocationSize;
-  g_device_bytes += b.memory_bytes_;
-  IFO_VK(vkBindBufferMemory(b.device_, b.buffer_, b.memory_, 0));
+  count(ctx, ai.allocationSize, b.memory_bytes_, b.counted_);
+  if (vkBindBufferMemory(b.device_, b.buffer_, b.memory_, 0) != VK_SUCCESS) return {};
   return b;
 }
 
@@ -96,6 +119,7 @@ Buffer::~Buffer() {
   if (buffer_) vkDestroyBuffer(device_, buffer_, nullptr);
   if (memory_) vkFreeMemory(device_, memory_, nullptr);  // unmaps implicitly
   g_device_bytes -= memory_bytes_;
+  if (counted_) *counted_ -= memory_bytes_;
   detail::HostMapping{host_, host_bytes_}.release();
 }
 
@@ -114,7 +138,7 @@ uint32_t Image::texel_size(VkFormat f) {
   return 0;
 }
 
-Image Image::create(Context& ctx, const ImageDesc& desc) {
+Result<Image> Image::create(Context& ctx, const ImageDesc& desc) {
   Image im;
   im.device_ = ctx.device();
   im.desc_ = desc;
@@ -151,10 +175,11 @@ Image Image::create(Context& ctx, const ImageDesc& desc) {
     if (import) ci.pNext = &ext;
   }
   if (VkResult r = vkCreateImage(im.device_, &ci, nullptr, &im.image_); r != VK_SUCCESS)
-    throw Failure(internal_error(fmt::format("cannot create a {}x{}x{} image: {}", desc.width, desc.height,
-                                             desc.depth, vk_result_name(r))));
+    return internal_error(fmt::format("cannot create a {}x{}x{} image: {}", desc.width, desc.height, desc.depth,
+                                      vk_result_name(r)));
   VkMemoryRequirements req;
   vkGetImageMemoryRequirements(im.device_, im.image_, &req);
+  IFO_TRY_STATUS(within_limit(ctx, req.size, fmt::format("a {}x{}x{} image", desc.width, desc.height, desc.depth).c_str()));
   detail::HostMapping m;
   if (import && req.size >= detail::kImportThreshold &&
       detail::allocate_imported(ctx, req, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, im.memory_, m)) {
@@ -164,31 +189,32 @@ Image Image::create(Context& ctx, const ImageDesc& desc) {
     VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
     ai.allocationSize = req.size;
     const std::optional<uint32_t> type = ctx.find_memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
-    if (!type) throw Failure(internal_error("no device-local Vulkan memory type for an image"));
+    if (!type) return internal_error("no device-local Vulkan memory type for an image");
     ai.memoryTypeIndex = *type;
     if (VkResult r = vkAllocateMemory(im.device_, &ai, nullptr, &im.memory_); r != VK_SUCCESS)
-      throw Failure(internal_error(fmt::format("cannot allocate {} MiB of device memory for an image: {}",
-                                               req.size >> 20, vk_result_name(r))));
+      return internal_error(fmt::format("cannot allocate {} MiB of device memory for a {}x{}x{} image: {}",
+                                        (req.size + (1 << 20) - 1) >> 20, desc.width, desc.height, desc.depth,
+                                        vk_result_name(r)));
   }
-  im.memory_bytes_ = im.host_ ? im.host_bytes_ : req.size;
-  g_device_bytes += im.memory_bytes_;
-  IFO_VK(vkBindImageMemory(im.device_, im.image_, im.memory_, 0));
-  im.view_ = create_color_view(im.device_, im.image_,
-                                desc.type == VK_IMAGE_TYPE_3D   ? VK_IMAGE_VIEW_TYPE_3D
-                                : desc.type == VK_IMAGE_TYPE_1D ? VK_IMAGE_VIEW_TYPE_1D
-                                                                : VK_IMAGE_VIEW_TYPE_2D,
-                                desc.format);
+  count(ctx, im.host_ ? im.host_bytes_ : req.size, im.memory_bytes_, im.counted_);
+  IFO_VK_TRY(vkBindImageMemory(im.device_, im.image_, im.memory_, 0));
+  IFO_TRY(view, create_color_view(im.device_, im.image_,
+                                  desc.type == VK_IMAGE_TYPE_3D   ? VK_IMAGE_VIEW_TYPE_3D
+                                  : desc.type == VK_IMAGE_TYPE_1D ? VK_IMAGE_VIEW_TYPE_1D
+                                                                  : VK_IMAGE_VIEW_TYPE_2D,
+                                  desc.format));
+  im.view_ = view;
   return im;
 }
 
-VkImageView create_color_view(VkDevice device, VkImage image, VkImageViewType type, VkFormat format) {
+Result<VkImageView> create_color_view(VkDevice device, VkImage image, VkImageViewType type, VkFormat format) {
   VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
   vi.image = image;
   vi.viewType = type;
   vi.format = format;
   vi.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
   VkImageView view = VK_NULL_HANDLE;
-  IFO_VK(vkCreateImageView(device, &vi, nullptr, &view));
+  IFO_VK_TRY(vkCreateImageView(device, &vi, nullptr, &view));
   return view;
 }
 
@@ -198,6 +224,7 @@ Image::~Image() {
   if (image_) vkDestroyImage(device_, image_, nullptr);
   if (memory_) vkFreeMemory(device_, memory_, nullptr);
   g_device_bytes -= memory_bytes_;
+  if (counted_) *counted_ -= memory_bytes_;
   detail::HostMapping{host_, host_bytes_}.release();
 }
 
@@ -216,23 +243,21 @@ void Image::transition(VkCommandBuffer cb, VkImageLayout layout) {
   layout_ = layout;
 }
 
-void Image::upload(Context& ctx, std::span<const std::byte> bytes, VkImageLayout final_layout) {
+Status Image::upload(Context& ctx, std::span<const std::byte> bytes, VkImageLayout final_layout) {
   const VkDeviceSize size = VkDeviceSize(desc_.width) * desc_.height * desc_.depth * texel_size(desc_.format);
   IFO_CHECK(bytes.size() == size, "image upload of {} bytes into an image of {}", bytes.size(), size);
   // The caller's bytes themselves when the device can read them (a CPU device): no staging copy.
-  if (Buffer wrapped = Buffer::wrap_host(ctx, bytes.data(), size, VK_BUFFER_USAGE_TRANSFER_SRC_BIT)) {
-    upload_from(ctx, wrapped, final_layout);
-    return;
-  }
-  Buffer staging = Buffer::create(ctx, size, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
+  if (Buffer wrapped = Buffer::wrap_host(ctx, bytes.data(), size, VK_BUFFER_USAGE_TRANSFER_SRC_BIT))
+    return upload_from(ctx, wrapped, final_layout);
+  IFO_TRY(staging, Buffer::create(ctx, size, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true));
   std::memcpy(staging.mapped(), bytes.data(), size);
-  upload_from(ctx, staging, final_layout);
+  return upload_from(ctx, staging, final_layout);
 }
 
-void Image::upload_from(Context& ctx, const Buffer& staging, VkImageLayout final_layout) {
+Status Image::upload_from(Context& ctx, const Buffer& staging, VkImageLayout final_layout) {
   const VkDeviceSize size = VkDeviceSize(desc_.width) * desc_.height * desc_.depth * texel_size(desc_.format);
   IFO_CHECK(staging.size() >= size, "image upload of {} bytes from a staging buffer of {}", size, staging.size());
-  ctx.submit_and_wait([&](VkCommandBuffer cb) {
+  return ctx.submit_and_wait([&](VkCommandBuffer cb) {
     transition(cb, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
     VkBufferImageCopy region{};
     region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
@@ -242,20 +267,21 @@ void Image::upload_from(Context& ctx, const Buffer& staging, VkImageLayout final
   });
 }
 
-void Image::readback(Context& ctx, std::span<std::byte> out) {
+Status Image::readback(Context& ctx, std::span<std::byte> out) {
   const VkDeviceSize size = VkDeviceSize(desc_.width) * desc_.height * desc_.depth * texel_size(desc_.format);
   IFO_CHECK(out.size() == size, "image readback of {} bytes from an image of {}", out.size(), size);
-  Buffer staging = Buffer::create(ctx, size, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+  IFO_TRY(staging, Buffer::create(ctx, size, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true));
   const VkImageLayout before = layout_;
-  ctx.submit_and_wait([&](VkCommandBuffer cb) {
+  IFO_TRY_STATUS(ctx.submit_and_wait([&](VkCommandBuffer cb) {
     transition(cb, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
     VkBufferImageCopy region{};
     region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
     region.imageExtent = {desc_.width, desc_.height, desc_.depth};
     vkCmdCopyImageToBuffer(cb, image_, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, staging.handle(), 1, &region);
     if (before != VK_IMAGE_LAYOUT_UNDEFINED) transition(cb, before);
-  });
+  }));
   std::memcpy(out.data(), staging.mapped(), size);
+  return Ok{};
 }
 
 Result<Sampler> Sampler::create(Context& ctx, VkFilter filter) {

@@ -76,10 +76,14 @@ Status FrameGraph::compile(const std::vector<std::string>& sinks) {
   return Ok{};
 }
 
-void FrameGraph::execute() {
+Status FrameGraph::execute() {
   for (auto& pass : passes_) {
     Record& rec = records_[pass.name];
-    const uint64_t token = pass.bind_outputs ? pass.bind_outputs() : 0;
+    uint64_t token = 0;
+    if (pass.bind_outputs) {
+      IFO_TRY(bound, pass.bind_outputs());
+      token = bound;
+    }
     // (A pass may read one resource at two bindings: the record holds each name once.)
     const std::set<std::string> distinct(pass.inputs.begin(), pass.inputs.end());
     bool stale = !rec.valid || rec.param_hash != pass.param_hash || rec.output_token != token ||
@@ -94,7 +98,8 @@ void FrameGraph::execute() {
       stats_[pass.name].cached++;
       continue;
     }
-    pass.execute();
+    // (a failure leaves the record as it was: whatever made the pass stale still does next frame)
+    IFO_TRY_STATUS(pass.execute());
     stats_[pass.name].executed++;
     executed_this_frame_.push_back(pass.name);
     rec.valid = true;
@@ -104,6 +109,7 @@ void FrameGraph::execute() {
     for (const auto& in : pass.inputs) rec.input_versions[in] = versions_[in];
     for (const auto& out : pass.outputs) versions_[out] = ++clock_ + (1ull << 40);
   }
+  return Ok{};
 }
 
 void FrameGraph::invalidate() {

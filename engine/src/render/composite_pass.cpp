@@ -74,8 +74,10 @@ Status Renderer::Impl::add_composite(graph::FrameGraph& graph_, const FrameSetti
     slots.push_back({15, gpu::BindingKind::StorageBuffer});
     return gpu::ComputePipeline::create(ctx, spirv.value(), slots);
   }));
-  if (!composite_params)
-    composite_params = gpu::Buffer::create(ctx, sizeof(CompositeParamsGpu), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+  if (!composite_params) {
+    IFO_TRY(made, gpu::Buffer::create(ctx, sizeof(CompositeParamsGpu), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true));
+    composite_params = std::move(made);
+  }
   graph::PassDesc pass;
   pass.name = kCompositePass;
   pass.inputs.push_back(plans[size_t(context)].output->color);
@@ -83,12 +85,12 @@ Status Renderer::Impl::add_composite(graph::FrameGraph& graph_, const FrameSetti
   pass.outputs = {kCompositeImage, kCompositeDisplay};
   pass.param_hash = graph::hash_bytes(&p, sizeof p, key);
   const int W = s.width, H = s.height;
-  pass.bind_outputs = [&I, W, H] {
-    const uint64_t a = I.bind_image(kCompositeImage, VK_FORMAT_R32G32B32A32_SFLOAT, W, H);
-    const uint64_t b = I.bind_image(kCompositeDisplay, VK_FORMAT_R8G8B8A8_UNORM, W, H);
+  pass.bind_outputs = [&I, W, H]() -> Result<uint64_t> {
+    IFO_TRY(a, I.bind_image(kCompositeImage, VK_FORMAT_R32G32B32A32_SFLOAT, W, H));
+    IFO_TRY(b, I.bind_image(kCompositeDisplay, VK_FORMAT_R8G8B8A8_UNORM, W, H));
     return graph::hash_bytes(&b, sizeof b, a);
   };
-  pass.execute = [&I, inputs = pass.inputs, p, W, H, pipeline] {
+  pass.execute = [&I, inputs = pass.inputs, p, W, H, pipeline]() -> Status {
     std::vector<gpu::BindingValue> v;
     for (uint32_t b = 0; b <= kMaxCompositeLenses; ++b) {
       // (bindings past the last lens take the context: a layout needs every slot filled)
@@ -112,8 +114,9 @@ Status Renderer::Impl::add_composite(graph::FrameGraph& graph_, const FrameSetti
     params.buffer = I.composite_params.handle();
     params.range = sizeof p;
     v.push_back(params);
-    pipeline->dispatch(I.cb, I.arena, v, uint32_t(W + 7) / 8, uint32_t(H + 7) / 8, 1);
+    IFO_TRY_STATUS(pipeline->dispatch(I.cb, I.arena, v, uint32_t(W + 7) / 8, uint32_t(H + 7) / 8, 1));
     I.barrier();
+    return Ok{};
   };
   graph_.add_pass(std::move(pass));
   return Ok{};

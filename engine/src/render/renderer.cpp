@@ -36,6 +36,9 @@ Result<std::unique_ptr<Renderer>> Renderer::create(gpu::Context& ctx) {
   IFO_TRY(nearest, gpu::Sampler::create(ctx, VK_FILTER_NEAREST));
   r->impl_->linear = std::move(linear);
   r->impl_->nearest = std::move(nearest);
+  // A frame's uniform blocks: a few dozen passes, or (bricks) a pass a brick a sweep.
+  IFO_TRY(uniforms, gpu::Buffer::create(ctx, 1 << 20, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true));
+  r->impl_->uniforms = std::move(uniforms);
   r->impl_->host = plan_host();
   r->set_transfer_function(scene::TransferFunction::default_tf());
   r->set_index_map(scene::IndexMap());
@@ -324,15 +327,15 @@ Status Renderer::Impl::add_ray_cast(graph::FrameGraph& graph_, const FrameSettin
                                rect, region_px, box_hi,
                                [&](const glm::dvec3& lo, const glm::dvec3& hi) { return projected_box(s, lo, hi, shear); });
   }
-  pass.bind_outputs = [&I, outputs, W, H] {
+  pass.bind_outputs = [&I, outputs, W, H]() -> Result<uint64_t> {
     uint64_t token = 0;
     for (const auto& o : outputs) {
-      const uint64_t g = I.bind_image(o.name, o.format, W, H);
+      IFO_TRY(g, I.bind_image(o.name, o.format, W, H));
       token = graph::hash_bytes(&g, sizeof g, token);
     }
     return token;
   };
-  pass.execute = [&I, p, pipeline, outputs, rect, region_px, W, H, brick_passes, skip_cast, channel_params] {
+  pass.execute = [&I, p, pipeline, outputs, rect, region_px, W, H, brick_passes, skip_cast, channel_params]() -> Status {
     std::vector<gpu::BindingValue> v;
     v.push_back({0, gpu::BindingKind::SampledImage, VK_NULL_HANDLE, I.linear.handle(),
                  VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL});
@@ -364,15 +367,16 @@ Status Renderer::Impl::add_ray_cast(graph::FrameGraph& graph_, const FrameSettin
       v.push_back(occ);
     }
     auto dispatch_with = [&](std::vector<gpu::BindingValue>& b, const RayParamsGpu& params, const std::array<int, 4>& r,
-                             VkImageView volume_view) {
+                             VkImageView volume_view) -> Status {
       b[0].view = volume_view;
       b[1].offset = I.push_uniform(&params, sizeof params);
       const uint32_t gx = uint32_t(r[2] - r[0] + 7) / 8, gy = uint32_t(r[3] - r[1] + 7) / 8;
-      if (gx > 0 && gy > 0) pipeline->dispatch(I.cb, I.arena, b, gx, gy, 1);
+      if (gx > 0 && gy > 0) IFO_TRY_STATUS(pipeline->dispatch(I.cb, I.arena, b, gx, gy, 1));
       I.barrier();
+      return Ok{};
     };
-    auto dispatch = [&](const RayParamsGpu& params, const std::array<int, 4>& r, VkImageView volume_view) {
-      dispatch_with(v, params, r, volume_view);
+    auto dispatch = [&](const RayParamsGpu& params, const std::array<int, 4>& r, VkImageView volume_view) -> Status {
+      return dispatch_with(v, params, r, volume_view);
     };
     if (!is_bricked) {
       if (rect != region_px) {
@@ -388,14 +392,15 @@ Status Renderer::Impl::add_ray_cast(graph::FrameGraph& graph_, const FrameSettin
           std::vector<gpu::BindingValue> vm = v;
           std::vector<gpu::Image*> miss;
           for (size_t i = 0; i < outputs.size(); ++i) {
-            gpu::Image& m = I.miss_image(outputs[i].format, i);
+            IFO_TRY(made, I.miss_image(outputs[i].format, i));
+            gpu::Image& m = *made;
             I.ready(m);
             miss.push_back(&m);
             for (auto& b : vm)
               if (b.binding == kFirstOutputBinding + i) b.view = m.view();
           }
           for (int i = 0; i < 4; ++i) fill.region[i] = i < 2 ? 0 : 1;
-          dispatch_with(vm, fill, {0, 0, 1, 1}, I.volume->image().view());
+          IFO_TRY_STATUS(dispatch_with(vm, fill, {0, 0, 1, 1}, I.volume->image().view()));
           for (size_t i = 0; i < outputs.size(); ++i) {
             gpu::Image& out = I.image(outputs[i].name, outputs[i].format, W, H);
             // (the layouts a transfer wants; the transitions carry the barriers)
@@ -413,17 +418,16 @@ Status Renderer::Impl::add_ray_cast(graph::FrameGraph& graph_, const FrameSettin
           }
         } else {
           for (int i = 0; i < 4; ++i) fill.region[i] = region_px[i];
-          dispatch(fill, region_px, I.volume->image().view());
+          IFO_TRY_STATUS(dispatch(fill, region_px, I.volume->image().view()));
         }
       }
-      dispatch(p, rect, I.volume->image().view());
-      return;
+      return dispatch(p, rect, I.volume->image().view());
     }
     for (const auto& bd : brick_passes) {
       if (!I.volume->resident(bd.brick)) {
         // Streaming: what was recorded may still read the slot about to be refilled.
-        I.flush();
-        I.volume->make_resident(I.ctx, bd.brick);
+        IFO_TRY_STATUS(I.flush());
+        IFO_TRY_STATUS(I.volume->make_resident(I.ctx, bd.brick));
       }
       RayParamsGpu q = p;
       q.brick[0] = bd.owned_lo;
@@ -433,8 +437,9 @@ Status Renderer::Impl::add_ray_cast(graph::FrameGraph& graph_, const FrameSettin
       q.brick_sweep[0] = float(bd.sweep);
       q.brick_sweep[1] = bd.last ? 1.0f : 0.0f;
       for (int i = 0; i < 4; ++i) q.region[i] = bd.rect[i];
-      dispatch(q, bd.rect, I.volume->image(bd.brick).view());
+      IFO_TRY_STATUS(dispatch(q, bd.rect, I.volume->image(bd.brick).view()));
     }
+    return Ok{};
   };
   graph_.add_pass(std::move(pass));
   return Ok{};
@@ -470,15 +475,15 @@ Status Renderer::Impl::add_mode_passes(graph::FrameGraph& graph_, const FrameSet
       h = graph::hash_bytes(&s.height, sizeof s.height, h);
       h = graph::hash_bytes(&OW, sizeof OW, graph::hash_bytes(&OH, sizeof OH, h));
       pass.param_hash = h ^ frame_hash ^ I.override_stamp;
-      pass.bind_outputs = [&I, mp, OW, OH] {
+      pass.bind_outputs = [&I, mp, OW, OH]() -> Result<uint64_t> {
         uint64_t token = 0;
         for (size_t o = 0; o < mp.outputs.size(); ++o) {
-          const uint64_t g = I.bind_image(mp.outputs[o], pass_format(mp.formats[o]), OW, OH);
+          IFO_TRY(g, I.bind_image(mp.outputs[o], pass_format(mp.formats[o]), OW, OH));
           token = graph::hash_bytes(&g, sizeof g, token);
         }
         return token;
       };
-      pass.execute = [&I, mp, pipeline, OW, OH, fu] {
+      pass.execute = [&I, mp, pipeline, OW, OH, fu]() -> Status {
         std::vector<gpu::BindingValue> v;
         uint32_t binding = 0;
         for (const auto& in : mp.inputs) {
@@ -510,8 +515,9 @@ Status Renderer::Impl::add_mode_passes(graph::FrameGraph& graph_, const FrameSet
           ubo.range = mp.params.size();
           v.push_back(ubo);
         }
-        pipeline->dispatch(I.cb, I.arena, v, uint32_t(OW + 7) / 8, uint32_t(OH + 7) / 8, 1);
+        IFO_TRY_STATUS(pipeline->dispatch(I.cb, I.arena, v, uint32_t(OW + 7) / 8, uint32_t(OH + 7) / 8, 1));
         I.barrier();
+        return Ok{};
       };
       graph_.add_pass(std::move(pass));
     }
@@ -521,21 +527,31 @@ Status Renderer::Impl::add_mode_passes(graph::FrameGraph& graph_, const FrameSet
 
 // 4a. Runs what is stale and copies every sink that changed into its read-back buffer; then the
 // frame's unused resources go (render/resource_pool.hpp).
-void Renderer::Impl::run(graph::FrameGraph& graph_, const std::vector<std::string>& sinks) {
+Status Renderer::Impl::run(graph::FrameGraph& graph_, const std::vector<std::string>& sinks) {
   // (`sinks`: what is read back; the graph was compiled for these and any shown on the device)
   Impl& I = *this;
   I.arena.reset();
   I.uniform_cursor = 0;
   {
-    I.cb = ctx.begin_commands();
-    graph_.execute();
+    IFO_TRY(begun, ctx.begin_commands());
+    I.cb = begun;
+    // A refusal part-way: what was recorded is dropped unsubmitted (a pass that failed runs again
+    // next frame, graph/frame_graph.hpp); the pools and pipelines keep what they hold.
+    auto abandon = [&](const Error& e) {
+      if (I.cb) ctx.free_commands(I.cb);
+      I.cb = VK_NULL_HANDLE;
+      return e;
+    };
+    if (Status st = graph_.execute(); !st.ok()) return abandon(st.error());
     VkCommandBuffer out_cb = I.cb;  // (a streamed volume's passes may have moved on to a new one)
     for (const auto& sink : sinks) {
       gpu::Image* found = I.images.find(sink);
       IFO_CHECK(found, "output {} was never produced", sink);
       gpu::Image& im = *found;
       const VkDeviceSize bytes = VkDeviceSize(im.desc().width) * im.desc().height * gpu::Image::texel_size(im.desc().format);
-      auto bound = I.readback.bind(sink, bytes);
+      auto made = I.readback.bind(sink, bytes);
+      if (!made.ok()) return abandon(made.error());
+      auto& bound = made.value();
       gpu::Buffer& buf = *bound.resource;
       // A sink whose producer did not run still sits in its staging buffer: copy only what changed.
       const uint64_t version = graph_.version(sink);
@@ -553,8 +569,8 @@ void Renderer::Impl::run(graph::FrameGraph& graph_, const std::vector<std::strin
     mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
     vkCmdPipelineBarrier(out_cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0,
                          nullptr);
-    ctx.submit_and_wait(out_cb);
     I.cb = VK_NULL_HANDLE;
+    IFO_TRY_STATUS(ctx.submit_and_wait(out_cb));
   }
   // The frame's work is done: what it did not use can go (render/resource_pool.hpp).
   I.images.end_frame();
@@ -563,6 +579,7 @@ void Renderer::Impl::run(graph::FrameGraph& graph_, const std::vector<std::strin
   trim_pipelines(I.pass_pipelines, kMaxPipelines, I.frames);
   trim_pipelines(I.composite_pipelines, kMaxCompositePipelines, I.frames);
   ++I.frames;
+  return Ok{};
 }
 
 // 4b. What each mode names as its image, read back into host memory.
@@ -790,7 +807,7 @@ Result<Frame> Renderer::render(const FrameSettings& s, const FrameOutputs& out) 
   // Each distinct empty map of the frame's channels gets a bit of the occupancy grid (8 at most;
   // a channel beyond them, or without an empty map, keeps its cast from skipping).
   const EmptyMaps empty = assign_empty_maps(casts);
-  if (skip && !empty.maps.empty()) I.update_occupancy(empty.maps);
+  if (skip && !empty.maps.empty()) IFO_TRY_STATUS(I.update_occupancy(empty.maps));
   for (auto& [cast_name, rc] : casts) IFO_TRY_STATUS(I.add_ray_cast(graph_, s, g, cast_name, rc, empty, skip));
   IFO_TRY_STATUS(I.add_mode_passes(graph_, s, g, plans));
 
@@ -816,7 +833,8 @@ Result<Frame> Renderer::render(const FrameSettings& s, const FrameOutputs& out) 
   }
   IFO_TRY_STATUS(graph_.compile(sinks));
 
-  I.run(graph_, read);
+  I.composited = false;
+  IFO_TRY_STATUS(I.run(graph_, read));
   I.composited = out.composite;
 
   Frame frame;

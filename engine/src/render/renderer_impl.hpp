@@ -198,7 +198,8 @@ struct Renderer::Impl {
   gpu::Buffer composite_params;  // the compositor's parameters (composite_pass.cpp says why not uniforms)
   bool composited = false;  // the last frame ran the compositor (composite_display)
   // Runs the stale passes that reach `sinks`, then copies `read` (a subset) to read-back buffers.
-  void run(graph::FrameGraph& graph, const std::vector<std::string>& read);
+  // A device refusal part-way (memory, a lost device) is the frame's error; nothing is submitted.
+  Status run(graph::FrameGraph& graph, const std::vector<std::string>& read);
   // Each image's metadata and scalars, and its colour and extra channels where `out` asks for them.
   Result<std::vector<ModeImage>> read_back(const FrameSettings& s, std::vector<IfoPlanBuilder>& plans,
                                            const FrameOutputs& out);
@@ -225,8 +226,7 @@ struct Renderer::Impl {
                }),
         readback([&c](VkDeviceSize bytes) { return gpu::Buffer::create(c, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true); },
                  [](VkDeviceSize bytes) { return uint64_t(bytes); }) {
-    // A frame's uniform blocks: a few dozen passes, or (bricks) a pass a brick a sweep.
-    uniforms = gpu::Buffer::create(c, 1 << 20, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true);
+    // (the uniform ring is made by Renderer::create, which can report its failure)
     VkPhysicalDeviceProperties p;
     vkGetPhysicalDeviceProperties(c.physical_device(), &p);
     uniform_align = std::max<VkDeviceSize>(p.limits.minUniformBufferOffsetAlignment, 16);
@@ -244,7 +244,7 @@ struct Renderer::Impl {
     return off;
   }
 
-  static gpu::Image make_graph_image(gpu::Context& c, const ImageShape& shape) {
+  static Result<gpu::Image> make_graph_image(gpu::Context& c, const ImageShape& shape) {
     gpu::ImageDesc d;
     d.format = shape.format;
     d.width = uint32_t(shape.width);
@@ -254,22 +254,30 @@ struct Renderer::Impl {
     return gpu::Image::create(c, d);
   }
 
-  // The image bound to a graph resource name for this frame (the pool's, by shape).
-  gpu::Image& image(const std::string& name, VkFormat format, int w, int h) {
-    return *images.bind(name, {format, w, h}).resource;
+  // A pass's bind_outputs: binds a graph resource name to an image of its shape for this frame
+  // (the pool's, render/resource_pool.hpp) and says where it lives, or why it cannot be made.
+  Result<uint64_t> bind_image(const std::string& name, VkFormat format, int w, int h) {
+    IFO_TRY(bound, images.bind(name, {format, w, h}));
+    return bound.generation;
   }
-  // The same, for a pass's bind_outputs: where the output lives this frame.
-  uint64_t bind_image(const std::string& name, VkFormat format, int w, int h) {
-    return images.bind(name, {format, w, h}).generation;
+  // The image bind_image bound to `name` this frame (a pass's execute runs after its bind_outputs).
+  gpu::Image& image(const std::string& name, VkFormat format, int w, int h) {
+    gpu::Image* im = images.find(name);
+    IFO_CHECK(im && im->desc().format == format && im->desc().width == uint32_t(w) && im->desc().height == uint32_t(h),
+              "graph image {} was not bound for this frame at {}x{}", name, w, h);
+    return *im;
   }
 
   // 1x1 images a cast's fill computes its channels' empty-ray values into (channel i of a cast uses
   // the i-th of its format: at most kMaxChannelsPerCast each, whatever the frames do).
   std::map<VkFormat, std::deque<gpu::Image>> miss_images;  // (a deque: references stay valid as it grows)
-  gpu::Image& miss_image(VkFormat f, size_t i) {
+  Result<gpu::Image*> miss_image(VkFormat f, size_t i) {
     auto& v = miss_images[f];
-    while (v.size() <= i) v.push_back(make_graph_image(ctx, {f, 1, 1}));
-    return v[i];
+    while (v.size() <= i) {
+      IFO_TRY(made, make_graph_image(ctx, {f, 1, 1}));
+      v.push_back(std::move(made));
+    }
+    return &v[i];
   }
 
   // Whether images of this format can be blitted (the fill of a cast's pixels outside the box).
@@ -302,18 +310,21 @@ struct Renderer::Impl {
 
   // The occupancy grid for the current volume and the frame's empty maps (classified on the host,
   // a byte a cell, bit k for map k, uploaded when the volume or a map changed).
-  void update_occupancy(const std::vector<std::vector<IfoMapPoint>>& maps) {
+  Status update_occupancy(const std::vector<std::vector<IfoMapPoint>>& maps) {
     uint64_t h = 0;
     for (const auto& m : maps) h = graph::hash_bytes(m.data(), m.size() * sizeof(IfoMapPoint), h ^ m.size());
     const std::array<uint64_t, 2> key = {volume_version, h};
-    if (key == occupancy_for && occupancy) return;
+    if (key == occupancy_for && occupancy) return Ok{};
     const auto& g = volume->ranges();
     const auto t0 = std::chrono::steady_clock::now();
     occupancy_bytes = classify_cells(g, maps);
     const auto& bytes = occupancy_bytes;
     const VkDeviceSize size = (bytes.size() + 3) / 4 * 4;
-    if (!occupancy || occupancy.size() != size)
-      occupancy = gpu::Buffer::create(ctx, size, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+    if (!occupancy || occupancy.size() != size) {
+      occupancy = {};  // (the old grid's memory goes first)
+      IFO_TRY(made, gpu::Buffer::create(ctx, size, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true));
+      occupancy = std::move(made);
+    }
     // Host-visible: written before the frame's commands are submitted, read by them.
     std::memset(occupancy.mapped(), 0, size_t(size));
     std::memcpy(occupancy.mapped(), bytes.data(), bytes.size());
@@ -323,6 +334,7 @@ struct Renderer::Impl {
     for (size_t k = 0; k < maps.size(); ++k) shares += fmt::format("{}map {}: {:.1f} % empty", k ? ", " : "", k, 100 * empty_share(uint8_t(1u << k)));
     spdlog::debug("empty-space grid: {} cells classified and uploaded in {:.2f} ms; {}", bytes.size(),
                   std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(), shares);
+    return Ok{};
   }
   // The share of cells empty for every map in `mask`.
   double empty_share(uint8_t mask) {
@@ -333,9 +345,13 @@ struct Renderer::Impl {
 
   // Submits what was recorded and goes on in a new command buffer (a streamed brick's upload
   // must not overwrite a slot that recorded passes still read).
-  void flush() {
-    ctx.submit_and_wait(cb);
-    cb = ctx.begin_commands();
+  Status flush() {
+    const VkCommandBuffer done = cb;
+    cb = VK_NULL_HANDLE;  // (submitted or released: no longer the frame's)
+    IFO_TRY_STATUS(ctx.submit_and_wait(done));
+    IFO_TRY(next, ctx.begin_commands());
+    cb = next;
+    return Ok{};
   }
 
   void barrier() {

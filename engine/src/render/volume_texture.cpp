@@ -114,8 +114,9 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
     d.height = uint32_t(v.dims[1]);
     d.depth = uint32_t(v.dims[2]);
     d.usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
-    t.slots_.push_back(gpu::Image::create(ctx, d));
-    t.slots_[0].upload(ctx, texels, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+    IFO_TRY(image, gpu::Image::create(ctx, d));
+    IFO_TRY_STATUS(image.upload(ctx, texels, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL));
+    t.slots_.push_back(std::move(image));
     t.slot_brick_ = {0};
     t.slot_used_ = {0};
     return t;
@@ -131,7 +132,7 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
   // Resident bricks are uploaded now; streamed slots are created at their first use.
   t.slots_.resize(t.plan_.slots);
   if (!t.plan_.streamed) {
-    for (size_t k = 0; k < L.pieces(); ++k) t.make_resident(ctx, k);
+    for (size_t k = 0; k < L.pieces(); ++k) IFO_TRY_STATUS(t.make_resident(ctx, k));
     t.host_.clear();
     t.host_.shrink_to_fit();
     t.staging_ = gpu::Buffer();
@@ -179,8 +180,8 @@ bool VolumeTexture::resident(size_t k) const {
   return std::find(slot_brick_.begin(), slot_brick_.end(), int64_t(k)) != slot_brick_.end();
 }
 
-void VolumeTexture::make_resident(gpu::Context& ctx, size_t k) {
-  if (resident(k)) return;
+Status VolumeTexture::make_resident(gpu::Context& ctx, size_t k) {
+  if (resident(k)) return Ok{};
   IFO_CHECK(!host_.empty(), "brick {} was released from the host", k);
   const size_t s = size_t(std::min_element(slot_used_.begin(), slot_used_.end()) - slot_used_.begin());
   // Every slot is as large as the largest brick, so a slot is allocated once and refilled.
@@ -194,16 +195,27 @@ void VolumeTexture::make_resident(gpu::Context& ctx, size_t k) {
     d.height = uint32_t(slot_dims[1]);
     d.depth = uint32_t(slot_dims[2]);
     d.usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
-    slots_[s] = gpu::Image::create(ctx, d);
+    IFO_TRY(made, gpu::Image::create(ctx, d));
+    slots_[s] = std::move(made);
   }
+  // (the slot's old brick is gone from here on, whatever happens next)
+  slot_brick_[s] = -1;
   const uint64_t bytes = uint64_t(slot_dims[0]) * uint64_t(slot_dims[1]) * uint64_t(slot_dims[2]) * texel_size_;
-  if (!staging_ || staging_.size() < bytes)
-    staging_ = gpu::Buffer::create(ctx, bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
+  if (!staging_ || staging_.size() < bytes) {
+    staging_ = {};
+    IFO_TRY(made, gpu::Buffer::create(ctx, bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true));
+    staging_ = std::move(made);
+  }
   fill_brick_texels(k, static_cast<std::byte*>(staging_.mapped()), slot_dims);
-  slots_[s].upload_from(ctx, staging_, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+  if (Status st = slots_[s].upload_from(ctx, staging_, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL); !st.ok()) {
+    // (its recorded layout is one the device never reached: the slot is made anew next time)
+    slots_[s] = {};
+    return st.error();
+  }
   slot_brick_[s] = int64_t(k);
   slot_used_[s] = ++clock_;
   ++uploads_;
+  return Ok{};
 }
 
 }  // namespace interfero::render

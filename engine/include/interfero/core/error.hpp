@@ -25,8 +25,9 @@ struct Error {
 inline Error input_error(std::string message) { return {ErrorKind::Input, std::move(message)}; }
 inline Error internal_error(std::string message) { return {ErrorKind::Internal, std::move(message)}; }
 
-// Thrown only where a Result cannot be threaded through (deep inside a render); the tool's
-// top level turns it into the same one-line error and exit code.
+// Thrown by IFO_CHECK (a contract violation: a bug) and by Result::take() (tests, and values checked
+// before); never for what the user or the device gets wrong. The tool's top level turns it into the
+// same one-line error and exit code.
 class Failure : public std::runtime_error {
  public:
   explicit Failure(Error e) : std::runtime_error(e.message), error_(std::move(e)) {}

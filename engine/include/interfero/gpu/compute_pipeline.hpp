@@ -38,13 +38,14 @@ class DescriptorArena {
   DescriptorArena(const DescriptorArena&) = delete;
   DescriptorArena& operator=(const DescriptorArena&) = delete;
   void reset();
-  VkDescriptorSet allocate(VkDescriptorSetLayout layout);
+  // A set from the current pool, or from a new one when it is full (pools are made as needed).
+  Result<VkDescriptorSet> allocate(VkDescriptorSetLayout layout);
 
  private:
   VkDevice device_;
   std::vector<VkDescriptorPool> pools_;  // a frame of many passes (bricks) takes more than one
   size_t current_ = 0;
-  VkDescriptorPool make_pool();
+  Result<VkDescriptorPool> make_pool();
 };
 
 class ComputePipeline {
@@ -63,8 +64,9 @@ class ComputePipeline {
   ComputePipeline& operator=(const ComputePipeline&) = delete;
   explicit operator bool() const { return pipeline_ != VK_NULL_HANDLE; }
 
-  void dispatch(VkCommandBuffer cb, DescriptorArena& arena, std::span<const BindingValue> values, uint32_t gx,
-                uint32_t gy, uint32_t gz) const;
+  // Records the dispatch; an error when no descriptor set could be had (nothing recorded then).
+  Status dispatch(VkCommandBuffer cb, DescriptorArena& arena, std::span<const BindingValue> values, uint32_t gx,
+                  uint32_t gy, uint32_t gz) const;
 
  private:
   void swap(ComputePipeline& o) noexcept {

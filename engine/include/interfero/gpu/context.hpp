@@ -4,6 +4,8 @@
 
 #include <vulkan/vulkan.h>
 
+#include <atomic>
+#include <cstdint>
 #include <optional>
 
 #include <functional>
@@ -24,6 +26,10 @@ struct ContextOptions {
   // draws and presents, and VK_KHR_swapchain.
   std::vector<std::string> instance_extensions;
   std::function<VkSurfaceKHR(VkInstance)> make_surface;
+  // Bytes of device memory this context's buffers and images may hold together; 0: no limit but
+  // the device's. A Buffer or Image past it is refused as the driver's own refusal is (an error
+  // value, never an exception): to share a device, and to test that every allocation site reports.
+  uint64_t memory_limit = 0;
 };
 
 struct DeviceLimits {
@@ -59,13 +65,21 @@ class Context {
   VkDeviceSize host_import_alignment() const { return host_import_alignment_; }
 
   // Records commands into a one-time command buffer, submits and waits on a fence.
-  void submit_and_wait(const std::function<void(VkCommandBuffer)>& record);
+  Status submit_and_wait(const std::function<void(VkCommandBuffer)>& record);
   // The same in two halves, for work recorded across calls: a begun primary command buffer, and
-  // its end, submission, wait and release.
-  VkCommandBuffer begin_commands();
-  void submit_and_wait(VkCommandBuffer cb);
+  // its end, submission, wait and release (released on an error too, unless the wait failed:
+  // a lost device).
+  Result<VkCommandBuffer> begin_commands();
+  Status submit_and_wait(VkCommandBuffer cb);
   // Releases a command buffer from begin_commands that the caller submitted itself.
   void free_commands(VkCommandBuffer cb);
+
+  // Device memory held by this context's live buffers and images, and the limit (options; it
+  // may be changed at any time: it applies to allocations from then on).
+  uint64_t memory_in_use() const { return memory_in_use_.load(std::memory_order_relaxed); }
+  uint64_t memory_limit() const { return memory_limit_; }
+  void set_memory_limit(uint64_t bytes) { memory_limit_ = bytes; }
+  std::atomic<uint64_t>& memory_counter() { return memory_in_use_; }
 
   // The first memory type among `type_bits` with `props`, or none (the caller decides what that means).
   std::optional<uint32_t> find_memory_type(uint32_t type_bits, VkMemoryPropertyFlags props) const;
@@ -102,6 +116,8 @@ class Context {
   PFN_vkGetMemoryHostPointerPropertiesEXT host_import_ = nullptr;
   VkDeviceSize host_import_alignment_ = 0;
   float timestamp_period_ns_ = 1.0f;
+  uint64_t memory_limit_ = 0;
+  std::atomic<uint64_t> memory_in_use_{0};
   mutable std::mutex messages_mutex_;
   std::vector<std::string> messages_;
 };

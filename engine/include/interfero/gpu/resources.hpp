@@ -3,6 +3,7 @@
 
 #include <vulkan/vulkan.h>
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -22,7 +23,8 @@ uint64_t device_memory_in_use();
 class Buffer {
  public:
   Buffer() = default;
-  static Buffer create(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, bool host_visible);
+  // An internal error when the device refuses (its memory, or the context's memory limit).
+  static Result<Buffer> create(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, bool host_visible);
   // A buffer over `size` bytes the caller owns at `data` (imported host memory, no copy), for as
   // long as the buffer lives; an empty Buffer when the device cannot import it (not a CPU device,
   // or `data` not aligned to the device's import alignment). The memory past `size` up to that
@@ -53,6 +55,7 @@ class Buffer {
     std::swap(host_, o.host_);
     std::swap(host_bytes_, o.host_bytes_);
     std::swap(memory_bytes_, o.memory_bytes_);
+    std::swap(counted_, o.counted_);
   }
   VkDevice device_ = VK_NULL_HANDLE;
   VkBuffer buffer_ = VK_NULL_HANDLE;
@@ -61,7 +64,8 @@ class Buffer {
   void* mapped_ = nullptr;
   void* host_ = nullptr;  // the engine's own mapping behind imported memory (gpu/host_memory.hpp)
   size_t host_bytes_ = 0;
-  uint64_t memory_bytes_ = 0;  // counted in device_memory_in_use()
+  uint64_t memory_bytes_ = 0;  // counted in device_memory_in_use() and its context's memory_in_use()
+  std::atomic<uint64_t>* counted_ = nullptr;  // the context's count
 };
 
 struct ImageDesc {
@@ -71,16 +75,16 @@ struct ImageDesc {
   VkImageUsageFlags usage = 0;
 };
 
-// A device-local image with one mip level and one view. Tracks its current layout so that
-// passes can transition it without the caller remembering.
 // A colour view of one mip level and layer of `image` (the caller owns it): gpu::Image's own view
 // and the viewer's swapchain images share it.
-VkImageView create_color_view(VkDevice device, VkImage image, VkImageViewType type, VkFormat format);
+Result<VkImageView> create_color_view(VkDevice device, VkImage image, VkImageViewType type, VkFormat format);
 
+// A device-local image with one mip level and one view. Tracks its current layout so that
+// passes can transition it without the caller remembering.
 class Image {
  public:
   Image() = default;
-  static Image create(Context& ctx, const ImageDesc& desc);
+  static Result<Image> create(Context& ctx, const ImageDesc& desc);  // as Buffer::create
   ~Image();
   Image(Image&& o) noexcept { swap(o); }
   Image& operator=(Image&& o) noexcept {
@@ -101,10 +105,11 @@ class Image {
   void transition(VkCommandBuffer cb, VkImageLayout layout);
 
   // Blocking helpers for uploads and readback through a staging buffer (whole image).
-  void upload(Context& ctx, std::span<const std::byte> bytes, VkImageLayout final_layout);
+  // (An error leaves the image's contents undefined.)
+  Status upload(Context& ctx, std::span<const std::byte> bytes, VkImageLayout final_layout);
   // The same from a staging buffer the caller keeps (and has filled): no allocation per upload.
-  void upload_from(Context& ctx, const Buffer& staging, VkImageLayout final_layout);
-  void readback(Context& ctx, std::span<std::byte> out);
+  Status upload_from(Context& ctx, const Buffer& staging, VkImageLayout final_layout);
+  Status readback(Context& ctx, std::span<std::byte> out);
   static uint32_t texel_size(VkFormat f);
 
  private:
@@ -118,6 +123,7 @@ class Image {
     std::swap(host_, o.host_);
     std::swap(host_bytes_, o.host_bytes_);
     std::swap(memory_bytes_, o.memory_bytes_);
+    std::swap(counted_, o.counted_);
   }
   VkDevice device_ = VK_NULL_HANDLE;
   VkImage image_ = VK_NULL_HANDLE;
@@ -128,6 +134,7 @@ class Image {
   void* host_ = nullptr;  // as in Buffer
   size_t host_bytes_ = 0;
   uint64_t memory_bytes_ = 0;
+  std::atomic<uint64_t>* counted_ = nullptr;
 };
 
 class Sampler {

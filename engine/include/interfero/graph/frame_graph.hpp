@@ -21,12 +21,14 @@ struct PassDesc {
   std::vector<std::string> inputs;
   std::vector<std::string> outputs;
   uint64_t param_hash = 0;  // anything besides the inputs that shapes the outputs
-  std::function<void()> execute;
+  // Records the pass's work, or says why it cannot (the device refused memory or a descriptor set).
+  std::function<Status()> execute;
   // Called for every pass that survives culling, cached or not, before the staleness check: binds
   // the pass's output resources for this frame and returns a token of where they are (the pool's
-  // generations, render/resource_pool.hpp). A changed token makes the pass stale: its outputs now
-  // live somewhere its last results were not written.
-  std::function<uint64_t()> bind_outputs;
+  // generations, render/resource_pool.hpp), or the error of a resource that could not be made. A
+  // changed token makes the pass stale: its outputs now live somewhere its last results were not
+  // written.
+  std::function<Result<uint64_t>()> bind_outputs;
 };
 
 struct PassStats {
@@ -45,8 +47,10 @@ class FrameGraph {
   // statistics of passes this frame did not declare (and of their outputs), so that names which
   // encode geometry (a lens's rectangle) do not pile up.
   Status compile(const std::vector<std::string>& sinks);
-  // Runs the compiled passes that are stale, in dependency order.
-  void execute();
+  // Runs the compiled passes that are stale, in dependency order. The first pass that fails stops
+  // the frame with its error: its results count as never computed (it runs again next frame), and
+  // no pass after it runs.
+  Status execute();
   // Forgets every cached result (e.g. after the device images were recreated).
   void invalidate();
 

@@ -23,12 +23,15 @@
 #include <utility>
 #include <vector>
 
+#include <interfero/core/error.hpp>
+
 namespace interfero::render {
 
 template <class Resource, class Shape>
 class ResourcePool {
  public:
-  using Factory = std::function<Resource(const Shape&)>;
+  // Makes a resource of a shape, or says why the device would not (its memory).
+  using Factory = std::function<Result<Resource>(const Shape&)>;
   using Size = std::function<uint64_t(const Shape&)>;
 
   struct Binding {
@@ -43,13 +46,14 @@ class ResourcePool {
       : make_(std::move(make)), bytes_(std::move(bytes)), idle_frames_(idle_frames) {}
 
   // The resource bound to `name`, bound anew (from the free ones of this shape, or made) when the
-  // name has none or one of another shape. Marks the name used this frame.
-  Binding bind(const std::string& name, const Shape& shape) {
+  // name has none or one of another shape. Marks the name used this frame. When a resource has to
+  // be made and cannot be, the factory's error, and the name is left unbound.
+  Result<Binding> bind(const std::string& name, const Shape& shape) {
     if (auto it = bound_.find(name); it != bound_.end()) {
       Slot& s = *it->second;
       if (s.shape == shape) {
         s.last_used = frame_;
-        return {&s.resource, s.generation, &s.tag};
+        return Binding{&s.resource, s.generation, &s.tag};
       }
       release(s);
       bound_.erase(it);
@@ -61,7 +65,9 @@ class ResourcePool {
         break;
       }
     if (!slot) {
-      slots_.push_back(std::make_unique<Slot>(Slot{make_(shape), shape}));
+      Result<Resource> made = make_(shape);
+      if (!made.ok()) return made.error();
+      slots_.push_back(std::make_unique<Slot>(Slot{std::move(made).value(), shape}));
       slot = slots_.back().get();
       bytes_live_ += bytes_(shape);
     }
@@ -70,7 +76,7 @@ class ResourcePool {
     slot->tag = 0;
     slot->last_used = frame_;
     bound_[name] = slot;
-    return {&slot->resource, slot->generation, &slot->tag};
+    return Binding{&slot->resource, slot->generation, &slot->tag};
   }
 
   // The resource bound to `name`, or null.

@@ -64,8 +64,8 @@ class VolumeTexture {
   // their last slice beyond their end).
   int64_t slot_length() const;
   // Uploads brick k into a slot (least recently used). Submits and waits: the caller must have
-  // submitted every command that still reads the slot.
-  void make_resident(gpu::Context& ctx, size_t k);
+  // submitted every command that still reads the slot. On an error the slot holds no brick.
+  Status make_resident(gpu::Context& ctx, size_t k);
   uint64_t uploads() const { return uploads_; }
   // The empty-space grid's value ranges (cells of the brick layout).
   const ValueRangeGrid& ranges() const { return ranges_; }
