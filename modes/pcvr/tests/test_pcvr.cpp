@@ -309,7 +309,7 @@ TEST_CASE("changing lambda, phi or mu re-runs only the interference pass, and mu
   // The automatic wavelength is cached with the OPD it reads.
   frame_with(R"({"wavelength": "auto", "phase_rad": 0.2})");
   frame_with(R"({"wavelength": "auto", "phase_rad": 0.4})");
-  CHECK(g.stats("pcvr.autolambda").executed == 1);
+  CHECK(g.stats("pcvr.autorange").executed == 1);
   CHECK(g.stats(cast).executed == 3);
   REQUIRE_VALIDATION_CLEAN();
 }

@@ -2,8 +2,9 @@
 // Shared pieces for interference modes (PCVR, DICVR and their variants), mode-side and header-only:
 // the optical parameters with their defaults and checks, and the passes that turn an OPD-like image
 // (length units) into the interference image:
-//   [autolambda]  robust_range.glsl: lambda = 4 * (P99 - P1) of the value over the mode's region
-//   [autophase]   robust_range.glsl: the midpoint of P1..P99 over the pixels whose value is not 0
+//   [autorange]   robust_range.glsl, one pass for either or both: the automatic lambda, 4 * (P99 - P1)
+//                 of the value over the mode's region, and the automatic phase's midpoint of P1..P99
+//                 over the pixels whose value is not 0
 //   interfere     interfere_pass.glsl: I' = 2 mu cos^2(pi d/lambda + phi/2) + (1 - mu) I_dvr
 // The shaders live in modes/optics/shaders/; the build puts them beside the engine's in the shader
 // folder the host compiles from (so a hot-reload folder can replace them too).
@@ -209,12 +210,12 @@ inline std::array<int, 4> region_pixels(const IfoFrameInfo& f) {
           c(int(std::ceil(f.region.x1 * w)), 0, w), c(int(std::ceil(f.region.y1 * h)), 0, h)};
 }
 
-// Declares [autolambda] and interfere. `dvr` is IFO_RESOURCE_NONE when mu = 1 (no DVR input). The
+// Declares [wavelength_field], [autorange] and interfere. `dvr` is IFO_RESOURCE_NONE when mu = 1 (no DVR input). The
 // handles are this frame's; the sources must outlive the plan call: keep this object in the mode.
 struct InterferencePasses {
   IfoResource color = IFO_RESOURCE_NONE, lambda = IFO_RESOURCE_NONE, field = IFO_RESOURCE_NONE,
               phase_mid = IFO_RESOURCE_NONE;
-  std::string source_interfere, source_lambda, source_field, source_phase;
+  std::string source_interfere, source_lambda, source_field;
 
   void add(Planner& planner, const IfoFrameInfo& frame, IfoResource value, IfoResource dvr, const InterferenceParams& ip) {
     const auto rect = region_pixels(frame);
@@ -249,22 +250,20 @@ struct InterferencePasses {
       range_params.circle[2] = 0.5f * (frame.region.y1 - frame.region.y0) * float(frame.height);
       range_params.circle[3] = 1.0f;
     }
-    if (!ip.wavelength && !ip.white()) {
-      source_lambda = "#version 450\n#extension GL_GOOGLE_include_directive : require\n#include \"robust_range.glsl\"\n";
-      lambda = planner.add_pass(Pass("autolambda", source_lambda.c_str(), "robust_range.glsl")
-                                    .input(value)
-                                    .output("lambda", IFO_FORMAT_R32F)
-                                    .params(range_params)
-                                    .size(1, 1))[0];
-    }
-    if (ip.auto_phase) {
-      source_phase = "#version 450\n#extension GL_GOOGLE_include_directive : require\n#define SPECIMEN_MIDPOINT 1\n"
-                     "#include \"robust_range.glsl\"\n";
-      phase_mid = planner.add_pass(Pass("autophase", source_phase.c_str(), "robust_range.glsl")
-                                       .input(value)
-                                       .output("phase_mid", IFO_FORMAT_R32F)
-                                       .params(range_params)
-                                       .size(1, 1))[0];
+    // One pass for both statistics (robust_range.glsl): they read the same OPD.
+    const bool want_lambda = !ip.wavelength && !ip.white();
+    if (want_lambda || ip.auto_phase) {
+      source_lambda = "#version 450\n#extension GL_GOOGLE_include_directive : require\n";
+      if (want_lambda) source_lambda += "#define WANT_LAMBDA 1\n";
+      if (ip.auto_phase) source_lambda += "#define WANT_MIDPOINT 1\n";
+      source_lambda += "#include \"robust_range.glsl\"\n";
+      Pass range("autorange", source_lambda.c_str(), "robust_range.glsl");
+      range.input(value);
+      if (want_lambda) range.output("lambda", IFO_FORMAT_R32F);
+      if (ip.auto_phase) range.output("phase_mid", IFO_FORMAT_R32F);
+      const auto outs = planner.add_pass(range.params(range_params).size(1, 1));
+      if (want_lambda) lambda = outs[0];
+      if (ip.auto_phase) phase_mid = outs[want_lambda ? 1 : 0];
     }
     std::vector<IfoResource> inputs = {value};
     std::string defines;
