@@ -6,6 +6,7 @@
 #include "test_support.hpp"
 
 #include <interfero/scene/brick_layout.hpp>
+#include <interfero/render/volume_texture.hpp>
 #include <interfero/scene/phantom.hpp>
 
 #include <cmath>
@@ -139,4 +140,95 @@ TEST_CASE("bricked volumes with the exact integrator: the OPD and dOPD of one im
     const Outputs slab_ref = render_modes(c, {});
     require_same(slab_ref, render_modes(c, {texels / 3, 0}), std::string(label) + ", exact, slab");
   }
+}
+
+TEST_CASE("a streamed volume given by its owner is shared, not copied, and renders as a copied one", "[bricks][gpu]") {
+  auto c = test::make_case(scene::make_phantom("cell", 40).take(), 64, 48);
+  auto loaded = test::test_registry().load("dvr");
+  REQUIRE(loaded.ok());
+  const uint64_t texels = c.volume.voxel_count() * 2;
+  const render::BrickBudget streamed{texels / 4, texels / 2};
+  auto render_with = [&](auto&& set) {
+    auto r = render::Renderer::create(test::gpu_context()).take();
+    r->set_brick_budget(streamed);
+    REQUIRE(set(*r).ok());
+    REQUIRE(r->device_plan()->streamed);
+    r->set_transfer_function(c.tf);
+    REQUIRE(r->add_mode(*loaded.value(), "{}").ok());
+    auto images = r->render(c.frame);
+    REQUIRE(images.ok());
+    return std::pair{std::move(images->front().rgba), r->volume_own_bytes()};
+  };
+  auto owned = std::make_shared<const scene::Volume>(c.volume);
+  const auto [shared_rgba, shared_own] = render_with([&](render::Renderer& r) { return r.set_volume(owned, c.stats); });
+  CHECK(shared_own == 0);
+  const auto [copied_rgba, copied_own] = render_with([&](render::Renderer& r) { return r.set_volume(c.volume, c.stats); });
+  CHECK(copied_own == c.volume.data.size());
+  CHECK(shared_rgba == copied_rgba);
+  // While a renderer streams from it, the volume is held by both; the renderer lets go with it.
+  {
+    auto r = render::Renderer::create(test::gpu_context()).take();
+    r->set_brick_budget(streamed);
+    REQUIRE(r->set_volume(owned, c.stats).ok());
+    CHECK(owned.use_count() == 2);
+  }
+  CHECK(owned.use_count() == 1);
+  // A resident volume is not kept at all.
+  {
+    auto r = render::Renderer::create(test::gpu_context()).take();
+    REQUIRE(r->set_volume(owned, c.stats).ok());
+    CHECK_FALSE(r->device_plan()->streamed);
+    CHECK(owned.use_count() == 1);
+  }
+  REQUIRE_VALIDATION_CLEAN();
+}
+
+TEST_CASE("the empty-space grid from the voxels through the texel map equals the grid from the texels", "[bricks][occupancy][gpu]") {
+  // Every conversion the device storage uses (render/volume_texture.hpp, TexelMap), on data whose
+  // cells hold steps, noise and flat runs.
+  for (auto type : {scene::VoxelType::U8, scene::VoxelType::U16, scene::VoxelType::F32}) {
+    auto v = scene::make_volume({37, 21, 19}, type);
+    uint32_t h = 12345;
+    for (uint64_t i = 0; i < v.voxel_count(); ++i) {
+      h = h * 1664525u + 1013904223u;
+      const double x = (i % 37) > 20 ? double(h >> 24) : 7.0;
+      if (type == scene::VoxelType::U8) reinterpret_cast<uint8_t*>(v.data.data())[i] = uint8_t(x);
+      if (type == scene::VoxelType::U16) reinterpret_cast<uint16_t*>(v.data.data())[i] = uint16_t(x * 200);
+      if (type == scene::VoxelType::F32) reinterpret_cast<float*>(v.data.data())[i] = float(3000.0 + x / 7.0);
+    }
+    const auto stats = scene::compute_stats(v);
+    for (int b = 0; b < 3; ++b) {
+      render::BrickBudget budget;
+      budget.quantise_float_to_r16 = b == 1;
+      budget.integers_as_float = b == 2;
+      auto norm = render::normalisation(v, stats);
+      const auto map = render::TexelMap::choose(v, norm, budget);
+      INFO("type " << int(type) << ", budget " << b << ", map kind " << int(map.kind));
+      std::vector<std::byte> texels(v.voxel_count() * map.texel_size);
+      map.convert(v.data.data(), v.voxel_count(), texels.data());
+      if (map.kind == render::TexelMap::Kind::QuantiseF32 || map.kind == render::TexelMap::Kind::NormaliseF32) norm = {1.0, 0.0};
+      const double scale = map.texel_size == 4 ? norm.scale : norm.scale / 65535.0;
+      const auto from_texels =
+          map.texel_size == 4
+              ? render::value_ranges_f32({reinterpret_cast<const float*>(texels.data()), v.voxel_count()}, v.dims, scale, norm.offset)
+              : render::value_ranges_u16({reinterpret_cast<const uint16_t*>(texels.data()), v.voxel_count()}, v.dims, scale, norm.offset);
+      const auto from_voxels = render::value_ranges_voxels(
+          v, [&](double x) { return float(std::clamp(map.texel(x) * scale + norm.offset, 0.0, 1.0)); });
+      CHECK(from_voxels.lo == from_texels.lo);
+      CHECK(from_voxels.hi == from_texels.hi);
+      // The texture's own grid (what the renderer skips with) is that grid too.
+      auto tex = render::VolumeTexture::create(test::gpu_context(), v, stats, budget);
+      REQUIRE(tex.ok());
+      CHECK(tex->ranges().lo == from_texels.lo);
+      CHECK(tex->ranges().hi == from_texels.hi);
+      // (and the texels are what the scalar rule says voxel by voxel)
+      for (uint64_t i = 0; i < v.voxel_count(); i += 97) {
+        const double want = map.texel(v.value(i));
+        const double got = map.texel_size == 4 ? double(reinterpret_cast<const float*>(texels.data())[i])
+                                               : double(reinterpret_cast<const uint16_t*>(texels.data())[i]);
+        REQUIRE(got == want);
+      }
+    }
+  }
+  REQUIRE_VALIDATION_CLEAN();
 }

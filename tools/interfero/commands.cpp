@@ -308,7 +308,7 @@ Result<Ceiling> run_ceiling(Session& s, const BenchOptions& b) {
   Ceiling c;
   c.timing = r.value();
   // The bare loop writes each ray's path length (length units) into the second channel.
-  const double step = s.frame.step_voxels * s.volume.min_spacing();
+  const double step = s.frame.step_voxels * s.volume->min_spacing();
   if (!first.empty())
     for (size_t i = 1; i < first.front().rgba.size(); i += 4) {
       const double len = first.front().rgba[i];

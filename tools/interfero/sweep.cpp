@@ -174,8 +174,8 @@ Status cmd_sweep(const GlobalOptions& g, const RenderOptions& ro, const BenchOpt
   rs.step_voxels = 0.125;
   rs.background = s.frame.background;
   spdlog::info("sweep: computing the exact references ({}x{}, {} modes)", s.frame.width, s.frame.height, modes.size());
-  const auto dvr_ref = optics::reference_dvr(s.volume, s.stats, s.scene.transfer_function, rs);
-  optics::ExactOpd exact(s.volume, s.stats, s.index_map);
+  const auto dvr_ref = optics::reference_dvr(*s.volume, s.stats, s.scene.transfer_function, rs);
+  optics::ExactOpd exact(*s.volume, s.stats, s.index_map);
   std::vector<double> opd_ref;
   for (const auto& m : modes) {
     // Which exact reference a mode is compared with: data (assets/bench/bench.json), not names here.
@@ -190,7 +190,7 @@ Status cmd_sweep(const GlobalOptions& g, const RenderOptions& ro, const BenchOpt
     std::vector<double> field_ref, image_ref;
     if (pc || dic) {
       if (dic) {
-        const double amount = params.value("shear_voxels", 1.0) * s.volume.min_spacing();
+        const double amount = params.value("shear_voxels", 1.0) * s.volume->min_spacing();
         const double a = params.value("shear_angle_deg", 45.0) * std::numbers::pi / 180.0;
         field_ref = exact.sheared_difference(s.frame.camera, s.frame.width, s.frame.height, amount * std::cos(a),
                                              -amount * std::sin(a));

@@ -36,7 +36,7 @@ Result<std::array<int, 2>> parse_size(const std::string& s) {
 namespace {
 void apply_camera(Session& s, double az_offset) {
   const auto& c = s.scene.camera;
-  const auto extent = s.volume.extent();
+  const auto extent = s.volume->extent();
   glm::dvec3 centre(extent[0] / 2, extent[1] / 2, extent[2] / 2);
   scene::Camera cam;
   if (!c.view.empty()) {
@@ -184,13 +184,13 @@ namespace {
 // whether R32F texels would stay resident under `budget`.
 Result<StorageChoice> auto_float_storage(const Session& s, render::BrickBudget budget) {
   budget.quantise_float_to_r16 = false;
-  IFO_TRY(as_float, render::plan_device_volume(s.ctx->limits(), s.volume, budget));
-  return choose_storage(s.scene, s.volume, s.index_map, s.frame.integrator, !as_float.streamed);
+  IFO_TRY(as_float, render::plan_device_volume(s.ctx->limits(), *s.volume, budget));
+  return choose_storage(s.scene, *s.volume, s.index_map, s.frame.integrator, !as_float.streamed);
 }
 }  // namespace
 
 Status Session::ensure_storage() {
-  if (storage != "auto" || volume.type != scene::VoxelType::F32 || !renderer) return Ok{};
+  if (storage != "auto" || volume->type != scene::VoxelType::F32 || !renderer) return Ok{};
   IFO_TRY(choice, auto_float_storage(*this, budget));
   if (choice.r16 == budget.quantise_float_to_r16) return Ok{};
   budget.quantise_float_to_r16 = choice.r16;
@@ -286,7 +286,7 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     IFO_TRY(channel, parse_channel(r.channel));
     io::VolumeFileInfo fi;
     IFO_TRY(v, io::open_volume(s.scene.volume.file, &fi, progress, {channel}));
-    s.volume = std::move(v);
+    s.volume = std::make_shared<scene::Volume>(std::move(v));
     s.volume_label = s.scene.volume.file;
     s.inputs.push_back(s.scene.volume.file);
     for (const auto& d : fi.data_files) s.inputs.push_back(d);  // (a .mhd's .raw is an input too)
@@ -296,16 +296,16 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     auto v = pd[0] > 0 ? scene::make_phantom(s.scene.volume.phantom, pd)
                        : scene::make_phantom(s.scene.volume.phantom, s.scene.volume.phantom_size);
     if (!v) return v.error();
-    s.volume = std::move(v).value();
+    s.volume = std::make_shared<scene::Volume>(std::move(v).value());
     s.volume_label = pd[0] > 0 ? fmt::format("phantom {} {}x{}x{}", s.scene.volume.phantom, pd[0], pd[1], pd[2])
                                : fmt::format("phantom {} {}", s.scene.volume.phantom, s.scene.volume.phantom_size);
   }
-  IFO_TRY(stats, scene::sanitize_volume(s.volume, s.scene.nonfinite, s.volume_label));
+  IFO_TRY(stats, scene::sanitize_volume(*s.volume, s.scene.nonfinite, s.volume_label));
   s.stats = stats;
 
   if (!size) {
     if (!s.scene.camera.view.empty()) {
-      auto d = scene::axis_view_size(s.volume.dims, s.scene.camera.view);
+      auto d = scene::axis_view_size(s.volume->dims, s.scene.camera.view);
       if (d[0] > 16384 || d[1] > 16384) return input_error("the axis view's default size exceeds 16384 pixels; give --size");
       size = std::array<int, 2>{int(d[0]), int(d[1])};
     } else {
@@ -316,7 +316,7 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
   s.frame.height = (*size)[1];
   IFO_TRY_STATUS(apply_pixel_tools(r, s.scene, s.frame.width, s.frame.height, *s.registry));
   if (s.scene.slicer) {
-    auto slab = scene::make_slab(*s.scene.slicer, s.volume.extent());
+    auto slab = scene::make_slab(*s.scene.slicer, s.volume->extent());
     if (!slab) return input_error("$.slicer: " + slab.error().message);
     s.frame.slab = slab.value();
   }
@@ -355,7 +355,7 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
       return input_error(fmt::format("--brick-mb {}: expected a size in MB from 0.001 to 1e7", *r.brick_mb));
     budget.max_brick_bytes = uint64_t(*r.brick_mb * 1e6);
   }
-  s.medium = scene::estimate_medium(s.volume, s.stats);
+  s.medium = scene::estimate_medium(*s.volume, s.stats);
   if (!s.scene.transfer_function_given && s.scene.index_map.from == "medium" && s.stats.max > s.stats.min) {
     // The default transfer function, tuned to the bundled cell whose medium sits at the data's
     // minimum, starts its opacity at t = 0.18 of the data range. Another volume's medium (CT's air
@@ -376,7 +376,7 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
   // The index map and the transfer function before the upload: the storage choice reads them.
   IFO_TRY(index_map, resolve_index_map(s.scene.index_map, s.medium, s.stats));
   s.index_map = index_map;
-  if (s.volume.type == scene::VoxelType::F32) {
+  if (s.volume->type == scene::VoxelType::F32) {
     if (s.storage == "auto") {
       IFO_TRY(choice, auto_float_storage(s, budget));
       budget.quantise_float_to_r16 = choice.r16;
@@ -386,7 +386,7 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
       spdlog::info("storage: float32 data as {}, as asked (--storage {})", s.storage == "r16" ? "R16" : "R32F", s.storage);
     }
   }
-  if (s.volume.type != scene::VoxelType::F32) {
+  if (s.volume->type != scene::VoxelType::F32) {
     // Integer data is exact either way: R32F holds the very texels R16 would read. On a CPU device
     // (lavapipe) R32F filters 12-20 % faster (docs/numerics.md, "Storage"), so take it there when
     // it stays resident; a GPU keeps R16 (half the bandwidth; not measured here).
@@ -394,10 +394,10 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
     vkGetPhysicalDeviceProperties(s.ctx->physical_device(), &props);
     render::BrickBudget as_float = budget;
     as_float.integers_as_float = true;
-    IFO_TRY(plan, render::plan_device_volume(s.ctx->limits(), s.volume, as_float));
+    IFO_TRY(plan, render::plan_device_volume(s.ctx->limits(), *s.volume, as_float));
     const bool cpu = props.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
     budget.integers_as_float = s.storage == "float" || (s.storage == "auto" && cpu && !plan.streamed);
-    spdlog::info("storage: {} data as {}{}", scene::voxel_type_name(s.volume.type), budget.integers_as_float ? "R32F" : "R16",
+    spdlog::info("storage: {} data as {}{}", scene::voxel_type_name(s.volume->type), budget.integers_as_float ? "R32F" : "R16",
                  s.storage != "auto" ? fmt::format(", as asked (--storage {})", s.storage)
                  : budget.integers_as_float ? " (the same texel values as R16; on this CPU device R32F filters faster)"
                  : cpu ? " (R32F would stream bricks)" : " (a GPU: half the bandwidth of R32F)");
@@ -433,7 +433,7 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
       const auto& c = s.scene.camera;
       s.framed = scene::fit_orbit(occ->corners, 0.5 * (occ->lo + occ->hi), c.azimuth_deg, c.elevation_deg, c.fov_deg,
                                   double(s.frame.width) / double(s.frame.height), 0.05);
-      const auto e = s.volume.extent();
+      const auto e = s.volume->extent();
       spdlog::debug("camera: framing the occupied extent [{:.4g}, {:.4g}] x [{:.4g}, {:.4g}] x [{:.4g}, {:.4g}] of the box "
                     "{:.4g} x {:.4g} x {:.4g} ({} hull corners; {} occupied cells in groups too small to frame): "
                     "distance {:.4g}",
@@ -443,7 +443,7 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
     apply_camera(s, 0.0);
   }
   spdlog::debug("device {}, volume {} ({}x{}x{} {}), {}x{} pixels", s.ctx->device_name(), s.volume_label,
-                s.volume.dims[0], s.volume.dims[1], s.volume.dims[2], scene::voxel_type_name(s.volume.type),
+                s.volume->dims[0], s.volume->dims[1], s.volume->dims[2], scene::voxel_type_name(s.volume->type),
                 s.frame.width, s.frame.height);
   return Ok{};
 }
@@ -511,7 +511,7 @@ Status write_mode_outputs(const Session& s, const render::ModeImage& img, const 
       {"interfero.mode_params", img.params_json},
       {"interfero.scene", scene_json},
       {"interfero.volume", s.volume_label},
-      {"interfero.length_unit", s.volume.unit},
+      {"interfero.length_unit", s.volume->unit},
       {"interfero.device", s.ctx->device_name()},
       {"interfero.camera", fmt::format("{} pos ({:.6g},{:.6g},{:.6g}) forward ({:.6g},{:.6g},{:.6g}) fov_y_deg {:.6g}",
                                        s.frame.camera.projection == scene::Projection::Perspective ? "perspective"
@@ -530,7 +530,7 @@ Status write_mode_outputs(const Session& s, const render::ModeImage& img, const 
     attrs["interfero." + name] = fmt::format("{:.9g}", value);
     if (name == "wavelength")
       spdlog::info("{}: wavelength {:.6g} {} (automatic: the OPD range spans about lambda/4)", img.mode, value,
-                   s.volume.unit);
+                   s.volume->unit);
   }
   const size_t n = size_t(img.width) * img.height;
   std::vector<io::ImageChannel> chans;

@@ -241,7 +241,7 @@ void Panel::edit_lenses() {
 }
 
 void Panel::edit_slicer() {
-  const auto& volume = m_.session().volume;
+  const auto& volume = *m_.session().volume;
   std::optional<scene::SlicerSpec> slicer = m_.scene().slicer;
   bool on = slicer.has_value();
   bool changed = ImGui::Checkbox("slab", &on);

@@ -122,7 +122,7 @@ Status ViewerModel::rebuild() {
     IFO_TRY_STATUS(s_.renderer->add_mode(*lm, l.params.dump(), region));
   }
   if (s_.scene.slicer) {
-    IFO_TRY(slab, scene::make_slab(*s_.scene.slicer, s_.volume.extent()));
+    IFO_TRY(slab, scene::make_slab(*s_.scene.slicer, s_.volume->extent()));
     s_.frame.slab = slab;
   } else {
     s_.frame.slab.reset();
@@ -223,7 +223,7 @@ Status ViewerModel::add_wavelength_point(double u, double v) {
 
 Status ViewerModel::session_started() {
   if (!shader_dir_.empty()) s_.renderer->set_shader_override_dir(shader_dir_);
-  histogram_ = scene::value_histogram(s_.volume, s_.stats, 128);
+  histogram_ = scene::value_histogram(*s_.volume, s_.stats, 128);
   have_frame_ = false;
   dirty_ = true;
   return rebuild();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 namespace interfero::render {
 
@@ -18,8 +19,10 @@ int cells_of(int64_t i, int64_t n_cells, int64_t out[2]) {
   return k;
 }
 
-template <class T>
-ValueRangeGrid value_ranges(std::span<const T> texels, const std::array<int64_t, 3>& d, double scale, double offset) {
+// Per cell, the min and max of the footprint's values in their own type, then to_t of each: exact
+// for any to_t that does not decrease (a conversion to texels and the normalisation after it).
+template <class T, class ToT>
+ValueRangeGrid value_ranges(std::span<const T> texels, const std::array<int64_t, 3>& d, ToT to_t) {
   constexpr int64_t C = ValueRangeGrid::kCell;
   ValueRangeGrid g;
   for (int a = 0; a < 3; ++a) g.cells[a] = (d[a] + C - 1) / C;
@@ -53,12 +56,15 @@ ValueRangeGrid value_ranges(std::span<const T> texels, const std::array<int64_t,
     }
   g.lo.resize(n);
   g.hi.resize(n);
-  auto norm = [&](T v) { return float(std::clamp(double(v) * scale + offset, 0.0, 1.0)); };
   for (size_t i = 0; i < n; ++i) {
-    g.lo[i] = norm(lo[i]);
-    g.hi[i] = norm(hi[i]);
+    g.lo[i] = to_t(double(lo[i]));
+    g.hi[i] = to_t(double(hi[i]));
   }
   return g;
+}
+
+auto affine(double scale, double offset) {
+  return [=](double v) { return float(std::clamp(v * scale + offset, 0.0, 1.0)); };
 }
 
 // max |value(t)| over [a, b] of a piecewise-linear function given by (t, value) points, constant
@@ -86,12 +92,22 @@ double max_abs_over(const Points& pts, double a, double b, Value value) {
 
 ValueRangeGrid value_ranges_u16(std::span<const uint16_t> t, const std::array<int64_t, 3>& d, double scale,
                                 double offset) {
-  return value_ranges(t, d, scale, offset);
+  return value_ranges(t, d, affine(scale, offset));
 }
 
 ValueRangeGrid value_ranges_f32(std::span<const float> t, const std::array<int64_t, 3>& d, double scale,
                                 double offset) {
-  return value_ranges(t, d, scale, offset);
+  return value_ranges(t, d, affine(scale, offset));
+}
+
+ValueRangeGrid value_ranges_voxels(const scene::Volume& v, const std::function<float(double)>& to_t) {
+  const uint64_t n = v.voxel_count();
+  switch (v.type) {
+    case scene::VoxelType::U8: return value_ranges(std::span(reinterpret_cast<const uint8_t*>(v.data.data()), n), v.dims, to_t);
+    case scene::VoxelType::U16: return value_ranges(std::span(reinterpret_cast<const uint16_t*>(v.data.data()), n), v.dims, to_t);
+    case scene::VoxelType::F32: return value_ranges(std::span(reinterpret_cast<const float*>(v.data.data()), n), v.dims, to_t);
+  }
+  return {};
 }
 
 std::vector<uint8_t> classify_cells(const ValueRangeGrid& g, const std::vector<std::vector<IfoMapPoint>>& maps) {

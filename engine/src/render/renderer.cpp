@@ -70,8 +70,21 @@ const DevicePlan* Renderer::device_plan() const { return impl_->volume ? &impl_-
 uint64_t Renderer::brick_uploads() const { return impl_->volume ? impl_->volume->uploads() : 0; }
 
 Status Renderer::set_volume(const scene::Volume& volume, const scene::VolumeStats& stats) {
+  return set_volume(volume, stats, nullptr);
+}
+
+Status Renderer::set_volume(std::shared_ptr<const scene::Volume> volume, const scene::VolumeStats& stats) {
+  IFO_CHECK(volume, "set_volume: no volume");
+  const scene::Volume& v = *volume;
+  return set_volume(v, stats, std::move(volume));
+}
+
+uint64_t Renderer::volume_own_bytes() const { return impl_->volume ? impl_->volume->own_bytes() : 0; }
+
+Status Renderer::set_volume(const scene::Volume& volume, const scene::VolumeStats& stats,
+                            std::shared_ptr<const scene::Volume> owner) {
   impl_->volume.reset();  // (before the new one is allocated: the budget holds one volume)
-  auto tex = VolumeTexture::create(ctx_, volume, stats, impl_->budget);
+  auto tex = VolumeTexture::create(ctx_, volume, stats, impl_->budget, std::move(owner));
   if (!tex) return tex.error();
   impl_->volume.emplace(std::move(tex).value());
   impl_->volume_info.dims = volume.dims;

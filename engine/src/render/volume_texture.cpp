@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <memory>
+#include <type_traits>
 
 namespace interfero::render {
 
@@ -44,68 +46,95 @@ Result<DevicePlan> plan_device_volume(const gpu::DeviceLimits& lim, const scene:
   return p;
 }
 
+// How a voxel's value becomes its texel: uint8 widened to uint16 (R16_UNORM: v * 257 / 65535 =
+// v / 255 exactly), float quantised when asked (to t itself, so the map becomes the identity) or
+// normalised when far from zero, integers as R32F holding what R16 would read; else as read. Applied
+// a row at a time, so a bricked volume never has all its texels on the host at once.
+TexelMap TexelMap::choose(const scene::Volume& v, const VolumeNormalisation& norm, const BrickBudget& budget) {
+  TexelMap m;
+  m.source = v.type;
+  m.scale = norm.scale;
+  m.offset = norm.offset;
+  const bool as_float = float_texels(v, budget);
+  m.texel_size = as_float ? 4 : 2;
+  if (v.type == scene::VoxelType::F32 && budget.quantise_float_to_r16) m.kind = Kind::QuantiseF32;
+  // Float data far from zero against its range (a density on a large baseline, 1000 + x): the
+  // texels are stored already normalised, t = (v - min) / range formed in double, so the shader's
+  // texel * scale + offset does not cancel (at an offset of 1e4 ranges it would keep only ~1e-3 of
+  // the range, and a tiny-shear difference less).
+  else if (v.type == scene::VoxelType::F32 && std::abs(norm.offset) > 1.0) m.kind = Kind::NormaliseF32;
+  else if (v.type != scene::VoxelType::F32 && budget.integers_as_float) m.kind = Kind::IntAsFloat;
+  else if (v.type == scene::VoxelType::U8) m.kind = Kind::WidenU8;
+  return m;
+}
+
+double TexelMap::texel(double v) const {
+  switch (kind) {
+    case Kind::AsRead: return v;
+    case Kind::WidenU8: return v * 257.0;
+    case Kind::QuantiseF32: return double(std::lround(std::clamp(v * scale + offset, 0.0, 1.0) * 65535.0));
+    case Kind::NormaliseF32: return double(float(v * scale + offset));
+    case Kind::IntAsFloat:
+      return source == scene::VoxelType::U8 ? double(float(v * 257.0 / 65535.0)) : double(float(v / 65535.0));
+  }
+  return v;
+}
+
+void TexelMap::convert(const std::byte* src, uint64_t n, std::byte* out) const {
+  if (kind == Kind::AsRead) {
+    std::memcpy(out, src, n * texel_size);
+    return;
+  }
+  auto each = [&](auto* dst, auto read) {
+    for (uint64_t i = 0; i < n; ++i) dst[i] = static_cast<std::remove_reference_t<decltype(dst[0])>>(texel(read(i)));
+  };
+  auto u8 = [&](uint64_t i) { return double(reinterpret_cast<const uint8_t*>(src)[i]); };
+  auto u16 = [&](uint64_t i) { return double(reinterpret_cast<const uint16_t*>(src)[i]); };
+  auto f32 = [&](uint64_t i) { return double(reinterpret_cast<const float*>(src)[i]); };
+  auto* as_u16 = reinterpret_cast<uint16_t*>(out);
+  auto* as_f32 = reinterpret_cast<float*>(out);
+  switch (kind) {
+    case Kind::WidenU8: each(as_u16, u8); break;
+    case Kind::QuantiseF32: each(as_u16, f32); break;
+    case Kind::NormaliseF32: each(as_f32, f32); break;
+    case Kind::IntAsFloat:
+      if (source == scene::VoxelType::U8) each(as_f32, u8);
+      else each(as_f32, u16);
+      break;
+    case Kind::AsRead: break;
+  }
+}
+
 Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volume& v, const scene::VolumeStats& stats,
-                                            const BrickBudget& budget) {
+                                            const BrickBudget& budget, std::shared_ptr<const scene::Volume> owner) {
+  IFO_CHECK(!owner || owner.get() == &v, "the volume's owner holds another volume");
   VolumeTexture t;
   IFO_TRY(plan, plan_device_volume(ctx.limits(), v, budget));
   t.plan_ = plan;
   t.norm_ = normalisation(v, stats);
-  const bool quantise = v.type == scene::VoxelType::F32 && budget.quantise_float_to_r16;
-  const bool ints_as_float = v.type != scene::VoxelType::F32 && budget.integers_as_float;
-  const bool as_float = float_texels(v, budget);
+  t.map_ = TexelMap::choose(v, t.norm_, budget);
+  const bool as_float = t.map_.texel_size == 4;
   t.format_ = as_float ? VK_FORMAT_R32_SFLOAT : VK_FORMAT_R16_UNORM;
-  t.texel_size_ = as_float ? 4 : 2;
-  // Texels: uint8 widened to uint16 (R16_UNORM: v * 257 / 65535 = v / 255 exactly), float
-  // quantised when asked (to t itself, so the map becomes the identity), others as read.
-  ByteBuffer widened;
-  if (quantise) {
-    widened.resize(v.voxel_count() * 2);
-    const auto* src = reinterpret_cast<const float*>(v.data.data());
-    auto* dst = reinterpret_cast<uint16_t*>(widened.data());
-    for (uint64_t i = 0; i < v.voxel_count(); ++i) {
-      const double tt = std::clamp(double(src[i]) * t.norm_.scale + t.norm_.offset, 0.0, 1.0);
-      dst[i] = uint16_t(std::lround(tt * 65535.0));
-    }
+  t.texel_size_ = t.map_.texel_size;
+  if (t.map_.kind == TexelMap::Kind::QuantiseF32) {
     const double range = stats.max - stats.min;
     spdlog::info("float32 data stored as R16: values quantised to steps of {:.3g} (range / 65535), error "
                  "at most {:.3g} in the data's units ({:.2g} of its range)",
                  range / 65535.0, 0.5 * range / 65535.0, 0.5 / 65535.0);
-    t.norm_.scale = 1.0;  // texel (R16_UNORM reads q / 65535) is t
-    t.norm_.offset = 0.0;
-  } else if (v.type == scene::VoxelType::F32 && std::abs(t.norm_.offset) > 1.0) {
-    // Float data far from zero against its range (a density on a large baseline, 1000 + x): the
-    // texels are stored already normalised, t = (v - min) / range formed in double, so the
-    // shader's texel * scale + offset does not cancel (at an offset of 1e4 ranges it would keep
-    // only ~1e-3 of the range, and a tiny-shear difference less).
-    widened.resize(v.voxel_count() * 4);
-    const auto* src = reinterpret_cast<const float*>(v.data.data());
-    auto* dst = reinterpret_cast<float*>(widened.data());
-    for (uint64_t i = 0; i < v.voxel_count(); ++i) dst[i] = float(double(src[i]) * t.norm_.scale + t.norm_.offset);
+  } else if (t.map_.kind == TexelMap::Kind::NormaliseF32) {
     spdlog::info("float32 data {:.3g} of its ranges from zero: stored normalised to its range on the device",
                  std::abs(t.norm_.offset));
-    t.norm_.scale = 1.0;
-    t.norm_.offset = 0.0;
-  } else if (ints_as_float) {
-    // The texel R16_UNORM would read, as a float: the map t = texel * scale + offset stays.
-    widened.resize(v.voxel_count() * 4);
-    auto* dst = reinterpret_cast<float*>(widened.data());
-    for (uint64_t i = 0; i < v.voxel_count(); ++i) dst[i] = float(stored_texel(v, i));
-  } else if (v.type == scene::VoxelType::U8) {
-    widened.resize(v.voxel_count() * 2);
-    const auto* src = reinterpret_cast<const uint8_t*>(v.data.data());
-    auto* dst = reinterpret_cast<uint16_t*>(widened.data());
-    for (uint64_t i = 0; i < v.voxel_count(); ++i) dst[i] = uint16_t(src[i] * 257u);
   }
-  const bool widened_texels = !widened.empty();
-  const std::span<const std::byte> texels = widened_texels ? std::span<const std::byte>(widened)
-                                                           : std::span<const std::byte>(v.data);
-  if (as_float)
-    t.ranges_ = value_ranges_f32({reinterpret_cast<const float*>(texels.data()), v.voxel_count()}, v.dims,
-                                 t.norm_.scale, t.norm_.offset);
-  else
-    // (R16_UNORM reads q / 65535: the map t = texel * scale + offset is applied to that)
-    t.ranges_ = value_ranges_u16({reinterpret_cast<const uint16_t*>(texels.data()), v.voxel_count()}, v.dims,
-                                 t.norm_.scale / 65535.0, t.norm_.offset);
+  if (t.map_.kind == TexelMap::Kind::QuantiseF32 || t.map_.kind == TexelMap::Kind::NormaliseF32) {
+    t.norm_.scale = 1.0;  // the texel is t itself (R16_UNORM reads q / 65535)
+    t.norm_.offset = 0.0;
+  }
+  // The empty-space grid from the voxels through the same map (it does not decrease): what the
+  // texels would give. (R16_UNORM reads q / 65535: the map t = texel * scale + offset is applied to that.)
+  const double tex_scale = as_float ? t.norm_.scale : t.norm_.scale / 65535.0, tex_offset = t.norm_.offset;
+  t.ranges_ = value_ranges_voxels(v, [&](double x) {
+    return float(std::clamp(t.map_.texel(x) * tex_scale + tex_offset, 0.0, 1.0));
+  });
   if (!t.bricked()) {
     gpu::ImageDesc d;
     d.type = VK_IMAGE_TYPE_3D;
@@ -115,7 +144,13 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
     d.depth = uint32_t(v.dims[2]);
     d.usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
     IFO_TRY(image, gpu::Image::create(ctx, d));
-    IFO_TRY_STATUS(image.upload(ctx, texels, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL));
+    if (t.map_.kind == TexelMap::Kind::AsRead) {
+      IFO_TRY_STATUS(image.upload(ctx, v.data, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL));
+    } else {
+      ByteBuffer texels(v.voxel_count() * t.texel_size_);
+      t.map_.convert(v.data.data(), v.voxel_count(), texels.data());
+      IFO_TRY_STATUS(image.upload(ctx, texels, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL));
+    }
     t.slots_.push_back(std::move(image));
     t.slot_brick_ = {0};
     t.slot_used_ = {0};
@@ -126,28 +161,36 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
                L.pieces(), "xyz"[L.axis], t.plan_.texel_bytes >> 20,
                t.plan_.streamed ? fmt::format("streamed through {} resident slot(s)", t.plan_.slots)
                                 : std::string("all resident"));
-  t.host_.assign(texels.begin(), texels.end());
+  // Bricks read the voxels through the map as they are uploaded: resident ones now, streamed ones
+  // whenever a pass needs them, so a streamed texture keeps the volume (the caller's, shared when it
+  // gives its owner; else a copy of the voxels).
+  if (t.plan_.streamed && !owner) {
+    owner = std::make_shared<const scene::Volume>(v);
+    t.own_bytes_ = owner->data.size();
+  }
+  // (resident bricks read the caller's volume during this call only)
+  t.source_ = owner ? std::move(owner) : std::shared_ptr<const scene::Volume>(&v, [](const scene::Volume*) {});
   t.slot_brick_.assign(t.plan_.slots, -1);
   t.slot_used_.assign(t.plan_.slots, 0);
-  // Resident bricks are uploaded now; streamed slots are created at their first use.
   t.slots_.resize(t.plan_.slots);
   if (!t.plan_.streamed) {
     for (size_t k = 0; k < L.pieces(); ++k) IFO_TRY_STATUS(t.make_resident(ctx, k));
-    t.host_.clear();
-    t.host_.shrink_to_fit();
+    t.source_.reset();
     t.staging_ = gpu::Buffer();
   }
   return t;
 }
 
-// Brick k's texels into an image of `slot_dims` (at least the brick's): slices beyond the brick
-// repeat its last one, which is what clamp-to-edge at the volume's face reads.
+// Brick k's texels into an image of `slot_dims` (at least the brick's), converted from the source's
+// voxels a row at a time: slices beyond the brick repeat its last one, which is what clamp-to-edge
+// at the volume's face reads.
 void VolumeTexture::fill_brick_texels(size_t k, std::byte* out, const std::array<int64_t, 3>& slot) const {
   const auto& L = plan_.layout;
   const auto td = L.texture_dims(k);
   const int64_t lo = L.texture_lo(k);
   const auto& d = L.dims;
-  const uint64_t ts = texel_size_;
+  const uint64_t ts = texel_size_, vs = scene::voxel_type_size(source_->type);
+  const std::byte* voxels = source_->data.data();
   uint64_t o = 0;
   for (int64_t z = 0; z < slot[2]; ++z)
     for (int64_t y = 0; y < slot[1]; ++y) {
@@ -156,10 +199,10 @@ void VolumeTexture::fill_brick_texels(size_t k, std::byte* out, const std::array
       if (L.axis == 0) sx = lo;
       if (L.axis == 1) sy += lo;
       if (L.axis == 2) sz += lo;
-      const uint64_t src = ((uint64_t(sz) * uint64_t(d[1]) + uint64_t(sy)) * uint64_t(d[0]) + uint64_t(sx)) * ts;
-      const uint64_t row = uint64_t(td[0]) * ts;
-      std::memcpy(out + o, host_.data() + src, row);
-      for (int64_t x = td[0]; x < slot[0]; ++x) std::memcpy(out + o + uint64_t(x) * ts, host_.data() + src + row - ts, ts);
+      const uint64_t src = (uint64_t(sz) * uint64_t(d[1]) + uint64_t(sy)) * uint64_t(d[0]) + uint64_t(sx);
+      map_.convert(voxels + src * vs, uint64_t(td[0]), out + o);
+      const std::byte* last = out + o + (uint64_t(td[0]) - 1) * ts;
+      for (int64_t x = td[0]; x < slot[0]; ++x) std::memcpy(out + o + uint64_t(x) * ts, last, ts);
       o += uint64_t(slot[0]) * ts;
     }
 }
@@ -182,7 +225,7 @@ bool VolumeTexture::resident(size_t k) const {
 
 Status VolumeTexture::make_resident(gpu::Context& ctx, size_t k) {
   if (resident(k)) return Ok{};
-  IFO_CHECK(!host_.empty(), "brick {} was released from the host", k);
+  IFO_CHECK(source_, "brick {} was released from the host", k);
   const size_t s = size_t(std::min_element(slot_used_.begin(), slot_used_.end()) - slot_used_.begin());
   // Every slot is as large as the largest brick, so a slot is allocated once and refilled.
   std::array<int64_t, 3> slot_dims = plan_.layout.dims;

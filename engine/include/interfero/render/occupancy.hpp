@@ -8,11 +8,13 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
 #include <interfero/plugin/mode_abi.h>
 #include <interfero/scene/brick_layout.hpp>
+#include <interfero/scene/volume.hpp>
 
 namespace interfero::render {
 
@@ -29,6 +31,10 @@ ValueRangeGrid value_ranges_u16(std::span<const uint16_t> texels, const std::arr
                                 double offset);
 ValueRangeGrid value_ranges_f32(std::span<const float> texels, const std::array<int64_t, 3>& dims, double scale,
                                 double offset);
+// From the voxels as read and to_t(v), the normalised value the device reads for a voxel value v
+// (through whatever conversion to texels): the same grid as from the texels, without them, for any
+// to_t that does not decrease.
+ValueRangeGrid value_ranges_voxels(const scene::Volume& v, const std::function<float(double)>& to_t);
 
 // One byte a cell, bit k set where map k (a piecewise-linear map of the normalised value, a
 // channel's empty map) is non-zero somewhere over the cell's range: at most 8 maps. A margin of 1e-6

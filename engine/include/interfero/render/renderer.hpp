@@ -133,7 +133,12 @@ class Renderer {
   // replaces it, and `dir` is searched first for includes (e.g. interfere_pass.glsl); an edit there
   // recompiles on the next frame, and a compile error is that frame's error (file and line).
   void set_shader_override_dir(const std::filesystem::path& dir);
+  // The volume to render. A streamed volume (device_plan()->streamed) is read again whenever a
+  // brick is uploaded: given by its owner, the renderer shares it (no copy); given by reference, the
+  // renderer keeps a copy of its voxels (volume_own_bytes()). A resident one is not kept.
+  Status set_volume(std::shared_ptr<const scene::Volume> volume, const scene::VolumeStats& stats);
   Status set_volume(const scene::Volume& volume, const scene::VolumeStats& stats);
+  uint64_t volume_own_bytes() const;
   // How the current volume sits on the device (null before set_volume), and how many brick uploads
   // streaming has done so far.
   const DevicePlan* device_plan() const;
@@ -179,6 +184,8 @@ class Renderer {
   struct Impl;
 
  private:
+  Status set_volume(const scene::Volume& volume, const scene::VolumeStats& stats,
+                    std::shared_ptr<const scene::Volume> owner);
   explicit Renderer(gpu::Context& ctx);
   gpu::Context& ctx_;
   graph::FrameGraph graph_;

@@ -6,10 +6,12 @@
 // while R8's filter rounds to 8 bits, see LAVAPIPE.md); float data to R32_SFLOAT.
 //
 // Bricks stay resident while they fit the resident budget (3/4 of the device's largest heap by
-// default); beyond it they are streamed: the texels are kept on the host and a brick is uploaded
-// into one of the resident slots when a pass needs it (the renderer submits its work first).
+// default); beyond it they are streamed: a brick is converted from the volume's voxels and uploaded
+// into one of the resident slots when a pass needs it (the renderer submits its work first). No
+// texel copy of the whole volume is made on the host when it is bricked.
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include <interfero/gpu/context.hpp>
@@ -49,10 +51,28 @@ struct DevicePlan {
 };
 Result<DevicePlan> plan_device_volume(const gpu::DeviceLimits& limits, const scene::Volume& v, const BrickBudget& budget);
 
+// How a voxel's value becomes the texel the device stores (volume_texture.cpp says which when).
+struct TexelMap {
+  enum class Kind { AsRead, WidenU8, QuantiseF32, NormaliseF32, IntAsFloat };
+  Kind kind = Kind::AsRead;
+  scene::VoxelType source = scene::VoxelType::F32;
+  double scale = 1, offset = 0;  // the data's normalisation (QuantiseF32, NormaliseF32 apply it)
+  uint32_t texel_size = 4;       // bytes: 2 for R16_UNORM, 4 for R32F
+  static TexelMap choose(const scene::Volume& v, const VolumeNormalisation& norm, const BrickBudget& budget);
+  // A voxel value's texel: the R16 integer or the R32F value. Does not decrease with v.
+  double texel(double v) const;
+  // `n` voxels of the source type at `src` into texels at `out`.
+  void convert(const std::byte* src, uint64_t n, std::byte* out) const;
+};
+
 class VolumeTexture {
  public:
+  // A streamed volume's bricks are read from `v` whenever they are uploaded: with `owner` (which
+  // holds `v`) the texture shares it, else it keeps a copy of the voxels (own_bytes()).
   static Result<VolumeTexture> create(gpu::Context& ctx, const scene::Volume& v, const scene::VolumeStats& stats,
-                                      const BrickBudget& budget = {});
+                                      const BrickBudget& budget = {}, std::shared_ptr<const scene::Volume> owner = {});
+  // Host bytes the texture holds of its own (a streamed volume's copy; 0 when it shares the caller's).
+  uint64_t own_bytes() const { return own_bytes_; }
   const VolumeNormalisation& norm() const { return norm_; }
   const DevicePlan& plan() const { return plan_; }
   bool bricked() const { return plan_.layout.pieces() > 1; }
@@ -78,7 +98,9 @@ class VolumeTexture {
   std::vector<int64_t> slot_brick_;   // the brick each slot holds, -1 none
   std::vector<uint64_t> slot_used_;   // last use, for LRU
   uint64_t clock_ = 0, uploads_ = 0;
-  ByteBuffer host_;                   // streamed: every texel, x fastest
+  std::shared_ptr<const scene::Volume> source_;  // streamed: where bricks are read from
+  uint64_t own_bytes_ = 0;
+  TexelMap map_;
   VkFormat format_ = VK_FORMAT_UNDEFINED;
   uint32_t texel_size_ = 0;
   gpu::Buffer staging_;               // streamed: one brick's texels, kept (a fresh 1 GB buffer a

@@ -68,7 +68,9 @@ struct Session final {
   ~Session() = default;
 
   scene::Scene scene;
-  scene::Volume volume;
+  // Shared with the renderer, which reads a streamed volume's bricks from it (no copy); replaced,
+  // not edited, once the session has started.
+  std::shared_ptr<scene::Volume> volume = std::make_shared<scene::Volume>();
   scene::VolumeStats stats;
   std::string volume_label;  // file path or "phantom cell 160"
   std::vector<std::filesystem::path> inputs;  // files that must never be overwritten
