@@ -122,7 +122,7 @@ Status cmd_info(const std::string& file, bool json, const std::string& channel) 
                         {"bricks", plan.layout.pieces()},
                         {"streamed", plan.streamed},
                         {"resident_bytes", plan.resident_bytes},
-                        {"host_bytes", v.data.size() + (plan.streamed ? plan.texel_bytes : 0)},
+                        {"host_bytes", v.data.size()},  // (streamed bricks are converted from it: no texel copy)
                         {"format", fi.format},
                         {"gzip", fi.gzip},
                         {"notes", fi.notes}};
@@ -168,8 +168,8 @@ Status cmd_info(const std::string& file, bool json, const std::string& channel) 
     }
     for (const auto& n : fi.notes) std::printf("note        %s\n", n.c_str());
     std::printf("on device   %s\n", memory.c_str());
-    std::printf("in memory   %.1f MiB%s\n", double(v.data.size() + (plan.streamed ? plan.texel_bytes : 0)) / (1 << 20),
-                plan.streamed ? " (the volume, and its texels for streaming)" : "");
+    std::printf("in memory   %.1f MiB%s\n", double(v.data.size()) / (1 << 20),
+                plan.streamed ? " (the volume; streamed bricks are converted from it as they are uploaded)" : "");
   }
   return Ok{};
 }
