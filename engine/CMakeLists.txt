@@ -17,6 +17,7 @@ add_library(Interfero::mode_sdk ALIAS interfero_mode_sdk)
 add_library(interfero_core STATIC
   src/core/error.cpp
   src/core/paths.cpp
+  src/core/mapped_file.cpp
   src/scene/volume.cpp
   src/scene/texels.cpp
   src/scene/camera.cpp

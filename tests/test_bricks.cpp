@@ -5,11 +5,14 @@
 #include "render_helpers.hpp"
 #include "test_support.hpp"
 
-#include <interfero/scene/brick_layout.hpp>
+#include <interfero/io/volume_io.hpp>
 #include <interfero/render/volume_texture.hpp>
+#include <interfero/scene/brick_layout.hpp>
 #include <interfero/scene/phantom.hpp>
 
 #include <cmath>
+#include <fstream>
+#include <limits>
 
 using namespace interfero;
 
@@ -229,6 +232,75 @@ TEST_CASE("the empty-space grid from the voxels through the texel map equals the
         REQUIRE(got == want);
       }
     }
+  }
+  REQUIRE_VALIDATION_CLEAN();
+}
+
+TEST_CASE("a mapped raw file is used where it lies, renders as the read one, and is never written", "[bricks][raw][gpu]") {
+  // The cell phantom (uint16) and a float copy of it, as raw files with sidecars; opened mapped
+  // (any size above 1 byte) and read.
+  auto dir = test::scratch_dir("mapped_raw");
+  auto cell = scene::make_phantom("cell", 40).take();
+  auto as_float = scene::make_volume(cell.dims, scene::VoxelType::F32);
+  for (uint64_t i = 0; i < cell.voxel_count(); ++i) reinterpret_cast<float*>(as_float.data.data())[i] = float(cell.value(i) / 7.0);
+  for (const auto& [label, v] : {std::pair<std::string, const scene::Volume*>{"uint16", &cell}, {"float32", &as_float}}) {
+    INFO(label);
+    const auto raw = dir / (label + ".raw");
+    {
+      std::ofstream f(raw, std::ios::binary);
+      f.write("HEAD", 4);  // a header the sidecar skips
+      f.write(reinterpret_cast<const char*>(v->data.data()), std::streamsize(v->data.size()));
+    }
+    { std::ofstream(raw.string() + ".json") << R"({"dims": [40, 40, 40], "type": ")" << label << R"(", "header_bytes": 4})"; }
+    io::VolumeFileInfo fm, fr;
+    io::VolumeReadOptions map, read;
+    map.map_above = 1;
+    read.map_above = 0;
+    auto m = io::open_volume(raw, &fm, nullptr, map);
+    auto r = io::open_volume(raw, &fr, nullptr, read);
+    REQUIRE(m.ok());
+    REQUIRE(r.ok());
+    CHECK(m->mapped);
+    CHECK(m->data.empty());
+    CHECK_FALSE(r->mapped);
+    REQUIRE(!fm.notes.empty());
+    CHECK_THAT(fm.notes.back(), Catch::Contains("mapped, not read"));
+    CHECK(std::equal(m->voxels().begin(), m->voxels().end(), r->voxels().begin(), r->voxels().end()));
+    // Rendered resident and streamed, mapped or read: the same images.
+    auto cm = test::make_case(std::move(m).value(), 64, 48), cr = test::make_case(std::move(r).value(), 64, 48);
+    const uint64_t texels = cm.volume.voxel_count() * 4;
+    for (const render::BrickBudget& budget : {render::BrickBudget{}, render::BrickBudget{texels / 4, texels / 2}}) {
+      const auto a = test::render_dvr_pcvr_dicvr(cm, budget), b = test::render_dvr_pcvr_dicvr(cr, budget);
+      CHECK(a.dvr == b.dvr);
+      CHECK(a.opd == b.opd);
+      CHECK(a.dopd == b.dopd);
+    }
+  }
+  // The other byte order is decoded, not mapped; a repair of a mapped volume is a copy, and the
+  // file stays as it was.
+  {
+    std::vector<float> f(8, 1.0f);
+    f[3] = std::numeric_limits<float>::quiet_NaN();
+    { std::ofstream(dir / "nan.raw", std::ios::binary).write(reinterpret_cast<const char*>(f.data()), 32); }
+    { std::ofstream(dir / "nan.raw.json") << R"({"dims": [2, 2, 2], "type": "float32"})"; }
+    io::VolumeReadOptions map;
+    map.map_above = 1;
+    auto v = io::open_volume(dir / "nan.raw", nullptr, nullptr, map);
+    REQUIRE(v.ok());
+    REQUIRE(v->mapped);
+    auto st = scene::sanitize_volume(*v, scene::NonFinitePolicy::Zero, "nan.raw");
+    REQUIRE(st.ok());
+    CHECK_FALSE(v->mapped);
+    CHECK(v->value(3) == 0.0);
+    std::vector<float> back(8);
+    std::ifstream(dir / "nan.raw", std::ios::binary).read(reinterpret_cast<char*>(back.data()), 32);
+    CHECK(std::isnan(back[3]));
+    { std::ofstream(dir / "big.raw.json") << R"({"dims": [2, 2, 2], "type": "float32", "endian": "big"})"; }
+    std::filesystem::copy_file(dir / "nan.raw", dir / "big.raw", std::filesystem::copy_options::overwrite_existing);
+    auto big = io::open_volume(dir / "big.raw", nullptr, nullptr, map);
+    REQUIRE(big.ok());
+    CHECK_FALSE(big->mapped);
+    CHECK(big->data.size() == 32);
   }
   REQUIRE_VALIDATION_CLEAN();
 }

@@ -22,7 +22,22 @@ Result<std::filesystem::path> sidecar_data_file(const std::string& text, const s
   return sidecar.parent_path() / j["raw"].get<std::string>();
 }
 
+namespace {
+Result<scene::Volume> parse_raw(const std::string& text, std::span<const std::byte> data, const std::string& name,
+                                const std::shared_ptr<const MappedFile>& mapping);
+}  // namespace
+
 Result<scene::Volume> read_raw(const std::string& text, std::span<const std::byte> data, const std::string& name) {
+  return parse_raw(text, data, name, nullptr);
+}
+
+Result<scene::Volume> read_raw(const std::string& text, const std::shared_ptr<const MappedFile>& data, const std::string& name) {
+  return parse_raw(text, data->bytes(), name, data);
+}
+
+namespace {
+Result<scene::Volume> parse_raw(const std::string& text, std::span<const std::byte> data, const std::string& name,
+                                const std::shared_ptr<const MappedFile>& mapping) {
   auto parsed = parse_json(text);
   if (!parsed) return input_error(fmt::format("{}: the sidecar is {}", name, parsed.error().message));
   nlohmann::json j = std::move(parsed).value();
@@ -79,9 +94,16 @@ Result<scene::Volume> read_raw(const std::string& text, std::span<const std::byt
                                    v.dims[1], v.dims[2], type, count * uint64_t(bytes)));
   const bool swap = (endian == "big") != (std::endian::native == std::endian::big);
   v.type = detail::voxel_type_for(sample, {});
+  const bool as_they_lie = !swap && (sample == detail::Sample::U8 || sample == detail::Sample::U16 || sample == detail::Sample::F32);
+  if (mapping && as_they_lie) {
+    v.mapped = mapping;
+    v.mapped_offset = size_t(hb);
+    return v;
+  }
   v.data.resize(count * scene::voxel_type_size(v.type));
   detail::decode_samples(v, 0, data.data() + hb, count, sample, swap, {});
   return v;
 }
+}  // namespace
 
 }  // namespace interfero::io

@@ -7,6 +7,8 @@
 #include <interfero/io/raw_sidecar.hpp>
 #include <interfero/io/tiff.hpp>
 
+#include <unistd.h>
+
 #include <zlib.h>
 
 #include <algorithm>
@@ -95,6 +97,27 @@ bool nifti_is_pair(const ByteBuffer& b) {
          (b.size() >= 540 && std::memcmp(b.data() + 4, "ni2", 3) == 0);
 }
 
+// A raw data file: mapped when larger than options.map_above (the volume then refers to the mapping
+// where its voxels can be used as they lie: read_raw), else read.
+Result<scene::Volume> read_raw_file(const std::string& sidecar, const fs::path& data_file, const std::string& name,
+                                    ReadProgress* progress, const VolumeReadOptions& options, VolumeFileInfo& fi) {
+  std::error_code ec;
+  const uint64_t size = fs::file_size(data_file, ec);
+  if (!ec && options.map_above > 0 && size > options.map_above) {
+    IFO_TRY(mapping, MappedFile::open(data_file));
+    IFO_TRY(v, read_raw(sidecar, mapping, name));
+    if (v.mapped) fi.notes.push_back(fmt::format("{} is mapped, not read ({:.0f} MiB): its pages are read as they are used",
+                                                 data_file.filename().string(), double(size) / (1 << 20)));
+    if (progress) {  // (nothing is read now: the bar is full at once)
+      progress->total += size;
+      progress->done += size;
+    }
+    return v;
+  }
+  IFO_TRY(data, read_all(data_file, progress));
+  return read_raw(sidecar, data, name);
+}
+
 // Natural order: "slice2" before "slice10".
 bool natural_less(const std::string& a, const std::string& b) {
   size_t i = 0, j = 0;
@@ -177,6 +200,13 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
     fi.format = "NRRD";
     return read_nrrd(file, progress, &fi.notes);
   }
+  // A large raw data file with its sidecar beside: mapped rather than read (read_raw_file).
+  if (const fs::path beside = file.string() + ".json"; options.map_above > 0 && fs::exists(beside, ec) &&
+                                                      fs::file_size(file, ec) > options.map_above) {
+    IFO_TRY(side, read_all(beside, progress));
+    fi.format = "raw";
+    return read_raw_file(as_text(side), file, name, progress, options, fi);
+  }
   IFO_TRY(bytes, read_all(file, progress));
   if (is_gzip(bytes)) {
     // Deflate expands at most ~1032:1.
@@ -251,9 +281,8 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
     if (fs::equivalent(data_file, file, ec)) return input_error(fmt::format("{}: the sidecar names itself as data", name));
     if (!fs::exists(data_file, ec))
       return input_error(fmt::format("{}: its data file {} does not exist", name, data_file.string()));
-    IFO_TRY(data, read_all(data_file, progress));
     fi.format = "raw";
-    return read_raw(text, data, name);
+    return read_raw_file(text, data_file, name, progress, options, fi);
   }
   const fs::path sidecar = file.string() + ".json";
   if (fs::exists(sidecar, ec)) {
@@ -269,6 +298,11 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
   return input_error(fmt::format("{}: not a volume format Interfero reads (NRRD, MetaImage, MRC/CCP4, NIfTI, TIFF, DICOM, raw "
                                  "with a JSON sidecar named {}.json)",
                                  name, file.filename().string()));
+}
+
+uint64_t VolumeReadOptions::default_map_above() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+  return pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) / 2 : (uint64_t(8) << 30);
 }
 
 }  // namespace interfero::io

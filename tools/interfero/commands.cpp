@@ -123,6 +123,7 @@ Status cmd_info(const std::string& file, bool json, const std::string& channel) 
                         {"streamed", plan.streamed},
                         {"resident_bytes", plan.resident_bytes},
                         {"host_bytes", v.data.size()},  // (streamed bricks are converted from it: no texel copy)
+                        {"mapped", bool(v.mapped)},
                         {"format", fi.format},
                         {"gzip", fi.gzip},
                         {"notes", fi.notes}};
@@ -168,8 +169,12 @@ Status cmd_info(const std::string& file, bool json, const std::string& channel) 
     }
     for (const auto& n : fi.notes) std::printf("note        %s\n", n.c_str());
     std::printf("on device   %s\n", memory.c_str());
-    std::printf("in memory   %.1f MiB%s\n", double(v.data.size()) / (1 << 20),
-                plan.streamed ? " (the volume; streamed bricks are converted from it as they are uploaded)" : "");
+    if (v.mapped)
+      std::printf("in memory   mapped from the file (%.1f MiB, its pages read as they are used)\n",
+                  double(v.voxels().size()) / (1 << 20));
+    else
+      std::printf("in memory   %.1f MiB%s\n", double(v.data.size()) / (1 << 20),
+                  plan.streamed ? " (the volume; streamed bricks are converted from it as they are uploaded)" : "");
   }
   return Ok{};
 }

@@ -285,7 +285,10 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
   if (!s.scene.volume.file.empty()) {
     IFO_TRY(channel, parse_channel(r.channel));
     io::VolumeFileInfo fi;
-    IFO_TRY(v, io::open_volume(s.scene.volume.file, &fi, progress, {channel}));
+    io::VolumeReadOptions ro;
+    ro.channel = channel;
+    if (r.map_above_mb >= 0) ro.map_above = uint64_t(r.map_above_mb * 1048576.0);
+    IFO_TRY(v, io::open_volume(s.scene.volume.file, &fi, progress, ro));
     s.volume = std::make_shared<scene::Volume>(std::move(v));
     s.volume_label = s.scene.volume.file;
     s.inputs.push_back(s.scene.volume.file);

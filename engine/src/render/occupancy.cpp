@@ -21,15 +21,16 @@ int cells_of(int64_t i, int64_t n_cells, int64_t out[2]) {
 
 // Per cell, the min and max of the footprint's values in their own type, then to_t of each: exact
 // for any to_t that does not decrease (a conversion to texels and the normalisation after it).
-template <class T, class ToT>
-ValueRangeGrid value_ranges(std::span<const T> texels, const std::array<int64_t, 3>& d, ToT to_t) {
+// `behind(z)`: slices before z are done with.
+template <class T, class ToT, class Behind>
+ValueRangeGrid value_ranges(std::span<const T> texels, const std::array<int64_t, 3>& d, ToT to_t, Behind behind) {
   constexpr int64_t C = ValueRangeGrid::kCell;
   ValueRangeGrid g;
   for (int a = 0; a < 3; ++a) g.cells[a] = (d[a] + C - 1) / C;
   const size_t n = size_t(g.cells[0] * g.cells[1] * g.cells[2]);
   std::vector<T> lo(n, std::numeric_limits<T>::max()), hi(n, std::numeric_limits<T>::lowest());
   std::vector<T> row_lo(size_t(g.cells[0])), row_hi(size_t(g.cells[0]));
-  for (int64_t z = 0; z < d[2]; ++z)
+  for (int64_t z = 0; z < d[2]; behind(++z))
     for (int64_t y = 0; y < d[1]; ++y) {
       const T* row = texels.data() + (uint64_t(z) * uint64_t(d[1]) + uint64_t(y)) * uint64_t(d[0]);
       // The row's footprint range for each cell along x: voxels [16c - 1, 16c + 16].
@@ -92,20 +93,28 @@ double max_abs_over(const Points& pts, double a, double b, Value value) {
 
 ValueRangeGrid value_ranges_u16(std::span<const uint16_t> t, const std::array<int64_t, 3>& d, double scale,
                                 double offset) {
-  return value_ranges(t, d, affine(scale, offset));
+  return value_ranges(t, d, affine(scale, offset), [](int64_t) {});
 }
 
 ValueRangeGrid value_ranges_f32(std::span<const float> t, const std::array<int64_t, 3>& d, double scale,
                                 double offset) {
-  return value_ranges(t, d, affine(scale, offset));
+  return value_ranges(t, d, affine(scale, offset), [](int64_t) {});
 }
 
 ValueRangeGrid value_ranges_voxels(const scene::Volume& v, const std::function<float(double)>& to_t) {
   const uint64_t n = v.voxel_count();
+  const uint64_t slice = uint64_t(v.dims[0]) * uint64_t(v.dims[1]);
+  int64_t released = 0;  // (a mapped volume's slices behind the pass go, a few at a time)
+  auto behind = [&](int64_t z) {
+    if (v.mapped && (uint64_t(z - released) * slice >= (uint64_t(1) << 24) || z == v.dims[2])) {
+      v.release_voxels(uint64_t(released) * slice, uint64_t(z - released) * slice);
+      released = z;
+    }
+  };
   switch (v.type) {
-    case scene::VoxelType::U8: return value_ranges(std::span(reinterpret_cast<const uint8_t*>(v.data.data()), n), v.dims, to_t);
-    case scene::VoxelType::U16: return value_ranges(std::span(reinterpret_cast<const uint16_t*>(v.data.data()), n), v.dims, to_t);
-    case scene::VoxelType::F32: return value_ranges(std::span(reinterpret_cast<const float*>(v.data.data()), n), v.dims, to_t);
+    case scene::VoxelType::U8: return value_ranges(std::span(reinterpret_cast<const uint8_t*>(v.voxels().data()), n), v.dims, to_t, behind);
+    case scene::VoxelType::U16: return value_ranges(std::span(reinterpret_cast<const uint16_t*>(v.voxels().data()), n), v.dims, to_t, behind);
+    case scene::VoxelType::F32: return value_ranges(std::span(reinterpret_cast<const float*>(v.voxels().data()), n), v.dims, to_t, behind);
   }
   return {};
 }

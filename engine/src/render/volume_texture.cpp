@@ -145,10 +145,10 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
     d.usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
     IFO_TRY(image, gpu::Image::create(ctx, d));
     if (t.map_.kind == TexelMap::Kind::AsRead) {
-      IFO_TRY_STATUS(image.upload(ctx, v.data, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL));
+      IFO_TRY_STATUS(image.upload(ctx, v.voxels(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL));
     } else {
       ByteBuffer texels(v.voxel_count() * t.texel_size_);
-      t.map_.convert(v.data.data(), v.voxel_count(), texels.data());
+      t.map_.convert(v.voxels().data(), v.voxel_count(), texels.data());
       IFO_TRY_STATUS(image.upload(ctx, texels, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL));
     }
     t.slots_.push_back(std::move(image));
@@ -190,7 +190,7 @@ void VolumeTexture::fill_brick_texels(size_t k, std::byte* out, const std::array
   const int64_t lo = L.texture_lo(k);
   const auto& d = L.dims;
   const uint64_t ts = texel_size_, vs = scene::voxel_type_size(source_->type);
-  const std::byte* voxels = source_->data.data();
+  const std::byte* voxels = source_->voxels().data();
   uint64_t o = 0;
   for (int64_t z = 0; z < slot[2]; ++z)
     for (int64_t y = 0; y < slot[1]; ++y) {
@@ -201,6 +201,8 @@ void VolumeTexture::fill_brick_texels(size_t k, std::byte* out, const std::array
       if (L.axis == 2) sz += lo;
       const uint64_t src = (uint64_t(sz) * uint64_t(d[1]) + uint64_t(sy)) * uint64_t(d[0]) + uint64_t(sx);
       map_.convert(voxels + src * vs, uint64_t(td[0]), out + o);
+      // (a mapped volume lets each slice it read go: a brick's slices are read once an upload)
+      if (y + 1 == slot[1] && z < td[2]) source_->release_voxels(uint64_t(sz) * uint64_t(d[1]) * uint64_t(d[0]), uint64_t(d[1]) * uint64_t(d[0]));
       const std::byte* last = out + o + (uint64_t(td[0]) - 1) * ts;
       for (int64_t x = td[0]; x < slot[0]; ++x) std::memcpy(out + o + uint64_t(x) * ts, last, ts);
       o += uint64_t(slot[0]) * ts;

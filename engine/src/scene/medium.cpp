@@ -26,6 +26,7 @@ MediumEstimate estimate_medium(const Volume& v, const VolumeStats& stats) {
   for (int64_t x : {int64_t(0), nx - 1})
     for (int64_t z = 0; z < nz; z += stride)
       for (int64_t y = 0; y < ny; y += stride) at(x, y, z);
+  v.release_voxels(0, v.voxel_count());  // (the x faces touch every row: a mapped volume's pages go again)
   // The level: past the border's 99th percentile by half its distance from the median. A medium's
   // noise is not Gaussian (the bundled 160^3 cell's border: half its voxels 0-3, the rest spread to
   // 2.6 % of the range, P99 1606, max 1638: level 2407), and a cell of the occupancy grid (~1000

@@ -29,15 +29,15 @@ size_t voxel_type_size(VoxelType t) {
 
 double Volume::value(uint64_t i) const {
   switch (type) {
-    case VoxelType::U8: return double(std::to_integer<uint8_t>(data[i]));
+    case VoxelType::U8: return double(std::to_integer<uint8_t>(voxels()[i]));
     case VoxelType::U16: {
       uint16_t v;
-      std::memcpy(&v, data.data() + 2 * i, 2);
+      std::memcpy(&v, voxels().data() + 2 * i, 2);
       return v;
     }
     case VoxelType::F32: {
       float v;
-      std::memcpy(&v, data.data() + 4 * i, 4);
+      std::memcpy(&v, voxels().data() + 4 * i, 4);
       return v;
     }
   }
@@ -51,12 +51,18 @@ std::vector<uint64_t> value_histogram(const Volume& v, const VolumeStats& s, int
   const uint64_t stride = std::max<uint64_t>(1, (n + max_samples - 1) / max_samples);
   const double range = s.max - s.min;
   const double scale = range > 0 ? bins / range : 0.0;
+  uint64_t released = 0;
   for (uint64_t i = 0; i < n; i += stride) {
     const double x = v.value(i);
+    if (i - released >= (uint64_t(1) << 24)) {  // (a mapped volume's pages behind the walk go)
+      v.release_voxels(released, i - released);
+      released = i;
+    }
     if (!std::isfinite(x)) continue;
     const double b = (x - s.min) * scale;
     h[size_t(std::clamp(b, 0.0, double(bins - 1)))] += 1;
   }
+  v.release_voxels(released, n - released);
   return h;
 }
 
@@ -71,8 +77,9 @@ Volume make_volume(std::array<int64_t, 3> dims, VoxelType type) {
 }
 
 namespace {
-template <class T>
-VolumeStats stats_of(const T* p, uint64_t n) {
+// `behind(e)`: voxels before e are done with.
+template <class T, class Behind>
+VolumeStats stats_of(const T* p, uint64_t n, Behind behind) {
   VolumeStats s;
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   // Two-level sums keep the mean and variance accurate for billions of voxels. Within a block, 8
@@ -133,6 +140,7 @@ VolumeStats stats_of(const T* p, uint64_t n) {
     }
     sum += bs;
     sum2 += bs2;
+    behind(e);
   }
   if (finite > 0) {
     s.min = lo;
@@ -146,10 +154,18 @@ VolumeStats stats_of(const T* p, uint64_t n) {
 
 VolumeStats compute_stats(const Volume& v) {
   const uint64_t n = v.voxel_count();
+  // (a mapped volume's pages go 16 Mi voxels at a time behind the pass)
+  uint64_t released = 0;
+  auto behind = [&](uint64_t e) {
+    if (v.mapped && (e - released >= (uint64_t(1) << 24) || e == n)) {
+      v.release_voxels(released, e - released);
+      released = e;
+    }
+  };
   switch (v.type) {
-    case VoxelType::U8: return stats_of(reinterpret_cast<const uint8_t*>(v.data.data()), n);
-    case VoxelType::U16: return stats_of(reinterpret_cast<const uint16_t*>(v.data.data()), n);
-    case VoxelType::F32: return stats_of(reinterpret_cast<const float*>(v.data.data()), n);
+    case VoxelType::U8: return stats_of(reinterpret_cast<const uint8_t*>(v.voxels().data()), n, behind);
+    case VoxelType::U16: return stats_of(reinterpret_cast<const uint16_t*>(v.voxels().data()), n, behind);
+    case VoxelType::F32: return stats_of(reinterpret_cast<const float*>(v.voxels().data()), n, behind);
   }
   return {};
 }
@@ -157,8 +173,9 @@ VolumeStats compute_stats(const Volume& v) {
 Result<VolumeStats> sanitize_volume(Volume& v, NonFinitePolicy policy, const std::string& what) {
   if (v.dims[0] <= 0 || v.dims[1] <= 0 || v.dims[2] <= 0)
     return input_error(fmt::format("{}: the volume is empty ({}x{}x{} voxels)", what, v.dims[0], v.dims[1], v.dims[2]));
-  if (v.data.size() != v.voxel_count() * voxel_type_size(v.type))
-    return input_error(fmt::format("{}: holds {} bytes of data, {}x{}x{} {} needs {}", what, v.data.size(), v.dims[0],
+  const uint64_t held = v.mapped ? v.mapped->bytes().size() - std::min(v.mapped->bytes().size(), v.mapped_offset) : v.data.size();
+  if (v.mapped ? held < v.voxel_count() * voxel_type_size(v.type) : held != v.voxel_count() * voxel_type_size(v.type))
+    return input_error(fmt::format("{}: holds {} bytes of data, {}x{}x{} {} needs {}", what, held, v.dims[0],
                                    v.dims[1], v.dims[2], voxel_type_name(v.type),
                                    v.voxel_count() * voxel_type_size(v.type)));
   for (int a = 0; a < 3; ++a)
@@ -170,6 +187,11 @@ Result<VolumeStats> sanitize_volume(Volume& v, NonFinitePolicy policy, const std
     if (policy == NonFinitePolicy::Error)
       return input_error(fmt::format("{}: {} of {} voxels are NaN or infinite (use --nonfinite zero to replace them by 0)",
                                      what, s.nonfinite, v.voxel_count()));
+    if (v.mapped) {
+      // (a mapped file is never written: the repaired volume is a copy in memory)
+      v.data.assign(v.voxels().begin(), v.voxels().end());
+      v.mapped.reset();
+    }
     auto* p = reinterpret_cast<float*>(v.data.data());
     for (uint64_t i = 0; i < v.voxel_count(); ++i)
       if (!std::isfinite(p[i])) p[i] = 0.0f;

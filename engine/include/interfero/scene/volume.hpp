@@ -7,10 +7,13 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
 #include <interfero/core/byte_buffer.hpp>
+#include <interfero/core/mapped_file.hpp>
 #include <interfero/core/error.hpp>
 
 namespace interfero::scene {
@@ -32,6 +35,22 @@ struct Volume {
   std::array<double, 3> origin{0, 0, 0};   // informational; rendering puts the box at 0
   VoxelType type = VoxelType::F32;
   ByteBuffer data;  // x fastest, then y, then z; native endianness (huge pages: core/byte_buffer.hpp)
+  // Or the voxels in place in a mapped file (a reader leaves `data` empty then): a volume read
+  // without a copy, larger than memory if need be (core/mapped_file.hpp).
+  std::shared_ptr<const MappedFile> mapped;
+  size_t mapped_offset = 0;
+
+  // After a pass over voxels [first, first + count) that will not come back to them soon: a mapped
+  // volume lets their pages go from memory (the file still has them); nothing otherwise. Passes over
+  // the whole volume call it behind themselves, so a mapped volume larger than memory is walked
+  // with a bounded footprint.
+  void release_voxels(uint64_t first, uint64_t count) const {
+    if (mapped) mapped->release(mapped_offset + first * voxel_type_size(type), count * voxel_type_size(type));
+  }
+  // The voxels, wherever they are: what every reader of them reads.
+  std::span<const std::byte> voxels() const {
+    return mapped ? mapped->bytes().subspan(mapped_offset, size_t(voxel_count() * voxel_type_size(type))) : std::span<const std::byte>(data);
+  }
 
   uint64_t voxel_count() const { return uint64_t(dims[0]) * uint64_t(dims[1]) * uint64_t(dims[2]); }
   double value(uint64_t index) const;

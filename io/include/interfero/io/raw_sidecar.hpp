@@ -6,16 +6,23 @@
 // ("raw" is needed only in a sidecar opened directly; x is fastest in the data.)
 
 #include <filesystem>
+#include <memory>
 #include <span>
 #include <string>
 
 #include <interfero/core/error.hpp>
+#include <interfero/core/mapped_file.hpp>
 #include <interfero/scene/volume.hpp>
 
 namespace interfero::io {
 
 // The sidecar's text and the data's bytes (the whole data file).
 Result<scene::Volume> read_raw(const std::string& sidecar_json, std::span<const std::byte> data, const std::string& name);
+// The same from a mapped data file (`data` its bytes): where the voxels can be used as they lie (the
+// native byte order and a type the engine keeps: uint8, uint16, float32) the volume refers to the
+// mapping instead of copying it (scene::Volume::mapped); else they are decoded as above.
+Result<scene::Volume> read_raw(const std::string& sidecar_json, const std::shared_ptr<const MappedFile>& data,
+                               const std::string& name);
 // The data file a sidecar names ("raw"), resolved against the sidecar's folder; empty if none.
 Result<std::filesystem::path> sidecar_data_file(const std::string& sidecar_json, const std::filesystem::path& sidecar);
 

@@ -1,0 +1,34 @@
+#pragma once
+// A file mapped read-only into memory (a private mapping: nothing is ever written back). Its pages
+// are read on first touch and are the kernel's to drop and read again: a volume kept this way can
+// be larger than the host's memory, as long as no one pass needs all of it at once.
+#include <cstddef>
+#include <filesystem>
+#include <memory>
+#include <span>
+
+#include <interfero/core/error.hpp>
+
+namespace interfero {
+
+class MappedFile {
+ public:
+  // The whole file; an input error naming it when it cannot be opened or mapped (an empty file
+  // maps to no bytes).
+  static Result<std::shared_ptr<const MappedFile>> open(const std::filesystem::path& file);
+  ~MappedFile();
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+
+  std::span<const std::byte> bytes() const { return {static_cast<const std::byte*>(base_), size_}; }
+  // Lets the pages wholly inside [offset, offset + length) go from this process's memory (they are
+  // read from the file again if touched): after a pass over them that will not come back soon.
+  void release(size_t offset, size_t length) const;
+
+ private:
+  MappedFile() = default;
+  void* base_ = nullptr;
+  size_t size_ = 0;
+};
+
+}  // namespace interfero
