@@ -57,6 +57,10 @@ catch_discover_tests(interfero_tests
   PROPERTIES ENVIRONMENT "VK_LOADER_DEBUG=none"
   EXTRA_ARGS --warn NoAssertions)
 
+# Slow tests (hidden Catch tags "[.slow]"): in the full suite, not in `./interfero test --quick`.
+add_test(NAME out_of_core_2gib_raw COMMAND interfero_tests "[.slow]")
+set_tests_properties(out_of_core_2gib_raw PROPERTIES LABELS slow TIMEOUT 900 ENVIRONMENT "VK_LOADER_DEBUG=none")
+
 # The SDK end to end (issue: writing new modes): install, scaffold outside the tree, build against
 # the prefix, render through INTERFERO_PLUGIN_PATH.
 add_test(NAME sdk_out_of_tree_modes

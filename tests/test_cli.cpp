@@ -9,7 +9,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <sstream>
+#include <sys/resource.h>
 #include <sys/wait.h>
 
 namespace fs = std::filesystem;
@@ -378,4 +380,49 @@ TEST_CASE("float data's device format is chosen from what the scene's modes need
   CHECK_THAT(ints.err, Catch::Contains("storage: uint16 data as R32F (the same texel values as R16"));
   Run ints16 = run(cell + " --storage r16", "storage_ints_r16");
   CHECK_THAT(ints16.err, Catch::Contains("storage: uint16 data as R16, as asked"));
+}
+
+// Out of core (a slow test: the full suite runs it, `./interfero test --quick` does not): a 2 GiB
+// float32 raw file, mapped and streamed through a 256 MB device budget, renders the image the read
+// file renders, while the process holds well under the file's size.
+TEST_CASE("out of core: a 2 GiB raw file mapped and streamed renders as read, in a fraction of its size", "[.slow]") {
+  const fs::path dir = interfero::test::scratch_dir("out_of_core");
+  const int nx = 1024, ny = 1024, nz = 512;
+  {
+    std::ofstream f(dir / "big.raw", std::ios::binary);
+    std::vector<float> slice(size_t(nx) * ny);
+    for (int z = 0; z < nz; ++z) {
+      const double zc = (z - nz / 2) / double(nz / 2);
+      for (int y = 0; y < ny; ++y)
+        for (int x = 0; x < nx; ++x) {
+          const double r2 = std::pow((x - nx / 2) / double(nx / 2), 2) + std::pow((y - ny / 2) / double(ny / 2), 2) + zc * zc;
+          slice[size_t(y) * nx + x] = r2 < 0.36 ? float(1.0 + 0.2 * std::sin(0.1 * z + 0.05 * y)) : 0.0f;
+        }
+      f.write(reinterpret_cast<const char*>(slice.data()), std::streamsize(slice.size() * sizeof(float)));
+    }
+    REQUIRE(f.good());
+  }
+  { std::ofstream(dir / "big.raw.json") << R"({"dims": [1024, 1024, 512], "type": "float32"})"; }
+  const std::string common = "render --volume " + (dir / "big.raw").string() +
+                             " --mode dvr --device-mb 256 --storage float --size 320x240 --out ";
+  // (the children's peak resident memory so far: this one is the first)
+  const Run mapped = run(common + (dir / "mapped").string() + " --map-above 100", "ooc_mapped");
+  INFO(mapped.err);
+  REQUIRE(mapped.code == 0);
+  struct rusage ru{};
+  getrusage(RUSAGE_CHILDREN, &ru);
+  const double peak_mb = double(ru.ru_maxrss) / 1024.0;
+  CHECK_THAT(mapped.err, Catch::Contains("mapped, not read"));
+  CHECK_THAT(mapped.err, Catch::Contains("streamed through"));
+  REQUIRE(run(common + (dir / "read").string() + " --map-above 0", "ooc_read").code == 0);
+  INFO("peak resident memory of the mapped render: " << peak_mb << " MB (the file: 2048 MB)");
+  CHECK(peak_mb < 0.75 * 2048);
+  auto bytes = [](const fs::path& p) {
+    std::ifstream f(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  };
+  const std::string a = bytes(dir / "mapped/dvr.exr");
+  CHECK(a.size() > 1000);
+  CHECK(a == bytes(dir / "read/dvr.exr"));
+  fs::remove_all(dir);
 }
