@@ -387,6 +387,13 @@ TEST_CASE("float data's device format is chosen from what the scene's modes need
 // file renders, while the process holds well under the file's size.
 TEST_CASE("out of core: a 2 GiB raw file mapped and streamed renders as read, in a fraction of its size", "[.slow]") {
   const fs::path dir = interfero::test::scratch_dir("out_of_core");
+  // (2 GiB of file and two renders' outputs: on a disk without room the test says so and stops)
+  std::error_code ec;
+  const auto room = fs::space(dir, ec);
+  if (ec || room.available < (uint64_t(5) << 30)) {
+    WARN("out of core: not run, " << (ec ? 0 : room.available >> 20) << " MiB free where it writes (needs 5 GiB)");
+    return;
+  }
   const int nx = 1024, ny = 1024, nz = 512;
   {
     std::ofstream f(dir / "big.raw", std::ios::binary);
