@@ -104,13 +104,8 @@ ValueRangeGrid value_ranges_f32(std::span<const float> t, const std::array<int64
 ValueRangeGrid value_ranges_voxels(const scene::Volume& v, const std::function<float(double)>& to_t) {
   const uint64_t n = v.voxel_count();
   const uint64_t slice = uint64_t(v.dims[0]) * uint64_t(v.dims[1]);
-  int64_t released = 0;  // (a mapped volume's slices behind the pass go, a few at a time)
-  auto behind = [&](int64_t z) {
-    if (v.mapped && (uint64_t(z - released) * slice >= (uint64_t(1) << 24) || z == v.dims[2])) {
-      v.release_voxels(uint64_t(released) * slice, uint64_t(z - released) * slice);
-      released = z;
-    }
-  };
+  scene::Volume::Releaser releaser(v);  // (a mapped volume's slices behind the pass go)
+  auto behind = [&](int64_t z) { releaser.upto(uint64_t(z) * slice); };
   switch (v.type) {
     case scene::VoxelType::U8: return value_ranges(std::span(reinterpret_cast<const uint8_t*>(v.voxels().data()), n), v.dims, to_t, behind);
     case scene::VoxelType::U16: return value_ranges(std::span(reinterpret_cast<const uint16_t*>(v.voxels().data()), n), v.dims, to_t, behind);

@@ -74,8 +74,7 @@ double TexelMap::texel(double v) const {
     case Kind::WidenU8: return v * 257.0;
     case Kind::QuantiseF32: return double(std::lround(std::clamp(v * scale + offset, 0.0, 1.0) * 65535.0));
     case Kind::NormaliseF32: return double(float(v * scale + offset));
-    case Kind::IntAsFloat:
-      return source == scene::VoxelType::U8 ? double(float(v * 257.0 / 65535.0)) : double(float(v / 65535.0));
+    case Kind::IntAsFloat: return scene::stored_texel_value(source, v);
   }
   return v;
 }

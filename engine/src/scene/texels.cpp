@@ -2,14 +2,16 @@
 
 namespace interfero::scene {
 
-double stored_texel(const Volume& v, uint64_t i) {
-  switch (v.type) {
-    case VoxelType::U8: return double(float(v.value(i) * 257.0 / 65535.0));
-    case VoxelType::U16: return double(float(v.value(i) / 65535.0));
-    case VoxelType::F32: return v.value(i);
+double stored_texel_value(VoxelType type, double x) {
+  switch (type) {
+    case VoxelType::U8: return double(float(x * 257.0 / 65535.0));
+    case VoxelType::U16: return double(float(x / 65535.0));
+    case VoxelType::F32: return x;
   }
   return 0;
 }
+
+double stored_texel(const Volume& v, uint64_t i) { return stored_texel_value(v.type, v.value(i)); }
 
 VolumeNormalisation normalisation(const Volume& v, const VolumeStats& s) {
   VolumeNormalisation n;

@@ -51,18 +51,15 @@ std::vector<uint64_t> value_histogram(const Volume& v, const VolumeStats& s, int
   const uint64_t stride = std::max<uint64_t>(1, (n + max_samples - 1) / max_samples);
   const double range = s.max - s.min;
   const double scale = range > 0 ? bins / range : 0.0;
-  uint64_t released = 0;
+  Volume::Releaser behind(v);  // (a mapped volume's pages behind the walk go)
   for (uint64_t i = 0; i < n; i += stride) {
     const double x = v.value(i);
-    if (i - released >= (uint64_t(1) << 24)) {  // (a mapped volume's pages behind the walk go)
-      v.release_voxels(released, i - released);
-      released = i;
-    }
+    behind.upto(i);
     if (!std::isfinite(x)) continue;
     const double b = (x - s.min) * scale;
     h[size_t(std::clamp(b, 0.0, double(bins - 1)))] += 1;
   }
-  v.release_voxels(released, n - released);
+  behind.upto(n);
   return h;
 }
 
@@ -154,14 +151,8 @@ VolumeStats stats_of(const T* p, uint64_t n, Behind behind) {
 
 VolumeStats compute_stats(const Volume& v) {
   const uint64_t n = v.voxel_count();
-  // (a mapped volume's pages go 16 Mi voxels at a time behind the pass)
-  uint64_t released = 0;
-  auto behind = [&](uint64_t e) {
-    if (v.mapped && (e - released >= (uint64_t(1) << 24) || e == n)) {
-      v.release_voxels(released, e - released);
-      released = e;
-    }
-  };
+  Volume::Releaser releaser(v);  // (a mapped volume's pages go behind the pass)
+  auto behind = [&](uint64_t e) { releaser.upto(e); };
   switch (v.type) {
     case VoxelType::U8: return stats_of(reinterpret_cast<const uint8_t*>(v.voxels().data()), n, behind);
     case VoxelType::U16: return stats_of(reinterpret_cast<const uint16_t*>(v.voxels().data()), n, behind);

@@ -15,6 +15,8 @@ struct VolumeNormalisation {
 
 // The texel value the device stores for voxel `i` (what the filter interpolates).
 double stored_texel(const Volume& v, uint64_t i);
+// The same for a voxel value `x` of type `type` (R16_UNORM's q / 65535 for integers, the float itself).
+double stored_texel_value(VoxelType type, double x);
 VolumeNormalisation normalisation(const Volume& v, const VolumeStats& stats);
 
 }  // namespace interfero::scene

@@ -47,6 +47,22 @@ struct Volume {
   void release_voxels(uint64_t first, uint64_t count) const {
     if (mapped) mapped->release(mapped_offset + first * voxel_type_size(type), count * voxel_type_size(type));
   }
+  // A pass's helper for release_voxels: `upto(i)` says voxels before i are done with, and lets them
+  // go 16 Mi voxels at a time (and the rest at `upto(voxel_count())`).
+  class Releaser {
+   public:
+    explicit Releaser(const Volume& v) : v_(v) {}
+    void upto(uint64_t i) {
+      if (v_.mapped && (i - done_ >= (uint64_t(1) << 24) || i == v_.voxel_count())) {
+        v_.release_voxels(done_, i - done_);
+        done_ = i;
+      }
+    }
+
+   private:
+    const Volume& v_;
+    uint64_t done_ = 0;
+  };
   // The voxels, wherever they are: what every reader of them reads.
   std::span<const std::byte> voxels() const {
     return mapped ? mapped->bytes().subspan(mapped_offset, size_t(voxel_count() * voxel_type_size(type))) : std::span<const std::byte>(data);
