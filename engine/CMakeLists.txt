@@ -18,6 +18,7 @@ add_library(interfero_core STATIC
   src/core/error.cpp
   src/core/paths.cpp
   src/core/mapped_file.cpp
+  src/core/collective.cpp
   src/scene/volume.cpp
   src/scene/texels.cpp
   src/scene/camera.cpp
@@ -52,7 +53,9 @@ add_library(interfero_engine STATIC
   src/render/plan_host.cpp
   src/render/renderer.cpp
   src/render/composite_pass.cpp
-  src/render/composite.cpp)
+  src/render/composite.cpp
+  src/render/split_reduce.cpp
+  src/render/split_cast.cpp)
 target_include_directories(interfero_engine PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                            $<INSTALL_INTERFACE:include> PRIVATE src)
 target_link_libraries(interfero_engine

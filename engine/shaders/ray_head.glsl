@@ -54,7 +54,8 @@ layout(set = 0, binding = 2, std140) uniform RayParams {
   vec4 brick;
   // x: the sweep this dispatch belongs to (+1 increasing, -1 decreasing, 0 every pixel);
   // y > 0.5: last dispatch of the sweep (store the final values); z > 0.5: fill only (no ray: every
-  // pixel of the region gets what a ray that misses the box leaves).
+  // pixel of the region gets what a ray that misses the box leaves); w > 0.5: store only (a split
+  // render's reduced states, render/split_cast.cpp: each pixel's state is read and stored, no ray).
   vec4 brick_sweep;
   // SKIP_EMPTY: xyz: cells per length unit along each axis; w: the occupancy bits that matter here.
   vec4 cells;

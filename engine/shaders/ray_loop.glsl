@@ -228,6 +228,13 @@ void main() {
     return;
   }
   ifo_begin();
+#ifdef BRICK_AXIS
+  if (P.brick_sweep.w > 0.5) {
+    ifo_load(px);
+    ifo_end(px, true);
+    return;
+  }
+#endif
   if (P.brick_sweep.z > 0.5) {
     ifo_end(px, true);  // a pixel no ray of the box reaches
     return;

@@ -27,13 +27,22 @@ Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::str
                   int turntable) {
   if (turntable < 0 || turntable > 3600) return input_error("--turntable: 1 to 3600 frames");
   IFO_TRY(s, open_session(g, r));
+  // A split render (mpirun): every process renders its slab, rank 0 has the frame and writes it.
+  const Collective& procs = r.processes ? *r.processes : Collective::single();
+  const bool writes = procs.rank() == 0;
+  auto render_frame = [&]() -> Result<render::Frame> {
+    auto frame = s.renderer->render(s.frame, written_outputs(s));
+    IFO_TRY_STATUS(procs.agree(frame ? Status(Ok{}) : Status(frame.error())));
+    return frame;
+  };
   if (turntable > 0) {
     // N frames around the volume's vertical axis (+z), PNG only: DIR/<mode>-NNN.png. An
     // auto-contrast is chosen on the first frame and kept, so the movie does not flicker.
     std::vector<std::pair<float, float>> ranges;
     for (int f = 0; f < turntable; ++f) {
       s.set_azimuth_offset(360.0 * f / turntable);
-      IFO_TRY(frame, s.renderer->render(s.frame, written_outputs(s)));
+      IFO_TRY(frame, render_frame());
+      if (!writes) continue;
       auto& images = frame.images;
       if (f == 0) {
         apply_auto_contrast(s, images);
@@ -53,12 +62,13 @@ Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::str
         IFO_TRY_STATUS(write_composite(s, images, out_dir, "composite-" + num, false));
       }
     }
-    spdlog::info("wrote {} turntable frames per mode to {}", turntable, out_dir);
+    if (writes) spdlog::info("wrote {} turntable frames per mode to {}", turntable, out_dir);
     return check_validation(s);
   }
   // Read back: what is written (the full-frame images; a lens shows only in the composite, which is
   // composited on the device).
-  IFO_TRY(frame, s.renderer->render(s.frame, written_outputs(s)));
+  IFO_TRY(frame, render_frame());
+  if (!writes) return check_validation(s);
   auto& images = frame.images;
   apply_auto_contrast(s, images);
   for (const auto& img : images) {

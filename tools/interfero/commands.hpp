@@ -36,6 +36,8 @@ Status cmd_info(const std::string& file, bool json, const std::string& channel =
 Status cmd_phantom(const std::string& name, int64_t size, const std::string& out);
 Result<std::vector<BenchResult>> run_bench(Session& s, const BenchOptions& b);
 Status cmd_bench(const GlobalOptions& g, const RenderOptions& r, const BenchOptions& b);
+// `bench` under mpirun: the scene's frame split over the processes (bench_split.cpp).
+Status cmd_bench_split(const GlobalOptions& g, const RenderOptions& r, const BenchOptions& b);
 Status cmd_demo(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir);
 
 }  // namespace interfero::tool

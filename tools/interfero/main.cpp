@@ -4,6 +4,7 @@
 #include "bench_table.hpp"
 #include <interfero/ui/viewer.hpp>
 #include "commands.hpp"
+#include "mpi_collective.hpp"
 
 #include <CLI/CLI.hpp>
 #include <interfero/plugin/mode_registry.hpp>
@@ -65,6 +66,9 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
                 "Cut the volume into bricks of at most this many MB on the device (default: only when it does not "
                 "fit one image; a small value forces bricks, for tests)");
   c->add_option("--step", r.step_voxels, "Ray step in voxels of the smallest spacing (default 1)");
+  c->add_option("--termination-alpha", r.termination_alpha,
+                "Front-to-back compositing stops where the accumulated opacity reaches this (default 0.999; 1: "
+                "never early, as a render split over processes needs to equal one process's to rounding)");
   c->add_option("--integrator", r.integrator,
                 "How piecewise-linear channels (the OPD, X-ray attenuation) integrate: midpoint (a sample a step, "
                 "like every channel) or exact (the trilinear field's integral through the map, at any step; "
@@ -102,6 +106,8 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Under mpirun: the processes of a split render (render and bench only).
+  const auto world = tool::MpiWorld::start_if_launched(argc, argv);
   CLI::App app{"Interfero: volumes seen the way phase-contrast and DIC microscopes see transparent specimens"};
   app.require_subcommand(1);
   tool::GlobalOptions g;
@@ -205,6 +211,27 @@ int main(int argc, char** argv) {
   spdlog::set_default_logger(logger);
   spdlog::set_pattern("%^%l%$: %v");
   spdlog::set_level(spdlog::level::from_str(g.log_level));
+
+  if (world) {
+    const Collective& procs = world->processes();
+    const bool splits = *render || (*bench && !bench_table && !bench_table_small && !bench_readers && sweep.empty());
+    if (!splits) {
+      if (procs.rank() == 0) report(input_error("under mpirun only render and bench run (split over the processes)"));
+      return 1;
+    }
+    ro.processes = &procs;
+    // One voice: rank 0 logs; every process's error reaches it (Collective::agree).
+    if (procs.rank() != 0) spdlog::set_level(spdlog::level::off);
+    Status st = Ok{};
+    try {
+      st = *render ? tool::cmd_render(g, ro, out_dir, opd_map, turntable) : tool::cmd_bench_split(g, ro, bo);
+    } catch (const Failure& f) {
+      st = f.error();
+    }
+    st = procs.agree(st);
+    if (!st) return procs.rank() == 0 ? report(st.error()) : (st.error().kind == ErrorKind::Input ? 1 : 2);
+    return 0;
+  }
 
   try {
     Status st = Ok{};

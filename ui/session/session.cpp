@@ -1,6 +1,8 @@
 #include <interfero/core/parse_number.hpp>
 #include <interfero/ui/session.hpp>
 
+#include <interfero/scene/brick_layout.hpp>
+
 #include <interfero/ui/assets.hpp>
 #include <interfero/ui/param_overrides.hpp>
 #include <interfero/ui/storage_choice.hpp>
@@ -221,6 +223,8 @@ Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r, std
 
 Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress) {
   Session s;
+  const Collective& procs = r.processes ? *r.processes : Collective::single();
+  const bool split = procs.size() > 1;
   if (!r.scene_file.empty()) {
     IFO_TRY(sc, scene::load_scene(r.scene_file));
     s.scene = std::move(sc);
@@ -288,7 +292,15 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     io::VolumeReadOptions ro;
     ro.channel = channel;
     if (r.map_above_mb >= 0) ro.map_above = uint64_t(r.map_above_mb * 1048576.0);
-    IFO_TRY(v, io::open_volume(s.scene.volume.file, &fi, progress, ro));
+    // A split render maps what it can, so that each process reads only its slab's pages.
+    if (split) ro.map_above = 1;
+    auto read = io::open_volume(s.scene.volume.file, &fi, progress, ro);
+    // (every process reaches this, its own failure to read included: core/collective.hpp)
+    IFO_TRY_STATUS(procs.agree(read ? Status(Ok{}) : Status(read.error())));
+    scene::Volume v = std::move(read).value();
+    if (split && !v.mapped)
+      spdlog::warn("{}: this format is read whole by every process (only raw files with a sidecar are mapped, so "
+                   "that each process reads its own slab)", s.scene.volume.file);
     s.volume = std::make_shared<scene::Volume>(std::move(v));
     s.volume_label = s.scene.volume.file;
     s.inputs.push_back(s.scene.volume.file);
@@ -302,6 +314,15 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     s.volume = std::make_shared<scene::Volume>(std::move(v).value());
     s.volume_label = pd[0] > 0 ? fmt::format("phantom {} {}x{}x{}", s.scene.volume.phantom, pd[0], pd[1], pd[2])
                                : fmt::format("phantom {} {}", s.scene.volume.phantom, s.scene.volume.phantom_size);
+  }
+  if (split) {
+    // Slab r of N: whole cells of the empty-space grid (8 slices), as evenly as they go; a slab may
+    // be empty when there are more processes than cells.
+    const int64_t nz = s.volume->dims[2], cells = (nz + scene::BrickLayout::kCell - 1) / scene::BrickLayout::kCell;
+    const int64_t rank = procs.rank(), n = procs.size();
+    auto bound = [&](int64_t k) { return std::min(nz, scene::BrickLayout::kCell * (cells * k / n)); };
+    s.volume->share = scene::Volume::Share{bound(rank), bound(rank + 1), &procs};
+    spdlog::debug("process {} of {}: slices [{}, {}) of {}", rank, n, bound(rank), bound(rank + 1), nz);
   }
   IFO_TRY(stats, scene::sanitize_volume(*s.volume, s.scene.nonfinite, s.volume_label));
   s.stats = stats;
@@ -324,6 +345,11 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     s.frame.slab = slab.value();
   }
   s.frame.step_voxels = s.scene.step_voxels;
+  if (r.termination_alpha) {
+    if (!(*r.termination_alpha > 0 && *r.termination_alpha <= 1))
+      return input_error(fmt::format("--termination-alpha {}: an opacity in (0, 1]", *r.termination_alpha));
+    s.frame.termination_alpha = *r.termination_alpha;
+  }
   if (r.integrator == "exact") s.frame.integrator = render::Integrator::Exact;
   else if (r.integrator == "midpoint") s.frame.integrator = render::Integrator::Midpoint;
   else if (!r.integrator.empty())
@@ -334,12 +360,15 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
 }
 
 Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r, std::unique_ptr<gpu::Context> given_ctx) {
+  const Collective& procs = r.processes ? *r.processes : Collective::single();
   // The device, the modes the scene names (and no others), the renderer.
   if (given_ctx) {
     s.ctx = std::move(given_ctx);
   } else if (!s.ctx) {
-    IFO_TRY(ctx, gpu::Context::create({g.validate, g.device}));
-    s.ctx = std::move(ctx);
+    auto ctx = gpu::Context::create({g.validate, g.device});
+    // (every process reaches this, its own failure included: core/collective.hpp)
+    IFO_TRY_STATUS(procs.agree(ctx ? Status(Ok{}) : Status(ctx.error())));
+    s.ctx = std::move(ctx).value();
   }
   if (!s.registry) s.registry = std::make_unique<plugin::ModeRegistry>(plugin::ModeRegistry::default_search_dirs());
   IFO_TRY(renderer, render::Renderer::create(*s.ctx));
@@ -382,6 +411,8 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
   if (s.volume->type == scene::VoxelType::F32) {
     if (s.storage == "auto") {
       IFO_TRY(choice, auto_float_storage(s, budget));
+      // (a split render's processes store alike: rank 0's choice, made for its own slab's bricks)
+      choice.r16 = procs.broadcast(choice.r16 ? 1.0 : 0.0) > 0.5;
       budget.quantise_float_to_r16 = choice.r16;
       spdlog::info("storage: float32 data as {}: {}", choice.r16 ? "R16" : "R32F", choice.why);
     } else {
@@ -400,6 +431,7 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
     IFO_TRY(plan, render::plan_device_volume(s.ctx->limits(), *s.volume, as_float));
     const bool cpu = props.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
     budget.integers_as_float = s.storage == "float" || (s.storage == "auto" && cpu && !plan.streamed);
+    budget.integers_as_float = procs.broadcast(budget.integers_as_float ? 1.0 : 0.0) > 0.5;  // (rank 0's, as above)
     spdlog::info("storage: {} data as {}{}", scene::voxel_type_name(s.volume->type), budget.integers_as_float ? "R32F" : "R16",
                  s.storage != "auto" ? fmt::format(", as asked (--storage {})", s.storage)
                  : budget.integers_as_float ? " (the same texel values as R16; on this CPU device R32F filters faster)"
@@ -407,7 +439,7 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
   }
   s.budget = budget;
   s.renderer->set_brick_budget(budget);
-  IFO_TRY_STATUS(s.renderer->set_volume(s.volume, s.stats));
+  IFO_TRY_STATUS(procs.agree(s.renderer->set_volume(s.volume, s.stats)));
   s.renderer->set_transfer_function(s.scene.transfer_function);
   s.renderer->set_index_map(s.index_map);
   for (const auto& m : s.scene.modes) {

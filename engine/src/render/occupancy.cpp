@@ -21,16 +21,18 @@ int cells_of(int64_t i, int64_t n_cells, int64_t out[2]) {
 
 // Per cell, the min and max of the footprint's values in their own type, then to_t of each: exact
 // for any to_t that does not decrease (a conversion to texels and the normalisation after it).
-// `behind(z)`: slices before z are done with.
+// `behind(z)`: slices before z are done with. Only slices [za, zb) are read: a cell whose footprint
+// lies partly outside gets the range of its part (a split render's processes merge theirs).
 template <class T, class ToT, class Behind>
-ValueRangeGrid value_ranges(std::span<const T> texels, const std::array<int64_t, 3>& d, ToT to_t, Behind behind) {
+ValueRangeGrid value_ranges(std::span<const T> texels, const std::array<int64_t, 3>& d, ToT to_t, Behind behind,
+                            int64_t za, int64_t zb) {
   constexpr int64_t C = ValueRangeGrid::kCell;
   ValueRangeGrid g;
   for (int a = 0; a < 3; ++a) g.cells[a] = (d[a] + C - 1) / C;
   const size_t n = size_t(g.cells[0] * g.cells[1] * g.cells[2]);
   std::vector<T> lo(n, std::numeric_limits<T>::max()), hi(n, std::numeric_limits<T>::lowest());
   std::vector<T> row_lo(size_t(g.cells[0])), row_hi(size_t(g.cells[0]));
-  for (int64_t z = 0; z < d[2]; behind(++z))
+  for (int64_t z = za; z < zb; behind(++z))
     for (int64_t y = 0; y < d[1]; ++y) {
       const T* row = texels.data() + (uint64_t(z) * uint64_t(d[1]) + uint64_t(y)) * uint64_t(d[0]);
       // The row's footprint range for each cell along x: voxels [16c - 1, 16c + 16].
@@ -93,25 +95,40 @@ double max_abs_over(const Points& pts, double a, double b, Value value) {
 
 ValueRangeGrid value_ranges_u16(std::span<const uint16_t> t, const std::array<int64_t, 3>& d, double scale,
                                 double offset) {
-  return value_ranges(t, d, affine(scale, offset), [](int64_t) {});
+  return value_ranges(t, d, affine(scale, offset), [](int64_t) {}, 0, d[2]);
 }
 
 ValueRangeGrid value_ranges_f32(std::span<const float> t, const std::array<int64_t, 3>& d, double scale,
                                 double offset) {
-  return value_ranges(t, d, affine(scale, offset), [](int64_t) {});
+  return value_ranges(t, d, affine(scale, offset), [](int64_t) {}, 0, d[2]);
 }
 
 ValueRangeGrid value_ranges_voxels(const scene::Volume& v, const std::function<float(double)>& to_t) {
   const uint64_t n = v.voxel_count();
   const uint64_t slice = uint64_t(v.dims[0]) * uint64_t(v.dims[1]);
-  scene::Volume::Releaser releaser(v);  // (a mapped volume's slices behind the pass go)
+  // A split render's process: its own slices and the one either side (its cells' footprints), then
+  // every cell's range merged over the processes (each cell's whole footprint is one process's).
+  const int64_t za = v.share ? std::max<int64_t>(0, v.share->z0 - 1) : 0;
+  const int64_t zb = v.share ? std::min(v.dims[2], v.share->z1 + 1) : v.dims[2];
+  scene::Volume::Releaser releaser(v, uint64_t(za) * slice);  // (a mapped volume's slices behind the pass go)
   auto behind = [&](int64_t z) { releaser.upto(uint64_t(z) * slice); };
+  ValueRangeGrid g;
   switch (v.type) {
-    case scene::VoxelType::U8: return value_ranges(std::span(reinterpret_cast<const uint8_t*>(v.voxels().data()), n), v.dims, to_t, behind);
-    case scene::VoxelType::U16: return value_ranges(std::span(reinterpret_cast<const uint16_t*>(v.voxels().data()), n), v.dims, to_t, behind);
-    case scene::VoxelType::F32: return value_ranges(std::span(reinterpret_cast<const float*>(v.voxels().data()), n), v.dims, to_t, behind);
+    case scene::VoxelType::U8: g = value_ranges(std::span(reinterpret_cast<const uint8_t*>(v.voxels().data()), n), v.dims, to_t, behind, za, zb); break;
+    case scene::VoxelType::U16: g = value_ranges(std::span(reinterpret_cast<const uint16_t*>(v.voxels().data()), n), v.dims, to_t, behind, za, zb); break;
+    case scene::VoxelType::F32: g = value_ranges(std::span(reinterpret_cast<const float*>(v.voxels().data()), n), v.dims, to_t, behind, za, zb); break;
   }
-  return {};
+  v.release_voxels(uint64_t(za) * slice, uint64_t(zb - za) * slice);
+  if (v.share) {
+    std::vector<double> lo(g.lo.begin(), g.lo.end()), hi(g.hi.begin(), g.hi.end());
+    v.share->processes->min(lo);
+    v.share->processes->max(hi);
+    for (size_t i = 0; i < lo.size(); ++i) {
+      g.lo[i] = float(lo[i]);
+      g.hi[i] = float(hi[i]);
+    }
+  }
+  return g;
 }
 
 std::vector<uint8_t> classify_cells(const ValueRangeGrid& g, const std::vector<std::vector<IfoMapPoint>>& maps) {

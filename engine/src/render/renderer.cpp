@@ -69,6 +69,8 @@ const DevicePlan* Renderer::device_plan() const { return impl_->volume ? &impl_-
 
 uint64_t Renderer::brick_uploads() const { return impl_->volume ? impl_->volume->uploads() : 0; }
 
+uint64_t Renderer::bytes_sent() const { return impl_->bytes_sent; }
+
 Status Renderer::set_volume(const scene::Volume& volume, const scene::VolumeStats& stats) {
   return set_volume(volume, stats, nullptr);
 }
@@ -91,6 +93,7 @@ Status Renderer::set_volume(const scene::Volume& volume, const scene::VolumeStat
   impl_->volume_info.spacing = volume.spacing;
   impl_->volume_info.unit = volume.unit;
   impl_->volume_info.type = volume.type;
+  impl_->processes = volume.share ? volume.share->processes : nullptr;
   graph_.set_external("volume", ++impl_->volume_version);
   return Ok{};
 }
@@ -348,7 +351,12 @@ Status Renderer::Impl::add_ray_cast(graph::FrameGraph& graph_, const FrameSettin
     }
     return token;
   };
-  pass.execute = [&I, p, pipeline, outputs, rect, region_px, W, H, brick_passes, skip_cast, channel_params]() -> Status {
+  std::vector<PartialChannel> partials;  // a split render's channels, as the reduction sees them
+  for (const auto& c : rc.channels)
+    partials.push_back({c.combine, c.state_size, c.compensated(), c.format == IFO_FORMAT_R32F ? 1u : 4u, nullptr});
+  const std::array<glm::dvec3, 3> dirs = {basis.d, basis.d_dx, basis.d_dy};
+  pass.execute = [&I, p, pipeline, outputs, rect, region_px, W, H, brick_passes, skip_cast, channel_params, partials,
+                  dirs]() -> Status {
     std::vector<gpu::BindingValue> v;
     v.push_back({0, gpu::BindingKind::SampledImage, VK_NULL_HANDLE, I.linear.handle(),
                  VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL});
@@ -436,23 +444,34 @@ Status Renderer::Impl::add_ray_cast(graph::FrameGraph& graph_, const FrameSettin
       }
       return dispatch(p, rect, I.volume->image().view());
     }
-    for (const auto& bd : brick_passes) {
-      if (!I.volume->resident(bd.brick)) {
-        // Streaming: what was recorded may still read the slot about to be refilled.
-        IFO_TRY_STATUS(I.flush());
-        IFO_TRY_STATUS(I.volume->make_resident(I.ctx, bd.brick));
+    const bool split = I.volume->plan().split;
+    auto cast_bricks = [&]() -> Status {
+      for (const auto& bd : brick_passes) {
+        if (split && !I.volume->owned(bd.brick)) continue;  // another process's slab
+        if (!I.volume->resident(bd.brick)) {
+          // Streaming: what was recorded may still read the slot about to be refilled.
+          IFO_TRY_STATUS(I.flush());
+          IFO_TRY_STATUS(I.volume->make_resident(I.ctx, bd.brick));
+        }
+        RayParamsGpu q = p;
+        q.brick[0] = bd.owned_lo;
+        q.brick[1] = bd.owned_hi;
+        q.brick[2] = bd.tex_lo;
+        q.brick[3] = bd.tex_inv_len;
+        q.brick_sweep[0] = float(bd.sweep);
+        // (a split render's states stay states until they are reduced)
+        q.brick_sweep[1] = bd.last && !split ? 1.0f : 0.0f;
+        for (int i = 0; i < 4; ++i) q.region[i] = bd.rect[i];
+        IFO_TRY_STATUS(dispatch(q, bd.rect, I.volume->image(bd.brick).view()));
       }
-      RayParamsGpu q = p;
-      q.brick[0] = bd.owned_lo;
-      q.brick[1] = bd.owned_hi;
-      q.brick[2] = bd.tex_lo;
-      q.brick[3] = bd.tex_inv_len;
-      q.brick_sweep[0] = float(bd.sweep);
-      q.brick_sweep[1] = bd.last ? 1.0f : 0.0f;
-      for (int i = 0; i < 4; ++i) q.region[i] = bd.rect[i];
-      IFO_TRY_STATUS(dispatch(q, bd.rect, I.volume->image(bd.brick).view()));
-    }
-    return Ok{};
+      return Ok{};
+    };
+    if (!split) return cast_bricks();
+    // Every process reaches the reduction, its own failure included (core/collective.hpp).
+    IFO_TRY_STATUS(I.processes->agree(cast_bricks()));
+    std::vector<std::pair<std::string, VkFormat>> named;
+    for (const auto& o : outputs) named.emplace_back(o.name, o.format);
+    return I.reduce_split(p, named, partials, dirs, rect, region_px, W, H, dispatch);
   };
   graph_.add_pass(std::move(pass));
   return Ok{};

@@ -10,6 +10,7 @@
 #include <interfero/render/channel_program.hpp>
 #include <interfero/render/occupancy.hpp>
 #include <interfero/render/resource_pool.hpp>
+#include <interfero/render/split_reduce.hpp>
 #include <interfero/gpu/vk_check.hpp>
 #include <interfero/plugin/mode_abi.h>
 
@@ -22,6 +23,7 @@
 #include <deque>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <optional>
 
@@ -155,6 +157,10 @@ struct Renderer::Impl {
   std::vector<uint8_t> occupancy_bytes;                 // the same on the host
   std::map<uint8_t, double> empty_fraction;             // by mask: the share of cells a cast could skip
   scene::Volume volume_info;  // dims, spacing, unit (no data)
+  // A split render (scene::Volume::share): the processes the ray casts' partial states reduce over,
+  // and the bytes this process has sent doing so.
+  const Collective* processes = nullptr;
+  uint64_t bytes_sent = 0;
   uint64_t volume_version = 0;
   // The scene's shared optics, handed to the modes in the frame info; a change reaches the graph
   // through the channels that carry them in their parameters (no external version to bump).
@@ -184,6 +190,13 @@ struct Renderer::Impl {
   };
   // The steps of Renderer::render (defined below, beside the helpers they use).
   Result<std::vector<IfoPlanBuilder>> plan_modes(const FrameSettings& s, const FrameGeometry& g);
+  // A split render's cast, after this process's bricks: its partial states reduced over the
+  // processes (split_reduce.hpp), then stored by one dispatch over the region (split_cast.cpp).
+  using Dispatch = std::function<Status(const RayParamsGpu&, const std::array<int, 4>&, VkImageView)>;
+  Status reduce_split(const RayParamsGpu& p, const std::vector<std::pair<std::string, VkFormat>>& named,
+                      std::vector<PartialChannel> partials, const std::array<glm::dvec3, 3>& dirs,
+                      const std::array<int, 4>& rect, const std::array<int, 4>& region, int W, int H,
+                      const Dispatch& dispatch);
   Status add_ray_cast(graph::FrameGraph& graph, const FrameSettings& s, const FrameGeometry& geo, const std::string& key,
                       CastRequest& rc, const EmptyMaps& empty, bool skip);
   Status add_mode_passes(graph::FrameGraph& graph, const FrameSettings& s, const FrameGeometry& geo,

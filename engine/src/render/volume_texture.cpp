@@ -29,15 +29,29 @@ Result<DevicePlan> plan_device_volume(const gpu::DeviceLimits& lim, const scene:
   uint64_t resident = budget.resident_bytes ? budget.resident_bytes : lim.largest_heap / 4 * 3;
   if (resident == 0) resident = 1ull << 31;
   max_brick = std::min(max_brick, resident);
-  IFO_TRY(layout, scene::plan_bricks(v.dims, tex, lim.max_image_dimension_3d, max_brick));
+  std::vector<int64_t> z_cuts;
+  if (v.share) z_cuts = {v.share->z0, v.share->z1};
+  IFO_TRY(layout, scene::plan_bricks(v.dims, tex, lim.max_image_dimension_3d, max_brick, z_cuts));
   p.layout = layout;
+  p.owned_hi = layout.pieces();
+  if (v.share) {
+    // A split render: this process's slab is a range of whole bricks (maybe none).
+    p.split = true;
+    p.owned_lo = p.owned_hi = 0;
+    for (size_t k = 0; k < layout.pieces(); ++k) {
+      if (layout.cuts[k + 1] <= v.share->z0) p.owned_lo = k + 1;
+      if (layout.cuts[k + 1] <= v.share->z1) p.owned_hi = k + 1;
+    }
+    p.owned_hi = std::max(p.owned_lo, p.owned_hi);
+  }
+  const size_t owned = p.owned_hi - p.owned_lo;
   auto d = layout.dims;
   d[layout.axis] = layout.max_texture_length();
   const uint64_t largest = uint64_t(d[0]) * uint64_t(d[1]) * uint64_t(d[2]) * tex;
   // Every slot holds the largest brick (volume_texture.cpp, make_resident).
-  if (largest * layout.pieces() <= resident) {
-    p.slots = layout.pieces();
-    p.resident_bytes = largest * layout.pieces();
+  if (largest * owned <= resident) {
+    p.slots = owned;
+    p.resident_bytes = largest * owned;
   } else {
     p.streamed = true;
     p.slots = size_t(std::max<uint64_t>(1, resident / largest));
@@ -135,6 +149,7 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
     return float(std::clamp(t.map_.texel(x) * tex_scale + tex_offset, 0.0, 1.0));
   });
   if (!t.bricked()) {
+    IFO_CHECK(!t.plan_.split, "a split render's volume goes by bricks");
     gpu::ImageDesc d;
     d.type = VK_IMAGE_TYPE_3D;
     d.format = t.format_;
@@ -156,8 +171,10 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
     return t;
   }
   const auto& L = t.plan_.layout;
-  spdlog::info("volume {}x{}x{}: {} bricks along {} ({} MiB of texels), {}", v.dims[0], v.dims[1], v.dims[2],
+  spdlog::info("volume {}x{}x{}: {} bricks along {} ({} MiB of texels){}, {}", v.dims[0], v.dims[1], v.dims[2],
                L.pieces(), "xyz"[L.axis], t.plan_.texel_bytes >> 20,
+               t.plan_.split ? fmt::format(", this process's slab bricks {} to {}", t.plan_.owned_lo, t.plan_.owned_hi)
+                             : std::string(),
                t.plan_.streamed ? fmt::format("streamed through {} resident slot(s)", t.plan_.slots)
                                 : std::string("all resident"));
   // Bricks read the voxels through the map as they are uploaded: resident ones now, streamed ones
@@ -173,7 +190,7 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
   t.slot_used_.assign(t.plan_.slots, 0);
   t.slots_.resize(t.plan_.slots);
   if (!t.plan_.streamed) {
-    for (size_t k = 0; k < L.pieces(); ++k) IFO_TRY_STATUS(t.make_resident(ctx, k));
+    for (size_t k = t.plan_.owned_lo; k < t.plan_.owned_hi; ++k) IFO_TRY_STATUS(t.make_resident(ctx, k));
     t.source_.reset();
     t.staging_ = gpu::Buffer();
   }
@@ -218,6 +235,20 @@ gpu::Image& VolumeTexture::image(size_t k) {
   return slots_[0];
 }
 
+Result<gpu::Image*> VolumeTexture::placeholder(gpu::Context& ctx) {
+  if (!placeholder_) {
+    gpu::ImageDesc d;
+    d.type = VK_IMAGE_TYPE_3D;
+    d.format = format_;
+    d.usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
+    IFO_TRY(made, gpu::Image::create(ctx, d));
+    const std::vector<std::byte> zero(texel_size_);
+    IFO_TRY_STATUS(made.upload(ctx, zero, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL));
+    placeholder_ = std::move(made);
+  }
+  return &placeholder_;
+}
+
 int64_t VolumeTexture::slot_length() const { return plan_.layout.max_texture_length(); }
 
 bool VolumeTexture::resident(size_t k) const {
@@ -226,6 +257,7 @@ bool VolumeTexture::resident(size_t k) const {
 
 Status VolumeTexture::make_resident(gpu::Context& ctx, size_t k) {
   if (resident(k)) return Ok{};
+  IFO_CHECK(owned(k), "brick {} belongs to another process's slab", k);
   IFO_CHECK(source_, "brick {} was released from the host", k);
   const size_t s = size_t(std::min_element(slot_used_.begin(), slot_used_.end()) - slot_used_.begin());
   // Every slot is as large as the largest brick, so a slot is allocated once and refilled.

@@ -5,7 +5,7 @@
 namespace interfero::scene {
 
 Result<BrickLayout> plan_bricks(const std::array<int64_t, 3>& dims, uint64_t bpv, uint64_t max_side,
-                                uint64_t max_piece_bytes) {
+                                uint64_t max_piece_bytes, const std::vector<int64_t>& z_cuts) {
   BrickLayout L;
   L.dims = dims;
   const uint64_t total = uint64_t(dims[0]) * uint64_t(dims[1]) * uint64_t(dims[2]) * bpv;
@@ -15,8 +15,19 @@ Result<BrickLayout> plan_bricks(const std::array<int64_t, 3>& dims, uint64_t bpv
       ++over;
       L.axis = a;
     }
+  std::vector<int64_t> bounds = {0};  // pieces never straddle these (a split render's slabs)
+  for (int64_t c : z_cuts)
+    if (c > bounds.back() && c < dims[2]) bounds.push_back(c);
+  if (bounds.size() > 1) {
+    if (over == 1 && L.axis != 2)
+      return input_error(fmt::format("a render split over processes cuts the volume along z; this one ({}x{}x{} voxels) "
+                                     "exceeds the device's 3D image limit of {} along {}",
+                                     dims[0], dims[1], dims[2], max_side, "xyz"[L.axis]));
+    L.axis = 2;
+  }
+  bounds.push_back(dims[L.axis]);
   if (over == 0 && total <= max_piece_bytes) {
-    L.cuts = {0, dims[L.axis]};
+    L.cuts = bounds;
     return L;
   }
   if (over > 1)
@@ -36,7 +47,8 @@ Result<BrickLayout> plan_bricks(const std::array<int64_t, 3>& dims, uint64_t bpv
                                    "({} MiB)",
                                    dims[a], "xyz"[a], slab >> 20, max_piece_bytes >> 20));
   if (t >= BrickLayout::kCell) t -= t % BrickLayout::kCell;
-  for (int64_t c = 0; c < dims[a]; c += t) L.cuts.push_back(c);
+  for (size_t k = 0; k + 1 < bounds.size(); ++k)
+    for (int64_t c = bounds[k]; c < bounds[k + 1]; c += t) L.cuts.push_back(c);
   L.cuts.push_back(dims[a]);
   return L;
 }

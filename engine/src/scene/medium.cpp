@@ -17,16 +17,26 @@ MediumEstimate estimate_medium(const Volume& v, const VolumeStats& stats) {
   const int64_t stride = std::max<int64_t>(1, int64_t(std::sqrt(double(face) / 1e6)));
   std::vector<double> border;
   auto at = [&](int64_t x, int64_t y, int64_t z) { border.push_back(v.value(uint64_t((z * ny + y) * nx + x))); };
+  // A split render's process samples the faces' part in its own slices, on the same stride grid,
+  // and every process sorts the gathered whole: the same percentiles as one process.
+  const int64_t z0 = v.share ? v.share->z0 : 0, z1 = v.share ? v.share->z1 : nz;
+  const int64_t zs = (z0 + stride - 1) / stride * stride;  // the first slice on the stride grid
   for (int64_t z : {int64_t(0), nz - 1})
-    for (int64_t y = 0; y < ny; y += stride)
-      for (int64_t x = 0; x < nx; x += stride) at(x, y, z);
+    if (z >= z0 && z < z1)
+      for (int64_t y = 0; y < ny; y += stride)
+        for (int64_t x = 0; x < nx; x += stride) at(x, y, z);
   for (int64_t y : {int64_t(0), ny - 1})
-    for (int64_t z = 0; z < nz; z += stride)
+    for (int64_t z = zs; z < z1; z += stride)
       for (int64_t x = 0; x < nx; x += stride) at(x, y, z);
   for (int64_t x : {int64_t(0), nx - 1})
-    for (int64_t z = 0; z < nz; z += stride)
+    for (int64_t z = zs; z < z1; z += stride)
       for (int64_t y = 0; y < ny; y += stride) at(x, y, z);
-  v.release_voxels(0, v.voxel_count());  // (the x faces touch every row: a mapped volume's pages go again)
+  {
+    const auto [first, count] = v.owned_voxels();
+    v.release_voxels(first, count);  // (the x faces touch every row: a mapped volume's pages go again)
+  }
+  if (v.share) border = v.share->processes->gather(border);
+  if (border.empty()) return m;
   // The level: past the border's 99th percentile by half its distance from the median. A medium's
   // noise is not Gaussian (the bundled 160^3 cell's border: half its voxels 0-3, the rest spread to
   // 2.6 % of the range, P99 1606, max 1638: level 2407), and a cell of the occupancy grid (~1000

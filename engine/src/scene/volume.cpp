@@ -75,9 +75,15 @@ Volume make_volume(std::array<int64_t, 3> dims, VoxelType type) {
 
 namespace {
 // `behind(e)`: voxels before e are done with.
+// The sums a range of voxels contributes: what ranks of a split render reduce.
+struct PartialStats {
+  double lo = 0, hi = 0, sum = 0, sum2 = 0;
+  uint64_t finite = 0, nonfinite = 0;
+};
+
 template <class T, class Behind>
-VolumeStats stats_of(const T* p, uint64_t n, Behind behind) {
-  VolumeStats s;
+PartialStats stats_of(const T* p, uint64_t n, Behind behind) {
+  PartialStats s;
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   // Two-level sums keep the mean and variance accurate for billions of voxels. Within a block, 8
   // independent lanes let the compiler vectorise (one pass at about memory speed); a block holding
@@ -139,26 +145,46 @@ VolumeStats stats_of(const T* p, uint64_t n, Behind behind) {
     sum2 += bs2;
     behind(e);
   }
-  if (finite > 0) {
-    s.min = lo;
-    s.max = hi;
-    s.mean = sum / double(finite);
-    s.std = std::sqrt(std::max(0.0, sum2 / double(finite) - s.mean * s.mean));
-  }
+  s.lo = lo;
+  s.hi = hi;
+  s.sum = sum;
+  s.sum2 = sum2;
+  s.finite = finite;
   return s;
 }
 }  // namespace
 
 VolumeStats compute_stats(const Volume& v) {
-  const uint64_t n = v.voxel_count();
-  Volume::Releaser releaser(v);  // (a mapped volume's pages go behind the pass)
-  auto behind = [&](uint64_t e) { releaser.upto(e); };
+  // A split render's process reads only its own slices and reduces (core/collective.hpp).
+  const auto [first, n] = v.owned_voxels();
+  Volume::Releaser releaser(v, first);  // (a mapped volume's pages go behind the pass)
+  auto behind = [&](uint64_t e) { releaser.upto(first + e); };
+  PartialStats p;
+  const std::byte* base = v.voxels().data() + first * voxel_type_size(v.type);
   switch (v.type) {
-    case VoxelType::U8: return stats_of(reinterpret_cast<const uint8_t*>(v.voxels().data()), n, behind);
-    case VoxelType::U16: return stats_of(reinterpret_cast<const uint16_t*>(v.voxels().data()), n, behind);
-    case VoxelType::F32: return stats_of(reinterpret_cast<const float*>(v.voxels().data()), n, behind);
+    case VoxelType::U8: p = stats_of(reinterpret_cast<const uint8_t*>(base), n, behind); break;
+    case VoxelType::U16: p = stats_of(reinterpret_cast<const uint16_t*>(base), n, behind); break;
+    case VoxelType::F32: p = stats_of(reinterpret_cast<const float*>(base), n, behind); break;
   }
-  return {};
+  if (v.share) {
+    const Collective& c = *v.share->processes;
+    double lo[1] = {p.lo}, hi[1] = {p.hi}, sums[2] = {p.sum, p.sum2};
+    uint64_t counts[2] = {p.finite, p.nonfinite};
+    c.min(lo);
+    c.max(hi);
+    c.sum(sums);
+    c.sum(counts);
+    p = {lo[0], hi[0], sums[0], sums[1], counts[0], counts[1]};
+  }
+  VolumeStats s;
+  s.nonfinite = p.nonfinite;
+  if (p.finite > 0) {
+    s.min = p.lo;
+    s.max = p.hi;
+    s.mean = p.sum / double(p.finite);
+    s.std = std::sqrt(std::max(0.0, p.sum2 / double(p.finite) - s.mean * s.mean));
+  }
+  return s;
 }
 
 Result<VolumeStats> sanitize_volume(Volume& v, NonFinitePolicy policy, const std::string& what) {

@@ -143,6 +143,9 @@ class Renderer {
   // streaming has done so far.
   const DevicePlan* device_plan() const;
   uint64_t brick_uploads() const;
+  // A split render (scene::Volume::share): the bytes this process has sent reducing its partial
+  // states (render/split_reduce.hpp), over all frames so far.
+  uint64_t bytes_sent() const;
   void set_transfer_function(const scene::TransferFunction& tf);
   void set_index_map(const scene::IndexMap& map);
   // Instantiates a mode with its parameter object (JSON text). Input errors name the JSON path

@@ -48,6 +48,10 @@ struct DevicePlan {
   uint64_t resident_bytes = 0;  // what stays on the device
   bool streamed = false;
   size_t slots = 0;             // resident brick images
+  // A split render (scene::Volume::share): bricks [owned_lo, owned_hi) are this process's slab,
+  // the only ones it uploads and casts. Otherwise every brick.
+  bool split = false;
+  size_t owned_lo = 0, owned_hi = 0;
 };
 Result<DevicePlan> plan_device_volume(const gpu::DeviceLimits& limits, const scene::Volume& v, const BrickBudget& budget);
 
@@ -75,7 +79,12 @@ class VolumeTexture {
   uint64_t own_bytes() const { return own_bytes_; }
   const VolumeNormalisation& norm() const { return norm_; }
   const DevicePlan& plan() const { return plan_; }
-  bool bricked() const { return plan_.layout.pieces() > 1; }
+  // (a split render's volume always goes by bricks: even one brick is a slab of the whole)
+  bool bricked() const { return plan_.layout.pieces() > 1 || plan_.split; }
+  bool owned(size_t k) const { return k >= plan_.owned_lo && k < plan_.owned_hi; }
+  // A 1x1x1 image of the volume's format, for a dispatch that samples nothing (a split render's
+  // last pass, on a process whose slab holds no brick).
+  Result<gpu::Image*> placeholder(gpu::Context& ctx);
   size_t bricks() const { return plan_.layout.pieces(); }
   // The single image (not bricked), or brick k's image when it is resident.
   gpu::Image& image(size_t k = 0);
@@ -95,6 +104,7 @@ class VolumeTexture {
   DevicePlan plan_;
   ValueRangeGrid ranges_;
   std::vector<gpu::Image> slots_;
+  gpu::Image placeholder_;
   std::vector<int64_t> slot_brick_;   // the brick each slot holds, -1 none
   std::vector<uint64_t> slot_used_;   // last use, for LRU
   uint64_t clock_ = 0, uploads_ = 0;

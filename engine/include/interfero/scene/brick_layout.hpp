@@ -40,8 +40,9 @@ struct BrickLayout {
 // One piece when the volume fits (every side <= max_side, bytes <= max_piece_bytes); otherwise
 // pieces along the axis that exceeds max_side (an error when two do), or along z (the slowest in
 // memory, so each piece is one contiguous range of the host data), as thick as max_piece_bytes
-// allows in whole cells.
+// allows in whole cells. `z_cuts`: slices where a piece must end (a split render's slab bounds):
+// the pieces are then along z, cut at least there.
 Result<BrickLayout> plan_bricks(const std::array<int64_t, 3>& dims, uint64_t bytes_per_voxel, uint64_t max_side,
-                                uint64_t max_piece_bytes);
+                                uint64_t max_piece_bytes, const std::vector<int64_t>& z_cuts = {});
 
 }  // namespace interfero::scene

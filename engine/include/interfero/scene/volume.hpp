@@ -8,11 +8,13 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
 #include <interfero/core/byte_buffer.hpp>
+#include <interfero/core/collective.hpp>
 #include <interfero/core/mapped_file.hpp>
 #include <interfero/core/error.hpp>
 
@@ -39,6 +41,22 @@ struct Volume {
   // without a copy, larger than memory if need be (core/mapped_file.hpp).
   std::shared_ptr<const MappedFile> mapped;
   size_t mapped_offset = 0;
+  // A render split over processes (core/collective.hpp): the slices [z0, z1) this process owns.
+  // The whole-volume passes (statistics, the medium, the empty-space grid) read only these (and a
+  // slice either side where a cell's footprint reaches) and reduce over the processes, so that each
+  // gets the whole volume's numbers; the other voxels are never read (a mapped file's pages there
+  // are never touched). None: one process owns everything.
+  struct Share {
+    int64_t z0 = 0, z1 = 0;
+    const Collective* processes = nullptr;
+  };
+  std::optional<Share> share;
+  // The owned voxels as [first, first + count) in the x-fastest order.
+  std::pair<uint64_t, uint64_t> owned_voxels() const {
+    if (!share) return {0, voxel_count()};
+    const uint64_t slice = uint64_t(dims[0]) * uint64_t(dims[1]);
+    return {uint64_t(share->z0) * slice, uint64_t(share->z1 - share->z0) * slice};
+  }
 
   // After a pass over voxels [first, first + count) that will not come back to them soon: a mapped
   // volume lets their pages go from memory (the file still has them); nothing otherwise. Passes over
@@ -48,12 +66,12 @@ struct Volume {
     if (mapped) mapped->release(mapped_offset + first * voxel_type_size(type), count * voxel_type_size(type));
   }
   // A pass's helper for release_voxels: `upto(i)` says voxels before i are done with, and lets them
-  // go 16 Mi voxels at a time (and the rest at `upto(voxel_count())`).
+  // go 16 Mi voxels at a time (and the rest at the end of the owned voxels).
   class Releaser {
    public:
-    explicit Releaser(const Volume& v) : v_(v) {}
+    explicit Releaser(const Volume& v, uint64_t first = 0) : v_(v), done_(first) {}
     void upto(uint64_t i) {
-      if (v_.mapped && (i - done_ >= (uint64_t(1) << 24) || i == v_.voxel_count())) {
+      if (v_.mapped && i > done_ && (i - done_ >= (uint64_t(1) << 24) || i == v_.owned_voxels().first + v_.owned_voxels().second)) {
         v_.release_voxels(done_, i - done_);
         done_ = i;
       }
@@ -61,7 +79,7 @@ struct Volume {
 
    private:
     const Volume& v_;
-    uint64_t done_ = 0;
+    uint64_t done_;
   };
   // The voxels, wherever they are: what every reader of them reads.
   std::span<const std::byte> voxels() const {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include <interfero/core/collective.hpp>
 #include <interfero/core/error.hpp>
 #include <interfero/gpu/context.hpp>
 #include <interfero/io/read_progress.hpp>
@@ -37,6 +38,8 @@ struct RenderOptions {
   std::optional<double> brick_mb;  // largest brick image, MB (1e6 bytes); forces bricks when small
   std::optional<double> device_mb;  // device memory for resident bricks, MB; beyond it bricks stream
   std::optional<double> step_voxels;
+  // Front-to-back compositing stops at this accumulated opacity (render::FrameSettings; 1: never early).
+  std::optional<double> termination_alpha;
   std::string integrator;  // "", "midpoint", "exact": how piecewise-linear channels integrate
   // Mode parameters: --param MODE.KEY=VALUE, and aliases set on every mode whose schema has the key.
   std::vector<std::string> params;
@@ -54,6 +57,10 @@ struct RenderOptions {
   bool default_params = false;
   // --auto-contrast: the scene's png.auto_contrast at the 0.1st and 99.9th percentiles.
   bool auto_contrast = false;
+  // Not an option: the processes of a split render (`mpirun -np N interfero render ...`,
+  // core/collective.hpp), each rendering the bricks of its own slab of the volume along z; null: one
+  // process.
+  const Collective* processes = nullptr;
 };
 
 // Each mode's parameters in the bundled default scene (assets/scenes/default.json).

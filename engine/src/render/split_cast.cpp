@@ -1,0 +1,54 @@
+// A split render's ray cast, after each process has cast its own slab's bricks into partial states:
+// the states come back to the host, reduce over the processes in each ray's order through the slabs
+// (split_reduce.hpp), go back to the named, and one dispatch turns them into the stored values
+// (ray_loop.glsl: brick_sweep.w, the store-only pass).
+#include "renderer_impl.hpp"
+
+namespace interfero::render {
+
+Status Renderer::Impl::reduce_split(const RayParamsGpu& p, const std::vector<std::pair<std::string, VkFormat>>& named,
+                                    std::vector<PartialChannel> partials, const std::array<glm::dvec3, 3>& dirs,
+                                    const std::array<int, 4>& rect, const std::array<int, 4>& region, int W, int H,
+                                    const Dispatch& dispatch) {
+  IFO_TRY_STATUS(flush());
+  std::vector<std::vector<float>> texels(named.size());
+  for (size_t i = 0; i < named.size(); ++i) {
+    gpu::Image& img = image(named[i].first, named[i].second, W, H);
+    texels[i].resize(size_t(W) * size_t(H) * partials[i].texel_floats);
+    IFO_TRY_STATUS(img.readback(ctx, std::as_writable_bytes(std::span(texels[i]))));
+    partials[i].texels = &texels[i];
+  }
+  // Each pixel's direction along the cut axis, as the ray loop decides its sweep (ray.dir there is
+  // the normalised d + (i + 1/2) d_dx + (j + 1/2) d_dy: the same sign).
+  const int axis = volume->plan().layout.axis;
+  std::vector<int8_t> dir;
+  dir.reserve(size_t(std::max(0, rect[2] - rect[0])) * size_t(std::max(0, rect[3] - rect[1])));
+  for (int y = rect[1]; y < rect[3]; ++y)
+    for (int x = rect[0]; x < rect[2]; ++x) {
+      const double d = dirs[0][axis] + (x + 0.5) * dirs[1][axis] + (y + 0.5) * dirs[2][axis];
+      dir.push_back(d >= 0.0 ? int8_t(1) : int8_t(-1));
+    }
+  bytes_sent += reduce_partial_states(*processes, partials, W, rect, dir, p.norm[2]);
+  for (size_t i = 0; i < named.size(); ++i) {
+    gpu::Image& img = image(named[i].first, named[i].second, W, H);
+    IFO_TRY_STATUS(img.upload(ctx, std::as_bytes(std::span(texels[i])), VK_IMAGE_LAYOUT_GENERAL));
+  }
+  // The store-only pass samples nothing; it binds a brick of this slab, or a placeholder when the
+  // slab holds none.
+  VkImageView view = VK_NULL_HANDLE;
+  for (size_t k = volume->plan().owned_lo; k < volume->plan().owned_hi && !view; ++k)
+    if (volume->resident(k)) view = volume->image(k).view();
+  if (!view) {
+    IFO_TRY(ph, volume->placeholder(ctx));
+    view = ph->view();
+  }
+  RayParamsGpu q = p;
+  q.brick_sweep[0] = 0.0f;
+  q.brick_sweep[1] = 1.0f;
+  q.brick_sweep[2] = 0.0f;
+  q.brick_sweep[3] = 1.0f;
+  for (int i = 0; i < 4; ++i) q.region[i] = region[i];
+  return dispatch(q, region, view);
+}
+
+}  // namespace interfero::render
