@@ -71,6 +71,8 @@ uint64_t Renderer::brick_uploads() const { return impl_->volume ? impl_->volume-
 
 uint64_t Renderer::bytes_sent() const { return impl_->bytes_sent; }
 
+Renderer::SplitTimes Renderer::split_times() const { return impl_->split_times; }
+
 Status Renderer::set_volume(const scene::Volume& volume, const scene::VolumeStats& stats) {
   return set_volume(volume, stats, nullptr);
 }
@@ -467,11 +469,9 @@ Status Renderer::Impl::add_ray_cast(graph::FrameGraph& graph_, const FrameSettin
       return Ok{};
     };
     if (!split) return cast_bricks();
-    // Every process reaches the reduction, its own failure included (core/collective.hpp).
-    IFO_TRY_STATUS(I.processes->agree(cast_bricks()));
     std::vector<std::pair<std::string, VkFormat>> named;
     for (const auto& o : outputs) named.emplace_back(o.name, o.format);
-    return I.reduce_split(p, named, partials, dirs, rect, region_px, W, H, dispatch);
+    return I.reduce_split(cast_bricks(), p, named, partials, dirs, rect, region_px, W, H, dispatch);
   };
   graph_.add_pass(std::move(pass));
   return Ok{};

@@ -161,6 +161,7 @@ struct Renderer::Impl {
   // and the bytes this process has sent doing so.
   const Collective* processes = nullptr;
   uint64_t bytes_sent = 0;
+  SplitTimes split_times;
   uint64_t volume_version = 0;
   // The scene's shared optics, handed to the modes in the frame info; a change reaches the graph
   // through the channels that carry them in their parameters (no external version to bump).
@@ -190,10 +191,11 @@ struct Renderer::Impl {
   };
   // The steps of Renderer::render (defined below, beside the helpers they use).
   Result<std::vector<IfoPlanBuilder>> plan_modes(const FrameSettings& s, const FrameGeometry& g);
-  // A split render's cast, after this process's bricks: its partial states reduced over the
+  // A split render's cast, after this process's bricks were recorded (`recorded`: how that went;
+  // every process reaches the reduction, its own failure included): its partial states reduced over the
   // processes (split_reduce.hpp), then stored by one dispatch over the region (split_cast.cpp).
   using Dispatch = std::function<Status(const RayParamsGpu&, const std::array<int, 4>&, VkImageView)>;
-  Status reduce_split(const RayParamsGpu& p, const std::vector<std::pair<std::string, VkFormat>>& named,
+  Status reduce_split(const Status& recorded, const RayParamsGpu& p, const std::vector<std::pair<std::string, VkFormat>>& named,
                       std::vector<PartialChannel> partials, const std::array<glm::dvec3, 3>& dirs,
                       const std::array<int, 4>& rect, const std::array<int, 4>& region, int W, int H,
                       const Dispatch& dispatch);

@@ -4,13 +4,24 @@
 // (ray_loop.glsl: brick_sweep.w, the store-only pass).
 #include "renderer_impl.hpp"
 
+#include <chrono>
+
 namespace interfero::render {
 
-Status Renderer::Impl::reduce_split(const RayParamsGpu& p, const std::vector<std::pair<std::string, VkFormat>>& named,
+Status Renderer::Impl::reduce_split(const Status& recorded, const RayParamsGpu& p, const std::vector<std::pair<std::string, VkFormat>>& named,
                                     std::vector<PartialChannel> partials, const std::array<glm::dvec3, 3>& dirs,
                                     const std::array<int, 4>& rect, const std::array<int, 4>& region, int W, int H,
                                     const Dispatch& dispatch) {
-  IFO_TRY_STATUS(flush());
+  using Clock = std::chrono::steady_clock;
+  auto ms = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+  const auto t0 = Clock::now();
+  Status cast = recorded.ok() ? flush() : recorded;
+  const auto t_cast = Clock::now();
+  // (core/collective.hpp: a process's own failure reaches the others here, not as a hang)
+  IFO_TRY_STATUS(processes->agree(cast));
+  const auto t1 = Clock::now();
+  split_times.cast += ms(t0, t_cast);
+  split_times.wait += ms(t_cast, t1);
   std::vector<std::vector<float>> texels(named.size());
   for (size_t i = 0; i < named.size(); ++i) {
     gpu::Image& img = image(named[i].first, named[i].second, W, H);
@@ -28,11 +39,15 @@ Status Renderer::Impl::reduce_split(const RayParamsGpu& p, const std::vector<std
       const double d = dirs[0][axis] + (x + 0.5) * dirs[1][axis] + (y + 0.5) * dirs[2][axis];
       dir.push_back(d >= 0.0 ? int8_t(1) : int8_t(-1));
     }
+  const auto t2 = Clock::now();
   bytes_sent += reduce_partial_states(*processes, partials, W, rect, dir, p.norm[2]);
+  const auto t3 = Clock::now();
   for (size_t i = 0; i < named.size(); ++i) {
     gpu::Image& img = image(named[i].first, named[i].second, W, H);
     IFO_TRY_STATUS(img.upload(ctx, std::as_bytes(std::span(texels[i])), VK_IMAGE_LAYOUT_GENERAL));
   }
+  split_times.exchange += ms(t1, t2) + ms(t3, Clock::now());
+  split_times.reduce += ms(t2, t3);
   // The store-only pass samples nothing; it binds a brick of this slab, or a placeholder when the
   // slab holds none.
   VkImageView view = VK_NULL_HANDLE;

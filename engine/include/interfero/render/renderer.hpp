@@ -146,6 +146,14 @@ class Renderer {
   // A split render (scene::Volume::share): the bytes this process has sent reducing its partial
   // states (render/split_reduce.hpp), over all frames so far.
   uint64_t bytes_sent() const;
+  // And where its time went, milliseconds summed over all frames so far (the benchmark's model).
+  struct SplitTimes {
+    double cast = 0;      // this process's own bricks' dispatches, run
+    double wait = 0;      // then waiting for the slowest process's
+    double exchange = 0;  // the states to the host and back (readback, upload)
+    double reduce = 0;    // packing, the reduction over the processes, unpacking
+  };
+  SplitTimes split_times() const;
   void set_transfer_function(const scene::TransferFunction& tf);
   void set_index_map(const scene::IndexMap& map);
   // Instantiates a mode with its parameter object (JSON text). Input errors name the JSON path
