@@ -5,6 +5,7 @@
 #include "renderer_impl.hpp"
 
 #include <chrono>
+#include <ctime>
 
 namespace interfero::render {
 
@@ -14,9 +15,17 @@ Status Renderer::Impl::reduce_split(const Status& recorded, const RayParamsGpu& 
                                     const Dispatch& dispatch) {
   using Clock = std::chrono::steady_clock;
   auto ms = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+  // Processor time as well: the work, whatever else shares the machine's cores (the benchmark's model).
+  auto cpu_ms = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) * 1e-6;
+  };
   const auto t0 = Clock::now();
+  const double c0 = cpu_ms();
   Status cast = recorded.ok() ? flush() : recorded;
   const auto t_cast = Clock::now();
+  split_times.cast_cpu += cpu_ms() - c0;
   // (core/collective.hpp: a process's own failure reaches the others here, not as a hang)
   IFO_TRY_STATUS(processes->agree(cast));
   const auto t1 = Clock::now();
@@ -40,8 +49,10 @@ Status Renderer::Impl::reduce_split(const Status& recorded, const RayParamsGpu& 
       dir.push_back(d >= 0.0 ? int8_t(1) : int8_t(-1));
     }
   const auto t2 = Clock::now();
+  const double c2 = cpu_ms();
   bytes_sent += reduce_partial_states(*processes, partials, W, rect, dir, p.norm[2]);
   const auto t3 = Clock::now();
+  split_times.reduce_cpu += cpu_ms() - c2;
   for (size_t i = 0; i < named.size(); ++i) {
     gpu::Image& img = image(named[i].first, named[i].second, W, H);
     IFO_TRY_STATUS(img.upload(ctx, std::as_bytes(std::span(texels[i])), VK_IMAGE_LAYOUT_GENERAL));

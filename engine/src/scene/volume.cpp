@@ -156,7 +156,9 @@ PartialStats stats_of(const T* p, uint64_t n, Behind behind) {
 
 VolumeStats compute_stats(const Volume& v) {
   // A split render's process reads only its own slices and reduces (core/collective.hpp).
-  const auto [first, n] = v.owned_voxels();
+  // (not a structured binding: clang 14, the fuzz preset's, cannot capture one)
+  const std::pair<uint64_t, uint64_t> owned = v.owned_voxels();
+  const uint64_t first = owned.first, n = owned.second;
   Volume::Releaser releaser(v, first);  // (a mapped volume's pages go behind the pass)
   auto behind = [&](uint64_t e) { releaser.upto(first + e); };
   PartialStats p;

@@ -152,6 +152,9 @@ class Renderer {
     double wait = 0;      // then waiting for the slowest process's
     double exchange = 0;  // the states to the host and back (readback, upload)
     double reduce = 0;    // packing, the reduction over the processes, unpacking
+    // The processor time (all of the process's threads) of the cast and of the reduction: their
+    // work, however many processes share the cores.
+    double cast_cpu = 0, reduce_cpu = 0;
   };
   SplitTimes split_times() const;
   void set_transfer_function(const scene::TransferFunction& tf);
