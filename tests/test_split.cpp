@@ -104,8 +104,14 @@ TEST_CASE("a render split over 1 to 4 processes equals one process's, lenses and
                              " --lens pcvr:rect:8,8,50,40 --termination-alpha 1 ";
   // The slicer's slab, 6 voxels about z = 36: inside one process's slab for 2, 3 and 4 processes.
   const std::string sliced = " --slab 0,6";
-  for (const std::string& extra : {std::string(), sliced}) {
-    const std::string tag = extra.empty() ? "whole" : "slab";
+  // An eye level with the volume's middle (elevation 0): its rays go up through some slabs and down
+  // through others, so "over" combines in both orders in one frame.
+  const fs::path level = dir / "level.json";
+  std::ofstream(level) << R"({"interfero_scene": 1, "volume": {"file": ")" << raw.string()
+                       << R"("}, "camera": {"projection": "perspective", "azimuth_deg": 30, "elevation_deg": 0, "fov_deg": 40}})";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"whole", ""}, {"slab", sliced}, {"level", " " + level.string()}};
+  for (const auto& [tag, extra] : cases) {
     REQUIRE(run(std::string(INTERFERO_BIN) + common + extra + " --out " + (dir / (tag + "1")).string(), dir, tag + "1").code == 0);
     for (int n = 1; n <= 4; ++n) {
       const fs::path out = dir / (tag + "np" + std::to_string(n));
@@ -120,7 +126,7 @@ TEST_CASE("a render split over 1 to 4 processes equals one process's, lenses and
         // Float rounding, as between one image and bricks (test_bricks.cpp): the slabs' bricks form
         // their texture coordinates apart (filter weights move by ~1 ulp), and each slab's partial
         // is composited or summed from zero, then combined in double. Measured (lavapipe, 1 to 4
-        // processes): colour 3.7e-6; OPD 4.4e-7 and dOPD 1.8e-6 of their largest values.
+        // processes, three views): colour 3.7e-6; OPD 5.2e-7 and dOPD 3.0e-6 of their largest values.
         const bool opd = channel.find(":opd") != std::string::npos, dopd = channel.find(":dopd") != std::string::npos;
         CHECK(diff.max_abs <= (opd ? 5e-6 * diff.max_value : dopd ? 5e-5 * diff.max_value : 2e-5));
         if (opd || dopd) CHECK(diff.max_value > 0);
