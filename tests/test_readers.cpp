@@ -2,6 +2,7 @@
 #include "test_support.hpp"
 
 #include <interfero/io/mrc.hpp>
+#include <interfero/io/nrrd.hpp>
 #include <interfero/io/volume_io.hpp>
 
 #include <zlib.h>
@@ -190,4 +191,87 @@ TEST_CASE("open_volume picks MRC, gzip-compressed MRC and raw+sidecar by content
   // A gzip bomb guard: a stream claiming more than the bound is refused, not allocated.
   auto bomb = io::gunzip_bounded(std::vector<std::byte>(b.bytes.begin(), b.bytes.end()), 10, "x");
   CHECK_FALSE(bomb.ok());
+}
+
+TEST_CASE("large MRC and NRRD files are mapped where their voxels lie as kept, else read; the voxels are the same",
+          "[mrc][nrrd]") {
+  const fs::path dir = test::scratch_dir("readers_mapped");
+  io::VolumeReadOptions map_all;
+  map_all.map_above = 1;  // every file is "large"
+  // MRC: modes 2 and 6 in the standard order and native byte order are mapped; the other byte order,
+  // a permuted order or mode 1 are decoded (from the mapping), to the same values.
+  struct MrcCase {
+    int mode;
+    bool big;
+    std::array<int, 3> order;
+    bool mapped;
+  };
+  for (const MrcCase& c : {MrcCase{2, false, {1, 2, 3}, true}, MrcCase{6, false, {1, 2, 3}, true},
+                           MrcCase{2, true, {1, 2, 3}, false}, MrcCase{2, false, {2, 1, 3}, false},
+                           MrcCase{1, false, {1, 2, 3}, false}}) {
+    MrcBuilder b;
+    b.big = c.big;
+    b.header(4, 3, 5, c.mode, c.order, 32);
+    for (int i = 0; i < 60; ++i) {
+      if (c.mode == 1) b.push(int16_t(7 * i - 100));
+      if (c.mode == 2) b.push(float(0.25f * float(i) - 3.0f));
+      if (c.mode == 6) b.push(uint16_t(1000 + 13 * i));
+    }
+    const fs::path file = dir / fmt::format("m{}_{}_{}{}{}.mrc", c.mode, c.big, c.order[0], c.order[1], c.order[2]);
+    std::ofstream(file, std::ios::binary).write(reinterpret_cast<const char*>(b.bytes.data()), std::streamsize(b.bytes.size()));
+    auto read = io::read_mrc(b.bytes, "in-memory");
+    auto mapped = io::open_volume(file, nullptr, nullptr, map_all);
+    INFO(file.filename().string());
+    REQUIRE(read.ok());
+    REQUIRE(mapped.ok());
+    CHECK(bool(mapped->mapped) == c.mapped);
+    CHECK(mapped->data.empty() == c.mapped);
+    REQUIRE(mapped->dims == read->dims);
+    CHECK(mapped->type == read->type);
+    CHECK(mapped->spacing == read->spacing);
+    for (uint64_t i = 0; i < read->voxel_count(); ++i) REQUIRE(mapped->value(i) == read->value(i));
+  }
+  // NRRD: raw uint16 in the native order (attached and detached) is mapped; gzip or the other byte
+  // order is read.
+  auto ramp = scene::make_volume({5, 4, 3}, scene::VoxelType::U16);
+  for (uint64_t i = 0; i < ramp.voxel_count(); ++i) {
+    const uint16_t x = uint16_t(40 * i + 3);
+    std::memcpy(ramp.data.data() + 2 * i, &x, 2);
+  }
+  const fs::path attached = dir / "ramp.nrrd", zipped = dir / "ramp_gz.nrrd";
+  REQUIRE(io::write_nrrd(attached, ramp, false).ok());
+  REQUIRE(io::write_nrrd(zipped, ramp, true).ok());
+  {
+    std::ofstream(dir / "ramp.raw", std::ios::binary).write(reinterpret_cast<const char*>(ramp.data.data()), 120);
+    std::ofstream(dir / "ramp.nhdr") << "NRRD0004\ntype: ushort\ndimension: 3\nsizes: 5 4 3\nendian: "
+                                     << (std::endian::native == std::endian::little ? "little" : "big")
+                                     << "\nencoding: raw\ndata file: ramp.raw\n";
+    std::ofstream(dir / "ramp_be.nhdr") << "NRRD0004\ntype: ushort\ndimension: 3\nsizes: 5 4 3\nendian: "
+                                        << (std::endian::native == std::endian::little ? "big" : "little")
+                                        << "\nencoding: raw\ndata file: ramp.raw\n";
+  }
+  for (const auto& [name, mapped_expected] : std::vector<std::pair<std::string, bool>>{
+           {"ramp.nrrd", true}, {"ramp.nhdr", true}, {"ramp_gz.nrrd", false}, {"ramp_be.nhdr", false}}) {
+    INFO(name);
+    io::VolumeFileInfo fi;
+    auto v = io::open_volume(dir / name, &fi, nullptr, map_all);
+    REQUIRE(v.ok());
+    CHECK(bool(v->mapped) == mapped_expected);
+    REQUIRE(v->dims == ramp.dims);
+    const bool swapped = name == "ramp_be.nhdr";
+    for (uint64_t i = 0; i < ramp.voxel_count(); ++i) {
+      const uint16_t x = uint16_t(40 * i + 3);
+      REQUIRE(v->value(i) == double(swapped ? __builtin_bswap16(x) : x));
+    }
+    if (mapped_expected) CHECK_THAT(fi.notes.empty() ? "" : fi.notes.back(), Catch::Contains("is mapped, not read"));
+  }
+  // A mapped file is never written: the NaN repair copies (scene::sanitize_volume), and a mapped
+  // volume written out (write_nrrd) writes its voxels.
+  auto again = io::open_volume(attached, nullptr, nullptr, map_all);
+  REQUIRE(again.ok());
+  REQUIRE(again->mapped);
+  REQUIRE(io::write_nrrd(dir / "copy.nrrd", *again, false).ok());
+  auto copy = io::open_volume(dir / "copy.nrrd");
+  REQUIRE(copy.ok());
+  for (uint64_t i = 0; i < ramp.voxel_count(); ++i) REQUIRE(copy->value(i) == ramp.value(i));
 }

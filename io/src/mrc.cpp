@@ -39,7 +39,9 @@ bool looks_like_mrc(std::span<const std::byte> bytes) {
   return bytes.size() >= 1024 && std::memcmp(bytes.data() + 208, "MAP", 3) == 0;
 }
 
-Result<scene::Volume> read_mrc(std::span<const std::byte> bytes, const std::string& name, MrcInfo* info_out) {
+namespace {
+Result<scene::Volume> decode_mrc(std::span<const std::byte> bytes, const std::string& name, MrcInfo* info_out,
+                                 const std::shared_ptr<const MappedFile>& mapping) {
   if (bytes.size() < 1024)
     return input_error(fmt::format("{}: {} bytes, shorter than the 1024-byte MRC header", name, bytes.size()));
   Reader r{bytes};
@@ -104,11 +106,17 @@ Result<scene::Volume> read_mrc(std::span<const std::byte> bytes, const std::stri
   for (int k = 0; k < 3; ++k) v.dims[order[k] - 1] = n[k];
   const bool as_u16 = info.mode == 6;
   v.type = as_u16 ? scene::VoxelType::U16 : scene::VoxelType::F32;
-  v.data.resize(count * (as_u16 ? 2 : 4));
   const std::byte* src = bytes.data() + offset;
-  // Stored as the engine keeps it (float32 or uint16, native order, x fastest): one copy.
+  // Stored as the engine keeps it (float32 or uint16, native order, x fastest): one copy, or none
+  // from a mapped file.
   const bool as_stored = order == std::array<int, 3>{1, 2, 3} && !r.swap && (info.mode == 2 || info.mode == 6);
-  if (as_stored) std::memcpy(v.data.data(), src, v.data.size());
+  if (as_stored && mapping) {
+    v.mapped = mapping;
+    v.mapped_offset = size_t(offset);
+  } else {
+    v.data.resize(count * (as_u16 ? 2 : 4));
+    if (as_stored) std::memcpy(v.data.data(), src, v.data.size());
+  }
   const int64_t stride[3] = {1, v.dims[0], v.dims[0] * v.dims[1]};
   const int64_t step[3] = {stride[order[0] - 1], stride[order[1] - 1], stride[order[2] - 1]};
   uint64_t i = 0;
@@ -161,6 +169,15 @@ Result<scene::Volume> read_mrc(std::span<const std::byte> bytes, const std::stri
   for (int k = 0; k < 3; ++k) v.origin[order[k] - 1] = double(info.start[k]) * v.spacing[order[k] - 1];
   if (info_out) *info_out = info;
   return v;
+}
+}  // namespace
+
+Result<scene::Volume> read_mrc(std::span<const std::byte> bytes, const std::string& name, MrcInfo* info) {
+  return decode_mrc(bytes, name, info, nullptr);
+}
+
+Result<scene::Volume> read_mrc(const std::shared_ptr<const MappedFile>& mapping, const std::string& name, MrcInfo* info) {
+  return decode_mrc(mapping->bytes(), name, info, mapping);
 }
 
 }  // namespace interfero::io

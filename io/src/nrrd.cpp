@@ -1,6 +1,8 @@
 #include <interfero/core/parse_number.hpp>
 #include <interfero/io/nrrd.hpp>
 
+#include <interfero/core/mapped_file.hpp>
+
 #include <zlib.h>
 
 #include <algorithm>
@@ -111,7 +113,8 @@ Result<ByteBuffer> gunzip(const ByteBuffer& in, uint64_t expected, const std::st
 
 }  // namespace
 
-Result<scene::Volume> read_nrrd(const fs::path& file, ReadProgress* progress, std::vector<std::string>* notes) {
+Result<scene::Volume> read_nrrd(const fs::path& file, ReadProgress* progress, std::vector<std::string>* notes,
+                                uint64_t map_above) {
   const std::string name = file.string();
   std::ifstream f(file, std::ios::binary);
   if (!f) return input_error(fmt::format("{}: cannot be opened", name));
@@ -248,6 +251,25 @@ Result<scene::Volume> read_nrrd(const fs::path& file, ReadProgress* progress, st
   if (enc != "raw" && bytes > available * 1100 + (1u << 20))
     return input_error(fmt::format("{}: the header promises {} bytes from {} compressed bytes; the file is corrupt", name,
                                    bytes, available));
+  const bool swap = (big_endian != (std::endian::native == std::endian::big)) && ti.bytes > 1;
+  const bool as_kept = !swap && ((!ti.is_float && !ti.is_signed && (ti.bytes == 1 || ti.bytes == 2)) ||
+                                 (ti.is_float && ti.bytes == 4));
+  if (enc == "raw" && as_kept && map_above > 0 && bytes > map_above) {
+    // The voxels as they lie in the file: mapped, no copy (their pages are read as they are used).
+    d.close();
+    IFO_TRY(mapping, MappedFile::open(data_path));
+    v.type = ti.is_float ? scene::VoxelType::F32 : ti.bytes == 1 ? scene::VoxelType::U8 : scene::VoxelType::U16;
+    v.mapped = mapping;
+    v.mapped_offset = size_t(data_offset);
+    if (notes)
+      notes->push_back(fmt::format("{} is mapped, not read ({:.0f} MiB): its pages are read as they are used",
+                                   data_path.filename().string(), double(bytes) / (1 << 20)));
+    if (progress) {  // (nothing is read now: the bar is full at once)
+      progress->total += bytes;
+      progress->done += bytes;
+    }
+    return v;
+  }
   ByteBuffer stored(enc == "raw" ? bytes : available);
   d.seekg(std::streamoff(data_offset));
   if (progress) progress->total += stored.size();
@@ -260,7 +282,6 @@ Result<scene::Volume> read_nrrd(const fs::path& file, ReadProgress* progress, st
     if (!un) return un.error();
     raw = std::move(un).value();
   }
-  const bool swap = (big_endian != (std::endian::native == std::endian::big)) && ti.bytes > 1;
   if (swap)
     for (uint64_t i = 0; i < count; ++i) std::reverse(raw.begin() + i * ti.bytes, raw.begin() + (i + 1) * ti.bytes);
 
@@ -306,14 +327,14 @@ Status write_nrrd(const fs::path& file, const scene::Volume& v, bool gzip) {
     f << "endian: " << (std::endian::native == std::endian::little ? "little" : "big") << "\n"
       << "encoding: " << (gzip ? "gzip" : "raw") << "\n\n";
     if (!gzip) {
-      f.write(reinterpret_cast<const char*>(v.data.data()), std::streamsize(v.data.size()));
+      f.write(reinterpret_cast<const char*>(v.voxels().data()), std::streamsize(v.voxels().size()));
     } else {
-      uLongf cap = compressBound(uLong(v.data.size()));
+      uLongf cap = compressBound(uLong(v.voxels().size()));
       std::vector<Bytef> out(cap);
       z_stream zs{};
       deflateInit2(&zs, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY);
-      zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(v.data.data()));
-      zs.avail_in = uInt(v.data.size());
+      zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(v.voxels().data()));
+      zs.avail_in = uInt(v.voxels().size());
       zs.next_out = out.data();
       zs.avail_out = uInt(out.size());
       deflate(&zs, Z_FINISH);

@@ -198,7 +198,7 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
   if (probe.gcount() == 0) return input_error(fmt::format("{}: the file is empty", name));
   if (std::string(magic, 4) == "NRRD") {
     fi.format = "NRRD";
-    return read_nrrd(file, progress, &fi.notes);
+    return read_nrrd(file, progress, &fi.notes, options.map_above);
   }
   // A large raw data file with its sidecar beside: mapped rather than read (read_raw_file).
   if (const fs::path beside = file.string() + ".json"; options.map_above > 0 && fs::exists(beside, ec) &&
@@ -206,6 +206,25 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
     IFO_TRY(side, read_all(beside, progress));
     fi.format = "raw";
     return read_raw_file(as_text(side), file, name, progress, options, fi);
+  }
+  // A large MRC file: mapped rather than read (read_mrc adopts the mapping where it can, else
+  // decodes from it: no second copy of the file in memory either way).
+  if (const uint64_t size = fs::file_size(file, ec); !ec && options.map_above > 0 && size > options.map_above) {
+    IFO_TRY(mapping, MappedFile::open(file));
+    if (looks_like_mrc(mapping->bytes())) {
+      fi.format = "MRC";
+      MrcInfo mi;
+      IFO_TRY(v, read_mrc(mapping, name, &mi));
+      fi.header_stats = mi.stats;
+      if (v.mapped)
+        fi.notes.push_back(fmt::format("{} is mapped, not read ({:.0f} MiB): its pages are read as they are used",
+                                       file.filename().string(), double(size) / (1 << 20)));
+      if (progress) {
+        progress->total += size;
+        progress->done += size;
+      }
+      return v;
+    }
   }
   IFO_TRY(bytes, read_all(file, progress));
   if (is_gzip(bytes)) {

@@ -50,9 +50,9 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
                   "Orthographic view along an axis: +x -x +y -y +z -z (+z: image x along +x, rows down along +y)");
   c->add_option("--channel", r.channel, "A multi-channel image's channel to read: an index from 0, or R, G, B");
   c->add_option("--map-above", r.map_above_mb,
-                "Raw data files (with a JSON sidecar) larger than this many MB are mapped, not read, where their voxels "
-                "can be used as they lie: no copy, and a volume larger than memory renders (default: half the host's "
-                "memory; 0: never)")
+                "Raw data files (with a JSON sidecar), raw NRRD data and MRC files larger than this many MB are mapped, "
+                "not read, where their voxels can be used as they lie: no copy, and a volume larger than memory renders "
+                "(default: half the host's memory; 0: never)")
       ->check(CLI::NonNegativeNumber);
   c->add_option("--nonfinite", r.nonfinite, "NaN/Inf voxels: error (default) or zero (replace, with a warning)");
   c->add_option("--storage", r.storage,

@@ -299,8 +299,9 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     IFO_TRY_STATUS(procs.agree(read ? Status(Ok{}) : Status(read.error())));
     scene::Volume v = std::move(read).value();
     if (split && !v.mapped)
-      spdlog::warn("{}: this format is read whole by every process (only raw files with a sidecar are mapped, so "
-                   "that each process reads its own slab)", s.scene.volume.file);
+      spdlog::warn("{}: read whole by every process (only raw files with a sidecar, raw-encoded NRRD and MRC files "
+                   "whose voxels lie as the engine keeps them are mapped, so that each process reads its own slab)",
+                   s.scene.volume.file);
     s.volume = std::make_shared<scene::Volume>(std::move(v));
     s.volume_label = s.scene.volume.file;
     s.inputs.push_back(s.scene.volume.file);

@@ -8,9 +8,11 @@
 #include <cstddef>
 #include <optional>
 #include <span>
+#include <memory>
 #include <string>
 
 #include <interfero/core/error.hpp>
+#include <interfero/core/mapped_file.hpp>
 #include <interfero/scene/volume.hpp>
 
 namespace interfero::io {
@@ -30,6 +32,11 @@ struct MrcInfo {
 };
 
 Result<scene::Volume> read_mrc(std::span<const std::byte> bytes, const std::string& name, MrcInfo* info = nullptr);
+// The same from a mapped file (`bytes` its bytes): where the voxels lie as the engine keeps them
+// (mode 2 or 6, the file's axis order x, y, z, native byte order) the volume refers to the mapping
+// (scene::Volume::mapped) instead of copying it; else they are decoded from the mapping.
+Result<scene::Volume> read_mrc(const std::shared_ptr<const MappedFile>& mapping, const std::string& name,
+                               MrcInfo* info = nullptr);
 bool looks_like_mrc(std::span<const std::byte> bytes);
 
 }  // namespace interfero::io

@@ -4,6 +4,7 @@
 // spacings / space directions. Integer types wider than 16 bits, signed types and doubles are
 // converted to float32 (the device stores uint8/uint16 as R16 and everything else as R32F).
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -14,9 +15,11 @@
 
 namespace interfero::io {
 
-// A 2-D NRRD is read as a one-slice volume, saying so in `notes`.
+// A 2-D NRRD is read as a one-slice volume, saying so in `notes`. Raw data of more than `map_above`
+// bytes (0: never) whose voxels lie as the engine keeps them (uint8, uint16 or float32 in the native
+// byte order) is mapped, not read (scene::Volume::mapped), attached or detached.
 Result<scene::Volume> read_nrrd(const std::filesystem::path& file, ReadProgress* progress = nullptr,
-                                std::vector<std::string>* notes = nullptr);
+                                std::vector<std::string>* notes = nullptr, uint64_t map_above = 0);
 // Writes an attached NRRD, raw or gzip; refuses to overwrite `protect` (the input's path).
 Status write_nrrd(const std::filesystem::path& file, const scene::Volume& v, bool gzip);
 

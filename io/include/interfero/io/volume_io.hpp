@@ -32,9 +32,10 @@ struct VolumeFileInfo {
 
 struct VolumeReadOptions {
   int channel = -1;  // which channel of a multi-channel image (-1: refuse one)
-  // Raw data files (with a JSON sidecar) larger than this many bytes are mapped, not read, where
-  // their voxels can be used as they lie (core/mapped_file.hpp): the volume then costs no copy and
-  // may be larger than memory. 0: never; the default: half the host's physical memory.
+  // Raw data files (with a JSON sidecar), raw-encoded NRRD data and MRC files larger than this many
+  // bytes are mapped, not read, where their voxels can be used as they lie (core/mapped_file.hpp): the
+  // volume then costs no copy and may be larger than memory. 0: never; the default: half the host's
+  // physical memory.
   uint64_t map_above = default_map_above();
   static uint64_t default_map_above();
 };
