@@ -383,8 +383,9 @@ TEST_CASE("float data's device format is chosen from what the scene's modes need
 }
 
 // Out of core (a slow test: the full suite runs it, `./interfero test --quick` does not): a 2 GiB
-// float32 raw file, mapped and streamed through a 256 MB device budget, renders the image the read
-// file renders, while the process holds well under the file's size.
+// float32 raw file, mapped and streamed through a 256 MB host budget (on lavapipe the bricks' slots
+// and upload buffer are host memory), renders the image the read file renders with the same bricks,
+// while the process stays within the budget and what it holds without any volume.
 TEST_CASE("out of core: a 2 GiB raw file mapped and streamed renders as read, in a fraction of its size", "[.slow]") {
   const fs::path dir = interfero::test::scratch_dir("out_of_core");
   // (2 GiB of file and two renders' outputs: on a disk without room the test says so and stops)
@@ -411,19 +412,25 @@ TEST_CASE("out of core: a 2 GiB raw file mapped and streamed renders as read, in
   }
   { std::ofstream(dir / "big.raw.json") << R"({"dims": [1024, 1024, 512], "type": "float32"})"; }
   const std::string common = "render --volume " + (dir / "big.raw").string() +
-                             " --mode dvr --device-mb 256 --storage float --size 320x240 --out ";
+                             " --mode dvr --storage float --size 320x240 --out ";
   // (the children's peak resident memory so far: this one is the first)
-  const Run mapped = run(common + (dir / "mapped").string() + " --map-above 100", "ooc_mapped");
+  const Run mapped = run(common + (dir / "mapped").string() + " --host-memory 256", "ooc_mapped");
   INFO(mapped.err);
   REQUIRE(mapped.code == 0);
   struct rusage ru{};
   getrusage(RUSAGE_CHILDREN, &ru);
   const double peak_mb = double(ru.ru_maxrss) / 1024.0;
   CHECK_THAT(mapped.err, Catch::Contains("mapped, not read"));
-  CHECK_THAT(mapped.err, Catch::Contains("streamed through"));
-  REQUIRE(run(common + (dir / "read").string() + " --map-above 0", "ooc_read").code == 0);
-  INFO("peak resident memory of the mapped render: " << peak_mb << " MB (the file: 2048 MB)");
-  CHECK(peak_mb < 0.75 * 2048);
+  // The budget's bricks: a quarter of 256 MB at most, three quarters resident.
+  const std::string layout = "64 bricks along z (2048 MiB of texels), streamed through 4 resident slot(s)";
+  CHECK_THAT(mapped.err, Catch::Contains(layout));
+  // Read whole instead (4.2 GB: the file and its copy checked), with the same bricks.
+  const Run read = run(common + (dir / "read").string() + " --map-above 0 --device-mb 192 --brick-mb 64", "ooc_read");
+  REQUIRE(read.code == 0);
+  CHECK_THAT(read.err, Catch::Contains(layout));
+  // Measured 344 MB (lavapipe; the process without a volume holds about 90 MB).
+  INFO("peak resident memory of the mapped render: " << peak_mb << " MB (the file: 2048 MB; the budget: 256 MB)");
+  CHECK(peak_mb < 256 + 160);
   auto bytes = [](const fs::path& p) {
     std::ifstream f(p, std::ios::binary);
     return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());

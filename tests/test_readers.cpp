@@ -198,17 +198,20 @@ TEST_CASE("large MRC and NRRD files are mapped where their voxels lie as kept, e
   const fs::path dir = test::scratch_dir("readers_mapped");
   io::VolumeReadOptions map_all;
   map_all.map_above = 1;  // every file is "large"
-  // MRC: modes 2 and 6 in the standard order and native byte order are mapped; the other byte order,
-  // a permuted order or mode 1 are decoded (from the mapping), to the same values.
+  map_all.cache_dir = dir / "cache";
+  // MRC: modes 2 and 6 in the standard order and native byte order are mapped as they lie; the other
+  // byte order or mode 1 are decoded once into the cache and mapped from there; a permuted order is
+  // decoded into memory. The same values every way.
+  enum class Via { AsItLies, Cache, Memory };
   struct MrcCase {
     int mode;
     bool big;
     std::array<int, 3> order;
-    bool mapped;
+    Via via;
   };
-  for (const MrcCase& c : {MrcCase{2, false, {1, 2, 3}, true}, MrcCase{6, false, {1, 2, 3}, true},
-                           MrcCase{2, true, {1, 2, 3}, false}, MrcCase{2, false, {2, 1, 3}, false},
-                           MrcCase{1, false, {1, 2, 3}, false}}) {
+  for (const MrcCase& c : {MrcCase{2, false, {1, 2, 3}, Via::AsItLies}, MrcCase{6, false, {1, 2, 3}, Via::AsItLies},
+                           MrcCase{2, true, {1, 2, 3}, Via::Cache}, MrcCase{6, true, {1, 2, 3}, Via::Cache},
+                           MrcCase{2, false, {2, 1, 3}, Via::Memory}, MrcCase{1, false, {1, 2, 3}, Via::Cache}}) {
     MrcBuilder b;
     b.big = c.big;
     b.header(4, 3, 5, c.mode, c.order, 32);
@@ -220,17 +223,36 @@ TEST_CASE("large MRC and NRRD files are mapped where their voxels lie as kept, e
     const fs::path file = dir / fmt::format("m{}_{}_{}{}{}.mrc", c.mode, c.big, c.order[0], c.order[1], c.order[2]);
     std::ofstream(file, std::ios::binary).write(reinterpret_cast<const char*>(b.bytes.data()), std::streamsize(b.bytes.size()));
     auto read = io::read_mrc(b.bytes, "in-memory");
-    auto mapped = io::open_volume(file, nullptr, nullptr, map_all);
-    INFO(file.filename().string());
     REQUIRE(read.ok());
-    REQUIRE(mapped.ok());
-    CHECK(bool(mapped->mapped) == c.mapped);
-    CHECK(mapped->data.empty() == c.mapped);
-    REQUIRE(mapped->dims == read->dims);
-    CHECK(mapped->type == read->type);
-    CHECK(mapped->spacing == read->spacing);
-    for (uint64_t i = 0; i < read->voxel_count(); ++i) REQUIRE(mapped->value(i) == read->value(i));
+    // Twice: the second open of a cached one maps the cache at once.
+    for (int pass = 0; pass < 2; ++pass) {
+      io::VolumeFileInfo fi;
+      auto mapped = io::open_volume(file, &fi, nullptr, map_all);
+      INFO(file.filename().string() << " pass " << pass);
+      REQUIRE(mapped.ok());
+      CHECK(bool(mapped->mapped) == (c.via != Via::Memory));
+      CHECK(mapped->data.empty() == (c.via != Via::Memory));
+      if (c.via == Via::AsItLies) CHECK(mapped->mapped_offset == 1024 + 32);
+      if (c.via == Via::Cache) {
+        CHECK(mapped->mapped_offset == 0);
+        REQUIRE_FALSE(fi.notes.empty());
+        CHECK_THAT(fi.notes.back(), Catch::Contains(pass == 0 ? "decoded once into" : "mapped from its decode cache"));
+      }
+      REQUIRE(mapped->dims == read->dims);
+      CHECK(mapped->type == read->type);
+      CHECK(mapped->spacing == read->spacing);
+      CHECK(mapped->origin == read->origin);
+      for (uint64_t i = 0; i < read->voxel_count(); ++i) REQUIRE(mapped->value(i) == read->value(i));
+    }
   }
+  // An edited file is decoded again (its size and time are in the cache's name), and nothing is
+  // left half-written.
+  size_t cached = 0;
+  for (const auto& e : fs::directory_iterator(dir / "cache")) {
+    CHECK(e.path().extension() == ".voxels");
+    ++cached;
+  }
+  CHECK(cached == 3);
   // NRRD: raw uint16 in the native order (attached and detached) is mapped; gzip or the other byte
   // order is read.
   auto ramp = scene::make_volume({5, 4, 3}, scene::VoxelType::U16);

@@ -41,7 +41,7 @@ bool looks_like_mrc(std::span<const std::byte> bytes) {
 
 namespace {
 Result<scene::Volume> decode_mrc(std::span<const std::byte> bytes, const std::string& name, MrcInfo* info_out,
-                                 const std::shared_ptr<const MappedFile>& mapping) {
+                                 const std::shared_ptr<const MappedFile>& mapping, const MrcCache* cache) {
   if (bytes.size() < 1024)
     return input_error(fmt::format("{}: {} bytes, shorter than the 1024-byte MRC header", name, bytes.size()));
   Reader r{bytes};
@@ -104,15 +104,70 @@ Result<scene::Volume> decode_mrc(std::span<const std::byte> bytes, const std::st
   // File axis k (0 = columns, 1 = rows, 2 = sections) is volume axis order[k] - 1.
   scene::Volume v;
   for (int k = 0; k < 3; ++k) v.dims[order[k] - 1] = n[k];
+  // Spacing: the cell edge over the grid sampling, along each volume axis (angstrom).
+  for (int a = 0; a < 3; ++a) {
+    const double sp = grid[a] > 0 && cell[a] > 0 && std::isfinite(cell[a]) ? cell[a] / double(grid[a]) : 1.0;
+    v.spacing[a] = sp;
+  }
+  const bool has_cell = grid[0] > 0 && cell[0] > 0;
+  v.unit = has_cell ? "angstrom" : "voxel";
+  // NXSTART.. count along the file's columns, rows and sections.
+  for (int k = 0; k < 3; ++k) v.origin[order[k] - 1] = double(info.start[k]) * v.spacing[order[k] - 1];
   const bool as_u16 = info.mode == 6;
   v.type = as_u16 ? scene::VoxelType::U16 : scene::VoxelType::F32;
   const std::byte* src = bytes.data() + offset;
   // Stored as the engine keeps it (float32 or uint16, native order, x fastest): one copy, or none
   // from a mapped file.
   const bool as_stored = order == std::array<int, 3>{1, 2, 3} && !r.swap && (info.mode == 2 || info.mode == 6);
+  // One voxel, as the engine keeps it: uint16 for mode 6, float32 otherwise.
+  auto decode_voxel = [&](const std::byte* p, std::byte* out) {
+    if (as_u16) {
+      uint16_t x;
+      std::memcpy(&x, p, 2);
+      if (r.swap) x = bswap(x);
+      std::memcpy(out, &x, 2);
+      return;
+    }
+    double val = 0;
+    switch (info.mode) {
+      case 0: val = double(std::bit_cast<int8_t>(std::to_integer<uint8_t>(*p))); break;
+      case 1: {
+        uint16_t x;
+        std::memcpy(&x, p, 2);
+        val = double(std::bit_cast<int16_t>(r.swap ? bswap(x) : x));
+        break;
+      }
+      case 2: {
+        uint32_t x;
+        std::memcpy(&x, p, 4);
+        val = std::bit_cast<float>(r.swap ? bswap(x) : x);
+        break;
+      }
+      case 12: {
+        uint16_t x;
+        std::memcpy(&x, p, 2);
+        val = half_to_double(r.swap ? bswap(x) : x);
+        break;
+      }
+    }
+    const float f = float(val);
+    std::memcpy(out, &f, 4);
+  };
+  const size_t out_bytes = as_u16 ? 2 : 4;
   if (as_stored && mapping) {
     v.mapped = mapping;
     v.mapped_offset = size_t(offset);
+  } else if (mapping && cache && order == std::array<int, 3>{1, 2, 3}) {
+    // A large file in the standard order but not as kept: decoded a section (one z slice) at a time
+    // into the cache, each section's pages let go behind it.
+    if (info_out) *info_out = info;
+    const uint64_t section = uint64_t(n[0]) * uint64_t(n[1]);
+    const SliceDecoder decode = [&, section](int64_t z, std::byte* out) {
+      const std::byte* p = src + uint64_t(z) * section * uint64_t(voxel_bytes);
+      for (uint64_t i = 0; i < section; ++i) decode_voxel(p + i * uint64_t(voxel_bytes), out + i * out_bytes);
+      mapping->release(size_t(offset + uint64_t(z) * section * uint64_t(voxel_bytes)), size_t(section * uint64_t(voxel_bytes)));
+    };
+    return (*cache)(std::move(v), decode);
   } else {
     v.data.resize(count * (as_u16 ? 2 : 4));
     if (as_stored) std::memcpy(v.data.data(), src, v.data.size());
@@ -123,61 +178,21 @@ Result<scene::Volume> decode_mrc(std::span<const std::byte> bytes, const std::st
   for (int64_t s = 0; s < (as_stored ? 0 : n[2]); ++s)
     for (int64_t row = 0; row < n[1]; ++row) {
       int64_t dst = s * step[2] + row * step[1];
-      for (int64_t c = 0; c < n[0]; ++c, ++i, dst += step[0]) {
-        const std::byte* p = src + i * voxel_bytes;
-        if (as_u16) {
-          uint16_t x;
-          std::memcpy(&x, p, 2);
-          if (r.swap) x = bswap(x);
-          std::memcpy(v.data.data() + 2 * dst, &x, 2);
-          continue;
-        }
-        double val = 0;
-        switch (info.mode) {
-          case 0: val = double(std::bit_cast<int8_t>(std::to_integer<uint8_t>(*p))); break;
-          case 1: {
-            uint16_t x;
-            std::memcpy(&x, p, 2);
-            val = double(std::bit_cast<int16_t>(r.swap ? bswap(x) : x));
-            break;
-          }
-          case 2: {
-            uint32_t x;
-            std::memcpy(&x, p, 4);
-            val = std::bit_cast<float>(r.swap ? bswap(x) : x);
-            break;
-          }
-          case 12: {
-            uint16_t x;
-            std::memcpy(&x, p, 2);
-            val = half_to_double(r.swap ? bswap(x) : x);
-            break;
-          }
-        }
-        const float f = float(val);
-        std::memcpy(v.data.data() + 4 * dst, &f, 4);
-      }
+      for (int64_t c = 0; c < n[0]; ++c, ++i, dst += step[0])
+        decode_voxel(src + i * uint64_t(voxel_bytes), v.data.data() + uint64_t(dst) * out_bytes);
     }
-  // Spacing: the cell edge over the grid sampling, along each volume axis (angstrom).
-  for (int a = 0; a < 3; ++a) {
-    const double sp = grid[a] > 0 && cell[a] > 0 && std::isfinite(cell[a]) ? cell[a] / double(grid[a]) : 1.0;
-    v.spacing[a] = sp;
-  }
-  const bool has_cell = grid[0] > 0 && cell[0] > 0;
-  v.unit = has_cell ? "angstrom" : "voxel";
-  // NXSTART.. count along the file's columns, rows and sections.
-  for (int k = 0; k < 3; ++k) v.origin[order[k] - 1] = double(info.start[k]) * v.spacing[order[k] - 1];
   if (info_out) *info_out = info;
   return v;
 }
 }  // namespace
 
 Result<scene::Volume> read_mrc(std::span<const std::byte> bytes, const std::string& name, MrcInfo* info) {
-  return decode_mrc(bytes, name, info, nullptr);
+  return decode_mrc(bytes, name, info, nullptr, nullptr);
 }
 
-Result<scene::Volume> read_mrc(const std::shared_ptr<const MappedFile>& mapping, const std::string& name, MrcInfo* info) {
-  return decode_mrc(mapping->bytes(), name, info, mapping);
+Result<scene::Volume> read_mrc(const std::shared_ptr<const MappedFile>& mapping, const std::string& name, MrcInfo* info,
+                               const MrcCache* cache) {
+  return decode_mrc(mapping->bytes(), name, info, mapping, cache);
 }
 
 }  // namespace interfero::io

@@ -1,5 +1,6 @@
 #include <interfero/io/volume_io.hpp>
 
+#include <interfero/io/decode_cache.hpp>
 #include <interfero/io/dicom.hpp>
 #include <interfero/io/metaimage.hpp>
 #include <interfero/io/nifti.hpp>
@@ -214,9 +215,14 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
     if (looks_like_mrc(mapping->bytes())) {
       fi.format = "MRC";
       MrcInfo mi;
-      IFO_TRY(v, read_mrc(mapping, name, &mi));
+      // (the other byte order or a converted mode: decoded once into the cache, then mapped)
+      const MrcCache cache = [&](scene::Volume geometry, const SliceDecoder& decode) {
+        return decode_through_cache(file, std::move(geometry), decode,
+                                    options.cache_dir.empty() ? default_cache_dir() : options.cache_dir, &fi.notes);
+      };
+      IFO_TRY(v, read_mrc(mapping, name, &mi, &cache));
       fi.header_stats = mi.stats;
-      if (v.mapped)
+      if (v.mapped == mapping)  // (as it lies; the cache said its own note)
         fi.notes.push_back(fmt::format("{} is mapped, not read ({:.0f} MiB): its pages are read as they are used",
                                        file.filename().string(), double(size) / (1 << 20)));
       if (progress) {

@@ -62,6 +62,10 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
   c->add_option("--device-mb", r.device_mb,
                 "Device memory the volume's bricks may hold at once, MB (default: 3/4 of the largest heap); a larger "
                 "volume streams its bricks");
+  c->add_option("--host-memory", r.host_memory_mb,
+                "Host memory the volume may take, MB (default: half the host's): larger files are mapped where their "
+                "voxels lie as kept (raw, raw NRRD, MRC); on a CPU device (lavapipe) the resident bricks and their "
+                "upload buffer count against it, so a volume larger than it streams through it");
   c->add_option("--brick-mb", r.brick_mb,
                 "Cut the volume into bricks of at most this many MB on the device (default: only when it does not "
                 "fit one image; a small value forces bricks, for tests)");

@@ -17,6 +17,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <unistd.h>
 #include <cmath>
 #include <cstdlib>
 #include <memory>
@@ -64,6 +65,16 @@ void apply_camera(Session& s, double az_offset) {
                        : scene::zoom_and_pan(cam, centre, c.zoom, c.pan[0], c.pan[1]);
 }
 }  // namespace
+
+Result<uint64_t> host_budget_bytes(const RenderOptions& r) {
+  if (!r.host_memory_mb) {
+    const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+    return pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) / 2 : (uint64_t(8) << 30);
+  }
+  if (!(*r.host_memory_mb >= 1 && *r.host_memory_mb <= 1e9))
+    return input_error(fmt::format("--host-memory {}: expected a size in MB from 1 to 1e9", *r.host_memory_mb));
+  return uint64_t(*r.host_memory_mb * 1e6);
+}
 
 Result<int> parse_channel(const std::string& text) {
   if (text.empty()) return -1;
@@ -291,6 +302,9 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     io::VolumeFileInfo fi;
     io::VolumeReadOptions ro;
     ro.channel = channel;
+    // Files larger than the host budget are mapped where they can be, so that they need not fit.
+    IFO_TRY(host_budget, host_budget_bytes(r));
+    ro.map_above = std::min(ro.map_above, host_budget);
     if (r.map_above_mb >= 0) ro.map_above = uint64_t(r.map_above_mb * 1048576.0);
     // A split render maps what it can, so that each process reads only its slab's pages.
     if (split) ro.map_above = 1;
@@ -387,6 +401,37 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
     if (!(*r.brick_mb >= 0.001 && *r.brick_mb <= 1e7))
       return input_error(fmt::format("--brick-mb {}: expected a size in MB from 0.001 to 1e7", *r.brick_mb));
     budget.max_brick_bytes = uint64_t(*r.brick_mb * 1e6);
+  }
+  {
+    // The host budget (--host-memory): on a CPU device the bricks' slots and their upload buffer are
+    // host memory too, beside what the volume holds in memory (a mapped volume: nothing of its own).
+    IFO_TRY(host_budget, host_budget_bytes(r));
+    const uint64_t held = s.volume->data.size();
+    VkPhysicalDeviceProperties props{};
+    vkGetPhysicalDeviceProperties(s.ctx->physical_device(), &props);
+    const bool cpu = props.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
+    if (held > host_budget)
+      spdlog::warn("{}: the volume holds {:.0f} MB in memory, over --host-memory {:.0f} MB (only raw, raw NRRD and MRC "
+                   "files whose voxels lie as the engine keeps them can be mapped instead)",
+                   s.volume_label, double(held) / 1e6, double(host_budget) / 1e6);
+    if (cpu) {
+      if (held >= host_budget)
+        return input_error(fmt::format("--host-memory {:.0f} MB: the volume alone holds {:.0f} MB in memory, and this "
+                                       "CPU device's bricks need host memory beside it",
+                                       double(host_budget) / 1e6, double(held) / 1e6));
+      // Three quarters for the resident slots, a quarter for the largest brick (the upload buffer
+      // holds one): slots and buffer together stay within what is left.
+      const uint64_t left = host_budget - held;
+      const auto& lim = s.ctx->limits();  // (the device's own defaults, render/volume_texture.cpp)
+      const uint64_t resident = budget.resident_bytes ? budget.resident_bytes : lim.largest_heap / 4 * 3;
+      const uint64_t brick = budget.max_brick_bytes ? budget.max_brick_bytes : lim.max_memory_allocation;
+      budget.resident_bytes = std::min(resident ? resident : left, left / 4 * 3);
+      budget.max_brick_bytes = std::min(brick ? brick : left, left / 4);
+      spdlog::debug("host memory: {:.0f} MB, of which the volume holds {:.0f} MB; this CPU device's bricks get {:.0f} MB "
+                    "of resident slots, bricks of at most {:.0f} MB",
+                    double(host_budget) / 1e6, double(held) / 1e6, double(budget.resident_bytes) / 1e6,
+                    double(budget.max_brick_bytes) / 1e6);
+    }
   }
   s.medium = scene::estimate_medium(*s.volume, s.stats);
   if (!s.scene.transfer_function_given && s.scene.index_map.from == "medium" && s.stats.max > s.stats.min) {

@@ -259,7 +259,14 @@ Status VolumeTexture::make_resident(gpu::Context& ctx, size_t k) {
   if (resident(k)) return Ok{};
   IFO_CHECK(owned(k), "brick {} belongs to another process's slab", k);
   IFO_CHECK(source_, "brick {} was released from the host", k);
-  const size_t s = size_t(std::min_element(slot_used_.begin(), slot_used_.end()) - slot_used_.begin());
+  // An empty slot first; else the most recently used one. A frame sweeps the bricks in the same
+  // order as the one before (or its reverse), so least-recently-used would evict every brick just
+  // before it is needed again (5 bricks through 3 slots: 5 uploads a frame); evicting the newest
+  // keeps the sweep's first slots - 1 bricks resident across frames.
+  size_t s = 0;
+  const auto empty = std::find(slot_brick_.begin(), slot_brick_.end(), int64_t(-1));
+  if (empty != slot_brick_.end()) s = size_t(empty - slot_brick_.begin());
+  else s = size_t(std::max_element(slot_used_.begin(), slot_used_.end()) - slot_used_.begin());
   // Every slot is as large as the largest brick, so a slot is allocated once and refilled.
   std::array<int64_t, 3> slot_dims = plan_.layout.dims;
   slot_dims[plan_.layout.axis] = slot_length();

@@ -21,19 +21,21 @@ MediumEstimate estimate_medium(const Volume& v, const VolumeStats& stats) {
   // and every process sorts the gathered whole: the same percentiles as one process.
   const int64_t z0 = v.share ? v.share->z0 : 0, z1 = v.share ? v.share->z1 : nz;
   const int64_t zs = (z0 + stride - 1) / stride * stride;  // the first slice on the stride grid
+  // Slice by slice, each let go once sampled: a mapped volume's strided x faces touch a page in
+  // every row they visit (measured: 1.06 GB resident for a 2 GiB file when they went at the end).
+  const uint64_t slice = uint64_t(nx) * uint64_t(ny);
   for (int64_t z : {int64_t(0), nz - 1})
-    if (z >= z0 && z < z1)
+    if (z >= z0 && z < z1) {
       for (int64_t y = 0; y < ny; y += stride)
         for (int64_t x = 0; x < nx; x += stride) at(x, y, z);
-  for (int64_t y : {int64_t(0), ny - 1})
-    for (int64_t z = zs; z < z1; z += stride)
+      v.release_voxels(uint64_t(z) * slice, slice);
+    }
+  for (int64_t z = zs; z < z1; z += stride) {
+    for (int64_t y : {int64_t(0), ny - 1})
       for (int64_t x = 0; x < nx; x += stride) at(x, y, z);
-  for (int64_t x : {int64_t(0), nx - 1})
-    for (int64_t z = zs; z < z1; z += stride)
+    for (int64_t x : {int64_t(0), nx - 1})
       for (int64_t y = 0; y < ny; y += stride) at(x, y, z);
-  {
-    const auto [first, count] = v.owned_voxels();
-    v.release_voxels(first, count);  // (the x faces touch every row: a mapped volume's pages go again)
+    v.release_voxels(uint64_t(z) * slice, slice);
   }
   if (v.share) border = v.share->processes->gather(border);
   if (border.empty()) return m;

@@ -92,7 +92,8 @@ class VolumeTexture {
   // Voxels along the cut axis of every brick image (the largest brick's; smaller bricks repeat
   // their last slice beyond their end).
   int64_t slot_length() const;
-  // Uploads brick k into a slot (least recently used). Submits and waits: the caller must have
+  // Uploads brick k into a slot (an empty one, else the most recently used: volume_texture.cpp says
+  // why). Submits and waits: the caller must have
   // submitted every command that still reads the slot. On an error the slot holds no brick.
   Status make_resident(gpu::Context& ctx, size_t k);
   uint64_t uploads() const { return uploads_; }
@@ -106,7 +107,7 @@ class VolumeTexture {
   std::vector<gpu::Image> slots_;
   gpu::Image placeholder_;
   std::vector<int64_t> slot_brick_;   // the brick each slot holds, -1 none
-  std::vector<uint64_t> slot_used_;   // last use, for LRU
+  std::vector<uint64_t> slot_used_;   // last use (the eviction order)
   uint64_t clock_ = 0, uploads_ = 0;
   std::shared_ptr<const scene::Volume> source_;  // streamed: where bricks are read from
   uint64_t own_bytes_ = 0;

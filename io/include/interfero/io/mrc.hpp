@@ -6,6 +6,7 @@
 // caller decompresses .gz), so the fuzzer sees exactly what a file would give.
 
 #include <cstddef>
+#include <functional>
 #include <optional>
 #include <span>
 #include <memory>
@@ -13,6 +14,7 @@
 
 #include <interfero/core/error.hpp>
 #include <interfero/core/mapped_file.hpp>
+#include <interfero/io/decode_cache.hpp>
 #include <interfero/scene/volume.hpp>
 
 namespace interfero::io {
@@ -32,11 +34,15 @@ struct MrcInfo {
 };
 
 Result<scene::Volume> read_mrc(std::span<const std::byte> bytes, const std::string& name, MrcInfo* info = nullptr);
+// Where a mapped file's voxels go when they cannot be used as they lie: the volume's geometry and a
+// decoder of its slices (io/decode_cache.hpp's decode_through_cache, bound to the file).
+using MrcCache = std::function<Result<scene::Volume>(scene::Volume, const SliceDecoder&)>;
 // The same from a mapped file (`bytes` its bytes): where the voxels lie as the engine keeps them
 // (mode 2 or 6, the file's axis order x, y, z, native byte order) the volume refers to the mapping
-// (scene::Volume::mapped) instead of copying it; else they are decoded from the mapping.
+// (scene::Volume::mapped) instead of copying it; else, in the standard axis order and with `cache`,
+// they are decoded a section at a time through it; else decoded from the mapping into memory.
 Result<scene::Volume> read_mrc(const std::shared_ptr<const MappedFile>& mapping, const std::string& name,
-                               MrcInfo* info = nullptr);
+                               MrcInfo* info = nullptr, const MrcCache* cache = nullptr);
 bool looks_like_mrc(std::span<const std::byte> bytes);
 
 }  // namespace interfero::io

@@ -38,6 +38,9 @@ struct VolumeReadOptions {
   // physical memory.
   uint64_t map_above = default_map_above();
   static uint64_t default_map_above();
+  // Where such a file is decoded once when its voxels cannot be used as they lie (io/decode_cache.hpp;
+  // an MRC file in the other byte order or a converted mode); empty: default_cache_dir().
+  std::filesystem::path cache_dir;
 };
 
 // `progress` (may be null) counts the bytes read, for a progress bar on another thread.

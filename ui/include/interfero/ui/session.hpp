@@ -37,6 +37,11 @@ struct RenderOptions {
   std::string storage;    // "", "auto" (storage_choice.hpp), "r16" or "float": float data's device format
   std::optional<double> brick_mb;  // largest brick image, MB (1e6 bytes); forces bricks when small
   std::optional<double> device_mb;  // device memory for resident bricks, MB; beyond it bricks stream
+  // Host memory the volume may take, MB (host_budget_bytes(): default half the physical memory).
+  // Files larger than it are mapped where they can be (unless --map-above says otherwise); on a CPU
+  // device, whose device memory is host memory, the resident brick slots and the upload buffer
+  // count against it beside what the volume holds in memory.
+  std::optional<double> host_memory_mb;
   std::optional<double> step_voxels;
   // Front-to-back compositing stops at this accumulated opacity (render::FrameSettings; 1: never early).
   std::optional<double> termination_alpha;
@@ -107,6 +112,9 @@ struct Session final {
   Status ensure_storage();
 };
 
+// --host-memory in bytes, or its default (half the physical memory); an input error outside
+// [1 MB, 1e9 MB].
+Result<uint64_t> host_budget_bytes(const RenderOptions& r);
 // --channel: "" -> -1 (none), R/G/B -> 0/1/2, or an index from 0 to 63.
 Result<int> parse_channel(const std::string& text);
 Result<std::vector<double>> parse_numbers(const std::string& text, size_t n, const std::string& flag,

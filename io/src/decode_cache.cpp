@@ -1,0 +1,76 @@
+#include <interfero/io/decode_cache.hpp>
+
+#include <interfero/core/mapped_file.hpp>
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+
+namespace fs = std::filesystem;
+
+namespace interfero::io {
+
+fs::path default_cache_dir() {
+  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return fs::path(x) / "interfero";
+  if (const char* h = std::getenv("HOME"); h && *h) return fs::path(h) / ".cache" / "interfero";
+  return fs::path("/tmp/interfero-cache");
+}
+
+namespace {
+uint64_t fnv1a(const std::string& s, uint64_t h = 1469598103934665603ull) {
+  for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+}  // namespace
+
+Result<scene::Volume> decode_through_cache(const fs::path& source, scene::Volume v, const SliceDecoder& decode,
+                                           const fs::path& cache_dir, std::vector<std::string>* notes) {
+  std::error_code ec;
+  const fs::path abs = fs::absolute(source, ec);
+  const auto size = fs::file_size(source, ec);
+  const auto mtime = fs::last_write_time(source, ec).time_since_epoch().count();
+  const uint64_t slice = uint64_t(v.dims[0]) * uint64_t(v.dims[1]) * scene::voxel_type_size(v.type);
+  const uint64_t bytes = slice * uint64_t(v.dims[2]);
+  const uint64_t key = fnv1a(fmt::format("{}|{}|{}|{}x{}x{}|{}", abs.string(), size, mtime, v.dims[0], v.dims[1],
+                                         v.dims[2], scene::voxel_type_name(v.type)));
+  const fs::path cached = cache_dir / fmt::format("{}-{:016x}.voxels", source.filename().string(), key);
+  if (!(fs::exists(cached, ec) && fs::file_size(cached, ec) == bytes)) {
+    fs::create_directories(cache_dir, ec);
+    const fs::path part = cached.string() + ".part";
+    const auto t0 = std::chrono::steady_clock::now();
+    {
+      std::ofstream f(part, std::ios::binary | std::ios::trunc);
+      if (!f) return input_error(fmt::format("{}: its decode cache {} cannot be written", source.string(), part.string()));
+      std::vector<std::byte> buf(slice);
+      for (int64_t z = 0; z < v.dims[2] && f; ++z) {
+        decode(z, buf.data());
+        f.write(reinterpret_cast<const char*>(buf.data()), std::streamsize(slice));
+      }
+      f.flush();
+      if (!f) {
+        f.close();
+        fs::remove(part, ec);
+        return input_error(fmt::format("{}: writing its decode cache {} failed (is the disk full?)", source.string(),
+                                       part.string()));
+      }
+    }
+    fs::rename(part, cached, ec);
+    if (ec) return input_error(fmt::format("{}: its decode cache {} cannot be renamed: {}", source.string(), cached.string(), ec.message()));
+    if (notes)
+      notes->push_back(fmt::format("decoded once into {} ({:.0f} MiB, {:.1f} s); mapped from there", cached.string(),
+                                   double(bytes) / (1 << 20),
+                                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
+  } else if (notes) {
+    notes->push_back(fmt::format("mapped from its decode cache {}", cached.string()));
+  }
+  IFO_TRY(mapping, MappedFile::open(cached));
+  v.data = {};
+  v.mapped = std::move(mapping);
+  v.mapped_offset = 0;
+  return v;
+}
+
+}  // namespace interfero::io
