@@ -3,6 +3,8 @@
 
 #include <interfero/core/mapped_file.hpp>
 
+#include "mapped_note.hpp"
+
 #include <zlib.h>
 
 #include <algorithm>
@@ -261,13 +263,7 @@ Result<scene::Volume> read_nrrd(const fs::path& file, ReadProgress* progress, st
     v.type = ti.is_float ? scene::VoxelType::F32 : ti.bytes == 1 ? scene::VoxelType::U8 : scene::VoxelType::U16;
     v.mapped = mapping;
     v.mapped_offset = size_t(data_offset);
-    if (notes)
-      notes->push_back(fmt::format("{} is mapped, not read ({:.0f} MiB): its pages are read as they are used",
-                                   data_path.filename().string(), double(bytes) / (1 << 20)));
-    if (progress) {  // (nothing is read now: the bar is full at once)
-      progress->total += bytes;
-      progress->done += bytes;
-    }
+    note_mapped(data_path, bytes, notes, progress);
     return v;
   }
   ByteBuffer stored(enc == "raw" ? bytes : available);

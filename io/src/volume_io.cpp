@@ -8,6 +8,8 @@
 #include <interfero/io/raw_sidecar.hpp>
 #include <interfero/io/tiff.hpp>
 
+#include "mapped_note.hpp"
+
 #include <unistd.h>
 
 #include <zlib.h>
@@ -107,12 +109,8 @@ Result<scene::Volume> read_raw_file(const std::string& sidecar, const fs::path& 
   if (!ec && options.map_above > 0 && size > options.map_above) {
     IFO_TRY(mapping, MappedFile::open(data_file));
     IFO_TRY(v, read_raw(sidecar, mapping, name));
-    if (v.mapped) fi.notes.push_back(fmt::format("{} is mapped, not read ({:.0f} MiB): its pages are read as they are used",
-                                                 data_file.filename().string(), double(size) / (1 << 20)));
-    if (progress) {  // (nothing is read now: the bar is full at once)
-      progress->total += size;
-      progress->done += size;
-    }
+    // (decoded from the mapping when not usable as it lies: read either way)
+    note_mapped(data_file, size, v.mapped ? &fi.notes : nullptr, progress);
     return v;
   }
   IFO_TRY(data, read_all(data_file, progress));
@@ -222,13 +220,8 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
       };
       IFO_TRY(v, read_mrc(mapping, name, &mi, &cache));
       fi.header_stats = mi.stats;
-      if (v.mapped == mapping)  // (as it lies; the cache said its own note)
-        fi.notes.push_back(fmt::format("{} is mapped, not read ({:.0f} MiB): its pages are read as they are used",
-                                       file.filename().string(), double(size) / (1 << 20)));
-      if (progress) {
-        progress->total += size;
-        progress->done += size;
-      }
+      // (as it lies; the cache said its own note)
+      note_mapped(file, size, v.mapped == mapping ? &fi.notes : nullptr, progress);
       return v;
     }
   }

@@ -32,7 +32,7 @@ Status cmd_bench_split(const GlobalOptions& g, const RenderOptions& r, const Ben
     const auto t0 = std::chrono::steady_clock::now();
     auto frame = s.renderer->render(s.frame, written_outputs(s));
     const auto t1 = std::chrono::steady_clock::now();
-    IFO_TRY_STATUS(procs.agree(frame ? Status(Ok{}) : Status(frame.error())));
+    IFO_TRY_STATUS(procs.agree_on(frame));
     uint64_t sent[1] = {s.renderer->bytes_sent() - sent0};
     procs.sum(std::span<uint64_t>(sent));
     if (i >= b.warmup) {

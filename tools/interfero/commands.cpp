@@ -32,7 +32,7 @@ Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::str
   const bool writes = procs.rank() == 0;
   auto render_frame = [&]() -> Result<render::Frame> {
     auto frame = s.renderer->render(s.frame, written_outputs(s));
-    IFO_TRY_STATUS(procs.agree(frame ? Status(Ok{}) : Status(frame.error())));
+    IFO_TRY_STATUS(procs.agree_on(frame));
     return frame;
   };
   if (turntable > 0) {

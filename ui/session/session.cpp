@@ -17,7 +17,6 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
-#include <unistd.h>
 #include <cmath>
 #include <cstdlib>
 #include <memory>
@@ -67,10 +66,8 @@ void apply_camera(Session& s, double az_offset) {
 }  // namespace
 
 Result<uint64_t> host_budget_bytes(const RenderOptions& r) {
-  if (!r.host_memory_mb) {
-    const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
-    return pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) / 2 : (uint64_t(8) << 30);
-  }
+  // (the default is the readers' own: files above half the physical memory are mapped anyway)
+  if (!r.host_memory_mb) return io::VolumeReadOptions::default_map_above();
   if (!(*r.host_memory_mb >= 1 && *r.host_memory_mb <= 1e9))
     return input_error(fmt::format("--host-memory {}: expected a size in MB from 1 to 1e9", *r.host_memory_mb));
   return uint64_t(*r.host_memory_mb * 1e6);
@@ -310,7 +307,7 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     if (split) ro.map_above = 1;
     auto read = io::open_volume(s.scene.volume.file, &fi, progress, ro);
     // (every process reaches this, its own failure to read included: core/collective.hpp)
-    IFO_TRY_STATUS(procs.agree(read ? Status(Ok{}) : Status(read.error())));
+    IFO_TRY_STATUS(procs.agree_on(read));
     scene::Volume v = std::move(read).value();
     if (split && !v.mapped)
       spdlog::warn("{}: read whole by every process (only raw files with a sidecar, raw-encoded NRRD and MRC files "
@@ -382,7 +379,7 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
   } else if (!s.ctx) {
     auto ctx = gpu::Context::create({g.validate, g.device});
     // (every process reaches this, its own failure included: core/collective.hpp)
-    IFO_TRY_STATUS(procs.agree(ctx ? Status(Ok{}) : Status(ctx.error())));
+    IFO_TRY_STATUS(procs.agree_on(ctx));
     s.ctx = std::move(ctx).value();
   }
   if (!s.registry) s.registry = std::make_unique<plugin::ModeRegistry>(plugin::ModeRegistry::default_search_dirs());
@@ -402,14 +399,15 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
       return input_error(fmt::format("--brick-mb {}: expected a size in MB from 0.001 to 1e7", *r.brick_mb));
     budget.max_brick_bytes = uint64_t(*r.brick_mb * 1e6);
   }
+  // A CPU device (lavapipe): its device memory is host memory.
+  VkPhysicalDeviceProperties props{};
+  vkGetPhysicalDeviceProperties(s.ctx->physical_device(), &props);
+  const bool cpu = props.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
   {
     // The host budget (--host-memory): on a CPU device the bricks' slots and their upload buffer are
     // host memory too, beside what the volume holds in memory (a mapped volume: nothing of its own).
     IFO_TRY(host_budget, host_budget_bytes(r));
     const uint64_t held = s.volume->data.size();
-    VkPhysicalDeviceProperties props{};
-    vkGetPhysicalDeviceProperties(s.ctx->physical_device(), &props);
-    const bool cpu = props.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
     if (held > host_budget)
       spdlog::warn("{}: the volume holds {:.0f} MB in memory, over --host-memory {:.0f} MB (only raw, raw NRRD and MRC "
                    "files whose voxels lie as the engine keeps them can be mapped instead)",
@@ -470,12 +468,9 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
     // Integer data is exact either way: R32F holds the very texels R16 would read. On a CPU device
     // (lavapipe) R32F filters 12-20 % faster (docs/numerics.md, "Storage"), so take it there when
     // it stays resident; a GPU keeps R16 (half the bandwidth; not measured here).
-    VkPhysicalDeviceProperties props{};
-    vkGetPhysicalDeviceProperties(s.ctx->physical_device(), &props);
     render::BrickBudget as_float = budget;
     as_float.integers_as_float = true;
     IFO_TRY(plan, render::plan_device_volume(s.ctx->limits(), *s.volume, as_float));
-    const bool cpu = props.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
     budget.integers_as_float = s.storage == "float" || (s.storage == "auto" && cpu && !plan.streamed);
     budget.integers_as_float = procs.broadcast(budget.integers_as_float ? 1.0 : 0.0) > 0.5;  // (rank 0's, as above)
     spdlog::info("storage: {} data as {}{}", scene::voxel_type_name(s.volume->type), budget.integers_as_float ? "R32F" : "R16",

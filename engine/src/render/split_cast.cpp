@@ -1,6 +1,6 @@
 // A split render's ray cast, after each process has cast its own slab's bricks into partial states:
 // the states come back to the host, reduce over the processes in each ray's order through the slabs
-// (split_reduce.hpp), go back to the named, and one dispatch turns them into the stored values
+// (split_reduce.hpp), go back to the images, and one dispatch turns them into the stored values
 // (ray_loop.glsl: brick_sweep.w, the store-only pass).
 #include "renderer_impl.hpp"
 

@@ -39,6 +39,11 @@ class Collective {
   // Every rank passes its own outcome; every rank gets Ok when all were Ok, else the error of the
   // lowest rank that failed (its message prefixed with "rank K: " unless every rank failed).
   virtual Status agree(const Status& mine) const = 0;
+  // The same on a step that yields a value: its error, or Ok.
+  template <class T>
+  Status agree_on(const Result<T>& mine) const {
+    return agree(mine.ok() ? Status(Ok{}) : Status(mine.error()));
+  }
   // Rank 0's value, on every rank.
   virtual double broadcast(double x) const = 0;
 
