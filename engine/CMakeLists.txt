@@ -28,6 +28,7 @@ add_library(interfero_core STATIC
   src/scene/slicer.cpp
   src/scene/brick_layout.cpp
   src/scene/phantom.cpp
+  src/scene/pyramid.cpp
   src/scene/scene.cpp)
 target_include_directories(interfero_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                            $<INSTALL_INTERFACE:include> PRIVATE src)

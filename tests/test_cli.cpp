@@ -12,6 +12,8 @@
 #include <iterator>
 #include <sstream>
 #include <sys/resource.h>
+#include <nlohmann/json.hpp>
+
 #include <sys/wait.h>
 
 namespace fs = std::filesystem;
@@ -439,4 +441,39 @@ TEST_CASE("out of core: a 2 GiB raw file mapped and streamed renders as read, in
   CHECK(a.size() > 1000);
   CHECK(a == bytes(dir / "read/dvr.exr"));
   fs::remove_all(dir);
+}
+
+TEST_CASE("render --level and bench --levels: a level renders the full resolution's specimen, more coarsely sampled",
+          "[cli][gpu][pyramid]") {
+  const fs::path dir = interfero::test::scratch_dir("cli_levels");
+  Run l1 = run("--validate render --level 1 --mode pcvr --size 64x48 --out " + (dir / "l1").string(), "level1");
+  INFO(l1.err);
+  REQUIRE(l1.code == 0);
+  CHECK_THAT(l1.err, Catch::Contains("level 1 of the pyramid, 80x80x80 voxels"));
+  auto exr = interfero::io::read_exr(dir / "l1/pcvr.exr").take();
+  CHECK_THAT(exr.attributes["interfero.volume"], Catch::Contains("(level 1)"));
+  // A level the volume does not have: one error line naming the range (160 voxels: 9 levels).
+  expect_input_error("render --level 9 --mode dvr --size 8x8 --out " + (dir / "l9").string(), "level9", "levels 0 to 8");
+  CHECK_FALSE(fs::exists(dir / "l9"));
+  // What a level costs, on the bundled cell at the same camera (lavapipe; measured at 160x120:
+  // level 1's OPD RMS 0.73 % of the largest OPD and its dOPD's 3.3 %; a level with its own
+  // statistics and medium instead of the full resolution's gave 2.2 % OPD, one whose shear was in
+  // its own coarser voxels 11 % dOPD).
+  Run b = run("--validate bench --levels --frames 1 --size 160x120 --mode pcvr --mode dicvr --json", "levels");
+  INFO(b.err);
+  REQUIRE(b.code == 0);
+  const auto j = nlohmann::json::parse(b.out);
+  const auto& levels = j["levels"];
+  REQUIRE(levels.size() == 4);  // 160, 80, 40 and 20 voxels: down to where no axis exceeds 32
+  auto metric = [&](int level, const char* mode, const char* key) {
+    for (const auto& m : levels[size_t(level)]["modes"])
+      if (m["mode"] == mode) return m[key].get<double>();
+    FAIL("no " << mode << " at level " << level);
+    return 0.0;
+  };
+  CHECK(metric(0, "pcvr", "opd_rms_rel") == 0.0);
+  CHECK(metric(1, "pcvr", "opd_rms_rel") > 0.0);
+  CHECK(metric(1, "pcvr", "opd_rms_rel") < 0.015);
+  CHECK(metric(1, "dicvr", "dopd_rms_rel") < 0.05);
+  CHECK(metric(2, "pcvr", "opd_rms_rel") > metric(1, "pcvr", "opd_rms_rel"));
 }

@@ -68,7 +68,7 @@ std::vector<std::byte> nifti1(int nx, int ny, int nz, float slope = 0, float int
 // A multi-page TIFF of `pages` w x h pages, sample value (page * 1000 + y * w + x).
 template <class T>
 void write_tiff(const fs::path& p, int w, int h, int pages, uint16_t format, bool tiled = false,
-                const char* description = nullptr, float res = 0) {
+                const char* description = nullptr, float res = 0, bool deflate_odd_pages = true) {
   TIFF* t = TIFFOpen(p.c_str(), "w");
   REQUIRE(t);
   for (int k = 0; k < pages; ++k) {
@@ -79,7 +79,7 @@ void write_tiff(const fs::path& p, int w, int h, int pages, uint16_t format, boo
     TIFFSetField(t, TIFFTAG_SAMPLEFORMAT, format);
     TIFFSetField(t, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
     TIFFSetField(t, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
-    TIFFSetField(t, TIFFTAG_COMPRESSION, k % 2 ? COMPRESSION_ADOBE_DEFLATE : COMPRESSION_NONE);
+    TIFFSetField(t, TIFFTAG_COMPRESSION, k % 2 && deflate_odd_pages ? COMPRESSION_ADOBE_DEFLATE : COMPRESSION_NONE);
     if (description) TIFFSetField(t, TIFFTAG_IMAGEDESCRIPTION, description);
     if (res > 0) {
       TIFFSetField(t, TIFFTAG_XRESOLUTION, res);
@@ -273,6 +273,118 @@ TEST_CASE("TIFF: multi-page stacks, 8/16/32-bit and float, tiled, compressed, Im
   auto st = io::open_volume(slices);
   REQUIRE(st.ok());
   CHECK(st->dims[2] == 3);
+}
+
+// A little-endian TIFF as ImageJ writes a stack: every page's directory first, then the pages'
+// samples one after another, uncompressed, one strip a page (libtiff writes a page's directory after
+// its samples, so its stacks are never contiguous). uint16 samples page * 1000 + i.
+static std::vector<std::byte> contiguous_tiff(int w, int h, int pages) {
+  std::vector<std::byte> b;
+  auto put = [&](uint64_t v, int n) {
+    for (int i = 0; i < n; ++i) b.push_back(std::byte((v >> (8 * i)) & 0xff));
+  };
+  constexpr int kEntries = 9, kIfd = 2 + kEntries * 12 + 4;
+  const uint32_t data0 = 8 + uint32_t(pages) * kIfd, page_bytes = uint32_t(w * h * 2);
+  b.insert(b.end(), {std::byte('I'), std::byte('I')});
+  put(42, 2);
+  put(8, 4);
+  for (int k = 0; k < pages; ++k) {
+    put(kEntries, 2);
+    auto entry = [&](uint16_t tag, uint16_t type, uint32_t value) {
+      put(tag, 2), put(type, 2), put(1, 4), put(value, 4);
+    };
+    entry(256, 4, uint32_t(w));
+    entry(257, 4, uint32_t(h));
+    entry(258, 3, 16);
+    entry(259, 3, 1);
+    entry(262, 3, 1);
+    entry(273, 4, data0 + uint32_t(k) * page_bytes);
+    entry(277, 3, 1);
+    entry(278, 4, uint32_t(h));
+    entry(279, 4, page_bytes);
+    put(k + 1 < pages ? 8 + uint32_t(k + 1) * kIfd : 0, 4);
+  }
+  for (int k = 0; k < pages; ++k)
+    for (int i = 0; i < w * h; ++i) put(uint64_t(k * 1000 + i), 2);
+  return b;
+}
+
+TEST_CASE("large NIfTI and TIFF files: used in place where their samples lie as kept, else decoded through the cache; "
+          "the voxels are the same as read whole",
+          "[nifti][tiff]") {
+  auto dir = test::scratch_dir("formats_large");
+  io::VolumeReadOptions map_all;
+  map_all.map_above = 1;  // every file is "large"
+  map_all.cache_dir = dir / "cache";
+  auto b = nifti1(6, 5, 7);
+  write_file(dir / "a.nii", b);  // int16: converted, so decoded
+  write_file(dir / "s.nii", nifti1(6, 5, 7, 2.0f, 10.0f, true));  // scaled, the other byte order
+  {
+    gzFile gz = gzopen((dir / "a.nii.gz").c_str(), "wb");
+    gzwrite(gz, b.data(), unsigned(b.size()));
+    gzclose(gz);
+  }
+  auto hdr = std::vector<std::byte>(b.begin(), b.begin() + 348);
+  std::memcpy(hdr.data() + 344, "ni1\0", 4);
+  float zero = 0;
+  std::memcpy(hdr.data() + 108, &zero, 4);
+  write_file(dir / "p.hdr", hdr);
+  write_file(dir / "p.img", std::vector<std::byte>(b.begin() + 352, b.end()));
+  // uint16 as kept: in place, at vox_offset.
+  auto u = b;
+  const int16_t dt = DT_UINT16;
+  std::memcpy(u.data() + 70, &dt, 2);
+  write_file(dir / "u.nii", u);
+  // uint16 in the other byte order: kept as uint16, but not usable as it lies.
+  auto ub = nifti1(6, 5, 7, 0, 0, true);
+  const int16_t dt_swapped = int16_t(__builtin_bswap16(uint16_t(DT_UINT16)));
+  std::memcpy(ub.data() + 70, &dt_swapped, 2);
+  write_file(dir / "ub.nii", ub);
+  write_tiff<uint16_t>(dir / "mixed.tif", 20, 10, 4, SAMPLEFORMAT_UINT);    // deflate on odd pages
+  write_tiff<float>(dir / "tiled.tif", 33, 17, 3, SAMPLEFORMAT_IEEEFP, true);
+  write_file(dir / "imagej.tif", contiguous_tiff(9, 7, 5));
+  write_tiff<uint16_t>(dir / "interleaved.tif", 9, 7, 5, SAMPLEFORMAT_UINT, false, nullptr, 0, false);
+  struct Case {
+    const char* name;
+    bool in_place;
+  };
+  for (const Case& c : {Case{"a.nii", false}, Case{"s.nii", false}, Case{"a.nii.gz", false}, Case{"p.hdr", false},
+                        Case{"u.nii", true}, Case{"ub.nii", false}, Case{"mixed.tif", false}, Case{"tiled.tif", false}, Case{"imagej.tif", true},
+                        Case{"interleaved.tif", false}}) {
+    auto whole = io::open_volume(dir / c.name);
+    REQUIRE(whole.ok());
+    REQUIRE(whole->data.size() > 0);
+    for (int pass = 0; pass < 2; ++pass) {
+      INFO(c.name << " pass " << pass);
+      io::VolumeFileInfo fi;
+      auto big = io::open_volume(dir / c.name, &fi, nullptr, map_all);
+      REQUIRE(big.ok());
+      REQUIRE(big->mapped);
+      CHECK(big->data.empty());
+      REQUIRE_FALSE(fi.notes.empty());
+      CHECK_THAT(fi.notes.back(), Catch::Contains(c.in_place                ? "is mapped, not read"
+                                                  : pass == 0 ? "decoded once into"
+                                                              : "mapped from its decode cache"));
+      CHECK(big->dims == whole->dims);
+      CHECK(big->type == whole->type);
+      CHECK(big->spacing == whole->spacing);
+      CHECK(big->unit == whole->unit);
+      for (uint64_t i = 0; i < whole->voxel_count(); ++i) REQUIRE(big->value(i) == whole->value(i));
+    }
+  }
+  // A damaged stream is one error, and leaves no cache behind that a later open would take.
+  {
+    auto gz = read_file(dir / "a.nii.gz");
+    gz.resize(gz.size() / 2);
+    write_file(dir / "cut.nii.gz", gz);
+  }
+  auto cut = io::open_volume(dir / "cut.nii.gz", nullptr, nullptr, map_all);
+  REQUIRE_FALSE(cut.ok());
+  CHECK_THAT(cut.error().message, Catch::Contains("cut.nii.gz") && Catch::Contains("gzip data"));
+  for (const auto& e : fs::directory_iterator(dir / "cache")) {
+    CHECK(e.path().extension() == ".voxels");
+    CHECK(e.path().filename().string().rfind("cut.nii.gz", 0) == std::string::npos);
+  }
 }
 
 TEST_CASE("TIFF: mismatched pages, colour and truncated files are one clear error", "[tiff]") {

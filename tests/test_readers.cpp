@@ -200,9 +200,9 @@ TEST_CASE("large MRC and NRRD files are mapped where their voxels lie as kept, e
   map_all.map_above = 1;  // every file is "large"
   map_all.cache_dir = dir / "cache";
   // MRC: modes 2 and 6 in the standard order and native byte order are mapped as they lie; the other
-  // byte order or mode 1 are decoded once into the cache and mapped from there; a permuted order is
-  // decoded into memory. The same values every way.
-  enum class Via { AsItLies, Cache, Memory };
+  // byte order, mode 1 or a permuted order (a slice gathered at a time here: the budget is 1 byte)
+  // are decoded once into the cache and mapped from there. The same values every way.
+  enum class Via { AsItLies, Cache };
   struct MrcCase {
     int mode;
     bool big;
@@ -211,7 +211,8 @@ TEST_CASE("large MRC and NRRD files are mapped where their voxels lie as kept, e
   };
   for (const MrcCase& c : {MrcCase{2, false, {1, 2, 3}, Via::AsItLies}, MrcCase{6, false, {1, 2, 3}, Via::AsItLies},
                            MrcCase{2, true, {1, 2, 3}, Via::Cache}, MrcCase{6, true, {1, 2, 3}, Via::Cache},
-                           MrcCase{2, false, {2, 1, 3}, Via::Memory}, MrcCase{1, false, {1, 2, 3}, Via::Cache}}) {
+                           MrcCase{2, false, {2, 1, 3}, Via::Cache}, MrcCase{2, false, {3, 1, 2}, Via::Cache},
+                           MrcCase{1, false, {2, 3, 1}, Via::Cache}, MrcCase{1, false, {1, 2, 3}, Via::Cache}}) {
     MrcBuilder b;
     b.big = c.big;
     b.header(4, 3, 5, c.mode, c.order, 32);
@@ -230,8 +231,8 @@ TEST_CASE("large MRC and NRRD files are mapped where their voxels lie as kept, e
       auto mapped = io::open_volume(file, &fi, nullptr, map_all);
       INFO(file.filename().string() << " pass " << pass);
       REQUIRE(mapped.ok());
-      CHECK(bool(mapped->mapped) == (c.via != Via::Memory));
-      CHECK(mapped->data.empty() == (c.via != Via::Memory));
+      CHECK(mapped->mapped);
+      CHECK(mapped->data.empty());
       if (c.via == Via::AsItLies) CHECK(mapped->mapped_offset == 1024 + 32);
       if (c.via == Via::Cache) {
         CHECK(mapped->mapped_offset == 0);
@@ -252,9 +253,9 @@ TEST_CASE("large MRC and NRRD files are mapped where their voxels lie as kept, e
     CHECK(e.path().extension() == ".voxels");
     ++cached;
   }
-  CHECK(cached == 3);
+  CHECK(cached == 6);
   // NRRD: raw uint16 in the native order (attached and detached) is mapped; gzip or the other byte
-  // order is read.
+  // order is decoded through the cache.
   auto ramp = scene::make_volume({5, 4, 3}, scene::VoxelType::U16);
   for (uint64_t i = 0; i < ramp.voxel_count(); ++i) {
     const uint16_t x = uint16_t(40 * i + 3);
@@ -278,14 +279,15 @@ TEST_CASE("large MRC and NRRD files are mapped where their voxels lie as kept, e
     io::VolumeFileInfo fi;
     auto v = io::open_volume(dir / name, &fi, nullptr, map_all);
     REQUIRE(v.ok());
-    CHECK(bool(v->mapped) == mapped_expected);
     REQUIRE(v->dims == ramp.dims);
     const bool swapped = name == "ramp_be.nhdr";
     for (uint64_t i = 0; i < ramp.voxel_count(); ++i) {
       const uint16_t x = uint16_t(40 * i + 3);
       REQUIRE(v->value(i) == double(swapped ? __builtin_bswap16(x) : x));
     }
-    if (mapped_expected) CHECK_THAT(fi.notes.empty() ? "" : fi.notes.back(), Catch::Contains("is mapped, not read"));
+    CHECK_THAT(fi.notes.empty() ? "" : fi.notes.back(),
+               Catch::Contains(mapped_expected ? "is mapped, not read" : "decoded once into"));
+    CHECK(v->mapped);
   }
   // A mapped file is never written: the NaN repair copies (scene::sanitize_volume), and a mapped
   // volume written out (write_nrrd) writes its voxels.

@@ -544,3 +544,36 @@ TEST_CASE("viewer: an edit that needs float texels uploads the volume again, and
   CHECK_THAT(log, Catch::Contains("storage: float32 data now as R32F (a shear of 0.5 voxel"));
   CHECK_THAT(log, Catch::Contains("uploading it again took"));
 }
+
+TEST_CASE("viewer: a large volume shows a coarse level at once, then refines to full resolution", "[viewer][pyramid]") {
+  const fs::path dir = test::scratch_dir("viewer_preview");
+  // A shell and a blob, 96^3 float32 with a sidecar; --preview-level 1 stands in for a volume large
+  // enough to get one by default (more than 256 MB).
+  const int n = 96;
+  {
+    std::vector<float> v(size_t(n) * n * n);
+    for (int z = 0; z < n; ++z)
+      for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) {
+          const double r = std::sqrt(double((x - 48) * (x - 48) + (y - 48) * (y - 48) + (z - 48) * (z - 48)));
+          v[size_t(x + n * (y + n * z))] =
+              float(std::exp(-std::pow((r - 30) / 4.0, 2)) +
+                    0.5 * std::exp(-double((x - 40) * (x - 40) + (y - 50) * (y - 50) + (z - 45) * (z - 45)) / 60.0));
+        }
+    std::ofstream(dir / "vol.raw", std::ios::binary).write(reinterpret_cast<const char*>(v.data()), std::streamsize(v.size() * 4));
+    std::ofstream(dir / "vol.raw.json") << R"({"dims": [96, 96, 96], "type": "float32"})";
+  }
+  const std::string vol = " --volume " + (dir / "vol.raw").string();
+  REQUIRE(run_viewer(vol + " --preview-level 1 --frames 3 --screenshot " + (dir / "refined.png").string(), dir) == 0);
+  const std::string log = slurp(dir / "log");
+  INFO(log);
+  CHECK_THAT(log, Catch::Contains("showing level 1 of") && Catch::Contains("(48x48x48 voxels) while its full resolution loads"));
+  CHECK_THAT(log, Catch::Contains("refined from level 1 to full resolution (96x96x96 voxels)"));
+  CHECK_THAT(log, Catch::Contains("the preview's error: dvr colour: largest"));
+  // The screenshot waits for the full resolution: the frame a direct load shows.
+  REQUIRE(run_viewer(vol + " --preview-level 0 --frames 3 --screenshot " + (dir / "direct.png").string(), dir) == 0);
+  CHECK_THAT(slurp(dir / "log"), !Catch::Contains("showing level"));
+  const auto refined = io::read_png(dir / "refined.png").take(), direct = io::read_png(dir / "direct.png").take();
+  const auto everywhere = [](double, double) { return true; };
+  CHECK(mean_diff(refined, direct, everywhere, true) < 0.5);
+}

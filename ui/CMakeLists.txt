@@ -20,7 +20,7 @@ add_custom_command(OUTPUT ${_assets_header}
   COMMENT "embedding the default scene and the benchmark's choices")
 
 add_library(interfero_session STATIC session/session.cpp session/storage_choice.cpp session/param_overrides.cpp
-            session/phase_check.cpp session/assets.cpp ${_assets_header})
+            session/phase_check.cpp session/assets.cpp session/opd_difference.cpp ${_assets_header})
 target_include_directories(interfero_session PUBLIC include PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(interfero_session PUBLIC interfero_io interfero_engine PRIVATE interfero_warnings)
 

@@ -14,7 +14,8 @@
 //   float ifo_sample(vec3 p)       normalised value in [0, 1] at world position p (trilinear, texel
 //                                  centres at i + 1/2; bricks: reads within the channel's declared
 //                                  neighbourhood of the sample point are exact)
-//   float ifo_inv_ref_length()     1 / (one voxel of the smallest spacing), per length unit
+//   float ifo_inv_ref_length()     1 / (one voxel of the scene's voxel-relative parameters: the smallest
+//                                  spacing, the full resolution's for a pyramid level), per length unit
 //   float ifo_step()               the ray loop's step, length units
 //   vec3 ifo_ray_dir()             the current ray's unit direction (world)
 //   IFO_PARAM(k)                   the channel's k-th parameter vec4

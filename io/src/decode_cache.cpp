@@ -26,17 +26,24 @@ uint64_t fnv1a(const std::string& s, uint64_t h = 1469598103934665603ull) {
 }
 }  // namespace
 
-Result<scene::Volume> decode_through_cache(const fs::path& source, scene::Volume v, const SliceDecoder& decode,
-                                           const fs::path& cache_dir, std::vector<std::string>* notes) {
+fs::path cache_path(const fs::path& source, const scene::Volume& v, const fs::path& cache_dir, const std::string& tag,
+                    const std::string& suffix) {
   std::error_code ec;
   const fs::path abs = fs::absolute(source, ec);
   const auto size = fs::file_size(source, ec);
   const auto mtime = fs::last_write_time(source, ec).time_since_epoch().count();
+  const uint64_t key = fnv1a(fmt::format("{}|{}|{}|{}x{}x{}|{}|{}", abs.string(), size, mtime, v.dims[0], v.dims[1],
+                                         v.dims[2], scene::voxel_type_name(v.type), tag));
+  return cache_dir / fmt::format("{}-{:016x}{}{}{}", source.filename().string(), key, tag.empty() ? "" : ".", tag, suffix);
+}
+
+Result<scene::Volume> decode_through_cache(const fs::path& source, scene::Volume v, const SliceDecoder& decode,
+                                           const fs::path& cache_dir, std::vector<std::string>* notes,
+                                           const std::string& tag) {
+  std::error_code ec;
   const uint64_t slice = uint64_t(v.dims[0]) * uint64_t(v.dims[1]) * scene::voxel_type_size(v.type);
   const uint64_t bytes = slice * uint64_t(v.dims[2]);
-  const uint64_t key = fnv1a(fmt::format("{}|{}|{}|{}x{}x{}|{}", abs.string(), size, mtime, v.dims[0], v.dims[1],
-                                         v.dims[2], scene::voxel_type_name(v.type)));
-  const fs::path cached = cache_dir / fmt::format("{}-{:016x}.voxels", source.filename().string(), key);
+  const fs::path cached = cache_path(source, v, cache_dir, tag, ".voxels");
   if (!(fs::exists(cached, ec) && fs::file_size(cached, ec) == bytes)) {
     fs::create_directories(cache_dir, ec);
     const fs::path part = cached.string() + ".part";
@@ -46,7 +53,11 @@ Result<scene::Volume> decode_through_cache(const fs::path& source, scene::Volume
       if (!f) return input_error(fmt::format("{}: its decode cache {} cannot be written", source.string(), part.string()));
       std::vector<std::byte> buf(slice);
       for (int64_t z = 0; z < v.dims[2] && f; ++z) {
-        decode(z, buf.data());
+        if (Status s = decode(z, buf.data()); !s) {
+          f.close();
+          fs::remove(part, ec);
+          return s.error();
+        }
         f.write(reinterpret_cast<const char*>(buf.data()), std::streamsize(slice));
       }
       f.flush();

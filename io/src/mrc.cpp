@@ -1,8 +1,11 @@
 #include <interfero/io/mrc.hpp>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <memory>
+#include <vector>
 
 namespace interfero::io {
 
@@ -41,7 +44,8 @@ bool looks_like_mrc(std::span<const std::byte> bytes) {
 
 namespace {
 Result<scene::Volume> decode_mrc(std::span<const std::byte> bytes, const std::string& name, MrcInfo* info_out,
-                                 const std::shared_ptr<const MappedFile>& mapping, const MrcCache* cache) {
+                                 const std::shared_ptr<const MappedFile>& mapping, const MrcCache* cache,
+                                 uint64_t gather_bytes) {
   if (bytes.size() < 1024)
     return input_error(fmt::format("{}: {} bytes, shorter than the 1024-byte MRC header", name, bytes.size()));
   Reader r{bytes};
@@ -162,12 +166,47 @@ Result<scene::Volume> decode_mrc(std::span<const std::byte> bytes, const std::st
     // into the cache, each section's pages let go behind it.
     if (info_out) *info_out = info;
     const uint64_t section = uint64_t(n[0]) * uint64_t(n[1]);
-    const SliceDecoder decode = [&, section](int64_t z, std::byte* out) {
+    const SliceDecoder decode = [&, section](int64_t z, std::byte* out) -> Status {
       const std::byte* p = src + uint64_t(z) * section * uint64_t(voxel_bytes);
       for (uint64_t i = 0; i < section; ++i) decode_voxel(p + i * uint64_t(voxel_bytes), out + i * out_bytes);
       mapping->release(size_t(offset + uint64_t(z) * section * uint64_t(voxel_bytes)), size_t(section * uint64_t(voxel_bytes)));
+      return Ok{};
     };
-    return (*cache)(std::move(v), decode);
+    return (*cache)(std::move(v), decode, name);
+  } else if (mapping && cache) {
+    // A large file with permuted axes: the volume's z slices are gathered a chunk at a time (at most
+    // gather_bytes of them in memory, at least one slice), each chunk from the file's voxels whose axis kz (the one that
+    // becomes z) lies in it — the whole file once per chunk when kz is its column axis, in runs of
+    // a row's width or a section's size otherwise.
+    if (info_out) *info_out = info;
+    int kz = 0;
+    while (order[kz] != 3) ++kz;
+    const uint64_t slice_bytes = uint64_t(v.dims[0]) * uint64_t(v.dims[1]) * out_bytes;
+    const int64_t chunk = std::max<int64_t>(1, int64_t(gather_bytes / slice_bytes));
+    const int64_t stride_v[3] = {1, v.dims[0], v.dims[0] * v.dims[1]};
+    const int64_t step_v[3] = {stride_v[order[0] - 1], stride_v[order[1] - 1], stride_v[order[2] - 1]};
+    auto gathered = std::make_shared<std::vector<std::byte>>();
+    auto z_lo = std::make_shared<int64_t>(-1);
+    const SliceDecoder decode = [=, &decode_voxel](int64_t z, std::byte* out) -> Status {
+      if (*z_lo < 0 || z >= *z_lo + chunk) {
+        *z_lo = z;
+        const int64_t z1 = std::min(z + chunk, v.dims[2]);
+        gathered->assign(uint64_t(z1 - z) * slice_bytes, std::byte{0});
+        int64_t lo[3] = {0, 0, 0}, hi[3] = {n[0], n[1], n[2]};
+        lo[kz] = z, hi[kz] = z1;
+        for (int64_t s3 = lo[2]; s3 < hi[2]; ++s3)
+          for (int64_t row = lo[1]; row < hi[1]; ++row) {
+            const uint64_t i0 = (uint64_t(s3) * uint64_t(n[1]) + uint64_t(row)) * uint64_t(n[0]);
+            for (int64_t c = lo[0]; c < hi[0]; ++c) {
+              const int64_t dst = s3 * step_v[2] + row * step_v[1] + c * step_v[0] - z * stride_v[2];
+              decode_voxel(src + (i0 + uint64_t(c)) * uint64_t(voxel_bytes), gathered->data() + uint64_t(dst) * out_bytes);
+            }
+          }
+      }
+      std::memcpy(out, gathered->data() + uint64_t(z - *z_lo) * slice_bytes, slice_bytes);
+      return Ok{};
+    };
+    return (*cache)(std::move(v), decode, name);
   } else {
     v.data.resize(count * (as_u16 ? 2 : 4));
     if (as_stored) std::memcpy(v.data.data(), src, v.data.size());
@@ -187,12 +226,12 @@ Result<scene::Volume> decode_mrc(std::span<const std::byte> bytes, const std::st
 }  // namespace
 
 Result<scene::Volume> read_mrc(std::span<const std::byte> bytes, const std::string& name, MrcInfo* info) {
-  return decode_mrc(bytes, name, info, nullptr, nullptr);
+  return decode_mrc(bytes, name, info, nullptr, nullptr, 0);
 }
 
 Result<scene::Volume> read_mrc(const std::shared_ptr<const MappedFile>& mapping, const std::string& name, MrcInfo* info,
-                               const MrcCache* cache) {
-  return decode_mrc(mapping->bytes(), name, info, mapping, cache);
+                               const MrcCache* cache, uint64_t gather_bytes) {
+  return decode_mrc(mapping->bytes(), name, info, mapping, cache, gather_bytes);
 }
 
 }  // namespace interfero::io

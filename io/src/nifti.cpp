@@ -7,7 +7,10 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
+#include <optional>
+#include <vector>
 
+#include "byte_stream.hpp"
 #include "samples.hpp"
 
 namespace interfero::io {
@@ -41,6 +44,12 @@ int nifti_version(std::span<const std::byte> b, bool* swapped) {
   return 0;
 }
 
+// "ni1" at 344 (NIfTI-1) or "ni2" at 4 (NIfTI-2): a .hdr whose data is a separate .img.
+bool is_pair(std::span<const std::byte> b) {
+  return (b.size() >= 348 && std::memcmp(b.data() + 344, "ni1", 3) == 0) ||
+         (b.size() >= 540 && std::memcmp(b.data() + 4, "ni2", 3) == 0);
+}
+
 bool sample_for(int dt, detail::Sample* s) {
   switch (dt) {
     case DT_UINT8: *s = detail::Sample::U8; return true;
@@ -72,9 +81,23 @@ struct NimDeleter {
 
 bool looks_like_nifti(std::span<const std::byte> bytes) { return nifti_version(bytes, nullptr) != 0; }
 
-Result<scene::Volume> read_nifti(std::span<const std::byte> bytes, const std::string& name,
-                                 std::span<const std::byte> image, NiftiInfo* info_out) {
+namespace {
+// A header's meaning, checked: the volume's geometry and type (no voxels) and where its samples are.
+struct Layout {
+  scene::Volume v;
+  NiftiInfo info;
+  detail::Sample sample = detail::Sample::U8;
   bool swapped = false;
+  detail::Rescale rescale;
+  uint64_t offset = 0;  // of the first sample in the data (the .nii, or the pair's .img)
+  uint64_t need = 0;    // bytes of the first volume's samples
+};
+
+// `data_size`: the data's size in bytes when it is known (not for a gzip stream read as it inflates).
+Result<Layout> parse_header(std::span<const std::byte> bytes, const std::string& name, std::optional<uint64_t> data_size,
+                            bool warn = true) {
+  Layout L;
+  bool& swapped = L.swapped;
   const int version = nifti_version(bytes, &swapped);
   if (version == 0) return input_error(fmt::format("{}: not a NIfTI-1 or NIfTI-2 header", name));
   NiftiInfo info;
@@ -136,18 +159,18 @@ Result<scene::Volume> read_nifti(std::span<const std::byte> bytes, const std::st
     if (!std::isfinite(pixdim[a])) return input_error(fmt::format("{}: pixdim[{}] is not a finite number", name, a));
   if (!std::isfinite(vox_offset) || vox_offset < 0 || (!info.pair && vox_offset < double(version == 1 ? 348 : 540)))
     return input_error(fmt::format("{}: vox_offset {} is not an offset past the header", name, vox_offset));
-  const std::span<const std::byte> data = info.pair ? image : bytes;
-  if (info.pair && image.empty())
+  if (info.pair && data_size && *data_size == 0)
     return input_error(fmt::format("{}: a NIfTI header of a .hdr/.img pair; open the .hdr beside its .img", name));
-  if (vox_offset > double(data.size()))  // (before the conversion: a huge double does not fit uint64)
+  // (before the conversion: a huge double does not fit uint64)
+  if (vox_offset > (data_size ? double(*data_size) : 1e18))
     return input_error(fmt::format("{}: vox_offset {} lies past the end of the data ({} bytes)", name, vox_offset,
-                                   data.size()));
+                                   data_size.value_or(0)));
   const uint64_t count = uint64_t(dim[1]) * uint64_t(dim[2]) * uint64_t(dim[3]);
   const uint64_t need = count * uint64_t(detail::sample_bytes(sample));
   const uint64_t offset = uint64_t(vox_offset);
-  if (offset > data.size() || data.size() - offset < need)
+  if (data_size && (offset > *data_size || *data_size - offset < need))
     return input_error(fmt::format("{}: truncated: {} data bytes after offset {} where {}x{}x{} {} needs {}", name,
-                                   data.size() > offset ? data.size() - offset : 0, offset, dim[1], dim[2], dim[3],
+                                   *data_size > offset ? *data_size - offset : 0, offset, dim[1], dim[2], dim[3],
                                    nifti_datatype_string(datatype), need));
 
   // The header is consistent: let niftilib interpret it (pixdim signs, units, scaling rules).
@@ -163,7 +186,7 @@ Result<scene::Volume> read_nifti(std::span<const std::byte> bytes, const std::st
   }
   info.scl_slope = rescale.slope;
   info.scl_inter = rescale.intercept;
-  if (info.volumes > 1)
+  if (info.volumes > 1 && warn)
     spdlog::warn("{}: {} volumes (dim[4..] > 1); reading the first", name, info.volumes);
   scene::Volume v;
   v.dims = {dim[1], dim[2], dim[3]};
@@ -171,12 +194,65 @@ Result<scene::Volume> read_nifti(std::span<const std::byte> bytes, const std::st
   const bool spaced = d[0] > 0 && d[1] > 0 && d[2] > 0;
   for (int a = 0; a < 3; ++a) v.spacing[a] = spaced ? d[a] : 1.0;
   v.unit = spaced ? unit_name(nim->xyz_units) : "voxel";
-  if (spaced && nim->xyz_units == NIFTI_UNITS_UNKNOWN) spdlog::warn("{}: xyz_units unknown; spacing taken as mm", name);
+  if (spaced && warn && nim->xyz_units == NIFTI_UNITS_UNKNOWN) spdlog::warn("{}: xyz_units unknown; spacing taken as mm", name);
   v.type = detail::voxel_type_for(sample, rescale);
+  L.v = std::move(v);
+  L.info = info;
+  L.sample = sample;
+  L.rescale = rescale;
+  L.offset = offset;
+  L.need = need;
+  return L;
+}
+}  // namespace
+
+uint64_t nifti_data_end(std::span<const std::byte> header) {
+  auto L = parse_header(header, "", std::nullopt, false);
+  return L ? L->offset + L->need : 0;
+}
+
+Result<scene::Volume> read_nifti(std::span<const std::byte> bytes, const std::string& name,
+                                 std::span<const std::byte> image, NiftiInfo* info_out) {
+  const bool pair = is_pair(bytes);
+  IFO_TRY(L, parse_header(bytes, name, pair ? image.size() : bytes.size()));
+  const std::span<const std::byte> data = L.info.pair ? image : bytes;
+  scene::Volume v = std::move(L.v);
+  const uint64_t count = v.voxel_count();
   v.data.resize(count * scene::voxel_type_size(v.type));
-  detail::decode_samples(v, 0, data.data() + offset, count, sample, swapped, rescale);
-  if (info_out) *info_out = info;
+  detail::decode_samples(v, 0, data.data() + L.offset, count, L.sample, L.swapped, L.rescale);
+  if (info_out) *info_out = L.info;
   return v;
+}
+
+Result<scene::Volume> read_nifti(std::span<const std::byte> header, const std::string& name,
+                                 const std::shared_ptr<const MappedFile>& data, bool gzip, const DecodeCache& cache,
+                                 NiftiInfo* info_out) {
+  IFO_TRY(L, parse_header(header, name, gzip ? std::nullopt : std::optional<uint64_t>(data->bytes().size())));
+  if (info_out) *info_out = L.info;
+  scene::Volume v = std::move(L.v);
+  if (!gzip && !L.swapped && L.rescale.identity() &&
+      (v.type != scene::VoxelType::F32 || L.sample == detail::Sample::F32)) {
+    // The samples lie as the engine keeps them.
+    v.mapped = data;
+    v.mapped_offset = size_t(L.offset);
+    return v;
+  }
+  std::shared_ptr<detail::ByteStream> stream;
+  if (gzip) {
+    IFO_TRY(z, detail::inflate_stream(data, 0, name));
+    stream = std::move(z);
+    IFO_TRY_STATUS(stream->skip(L.offset));
+  } else {
+    stream = detail::mapped_stream(data, L.offset, name);
+  }
+  const uint64_t slice = uint64_t(v.dims[0]) * uint64_t(v.dims[1]);
+  auto stored = std::make_shared<std::vector<std::byte>>(slice * uint64_t(detail::sample_bytes(L.sample)));
+  const SliceDecoder decode = [=, type = v.type](int64_t, std::byte* out) -> Status {
+    IFO_TRY_STATUS(stream->read(stored->data(), stored->size()));
+    detail::decode_samples_to(out, type, stored->data(), slice, L.sample, L.swapped, L.rescale);
+    return Ok{};
+  };
+  return cache(std::move(v), decode, name);
 }
 
 }  // namespace interfero::io

@@ -3,7 +3,9 @@
 
 #include <interfero/core/mapped_file.hpp>
 
+#include "byte_stream.hpp"
 #include "mapped_note.hpp"
+#include "samples.hpp"
 
 #include <zlib.h>
 
@@ -13,6 +15,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <sstream>
 
 namespace interfero::io {
@@ -116,7 +119,7 @@ Result<ByteBuffer> gunzip(const ByteBuffer& in, uint64_t expected, const std::st
 }  // namespace
 
 Result<scene::Volume> read_nrrd(const fs::path& file, ReadProgress* progress, std::vector<std::string>* notes,
-                                uint64_t map_above) {
+                                uint64_t map_above, const DecodeCache* cache) {
   const std::string name = file.string();
   std::ifstream f(file, std::ios::binary);
   if (!f) return input_error(fmt::format("{}: cannot be opened", name));
@@ -265,6 +268,34 @@ Result<scene::Volume> read_nrrd(const fs::path& file, ReadProgress* progress, st
     v.mapped_offset = size_t(data_offset);
     note_mapped(data_path, bytes, notes, progress);
     return v;
+  }
+  if (cache && map_above > 0 && bytes > map_above) {
+    // Too large to hold and not usable as it lies (gzip, the other byte order, a converted type):
+    // decoded a slice at a time from the mapped data file into the cache, which is then mapped.
+    d.close();
+    const detail::Sample sample = ti.is_float ? (ti.bytes == 4 ? detail::Sample::F32 : detail::Sample::F64)
+                                  : ti.bytes == 1 ? (ti.is_signed ? detail::Sample::I8 : detail::Sample::U8)
+                                  : ti.bytes == 2 ? (ti.is_signed ? detail::Sample::I16 : detail::Sample::U16)
+                                                  : (ti.is_signed ? detail::Sample::I32 : detail::Sample::U32);
+    v.type = detail::voxel_type_for(sample, {});
+    IFO_TRY(mapping, MappedFile::open(data_path));
+    std::shared_ptr<detail::ByteStream> stream;
+    if (enc == "raw") {
+      stream = detail::mapped_stream(mapping, data_offset, name);
+    } else {
+      IFO_TRY(z, detail::inflate_stream(mapping, data_offset, name));
+      stream = std::move(z);
+    }
+    if (progress) progress->total += available;
+    const uint64_t slice = uint64_t(dims[0]) * uint64_t(dims[1]);
+    auto stored = std::make_shared<std::vector<std::byte>>(slice * uint64_t(ti.bytes));
+    const SliceDecoder decode = [=, out_type = v.type](int64_t, std::byte* out) -> Status {
+      IFO_TRY_STATUS(stream->read(stored->data(), stored->size()));
+      detail::decode_samples_to(out, out_type, stored->data(), slice, sample, swap, {});
+      if (progress) progress->done += available / uint64_t(dims[2]);
+      return Ok{};
+    };
+    return (*cache)(std::move(v), decode, data_path);
   }
   ByteBuffer stored(enc == "raw" ? bytes : available);
   d.seekg(std::streamoff(data_offset));

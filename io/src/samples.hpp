@@ -37,14 +37,13 @@ inline scene::VoxelType voxel_type_for(Sample s, const Rescale& r) {
   return scene::VoxelType::F32;
 }
 
-// Decodes `count` samples from `src` into voxels [first, first + count) of `v`, whose type must be
-// voxel_type_for(s, r) and whose data is already sized.
-inline void decode_samples(scene::Volume& v, uint64_t first, const std::byte* src, uint64_t count, Sample s, bool swap,
-                           const Rescale& r) {
+// Decodes `count` samples from `src` to `out`, voxels of `type` (which must be voxel_type_for(s, r)).
+inline void decode_samples_to(std::byte* out_bytes, scene::VoxelType type, const std::byte* src, uint64_t count, Sample s,
+                              bool swap, const Rescale& r) {
   const int n = sample_bytes(s);
   // Stored as the engine keeps it: one copy.
-  if (!swap && r.identity() && (v.type != scene::VoxelType::F32 || s == Sample::F32)) {
-    std::memcpy(v.data.data() + first * uint64_t(n), src, count * uint64_t(n));
+  if (!swap && r.identity() && (type != scene::VoxelType::F32 || s == Sample::F32)) {
+    std::memcpy(out_bytes, src, count * uint64_t(n));
     return;
   }
   auto load = [&](uint64_t i, void* out) {
@@ -53,11 +52,11 @@ inline void decode_samples(scene::Volume& v, uint64_t first, const std::byte* sr
     if (swap) std::reverse(tmp, tmp + n);
     std::memcpy(out, tmp, size_t(n));
   };
-  if (v.type != scene::VoxelType::F32) {
-    for (uint64_t i = 0; i < count; ++i) load(i, v.data.data() + (first + i) * uint64_t(n));
+  if (type != scene::VoxelType::F32) {
+    for (uint64_t i = 0; i < count; ++i) load(i, out_bytes + i * uint64_t(n));
     return;
   }
-  auto* out = reinterpret_cast<float*>(v.data.data()) + first;
+  auto* out = reinterpret_cast<float*>(out_bytes);
   for (uint64_t i = 0; i < count; ++i) {
     double val = 0;
     switch (s) {
@@ -74,6 +73,12 @@ inline void decode_samples(scene::Volume& v, uint64_t first, const std::byte* sr
     }
     out[i] = float(val * r.slope + r.intercept);
   }
+}
+
+// The same into voxels [first, first + count) of `v`, whose data is already sized.
+inline void decode_samples(scene::Volume& v, uint64_t first, const std::byte* src, uint64_t count, Sample s, bool swap,
+                           const Rescale& r) {
+  decode_samples_to(v.data.data() + first * scene::voxel_type_size(v.type), v.type, src, count, s, swap, r);
 }
 
 }  // namespace interfero::io::detail

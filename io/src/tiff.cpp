@@ -133,6 +133,45 @@ std::string imagej_value(const std::string& desc, const std::string& key) {
   return {};
 }
 
+// The first page's tags that give the spacing.
+struct Tags {
+  std::string desc;
+  float xres = 0, yres = 0;
+  uint16_t res_unit = RESUNIT_INCH;
+};
+
+Tags read_tags(TIFF* t) {
+  Tags g;
+  char* d = nullptr;
+  if (TIFFGetField(t, TIFFTAG_IMAGEDESCRIPTION, &d) && d) g.desc = d;
+  TIFFGetField(t, TIFFTAG_XRESOLUTION, &g.xres);
+  TIFFGetField(t, TIFFTAG_YRESOLUTION, &g.yres);
+  TIFFGetFieldDefaulted(t, TIFFTAG_RESOLUTIONUNIT, &g.res_unit);
+  return g;
+}
+
+void set_spacing(scene::Volume& v, const Tags& g, size_t pages, const std::string& name) {
+  const std::string& desc = g.desc;
+  const float xres = g.xres, yres = g.yres;
+  const uint16_t res_unit = g.res_unit;
+  const bool imagej = desc.rfind("ImageJ=", 0) == 0;
+  const bool has_res = std::isfinite(xres) && std::isfinite(yres) && xres > 0 && yres > 0;
+  if (imagej) {
+    const std::string unit = imagej_value(desc, "unit");
+    const std::string spacing = imagej_value(desc, "spacing");
+    const double sz = parse_double(spacing).value_or(0.0);  // (no spacing, or not a number: the pixel's)
+    if (has_res) {
+      v.spacing = {1.0 / xres, 1.0 / yres, std::isfinite(sz) && sz > 0 ? sz : 1.0 / xres};
+      v.unit = unit.empty() || unit == "pixel" ? "voxel" : unit == "micron" || unit == "\\u00B5m" ? "um" : unit;
+    }
+  } else if (has_res && (res_unit == RESUNIT_INCH || res_unit == RESUNIT_CENTIMETER)) {
+    const double mm = res_unit == RESUNIT_INCH ? 25.4 : 10.0;
+    v.spacing = {mm / xres, mm / yres, mm / xres};
+    v.unit = "mm";
+    if (pages > 1) spdlog::warn("{}: the TIFF gives no slice spacing; z spacing taken equal to x", name);
+  }
+}
+
 }  // namespace
 
 bool looks_like_tiff(std::span<const std::byte> b) {
@@ -155,9 +194,7 @@ Result<scene::Volume> read_tiff_stack(const std::vector<TiffFile>& files, const 
   std::vector<std::vector<std::byte>> pages;
   PageFormat format;
   uint64_t decoded = 0;
-  std::string desc;
-  float xres = 0, yres = 0;
-  uint16_t res_unit = RESUNIT_INCH;
+  Tags tags;
   for (const auto& file : files) {
     if (!looks_like_tiff(file.bytes)) return input_error(fmt::format("{}: not a TIFF file", file.name));
     MemFile mem{file.bytes};
@@ -171,11 +208,7 @@ Result<scene::Volume> read_tiff_stack(const std::vector<TiffFile>& files, const 
       IFO_TRY(f, page_format(t.get(), where));
       if (pages.empty()) {
         format = f;
-        char* d = nullptr;
-        if (TIFFGetField(t.get(), TIFFTAG_IMAGEDESCRIPTION, &d) && d) desc = d;
-        TIFFGetField(t.get(), TIFFTAG_XRESOLUTION, &xres);
-        TIFFGetField(t.get(), TIFFTAG_YRESOLUTION, &yres);
-        TIFFGetFieldDefaulted(t.get(), TIFFTAG_RESOLUTIONUNIT, &res_unit);
+        tags = read_tags(t.get());
       } else if (!(f == format)) {
         return input_error(fmt::format("{}: {}x{} {}-byte samples, unlike the first page's {}x{} {}-byte samples", where,
                                        f.width, f.height, detail::sample_bytes(f.sample), format.width, format.height,
@@ -203,23 +236,90 @@ Result<scene::Volume> read_tiff_stack(const std::vector<TiffFile>& files, const 
   for (size_t k = 0; k < pages.size(); ++k)
     detail::decode_samples(v, k * per_page, pages[k].data(), per_page, format.sample, false, {});
 
-  const bool imagej = desc.rfind("ImageJ=", 0) == 0;
-  const bool has_res = std::isfinite(xres) && std::isfinite(yres) && xres > 0 && yres > 0;
-  if (imagej) {
-    const std::string unit = imagej_value(desc, "unit");
-    const std::string spacing = imagej_value(desc, "spacing");
-    const double sz = parse_double(spacing).value_or(0.0);  // (no spacing, or not a number: the pixel's)
-    if (has_res) {
-      v.spacing = {1.0 / xres, 1.0 / yres, std::isfinite(sz) && sz > 0 ? sz : 1.0 / xres};
-      v.unit = unit.empty() || unit == "pixel" ? "voxel" : unit == "micron" || unit == "\\u00B5m" ? "um" : unit;
-    }
-  } else if (has_res && (res_unit == RESUNIT_INCH || res_unit == RESUNIT_CENTIMETER)) {
-    const double mm = res_unit == RESUNIT_INCH ? 25.4 : 10.0;
-    v.spacing = {mm / xres, mm / yres, mm / xres};
-    v.unit = "mm";
-    if (pages.size() > 1) spdlog::warn("{}: the TIFF gives no slice spacing; z spacing taken equal to x", name);
-  }
+  set_spacing(v, tags, pages.size(), name);
   return v;
+}
+
+Result<scene::Volume> read_tiff(const std::shared_ptr<const MappedFile>& file, const std::string& name,
+                                const DecodeCache& cache, bool* in_place) {
+  TIFFSetErrorHandler(on_tiff_error);
+  TIFFSetWarningHandler(on_tiff_warning);
+  if (in_place) *in_place = false;
+  if (!looks_like_tiff(file->bytes())) return input_error(fmt::format("{}: not a TIFF file", name));
+  // libtiff's handle over the mapping, shared by the pass over the directories and the decoder.
+  struct Open {
+    MemFile mem;
+    std::unique_ptr<TIFF, TiffCloser> t;
+  };
+  auto o = std::make_shared<Open>();
+  o->mem = MemFile{file->bytes()};
+  g_tiff_error.clear();
+  o->t.reset(TIFFClientOpen(name.c_str(), "rm", &o->mem, mem_read, mem_write, mem_seek, mem_close, mem_size, mem_map,
+                            mem_unmap));
+  if (!o->t) return input_error(fmt::format("{}: not a readable TIFF: {}", name, g_tiff_error));
+  TIFF* t = o->t.get();
+  // Every page's format, and whether the pages' samples lie one after another, uncompressed, as the
+  // engine keeps them: then the volume is the file's bytes from the first strip on.
+  PageFormat format;
+  Tags tags;
+  int64_t pages = 0;
+  bool contiguous = true;
+  uint64_t first = 0, next = 0;
+  do {
+    const std::string where = fmt::format("{} page {}", name, pages + 1);
+    IFO_TRY(f, page_format(t, where));
+    if (pages == 0) {
+      format = f;
+      tags = read_tags(t);
+    } else if (!(f == format)) {
+      return input_error(fmt::format("{}: {}x{} {}-byte samples, unlike the first page's {}x{} {}-byte samples", where,
+                                     f.width, f.height, detail::sample_bytes(f.sample), format.width, format.height,
+                                     detail::sample_bytes(format.sample)));
+    }
+    if (++pages > 1000000) return input_error(fmt::format("{}: more than a million pages", name));
+    uint16_t compression = COMPRESSION_NONE;
+    TIFFGetFieldDefaulted(t, TIFFTAG_COMPRESSION, &compression);
+    const auto type = detail::voxel_type_for(f.sample, {});
+    contiguous = contiguous && compression == COMPRESSION_NONE && !TIFFIsTiled(t) && !TIFFIsByteSwapped(t) &&
+                 (type != scene::VoxelType::F32 || f.sample == detail::Sample::F32);
+    if (contiguous) {
+      uint64_t *offsets = nullptr, *counts = nullptr;
+      const uint32_t strips = TIFFNumberOfStrips(t);
+      contiguous = strips > 0 && TIFFGetField(t, TIFFTAG_STRIPOFFSETS, &offsets) && TIFFGetField(t, TIFFTAG_STRIPBYTECOUNTS, &counts) &&
+                   offsets && counts;
+      if (pages == 1 && contiguous) first = next = offsets[0];
+      const uint64_t page_start = next;
+      for (uint32_t i = 0; contiguous && i < strips; ++i) {
+        contiguous = offsets[i] == next;
+        next += counts[i];
+      }
+      contiguous = contiguous && next - page_start == uint64_t(f.width) * f.height * uint64_t(detail::sample_bytes(f.sample));
+    }
+    if (TIFFLastDirectory(t)) break;
+    if (!TIFFReadDirectory(t)) return input_error(fmt::format("{}: page {} cannot be read: {}", name, pages + 1, g_tiff_error));
+  } while (true);
+
+  scene::Volume v;
+  v.dims = {int64_t(format.width), int64_t(format.height), pages};
+  v.type = detail::voxel_type_for(format.sample, {});
+  set_spacing(v, tags, size_t(pages), name);
+  if (contiguous && next <= file->bytes().size()) {
+    v.mapped = file;
+    v.mapped_offset = size_t(first);
+    if (in_place) *in_place = true;
+    return v;
+  }
+  if (!TIFFSetDirectory(t, 0)) return input_error(fmt::format("{}: page 1 cannot be read: {}", name, g_tiff_error));
+  auto page = std::make_shared<std::vector<std::byte>>();
+  const SliceDecoder decode = [o, page, format, name, type = v.type](int64_t z, std::byte* out) -> Status {
+    TIFF* tt = o->t.get();
+    const std::string where = fmt::format("{} page {}", name, z + 1);
+    if (z > 0 && !TIFFReadDirectory(tt)) return input_error(fmt::format("{}: cannot be read: {}", where, g_tiff_error));
+    IFO_TRY_STATUS(read_page(tt, format, *page, where));
+    detail::decode_samples_to(out, type, page->data(), uint64_t(format.width) * format.height, format.sample, false, {});
+    return Ok{};
+  };
+  return cache(std::move(v), decode, name);
 }
 
 }  // namespace interfero::io

@@ -8,6 +8,7 @@
 #include <interfero/io/raw_sidecar.hpp>
 #include <interfero/io/tiff.hpp>
 
+#include "byte_stream.hpp"
 #include "mapped_note.hpp"
 
 #include <unistd.h>
@@ -94,7 +95,7 @@ bool is_gzip(const ByteBuffer& b) {
   return b.size() >= 2 && std::to_integer<uint8_t>(b[0]) == 0x1f && std::to_integer<uint8_t>(b[1]) == 0x8b;
 }
 
-bool nifti_is_pair(const ByteBuffer& b) {
+bool nifti_is_pair(std::span<const std::byte> b) {
   // "ni1" at 344 (NIfTI-1) or "ni2" at 4 (NIfTI-2).
   return (b.size() >= 348 && std::memcmp(b.data() + 344, "ni1", 3) == 0) ||
          (b.size() >= 540 && std::memcmp(b.data() + 4, "ni2", 3) == 0);
@@ -195,9 +196,15 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
   char magic[4] = {};
   probe.read(magic, sizeof magic);
   if (probe.gcount() == 0) return input_error(fmt::format("{}: the file is empty", name));
+  // A file too large to hold that cannot be used as it lies is decoded once into the cache, then
+  // mapped (io/decode_cache.hpp).
+  const fs::path cache_dir = options.cache_dir.empty() ? default_cache_dir() : options.cache_dir;
+  const DecodeCache cache = [&](scene::Volume geometry, const SliceDecoder& decode, const fs::path& source) {
+    return decode_through_cache(source, std::move(geometry), decode, cache_dir, &fi.notes);
+  };
   if (std::string(magic, 4) == "NRRD") {
     fi.format = "NRRD";
-    return read_nrrd(file, progress, &fi.notes, options.map_above);
+    return read_nrrd(file, progress, &fi.notes, options.map_above, &cache);
   }
   // A large raw data file with its sidecar beside: mapped rather than read (read_raw_file).
   if (const fs::path beside = file.string() + ".json"; options.map_above > 0 && fs::exists(beside, ec) &&
@@ -206,22 +213,54 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
     fi.format = "raw";
     return read_raw_file(as_text(side), file, name, progress, options, fi);
   }
-  // A large MRC file: mapped rather than read (read_mrc adopts the mapping where it can, else
-  // decodes from it: no second copy of the file in memory either way).
+  // A large MRC, NIfTI or TIFF file: mapped rather than read (the reader adopts the mapping where
+  // its voxels lie as the engine keeps them, else decodes from it through the cache: no second copy
+  // of the file in memory either way).
   if (const uint64_t size = fs::file_size(file, ec); !ec && options.map_above > 0 && size > options.map_above) {
     IFO_TRY(mapping, MappedFile::open(file));
-    if (looks_like_mrc(mapping->bytes())) {
+    const auto bytes = mapping->bytes();
+    if (looks_like_mrc(bytes)) {
       fi.format = "MRC";
       MrcInfo mi;
-      // (the other byte order or a converted mode: decoded once into the cache, then mapped)
-      const MrcCache cache = [&](scene::Volume geometry, const SliceDecoder& decode) {
-        return decode_through_cache(file, std::move(geometry), decode,
-                                    options.cache_dir.empty() ? default_cache_dir() : options.cache_dir, &fi.notes);
-      };
-      IFO_TRY(v, read_mrc(mapping, name, &mi, &cache));
+      // (a permuted file gathers its slices in chunks of at most a quarter of the budget, 64 MiB)
+      const uint64_t gather = std::clamp<uint64_t>(options.map_above / 4, 1, uint64_t(64) << 20);
+      IFO_TRY(v, read_mrc(mapping, name, &mi, &cache, gather));
       fi.header_stats = mi.stats;
       // (as it lies; the cache said its own note)
       note_mapped(file, size, v.mapped == mapping ? &fi.notes : nullptr, progress);
+      return v;
+    }
+    if (looks_like_nifti(bytes) && !nifti_is_pair(bytes)) {
+      fi.format = "NIfTI";
+      NiftiInfo ni;
+      IFO_TRY(v, read_nifti(bytes.first(std::min<size_t>(bytes.size(), 540)), name, mapping, false, cache, &ni));
+      fi.nifti = ni;
+      note_mapped(file, size, v.mapped == mapping ? &fi.notes : nullptr, progress);
+      return v;
+    }
+    if (looks_like_tiff(bytes) && !looks_like_dicom(bytes)) {
+      fi.format = "TIFF";
+      bool in_place = false;
+      IFO_TRY(v, read_tiff(mapping, name, cache, &in_place));
+      note_mapped(file, size, in_place ? &fi.notes : nullptr, progress);
+      return v;
+    }
+  }
+  // A gzip-compressed NIfTI file whose voxels would take more than map_above: inflated as it is
+  // decoded, a slice at a time, into the cache (its header, at the stream's start, says how large).
+  if (options.map_above > 0 && std::to_integer<uint8_t>(std::byte(magic[0])) == 0x1f &&
+      std::to_integer<uint8_t>(std::byte(magic[1])) == 0x8b) {
+    IFO_TRY(mapping, MappedFile::open(file));
+    std::vector<std::byte> head(540);
+    bool readable = false;
+    if (auto z = detail::inflate_stream(mapping, 0, name); z) readable = bool(z.value()->read(head.data(), head.size()));
+    if (readable && looks_like_nifti(head) && !nifti_is_pair(head) && nifti_data_end(head) > options.map_above) {
+      fi.format = "NIfTI";
+      fi.gzip = true;
+      NiftiInfo ni;
+      IFO_TRY(v, read_nifti(head, name, mapping, true, cache, &ni));
+      fi.nifti = ni;
+      if (progress) progress->total += fs::file_size(file, ec), progress->done += fs::file_size(file, ec);
       return v;
     }
   }
@@ -270,6 +309,19 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
       if (!fs::exists(img, ec) && fs::exists(img.string() + ".gz", ec)) img += ".gz";
       if (!fs::exists(img, ec))
         return input_error(fmt::format("{}: a NIfTI .hdr whose data file {} does not exist", name, img.string()));
+      if (const uint64_t img_size = fs::file_size(img, ec); !ec && options.map_above > 0 && img_size > options.map_above) {
+        // A large .img: used in place or decoded through the cache, which it keys.
+        IFO_TRY(img_map, MappedFile::open(img));
+        const auto b = img_map->bytes();
+        const bool gz = b.size() >= 2 && std::to_integer<uint8_t>(b[0]) == 0x1f && std::to_integer<uint8_t>(b[1]) == 0x8b;
+        const DecodeCache img_cache = [&](scene::Volume g, const SliceDecoder& d, const fs::path&) { return cache(std::move(g), d, img); };
+        IFO_TRY(v, read_nifti(bytes, name, img_map, gz, img_cache, &ni));
+        fi.nifti = ni;
+        fi.data_files.push_back(img);
+        note_mapped(img, img_size, v.mapped == img_map ? &fi.notes : nullptr, progress);
+        return v;
+      }
+      fi.data_files.push_back(img);
       IFO_TRY(raw, read_all(img, progress));
       if (is_gzip(raw)) {
         IFO_TRY(plain, gunzip_bounded(raw, uint64_t(raw.size()) * 1100 + (1u << 20), img.string()));

@@ -38,6 +38,8 @@ Result<std::vector<BenchResult>> run_bench(Session& s, const BenchOptions& b);
 Status cmd_bench(const GlobalOptions& g, const RenderOptions& r, const BenchOptions& b);
 // `bench` under mpirun: the scene's frame split over the processes (bench_split.cpp).
 Status cmd_bench_split(const GlobalOptions& g, const RenderOptions& r, const BenchOptions& b);
+// `bench --levels`: the frame at each level of the volume's pyramid and its OPD error (bench_levels.cpp).
+Status cmd_bench_levels(const GlobalOptions& g, const RenderOptions& r, const BenchOptions& b);
 Status cmd_demo(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir);
 
 }  // namespace interfero::tool

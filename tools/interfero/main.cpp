@@ -52,7 +52,9 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
   c->add_option("--map-above", r.map_above_mb,
                 "Raw data files (with a JSON sidecar), raw NRRD data and MRC files larger than this many MB are mapped, "
                 "not read, where their voxels can be used as they lie: no copy, and a volume larger than memory renders "
-                "(default: half the host's memory; 0: never)")
+                "(default: half the host's memory; 0: never); larger files of other layouts (gzip NRRD and NIfTI, "
+                "converted types, the other byte order, permuted MRC, compressed TIFF) are decoded once into the "
+                "decode cache and mapped from there")
       ->check(CLI::NonNegativeNumber);
   c->add_option("--nonfinite", r.nonfinite, "NaN/Inf voxels: error (default) or zero (replace, with a warning)");
   c->add_option("--storage", r.storage,
@@ -64,11 +66,17 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
                 "volume streams its bricks");
   c->add_option("--host-memory", r.host_memory_mb,
                 "Host memory the volume may take, MB (default: half the host's): larger files are mapped where their "
-                "voxels lie as kept (raw, raw NRRD, MRC); on a CPU device (lavapipe) the resident bricks and their "
+                "voxels lie as kept (raw, raw NRRD, MRC, NIfTI, uncompressed TIFF), else decoded once into the decode "
+                "cache ($XDG_CACHE_HOME/interfero) and mapped from there; on a CPU device (lavapipe) the resident bricks and their "
                 "upload buffer count against it, so a volume larger than it streams through it");
   c->add_option("--brick-mb", r.brick_mb,
                 "Cut the volume into bricks of at most this many MB on the device (default: only when it does not "
                 "fit one image; a small value forces bricks, for tests)");
+  c->add_option("--level", r.level,
+                "Render this level of the volume's pyramid: each level halves every axis (the mean of 2x2x2 voxels; "
+                "the box stays the same). Default 0, full resolution; a large file's levels are built once into the "
+                "decode cache. `bench --levels` measures what each costs in OPD")
+      ->check(CLI::NonNegativeNumber);
   c->add_option("--step", r.step_voxels, "Ray step in voxels of the smallest spacing (default 1)");
   c->add_option("--termination-alpha", r.termination_alpha,
                 "Front-to-back compositing stops where the accumulated opacity reaches this (default 0.999; 1: "
@@ -144,7 +152,11 @@ int main(int argc, char** argv) {
                     "against the exact reference; write DIR/sweep.csv and DIR/sweep.svg")
       ->check(CLI::IsMember({"step"}));
   bench->add_option("--out", bench_out, "Folder for the sweep's CSV and plot (default out/bench)");
-  bool bench_readers = false, bench_table = false, bench_table_small = false;
+  bool bench_readers = false, bench_table = false, bench_table_small = false, bench_levels = false;
+  bench->add_flag("--levels", bench_levels,
+                  "The scene's frame at each level of the volume's pyramid (up to 6), the same camera: frame time, and "
+                  "each OPD/dOPD image's largest and RMS difference from full resolution (a fraction of its largest "
+                  "value) with the largest and RMS colour difference");
   bench->add_flag("--table", bench_table,
                   "The method's timing table: the modes of assets/bench/bench.json on 1747x1742x221, 160^3 and "
                   "512x512x192 specimens, 640x480, step 1, with each mode's ratio to the first");
@@ -165,6 +177,10 @@ int main(int argc, char** argv) {
   view->add_option("--script", vo.script, "Run the commands of FILE, one a frame (see ui/viewer/script.hpp)");
   view->add_option("--screenshot", vo.screenshot, "With --frames: write the last frame here (PNG and EXR) and exit");
   view->add_option("--frames", vo.frames, "Exit after N frames (0: when the window closes)");
+  view->add_option("--preview-level", vo.preview_level,
+                   "Show a large volume first at this level of its pyramid while the full resolution loads behind it "
+                   "(-1, the default: the finest level of at most 64 MB when the volume takes more than 256 MB; 0: never)")
+      ->check(CLI::Range(-1, 30));
   view->add_option("--window", vo.width, "Window width in pixels (default 1024; height 720)");
   view->add_option("--shader-dir", vo.shader_dir,
                    "Hot reload: .comp/.glsl files here override the modes' shader sources and includes; an edit "
@@ -218,7 +234,8 @@ int main(int argc, char** argv) {
 
   if (world) {
     const Collective& procs = world->processes();
-    const bool splits = *render || (*bench && !bench_table && !bench_table_small && !bench_readers && sweep.empty());
+    const bool splits =
+        *render || (*bench && !bench_table && !bench_table_small && !bench_readers && !bench_levels && sweep.empty());
     if (!splits) {
       if (procs.rank() == 0) report(input_error("under mpirun only render and bench run (split over the processes)"));
       return 1;
@@ -245,6 +262,7 @@ int main(int argc, char** argv) {
       st = tool::cmd_bench_table(g, bo, bench_out, bench_table_small);
     else if (*bench && bench_readers) st = tool::cmd_bench_readers(bench_out, std::max(bo.frames / 4, 3), bo.json);
     else if (*bench && !sweep.empty()) st = tool::cmd_sweep(g, ro, bo, bench_out);
+    else if (*bench && bench_levels) st = tool::cmd_bench_levels(g, ro, bo);
     else if (*bench) st = tool::cmd_bench(g, ro, bo);
     else if (*info) st = tool::cmd_info(info_file, info_json, info_channel);
     else if (*phantom) st = tool::cmd_phantom(phantom_name, phantom_size, phantom_out);

@@ -10,9 +10,12 @@
 #include <interfero/io/image_io.hpp>
 #include <interfero/render/composite.hpp>
 #include <interfero/render/plan_host.hpp>
+#include <interfero/io/decode_cache.hpp>
+#include <interfero/io/pyramid_cache.hpp>
 #include <interfero/io/volume_io.hpp>
 #include <interfero/scene/medium.hpp>
 #include <interfero/scene/phantom.hpp>
+#include <interfero/scene/pyramid.hpp>
 
 #include <spdlog/spdlog.h>
 
@@ -327,6 +330,29 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     s.volume_label = pd[0] > 0 ? fmt::format("phantom {} {}x{}x{}", s.scene.volume.phantom, pd[0], pd[1], pd[2])
                                : fmt::format("phantom {} {}", s.scene.volume.phantom, s.scene.volume.phantom_size);
   }
+  int level = r.level;
+  if (level < 0) {
+    const double bytes = double(s.volume->voxel_count() * scene::voxel_type_size(s.volume->type)), most = r.preview_mb * 1048576.0;
+    level = 0;
+    if (bytes > 4 * most)
+      while (level + 1 < scene::level_count(s.volume->dims) && bytes / std::pow(8.0, level) > most) ++level;
+  }
+  s.level = level;
+  if (level != 0) {
+    // A coarser level of the volume (a large file's built once into the decode cache, then mapped).
+    if (split) return input_error("--level: a split render renders full resolution only");
+    std::vector<std::string> notes;
+    const auto full = s.volume->dims;
+    IFO_TRY(full_stats, io::full_resolution_stats(s.scene.volume.file, *s.volume, io::default_cache_dir(), &notes));
+    s.full_resolution = Session::FullResolution{s.volume->min_spacing(), full_stats, scene::estimate_medium(*s.volume, full_stats)};
+    IFO_TRY(coarse, io::volume_level(s.scene.volume.file, *s.volume, level, io::default_cache_dir(), &notes));
+    for (const auto& n : notes) spdlog::info("{}: level {}: {}", s.volume_label, level, n);
+    s.volume = std::make_shared<scene::Volume>(std::move(coarse));
+    spdlog::info("{}: level {} of the pyramid, {}x{}x{} voxels of {:.4g}x{:.4g}x{:.4g} {} (full resolution {}x{}x{})",
+                 s.volume_label, level, s.volume->dims[0], s.volume->dims[1], s.volume->dims[2], s.volume->spacing[0],
+                 s.volume->spacing[1], s.volume->spacing[2], s.volume->unit, full[0], full[1], full[2]);
+    s.volume_label += fmt::format(" (level {})", level);
+  }
   if (split) {
     // Slab r of N: whole cells of the empty-space grid (8 slices), as evenly as they go; a slab may
     // be empty when there are more processes than cells.
@@ -337,7 +363,7 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     spdlog::debug("process {} of {}: slices [{}, {}) of {}", rank, n, bound(rank), bound(rank + 1), nz);
   }
   IFO_TRY(stats, scene::sanitize_volume(*s.volume, s.scene.nonfinite, s.volume_label));
-  s.stats = stats;
+  s.stats = s.full_resolution ? s.full_resolution->stats : stats;
 
   if (!size) {
     if (!s.scene.camera.view.empty()) {
@@ -357,6 +383,9 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     s.frame.slab = slab.value();
   }
   s.frame.step_voxels = s.scene.step_voxels;
+  // A pyramid level shows the full resolution's specimen: opacity per voxel and shears in voxels
+  // keep the full resolution's voxel (the step is the level's own).
+  s.frame.reference_length = s.full_resolution ? s.full_resolution->min_spacing : 0.0;
   if (r.termination_alpha) {
     if (!(*r.termination_alpha > 0 && *r.termination_alpha <= 1))
       return input_error(fmt::format("--termination-alpha {}: an opacity in (0, 1]", *r.termination_alpha));
@@ -431,7 +460,7 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
                     double(budget.max_brick_bytes) / 1e6);
     }
   }
-  s.medium = scene::estimate_medium(*s.volume, s.stats);
+  s.medium = s.full_resolution ? s.full_resolution->medium : scene::estimate_medium(*s.volume, s.stats);
   if (!s.scene.transfer_function_given && s.scene.index_map.from == "medium" && s.stats.max > s.stats.min) {
     // The default transfer function, tuned to the bundled cell whose medium sits at the data's
     // minimum, starts its opacity at t = 0.18 of the data range. Another volume's medium (CT's air

@@ -12,6 +12,7 @@
 #include "viewer_model.hpp"
 
 #include <interfero/ui/assets.hpp>
+#include <interfero/ui/opd_difference.hpp>
 
 #define GLFW_INCLUDE_VULKAN
 #include <GLFW/glfw3.h>
@@ -22,6 +23,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cmath>
 #include <future>
 
 #include <malloc.h>
@@ -67,6 +69,9 @@ class Viewer final : public ScriptHost {
   // Replaces the session with another scene file's (its volume, modes, lenses); the old one stays
   // when the file cannot be loaded.
   Status load_scene_file(const fs::path& file);
+  // The full resolution, loaded behind a preview level, takes the preview's place: the scene as the
+  // user left it (camera, modes, tools), and what the preview differed from it by is logged.
+  Status refine_to_full();
   Status show_progress(const std::string& text, float fraction);
   Status follow_window();
   void draw_ui();
@@ -81,6 +86,10 @@ class Viewer final : public ScriptHost {
   Panel panel_;
   std::unique_ptr<Script> script_;
   bool loaded_ = false;  // the session is complete
+  // The full resolution loading behind a preview level (a worker thread; no device work).
+  std::future<Result<Session>> full_;
+  io::ReadProgress full_progress_;
+  Clock::time_point full_start_;
   GlobalOptions g_;      // what the session was opened with (a scene loaded later reuses them)
   RenderOptions r_;
   std::string grab_file_;  // the next present also writes the window's image here (PNG)
@@ -119,8 +128,13 @@ Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
   glfwSetWindowTitle(window_, "Interfero - loading");
   io::ReadProgress progress;
   const auto t0 = Clock::now();
+  // A scene loaded over a preview's pending full resolution: that one is no longer wanted.
+  if (full_.valid()) (void)full_.get();
+  // A large volume's preview level first (RenderOptions::level -1: chosen from its size).
+  RenderOptions first = r;
+  first.level = opt_.preview_level;
   // The worker touches no device: the queue stays this thread's (presenting the progress frames).
-  auto worker = std::async(std::launch::async, [&r, &progress] { return load_session(r, &progress); });
+  auto worker = std::async(std::launch::async, [&first, &progress] { return load_session(first, &progress); });
   const std::string what = r.volume_file.empty() ? (r.scene_file.empty() ? "the default specimen" : r.scene_file)
                                                  : r.volume_file;
   int frames = 0;
@@ -149,6 +163,66 @@ Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
   model_.set_window(int(extent_.width), int(extent_.height));
   IFO_TRY_STATUS(model_.session_started());
   loaded_ = true;
+  glfwSetWindowTitle(window_, model_.title().c_str());
+  if (s.level > 0) {
+    spdlog::info("showing level {} of {}'s pyramid ({}x{}x{} voxels) while its full resolution loads", s.level, what,
+                 s.volume->dims[0], s.volume->dims[1], s.volume->dims[2]);
+    RenderOptions full = r;
+    full.level = 0;
+    full_progress_.done = 0;
+    full_progress_.total = 0;
+    full_start_ = Clock::now();
+    full_ = std::async(std::launch::async, [full, this] { return load_session(full, &full_progress_); });
+  }
+  return Ok{};
+}
+
+Status Viewer::refine_to_full() {
+  auto loaded = full_.get();
+  if (!loaded) {
+    // The preview stays; the reason is the one line the user sees.
+    spdlog::error("the full resolution cannot be shown: {}", loaded.error().message);
+    return Ok{};
+  }
+  Session& s = model_.session_for_loading();
+  const int level = s.level;
+  // The preview's frame as it is shown now, read back, against the full one's at the same camera.
+  IFO_TRY(before, s.renderer->render(s.frame, written_outputs(s)));
+  vkDeviceWaitIdle(s.ctx->device());
+  Session full = std::move(loaded).value();
+  full.scene = s.scene;  // (the user's edits of the preview)
+  const auto preview_framing = s.framed;
+  full.ctx = std::move(s.ctx);
+  s = std::move(full);
+  IFO_TRY_STATUS(start_session(s, g_, r_, nullptr));
+  // The full resolution at the preview's camera, for the comparison; then framed anew (its occupied
+  // extent is a little tighter than the level's), so that what is shown is what a direct load shows.
+  const auto own_framing = s.framed;
+  s.framed = preview_framing;
+  s.set_azimuth_offset(0);
+  IFO_TRY(after, s.renderer->render(s.frame, written_outputs(s)));
+  s.framed = own_framing;
+  s.set_azimuth_offset(0);
+  IFO_TRY_STATUS(model_.session_started());
+  std::string cost;
+  // The context image's colour (linear RGBA), then each OPD/dOPD image's.
+  if (!after.images.empty() && !before.images.empty() && after.images[0].rgba.size() == before.images[0].rgba.size()) {
+    const auto& a = after.images[0].rgba;
+    const auto& b = before.images[0].rgba;
+    double worst = 0, sum2 = 0;
+    for (size_t i = 0; i < a.size(); ++i) {
+      const double d = std::fabs(double(a[i]) - double(b[i]));
+      worst = std::max(worst, d);
+      sum2 += d * d;
+    }
+    cost += fmt::format(": {} colour: largest {:.3g}, RMS {:.3g}", after.images[0].instance, worst,
+                        a.empty() ? 0.0 : std::sqrt(sum2 / double(a.size())));
+  }
+  for (const auto& d : opd_differences(after.images, before.images))
+    cost += fmt::format("; {} {}: largest {:.3g}, RMS {:.3g} of its largest |value|", d.image, d.channel, d.max_rel, d.rms_rel);
+  spdlog::info("refined from level {} to full resolution ({}x{}x{} voxels) after {:.2f} s; the preview's error{}", level,
+               s.volume->dims[0], s.volume->dims[1], s.volume->dims[2],
+               std::chrono::duration<double>(Clock::now() - full_start_).count(), cost.empty() ? ": not measured (no image read back)" : cost);
   glfwSetWindowTitle(window_, model_.title().c_str());
   return Ok{};
 }
@@ -235,6 +309,8 @@ Status Viewer::run() {
       continue;
     }
     IFO_TRY_STATUS(follow_window());
+    if (full_.valid() && full_.wait_for(std::chrono::seconds(0)) == std::future_status::ready)
+      IFO_TRY_STATUS(refine_to_full());
     // Idle for 0.25 s after a drag: refine to full resolution.
     if (!input_.dragging()) model_.refine_when_idle();
     // Hot reload: look at the shader folder twice a second (an unchanged folder costs a cached frame).
@@ -255,12 +331,13 @@ Status Viewer::run() {
     ++frame_count_;
     // The script advances one command a frame, unless it waits.
     IFO_TRY_STATUS(script_->step());
-    if (opt_.frames > 0 && frame_count_ >= opt_.frames) {
+    // (a screenshot is of the full resolution: a pending one is waited for)
+    if (opt_.frames > 0 && frame_count_ >= opt_.frames && !full_.valid()) {
       if (!opt_.screenshot.empty()) IFO_TRY_STATUS(model_.screenshot(opt_.screenshot));
       break;
     }
-    if (!model_.dirty() && !model_.interacting() && !script_->active() && opt_.frames == 0)
-      glfwWaitEventsTimeout(0.1);  // nothing to do: sleep until input
+    if (!model_.dirty() && !model_.interacting() && !script_->active() && (opt_.frames == 0 || full_.valid()))
+      glfwWaitEventsTimeout(0.1);  // nothing to do: sleep until input (or the full resolution)
   }
   return check_validation(model_.session());
 }

@@ -209,7 +209,7 @@ Result<std::vector<IfoPlanBuilder>> Renderer::Impl::plan_modes(const FrameSettin
     info.region = I.modes[m].region;
     info.instance = I.modes[m].instance.c_str();
     for (int a = 0; a < 3; ++a) info.volume_extent[a] = float(extent[a]);
-    info.min_spacing = float(min_spacing);
+    info.min_spacing = float(reference_length(s, min_spacing));
     info.length_unit = I.volume_info.unit.c_str();
     info.pixel_size = float(pixel_size(s, extent));
     info.transfer_function = tf_points.data();
@@ -252,7 +252,7 @@ Status Renderer::Impl::add_ray_cast(graph::FrameGraph& graph_, const FrameSettin
   const double min_spacing = geo.min_spacing;
   const scene::RayBasis& basis = geo.basis;
   RayParamsGpu p{};
-  put_frame_common(p, basis, extent, s.step_voxels * min_spacing, min_spacing, I.volume->norm());
+  put_frame_common(p, basis, extent, s.step_voxels * min_spacing, reference_length(s, min_spacing), I.volume->norm());
   put3d(p.o64, basis.o);
   put3d(p.o_dx64, basis.o_dx);
   put3d(p.o_dy64, basis.o_dy);
@@ -486,7 +486,7 @@ Status Renderer::Impl::add_mode_passes(graph::FrameGraph& graph_, const FrameSet
   const double min_spacing = geo.min_spacing;
   const scene::RayBasis& basis = geo.basis;
   FrameUniformGpu fu{};
-  put_frame_common(fu, basis, extent, s.step_voxels * min_spacing, min_spacing, I.volume->norm());
+  put_frame_common(fu, basis, extent, s.step_voxels * min_spacing, reference_length(s, min_spacing), I.volume->norm());
   put3(fu.background, glm::dvec3(s.background[0], s.background[1], s.background[2]), 1.0f);
   fu.size[0] = s.width;
   fu.size[1] = s.height;

@@ -72,11 +72,16 @@ inline void put3(float* dst, const glm::dvec3& v, float w = 0) {
   dst[3] = w;
 }
 
+// One voxel of the scene's voxel-relative parameters, length units (FrameSettings::reference_length).
+inline double reference_length(const FrameSettings& s, double min_spacing) {
+  return s.reference_length > 0 ? s.reference_length : min_spacing;
+}
+
 // The fields the ray-cast block and the frame block share: the ray basis, the box, the opacity
 // reference and the normalisation (both structs name them alike).
 template <class Block>
 inline void put_frame_common(Block& p, const scene::RayBasis& basis, const std::array<double, 3>& extent, double step,
-                      double min_spacing, const VolumeNormalisation& norm) {
+                      double ref_length, const VolumeNormalisation& norm) {
   put3(p.o, basis.o);
   put3(p.o_dx, basis.o_dx);
   put3(p.o_dy, basis.o_dy);
@@ -84,7 +89,7 @@ inline void put_frame_common(Block& p, const scene::RayBasis& basis, const std::
   put3(p.d_dx, basis.d_dx);
   put3(p.d_dy, basis.d_dy);
   put3(p.extent, glm::dvec3(extent[0], extent[1], extent[2]), float(step));
-  put3(p.inv_extent, glm::dvec3(1.0 / extent[0], 1.0 / extent[1], 1.0 / extent[2]), float(1.0 / min_spacing));
+  put3(p.inv_extent, glm::dvec3(1.0 / extent[0], 1.0 / extent[1], 1.0 / extent[2]), float(1.0 / ref_length));
   p.norm[0] = float(norm.scale);
   p.norm[1] = float(norm.offset);
 }

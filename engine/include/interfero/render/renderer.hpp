@@ -37,6 +37,12 @@ struct FrameSettings {
   int width = 640, height = 480;
   scene::Camera camera;
   double step_voxels = 1.0;  // in voxels of the smallest spacing
+  // What one voxel is in the scene's voxel-relative parameters (the transfer function's opacity per
+  // voxel, a DICVR shear in voxels: IfoFrameInfo::min_spacing, ifo_inv_ref_length()), length units;
+  // 0: the volume's smallest spacing. A coarse level of a pyramid renders with the full
+  // resolution's, so that it shows the same specimen, only sampled more coarsely (the step stays in
+  // the level's own voxels).
+  double reference_length = 0;
   Integrator integrator = Integrator::Midpoint;
   std::array<double, 3> background{0, 0, 0};
   // Front-to-back compositing stops once the accumulated opacity reaches this.

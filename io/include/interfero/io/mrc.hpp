@@ -36,13 +36,15 @@ struct MrcInfo {
 Result<scene::Volume> read_mrc(std::span<const std::byte> bytes, const std::string& name, MrcInfo* info = nullptr);
 // Where a mapped file's voxels go when they cannot be used as they lie: the volume's geometry and a
 // decoder of its slices (io/decode_cache.hpp's decode_through_cache, bound to the file).
-using MrcCache = std::function<Result<scene::Volume>(scene::Volume, const SliceDecoder&)>;
+using MrcCache = DecodeCache;
 // The same from a mapped file (`bytes` its bytes): where the voxels lie as the engine keeps them
 // (mode 2 or 6, the file's axis order x, y, z, native byte order) the volume refers to the mapping
-// (scene::Volume::mapped) instead of copying it; else, in the standard axis order and with `cache`,
-// they are decoded a section at a time through it; else decoded from the mapping into memory.
+// (scene::Volume::mapped) instead of copying it; else, with `cache`, they are decoded through it (a
+// section at a time in the standard order, when permuted a chunk of at most `gather_bytes` of slices
+// gathered at a time); else decoded from the mapping into memory.
 Result<scene::Volume> read_mrc(const std::shared_ptr<const MappedFile>& mapping, const std::string& name,
-                               MrcInfo* info = nullptr, const MrcCache* cache = nullptr);
+                               MrcInfo* info = nullptr, const MrcCache* cache = nullptr,
+                               uint64_t gather_bytes = uint64_t(64) << 20);
 bool looks_like_mrc(std::span<const std::byte> bytes);
 
 }  // namespace interfero::io

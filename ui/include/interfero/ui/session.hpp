@@ -43,6 +43,11 @@ struct RenderOptions {
   // count against it beside what the volume holds in memory.
   std::optional<double> host_memory_mb;
   std::optional<double> step_voxels;
+  // The pyramid level to render (scene/pyramid.hpp; 0, the default: full resolution): each level
+  // halves every axis, the box staying the same. -1 (the viewer's preview): the finest level whose
+  // voxels take at most `preview_mb`, when the volume's take more than four times that; else 0.
+  int level = 0;
+  double preview_mb = 64;
   // Front-to-back compositing stops at this accumulated opacity (render::FrameSettings; 1: never early).
   std::optional<double> termination_alpha;
   std::string integrator;  // "", "midpoint", "exact": how piecewise-linear channels integrate
@@ -86,6 +91,16 @@ struct Session final {
   std::shared_ptr<scene::Volume> volume = std::make_shared<scene::Volume>();
   scene::VolumeStats stats;
   std::string volume_label;  // file path or "phantom cell 160"
+  int level = 0;             // of the volume's pyramid (RenderOptions::level): 0, full resolution
+  // A pyramid level renders the full resolution's specimen: its smallest spacing (the level's
+  // reference length, render::FrameSettings), value statistics (the normalisation, the transfer
+  // function's and index map's ranges) and medium. Unset at full resolution.
+  struct FullResolution {
+    double min_spacing = 0;
+    scene::VolumeStats stats;
+    scene::MediumEstimate medium;
+  };
+  std::optional<FullResolution> full_resolution;
   std::vector<std::filesystem::path> inputs;  // files that must never be overwritten
   std::unique_ptr<gpu::Context> ctx;
   std::unique_ptr<plugin::ModeRegistry> registry;

@@ -202,7 +202,9 @@ typedef struct IfoFrameInfo {
   uint32_t width, height;  /* output size in pixels */
   IfoRegion region;        /* where this mode is shown: the whole image or its lens */
   float volume_extent[3];  /* box size, volume length units */
-  float min_spacing;       /* smallest voxel spacing, volume length units */
+  float min_spacing;       /* one voxel of the voxel-relative parameters (a shear in voxels, the
+                            * opacity per voxel): the smallest voxel spacing, the full
+                            * resolution's when a coarser pyramid level renders; length units */
   const char* length_unit; /* e.g. "voxel", "angstrom", "mm" */
   float pixel_size;        /* length units per pixel in the plane through the box centre */
   const char* instance;    /* this instance's name, unique in the frame ("pcvr", "pcvr@lens1") */
