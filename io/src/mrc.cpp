@@ -194,7 +194,8 @@ Result<scene::Volume> decode_mrc(std::span<const std::byte> bytes, const std::st
         gathered->assign(uint64_t(z1 - z) * slice_bytes, std::byte{0});
         int64_t lo[3] = {0, 0, 0}, hi[3] = {n[0], n[1], n[2]};
         lo[kz] = z, hi[kz] = z1;
-        for (int64_t s3 = lo[2]; s3 < hi[2]; ++s3)
+        const uint64_t section_bytes = uint64_t(n[0]) * uint64_t(n[1]) * uint64_t(voxel_bytes);
+        for (int64_t s3 = lo[2]; s3 < hi[2]; ++s3) {
           for (int64_t row = lo[1]; row < hi[1]; ++row) {
             const uint64_t i0 = (uint64_t(s3) * uint64_t(n[1]) + uint64_t(row)) * uint64_t(n[0]);
             for (int64_t c = lo[0]; c < hi[0]; ++c) {
@@ -202,6 +203,10 @@ Result<scene::Volume> decode_mrc(std::span<const std::byte> bytes, const std::st
               decode_voxel(src + (i0 + uint64_t(c)) * uint64_t(voxel_bytes), gathered->data() + uint64_t(dst) * out_bytes);
             }
           }
+          // Each file section's pages go once gathered from (a later chunk reads them again from the
+          // page cache, not from memory this process holds).
+          mapping->release(size_t(offset + uint64_t(s3) * section_bytes), size_t(section_bytes));
+        }
       }
       std::memcpy(out, gathered->data() + uint64_t(z - *z_lo) * slice_bytes, slice_bytes);
       return Ok{};

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 #include <tiffio.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -311,12 +312,25 @@ Result<scene::Volume> read_tiff(const std::shared_ptr<const MappedFile>& file, c
   }
   if (!TIFFSetDirectory(t, 0)) return input_error(fmt::format("{}: page 1 cannot be read: {}", name, g_tiff_error));
   auto page = std::make_shared<std::vector<std::byte>>();
-  const SliceDecoder decode = [o, page, format, name, type = v.type](int64_t z, std::byte* out) -> Status {
+  const SliceDecoder decode = [o, page, format, name, file, type = v.type](int64_t z, std::byte* out) -> Status {
     TIFF* tt = o->t.get();
     const std::string where = fmt::format("{} page {}", name, z + 1);
     if (z > 0 && !TIFFReadDirectory(tt)) return input_error(fmt::format("{}: cannot be read: {}", where, g_tiff_error));
     IFO_TRY_STATUS(read_page(tt, format, *page, where));
     detail::decode_samples_to(out, type, page->data(), uint64_t(format.width) * format.height, format.sample, false, {});
+    // The page's strips (or tiles) are done with: their pages of the file go.
+    const bool tiled = TIFFIsTiled(tt);
+    uint64_t *offsets = nullptr, *counts = nullptr;
+    const uint32_t pieces = tiled ? TIFFNumberOfTiles(tt) : TIFFNumberOfStrips(tt);
+    if (TIFFGetField(tt, tiled ? TIFFTAG_TILEOFFSETS : TIFFTAG_STRIPOFFSETS, &offsets) &&
+        TIFFGetField(tt, tiled ? TIFFTAG_TILEBYTECOUNTS : TIFFTAG_STRIPBYTECOUNTS, &counts) && offsets && counts) {
+      uint64_t lo = UINT64_MAX, hi = 0;
+      for (uint32_t i = 0; i < pieces; ++i) {
+        lo = std::min(lo, offsets[i]);
+        hi = std::max(hi, offsets[i] + counts[i]);
+      }
+      if (hi > lo && hi <= file->bytes().size()) file->release(size_t(lo), size_t(hi - lo));
+    }
     return Ok{};
   };
   return cache(std::move(v), decode, name);

@@ -172,6 +172,10 @@ int main(int argc, char** argv) {
   view->add_option("--volume", view_ro.volume_file, "Volume file, overriding the scene's");
   view->add_option("--channel", view_ro.channel, "A multi-channel image's channel to read: an index from 0, or R, G, B");
   view->add_option("--storage", view_ro.storage, "Device storage of float data: auto, r16 or float (as for render)");
+  view->add_option("--host-memory", view_ro.host_memory_mb,
+                   "Host memory the volume may take, MB (as for render): larger files are mapped or decoded once into "
+                   "the decode cache")
+      ->check(CLI::PositiveNumber);
   view->add_option("--device-mb", view_ro.device_mb,
                    "Device memory the volume's bricks may hold at once, MB (as for render); a larger volume streams");
   view->add_option("--script", vo.script, "Run the commands of FILE, one a frame (see ui/viewer/script.hpp)");
