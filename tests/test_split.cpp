@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -153,4 +154,46 @@ TEST_CASE("a process that cannot read its slab stops every process with its mess
   CHECK(lines == 1);
   CHECK_THAT(r.err, Catch::Contains("error: rank 2: ") && Catch::Contains("missing.raw: no such file"));
   CHECK_FALSE(fs::exists(out));
+}
+
+// (Process 0 decodes it before the others open it, ui/session/session.cpp; what is checked here is
+// the outcome — the same images, one whole cache file and no part left — not the order itself.)
+TEST_CASE("a split render of a file decoded into the cache equals one process's and leaves one whole cache file",
+          "[mpi][gpu]") {
+  allow_root();
+  const fs::path dir = test::scratch_dir("split_cache");
+  // The cell as big-endian uint16 NRRD: not usable as it lies, so decoded into the cache.
+  auto v = scene::make_phantom("cell", 48).take();
+  {
+    std::ofstream f(dir / "cell_be.nrrd", std::ios::binary);
+    f << "NRRD0004\ntype: ushort\ndimension: 3\nsizes: 48 48 48\nendian: big\nencoding: raw\n\n";
+    for (uint64_t i = 0; i < v.voxel_count(); ++i) {
+      uint16_t x;
+      std::memcpy(&x, v.data.data() + 2 * i, 2);
+      x = uint16_t((x >> 8) | (x << 8));
+      f.write(reinterpret_cast<const char*>(&x), 2);
+    }
+  }
+  const fs::path cache = dir / "cache";
+  fs::remove_all(cache);
+  setenv("XDG_CACHE_HOME", cache.string().c_str(), 1);
+  const std::string common = " render --validate --volume " + (dir / "cell_be.nrrd").string() +
+                             " --mode dvr --mode pcvr --mode dicvr --size 96x72 --lens pcvr:circle:48,36,16"
+                             " --termination-alpha 1 ";
+  Run r = run(mpirun(3) + INTERFERO_BIN + common + " --out " + (dir / "np3").string(), dir, "np3");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  CHECK_THAT(r.err, Catch::Contains("decoded once into"));
+  REQUIRE(run(std::string(INTERFERO_BIN) + common + " --out " + (dir / "one").string(), dir, "one").code == 0);
+  unsetenv("XDG_CACHE_HOME");
+  std::vector<std::string> files;
+  for (const auto& e : fs::directory_iterator(cache / "interfero")) files.push_back(e.path().filename().string());
+  INFO("cache: " << files.size() << " files");
+  REQUIRE(files.size() == 1);
+  CHECK(files[0].substr(files[0].size() - 7) == ".voxels");
+  for (const auto& [channel, diff] : compare_outputs(dir / "one", dir / "np3")) {
+    INFO(channel << ": largest difference " << diff.max_abs << " (largest value " << diff.max_value << ")");
+    const bool opd = channel.find(":opd") != std::string::npos, dopd = channel.find(":dopd") != std::string::npos;
+    CHECK(diff.max_abs <= (opd ? 5e-6 * diff.max_value : dopd ? 5e-5 * diff.max_value : 2e-5));
+  }
 }

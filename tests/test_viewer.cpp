@@ -569,7 +569,7 @@ TEST_CASE("viewer: a large volume shows a coarse level at once, then refines to 
   INFO(log);
   CHECK_THAT(log, Catch::Contains("showing level 1 of") && Catch::Contains("(48x48x48 voxels) while its full resolution loads"));
   CHECK_THAT(log, Catch::Contains("refined from level 1 to full resolution (96x96x96 voxels)"));
-  CHECK_THAT(log, Catch::Contains("the preview's error: dvr colour: largest"));
+  CHECK_THAT(log, Catch::Contains("level 1 differed from it by: dvr colour: largest"));
   // The screenshot waits for the full resolution: the frame a direct load shows.
   REQUIRE(run_viewer(vol + " --preview-level 0 --frames 3 --screenshot " + (dir / "direct.png").string(), dir) == 0);
   CHECK_THAT(slurp(dir / "log"), !Catch::Contains("showing level"));

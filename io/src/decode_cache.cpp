@@ -4,6 +4,8 @@
 
 #include <fmt/format.h>
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -46,7 +48,9 @@ Result<scene::Volume> decode_through_cache(const fs::path& source, scene::Volume
   const fs::path cached = cache_path(source, v, cache_dir, tag, ".voxels");
   if (!(fs::exists(cached, ec) && fs::file_size(cached, ec) == bytes)) {
     fs::create_directories(cache_dir, ec);
-    const fs::path part = cached.string() + ".part";
+    // (each process its own part: two opening the same file at once both decode, and the last
+    // rename leaves a whole file either way)
+    const fs::path part = fmt::format("{}.part{}", cached.string(), ::getpid());
     const auto t0 = std::chrono::steady_clock::now();
     {
       std::ofstream f(part, std::ios::binary | std::ios::trunc);

@@ -306,15 +306,20 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     IFO_TRY(host_budget, host_budget_bytes(r));
     ro.map_above = std::min(ro.map_above, host_budget);
     if (r.map_above_mb >= 0) ro.map_above = uint64_t(r.map_above_mb * 1048576.0);
-    // A split render maps what it can, so that each process reads only its slab's pages.
+    // A split render maps what it can, so that each process reads only its slab's pages; a file
+    // that must be decoded into the cache first is decoded by process 0 alone, the others waiting
+    // and then mapping its cache.
     if (split) ro.map_above = 1;
-    auto read = io::open_volume(s.scene.volume.file, &fi, progress, ro);
+    Result<scene::Volume> read = input_error("(not read)");
+    if (split && procs.rank() == 0) read = io::open_volume(s.scene.volume.file, &fi, progress, ro);
+    if (split) IFO_TRY_STATUS(procs.agree(procs.rank() == 0 && !read ? Status(read.error()) : Status(Ok{})));
+    if (!split || procs.rank() != 0) read = io::open_volume(s.scene.volume.file, &fi, progress, ro);
     // (every process reaches this, its own failure to read included: core/collective.hpp)
     IFO_TRY_STATUS(procs.agree_on(read));
     scene::Volume v = std::move(read).value();
     if (split && !v.mapped)
-      spdlog::warn("{}: read whole by every process (only raw files with a sidecar, raw-encoded NRRD and MRC files "
-                   "whose voxels lie as the engine keeps them are mapped, so that each process reads its own slab)",
+      spdlog::warn("{}: read whole by every process (the formats that are not mapped in place nor decoded into the "
+                   "decode cache: DICOM, MetaImage, gzip MRC, TIFF slices in a folder)",
                    s.scene.volume.file);
     s.volume = std::make_shared<scene::Volume>(std::move(v));
     s.volume_label = s.scene.volume.file;
@@ -438,8 +443,9 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
     IFO_TRY(host_budget, host_budget_bytes(r));
     const uint64_t held = s.volume->data.size();
     if (held > host_budget)
-      spdlog::warn("{}: the volume holds {:.0f} MB in memory, over --host-memory {:.0f} MB (only raw, raw NRRD and MRC "
-                   "files whose voxels lie as the engine keeps them can be mapped instead)",
+      spdlog::warn("{}: the volume holds {:.0f} MB in memory, over --host-memory {:.0f} MB (DICOM, MetaImage, gzip MRC "
+                   "and folders of TIFF slices are read whole; the other formats are mapped or decoded into the decode "
+                   "cache)",
                    s.volume_label, double(held) / 1e6, double(host_budget) / 1e6);
     if (cpu) {
       if (held >= host_budget)

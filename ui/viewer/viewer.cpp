@@ -69,9 +69,12 @@ class Viewer final : public ScriptHost {
   // Replaces the session with another scene file's (its volume, modes, lenses); the old one stays
   // when the file cannot be loaded.
   Status load_scene_file(const fs::path& file);
-  // The full resolution, loaded behind a preview level, takes the preview's place: the scene as the
-  // user left it (camera, modes, tools), and what the preview differed from it by is logged.
-  Status refine_to_full();
+  // A finer level (the next one when the levels are in the decode cache, else full resolution)
+  // loads on a worker thread while the preview is in use.
+  void load_finer(int level);
+  // The finer level, loaded, takes the preview's place: the scene as the user left it (camera,
+  // modes, tools), and what the preview differed from it by is logged; then the next one loads.
+  Status refine();
   Status show_progress(const std::string& text, float fraction);
   Status follow_window();
   void draw_ui();
@@ -86,10 +89,10 @@ class Viewer final : public ScriptHost {
   Panel panel_;
   std::unique_ptr<Script> script_;
   bool loaded_ = false;  // the session is complete
-  // The full resolution loading behind a preview level (a worker thread; no device work).
-  std::future<Result<Session>> full_;
-  io::ReadProgress full_progress_;
-  Clock::time_point full_start_;
+  // A finer level loading behind a preview level (a worker thread; no device work).
+  std::future<Result<Session>> finer_;
+  io::ReadProgress finer_progress_;
+  Clock::time_point preview_start_;
   GlobalOptions g_;      // what the session was opened with (a scene loaded later reuses them)
   RenderOptions r_;
   std::string grab_file_;  // the next present also writes the window's image here (PNG)
@@ -129,7 +132,7 @@ Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
   io::ReadProgress progress;
   const auto t0 = Clock::now();
   // A scene loaded over a preview's pending full resolution: that one is no longer wanted.
-  if (full_.valid()) (void)full_.get();
+  if (finer_.valid()) (void)finer_.get();
   // A large volume's preview level first (RenderOptions::level -1: chosen from its size).
   RenderOptions first = r;
   first.level = opt_.preview_level;
@@ -167,18 +170,24 @@ Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
   if (s.level > 0) {
     spdlog::info("showing level {} of {}'s pyramid ({}x{}x{} voxels) while its full resolution loads", s.level, what,
                  s.volume->dims[0], s.volume->dims[1], s.volume->dims[2]);
-    RenderOptions full = r;
-    full.level = 0;
-    full_progress_.done = 0;
-    full_progress_.total = 0;
-    full_start_ = Clock::now();
-    full_ = std::async(std::launch::async, [full, this] { return load_session(full, &full_progress_); });
+    preview_start_ = Clock::now();
+    load_finer(s.volume->mapped ? s.level - 1 : 0);
   }
   return Ok{};
 }
 
-Status Viewer::refine_to_full() {
-  auto loaded = full_.get();
+void Viewer::load_finer(int level) {
+  // (a level in the decode cache opens at once; a volume read whole is read once more, for full
+  // resolution only)
+  RenderOptions finer = r_;
+  finer.level = level;
+  finer_progress_.done = 0;
+  finer_progress_.total = 0;
+  finer_ = std::async(std::launch::async, [finer, this] { return load_session(finer, &finer_progress_); });
+}
+
+Status Viewer::refine() {
+  auto loaded = finer_.get();
   if (!loaded) {
     // The preview stays; the reason is the one line the user sees.
     spdlog::error("the full resolution cannot be shown: {}", loaded.error().message);
@@ -220,10 +229,12 @@ Status Viewer::refine_to_full() {
   }
   for (const auto& d : opd_differences(after.images, before.images))
     cost += fmt::format("; {} {}: largest {:.3g}, RMS {:.3g} of its largest |value|", d.image, d.channel, d.max_rel, d.rms_rel);
-  spdlog::info("refined from level {} to full resolution ({}x{}x{} voxels) after {:.2f} s; the preview's error{}", level,
-               s.volume->dims[0], s.volume->dims[1], s.volume->dims[2],
-               std::chrono::duration<double>(Clock::now() - full_start_).count(), cost.empty() ? ": not measured (no image read back)" : cost);
+  spdlog::info("refined from level {} to {} ({}x{}x{} voxels) {:.2f} s after the preview; level {} differed from it by{}", level,
+               s.level > 0 ? fmt::format("level {}", s.level) : std::string("full resolution"), s.volume->dims[0],
+               s.volume->dims[1], s.volume->dims[2], std::chrono::duration<double>(Clock::now() - preview_start_).count(),
+               level, cost.empty() ? ": not measured (no image read back)" : cost);
   glfwSetWindowTitle(window_, model_.title().c_str());
+  if (s.level > 0) load_finer(s.level - 1);
   return Ok{};
 }
 
@@ -309,8 +320,7 @@ Status Viewer::run() {
       continue;
     }
     IFO_TRY_STATUS(follow_window());
-    if (full_.valid() && full_.wait_for(std::chrono::seconds(0)) == std::future_status::ready)
-      IFO_TRY_STATUS(refine_to_full());
+    if (finer_.valid() && finer_.wait_for(std::chrono::seconds(0)) == std::future_status::ready) IFO_TRY_STATUS(refine());
     // Idle for 0.25 s after a drag: refine to full resolution.
     if (!input_.dragging()) model_.refine_when_idle();
     // Hot reload: look at the shader folder twice a second (an unchanged folder costs a cached frame).
@@ -332,11 +342,11 @@ Status Viewer::run() {
     // The script advances one command a frame, unless it waits.
     IFO_TRY_STATUS(script_->step());
     // (a screenshot is of the full resolution: a pending one is waited for)
-    if (opt_.frames > 0 && frame_count_ >= opt_.frames && !full_.valid()) {
+    if (opt_.frames > 0 && frame_count_ >= opt_.frames && !finer_.valid()) {
       if (!opt_.screenshot.empty()) IFO_TRY_STATUS(model_.screenshot(opt_.screenshot));
       break;
     }
-    if (!model_.dirty() && !model_.interacting() && !script_->active() && (opt_.frames == 0 || full_.valid()))
+    if (!model_.dirty() && !model_.interacting() && !script_->active() && (opt_.frames == 0 || finer_.valid()))
       glfwWaitEventsTimeout(0.1);  // nothing to do: sleep until input (or the full resolution)
   }
   return check_validation(model_.session());

@@ -4,8 +4,9 @@
 // layout (x fastest, native order, uint8/uint16/float32), which is then mapped: memory stays bounded
 // however large the volume is, and the next open maps the cache at once. The cache's name holds a
 // hash of the source's absolute path, size and modification time, so an edited file is decoded
-// again; it is written beside a ".part" and renamed when whole, so a run that stops leaves no
-// half-written cache that would be taken for a whole one.
+// again; it is written as a ".part<pid>" beside it and renamed when whole, so a run that stops
+// leaves no half-written cache that would be taken for a whole one, and two processes decoding the
+// same file at once do not write into one file.
 #include <cstdint>
 #include <filesystem>
 #include <functional>
