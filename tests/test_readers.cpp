@@ -269,12 +269,21 @@ TEST_CASE("large MRC and NRRD files are mapped where their voxels lie as kept, e
     std::ofstream(dir / "ramp.nhdr") << "NRRD0004\ntype: ushort\ndimension: 3\nsizes: 5 4 3\nendian: "
                                      << (std::endian::native == std::endian::little ? "little" : "big")
                                      << "\nencoding: raw\ndata file: ramp.raw\n";
+    // Voxels at an odd offset: never used in place (a misaligned uint16 is undefined behaviour to
+    // load), decoded through the cache instead.
+    std::ofstream odd(dir / "ramp_odd.nrrd", std::ios::binary);
+    odd << "NRRD0004\ntype: ushort\ndimension: 3\nsizes: 5 4 3\nendian: "
+        << (std::endian::native == std::endian::little ? "little" : "big") << "\nencoding: raw\n# \n\n";
+    REQUIRE(odd.tellp() % 2 == 1);
+    odd.write(reinterpret_cast<const char*>(ramp.data.data()), 120);
+    odd.close();
     std::ofstream(dir / "ramp_be.nhdr") << "NRRD0004\ntype: ushort\ndimension: 3\nsizes: 5 4 3\nendian: "
                                         << (std::endian::native == std::endian::little ? "big" : "little")
                                         << "\nencoding: raw\ndata file: ramp.raw\n";
   }
   for (const auto& [name, mapped_expected] : std::vector<std::pair<std::string, bool>>{
-           {"ramp.nrrd", true}, {"ramp.nhdr", true}, {"ramp_gz.nrrd", false}, {"ramp_be.nhdr", false}}) {
+           {"ramp.nrrd", true}, {"ramp.nhdr", true}, {"ramp_gz.nrrd", false}, {"ramp_be.nhdr", false},
+           {"ramp_odd.nrrd", false}}) {
     INFO(name);
     io::VolumeFileInfo fi;
     auto v = io::open_volume(dir / name, &fi, nullptr, map_all);

@@ -158,7 +158,9 @@ Result<scene::Volume> decode_mrc(std::span<const std::byte> bytes, const std::st
     std::memcpy(out, &f, 4);
   };
   const size_t out_bytes = as_u16 ? 2 : 4;
-  if (as_stored && mapping) {
+  // (at a multiple of the voxel's size: an extended header of odd length leaves the voxels misaligned,
+  // and a misaligned float is undefined behaviour to load)
+  if (as_stored && mapping && offset % uint64_t(voxel_bytes) == 0) {
     v.mapped = mapping;
     v.mapped_offset = size_t(offset);
   } else if (mapping && cache && order == std::array<int, 3>{1, 2, 3}) {

@@ -230,7 +230,7 @@ Result<scene::Volume> read_nifti(std::span<const std::byte> header, const std::s
   IFO_TRY(L, parse_header(header, name, gzip ? std::nullopt : std::optional<uint64_t>(data->bytes().size())));
   if (info_out) *info_out = L.info;
   scene::Volume v = std::move(L.v);
-  if (!gzip && !L.swapped && L.rescale.identity() &&
+  if (!gzip && !L.swapped && L.rescale.identity() && L.offset % uint64_t(detail::sample_bytes(L.sample)) == 0 &&
       (v.type != scene::VoxelType::F32 || L.sample == detail::Sample::F32)) {
     // The samples lie as the engine keeps them.
     v.mapped = data;

@@ -259,7 +259,9 @@ Result<scene::Volume> read_nrrd(const fs::path& file, ReadProgress* progress, st
   const bool swap = (big_endian != (std::endian::native == std::endian::big)) && ti.bytes > 1;
   const bool as_kept = !swap && ((!ti.is_float && !ti.is_signed && (ti.bytes == 1 || ti.bytes == 2)) ||
                                  (ti.is_float && ti.bytes == 4));
-  if (enc == "raw" && as_kept && map_above > 0 && bytes > map_above) {
+  // (a voxel must lie at a multiple of its size: the mapping starts on a page, and a misaligned
+  // float is undefined behaviour to load)
+  if (enc == "raw" && as_kept && map_above > 0 && bytes > map_above && data_offset % uint64_t(ti.bytes) == 0) {
     // The voxels as they lie in the file: mapped, no copy (their pages are read as they are used).
     d.close();
     IFO_TRY(mapping, MappedFile::open(data_path));
@@ -346,13 +348,18 @@ Status write_nrrd(const fs::path& file, const scene::Volume& v, bool gzip) {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
     if (!f) return input_error(fmt::format("{}: cannot be written", file.string()));
     const char* type = v.type == scene::VoxelType::U8 ? "uchar" : v.type == scene::VoxelType::U16 ? "ushort" : "float";
-    f << "NRRD0004\n# written by interfero\n"
-      << "type: " << type << "\ndimension: 3\nsizes: " << v.dims[0] << " " << v.dims[1] << " " << v.dims[2] << "\n"
-      << fmt::format("spacings: {} {} {}\n", v.spacing[0], v.spacing[1], v.spacing[2]);
+    std::string header = fmt::format("NRRD0004\n# written by interfero\ntype: {}\ndimension: 3\nsizes: {} {} {}\n", type,
+                                     v.dims[0], v.dims[1], v.dims[2]) +
+                         fmt::format("spacings: {} {} {}\n", v.spacing[0], v.spacing[1], v.spacing[2]);
     if (v.unit != "voxel" && v.unit != "unit")
-      f << "space units: \"" << v.unit << "\" \"" << v.unit << "\" \"" << v.unit << "\"\n";
-    f << "endian: " << (std::endian::native == std::endian::little ? "little" : "big") << "\n"
-      << "encoding: " << (gzip ? "gzip" : "raw") << "\n\n";
+      header += fmt::format("space units: \"{}\" \"{}\" \"{}\"\n", v.unit, v.unit, v.unit);
+    header += fmt::format("endian: {}\nencoding: {}\n", std::endian::native == std::endian::little ? "little" : "big",
+                          gzip ? "gzip" : "raw");
+    // A comment pads the header so the data starts at a multiple of 8 bytes: a large file is then
+    // mapped with its voxels aligned (read_nrrd maps only aligned voxels).
+    const size_t end = header.size() + 3;  // "#" + "\n" + the blank line's "\n"
+    header += "#" + std::string((8 - end % 8) % 8, ' ') + "\n\n";
+    f << header;
     if (!gzip) {
       f.write(reinterpret_cast<const char*>(v.voxels().data()), std::streamsize(v.voxels().size()));
     } else {

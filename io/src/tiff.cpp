@@ -304,7 +304,8 @@ Result<scene::Volume> read_tiff(const std::shared_ptr<const MappedFile>& file, c
   v.dims = {int64_t(format.width), int64_t(format.height), pages};
   v.type = detail::voxel_type_for(format.sample, {});
   set_spacing(v, tags, size_t(pages), name);
-  if (contiguous && next <= file->bytes().size()) {
+  // (at a multiple of the sample's size: a misaligned voxel is undefined behaviour to load)
+  if (contiguous && next <= file->bytes().size() && first % uint64_t(detail::sample_bytes(format.sample)) == 0) {
     v.mapped = file;
     v.mapped_offset = size_t(first);
     if (in_place) *in_place = true;

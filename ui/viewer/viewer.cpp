@@ -69,12 +69,11 @@ class Viewer final : public ScriptHost {
   // Replaces the session with another scene file's (its volume, modes, lenses); the old one stays
   // when the file cannot be loaded.
   Status load_scene_file(const fs::path& file);
-  // A finer level (the next one when the levels are in the decode cache, else full resolution)
-  // loads on a worker thread while the preview is in use.
-  void load_finer(int level);
-  // The finer level, loaded, takes the preview's place: the scene as the user left it (camera,
-  // modes, tools), and what the preview differed from it by is logged; then the next one loads.
-  Status refine();
+  // Level `level` loads on a worker thread into `into` while the preview is in use.
+  void load_level(int level, std::future<Result<Session>>& into, io::ReadProgress& progress);
+  // A finer level, loaded, takes the preview's place: the scene as the user left it (camera,
+  // modes, tools), and what the preview differed from it by is logged.
+  Status refine(Result<Session> loaded);
   Status show_progress(const std::string& text, float fraction);
   Status follow_window();
   void draw_ui();
@@ -89,9 +88,10 @@ class Viewer final : public ScriptHost {
   Panel panel_;
   std::unique_ptr<Script> script_;
   bool loaded_ = false;  // the session is complete
-  // A finer level loading behind a preview level (a worker thread; no device work).
-  std::future<Result<Session>> finer_;
-  io::ReadProgress finer_progress_;
+  // Behind a preview level (worker threads; no device work): full resolution, and, while it loads,
+  // the next finer level when the levels are in the decode cache (they open at once).
+  std::future<Result<Session>> full_, finer_;
+  io::ReadProgress full_progress_, finer_progress_;
   Clock::time_point preview_start_;
   GlobalOptions g_;      // what the session was opened with (a scene loaded later reuses them)
   RenderOptions r_;
@@ -132,6 +132,7 @@ Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
   io::ReadProgress progress;
   const auto t0 = Clock::now();
   // A scene loaded over a preview's pending full resolution: that one is no longer wanted.
+  if (full_.valid()) (void)full_.get();
   if (finer_.valid()) (void)finer_.get();
   // A large volume's preview level first (RenderOptions::level -1: chosen from its size).
   RenderOptions first = r;
@@ -171,23 +172,29 @@ Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
     spdlog::info("showing level {} of {}'s pyramid ({}x{}x{} voxels) while its full resolution loads", s.level, what,
                  s.volume->dims[0], s.volume->dims[1], s.volume->dims[2]);
     preview_start_ = Clock::now();
-    load_finer(s.volume->mapped ? s.level - 1 : 0);
+    load_level(0, full_, full_progress_);
+    if (s.volume->mapped && s.level > 1) load_level(s.level - 1, finer_, finer_progress_);
   }
   return Ok{};
 }
 
-void Viewer::load_finer(int level) {
+void Viewer::load_level(int level, std::future<Result<Session>>& into, io::ReadProgress& progress) {
   // (a level in the decode cache opens at once; a volume read whole is read once more, for full
   // resolution only)
   RenderOptions finer = r_;
   finer.level = level;
-  finer_progress_.done = 0;
-  finer_progress_.total = 0;
-  finer_ = std::async(std::launch::async, [finer, this] { return load_session(finer, &finer_progress_); });
+  progress.done = 0;
+  progress.total = 0;
+  into = std::async(std::launch::async, [finer, &progress] {
+    const auto t0 = Clock::now();
+    auto loaded = load_session(finer, &progress);
+    spdlog::debug("level {} read and checked behind the preview in {:.2f} s", finer.level,
+                  std::chrono::duration<double>(Clock::now() - t0).count());
+    return loaded;
+  });
 }
 
-Status Viewer::refine() {
-  auto loaded = finer_.get();
+Status Viewer::refine(Result<Session> loaded) {
   if (!loaded) {
     // The preview stays; the reason is the one line the user sees.
     spdlog::error("the full resolution cannot be shown: {}", loaded.error().message);
@@ -195,8 +202,14 @@ Status Viewer::refine() {
   }
   Session& s = model_.session_for_loading();
   const int level = s.level;
-  // The preview's frame as it is shown now, read back, against the full one's at the same camera.
-  IFO_TRY(before, s.renderer->render(s.frame, written_outputs(s)));
+  // The preview's frame as it is shown now, read back, against the full one's at the same camera;
+  // both at a quarter of the pixels (a frame of a large volume streaming its bricks takes seconds).
+  const auto compared = [](render::FrameSettings f) {
+    f.width = std::max(16, f.width / 2);
+    f.height = std::max(16, f.height / 2);
+    return f;
+  };
+  IFO_TRY(before, s.renderer->render(compared(s.frame), written_outputs(s)));
   vkDeviceWaitIdle(s.ctx->device());
   Session full = std::move(loaded).value();
   full.scene = s.scene;  // (the user's edits of the preview)
@@ -209,7 +222,7 @@ Status Viewer::refine() {
   const auto own_framing = s.framed;
   s.framed = preview_framing;
   s.set_azimuth_offset(0);
-  IFO_TRY(after, s.renderer->render(s.frame, written_outputs(s)));
+  IFO_TRY(after, s.renderer->render(compared(s.frame), written_outputs(s)));
   s.framed = own_framing;
   s.set_azimuth_offset(0);
   IFO_TRY_STATUS(model_.session_started());
@@ -234,7 +247,8 @@ Status Viewer::refine() {
                s.volume->dims[1], s.volume->dims[2], std::chrono::duration<double>(Clock::now() - preview_start_).count(),
                level, cost.empty() ? ": not measured (no image read back)" : cost);
   glfwSetWindowTitle(window_, model_.title().c_str());
-  if (s.level > 0) load_finer(s.level - 1);
+  // The next finer level, while full resolution is still loading.
+  if (s.level > 1 && full_.valid() && !finer_.valid()) load_level(s.level - 1, finer_, finer_progress_);
   return Ok{};
 }
 
@@ -320,7 +334,16 @@ Status Viewer::run() {
       continue;
     }
     IFO_TRY_STATUS(follow_window());
-    if (finer_.valid() && finer_.wait_for(std::chrono::seconds(0)) == std::future_status::ready) IFO_TRY_STATUS(refine());
+    const auto ready = [](std::future<Result<Session>>& f) {
+      return f.valid() && f.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
+    };
+    if (ready(full_)) {
+      IFO_TRY_STATUS(refine(full_.get()));
+    } else if (ready(finer_)) {
+      auto level = finer_.get();
+      // (shown only while it is finer than what is shown)
+      if (!level || level->level < model_.session().level) IFO_TRY_STATUS(refine(std::move(level)));
+    }
     // Idle for 0.25 s after a drag: refine to full resolution.
     if (!input_.dragging()) model_.refine_when_idle();
     // Hot reload: look at the shader folder twice a second (an unchanged folder costs a cached frame).
@@ -342,11 +365,11 @@ Status Viewer::run() {
     // The script advances one command a frame, unless it waits.
     IFO_TRY_STATUS(script_->step());
     // (a screenshot is of the full resolution: a pending one is waited for)
-    if (opt_.frames > 0 && frame_count_ >= opt_.frames && !finer_.valid()) {
+    if (opt_.frames > 0 && frame_count_ >= opt_.frames && !full_.valid()) {
       if (!opt_.screenshot.empty()) IFO_TRY_STATUS(model_.screenshot(opt_.screenshot));
       break;
     }
-    if (!model_.dirty() && !model_.interacting() && !script_->active() && (opt_.frames == 0 || finer_.valid()))
+    if (!model_.dirty() && !model_.interacting() && !script_->active() && (opt_.frames == 0 || full_.valid()))
       glfwWaitEventsTimeout(0.1);  // nothing to do: sleep until input (or the full resolution)
   }
   return check_validation(model_.session());
