@@ -65,6 +65,23 @@ std::vector<std::byte> nifti1(int nx, int ny, int nz, float slope = 0, float int
   return b;
 }
 
+// The same NIfTI-1 file (nifti1()'s bytes) gzip-compressed.
+void write_gzip(const fs::path& p, const std::vector<std::byte>& b) {
+  gzFile gz = gzopen(p.c_str(), "wb");
+  gzwrite(gz, b.data(), unsigned(b.size()));
+  gzclose(gz);
+}
+
+// The same as a .hdr/.img pair: magic "ni1", vox_offset 0, the data in STEM.img.
+void write_pair(const fs::path& dir, const std::string& stem, const std::vector<std::byte>& b) {
+  auto hdr = std::vector<std::byte>(b.begin(), b.begin() + 348);
+  std::memcpy(hdr.data() + 344, "ni1\0", 4);
+  float zero = 0;
+  std::memcpy(hdr.data() + 108, &zero, 4);
+  write_file(dir / (stem + ".hdr"), hdr);
+  write_file(dir / (stem + ".img"), std::vector<std::byte>(b.begin() + 352, b.end()));
+}
+
 // A multi-page TIFF of `pages` w x h pages, sample value (page * 1000 + y * w + x).
 template <class T>
 void write_tiff(const fs::path& p, int w, int h, int pages, uint16_t format, bool tiled = false,
@@ -158,21 +175,12 @@ TEST_CASE("NIfTI-1 and -2: dims, pixdim spacing in mm, scl_slope/inter, byte ord
   CHECK(s->value(0) == 2 * -3 + 10);
   CHECK(s->value(59) == 2 * 56 + 10);
   // gzip
-  {
-    gzFile gz = gzopen((dir / "a.nii.gz").c_str(), "wb");
-    gzwrite(gz, b.data(), unsigned(b.size()));
-    gzclose(gz);
-  }
+  write_gzip(dir / "a.nii.gz", b);
   auto g = io::open_volume(dir / "a.nii.gz");
   REQUIRE(g.ok());
   CHECK(g->data == v->data);
   // A .hdr/.img pair: magic "ni1", data in the .img from offset 0.
-  auto hdr = std::vector<std::byte>(b.begin(), b.begin() + 348);
-  std::memcpy(hdr.data() + 344, "ni1\0", 4);
-  float zero = 0;
-  std::memcpy(hdr.data() + 108, &zero, 4);
-  write_file(dir / "p.hdr", hdr);
-  write_file(dir / "p.img", std::vector<std::byte>(b.begin() + 352, b.end()));
+  write_pair(dir, "p", b);
   auto p = io::open_volume(dir / "p.hdr");
   REQUIRE(p.ok());
   CHECK(p->data == v->data);
@@ -319,17 +327,8 @@ TEST_CASE("large NIfTI and TIFF files: used in place where their samples lie as 
   auto b = nifti1(6, 5, 7);
   write_file(dir / "a.nii", b);  // int16: converted, so decoded
   write_file(dir / "s.nii", nifti1(6, 5, 7, 2.0f, 10.0f, true));  // scaled, the other byte order
-  {
-    gzFile gz = gzopen((dir / "a.nii.gz").c_str(), "wb");
-    gzwrite(gz, b.data(), unsigned(b.size()));
-    gzclose(gz);
-  }
-  auto hdr = std::vector<std::byte>(b.begin(), b.begin() + 348);
-  std::memcpy(hdr.data() + 344, "ni1\0", 4);
-  float zero = 0;
-  std::memcpy(hdr.data() + 108, &zero, 4);
-  write_file(dir / "p.hdr", hdr);
-  write_file(dir / "p.img", std::vector<std::byte>(b.begin() + 352, b.end()));
+  write_gzip(dir / "a.nii.gz", b);
+  write_pair(dir, "p", b);
   // uint16 as kept: in place, at vox_offset.
   auto u = b;
   const int16_t dt = DT_UINT16;
