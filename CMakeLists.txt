@@ -76,6 +76,10 @@ endif()
 add_subdirectory(modes)
 add_subdirectory(ui)
 add_subdirectory(tools/interfero)
+option(INTERFERO_PYTHON "Build the Python module (pybind11, Debian's python3 and numpy)" ON)
+if(INTERFERO_PYTHON)
+  add_subdirectory(tools/python)
+endif()
 
 # The SDK: `cmake --install` puts the binary with its modes and shaders under bin/, the public
 # headers under include/ (nothing from any src/), and a CMake package for out-of-tree modes.

@@ -71,6 +71,14 @@ add_test(NAME sdk_out_of_tree_modes
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sdk_check.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/test-scratch/sdk)
 set_tests_properties(sdk_out_of_tree_modes PROPERTIES TIMEOUT 600)
 
+# The Python module from the build tree (Debian's python3, numpy, pytest; tests/python/).
+if(INTERFERO_PYTHON)
+  add_test(NAME python_module
+    COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_module PROPERTIES TIMEOUT 600
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;VK_LOADER_DEBUG=none")
+endif()
+
 # The viewer answers real X input (xdotool under Xvfb).
 add_test(NAME viewer_real_mouse_drag_orbits
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/viewer_input.sh $<TARGET_FILE:interfero> ${CMAKE_BINARY_DIR}/test-scratch/viewer-input)

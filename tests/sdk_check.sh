@@ -20,6 +20,16 @@ if [ -n "$extra" ]; then echo "FAIL: the mode SDK's include root holds more: $(e
 # The installed binary renders the built-in interference modes (their shared GLSL is installed too).
 "$scratch/prefix/bin/interfero" --validate render --mode pcvr --mode dicvr-mw --wavelength-point 4,4,2 --size 32x24 \
   --out "$scratch/installed-out" >"$scratch/installed.log" 2>&1 || { cat "$scratch/installed.log"; exit 1; }
+# The installed Python module imports from its site folder alone (not the build tree) and renders
+# with the installed modes and shaders.
+site=$(cd "$scratch/prefix" && find . -path '*dist-packages/interfero/__init__.py' | head -1)
+test -n "$site" || { echo "FAIL: the Python module was not installed" >&2; exit 1; }
+(cd "$scratch" && PYTHONPATH="$scratch/prefix/$(dirname "$(dirname "$site")")" /usr/bin/python3 -c '
+import numpy as np, interfero, sys
+assert interfero.__file__.startswith(sys.argv[1]), interfero.__file__
+out = interfero.render(np.ones((8, 8, 8), np.float32), modes=["pcvr"], size=(16, 12))
+assert out["pcvr"]["rgba"].shape == (12, 16, 4)
+' "$scratch/prefix") >"$scratch/python.log" 2>&1 || { cat "$scratch/python.log"; exit 1; }
 "$src/tools/new-mode" sdk-probe "$scratch/outside" 2>/dev/null
 for dir in "$scratch/outside/sdk-probe" "$src/examples/modes/mip" "$src/examples/modes/gradient" "$src/examples/modes/xray"; do
   name=$(basename "$dir")
@@ -35,4 +45,4 @@ cmake -S "$src/tests/sdk_host" -B "$scratch/build-host" -G Ninja -DCMAKE_PREFIX_
   { cat "$scratch/host.log"; exit 1; }
 cmake --build "$scratch/build-host" >>"$scratch/host.log" 2>&1 || { cat "$scratch/host.log"; exit 1; }
 "$scratch/build-host/sdk_host" >>"$scratch/host.log" 2>&1 || { cat "$scratch/host.log"; exit 1; }
-echo "SDK check: install, scaffold, four out-of-tree modes built and rendered, a host linked to the engine, in $(( $(date +%s) - start )) s"
+echo "SDK check: install, the Python module from the prefix, scaffold, four out-of-tree modes built and rendered, a host linked to the engine, in $(( $(date +%s) - start )) s"

@@ -240,6 +240,9 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     IFO_TRY(sc, scene::load_scene(r.scene_file));
     s.scene = std::move(sc);
     s.inputs.push_back(r.scene_file);
+  } else if (!r.scene_json.empty()) {
+    IFO_TRY(sc, scene::parse_scene(r.scene_json, std::filesystem::current_path()));
+    s.scene = std::move(sc);
   }
   if (!r.volume_file.empty()) s.scene.volume = {r.volume_file, "", 0};
   if (!r.modes.empty()) {
@@ -297,7 +300,10 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
   }
 
   // The volume.
-  if (!s.scene.volume.file.empty()) {
+  if (r.volume) {
+    s.volume = r.volume;
+    s.volume_label = r.volume_label.empty() ? "the volume given" : r.volume_label;
+  } else if (!s.scene.volume.file.empty()) {
     IFO_TRY(channel, parse_channel(r.channel));
     io::VolumeFileInfo fi;
     io::VolumeReadOptions ro;
@@ -348,9 +354,9 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     if (split) return input_error("--level: a split render renders full resolution only");
     std::vector<std::string> notes;
     const auto full = s.volume->dims;
-    IFO_TRY(full_stats, io::full_resolution_stats(s.scene.volume.file, *s.volume, io::default_cache_dir(), &notes));
+    IFO_TRY(full_stats, io::full_resolution_stats(r.volume ? std::string() : s.scene.volume.file, *s.volume, io::default_cache_dir(), &notes));
     s.full_resolution = Session::FullResolution{s.volume->min_spacing(), full_stats, scene::estimate_medium(*s.volume, full_stats)};
-    IFO_TRY(coarse, io::volume_level(s.scene.volume.file, *s.volume, level, io::default_cache_dir(), &notes));
+    IFO_TRY(coarse, io::volume_level(r.volume ? std::string() : s.scene.volume.file, *s.volume, level, io::default_cache_dir(), &notes));
     for (const auto& n : notes) spdlog::info("{}: level {}: {}", s.volume_label, level, n);
     s.volume = std::make_shared<scene::Volume>(std::move(coarse));
     spdlog::info("{}: level {} of the pyramid, {}x{}x{} voxels of {:.4g}x{:.4g}x{:.4g} {} (full resolution {}x{}x{})",

@@ -38,12 +38,20 @@ Result<std::shared_ptr<const MappedFile>> MappedFile::open(const std::filesystem
   return std::shared_ptr<const MappedFile>(std::move(m));
 }
 
+std::shared_ptr<const MappedFile> MappedFile::borrow(std::span<const std::byte> bytes, std::shared_ptr<const void> owner) {
+  std::shared_ptr<MappedFile> m(new MappedFile());
+  m->base_ = const_cast<std::byte*>(bytes.data());
+  m->size_ = bytes.size();
+  m->owner_ = std::move(owner);
+  return m;
+}
+
 MappedFile::~MappedFile() {
-  if (base_) munmap(base_, size_);
+  if (base_ && !owner_) munmap(base_, size_);
 }
 
 void MappedFile::release(size_t offset, size_t length) const {
-  if (!base_ || offset >= size_) return;
+  if (!base_ || offset >= size_ || owner_) return;
   const size_t page = size_t(sysconf(_SC_PAGESIZE));
   const size_t lo = (offset + page - 1) / page * page, hi = std::min(offset + length, size_) / page * page;
   if (hi > lo) madvise(static_cast<char*>(base_) + lo, hi - lo, MADV_DONTNEED);

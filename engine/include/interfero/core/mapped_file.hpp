@@ -1,5 +1,6 @@
 #pragma once
-// A file mapped read-only into memory (a private mapping: nothing is ever written back). Its pages
+// A file mapped read-only into memory (a private mapping: nothing is ever written back), or bytes
+// borrowed read-only from another owner (borrow). A mapping's pages
 // are read on first touch and are the kernel's to drop and read again: a volume kept this way can
 // be larger than the host's memory, as long as no one pass needs all of it at once.
 #include <cstddef>
@@ -16,6 +17,9 @@ class MappedFile {
   // The whole file; an input error naming it when it cannot be opened or mapped (an empty file
   // maps to no bytes).
   static Result<std::shared_ptr<const MappedFile>> open(const std::filesystem::path& file);
+  // Bytes another owner holds (a numpy array's buffer), kept alive by `owner` as long as this is:
+  // a volume then uses them in place like a mapped file's. release() leaves them alone.
+  static std::shared_ptr<const MappedFile> borrow(std::span<const std::byte> bytes, std::shared_ptr<const void> owner);
   ~MappedFile();
   MappedFile(const MappedFile&) = delete;
   MappedFile& operator=(const MappedFile&) = delete;
@@ -29,6 +33,7 @@ class MappedFile {
   MappedFile() = default;
   void* base_ = nullptr;
   size_t size_ = 0;
+  std::shared_ptr<const void> owner_;  // borrowed bytes: their owner (nothing is unmapped)
 };
 
 }  // namespace interfero

@@ -27,7 +27,14 @@ struct GlobalOptions {
 
 struct RenderOptions {
   std::string scene_file;
+  // A scene's text given directly (the Python module), instead of a file; relative paths in it are
+  // relative to the working folder.
+  std::string scene_json;
   std::string volume_file;
+  // A volume given in memory (the Python module: a numpy array, its voxels borrowed where they lie
+  // as the engine keeps them), instead of the scene's file; `volume_label` names it in the log.
+  std::shared_ptr<scene::Volume> volume;
+  std::string volume_label;
   std::vector<std::string> modes;
   std::string size;  // "WxH"
   std::string view;  // "+z" etc.
