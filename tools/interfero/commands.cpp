@@ -24,8 +24,9 @@
 namespace interfero::tool {
 
 Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir, bool opd_map,
-                  int turntable) {
+                  int turntable, const std::string& movie_file, const io::MovieOptions& movie_options) {
   if (turntable < 0 || turntable > 3600) return input_error("--turntable: 1 to 3600 frames");
+  if (!movie_file.empty() && turntable == 0) return input_error("--movie: give --turntable N, the frames it encodes");
   IFO_TRY(s, open_session(g, r));
   // A split render (mpirun): every process renders its slab, rank 0 has the frame and writes it.
   const Collective& procs = r.processes ? *r.processes : Collective::single();
@@ -39,6 +40,7 @@ Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::str
     // N frames around the volume's vertical axis (+z), PNG only: DIR/<mode>-NNN.png. An
     // auto-contrast is chosen on the first frame and kept, so the movie does not flicker.
     std::vector<std::pair<float, float>> ranges;
+    std::unique_ptr<io::MovieWriter> movie;
     for (int f = 0; f < turntable; ++f) {
       s.set_azimuth_offset(360.0 * f / turntable);
       IFO_TRY(frame, render_frame());
@@ -61,6 +63,22 @@ Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::str
       if (!s.scene.lenses.empty()) {
         IFO_TRY_STATUS(write_composite(s, images, out_dir, "composite-" + num, false));
       }
+      if (!movie_file.empty()) {
+        // The movie encodes the PNG frame just written: the context mode's, or the composite.
+        const std::filesystem::path png =
+            std::filesystem::path(out_dir) / ((s.scene.lenses.empty() ? s.context : std::string("composite")) + "-" + num + ".png");
+        IFO_TRY(shown, io::read_png(png));
+        if (!movie) {
+          IFO_TRY(opened, io::MovieWriter::open(movie_file, shown.width, shown.height, movie_options, s.inputs));
+          movie = std::move(opened);
+        }
+        IFO_TRY_STATUS(movie->add(shown));
+      }
+    }
+    if (movie) {
+      IFO_TRY_STATUS(movie->finish());
+      spdlog::info("wrote {}: {} frames of {} at {} frames a second (H.264, crf {})", movie_file, movie->frames(),
+                   s.scene.lenses.empty() ? s.context : std::string("the composite"), movie_options.fps, movie_options.crf);
     }
     if (writes) spdlog::info("wrote {} turntable frames per mode to {}", turntable, out_dir);
     return check_validation(s);

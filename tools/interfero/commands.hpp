@@ -1,4 +1,5 @@
 #pragma once
+#include <interfero/io/movie.hpp>
 #include <interfero/ui/session.hpp>
 
 namespace interfero::tool {
@@ -29,8 +30,9 @@ Result<Ceiling> run_ceiling(Session& s, const BenchOptions& b);
 Result<BenchResult> run_bench_current(Session& s, const BenchOptions& b, const std::string& label);
 Status cmd_sweep(const GlobalOptions& g, const RenderOptions& r, const BenchOptions& b, const std::string& out_dir);
 
+// `movie`: with a turntable, also FILE.mp4 of its frames (io/movie.hpp).
 Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::string& out_dir, bool opd_map,
-                  int turntable = 0);
+                  int turntable = 0, const std::string& movie = "", const io::MovieOptions& movie_options = {});
 // `channel`: --channel (a channel of a multi-channel image: an index, or R, G, B).
 Status cmd_info(const std::string& file, bool json, const std::string& channel = "");
 Status cmd_phantom(const std::string& name, int64_t size, const std::string& out);

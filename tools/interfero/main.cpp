@@ -137,6 +137,14 @@ int main(int argc, char** argv) {
   bool opd_map = false;
   int turntable = 0;
   render->add_option("--turntable", turntable, "Write N frames around the volume's vertical axis: DIR/<mode>-NNN.png");
+  std::string movie;
+  io::MovieOptions movie_options;
+  render->add_option("--movie", movie,
+                     "With --turntable: also encode the turntable's frames (the context mode's, or the composite "
+                     "with lenses) as H.264 into FILE.mp4");
+  render->add_option("--fps", movie_options.fps, "The movie's frame rate (default 24)");
+  render->add_option("--crf", movie_options.crf,
+                     "The movie's quality: x264's constant rate factor, 0 (near lossless) to 51 (default 18)");
   render->add_flag("--opd-map", opd_map,
                    "Also write DIR/<mode>-opd.png: a false-colour map of the OPD (or dOPD), its range in the PNG text");
 
@@ -249,7 +257,8 @@ int main(int argc, char** argv) {
     if (procs.rank() != 0) spdlog::set_level(spdlog::level::off);
     Status st = Ok{};
     try {
-      st = *render ? tool::cmd_render(g, ro, out_dir, opd_map, turntable) : tool::cmd_bench_split(g, ro, bo);
+      st = *render ? tool::cmd_render(g, ro, out_dir, opd_map, turntable, movie, movie_options)
+                   : tool::cmd_bench_split(g, ro, bo);
     } catch (const Failure& f) {
       st = f.error();
     }
@@ -260,7 +269,7 @@ int main(int argc, char** argv) {
 
   try {
     Status st = Ok{};
-    if (*render) st = tool::cmd_render(g, ro, out_dir, opd_map, turntable);
+    if (*render) st = tool::cmd_render(g, ro, out_dir, opd_map, turntable, movie, movie_options);
     else if (*view) st = tool::cmd_view(g, view_ro, vo);
     else if (*bench && (bench_table || bench_table_small))
       st = tool::cmd_bench_table(g, bo, bench_out, bench_table_small);
