@@ -1,5 +1,6 @@
 // The viewer under Xvfb: a scripted session switches the mode, adds and moves a lens, moves the
 // slicer's slab and saves the scene; the screenshots change where (and only where) they should.
+#include "movie_check.hpp"
 #include "test_support.hpp"
 
 #include <unistd.h>
@@ -576,4 +577,24 @@ TEST_CASE("viewer: a large volume shows a coarse level at once, then refines to 
   const auto refined = io::read_png(dir / "refined.png").take(), direct = io::read_png(dir / "direct.png").take();
   const auto everywhere = [](double, double) { return true; };
   CHECK(mean_diff(refined, direct, everywhere, true) < 0.5);
+}
+
+TEST_CASE("viewer: a recorded camera path is an H.264 movie of the frames shown", "[viewer][movie]") {
+  const fs::path dir = test::scratch_dir("viewer_record");
+  const fs::path mp4 = dir / "path.mp4";
+  std::ofstream(dir / "record.txt") << "wait 2\nrecord " << mp4.string()
+                                     << "\norbit 20 0\norbit 20 0\norbit 20 0\norbit 20 5\nrecord stop\nquit\n";
+  REQUIRE(run_viewer("--script " + (dir / "record.txt").string(), dir) == 0);
+  const std::string log = slurp(dir / "log");
+  INFO(log);
+  const auto at = log.find("recorded " + mp4.string() + ": ");
+  REQUIRE(at != std::string::npos);
+  const int frames = std::stoi(log.substr(at + mp4.string().size() + 11));
+  CHECK(frames >= 4);  // (one a command, at least)
+  const auto decoded = test::decode_movie(mp4);
+  CHECK(int(decoded.size()) == frames);
+  REQUIRE(decoded.size() >= 2);
+  CHECK(decoded.front().width == 640);
+  // The camera moved: the last frame is not the first.
+  CHECK(test::psnr(decoded.front(), decoded.back()) < 30.0);
 }

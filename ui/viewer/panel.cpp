@@ -281,7 +281,7 @@ void Panel::draw(int window_width, int window_height) {
     ImGui::Begin("Interfero", nullptr, ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize);
     ImGui::Text("%dx%d%s: %.1f ms", m_.frame_width(), m_.frame_height(), m_.low_res_shown() ? " (dragging: reduced)" : "",
                 m_.render_ms());
-    ImGui::TextWrapped("F1 keys, Tab panel, F12 screenshot, Ctrl+S save");
+    ImGui::TextWrapped("F1 keys, Tab panel, F12 screenshot, F9 record, Ctrl+S save");
     if (ImGui::SmallButton(dock_left_ ? "dock right" : "dock left")) dock_left_ = !dock_left_;
     for (const std::string* e : {&m_.render_error(), &m_.edit_error()}) {
       if (e->empty()) continue;
@@ -314,7 +314,7 @@ void Panel::draw(int window_width, int window_height) {
     ImGui::Text("drag: orbit the camera (over a lens: move the lens; over a lambda marker: move it)");
     ImGui::Text("right or middle drag, or Shift+drag: pan   wheel: zoom (over a circular lens: resize it)");
     ImGui::Text("Ctrl+click (multi-wavelength modes): a wavelength control point there");
-    ImGui::Text("Tab: hide or show the panel   F12: screenshot (PNG and EXR)");
+    ImGui::Text("Tab: hide or show the panel   F12: screenshot (PNG and EXR)   F9: record a movie (again: stop)");
     ImGui::Text("Ctrl+S: save the scene (atomically)   Esc: quit");
     ImGui::End();
   }

@@ -274,6 +274,11 @@ Status Script::run(const std::string& line) {
     if (!(in >> f)) return bad();
     if (!host_.can_grab()) return input_error("this window system's swapchain cannot be read back (grab)");
     host_.grab_next(f);
+  } else if (cmd == "record") {
+    std::string f;
+    if (!(in >> f)) return bad();
+    if (!host_.can_grab()) return input_error("this window system's swapchain cannot be read back (record)");
+    IFO_TRY_STATUS(host_.record(f == "stop" ? std::string() : f));
   } else if (cmd == "panel") {
     std::string a;
     in >> a;

@@ -12,6 +12,7 @@
 //   tf-opacity I A | index-scale F | wl-point U V | wl-set I LAMBDA | load FILE | resize W H |
 //   dock left|right | panel on|off | open SECTION | grab FILE (the window as shown) |
 //   screenshot FILE | save FILE | measure-drag N | measure-frame N | measure-lambda |
+//   record FILE.mp4 (every frame shown, until) | record stop |
 //   copy FROM TO | sleep MS | expect-error TEXT | memory LABEL | quit
 #include <chrono>
 #include <filesystem>
@@ -33,6 +34,8 @@ class ScriptHost {
   virtual void resize_window(int width, int height) = 0;
   virtual bool can_grab() const = 0;
   virtual void grab_next(const std::string& png) = 0;
+  // Every frame shown from now on into an H.264 movie (io/movie.hpp); "" stops and finishes it.
+  virtual Status record(const std::string& mp4) = 0;
   virtual Panel& panel() = 0;
   virtual void quit() = 0;
 };

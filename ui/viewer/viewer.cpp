@@ -19,6 +19,7 @@
 #include <imgui.h>
 
 #include <interfero/io/image_io.hpp>
+#include <interfero/io/movie.hpp>
 
 #include <spdlog/spdlog.h>
 
@@ -62,6 +63,7 @@ class Viewer final : public ScriptHost {
   void resize_window(int width, int height) override { glfwSetWindowSize(window_, width, height); }
   bool can_grab() const override { return presenter_->can_grab(); }
   void grab_next(const std::string& png) override { grab_file_ = png; }
+  Status record(const std::string& mp4) override;
   Panel& panel() override { return panel_; }
   void quit() override { quit_ = true; }
 
@@ -96,6 +98,11 @@ class Viewer final : public ScriptHost {
   GlobalOptions g_;      // what the session was opened with (a scene loaded later reuses them)
   RenderOptions r_;
   std::string grab_file_;  // the next present also writes the window's image here (PNG)
+  // Recording (F9, or the script's `record`): every frame presented, as the window shows it.
+  std::unique_ptr<io::MovieWriter> recording_;
+  std::string recording_file_;
+  int recordings_ = 0;
+  bool f9_down_ = false;
   Clock::time_point last_shader_poll_ = Clock::now();
   int frame_count_ = 0;
   bool quit_ = false;
@@ -294,9 +301,35 @@ void Viewer::draw_ui() {
   ImGui::Render();
 }
 
+Status Viewer::record(const std::string& mp4) {
+  if (recording_) {
+    IFO_TRY_STATUS(recording_->finish());
+    spdlog::info("recorded {}: {} frames", recording_file_, recording_->frames());
+    recording_.reset();
+  }
+  if (mp4.empty()) return Ok{};
+  std::error_code ec;
+  if (fs::path(mp4).has_parent_path()) fs::create_directories(fs::path(mp4).parent_path(), ec);
+  // (24 frames a second: the viewer's frames are shown as they come, so the movie is their sequence)
+  IFO_TRY(writer, io::MovieWriter::open(mp4, int(extent_.width), int(extent_.height), io::MovieOptions{},
+                                        model_.session().inputs));
+  recording_ = std::move(writer);
+  recording_file_ = mp4;
+  spdlog::info("recording the window to {} ({}x{})", mp4, extent_.width, extent_.height);
+  return Ok{};
+}
+
 Status Viewer::present() {
   io::PngImage grabbed;
-  IFO_TRY(remade, presenter_->present(model_.shown(), grab_file_.empty() ? nullptr : &grabbed));
+  const bool grab = !grab_file_.empty() || recording_;
+  IFO_TRY(remade, presenter_->present(model_.shown(), grab ? &grabbed : nullptr));
+  if (recording_ && grabbed.width > 0) {
+    if (auto st = recording_->add(grabbed); !st) {
+      // (a window resized while recording: the movie ends with the frames it has)
+      spdlog::warn("recording stopped: {}", st.error().message);
+      IFO_TRY_STATUS(record(""));
+    }
+  }
   if (remade) {
     extent_ = presenter_->extent();
     model_.set_window(int(extent_.width), int(extent_.height));
@@ -355,6 +388,13 @@ Status Viewer::run() {
     if (ImGui::GetIO().KeyCtrl && glfwGetKey(window_, GLFW_KEY_S) == GLFW_PRESS)
       IFO_TRY_STATUS(model_.save_scene(model_.scene_file().empty() ? fs::path("out/view/scene.json")
                                                                    : fs::path(model_.scene_file())));
+    if (glfwGetKey(window_, GLFW_KEY_F9) == GLFW_PRESS && presenter_->can_grab()) {
+      // F9 starts a recording and stops it (one press: held, it does not toggle every frame).
+      if (!f9_down_) IFO_TRY_STATUS(record(recording_ ? std::string() : fmt::format("out/view/recording-{}.mp4", ++recordings_)));
+      f9_down_ = true;
+    } else {
+      f9_down_ = false;
+    }
     if (glfwGetKey(window_, GLFW_KEY_F12) == GLFW_PRESS)
       IFO_TRY_STATUS(model_.screenshot(fmt::format("out/view/screenshot-{}.png", ++screenshots_)));
     const bool rendered = model_.dirty() || !model_.has_frame();
@@ -372,6 +412,7 @@ Status Viewer::run() {
     if (!model_.dirty() && !model_.interacting() && !script_->active() && (opt_.frames == 0 || full_.valid()))
       glfwWaitEventsTimeout(0.1);  // nothing to do: sleep until input (or the full resolution)
   }
+  IFO_TRY_STATUS(record(""));  // (a recording under way is finished)
   return check_validation(model_.session());
 }
 
