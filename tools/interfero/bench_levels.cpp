@@ -50,18 +50,8 @@ Status cmd_bench_levels(const GlobalOptions& g, const RenderOptions& r, const Be
                           {"p90_ms", timing.p90_ms}};
     if (level == 0) reference = frame.images;
     for (size_t k = 0; k < frame.images.size() && k < reference.size(); ++k) {
-      double colour = 0, sum2 = 0;
-      const auto& a = reference[k].rgba;
-      const auto& c = frame.images[k].rgba;
-      const size_t n = std::min(a.size(), c.size());
-      for (size_t i = 0; i < n; ++i) {
-        const double d = std::fabs(a[i] - c[i]);
-        colour = std::max(colour, d);
-        sum2 += d * d;
-      }
-      row["modes"].push_back({{"mode", frame.images[k].instance},
-                              {"colour_max", colour},
-                              {"colour_rms", n ? std::sqrt(sum2 / double(n)) : 0.0}});
+      const ColourDifference colour = colour_difference(reference[k], frame.images[k]);
+      row["modes"].push_back({{"mode", frame.images[k].instance}, {"colour_max", colour.max}, {"colour_rms", colour.rms}});
     }
     for (const auto& d : opd_differences(reference, frame.images))
       for (auto& m : row["modes"])

@@ -29,4 +29,17 @@ std::vector<ChannelDifference> opd_differences(const std::vector<render::ModeIma
   return out;
 }
 
+ColourDifference colour_difference(const render::ModeImage& reference, const render::ModeImage& other) {
+  const auto& a = reference.rgba;
+  const auto& b = other.rgba;
+  if (a.empty() || a.size() != b.size()) return {};
+  double worst = 0, sum2 = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const double d = std::fabs(double(a[i]) - double(b[i]));
+    worst = std::max(worst, d);
+    sum2 += d * d;
+  }
+  return {worst, std::sqrt(sum2 / double(a.size()))};
+}
+
 }  // namespace interfero::ui

@@ -204,7 +204,7 @@ void Viewer::load_level(int level, std::future<Result<Session>>& into, io::ReadP
 Status Viewer::refine(Result<Session> loaded) {
   if (!loaded) {
     // The preview stays; the reason is the one line the user sees.
-    spdlog::error("the full resolution cannot be shown: {}", loaded.error().message);
+    spdlog::error("a finer level cannot be shown: {}", loaded.error().message);
     return Ok{};
   }
   Session& s = model_.session_for_loading();
@@ -236,16 +236,8 @@ Status Viewer::refine(Result<Session> loaded) {
   std::string cost;
   // The context image's colour (linear RGBA), then each OPD/dOPD image's.
   if (!after.images.empty() && !before.images.empty() && after.images[0].rgba.size() == before.images[0].rgba.size()) {
-    const auto& a = after.images[0].rgba;
-    const auto& b = before.images[0].rgba;
-    double worst = 0, sum2 = 0;
-    for (size_t i = 0; i < a.size(); ++i) {
-      const double d = std::fabs(double(a[i]) - double(b[i]));
-      worst = std::max(worst, d);
-      sum2 += d * d;
-    }
-    cost += fmt::format(": {} colour: largest {:.3g}, RMS {:.3g}", after.images[0].instance, worst,
-                        a.empty() ? 0.0 : std::sqrt(sum2 / double(a.size())));
+    const ColourDifference d = colour_difference(after.images[0], before.images[0]);
+    cost += fmt::format(": {} colour: largest {:.3g}, RMS {:.3g}", after.images[0].instance, d.max, d.rms);
   }
   for (const auto& d : opd_differences(after.images, before.images))
     cost += fmt::format("; {} {}: largest {:.3g}, RMS {:.3g} of its largest |value|", d.image, d.channel, d.max_rel, d.rms_rel);
