@@ -477,3 +477,26 @@ TEST_CASE("render --level and bench --levels: a level renders the full resolutio
   CHECK(metric(1, "dicvr", "dopd_rms_rel") < 0.05);
   CHECK(metric(2, "pcvr", "opd_rms_rel") > metric(1, "pcvr", "opd_rms_rel"));
 }
+
+TEST_CASE("cache lists the decode cache and --clear empties it of Interfero's files only", "[cli]") {
+  const fs::path dir = interfero::test::scratch_dir("cli_cache");
+  const fs::path cache = dir / "xdg" / "interfero";
+  fs::create_directories(cache);
+  std::ofstream(cache / "a.raw-0123456789abcdef.voxels") << std::string(1000, 'x');
+  std::ofstream(cache / "a.raw-0123456789abcdef.L1.voxels") << std::string(125, 'x');
+  std::ofstream(cache / "a.raw-fedcba9876543210.stats.json") << "{}";
+  std::ofstream(cache / "notes.txt") << "not ours";
+  setenv("XDG_CACHE_HOME", (dir / "xdg").c_str(), 1);
+  Run list = run("cache", "cache_list");
+  Run clear = run("cache --clear", "cache_clear");
+  Run again = run("cache", "cache_again");
+  unsetenv("XDG_CACHE_HOME");
+  INFO(list.out << clear.out << list.err);
+  CHECK(list.code == 0);
+  CHECK_THAT(list.out, Catch::Contains("3 files") && Catch::Contains("a.raw-0123456789abcdef.L1.voxels"));
+  CHECK_THAT(list.out, !Catch::Contains("notes.txt"));
+  CHECK(clear.code == 0);
+  CHECK_THAT(clear.out, Catch::Contains("removed 3 files"));
+  CHECK_THAT(again.out, Catch::Contains("0 files"));
+  CHECK(fs::exists(cache / "notes.txt"));
+}

@@ -206,6 +206,11 @@ int main(int argc, char** argv) {
   std::string info_channel;
   info->add_option("--channel", info_channel, "A multi-channel image's channel to read: an index from 0, or R, G, B");
 
+  bool cache_clear = false;
+  auto* cache = app.add_subcommand("cache",
+                                   "The decode cache ($XDG_CACHE_HOME/interfero): the files large volumes were decoded "
+                                   "into and their pyramid levels, with their sizes; it is never trimmed by itself");
+  cache->add_flag("--clear", cache_clear, "Remove them (Interfero's own files there only)");
   std::string phantom_name, phantom_out;
   int64_t phantom_size = 160;
   auto* phantom = app.add_subcommand("phantom", "Write a bundled synthetic specimen as NRRD (.nrrd, or .nrrd.gz)");
@@ -279,6 +284,7 @@ int main(int argc, char** argv) {
     else if (*bench) st = tool::cmd_bench(g, ro, bo);
     else if (*info) st = tool::cmd_info(info_file, info_json, info_channel);
     else if (*phantom) st = tool::cmd_phantom(phantom_name, phantom_size, phantom_out);
+    else if (*cache) st = tool::cmd_cache(cache_clear);
     else if (*demo) st = tool::cmd_demo(g, ro, demo_out);
     if (!st) return report(st.error());
   } catch (const Failure& f) {
