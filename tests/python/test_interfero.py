@@ -39,9 +39,9 @@ def test_numpy_axes_are_z_y_x_and_spacing_is_z_y_x():
 
 def test_dtypes_agree_with_their_float32_values():
     ref = interfero.render((blob() * 1000).astype(np.float32), modes=["pcvr"], size=(24, 18), camera="+z")
-    for dt in (np.uint16, np.int16, np.int32, np.float64):
+    for dt in (np.uint16, np.int16, np.int32, np.float16, np.float64):
         out = interfero.render((blob() * 1000).astype(np.float32).astype(dt), modes=["pcvr"], size=(24, 18), camera="+z")
-        # (integers round the values: the OPD moves by at most that rounding over the path)
+        # (integers and float16 round the values: the OPD moves by at most that rounding over the path)
         np.testing.assert_allclose(out["pcvr"]["opd"], ref["pcvr"]["opd"], rtol=2e-3, atol=2e-3 * ref["pcvr"]["opd"].max())
     # A view that is not C-contiguous (reversed x) is copied, and is the mirror image.
     v = blob()

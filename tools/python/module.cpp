@@ -37,7 +37,8 @@ void check(const Status& s) {
 
 // A numpy array indexed [z, y, x] as a volume (x fastest): uint8, uint16 and float32 in C order are
 // used in place (the array is kept alive by the volume); other dtypes the readers take (int8, int16,
-// int32, uint32, int64, uint64, float64) and other layouts are converted to float32 (or copied).
+// int32, uint32, int64, uint64, float16 as MRC mode 12, float64) and other layouts are converted to
+// float32 (or copied).
 std::shared_ptr<scene::Volume> volume_from(const py::array& a, const std::vector<double>& spacing_zyx,
                                            const std::string& unit) {
   if (a.ndim() != 3) throw PyError{fmt::format("volume: a 3-D array indexed [z, y, x] is needed, not {}-D", a.ndim())};
@@ -61,9 +62,9 @@ std::shared_ptr<scene::Volume> volume_from(const py::array& a, const std::vector
   else if (kind == 'u' && size == 2) type = scene::VoxelType::U16, kept = true;
   else if (kind == 'f' && size == 4) type = scene::VoxelType::F32, kept = true;
   else if (!((kind == 'i' && (size == 1 || size == 2 || size == 4 || size == 8)) || (kind == 'u' && (size == 4 || size == 8)) ||
-             (kind == 'f' && size == 8)))
-    throw PyError{fmt::format("volume: dtype {} is not a voxel type (uint8, uint16, float32; int8-64, uint32/64, float64 "
-                              "as float32)",
+             (kind == 'f' && (size == 2 || size == 8))))
+    throw PyError{fmt::format("volume: dtype {} is not a voxel type (uint8, uint16, float32; int8-64, uint32/64, "
+                              "float16, float64 as float32)",
                               std::string(py::str(a.dtype())))};
   v->type = type;
   const bool native = a.dtype().byteorder() != '>' && a.dtype().byteorder() != '!';

@@ -80,7 +80,7 @@ class Renderer:
     """One session: the device, the modes and the volume, kept between render() calls.
 
     volume: a 3-D numpy array indexed [z, y, x] (uint8, uint16, float32 used in place when
-    C-contiguous; other integer and float dtypes converted to float32), or a path to any file the
+    C-contiguous; other integer dtypes, float16 and float64 converted to float32), or a path to any file the
     command line reads; None takes the scene's volume (or the bundled cell).
     spacing: (z, y, x) voxel size in `unit` (default 1 voxel each).
     modes: mode names (default: the scene's, or dvr); size: (width, height) in pixels.
