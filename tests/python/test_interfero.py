@@ -104,6 +104,20 @@ def test_a_renderer_keeps_its_volume_between_calls_and_changes_parameters():
     assert np.abs(c["pcvr"]["opd"] - b["pcvr"]["opd"]).max() > 0
 
 
+def test_a_pyramid_level_halves_every_axis_and_keeps_the_specimen():
+    v = blob(nz=32, ny=32, nx=32)
+    full = interfero.Renderer(v, modes=["pcvr"], camera="+z")
+    coarse = interfero.Renderer(v, modes=["pcvr"], camera="+z", size=(32, 32), level=1)
+    assert coarse.dims == (16, 16, 16)
+    a, b = full.render()["pcvr"]["opd"], coarse.render()["pcvr"]["opd"]
+    assert a.shape == b.shape == (32, 32)
+    # The same box and the full resolution's statistics: the OPD moves by the coarser sampling only
+    # (measured on lavapipe: RMS 0.97 % of the largest OPD for this smooth blob, largest 6.3 %).
+    assert np.sqrt(np.mean((a - b) ** 2)) / a.max() < 0.02
+    with pytest.raises(interfero.Error, match="level"):
+        interfero.Renderer(v, modes=["pcvr"], level=-1)
+
+
 def test_errors_are_interfero_errors_with_the_one_line_message(tmp_path):
     with pytest.raises(interfero.Error, match="no such file"):
         interfero.render(str(tmp_path / "missing.nrrd"))

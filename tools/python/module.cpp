@@ -92,7 +92,7 @@ class Renderer {
   // `scene_json`: the scene's text ("" for the bundled defaults); `volume_path` or `volume`.
   Renderer(const std::string& scene_json, const std::string& volume_path, const py::object& volume,
            const std::vector<double>& spacing, const std::string& unit, const std::vector<std::string>& modes,
-           const std::vector<int>& size, const std::string& view, bool validate) {
+           const std::vector<int>& size, const std::string& view, int level, bool validate) {
     ui::RenderOptions r;
     r.scene_json = scene_json;
     r.volume_file = volume_path;
@@ -105,6 +105,8 @@ class Renderer {
     if (size.size() == 2) r.size = fmt::format("{}x{}", size[0], size[1]);
     else if (!size.empty()) throw PyError{"size: (width, height) in pixels"};
     r.view = view;
+    if (level < 0) throw PyError{"level: 0 (full resolution) or a coarser pyramid level"};
+    r.level = level;
     ui::GlobalOptions g;
     g.validate = validate;
     py::gil_scoped_release nogil;
@@ -227,9 +229,9 @@ PYBIND11_MODULE(_native, m) {
   py::class_<Renderer>(m, "Renderer")
       .def(py::init<const std::string&, const std::string&, const py::object&, const std::vector<double>&,
                     const std::string&, const std::vector<std::string>&, const std::vector<int>&, const std::string&,
-                    bool>(),
+                    int, bool>(),
            py::arg("scene_json"), py::arg("volume_path"), py::arg("volume"), py::arg("spacing"), py::arg("unit"),
-           py::arg("modes"), py::arg("size"), py::arg("view"), py::arg("validate"))
+           py::arg("modes"), py::arg("size"), py::arg("view"), py::arg("level"), py::arg("validate"))
       .def("render", &Renderer::render, py::arg("camera_json"), py::arg("params_json"))
       .def("params_json", &Renderer::params)
       .def("dims", &Renderer::dims);

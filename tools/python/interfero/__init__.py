@@ -84,10 +84,12 @@ class Renderer:
     command line reads; None takes the scene's volume (or the bundled cell).
     spacing: (z, y, x) voxel size in `unit` (default 1 voxel each).
     modes: mode names (default: the scene's, or dvr); size: (width, height) in pixels.
-    scene: a Scene, a dict, or a path to a scene file (its volume, camera, modes, optics)."""
+    scene: a Scene, a dict, or a path to a scene file (its volume, camera, modes, optics).
+    level: a coarser level of the volume's pyramid (each halves every axis; a large file's levels are
+    built once into the decode cache), 0 full resolution."""
 
     def __init__(self, volume=None, modes=None, size=None, camera=None, spacing=None, unit="", scene=None,
-                 validate=False):
+                 level=0, validate=False):
         scene_json = ""
         if isinstance(scene, (str, _os.PathLike)):
             scene = Scene.load(scene)
@@ -105,7 +107,7 @@ class Renderer:
         if view and view not in _AXES:
             raise Error(f"camera: '{view}' is not a view (+x -x +y -y +z -z) nor an orbit dict")
         self._native = _native.Renderer(scene_json, path, array, list(spacing or []), unit, list(modes or []),
-                                        list(size or []), view, validate)
+                                        list(size or []), view, level, validate)
         self._camera = camera if isinstance(camera, dict) else None
 
     @staticmethod
@@ -115,7 +117,7 @@ class Renderer:
         data = _json.loads(text)
         probe = dict(data)
         probe["volume"] = {"phantom": "ramp", "size": 8}
-        _native.Renderer(_json.dumps(probe), "", None, [], "", [], [8, 8], "", False)
+        _native.Renderer(_json.dumps(probe), "", None, [], "", [], [8, 8], "", 0, False)
 
     @property
     def params(self):
@@ -139,7 +141,7 @@ class Renderer:
         return out
 
 
-def render(volume=None, modes=None, size=None, camera=None, spacing=None, params=None, unit="", scene=None):
+def render(volume=None, modes=None, size=None, camera=None, spacing=None, params=None, unit="", scene=None, level=0):
     """Render `volume` once (see Renderer): {mode: {"rgba", "opd", ...}}."""
-    r = Renderer(volume, modes=modes, size=size, camera=camera, spacing=spacing, unit=unit, scene=scene)
+    r = Renderer(volume, modes=modes, size=size, camera=camera, spacing=spacing, unit=unit, scene=scene, level=level)
     return r.render(params=params)
