@@ -4,7 +4,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET GLOBAL libavcodec libavformat libavutil)
 add_library(interfero_io STATIC src/nrrd.cpp src/mrc.cpp src/raw_sidecar.cpp src/volume_io.cpp src/image_io.cpp src/nifti.cpp
             src/tiff.cpp src/dicom.cpp src/dicom_dataset.cpp src/dicom_image.cpp src/dicom_codec.cpp
-            src/metaimage.cpp src/decode_cache.cpp src/byte_stream.cpp src/pyramid_cache.cpp src/movie.cpp)
+            src/metaimage.cpp src/decode_cache.cpp src/byte_stream.cpp src/pyramid_cache.cpp src/movie.cpp src/zarr.cpp)
 target_include_directories(interfero_io PUBLIC include)
 target_link_libraries(interfero_io PUBLIC interfero_core PRIVATE PNG::PNG ZLIB::ZLIB OpenEXR::OpenEXR ${INTERFERO_FORMAT_LIBS}
                       PkgConfig::LIBAV

@@ -12,6 +12,7 @@
 #include <iterator>
 #include <sstream>
 #include <sys/resource.h>
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <sys/wait.h>
@@ -499,4 +500,49 @@ TEST_CASE("cache lists the decode cache and --clear empties it of Interfero's fi
   CHECK_THAT(clear.out, Catch::Contains("removed 3 files"));
   CHECK_THAT(again.out, Catch::Contains("0 files"));
   CHECK(fs::exists(cache / "notes.txt"));
+}
+
+TEST_CASE("render reads an OME-Zarr store: its own levels with --level, a time point and a channel", "[cli][gpu][zarr]") {
+  const fs::path store = interfero::test::scratch_dir("cli_zarr") / "img.zarr";
+  fs::remove_all(store);
+  fs::create_directories(store / "0");
+  fs::create_directories(store / "1");
+  std::ofstream(store / ".zattrs") << R"({"multiscales": [{"axes": [{"name": "t", "type": "time"}, {"name": "c", "type": "channel"},
+      {"name": "z", "type": "space"}, {"name": "y", "type": "space"}, {"name": "x", "type": "space"}],
+    "datasets": [{"path": "0"}, {"path": "1"}]}]})";
+  // Level 0: 2 time points, 2 channels of 16^3 (one uncompressed chunk each); level 1: 8^3.
+  auto level = [&](const fs::path& dir, int n) {
+    std::ofstream(dir / ".zarray") << "{\"zarr_format\": 2, \"shape\": [2, 2, " << n << ", " << n << ", " << n
+                                   << "], \"chunks\": [1, 1, " << n << ", " << n << ", " << n
+                                   << "], \"dtype\": \"<u2\", \"order\": \"C\", \"compressor\": null, \"fill_value\": 0}";
+    for (int t = 0; t < 2; ++t)
+      for (int c = 0; c < 2; ++c) {
+        std::vector<uint16_t> v(size_t(n) * n * n);
+        for (int z = 0; z < n; ++z)
+          for (int y = 0; y < n; ++y)
+            for (int x = 0; x < n; ++x) {
+              const double r2 = (x - n / 2.0) * (x - n / 2.0) + (y - n / 2.0) * (y - n / 2.0) + (z - n / 2.0) * (z - n / 2.0);
+              v[size_t((z * n + y) * n + x)] = uint16_t(r2 < n * n / 9.0 ? 1000 * (1 + t + 2 * c) : 10);
+            }
+        std::ofstream(dir / fmt::format("{}.{}.0.0.0", t, c), std::ios::binary)
+            .write(reinterpret_cast<const char*>(v.data()), std::streamsize(v.size() * 2));
+      }
+  };
+  level(store / "0", 16);
+  level(store / "1", 8);
+  Run full = run("--validate render --volume " + store.string() + " --mode pcvr --size 32x24 --time 1 --channel 1 --out " +
+                     (store.parent_path() / "full").string(),
+                 "zarr_full");
+  INFO(full.err);
+  REQUIRE(full.code == 0);
+  CHECK_THAT(full.err, Catch::Contains("OME-Zarr level 0 of 2"));
+  Run coarse = run("--validate render --volume " + store.string() + " --mode pcvr --size 32x24 --level 1 --out " +
+                       (store.parent_path() / "coarse").string(),
+                   "zarr_coarse");
+  INFO(coarse.err);
+  REQUIRE(coarse.code == 0);
+  CHECK_THAT(coarse.err, Catch::Contains("the store's own level 1, 8x8x8 voxels"));
+  expect_input_error("render --volume " + store.string() + " --mode dvr --size 8x8 --time 2 --out " +
+                         (store.parent_path() / "bad").string(),
+                     "zarr_bad_time", "2 time points");
 }

@@ -7,6 +7,7 @@
 #include <interfero/io/nrrd.hpp>
 #include <interfero/io/raw_sidecar.hpp>
 #include <interfero/io/tiff.hpp>
+#include <interfero/io/zarr.hpp>
 
 #include "byte_stream.hpp"
 #include "mapped_note.hpp"
@@ -190,6 +191,15 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
   if (!fs::exists(file, ec)) return input_error(fmt::format("{}: no such file", name));
   VolumeFileInfo local;
   VolumeFileInfo& fi = info ? *info : local;
+  if (fs::is_directory(file, ec) && looks_like_zarr(file)) {
+    ZarrInfo zi;
+    auto v = read_zarr(file, options.level, options.time, options.channel, &zi);
+    if (v) {
+      fi.format = zi.ome ? "OME-Zarr" : "Zarr";
+      fi.notes = zi.notes;
+    }
+    return v;
+  }
   if (fs::is_directory(file, ec)) return open_folder(file, fi, progress, options);
   std::ifstream probe(file, std::ios::binary);
   if (!probe) return input_error(fmt::format("{}: cannot be opened (permission?)", name));

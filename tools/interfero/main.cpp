@@ -48,7 +48,10 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
   if (with_view)
     c->add_option("--view", r.view,
                   "Orthographic view along an axis: +x -x +y -y +z -z (+z: image x along +x, rows down along +y)");
-  c->add_option("--channel", r.channel, "A multi-channel image's channel to read: an index from 0, or R, G, B");
+  c->add_option("--channel", r.channel,
+                "A multi-channel image's channel to read: an index from 0, or R, G, B (an OME-Zarr store's c axis)");
+  c->add_option("--time", r.time, "An OME-Zarr store's time point (index along its t axis; default 0)")
+      ->check(CLI::NonNegativeNumber);
   c->add_option("--map-above", r.map_above_mb,
                 "Raw data files (with a JSON sidecar), raw NRRD data and MRC files larger than this many MB are mapped, "
                 "not read, where their voxels can be used as they lie: no copy, and a volume larger than memory renders "
@@ -179,6 +182,7 @@ int main(int argc, char** argv) {
   view->add_option("scene", view_ro.scene_file, "Scene file (JSON); default: the bundled cell specimen");
   view->add_option("--volume", view_ro.volume_file, "Volume file, overriding the scene's");
   view->add_option("--channel", view_ro.channel, "A multi-channel image's channel to read: an index from 0, or R, G, B");
+  view->add_option("--time", view_ro.time, "An OME-Zarr store's time point (as for render)")->check(CLI::NonNegativeNumber);
   view->add_option("--storage", view_ro.storage, "Device storage of float data: auto, r16 or float (as for render)");
   view->add_option("--host-memory", view_ro.host_memory_mb,
                    "Host memory the volume may take, MB (as for render): larger files are mapped or decoded once into "

@@ -13,6 +13,7 @@
 #include <interfero/io/decode_cache.hpp>
 #include <interfero/io/pyramid_cache.hpp>
 #include <interfero/io/volume_io.hpp>
+#include <interfero/io/zarr.hpp>
 #include <interfero/scene/medium.hpp>
 #include <interfero/scene/phantom.hpp>
 #include <interfero/scene/pyramid.hpp>
@@ -300,6 +301,7 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
   }
 
   // The volume.
+  int store_level = -1;  // an OME-Zarr store's own level read (--level), else -1
   if (r.volume) {
     s.volume = r.volume;
     s.volume_label = r.volume_label.empty() ? "the volume given" : r.volume_label;
@@ -312,6 +314,12 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     IFO_TRY(host_budget, host_budget_bytes(r));
     ro.map_above = std::min(ro.map_above, host_budget);
     if (r.map_above_mb >= 0) ro.map_above = uint64_t(r.map_above_mb * 1048576.0);
+    ro.time = r.time;
+    // An OME-Zarr store keeps its own levels: --level reads one of them (no pyramid is built).
+    if (io::looks_like_zarr(s.scene.volume.file) && r.level > 0) {
+      ro.level = r.level;
+      store_level = r.level;
+    }
     // A split render maps what it can, so that each process reads only its slab's pages; a file
     // that must be decoded into the cache first is decoded by process 0 alone, the others waiting
     // and then mapping its cache.
@@ -341,14 +349,18 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     s.volume_label = pd[0] > 0 ? fmt::format("phantom {} {}x{}x{}", s.scene.volume.phantom, pd[0], pd[1], pd[2])
                                : fmt::format("phantom {} {}", s.scene.volume.phantom, s.scene.volume.phantom_size);
   }
-  int level = r.level;
+  int level = store_level >= 0 ? 0 : r.level;  // (a store's own level is read as it is)
+  if (store_level < 0 && level < 0 && r.volume == nullptr && io::looks_like_zarr(s.scene.volume.file)) level = 0;
   if (level < 0) {
     const double bytes = double(s.volume->voxel_count() * scene::voxel_type_size(s.volume->type)), most = r.preview_mb * 1048576.0;
     level = 0;
     if (bytes > 4 * most)
       while (level + 1 < scene::level_count(s.volume->dims) && bytes / std::pow(8.0, level) > most) ++level;
   }
-  s.level = level;
+  s.level = store_level >= 0 ? store_level : level;
+  if (store_level >= 0)
+    spdlog::info("{}: the store's own level {}, {}x{}x{} voxels (its own statistics and medium)", s.volume_label, store_level,
+                 s.volume->dims[0], s.volume->dims[1], s.volume->dims[2]);
   if (level != 0) {
     // A coarser level of the volume (a large file's built once into the decode cache, then mapped).
     if (split) return input_error("--level: a split render renders full resolution only");

@@ -2,8 +2,8 @@
 // One door for every volume the tools read: picks the reader from the content, not the suffix.
 // NRRD (magic "NRRD"), MRC/CCP4 ("MAP " at byte 208), NIfTI-1/2 (header size and magic), a TIFF
 // (byte-order mark), one DICOM file ("DICM" at 128), any of them but TIFF/DICOM gzip-compressed;
-// a folder of DICOM files or TIFF slices; raw data with a JSON sidecar (the sidecar itself, or a
-// data file with `<file>.json` beside it).
+// a folder of DICOM files or TIFF slices, or a Zarr / OME-Zarr store (io/zarr.hpp); raw data with
+// a JSON sidecar (the sidecar itself, or a data file with `<file>.json` beside it).
 
 #include <filesystem>
 #include <optional>
@@ -31,7 +31,10 @@ struct VolumeFileInfo {
 };
 
 struct VolumeReadOptions {
-  int channel = -1;  // which channel of a multi-channel image (-1: refuse one)
+  int channel = -1;  // which channel of a multi-channel image (-1: refuse one; an OME-Zarr c axis: 0)
+  // An OME-Zarr store's own multiscales level (0 the finest) and index along its t axis (-1: 0).
+  int level = 0;
+  int time = -1;
   // Raw data files (with a JSON sidecar), raw-encoded NRRD data and MRC files larger than this many
   // bytes are mapped, not read, where their voxels can be used as they lie (core/mapped_file.hpp): the
   // volume then costs no copy and may be larger than memory. 0: never; the default: half the host's

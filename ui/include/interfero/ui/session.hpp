@@ -40,6 +40,7 @@ struct RenderOptions {
   std::string view;  // "+z" etc.
   std::string nonfinite;  // "", "error", "zero"
   std::string channel;    // a multi-channel image's channel: "", an index, R, G, B
+  int time = -1;          // an OME-Zarr store's time point (-1: the first)
   double map_above_mb = -1;  // raw files larger than this are mapped, not read (io::VolumeReadOptions); < 0: the default
   std::string storage;    // "", "auto" (storage_choice.hpp), "r16" or "float": float data's device format
   std::optional<double> brick_mb;  // largest brick image, MB (1e6 bytes); forces bricks when small

@@ -1,0 +1,32 @@
+#pragma once
+// OME-Zarr (NGFF 0.4) and plain Zarr v2 arrays, read from a folder: `.zattrs` with `multiscales`
+// (axes t, c, z, y, x — the last three spatial; units; each level's `coordinateTransformations`
+// scale giving the spacing) over one `.zarray` per level, or a bare `.zarray`. Chunks: uncompressed
+// or zlib/gzip (the compressors Debian's zlib decodes; blosc and zstd are refused by name), C or F
+// order, either `dimension_separator`; a missing chunk is the array's fill value (a null fill value
+// is then an error). Every size the metadata promises is checked before anything is allocated.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <interfero/core/error.hpp>
+#include <interfero/scene/volume.hpp>
+
+namespace interfero::io {
+
+struct ZarrInfo {
+  bool ome = false;           // multiscales metadata (else a bare array)
+  int levels = 1;             // datasets in the multiscales
+  int level = 0;              // the one read
+  std::vector<std::string> axes;  // e.g. {"t", "c", "z", "y", "x"}
+  std::string compressor;     // "none", "zlib", "gzip"
+  std::vector<std::string> notes;
+};
+
+// A folder holding `.zarray`, or `.zattrs` with multiscales (or `.zgroup` beside it).
+bool looks_like_zarr(const std::filesystem::path& dir);
+// `level`: the multiscales dataset (0 the finest); `time`, `channel`: the index along a t or c axis
+// (-1: the first, 0).
+Result<scene::Volume> read_zarr(const std::filesystem::path& dir, int level, int time, int channel, ZarrInfo* info = nullptr);
+
+}  // namespace interfero::io
