@@ -598,3 +598,25 @@ TEST_CASE("viewer: a recorded camera path is an H.264 movie of the frames shown"
   // The camera moved: the last frame is not the first.
   CHECK(test::psnr(decoded.front(), decoded.back()) < 30.0);
 }
+
+TEST_CASE("viewer: an OME-Zarr store previews from its own coarse level, then shows level 0", "[viewer][zarr]") {
+  const fs::path store = test::scratch_dir("viewer_zarr") / "s.zarr";
+  fs::remove_all(store);
+  std::ofstream((fs::create_directories(store), store / ".zattrs"))
+      << R"({"multiscales": [{"axes": ["z", "y", "x"], "datasets": [{"path": "0"}, {"path": "1"}]}]})";
+  for (int k = 0; k < 2; ++k) {
+    const int n = 24 >> k;
+    fs::create_directories(store / std::to_string(k));
+    std::ofstream(store / std::to_string(k) / ".zarray")
+        << "{\"zarr_format\": 2, \"shape\": [" << n << ", " << n << ", " << n << "], \"chunks\": [" << n << ", " << n
+        << ", " << n << "], \"dtype\": \"|u1\", \"compressor\": null, \"fill_value\": 0}";
+    std::vector<uint8_t> v(size_t(n) * n * n);
+    for (size_t i = 0; i < v.size(); ++i) v[i] = uint8_t(i % 251);
+    std::ofstream(store / std::to_string(k) / "0.0.0", std::ios::binary).write(reinterpret_cast<const char*>(v.data()), std::streamsize(v.size()));
+  }
+  REQUIRE(run_viewer("--volume " + store.string() + " --preview-level 1 --frames 3", store.parent_path()) == 0);
+  const std::string log = slurp(store.parent_path() / "log");
+  INFO(log);
+  CHECK_THAT(log, Catch::Contains("the store's own level 1, 12x12x12 voxels"));
+  CHECK_THAT(log, Catch::Contains("refined from level 1 to full resolution (24x24x24 voxels)"));
+}

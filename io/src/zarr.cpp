@@ -142,6 +142,34 @@ void store(scene::Volume& v, uint64_t i, double value) {
 
 }  // namespace
 
+std::vector<uint64_t> zarr_level_bytes(const fs::path& dir) {
+  std::vector<fs::path> arrays;
+  std::error_code ec;
+  if (fs::is_regular_file(dir / ".zarray", ec)) {
+    arrays.push_back(dir);
+  } else if (auto attrs = read_json(dir / ".zattrs", ".zattrs"); attrs && attrs->contains("multiscales") &&
+                                                                    (*attrs)["multiscales"].is_array() &&
+                                                                    !(*attrs)["multiscales"].empty()) {
+    const auto& ms = (*attrs)["multiscales"][0];
+    if (ms.is_object() && ms.contains("datasets") && ms["datasets"].is_array())
+      for (const auto& d : ms["datasets"]) {
+        if (!d.is_object() || !d.contains("path") || !d["path"].is_string()) return {};
+        const std::string p = d["path"].get<std::string>();
+        if (p.empty() || p.find("..") != std::string::npos || p.front() == '/') return {};
+        arrays.push_back(dir / p);
+      }
+  }
+  std::vector<uint64_t> bytes;
+  for (const auto& a : arrays) {
+    auto m = parse_zarray(a / ".zarray");
+    if (!m || m->shape.size() < 2) return {};
+    const size_t nd = m->shape.size();
+    uint64_t n = uint64_t(m->shape[nd - 1]) * uint64_t(m->shape[nd - 2]) * (nd >= 3 ? uint64_t(m->shape[nd - 3]) : 1);
+    bytes.push_back(n * scene::voxel_type_size(detail::voxel_type_for(m->sample, {})));
+  }
+  return bytes;
+}
+
 bool looks_like_zarr(const fs::path& dir) {
   std::error_code ec;
   return fs::is_regular_file(dir / ".zarray", ec) || fs::is_regular_file(dir / ".zattrs", ec);

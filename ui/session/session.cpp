@@ -319,6 +319,15 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     if (io::looks_like_zarr(s.scene.volume.file) && r.level > 0) {
       ro.level = r.level;
       store_level = r.level;
+    } else if (io::looks_like_zarr(s.scene.volume.file) && r.level < 0) {
+      // The viewer's preview: the store's finest level of at most preview_mb, when its full
+      // resolution takes more than four times that (the store's own levels, none built).
+      const auto bytes = io::zarr_level_bytes(s.scene.volume.file);
+      const double most = r.preview_mb * 1048576.0;
+      int k = 0;
+      if (!bytes.empty() && double(bytes[0]) > 4 * most)
+        while (k + 1 < int(bytes.size()) && double(bytes[size_t(k)]) > most) ++k;
+      if (k > 0) ro.level = store_level = k;
     }
     // A split render maps what it can, so that each process reads only its slab's pages; a file
     // that must be decoded into the cache first is decoded by process 0 alone, the others waiting

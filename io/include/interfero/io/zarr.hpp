@@ -25,6 +25,10 @@ struct ZarrInfo {
 
 // A folder holding `.zarray`, or `.zattrs` with multiscales (or `.zgroup` beside it).
 bool looks_like_zarr(const std::filesystem::path& dir);
+// Each level's bytes of voxels (one time point and channel, as the engine keeps them), from the
+// metadata alone: what the viewer's preview chooses by. Empty when the metadata does not read
+// (read_zarr then says why).
+std::vector<uint64_t> zarr_level_bytes(const std::filesystem::path& dir);
 // `level`: the multiscales dataset (0 the finest); `time`, `channel`: the index along a t or c axis
 // (-1: the first, 0).
 Result<scene::Volume> read_zarr(const std::filesystem::path& dir, int level, int time, int channel, ZarrInfo* info = nullptr);
