@@ -44,12 +44,6 @@ int nifti_version(std::span<const std::byte> b, bool* swapped) {
   return 0;
 }
 
-// "ni1" at 344 (NIfTI-1) or "ni2" at 4 (NIfTI-2): a .hdr whose data is a separate .img.
-bool is_pair(std::span<const std::byte> b) {
-  return (b.size() >= 348 && std::memcmp(b.data() + 344, "ni1", 3) == 0) ||
-         (b.size() >= 540 && std::memcmp(b.data() + 4, "ni2", 3) == 0);
-}
-
 bool sample_for(int dt, detail::Sample* s) {
   switch (dt) {
     case DT_UINT8: *s = detail::Sample::U8; return true;
@@ -80,6 +74,11 @@ struct NimDeleter {
 }  // namespace
 
 bool looks_like_nifti(std::span<const std::byte> bytes) { return nifti_version(bytes, nullptr) != 0; }
+
+bool nifti_is_pair(std::span<const std::byte> b) {
+  return (b.size() >= 348 && std::memcmp(b.data() + 344, "ni1", 3) == 0) ||
+         (b.size() >= 540 && std::memcmp(b.data() + 4, "ni2", 3) == 0);
+}
 
 namespace {
 // A header's meaning, checked: the volume's geometry and type (no voxels) and where its samples are.
@@ -213,7 +212,7 @@ uint64_t nifti_data_end(std::span<const std::byte> header) {
 
 Result<scene::Volume> read_nifti(std::span<const std::byte> bytes, const std::string& name,
                                  std::span<const std::byte> image, NiftiInfo* info_out) {
-  const bool pair = is_pair(bytes);
+  const bool pair = nifti_is_pair(bytes);
   IFO_TRY(L, parse_header(bytes, name, pair ? image.size() : bytes.size()));
   const std::span<const std::byte> data = L.info.pair ? image : bytes;
   scene::Volume v = std::move(L.v);
@@ -230,8 +229,7 @@ Result<scene::Volume> read_nifti(std::span<const std::byte> header, const std::s
   IFO_TRY(L, parse_header(header, name, gzip ? std::nullopt : std::optional<uint64_t>(data->bytes().size())));
   if (info_out) *info_out = L.info;
   scene::Volume v = std::move(L.v);
-  if (!gzip && !L.swapped && L.rescale.identity() && L.offset % uint64_t(detail::sample_bytes(L.sample)) == 0 &&
-      (v.type != scene::VoxelType::F32 || L.sample == detail::Sample::F32)) {
+  if (!gzip && detail::usable_in_place(L.sample, L.swapped, L.rescale, L.offset)) {
     // The samples lie as the engine keeps them.
     v.mapped = data;
     v.mapped_offset = size_t(L.offset);

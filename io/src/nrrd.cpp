@@ -257,15 +257,15 @@ Result<scene::Volume> read_nrrd(const fs::path& file, ReadProgress* progress, st
     return input_error(fmt::format("{}: the header promises {} bytes from {} compressed bytes; the file is corrupt", name,
                                    bytes, available));
   const bool swap = (big_endian != (std::endian::native == std::endian::big)) && ti.bytes > 1;
-  const bool as_kept = !swap && ((!ti.is_float && !ti.is_signed && (ti.bytes == 1 || ti.bytes == 2)) ||
-                                 (ti.is_float && ti.bytes == 4));
-  // (a voxel must lie at a multiple of its size: the mapping starts on a page, and a misaligned
-  // float is undefined behaviour to load)
-  if (enc == "raw" && as_kept && map_above > 0 && bytes > map_above && data_offset % uint64_t(ti.bytes) == 0) {
+  const detail::Sample sample = ti.is_float ? (ti.bytes == 4 ? detail::Sample::F32 : detail::Sample::F64)
+                                : ti.bytes == 1 ? (ti.is_signed ? detail::Sample::I8 : detail::Sample::U8)
+                                : ti.bytes == 2 ? (ti.is_signed ? detail::Sample::I16 : detail::Sample::U16)
+                                                : (ti.is_signed ? detail::Sample::I32 : detail::Sample::U32);
+  v.type = detail::voxel_type_for(sample, {});
+  if (enc == "raw" && map_above > 0 && bytes > map_above && detail::usable_in_place(sample, swap, {}, data_offset)) {
     // The voxels as they lie in the file: mapped, no copy (their pages are read as they are used).
     d.close();
     IFO_TRY(mapping, MappedFile::open(data_path));
-    v.type = ti.is_float ? scene::VoxelType::F32 : ti.bytes == 1 ? scene::VoxelType::U8 : scene::VoxelType::U16;
     v.mapped = mapping;
     v.mapped_offset = size_t(data_offset);
     note_mapped(data_path, bytes, notes, progress);
@@ -275,11 +275,6 @@ Result<scene::Volume> read_nrrd(const fs::path& file, ReadProgress* progress, st
     // Too large to hold and not usable as it lies (gzip, the other byte order, a converted type):
     // decoded a slice at a time from the mapped data file into the cache, which is then mapped.
     d.close();
-    const detail::Sample sample = ti.is_float ? (ti.bytes == 4 ? detail::Sample::F32 : detail::Sample::F64)
-                                  : ti.bytes == 1 ? (ti.is_signed ? detail::Sample::I8 : detail::Sample::U8)
-                                  : ti.bytes == 2 ? (ti.is_signed ? detail::Sample::I16 : detail::Sample::U16)
-                                                  : (ti.is_signed ? detail::Sample::I32 : detail::Sample::U32);
-    v.type = detail::voxel_type_for(sample, {});
     IFO_TRY(mapping, MappedFile::open(data_path));
     std::shared_ptr<detail::ByteStream> stream;
     if (enc == "raw") {
@@ -314,30 +309,11 @@ Result<scene::Volume> read_nrrd(const fs::path& file, ReadProgress* progress, st
   if (swap)
     for (uint64_t i = 0; i < count; ++i) std::reverse(raw.begin() + i * ti.bytes, raw.begin() + (i + 1) * ti.bytes);
 
-  if (!ti.is_float && !ti.is_signed && ti.bytes == 1) {
-    v.type = scene::VoxelType::U8;
-    v.data = std::move(raw);
-  } else if (!ti.is_float && !ti.is_signed && ti.bytes == 2) {
-    v.type = scene::VoxelType::U16;
-    v.data = std::move(raw);
-  } else if (ti.is_float && ti.bytes == 4) {
-    v.type = scene::VoxelType::F32;  // float32 as stored: no conversion pass
-    v.data = std::move(raw);
+  if (detail::lies_as_kept(sample, false, {})) {
+    v.data = std::move(raw);  // (as stored, swapped above: no conversion pass)
   } else {
-    v.type = scene::VoxelType::F32;
     v.data.resize(count * 4);
-    auto* out = reinterpret_cast<float*>(v.data.data());
-    const std::byte* p = raw.data();
-    for (uint64_t i = 0; i < count; ++i, p += ti.bytes) {
-      double val = 0;
-      if (ti.is_float && ti.bytes == 4) { float x; std::memcpy(&x, p, 4); val = x; }
-      else if (ti.is_float) { double x; std::memcpy(&x, p, 8); val = x; }
-      else if (ti.bytes == 1) { int8_t x; std::memcpy(&x, p, 1); val = x; }
-      else if (ti.bytes == 2) { int16_t x; std::memcpy(&x, p, 2); val = x; }
-      else if (ti.is_signed) { int32_t x; std::memcpy(&x, p, 4); val = x; }
-      else { uint32_t x; std::memcpy(&x, p, 4); val = x; }
-      out[i] = float(val);
-    }
+    detail::decode_samples(v, 0, raw.data(), count, sample, false, {});
   }
   return v;
 }

@@ -94,9 +94,7 @@ Result<scene::Volume> parse_raw(const std::string& text, std::span<const std::by
                                    v.dims[1], v.dims[2], type, count * uint64_t(bytes)));
   const bool swap = (endian == "big") != (std::endian::native == std::endian::big);
   v.type = detail::voxel_type_for(sample, {});
-  const bool as_they_lie = !swap && (sample == detail::Sample::U8 || sample == detail::Sample::U16 || sample == detail::Sample::F32);
-  // (at a multiple of the voxel's size: a misaligned voxel is undefined behaviour to load)
-  if (mapping && as_they_lie && uint64_t(hb) % uint64_t(bytes) == 0) {
+  if (mapping && detail::usable_in_place(sample, swap, {}, uint64_t(hb))) {
     v.mapped = mapping;
     v.mapped_offset = size_t(hb);
     return v;

@@ -37,12 +37,22 @@ inline scene::VoxelType voxel_type_for(Sample s, const Rescale& r) {
   return scene::VoxelType::F32;
 }
 
+// Stored as the engine keeps it (uint8, uint16 or float32, native order, no rescale): one copy, or
+// none from a mapped file.
+inline bool lies_as_kept(Sample s, bool swap, const Rescale& r) {
+  return !swap && r.identity() && (s == Sample::U8 || s == Sample::U16 || s == Sample::F32);
+}
+// ... and at `offset` in a mapped file usable in place: a voxel at a multiple of its size (the
+// mapping starts on a page; a misaligned load is undefined behaviour).
+inline bool usable_in_place(Sample s, bool swap, const Rescale& r, uint64_t offset) {
+  return lies_as_kept(s, swap, r) && offset % uint64_t(sample_bytes(s)) == 0;
+}
+
 // Decodes `count` samples from `src` to `out`, voxels of `type` (which must be voxel_type_for(s, r)).
 inline void decode_samples_to(std::byte* out_bytes, scene::VoxelType type, const std::byte* src, uint64_t count, Sample s,
                               bool swap, const Rescale& r) {
   const int n = sample_bytes(s);
-  // Stored as the engine keeps it: one copy.
-  if (!swap && r.identity() && (type != scene::VoxelType::F32 || s == Sample::F32)) {
+  if (lies_as_kept(s, swap, r)) {
     std::memcpy(out_bytes, src, count * uint64_t(n));
     return;
   }

@@ -280,9 +280,8 @@ Result<scene::Volume> read_tiff(const std::shared_ptr<const MappedFile>& file, c
     if (++pages > 1000000) return input_error(fmt::format("{}: more than a million pages", name));
     uint16_t compression = COMPRESSION_NONE;
     TIFFGetFieldDefaulted(t, TIFFTAG_COMPRESSION, &compression);
-    const auto type = detail::voxel_type_for(f.sample, {});
-    contiguous = contiguous && compression == COMPRESSION_NONE && !TIFFIsTiled(t) && !TIFFIsByteSwapped(t) &&
-                 (type != scene::VoxelType::F32 || f.sample == detail::Sample::F32);
+    contiguous = contiguous && compression == COMPRESSION_NONE && !TIFFIsTiled(t) &&
+                 detail::lies_as_kept(f.sample, TIFFIsByteSwapped(t) != 0, {});
     if (contiguous) {
       uint64_t *offsets = nullptr, *counts = nullptr;
       const uint32_t strips = TIFFNumberOfStrips(t);
@@ -304,8 +303,7 @@ Result<scene::Volume> read_tiff(const std::shared_ptr<const MappedFile>& file, c
   v.dims = {int64_t(format.width), int64_t(format.height), pages};
   v.type = detail::voxel_type_for(format.sample, {});
   set_spacing(v, tags, size_t(pages), name);
-  // (at a multiple of the sample's size: a misaligned voxel is undefined behaviour to load)
-  if (contiguous && next <= file->bytes().size() && first % uint64_t(detail::sample_bytes(format.sample)) == 0) {
+  if (contiguous && next <= file->bytes().size() && detail::usable_in_place(format.sample, false, {}, first)) {
     v.mapped = file;
     v.mapped_offset = size_t(first);
     if (in_place) *in_place = true;

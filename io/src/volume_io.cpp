@@ -92,15 +92,10 @@ Result<ByteBuffer> read_all(const fs::path& file, ReadProgress* progress, bool c
 }
 std::string as_text(const ByteBuffer& b) { return std::string(reinterpret_cast<const char*>(b.data()), b.size()); }
 
-bool is_gzip(const ByteBuffer& b) {
+bool is_gzip(std::span<const std::byte> b) {
   return b.size() >= 2 && std::to_integer<uint8_t>(b[0]) == 0x1f && std::to_integer<uint8_t>(b[1]) == 0x8b;
 }
 
-bool nifti_is_pair(std::span<const std::byte> b) {
-  // "ni1" at 344 (NIfTI-1) or "ni2" at 4 (NIfTI-2).
-  return (b.size() >= 348 && std::memcmp(b.data() + 344, "ni1", 3) == 0) ||
-         (b.size() >= 540 && std::memcmp(b.data() + 4, "ni2", 3) == 0);
-}
 
 // A raw data file: mapped when larger than options.map_above (the volume then refers to the mapping
 // where its voxels can be used as they lie: read_raw), else read.
@@ -258,8 +253,7 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
   }
   // A gzip-compressed NIfTI file whose voxels would take more than map_above: inflated as it is
   // decoded, a slice at a time, into the cache (its header, at the stream's start, says how large).
-  if (options.map_above > 0 && std::to_integer<uint8_t>(std::byte(magic[0])) == 0x1f &&
-      std::to_integer<uint8_t>(std::byte(magic[1])) == 0x8b) {
+  if (options.map_above > 0 && is_gzip(std::as_bytes(std::span(magic, size_t(probe.gcount()))))) {
     IFO_TRY(mapping, MappedFile::open(file));
     std::vector<std::byte> head(540);
     bool readable = false;
@@ -322,8 +316,7 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
       if (const uint64_t img_size = fs::file_size(img, ec); !ec && options.map_above > 0 && img_size > options.map_above) {
         // A large .img: used in place or decoded through the cache, which it keys.
         IFO_TRY(img_map, MappedFile::open(img));
-        const auto b = img_map->bytes();
-        const bool gz = b.size() >= 2 && std::to_integer<uint8_t>(b[0]) == 0x1f && std::to_integer<uint8_t>(b[1]) == 0x8b;
+        const bool gz = is_gzip(img_map->bytes());
         const DecodeCache img_cache = [&](scene::Volume g, const SliceDecoder& d, const fs::path&) { return cache(std::move(g), d, img); };
         IFO_TRY(v, read_nifti(bytes, name, img_map, gz, img_cache, &ni));
         fi.nifti = ni;

@@ -28,6 +28,8 @@ struct NiftiInfo {
 
 // NIfTI-1 or -2 magic in a header of the right size (either byte order).
 bool looks_like_nifti(std::span<const std::byte> bytes);
+// "ni1" at 344 (NIfTI-1) or "ni2" at 4 (NIfTI-2): a .hdr whose data is a separate .img.
+bool nifti_is_pair(std::span<const std::byte> bytes);
 // Where the first volume's samples end in the data (the .nii, or the pair's .img), from the header
 // alone; 0 when the header is not a valid one (read_nifti then says why).
 uint64_t nifti_data_end(std::span<const std::byte> header);
