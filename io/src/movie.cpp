@@ -132,25 +132,20 @@ Status MovieWriter::add(const PngImage& img) {
   if (av_frame_make_writable(I.frame) < 0) return internal_error("a movie frame cannot be written");
   const int w = I.enc->width, h = I.enc->height;
   auto px = [&](int x, int y, int c) { return double(img.rgba[4 * (size_t(y) * size_t(img.width) + size_t(x)) + size_t(c)]) / 255.0; };
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      double yy, cb, cr;
-      rgb_to_ycbcr(px(x, y, 0), px(x, y, 1), px(x, y, 2), &yy, &cb, &cr);
-      I.frame->data[0][size_t(y) * size_t(I.frame->linesize[0]) + size_t(x)] = clamp8(yy);
-    }
-  // Chroma: the mean of each 2x2 block's.
-  for (int y = 0; y < h / 2; ++y)
-    for (int x = 0; x < w / 2; ++x) {
+  // Each 2x2 block once: its four luma values, and its chroma as their mean (the size is even).
+  for (int y = 0; y < h; y += 2)
+    for (int x = 0; x < w; x += 2) {
       double scb = 0, scr = 0;
       for (int dy = 0; dy < 2; ++dy)
         for (int dx = 0; dx < 2; ++dx) {
           double yy, cb, cr;
-          rgb_to_ycbcr(px(2 * x + dx, 2 * y + dy, 0), px(2 * x + dx, 2 * y + dy, 1), px(2 * x + dx, 2 * y + dy, 2), &yy, &cb, &cr);
+          rgb_to_ycbcr(px(x + dx, y + dy, 0), px(x + dx, y + dy, 1), px(x + dx, y + dy, 2), &yy, &cb, &cr);
+          I.frame->data[0][size_t(y + dy) * size_t(I.frame->linesize[0]) + size_t(x + dx)] = clamp8(yy);
           scb += cb;
           scr += cr;
         }
-      I.frame->data[1][size_t(y) * size_t(I.frame->linesize[1]) + size_t(x)] = clamp8(scb / 4);
-      I.frame->data[2][size_t(y) * size_t(I.frame->linesize[2]) + size_t(x)] = clamp8(scr / 4);
+      I.frame->data[1][size_t(y / 2) * size_t(I.frame->linesize[1]) + size_t(x / 2)] = clamp8(scb / 4);
+      I.frame->data[2][size_t(y / 2) * size_t(I.frame->linesize[2]) + size_t(x / 2)] = clamp8(scr / 4);
     }
   I.frame->pts = I.next_pts++;
   if (const int rc = avcodec_send_frame(I.enc, I.frame); rc < 0)

@@ -196,14 +196,15 @@ class Renderer {
       if (!kv.is_object()) throw PyError{fmt::format("params['{}']: a dict of the mode's parameters", name)};
       for (const auto& [k, v] : kv.items()) it->params[k] = v;
     }
-    // Checked, then the modes built again (the volume stays on the device).
-    for (const auto& m : modes) {
-      auto loaded = take(s.registry->load(m.name));
-      check(loaded->schema().validate(m.params, "params['" + m.name + "']"));
-    }
+    // The modes (and lenses) built again, the volume staying on the device; a change they refuse
+    // leaves the modes as they were.
+    auto before = std::move(s.scene.modes);
     s.scene.modes = modes;
-    s.renderer->clear_modes();
-    for (const auto& m : s.scene.modes) check(s.renderer->add_mode(*take(s.registry->load(m.name)), m.params.dump()));
+    if (Status st = ui::add_scene_modes(s); !st) {
+      s.scene.modes = std::move(before);
+      check(ui::add_scene_modes(s));
+      throw PyError{st.error().message};
+    }
   }
 
   std::unique_ptr<ui::Session> session_;

@@ -301,7 +301,10 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
   }
 
   // The volume.
-  int store_level = -1;  // an OME-Zarr store's own level read (--level), else -1
+  // An OME-Zarr store keeps its own levels: --level (or the viewer's preview) reads one of them, and
+  // no pyramid is built.
+  const bool store = !r.volume && !s.scene.volume.file.empty() && io::looks_like_zarr(s.scene.volume.file);
+  int store_level = 0;
   if (r.volume) {
     s.volume = r.volume;
     s.volume_label = r.volume_label.empty() ? "the volume given" : r.volume_label;
@@ -315,20 +318,10 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     ro.map_above = std::min(ro.map_above, host_budget);
     if (r.map_above_mb >= 0) ro.map_above = uint64_t(r.map_above_mb * 1048576.0);
     ro.time = r.time;
-    // An OME-Zarr store keeps its own levels: --level reads one of them (no pyramid is built).
-    if (io::looks_like_zarr(s.scene.volume.file) && r.level > 0) {
-      ro.level = r.level;
-      store_level = r.level;
-    } else if (io::looks_like_zarr(s.scene.volume.file) && r.level < 0) {
-      // The viewer's preview: the store's finest level of at most preview_mb, when its full
-      // resolution takes more than four times that (the store's own levels, none built).
-      const auto bytes = io::zarr_level_bytes(s.scene.volume.file);
-      const double most = r.preview_mb * 1048576.0;
-      int k = 0;
-      if (!bytes.empty() && double(bytes[0]) > 4 * most)
-        while (k + 1 < int(bytes.size()) && double(bytes[size_t(k)]) > most) ++k;
-      if (k > 0) ro.level = store_level = k;
-    }
+    if (store)
+      ro.level = store_level = r.level >= 0 ? r.level
+                                            : scene::preview_level(io::zarr_level_bytes(s.scene.volume.file),
+                                                                   uint64_t(r.preview_mb * 1048576.0));
     // A split render maps what it can, so that each process reads only its slab's pages; a file
     // that must be decoded into the cache first is decoded by process 0 alone, the others waiting
     // and then mapping its cache.
@@ -358,16 +351,18 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     s.volume_label = pd[0] > 0 ? fmt::format("phantom {} {}x{}x{}", s.scene.volume.phantom, pd[0], pd[1], pd[2])
                                : fmt::format("phantom {} {}", s.scene.volume.phantom, s.scene.volume.phantom_size);
   }
-  int level = store_level >= 0 ? 0 : r.level;  // (a store's own level is read as it is)
-  if (store_level < 0 && level < 0 && r.volume == nullptr && io::looks_like_zarr(s.scene.volume.file)) level = 0;
+  int level = store ? 0 : r.level;  // (a store's own level is read as it is)
   if (level < 0) {
-    const double bytes = double(s.volume->voxel_count() * scene::voxel_type_size(s.volume->type)), most = r.preview_mb * 1048576.0;
-    level = 0;
-    if (bytes > 4 * most)
-      while (level + 1 < scene::level_count(s.volume->dims) && bytes / std::pow(8.0, level) > most) ++level;
+    // The viewer's preview: each pyramid level's bytes, down to the coarsest bench --levels shows.
+    std::vector<uint64_t> bytes;
+    for (int k = 0; k < scene::level_count(s.volume->dims); ++k) {
+      const auto d = scene::level_dims(s.volume->dims, k);
+      bytes.push_back(uint64_t(d[0]) * uint64_t(d[1]) * uint64_t(d[2]) * scene::voxel_type_size(s.volume->type));
+    }
+    level = scene::preview_level(bytes, uint64_t(r.preview_mb * 1048576.0));
   }
-  s.level = store_level >= 0 ? store_level : level;
-  if (store_level >= 0)
+  s.level = store ? store_level : level;
+  if (store && store_level > 0)
     spdlog::info("{}: the store's own level {}, {}x{}x{} voxels (its own statistics and medium)", s.volume_label, store_level,
                  s.volume->dims[0], s.volume->dims[1], s.volume->dims[2]);
   if (level != 0) {
@@ -375,9 +370,11 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     if (split) return input_error("--level: a split render renders full resolution only");
     std::vector<std::string> notes;
     const auto full = s.volume->dims;
-    IFO_TRY(full_stats, io::full_resolution_stats(r.volume ? std::string() : s.scene.volume.file, *s.volume, io::default_cache_dir(), &notes));
+    // (a volume given in memory has no file to key a cache: its levels are made in memory)
+    const std::filesystem::path source = r.volume ? std::filesystem::path() : std::filesystem::path(s.scene.volume.file);
+    IFO_TRY(full_stats, io::full_resolution_stats(source, *s.volume, io::default_cache_dir(), &notes));
     s.full_resolution = Session::FullResolution{s.volume->min_spacing(), full_stats, scene::estimate_medium(*s.volume, full_stats)};
-    IFO_TRY(coarse, io::volume_level(r.volume ? std::string() : s.scene.volume.file, *s.volume, level, io::default_cache_dir(), &notes));
+    IFO_TRY(coarse, io::volume_level(source, *s.volume, level, io::default_cache_dir(), &notes));
     for (const auto& n : notes) spdlog::info("{}: level {}: {}", s.volume_label, level, n);
     s.volume = std::make_shared<scene::Volume>(std::move(coarse));
     spdlog::info("{}: level {} of the pyramid, {}x{}x{} voxels of {:.4g}x{:.4g}x{:.4g} {} (full resolution {}x{}x{})",
@@ -430,6 +427,28 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
   s.frame.background = s.scene.background;
   apply_camera(s, 0.0);
   return s;
+}
+
+Status add_scene_modes(Session& s) {
+  s.renderer->clear_modes();
+  s.mode_instances.clear();
+  for (const auto& m : s.scene.modes) {
+    IFO_TRY(loaded, s.registry->load(m.name));
+    IFO_TRY_STATUS(loaded->schema().validate(m.params, "$.modes." + m.name));
+    IFO_TRY_STATUS(s.renderer->add_mode(*loaded, m.params.dump()));
+    s.mode_instances.push_back(m.name);
+  }
+  // Each lens is an instance of its mode, ray-cast only inside its region.
+  for (size_t k = 0; k < s.scene.lenses.size(); ++k) {
+    const auto& l = s.scene.lenses[k];
+    IFO_TRY(loaded, s.registry->load(l.mode));
+    IFO_TRY_STATUS(loaded->schema().validate(l.params, fmt::format("$.lenses[{}].params", k)));
+    const IfoRegion region = l.circle ? render::circle_region(l.cx, l.cy, l.r, l.feather, s.frame.width, s.frame.height)
+                                      : render::rect_region(l.x, l.y, l.w, l.h, l.feather);
+    auto st = s.renderer->add_mode(*loaded, l.params.dump(), region);
+    if (!st) return input_error(fmt::format("$.lenses[{}]: {}", k, st.error().message));
+  }
+  return Ok{};
 }
 
 Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r, std::unique_ptr<gpu::Context> given_ctx) {
@@ -545,22 +564,7 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
   IFO_TRY_STATUS(procs.agree(s.renderer->set_volume(s.volume, s.stats)));
   s.renderer->set_transfer_function(s.scene.transfer_function);
   s.renderer->set_index_map(s.index_map);
-  for (const auto& m : s.scene.modes) {
-    IFO_TRY(loaded, s.registry->load(m.name));
-    IFO_TRY_STATUS(loaded->schema().validate(m.params, "$.modes." + m.name));
-    IFO_TRY_STATUS(s.renderer->add_mode(*loaded, m.params.dump()));
-    s.mode_instances.push_back(m.name);
-  }
-  // Each lens is an instance of its mode, ray-cast only inside its region.
-  for (size_t k = 0; k < s.scene.lenses.size(); ++k) {
-    const auto& l = s.scene.lenses[k];
-    IFO_TRY(loaded, s.registry->load(l.mode));
-    IFO_TRY_STATUS(loaded->schema().validate(l.params, fmt::format("$.lenses[{}].params", k)));
-    const IfoRegion region = l.circle ? render::circle_region(l.cx, l.cy, l.r, l.feather, s.frame.width, s.frame.height)
-                                      : render::rect_region(l.x, l.y, l.w, l.h, l.feather);
-    auto st = s.renderer->add_mode(*loaded, l.params.dump(), region);
-    if (!st) return input_error(fmt::format("$.lenses[{}]: {}", k, st.error().message));
-  }
+  IFO_TRY_STATUS(add_scene_modes(s));
   s.context = s.scene.context.empty() ? s.scene.modes.front().name : s.scene.context;
   s.framed.reset();
   if (s.scene.camera.view.empty() && s.scene.camera.fit == "occupied") {

@@ -24,7 +24,6 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
-#include <cmath>
 #include <future>
 
 #include <malloc.h>

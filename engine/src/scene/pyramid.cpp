@@ -22,6 +22,13 @@ int level_count(std::array<int64_t, 3> dims, int64_t coarsest_edge) {
   return levels;
 }
 
+int preview_level(const std::vector<uint64_t>& level_bytes, uint64_t most) {
+  int k = 0;
+  if (!level_bytes.empty() && level_bytes[0] > 4 * most)
+    while (k + 1 < int(level_bytes.size()) && level_bytes[size_t(k)] > most) ++k;
+  return k;
+}
+
 Volume coarser_geometry(const Volume& fine) {
   Volume c;
   c.dims = level_dims(fine.dims, 1);

@@ -10,6 +10,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include <interfero/scene/volume.hpp>
 
@@ -18,6 +19,10 @@ namespace interfero::scene {
 std::array<int64_t, 3> level_dims(std::array<int64_t, 3> dims, int level);
 // The levels there are: down to where no axis has more than `coarsest_edge` voxels (at least 1).
 int level_count(std::array<int64_t, 3> dims, int64_t coarsest_edge = 32);
+
+// The preview's level: the finest whose voxels take at most `most` bytes, when level 0 takes more
+// than four times that; else 0. `level_bytes`: each level's, finest first.
+int preview_level(const std::vector<uint64_t>& level_bytes, uint64_t most);
 
 // The next coarser level's geometry and type, no voxels.
 Volume coarser_geometry(const Volume& fine);

@@ -167,6 +167,10 @@ Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r, std
 // given), loads the modes and uploads the volume.
 Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress = nullptr);
 Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r, std::unique_ptr<gpu::Context> ctx);
+// The scene's modes and its lenses (each an instance of its mode in its region), checked against
+// their schemas, as the renderer's modes (those it had are cleared first): what start_session does,
+// and what an edit of the modes' parameters does again (the Python module).
+Status add_scene_modes(Session& s);
 // The scene's PNG auto-contrast (png.auto_contrast): each image's display range becomes the
 // percentiles of the luminance (Rec. 709 weights on the linear values) over its region's rectangle.
 // The EXR's values stay linear; the range chosen is logged and written to both files' metadata.
