@@ -1,6 +1,7 @@
 // Zarr v2 and OME-Zarr (NGFF 0.4) stores (io/zarr.hpp), written here by hand as the format says:
 // the metadata JSON, chunks uncompressed or zlib/gzip, C and F order, both dimension separators,
-// missing chunks, a 5-D multiscale store; each broken one is one clear error.
+// missing chunks, a 5-D multiscale store, the decode cache's row-at-a-time path; each broken one is
+// one clear error. Stores with blosc and zstd chunks come from python3-zarr (tests/python).
 #include "test_support.hpp"
 
 #include <interfero/io/volume_io.hpp>
@@ -8,6 +9,7 @@
 
 #include <zlib.h>
 
+#include <cmath>
 #include <cstring>
 #include <fstream>
 
@@ -195,7 +197,7 @@ TEST_CASE("Zarr: broken stores are one clear error", "[zarr]") {
   err("notjson", "{shape", "not JSON");
   err("v3", R"({"zarr_format": 3})", "zarr_format must be 2");
   err("dtype", ok_head + R"("dtype": "<c8", "compressor": null, "fill_value": 0})", "dtype '<c8'");
-  err("blosc", ok_head + R"("dtype": "<u2", "compressor": {"id": "blosc"}, "fill_value": 0})", "'blosc' is not supported");
+  err("lz4", ok_head + R"("dtype": "<u2", "compressor": {"id": "lz4"}, "fill_value": 0})", "the compressor 'lz4' is not one");
   err("shape", R"({"zarr_format": 2, "shape": [0, 2, 2], "chunks": [1, 1, 1], "dtype": "<u2"})", "not a size");
   err("nullfill", ok_head + R"("dtype": "<u2", "compressor": null, "fill_value": null})", "missing and the fill value is null");
   // A chunk of the wrong size, and a corrupt zlib chunk.
@@ -216,6 +218,14 @@ TEST_CASE("Zarr: broken stores are one clear error", "[zarr]") {
     auto v = io::open_volume(store);
     REQUIRE_FALSE(v.ok());
     CHECK_THAT(v.error().message, Catch::Contains("chunk 0.0.0"));
+    // The same bytes as a blosc and as a zstd chunk: neither decoder is handed a frame it would trust.
+    for (const char* id : {"blosc", "zstd"}) {
+      std::ofstream(store / ".zarray") << ok_head + R"("dtype": "<u2", "compressor": {"id": ")" + id + R"("}, "fill_value": 0})";
+      auto w = io::open_volume(store);
+      INFO(id);
+      REQUIRE_FALSE(w.ok());
+      CHECK_THAT(w.error().message, Catch::Contains("chunk 0.0.0"));
+    }
   }
   // A group without multiscales, and a dataset path that leaves the store.
   {
@@ -230,4 +240,75 @@ TEST_CASE("Zarr: broken stores are one clear error", "[zarr]") {
     REQUIRE_FALSE(w.ok());
     CHECK_THAT(w.error().message, Catch::Contains("leaves the store"));
   }
+}
+
+TEST_CASE("Zarr: a selection above the budget is decoded a row of chunks at a time into the cache, which a rewritten chunk renews",
+          "[zarr]") {
+  const fs::path dir = test::scratch_dir("zarr_cache");
+  const fs::path store = dir / "big.zarr";
+  // [z, y, x] = 11 x 6 x 7 in chunks of 4 x 4 x 3 (rows of 4, 4 and 3 slices); chunk 1.0.2 missing.
+  write_array(store, {11, 6, 7}, {4, 4, 3}, false, ".", "zlib", false, "1.0.2", "9");
+  io::VolumeReadOptions memory;
+  memory.map_above = 0;
+  auto in_memory = io::open_volume(store, nullptr, nullptr, memory);
+  REQUIRE(in_memory.ok());
+  CHECK(!in_memory->mapped);
+  io::VolumeReadOptions budget;
+  budget.map_above = 256;  // bytes: the volume's 924 are more
+  budget.cache_dir = dir / "cache";
+  io::VolumeFileInfo first;
+  auto cached = io::open_volume(store, &first, nullptr, budget);
+  REQUIRE(cached.ok());
+  CHECK(cached->mapped);
+  CHECK(cached->data.empty());
+  REQUIRE(cached->voxels().size() == in_memory->voxels().size());
+  CHECK(std::memcmp(cached->voxels().data(), in_memory->voxels().data(), in_memory->voxels().size()) == 0);
+  CHECK(cached->value(uint64_t((5 * 6 + 1) * 7 + 6)) == 9);  // (z 5, y 1, x 6: the missing chunk)
+  CHECK_THAT(first.notes.front(), Catch::Contains("chunks read a row at a time, 1 missing"));
+  io::VolumeFileInfo second;
+  REQUIRE(io::open_volume(store, &second, nullptr, budget).ok());
+  CHECK_THAT(second.notes.back(), Catch::Contains("mapped from its decode cache"));
+  // A chunk rewritten (the missing one written now): decoded again, and its values are there.
+  std::vector<uint8_t> raw(4 * 4 * 3 * 2, 0);
+  for (size_t i = 0; i < raw.size(); i += 2) raw[i] = 42;
+  write_bytes(store / "1.0.2", compress(raw, false));
+  io::VolumeFileInfo third;
+  auto renewed = io::open_volume(store, &third, nullptr, budget);
+  REQUIRE(renewed.ok());
+  CHECK_THAT(third.notes.back(), Catch::Contains("decoded once into"));
+  CHECK(renewed->value(uint64_t((5 * 6 + 1) * 7 + 6)) == 42);
+  // A broken chunk met on the way stops the decode with its error and leaves no cache behind.
+  write_bytes(store / "2.1.0", {1, 2, 3});
+  auto broken = io::open_volume(store, nullptr, nullptr, budget);
+  REQUIRE(!broken.ok());
+  CHECK_THAT(broken.error().message, Catch::Contains("chunk 2.1.0"));
+  size_t parts = 0;
+  for (const auto& e : fs::directory_iterator(dir / "cache")) parts += e.path().string().find(".part") != std::string::npos;
+  CHECK(parts == 0);
+}
+
+TEST_CASE("Zarr: a fill value must fit the dtype", "[zarr]") {
+  const fs::path dir = test::scratch_dir("zarr_fill");
+  auto with_fill = [&](const std::string& name, const std::string& dtype, const std::string& fill) {
+    const fs::path store = dir / name;
+    fs::create_directories(store);
+    std::ofstream(store / ".zarray") << R"({"zarr_format": 2, "shape": [2, 2, 2], "chunks": [2, 2, 2], "dtype": ")" << dtype
+                                     << R"(", "compressor": null, "fill_value": )" << fill << "}";
+    return io::open_volume(store);
+  };
+  auto neg = with_fill("neg_u1", "|u1", "-1");
+  REQUIRE(!neg.ok());
+  CHECK_THAT(neg.error().message, Catch::Contains("fill_value -1 does not fit the array's integer dtype"));
+  CHECK(!with_fill("big_i2", "<i2", "40000").ok());
+  CHECK(!with_fill("half_u2", "<u2", "1.5").ok());
+  CHECK(!with_fill("nan_u2", "<u2", "\"NaN\"").ok());
+  auto nan = with_fill("nan_f4", "<f4", "\"NaN\"");
+  REQUIRE(nan.ok());
+  CHECK(std::isnan(nan->value(3)));
+  auto top = with_fill("top_u8", "<u8", "18446744073709551615");
+  REQUIRE(top.ok());
+  CHECK(top->value(0) == float(18446744073709551615.0));
+  auto low = with_fill("low_i2", "<i2", "-32768");
+  REQUIRE(low.ok());
+  CHECK(low->value(7) == -32768);
 }

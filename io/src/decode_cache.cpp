@@ -21,12 +21,10 @@ fs::path default_cache_dir() {
   return fs::path("/tmp/interfero-cache");
 }
 
-namespace {
-uint64_t fnv1a(const std::string& s, uint64_t h = 1469598103934665603ull) {
+uint64_t cache_hash(std::string_view s, uint64_t h) {
   for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
   return h;
 }
-}  // namespace
 
 fs::path cache_path(const fs::path& source, const scene::Volume& v, const fs::path& cache_dir, const std::string& tag,
                     const std::string& suffix) {
@@ -34,7 +32,7 @@ fs::path cache_path(const fs::path& source, const scene::Volume& v, const fs::pa
   const fs::path abs = fs::absolute(source, ec);
   const auto size = fs::file_size(source, ec);
   const auto mtime = fs::last_write_time(source, ec).time_since_epoch().count();
-  const uint64_t key = fnv1a(fmt::format("{}|{}|{}|{}x{}x{}|{}|{}", abs.string(), size, mtime, v.dims[0], v.dims[1],
+  const uint64_t key = cache_hash(fmt::format("{}|{}|{}|{}x{}x{}|{}|{}", abs.string(), size, mtime, v.dims[0], v.dims[1],
                                          v.dims[2], scene::voxel_type_name(v.type), tag));
   return cache_dir / fmt::format("{}-{:016x}{}{}{}", source.filename().string(), key, tag.empty() ? "" : ".", tag, suffix);
 }

@@ -188,7 +188,7 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
   VolumeFileInfo& fi = info ? *info : local;
   if (fs::is_directory(file, ec) && looks_like_zarr(file)) {
     ZarrInfo zi;
-    auto v = read_zarr(file, options.level, options.time, options.channel, &zi);
+    auto v = read_zarr(file, options, &zi);
     if (v) {
       fi.format = zi.ome ? "OME-Zarr" : "Zarr";
       fi.notes = zi.notes;

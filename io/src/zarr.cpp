@@ -1,10 +1,12 @@
 #include <interfero/io/zarr.hpp>
 
+#include <interfero/io/decode_cache.hpp>
 #include <interfero/io/volume_io.hpp>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -12,6 +14,7 @@
 #include <sstream>
 
 #include "samples.hpp"
+#include "zarr_rows.hpp"
 
 namespace fs = std::filesystem;
 
@@ -35,16 +38,58 @@ Result<json> read_json(const fs::path& file, const std::string& what) {
   return j;
 }
 
-struct ArrayMeta {
-  std::vector<int64_t> shape, chunks;
-  detail::Sample sample = detail::Sample::U8;
-  bool swap = false;
-  bool fortran = false;
-  std::string compressor = "none";
-  std::string separator = ".";
-  bool has_fill = false;
-  double fill = 0;
-};
+using detail::ArrayMeta;
+using detail::ChunkRows;
+
+// The fill value as one sample of the array's dtype in native order: an integer dtype's must be
+// a whole number it holds (a fill that does not fit is an error, not a wrapped value); a float
+// dtype's may be "NaN", "Infinity" or "-Infinity" as the spec writes them.
+Result<std::array<std::byte, 8>> fill_sample(const json& f, detail::Sample s, const std::string& name) {
+  using S = detail::Sample;
+  std::array<std::byte, 8> out{};
+  const bool is_float = s == S::F32 || s == S::F64;
+  double d = 0;
+  if (f.is_number()) d = f.get<double>();
+  else if (is_float && f == "NaN") d = std::numeric_limits<double>::quiet_NaN();
+  else if (is_float && f == "Infinity") d = std::numeric_limits<double>::infinity();
+  else if (is_float && f == "-Infinity") d = -std::numeric_limits<double>::infinity();
+  else return input_error(fmt::format("{}: fill_value {} is not a number of the array's dtype", name, f.dump()));
+  auto put = [&]<class T>(T x) { std::memcpy(out.data(), &x, sizeof x); };
+  if (s == S::F32) put(float(d));
+  else if (s == S::F64) put(d);
+  else {
+    // (the exact integer where JSON has one: 2^64 - 1 is not a double)
+    const bool whole = f.is_number_integer() || (std::isfinite(d) && d == std::floor(d));
+    auto fits = [&]<class T>(T) {
+      if (f.is_number_unsigned()) return f.get<uint64_t>() <= uint64_t(std::numeric_limits<T>::max());
+      if (f.is_number_integer()) {
+        const int64_t x = f.get<int64_t>();
+        return x >= int64_t(std::numeric_limits<T>::min()) && (x < 0 || uint64_t(x) <= uint64_t(std::numeric_limits<T>::max()));
+      }
+      // (max + 1 is a power of two, exact in double)
+      return d >= double(std::numeric_limits<T>::min()) && d < double(std::numeric_limits<T>::max()) + 1.0;
+    };
+    auto whole_as = [&]<class T>(T) -> T {
+      if (f.is_number_unsigned()) return T(f.get<uint64_t>());
+      if (f.is_number_integer()) return T(f.get<int64_t>());
+      return T(d);
+    };
+    bool ok = whole;
+    switch (s) {
+      case S::U8: ok = ok && fits(uint8_t{}); if (ok) put(whole_as(uint8_t{})); break;
+      case S::I8: ok = ok && fits(int8_t{}); if (ok) put(whole_as(int8_t{})); break;
+      case S::U16: ok = ok && fits(uint16_t{}); if (ok) put(whole_as(uint16_t{})); break;
+      case S::I16: ok = ok && fits(int16_t{}); if (ok) put(whole_as(int16_t{})); break;
+      case S::U32: ok = ok && fits(uint32_t{}); if (ok) put(whole_as(uint32_t{})); break;
+      case S::I32: ok = ok && fits(int32_t{}); if (ok) put(whole_as(int32_t{})); break;
+      case S::U64: ok = ok && fits(uint64_t{}); if (ok) put(whole_as(uint64_t{})); break;
+      case S::I64: ok = ok && fits(int64_t{}); if (ok) put(whole_as(int64_t{})); break;
+      default: break;
+    }
+    if (!ok) return input_error(fmt::format("{}: fill_value {} does not fit the array's integer dtype", name, f.dump()));
+  }
+  return out;
+}
 
 Result<ArrayMeta> parse_zarray(const fs::path& file) {
   const std::string name = file.string();
@@ -68,7 +113,6 @@ Result<ArrayMeta> parse_zarray(const fs::path& file) {
     return input_error(fmt::format("{}: 'chunks' has {} sizes for a {}-D shape", name, m.chunks.size(), m.shape.size()));
   uint64_t chunk_voxels = 1;
   for (auto c : m.chunks) chunk_voxels *= uint64_t(c);
-  if (chunk_voxels > (uint64_t(1) << 31)) return input_error(fmt::format("{}: chunks of {} values are too large", name, chunk_voxels));
   if (!j.contains("dtype") || !j["dtype"].is_string()) return input_error(fmt::format("{}: no 'dtype' string", name));
   const std::string dt = j["dtype"].get<std::string>();
   using S = detail::Sample;
@@ -82,6 +126,9 @@ Result<ArrayMeta> parse_zarray(const fs::path& file) {
   if (!known)
     return input_error(fmt::format("{}: dtype '{}' is not one Interfero reads (u1 i1 u2 i2 u4 i4 u8 i8 f4 f8, with < > or |)",
                                    name, dt));
+  // (real chunks are a few MiB; one is decoded whole at a time)
+  if (chunk_voxels * uint64_t(detail::sample_bytes(m.sample)) > (uint64_t(1) << 30))
+    return input_error(fmt::format("{}: chunks of {} values of {} are more than 1 GiB", name, chunk_voxels, dt));
   m.swap = detail::sample_bytes(m.sample) > 1 && ((dt[0] == '>') != (std::endian::native == std::endian::big)) && dt[0] != '|';
   if (j.contains("order")) {
     if (j["order"] == "F") m.fortran = true;
@@ -89,13 +136,9 @@ Result<ArrayMeta> parse_zarray(const fs::path& file) {
   }
   if (j.contains("filters") && !j["filters"].is_null() && !(j["filters"].is_array() && j["filters"].empty()))
     return input_error(fmt::format("{}: filters {} are not supported", name, j["filters"].dump()));
-  if (j.contains("compressor") && !j["compressor"].is_null()) {
-    const auto& c = j["compressor"];
-    if (!c.is_object() || !c.contains("id") || !c["id"].is_string())
-      return input_error(fmt::format("{}: the compressor {} has no 'id'", name, c.dump()));
-    m.compressor = c["id"].get<std::string>();
-    if (m.compressor != "zlib" && m.compressor != "gzip")
-      return input_error(fmt::format("{}: the compressor '{}' is not supported yet (none, zlib, gzip)", name, m.compressor));
+  if (j.contains("compressor")) {
+    IFO_TRY(c, detail::parse_zarr_compressor(j["compressor"], name));
+    m.compressor = std::move(c);
   }
   if (j.contains("dimension_separator")) {
     if (j["dimension_separator"] != "." && j["dimension_separator"] != "/")
@@ -103,13 +146,9 @@ Result<ArrayMeta> parse_zarray(const fs::path& file) {
     m.separator = j["dimension_separator"].get<std::string>();
   }
   if (j.contains("fill_value") && !j["fill_value"].is_null()) {
-    const auto& f = j["fill_value"];
+    IFO_TRY(f, fill_sample(j["fill_value"], m.sample, name));
+    m.fill = f;
     m.has_fill = true;
-    if (f.is_number()) m.fill = f.get<double>();
-    else if (f == "NaN") m.fill = std::numeric_limits<double>::quiet_NaN();
-    else if (f == "Infinity") m.fill = std::numeric_limits<double>::infinity();
-    else if (f == "-Infinity") m.fill = -std::numeric_limits<double>::infinity();
-    else return input_error(fmt::format("{}: fill_value {} is not a number", name, f.dump()));
   }
   return m;
 }
@@ -121,23 +160,6 @@ std::string unit_of(const std::string& u) {
   if (u == "angstrom") return "angstrom";
   if (u == "meter") return "m";
   return u.empty() ? "unit" : u;
-}
-
-// One value to the volume's type at voxel index i.
-void store(scene::Volume& v, uint64_t i, double value) {
-  switch (v.type) {
-    case scene::VoxelType::U8: v.data[i] = std::byte(uint8_t(value)); break;
-    case scene::VoxelType::U16: {
-      const uint16_t x = uint16_t(value);
-      std::memcpy(v.data.data() + 2 * i, &x, 2);
-      break;
-    }
-    case scene::VoxelType::F32: {
-      const float x = float(value);
-      std::memcpy(v.data.data() + 4 * i, &x, 4);
-      break;
-    }
-  }
 }
 
 }  // namespace
@@ -175,7 +197,8 @@ bool looks_like_zarr(const fs::path& dir) {
   return fs::is_regular_file(dir / ".zarray", ec) || fs::is_regular_file(dir / ".zattrs", ec);
 }
 
-Result<scene::Volume> read_zarr(const fs::path& dir, int level, int time, int channel, ZarrInfo* info_out) {
+Result<scene::Volume> read_zarr(const fs::path& dir, const VolumeReadOptions& options, ZarrInfo* info_out) {
+  const int level = options.level, time = options.time, channel = options.channel;
   const std::string name = dir.string();
   ZarrInfo info;
   fs::path array_dir = dir;
@@ -260,94 +283,50 @@ Result<scene::Volume> read_zarr(const fs::path& dir, int level, int time, int ch
     v.spacing = {scale[size_t(ax_x)], scale[size_t(ax_y)], ax_z >= 0 ? scale[size_t(ax_z)] : scale[size_t(ax_x)]};
     v.unit = unit_of(unit);
   }
-  // Missing chunks may make a large volume of fill from a small store: bounded by this machine.
+  ChunkRows rows(m, array_dir, name, ax_x, ax_y, ax_z, ax_t, ax_c, t_index, c_index, v);
   const uint64_t bytes = v.voxel_count() * scene::voxel_type_size(v.type);
+  info.compressor = m.compressor.label;
+  const std::string what = info.ome ? fmt::format("OME-Zarr level {} of {}", info.level, info.levels) : "a Zarr array";
+  if (options.map_above > 0 && bytes > options.map_above) {
+    // Larger than the budget: decoded one row of chunks (a chunk's depth of slices) at a time into
+    // the decode cache and mapped from there (io/decode_cache.hpp), so memory holds one row, and the
+    // next open maps the cache at once. The cache is keyed by the `.zarray` and by every chunk's
+    // name, size and modification time of the selection (a rewritten chunk is decoded again).
+    IFO_TRY(key, rows.fingerprint());
+    const fs::path cache_dir = options.cache_dir.empty() ? default_cache_dir() : options.cache_dir;
+    const std::string tag = fmt::format("t{}c{}.{:016x}", t_index, c_index, key);
+    std::vector<std::byte> row;
+    const uint64_t slice = uint64_t(v.dims[0]) * uint64_t(v.dims[1]) * scene::voxel_type_size(v.type);
+    const SliceDecoder decode = [&](int64_t z, std::byte* out) -> Status {
+      const int64_t depth = rows.depth();
+      if (z % depth == 0) {
+        row.resize(size_t(slice * uint64_t(std::min<int64_t>(depth, v.dims[2] - z))));
+        IFO_TRY_STATUS(rows.decode(z / depth, row));
+      }
+      std::memcpy(out, row.data() + uint64_t(z % depth) * slice, slice);
+      return Ok{};
+    };
+    scene::Volume geometry = v;
+    IFO_TRY(mapped, decode_through_cache(array_dir / ".zarray", std::move(geometry), decode, cache_dir, &info.notes, tag));
+    info.notes.insert(info.notes.begin(),
+                      rows.read + rows.missing > 0
+                          ? fmt::format("{}: {:.0f} MiB of voxels, {} chunks read a row at a time, {} missing (the fill value), {}",
+                                        what, double(bytes) / (1 << 20), rows.read, rows.missing, info.compressor)
+                          : fmt::format("{}: {:.0f} MiB of voxels, {}", what, double(bytes) / (1 << 20), info.compressor));
+    if (info_out) *info_out = info;
+    return mapped;
+  }
+  // (missing chunks may make a large volume of fill from a small store: bounded by this machine)
   if (bytes > 2 * VolumeReadOptions::default_map_above())
-    return input_error(fmt::format("{}: {:.0f} MB of voxels is more than this machine's memory (Zarr stores are read "
-                                   "whole for now)",
-                                   name, double(bytes) / 1e6));
+    return input_error(fmt::format("{}: {:.0f} MB of voxels is more than this machine's memory", name, double(bytes) / 1e6));
   v.data.resize(bytes);
-  if (m.has_fill) {
-    for (uint64_t i = 0; i < v.voxel_count(); ++i) store(v, i, m.fill);
+  const uint64_t slice = uint64_t(v.dims[0]) * uint64_t(v.dims[1]) * scene::voxel_type_size(v.type);
+  for (int64_t r = 0; r * rows.depth() < v.dims[2]; ++r) {
+    const uint64_t first = uint64_t(r * rows.depth()), count = uint64_t(std::min<int64_t>(rows.depth(), v.dims[2] - int64_t(first)));
+    IFO_TRY_STATUS(rows.decode(r, std::span(v.data.data() + first * slice, count * slice)));
   }
-  // Every chunk that holds the selected t and c: decoded, its values placed.
-  const int sb = detail::sample_bytes(m.sample);
-  uint64_t chunk_voxels = 1;
-  for (auto c : m.chunks) chunk_voxels *= uint64_t(c);
-  const uint64_t chunk_bytes = chunk_voxels * uint64_t(sb);
-  std::vector<int64_t> grid(nd), first(nd), last(nd);
-  for (size_t a = 0; a < nd; ++a) {
-    grid[a] = (m.shape[a] + m.chunks[a] - 1) / m.chunks[a];
-    first[a] = 0;
-    last[a] = grid[a] - 1;
-  }
-  if (ax_t >= 0) first[size_t(ax_t)] = last[size_t(ax_t)] = t_index / m.chunks[size_t(ax_t)];
-  if (ax_c >= 0) first[size_t(ax_c)] = last[size_t(ax_c)] = c_index / m.chunks[size_t(ax_c)];
-  std::vector<int64_t> at = first;
-  size_t missing = 0, read = 0;
-  std::vector<std::byte> decoded(chunk_bytes);
-  std::vector<int64_t> e(nd);
-  for (;;) {
-    std::string key;
-    for (size_t a = 0; a < nd; ++a) key += (a ? m.separator : "") + std::to_string(at[a]);
-    const fs::path chunk = array_dir / key;
-    if (fs::is_regular_file(chunk, ec)) {
-      std::ifstream f(chunk, std::ios::binary);
-      std::vector<char> raw((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-      const std::span<const std::byte> in(reinterpret_cast<const std::byte*>(raw.data()), raw.size());
-      if (m.compressor == "none") {
-        if (raw.size() != chunk_bytes)
-          return input_error(fmt::format("{}: chunk {} holds {} bytes where {} are needed", name, key, raw.size(), chunk_bytes));
-        std::memcpy(decoded.data(), raw.data(), chunk_bytes);
-      } else {
-        IFO_TRY(plain, inflate_bounded(in, chunk_bytes + 1, fmt::format("{}: chunk {}", name, key), false));
-        if (plain.size() != chunk_bytes)
-          return input_error(fmt::format("{}: chunk {} decodes to {} bytes where {} are needed", name, key, plain.size(), chunk_bytes));
-        std::memcpy(decoded.data(), plain.data(), chunk_bytes);
-      }
-      ++read;
-      // Each of the chunk's values inside the array and on the selected t and c.
-      for (uint64_t k = 0; k < chunk_voxels; ++k) {
-        uint64_t rest = k;
-        // C order: the last index fastest; F order: the first.
-        for (size_t s = 0; s < nd; ++s) {
-          const size_t a = m.fortran ? s : nd - 1 - s;
-          e[a] = int64_t(rest % uint64_t(m.chunks[a]));
-          rest /= uint64_t(m.chunks[a]);
-        }
-        bool inside = true;
-        int64_t g[5] = {};
-        for (size_t a = 0; a < nd && inside; ++a) {
-          g[a] = at[a] * m.chunks[a] + e[a];
-          inside = g[a] < m.shape[a];
-        }
-        if (!inside || (ax_t >= 0 && g[ax_t] != t_index) || (ax_c >= 0 && g[ax_c] != c_index)) continue;
-        const uint64_t x = uint64_t(g[ax_x]), y = uint64_t(g[ax_y]), z = ax_z >= 0 ? uint64_t(g[ax_z]) : 0;
-        const uint64_t i = (z * uint64_t(v.dims[1]) + y) * uint64_t(v.dims[0]) + x;
-        detail::decode_samples_to(v.data.data() + i * scene::voxel_type_size(v.type), v.type,
-                                  decoded.data() + k * uint64_t(sb), 1, m.sample, m.swap, {});
-      }
-    } else {
-      if (!m.has_fill) return input_error(fmt::format("{}: chunk {} is missing and the fill value is null", name, key));
-      ++missing;
-    }
-    // The next chunk, the last axis fastest.
-    size_t a = nd;
-    while (a > 0) {
-      --a;
-      if (++at[a] <= last[a]) break;
-      at[a] = first[a];
-      if (a == 0) {
-        a = nd + 1;
-        break;
-      }
-    }
-    if (a == nd + 1) break;
-  }
-  info.compressor = m.compressor;
-  info.notes.push_back(fmt::format("{}: {} chunks read, {} missing (the fill value), {}",
-                                   info.ome ? fmt::format("OME-Zarr level {} of {}", info.level, info.levels) : "a Zarr array",
-                                   read, missing, m.compressor));
+  info.notes.push_back(fmt::format("{}: {} chunks read, {} missing (the fill value), {}", what, rows.read, rows.missing,
+                                   info.compressor));
   if (info_out) *info_out = info;
   return v;
 }

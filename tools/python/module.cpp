@@ -4,6 +4,7 @@
 // converts. Errors from the engine come out as interfero.Error with their one-line message.
 #include <interfero/core/error.hpp>
 #include <interfero/core/mapped_file.hpp>
+#include <interfero/io/volume_io.hpp>
 #include <interfero/ui/session.hpp>
 
 #include <pybind11/numpy.h>
@@ -85,6 +86,36 @@ std::shared_ptr<scene::Volume> volume_from(const py::array& a, const std::vector
   v->data.resize(size_t(c.nbytes()));
   std::memcpy(v->data.data(), c.data(), v->data.size());
   return v;
+}
+
+// A volume file (any format the readers take) as the engine keeps it: voxels [z, y, x] (uint8, uint16
+// or float32), spacing (z, y, x), its unit, the format and the readers' notes.
+py::dict read_volume(const std::string& path, int level, int time, int channel) {
+  io::VolumeReadOptions o;
+  o.level = level;
+  o.time = time;
+  o.channel = channel;
+  io::VolumeFileInfo fi;
+  scene::Volume v;
+  {
+    py::gil_scoped_release nogil;
+    v = take(io::open_volume(path, &fi, nullptr, o));
+  }
+  const std::vector<py::ssize_t> shape = {py::ssize_t(v.dims[2]), py::ssize_t(v.dims[1]), py::ssize_t(v.dims[0])};
+  py::array a;
+  switch (v.type) {
+    case scene::VoxelType::U8: a = py::array_t<uint8_t>(shape); break;
+    case scene::VoxelType::U16: a = py::array_t<uint16_t>(shape); break;
+    case scene::VoxelType::F32: a = py::array_t<float>(shape); break;
+  }
+  std::memcpy(a.mutable_data(), v.voxels().data(), size_t(a.nbytes()));
+  py::dict out;
+  out["voxels"] = a;
+  out["spacing"] = py::make_tuple(v.spacing[2], v.spacing[1], v.spacing[0]);
+  out["unit"] = v.unit;
+  out["format"] = fi.format;
+  out["notes"] = fi.notes;
+  return out;
 }
 
 class Renderer {
@@ -226,6 +257,7 @@ PYBIND11_MODULE(_native, m) {
       PyErr_SetString(error.ptr(), e.what());
     }
   });
+  m.def("read", &read_volume, py::arg("path"), py::arg("level"), py::arg("time"), py::arg("channel"));
   m.def("set_log_level", [](const std::string& level) { spdlog::set_level(spdlog::level::from_str(level)); });
   py::class_<Renderer>(m, "Renderer")
       .def(py::init<const std::string&, const std::string&, const py::object&, const std::vector<double>&,

@@ -23,7 +23,7 @@ _os.environ.setdefault("INTERFERO_SHADER_DIR", _paths.SHADERS)
 from . import _native  # noqa: E402  (after the paths: the engine reads them)
 from ._native import Error  # noqa: E402,F401
 
-__all__ = ["render", "Renderer", "Scene", "Error", "set_log_level"]
+__all__ = ["render", "read", "Renderer", "Scene", "Error", "set_log_level"]
 
 set_log_level = _native.set_log_level
 set_log_level("warn")
@@ -145,3 +145,13 @@ def render(volume=None, modes=None, size=None, camera=None, spacing=None, params
     """Render `volume` once (see Renderer): {mode: {"rgba", "opd", ...}}."""
     r = Renderer(volume, modes=modes, size=size, camera=camera, spacing=spacing, unit=unit, scene=scene, level=level)
     return r.render(params=params)
+
+
+def read(path, level=0, time=0, channel=-1):
+    """Read a volume file or store with Interfero's own readers, as the renderer sees it.
+
+    Returns {"voxels": array [z, y, x] (uint8, uint16 or float32, the type the engine keeps),
+    "spacing": (z, y, x), "unit", "format", "notes"}. `level` is an OME-Zarr store's multiscales level
+    (0 the finest); `time` and `channel` choose along a t or c axis (a multi-channel file of another
+    format needs `channel`)."""
+    return _native.read(_os.fspath(path), int(level), int(time), int(channel))

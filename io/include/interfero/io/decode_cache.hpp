@@ -11,12 +11,16 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <interfero/core/error.hpp>
 #include <interfero/scene/volume.hpp>
 
 namespace interfero::io {
+
+// FNV-1a: the hash the cache's names are keyed by (stable across runs and builds).
+uint64_t cache_hash(std::string_view s, uint64_t h = 1469598103934665603ull);
 
 // $XDG_CACHE_HOME/interfero, else $HOME/.cache/interfero, else /tmp/interfero-cache.
 std::filesystem::path default_cache_dir();

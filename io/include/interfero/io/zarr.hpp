@@ -1,15 +1,16 @@
 #pragma once
 // OME-Zarr (NGFF 0.4) and plain Zarr v2 arrays, read from a folder: `.zattrs` with `multiscales`
 // (axes t, c, z, y, x — the last three spatial; units; each level's `coordinateTransformations`
-// scale giving the spacing) over one `.zarray` per level, or a bare `.zarray`. Chunks: uncompressed
-// or zlib/gzip (the compressors Debian's zlib decodes; blosc and zstd are refused by name), C or F
-// order, either `dimension_separator`; a missing chunk is the array's fill value (a null fill value
-// is then an error). Every size the metadata promises is checked before anything is allocated.
+// scale giving the spacing) over one `.zarray` per level, or a bare `.zarray`. Chunks: uncompressed,
+// zlib, gzip, zstd or blosc (io/src/zarr_codec.hpp), C or F order, either `dimension_separator`; a
+// missing chunk is the array's fill value (a null fill value is then an error). Every size the
+// metadata promises is checked before anything is allocated.
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include <interfero/core/error.hpp>
+#include <interfero/io/volume_io.hpp>
 #include <interfero/scene/volume.hpp>
 
 namespace interfero::io {
@@ -19,7 +20,7 @@ struct ZarrInfo {
   int levels = 1;             // datasets in the multiscales
   int level = 0;              // the one read
   std::vector<std::string> axes;  // e.g. {"t", "c", "z", "y", "x"}
-  std::string compressor;     // "none", "zlib", "gzip"
+  std::string compressor;     // "none", "zlib", "gzip", "zstd", "blosc (lz4, byte shuffle)"
   std::vector<std::string> notes;
 };
 
@@ -29,8 +30,10 @@ bool looks_like_zarr(const std::filesystem::path& dir);
 // metadata alone: what the viewer's preview chooses by. Empty when the metadata does not read
 // (read_zarr then says why).
 std::vector<uint64_t> zarr_level_bytes(const std::filesystem::path& dir);
-// `level`: the multiscales dataset (0 the finest); `time`, `channel`: the index along a t or c axis
-// (-1: the first, 0).
-Result<scene::Volume> read_zarr(const std::filesystem::path& dir, int level, int time, int channel, ZarrInfo* info = nullptr);
+// options.level: the multiscales dataset (0 the finest); options.time, options.channel: the index
+// along a t or c axis (-1: the first, 0). A selection larger than options.map_above is decoded a
+// row of chunks at a time into the decode cache (options.cache_dir) and mapped from there; a
+// smaller one is read into memory.
+Result<scene::Volume> read_zarr(const std::filesystem::path& dir, const VolumeReadOptions& options, ZarrInfo* info = nullptr);
 
 }  // namespace interfero::io
