@@ -6,6 +6,7 @@
 
 #include <interfero/io/volume_io.hpp>
 #include <interfero/io/zarr.hpp>
+#include <interfero/scene/pyramid.hpp>
 
 #include <zlib.h>
 
@@ -147,6 +148,12 @@ TEST_CASE("OME-Zarr: multiscales levels, t and c chosen, scale as spacing, units
       {"path": "1", "coordinateTransformations": [{"type": "scale", "scale": [1, 1, 4.0, 1.0, 1.0]}]}]}]})";
   write_array(store / "0", {2, 3, 4, 6, 8}, {1, 2, 4, 3, 5}, false, "/", "zlib", true);
   write_array(store / "1", {2, 3, 2, 3, 4}, {1, 1, 2, 3, 4}, false, "/", "gzip", true);
+  // What the viewer's automatic preview chooses by: each level's bytes of one t and c, from the
+  // metadata alone (4 x 6 x 8 and 2 x 3 x 4 float32), and the level that rule picks from them.
+  const auto level_bytes = io::zarr_level_bytes(store);
+  CHECK(level_bytes == std::vector<uint64_t>{768, 96});
+  CHECK(scene::preview_level(level_bytes, 100) == 1);
+  CHECK(scene::preview_level(level_bytes, 200) == 0);  // (level 0 is not above four times the budget)
   auto read = [&](int level, int t, int c) {
     io::VolumeReadOptions o;
     o.level = level;
