@@ -272,6 +272,8 @@ TEST_CASE("Zarr: a selection above the budget is decoded a row of chunks at a ti
   CHECK(std::memcmp(cached->voxels().data(), in_memory->voxels().data(), in_memory->voxels().size()) == 0);
   CHECK(cached->value(uint64_t((5 * 6 + 1) * 7 + 6)) == 9);  // (z 5, y 1, x 6: the missing chunk)
   CHECK_THAT(first.notes.front(), Catch::Contains("chunks read a row at a time, 1 missing"));
+  // (named after the store, not hidden as its `.zarray` would be)
+  CHECK_THAT(first.notes.back(), Catch::Contains((dir / "cache" / "big.zarr-").string()) && Catch::Contains(".L0.t0c0."));
   io::VolumeFileInfo second;
   REQUIRE(io::open_volume(store, &second, nullptr, budget).ok());
   CHECK_THAT(second.notes.back(), Catch::Contains("mapped from its decode cache"));

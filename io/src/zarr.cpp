@@ -290,11 +290,14 @@ Result<scene::Volume> read_zarr(const fs::path& dir, const VolumeReadOptions& op
   if (options.map_above > 0 && bytes > options.map_above) {
     // Larger than the budget: decoded one row of chunks (a chunk's depth of slices) at a time into
     // the decode cache and mapped from there (io/decode_cache.hpp), so memory holds one row, and the
-    // next open maps the cache at once. The cache is keyed by the `.zarray` and by every chunk's
-    // name, size and modification time of the selection (a rewritten chunk is decoded again).
+    // next open maps the cache at once. The cache is keyed by the store, the level, t and c, and a
+    // hash of the metadata's and every selected chunk's name, size and modification time (a
+    // rewritten chunk or `.zarray` is decoded again).
     IFO_TRY(key, rows.fingerprint());
     const fs::path cache_dir = options.cache_dir.empty() ? default_cache_dir() : options.cache_dir;
-    const std::string tag = fmt::format("t{}c{}.{:016x}", t_index, c_index, key);
+    // (named after the store, keyed by its level, t, c and the fingerprint, which holds the
+    // metadata's own size and modification time too)
+    const std::string tag = fmt::format("L{}.t{}c{}.{:016x}", info.level, t_index, c_index, key);
     std::vector<std::byte> row;
     const uint64_t slice = uint64_t(v.dims[0]) * uint64_t(v.dims[1]) * scene::voxel_type_size(v.type);
     const SliceDecoder decode = [&](int64_t z, std::byte* out) -> Status {
@@ -307,7 +310,7 @@ Result<scene::Volume> read_zarr(const fs::path& dir, const VolumeReadOptions& op
       return Ok{};
     };
     scene::Volume geometry = v;
-    IFO_TRY(mapped, decode_through_cache(array_dir / ".zarray", std::move(geometry), decode, cache_dir, &info.notes, tag));
+    IFO_TRY(mapped, decode_through_cache(dir, std::move(geometry), decode, cache_dir, &info.notes, tag));
     info.notes.insert(info.notes.begin(),
                       rows.read + rows.missing > 0
                           ? fmt::format("{}: {:.0f} MiB of voxels, {} chunks read a row at a time, {} missing (the fill value), {}",

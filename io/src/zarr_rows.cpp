@@ -113,6 +113,12 @@ Status ChunkRows::decode(int64_t r, std::span<std::byte> out) {
 Result<uint64_t> ChunkRows::fingerprint() const {
   uint64_t h = cache_hash("");
   auto mix = [&](const std::string& s) { h = cache_hash(s, h); };
+  for (const char* meta : {".zarray", ".zattrs"}) {
+    std::error_code ec;
+    const fs::path file = dir_ / meta;
+    const auto size = fs::file_size(file, ec);
+    if (!ec) mix(fmt::format("{}|{}|{};", meta, size, fs::last_write_time(file, ec).time_since_epoch().count()));
+  }
   const int64_t rows = ax_z_ >= 0 ? last_[size_t(ax_z_)] + 1 : 1;
   for (int64_t r = 0; r < rows; ++r) {
     IFO_TRY_STATUS(for_each_chunk(r, [&](const std::vector<int64_t>& at) -> Status {

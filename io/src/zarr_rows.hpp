@@ -42,8 +42,8 @@ class ChunkRows {
   // Row r's slices into `out` (their voxels, the last row perhaps shallower): the fill value where a
   // chunk is missing (an error when the fill value is null), else the chunk's values.
   Status decode(int64_t r, std::span<std::byte> out);
-  // A hash of every selected chunk's name, size and modification time (absent ones included as
-  // such): what keys a decode cache of this selection.
+  // A hash of the array's metadata and every selected chunk's name, size and modification time
+  // (absent ones included as such): what keys a decode cache of this selection.
   Result<uint64_t> fingerprint() const;
 
   uint64_t read = 0, missing = 0;  // chunks so far
