@@ -206,6 +206,9 @@ TEST_CASE("Zarr: broken stores are one clear error", "[zarr]") {
   err("dtype", ok_head + R"("dtype": "<c8", "compressor": null, "fill_value": 0})", "dtype '<c8'");
   err("lz4", ok_head + R"("dtype": "<u2", "compressor": {"id": "lz4"}, "fill_value": 0})", "the compressor 'lz4' is not one");
   err("shape", R"({"zarr_format": 2, "shape": [0, 2, 2], "chunks": [1, 1, 1], "dtype": "<u2"})", "not a size");
+  // Chunks of 2^64 values (four sizes of 65536): a product that wraps to 0 in 64 bits is still too large.
+  err("wrap", R"({"zarr_format": 2, "shape": [1, 1, 1, 1, 1], "chunks": [65536, 65536, 65536, 65536, 1], "dtype": "|u1",
+      "compressor": null, "fill_value": 0})", "are more than 1 GiB");
   err("nullfill", ok_head + R"("dtype": "<u2", "compressor": null, "fill_value": null})", "missing and the fill value is null");
   // A chunk of the wrong size, and a corrupt zlib chunk.
   {

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -111,8 +112,9 @@ Result<ArrayMeta> parse_zarray(const fs::path& file) {
   IFO_TRY_STATUS(ints("chunks", m.chunks));
   if (m.chunks.size() != m.shape.size())
     return input_error(fmt::format("{}: 'chunks' has {} sizes for a {}-D shape", name, m.chunks.size(), m.shape.size()));
+  // (five sizes of up to 10^6 overflow 64 bits: the product stops growing at 2^31, past any bound)
   uint64_t chunk_voxels = 1;
-  for (auto c : m.chunks) chunk_voxels *= uint64_t(c);
+  for (auto c : m.chunks) chunk_voxels = std::min<uint64_t>(chunk_voxels * uint64_t(c), uint64_t(1) << 31);
   if (!j.contains("dtype") || !j["dtype"].is_string()) return input_error(fmt::format("{}: no 'dtype' string", name));
   const std::string dt = j["dtype"].get<std::string>();
   using S = detail::Sample;
@@ -128,7 +130,7 @@ Result<ArrayMeta> parse_zarray(const fs::path& file) {
                                    name, dt));
   // (real chunks are a few MiB; one is decoded whole at a time)
   if (chunk_voxels * uint64_t(detail::sample_bytes(m.sample)) > (uint64_t(1) << 30))
-    return input_error(fmt::format("{}: chunks of {} values of {} are more than 1 GiB", name, chunk_voxels, dt));
+    return input_error(fmt::format("{}: chunks of {} are more than 1 GiB", name, dt));
   m.swap = detail::sample_bytes(m.sample) > 1 && ((dt[0] == '>') != (std::endian::native == std::endian::big)) && dt[0] != '|';
   if (j.contains("order")) {
     if (j["order"] == "F") m.fortran = true;
