@@ -245,6 +245,12 @@ TEST_CASE("Zarr: broken stores are one clear error", "[zarr]") {
     auto v = io::open_volume(store);
     REQUIRE_FALSE(v.ok());
     CHECK_THAT(v.error().message, Catch::Contains("without 'multiscales'"));
+    // (members of the wrong type: an axis's and a transformation's "type" given as lists)
+    std::ofstream(store / ".zattrs") << R"({"multiscales": [{"axes": [{"name": "x", "type": [1]}], "datasets": [{"path": "a",
+        "coordinateTransformations": [{"type": [1, 1, 1]}]}]}]})";
+    auto typed = io::open_volume(store);
+    REQUIRE_FALSE(typed.ok());
+    CHECK_THAT(typed.error().message, Catch::Contains("no .zarray"));
     std::ofstream(store / ".zattrs") << R"({"multiscales": [{"datasets": [{"path": "../x"}]}]})";
     auto w = io::open_volume(store);
     REQUIRE_FALSE(w.ok());

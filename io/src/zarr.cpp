@@ -39,6 +39,13 @@ Result<json> read_json(const fs::path& file, const std::string& what) {
   return j;
 }
 
+// An object's string member, or "" when it is absent or not a string (json::value would throw on
+// a member of another type).
+std::string text_of(const json& o, const char* key) {
+  const auto it = o.find(key);
+  return it != o.end() && it->is_string() ? it->get<std::string>() : std::string();
+}
+
 using detail::ArrayMeta;
 using detail::ChunkRows;
 
@@ -223,7 +230,7 @@ Result<scene::Volume> read_zarr(const fs::path& dir, const VolumeReadOptions& op
         if (a.is_string()) info.axes.push_back(a.get<std::string>());
         else if (a.is_object() && a.contains("name") && a["name"].is_string()) {
           info.axes.push_back(a["name"].get<std::string>());
-          if (a.contains("unit") && a["unit"].is_string() && a.value("type", "") == "space") unit = a["unit"].get<std::string>();
+          if (a.contains("unit") && a["unit"].is_string() && text_of(a, "type") == "space") unit = a["unit"].get<std::string>();
         } else {
           return input_error(fmt::format("{}: multiscales[0].axes holds {}, not an axis", name, a.dump()));
         }
@@ -237,7 +244,7 @@ Result<scene::Volume> read_zarr(const fs::path& dir, const VolumeReadOptions& op
     array_dir = dir / path;
     if (ds.contains("coordinateTransformations") && ds["coordinateTransformations"].is_array())
       for (const auto& t : ds["coordinateTransformations"])
-        if (t.is_object() && t.value("type", "") == "scale" && t.contains("scale") && t["scale"].is_array())
+        if (t.is_object() && text_of(t, "type") == "scale" && t.contains("scale") && t["scale"].is_array())
           for (const auto& s : t["scale"]) {
             if (!s.is_number() || !(s.get<double>() > 0) || !std::isfinite(s.get<double>()))
               return input_error(fmt::format("{}: a scale of {} is not a positive length", name, s.dump()));
