@@ -4,14 +4,13 @@ value. python3-zarr has no OME writer: the multiscales metadata is written here,
 import os
 import re
 
+import numcodecs
 import numpy as np
 import pytest
+import zarr  # (python3-zarr is in ./interfero's packages: a machine without it fails here, not skips)
+from numcodecs import GZip, Blosc, Zlib, Zstd
 
 import interfero
-
-zarr = pytest.importorskip("zarr")
-numcodecs = pytest.importorskip("numcodecs")
-from numcodecs import GZip, Blosc, Zlib, Zstd  # noqa: E402
 
 
 def phantom(shape, dtype):
