@@ -228,6 +228,12 @@ TEST_CASE("Zarr: broken stores are one clear error", "[zarr]") {
     auto v = io::open_volume(store);
     REQUIRE_FALSE(v.ok());
     CHECK_THAT(v.error().message, Catch::Contains("chunk 0.0.0"));
+    // A chunk file far larger than any compressor makes of 16 bytes: refused before it is read.
+    std::ofstream(store / "0.0.0") << std::string(70000, 'x');
+    auto large = io::open_volume(store);
+    REQUIRE_FALSE(large.ok());
+    CHECK_THAT(large.error().message, Catch::Contains("chunk 0.0.0 holds 70000 bytes, more than any compressor makes of 16"));
+    std::ofstream(store / "0.0.0") << "not zlib data at all";
     // The same bytes as a blosc and as a zstd chunk: neither decoder is handed a frame it would trust.
     for (const char* id : {"blosc", "zstd"}) {
       std::ofstream(store / ".zarray") << ok_head + R"("dtype": "<u2", "compressor": {"id": ")" + id + R"("}, "fill_value": 0})";

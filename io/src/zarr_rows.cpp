@@ -83,6 +83,12 @@ Status ChunkRows::decode(int64_t r, std::span<std::byte> out) {
     std::ifstream f(file, std::ios::binary | std::ios::ate);
     const auto size = f ? int64_t(f.tellg()) : -1;
     if (size < 0) return input_error(fmt::format("{}: chunk {} cannot be read", name_, k));
+    // (no compressor makes more of a chunk than its bytes and a small header: zlib and zstd add well
+    // under 1 %, blosc 16 bytes a block; a larger file is not a chunk, and is not read into memory)
+    const uint64_t most = chunk_values * sb + chunk_values * sb / 8 + 65536;
+    if (uint64_t(size) > most)
+      return input_error(fmt::format("{}: chunk {} holds {} bytes, more than any compressor makes of {}", name_, k, size,
+                                     chunk_values * sb));
     stored_.resize(size_t(size));
     f.seekg(0);
     f.read(reinterpret_cast<char*>(stored_.data()), size);
