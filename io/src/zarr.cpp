@@ -82,16 +82,22 @@ Result<std::array<std::byte, 8>> fill_sample(const json& f, detail::Sample s, co
       if (f.is_number_integer()) return T(f.get<int64_t>());
       return T(d);
     };
-    bool ok = whole;
+    // One integer type: the fill put as it when it is a whole number that type holds.
+    auto put_whole = [&]<class T>(T) {
+      if (!whole || !fits(T{})) return false;
+      put(whole_as(T{}));
+      return true;
+    };
+    bool ok = false;
     switch (s) {
-      case S::U8: ok = ok && fits(uint8_t{}); if (ok) put(whole_as(uint8_t{})); break;
-      case S::I8: ok = ok && fits(int8_t{}); if (ok) put(whole_as(int8_t{})); break;
-      case S::U16: ok = ok && fits(uint16_t{}); if (ok) put(whole_as(uint16_t{})); break;
-      case S::I16: ok = ok && fits(int16_t{}); if (ok) put(whole_as(int16_t{})); break;
-      case S::U32: ok = ok && fits(uint32_t{}); if (ok) put(whole_as(uint32_t{})); break;
-      case S::I32: ok = ok && fits(int32_t{}); if (ok) put(whole_as(int32_t{})); break;
-      case S::U64: ok = ok && fits(uint64_t{}); if (ok) put(whole_as(uint64_t{})); break;
-      case S::I64: ok = ok && fits(int64_t{}); if (ok) put(whole_as(int64_t{})); break;
+      case S::U8: ok = put_whole(uint8_t{}); break;
+      case S::I8: ok = put_whole(int8_t{}); break;
+      case S::U16: ok = put_whole(uint16_t{}); break;
+      case S::I16: ok = put_whole(int16_t{}); break;
+      case S::U32: ok = put_whole(uint32_t{}); break;
+      case S::I32: ok = put_whole(int32_t{}); break;
+      case S::U64: ok = put_whole(uint64_t{}); break;
+      case S::I64: ok = put_whole(int64_t{}); break;
       default: break;
     }
     if (!ok) return input_error(fmt::format("{}: fill_value {} does not fit the array's integer dtype", name, f.dump()));
@@ -293,7 +299,8 @@ Result<scene::Volume> read_zarr(const fs::path& dir, const VolumeReadOptions& op
     v.unit = unit_of(unit);
   }
   ChunkRows rows(m, array_dir, name, ax_x, ax_y, ax_z, ax_t, ax_c, t_index, c_index, v);
-  const uint64_t bytes = v.voxel_count() * scene::voxel_type_size(v.type);
+  const uint64_t slice = uint64_t(v.dims[0]) * uint64_t(v.dims[1]) * scene::voxel_type_size(v.type);
+  const uint64_t bytes = slice * uint64_t(v.dims[2]);
   info.compressor = m.compressor.label;
   const std::string what = info.ome ? fmt::format("OME-Zarr level {} of {}", info.level, info.levels) : "a Zarr array";
   if (options.map_above > 0 && bytes > options.map_above) {
@@ -304,15 +311,12 @@ Result<scene::Volume> read_zarr(const fs::path& dir, const VolumeReadOptions& op
     // rewritten chunk or `.zarray` is decoded again).
     IFO_TRY(key, rows.fingerprint());
     const fs::path cache_dir = options.cache_dir.empty() ? default_cache_dir() : options.cache_dir;
-    // (named after the store, keyed by its level, t, c and the fingerprint, which holds the
-    // metadata's own size and modification time too)
     const std::string tag = fmt::format("L{}.t{}c{}.{:016x}", info.level, t_index, c_index, key);
     std::vector<std::byte> row;
-    const uint64_t slice = uint64_t(v.dims[0]) * uint64_t(v.dims[1]) * scene::voxel_type_size(v.type);
     const SliceDecoder decode = [&](int64_t z, std::byte* out) -> Status {
       const int64_t depth = rows.depth();
       if (z % depth == 0) {
-        row.resize(size_t(slice * uint64_t(std::min<int64_t>(depth, v.dims[2] - z))));
+        row.resize(size_t(slice * uint64_t(rows.slices(z / depth))));
         IFO_TRY_STATUS(rows.decode(z / depth, row));
       }
       std::memcpy(out, row.data() + uint64_t(z % depth) * slice, slice);
@@ -332,11 +336,8 @@ Result<scene::Volume> read_zarr(const fs::path& dir, const VolumeReadOptions& op
   if (bytes > 2 * VolumeReadOptions::default_map_above())
     return input_error(fmt::format("{}: {:.0f} MB of voxels is more than this machine's memory", name, double(bytes) / 1e6));
   v.data.resize(bytes);
-  const uint64_t slice = uint64_t(v.dims[0]) * uint64_t(v.dims[1]) * scene::voxel_type_size(v.type);
-  for (int64_t r = 0; r * rows.depth() < v.dims[2]; ++r) {
-    const uint64_t first = uint64_t(r * rows.depth()), count = uint64_t(std::min<int64_t>(rows.depth(), v.dims[2] - int64_t(first)));
-    IFO_TRY_STATUS(rows.decode(r, std::span(v.data.data() + first * slice, count * slice)));
-  }
+  for (int64_t r = 0; r * rows.depth() < v.dims[2]; ++r)
+    IFO_TRY_STATUS(rows.decode(r, std::span(v.data.data() + uint64_t(r * rows.depth()) * slice, uint64_t(rows.slices(r)) * slice)));
   info.notes.push_back(fmt::format("{}: {} chunks read, {} missing (the fill value), {}", what, rows.read, rows.missing,
                                    info.compressor));
   if (info_out) *info_out = info;

@@ -37,6 +37,9 @@ Result<ZarrCompressor> parse_zarr_compressor(const nlohmann::json& c, const std:
 
 Status decode_zarr_chunk(const ZarrCompressor& c, std::span<const std::byte> in, std::span<std::byte> out,
                          const std::string& what) {
+  auto wrong_size = [&](uint64_t n) {
+    return input_error(fmt::format("{} decodes to {} bytes where {} are needed", what, n, out.size()));
+  };
   switch (c.codec) {
     case ZarrCodec::None:
       if (in.size() != out.size())
@@ -46,8 +49,7 @@ Status decode_zarr_chunk(const ZarrCompressor& c, std::span<const std::byte> in,
     case ZarrCodec::Zlib:
     case ZarrCodec::Gzip: {
       IFO_TRY(plain, inflate_bounded(in, out.size() + 1, what, false));
-      if (plain.size() != out.size())
-        return input_error(fmt::format("{} decodes to {} bytes where {} are needed", what, plain.size(), out.size()));
+      if (plain.size() != out.size()) return wrong_size(plain.size());
       std::memcpy(out.data(), plain.data(), out.size());
       return Ok{};
     }
@@ -56,11 +58,10 @@ Status decode_zarr_chunk(const ZarrCompressor& c, std::span<const std::byte> in,
       // chunk's size and must fill it)
       const unsigned long long said = ZSTD_getFrameContentSize(in.data(), in.size());
       if (said == ZSTD_CONTENTSIZE_ERROR) return input_error(fmt::format("{} is not a zstd frame", what));
-      if (said != ZSTD_CONTENTSIZE_UNKNOWN && said != out.size())
-        return input_error(fmt::format("{} decodes to {} bytes where {} are needed", what, said, out.size()));
+      if (said != ZSTD_CONTENTSIZE_UNKNOWN && said != out.size()) return wrong_size(said);
       const size_t n = ZSTD_decompress(out.data(), out.size(), in.data(), in.size());
       if (ZSTD_isError(n)) return input_error(fmt::format("{}: zstd: {}", what, ZSTD_getErrorName(n)));
-      if (n != out.size()) return input_error(fmt::format("{} decodes to {} bytes where {} are needed", what, n, out.size()));
+      if (n != out.size()) return wrong_size(n);
       return Ok{};
     }
     case ZarrCodec::Blosc: {
@@ -69,8 +70,7 @@ Status decode_zarr_chunk(const ZarrCompressor& c, std::span<const std::byte> in,
       size_t nbytes = 0;
       if (in.size() < BLOSC_MIN_HEADER_LENGTH || blosc_cbuffer_validate(in.data(), in.size(), &nbytes) != 0)
         return input_error(fmt::format("{} is not a whole blosc frame ({} bytes)", what, in.size()));
-      if (nbytes != out.size())
-        return input_error(fmt::format("{} decodes to {} bytes where {} are needed", what, nbytes, out.size()));
+      if (nbytes != out.size()) return wrong_size(nbytes);
       if (out.empty()) return Ok{};
       // (the context call: no global state, safe from several threads; one thread of its own)
       const int n = blosc_decompress_ctx(in.data(), out.data(), out.size(), 1);

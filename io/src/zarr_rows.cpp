@@ -99,7 +99,7 @@ Status ChunkRows::decode(int64_t r, std::span<std::byte> out) {
     // The chunk's part inside the array: runs along x, one per (z, y) of it.
     const int64_t x0 = at[size_t(ax_x_)] * cx, y0 = at[size_t(ax_y_)] * cy;
     const int64_t nx = std::min(cx, dims_[0] - x0), ny = std::min(cy, dims_[1] - y0);
-    const int64_t nz = ax_z_ >= 0 ? std::min(depth_, dims_[2] - r * depth_) : 1;
+    const int64_t nz = slices(r);
     for (int64_t zz = 0; zz < nz; ++zz)
       for (int64_t yy = 0; yy < ny; ++yy) {
         const uint64_t src = base_ + uint64_t(zz) * sz + uint64_t(yy) * sy;
@@ -117,26 +117,21 @@ Status ChunkRows::decode(int64_t r, std::span<std::byte> out) {
 }
 
 Result<uint64_t> ChunkRows::fingerprint() const {
-  uint64_t h = cache_hash("");
-  auto mix = [&](const std::string& s) { h = cache_hash(s, h); };
-  for (const char* meta : {".zarray", ".zattrs"}) {
+  // A file of the array as "name|size|mtime;", or "" when it is not there.
+  auto file_key = [&](const std::string& name) -> std::string {
     std::error_code ec;
-    const fs::path file = dir_ / meta;
+    const fs::path file = dir_ / name;
     const auto size = fs::file_size(file, ec);
-    if (!ec) mix(fmt::format("{}|{}|{};", meta, size, fs::last_write_time(file, ec).time_since_epoch().count()));
-  }
+    if (ec) return "";
+    return fmt::format("{}|{}|{};", name, size, fs::last_write_time(file, ec).time_since_epoch().count());
+  };
+  uint64_t h = cache_hash("");
+  for (const char* meta : {".zarray", ".zattrs"}) h = cache_hash(file_key(meta), h);
   const int64_t rows = ax_z_ >= 0 ? last_[size_t(ax_z_)] + 1 : 1;
   for (int64_t r = 0; r < rows; ++r) {
     IFO_TRY_STATUS(for_each_chunk(r, [&](const std::vector<int64_t>& at) -> Status {
-      const std::string k = key(at);
-      std::error_code ec;
-      const fs::path file = dir_ / k;
-      const auto size = fs::file_size(file, ec);
-      if (ec) {
-        mix(k + "|absent;");
-        return Ok{};
-      }
-      mix(fmt::format("{}|{}|{};", k, size, fs::last_write_time(file, ec).time_since_epoch().count()));
+      const std::string k = key(at), stat = file_key(k);
+      h = cache_hash(stat.empty() ? k + "|absent;" : stat, h);
       return Ok{};
     }));
   }

@@ -3,6 +3,7 @@
 // row r holds every chunk whose z index is r (and whose t and c hold the selected time point and
 // channel), that is slices [r * depth, (r + 1) * depth) of the volume. What one row costs is its
 // chunks' decoded bytes plus those slices, however deep the array is.
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -39,6 +40,8 @@ class ChunkRows {
 
   // Slices a row holds (the chunks' depth along z; 1 for a 2-D array).
   int64_t depth() const { return depth_; }
+  // Slices row r holds: depth(), or fewer in the last row.
+  int64_t slices(int64_t r) const { return std::min(depth_, dims_[2] - r * depth_); }
   // Row r's slices into `out` (their voxels, the last row perhaps shallower): the fill value where a
   // chunk is missing (an error when the fill value is null), else the chunk's values.
   Status decode(int64_t r, std::span<std::byte> out);
