@@ -47,6 +47,37 @@ TEST_CASE("value ranges cover each cell's trilinear footprint", "[occupancy]") {
   CHECK(occ[0] == 0);
 }
 
+TEST_CASE("the empty cells' distance field is the chessboard distance to the nearest occupied cell", "[occupancy]") {
+  // Random grids, against the definition: min over cells with a bit of the mask of the largest
+  // axis difference, capped at 255. Bit 1 only counts for mask 2.
+  uint32_t seed = 12345;
+  auto next = [&]() { return seed = seed * 1664525u + 1013904223u; };
+  for (const auto& n : {std::array<int64_t, 3>{7, 5, 3}, std::array<int64_t, 3>{1, 9, 4}, std::array<int64_t, 3>{12, 11, 10}}) {
+    for (int density : {2, 30, 200}) {
+      std::vector<uint8_t> occ(size_t(n[0] * n[1] * n[2]));
+      for (auto& b : occ) b = (next() >> 8) % 1000 < uint32_t(density) ? uint8_t(1u + ((next() >> 9) & 1u)) : 0;
+      for (uint8_t mask : {uint8_t(1), uint8_t(2), uint8_t(3)}) {
+        const auto d = render::empty_distance(occ, n, mask);
+        REQUIRE(d.size() == occ.size());
+        int wrong = 0;
+        for (int64_t z = 0; z < n[2]; ++z)
+          for (int64_t y = 0; y < n[1]; ++y)
+            for (int64_t x = 0; x < n[0]; ++x) {
+              int64_t best = 255;
+              for (int64_t qz = 0; qz < n[2]; ++qz)
+                for (int64_t qy = 0; qy < n[1]; ++qy)
+                  for (int64_t qx = 0; qx < n[0]; ++qx)
+                    if (occ[size_t(qx + n[0] * (qy + n[1] * qz))] & mask)
+                      best = std::min(best, std::max({std::abs(qx - x), std::abs(qy - y), std::abs(qz - z)}));
+              wrong += d[size_t(x + n[0] * (y + n[1] * z))] != best;
+            }
+        INFO("grid " << n[0] << "x" << n[1] << "x" << n[2] << ", density " << density << "/1000, mask " << int(mask));
+        CHECK(wrong == 0);
+      }
+    }
+  }
+}
+
 TEST_CASE("empty-space skipping changes no channel: uint16 cell specimen, default transfer function", "[occupancy][gpu]") {
   // uint16 data (R16_UNORM): the value ranges must use the texel the filter reads, q / 65535.
   auto c = test::make_case(scene::make_phantom("cell", 64).take(), 96, 72);

@@ -22,8 +22,9 @@
 //   SKIP_EMPTY     empty-space skipping: cells of the occupancy grid (8 voxels a side, the brick
 //                  layout's cells) where no channel of this cast can add anything (each channel's
 //                  empty map is zero over the cell's value range, evaluated on the host) are stepped
-//                  over in front of and behind the occupied part of each ray, segment grid
-//                  unchanged: skipped samples would have added exactly nothing.
+//                  over in front of and behind the occupied part of each ray, a cube of such cells
+//                  at a time (the cast's distance field), segment grid unchanged: skipped samples
+//                  would have added exactly nothing.
 //   BRICK_AXIS     a bricked volume (render/volume_texture.hpp): this dispatch reads one brick, cut
 //                  across axis BRICK_AXIS, and adds the samples the brick owns to the state the
 //                  earlier bricks left in the output images. Every dispatch walks the same global
@@ -34,16 +35,18 @@
 //                  sweep of its own direction, so "over" compositing (and its termination) stays
 //                  front to back. The sweep's last dispatch writes the channels' stored values.
 #ifdef SKIP_EMPTY
-// One byte a cell, four to a word, x fastest: a buffer load is far cheaper on lavapipe than an
+// One byte a cell, four to a word, x fastest: this cast's distance field (render/occupancy.hpp,
+// empty_distance: 0 where a channel of the cast can add something, d where every cell within d - 1
+// is empty), a section from byte P.cell_dims.w. A buffer load is far cheaper on lavapipe than an
 // image fetch (measured: a cell step through a 3D R8_UINT image cost about two trilinear samples).
 layout(set = 0, binding = 6, std430) readonly buffer Occupancy { uint occupancy[]; };
 #endif
 #ifdef SKIP_EMPTY
 ivec3 cell_of(vec3 p) { return clamp(ivec3(floor(p * P.cells.xyz)), ivec3(0), P.cell_dims.xyz - 1); }
 
-bool cell_empty(ivec3 c) {
-  const uint i = uint(c.x + P.cell_dims.x * (c.y + P.cell_dims.y * c.z));
-  return ((occupancy[i >> 2] >> ((i & 3u) * 8u)) & uint(P.cells.w)) == 0u;
+uint cell_distance(ivec3 c) {
+  const uint i = uint(P.cell_dims.w) + uint(c.x + P.cell_dims.x * (c.y + P.cell_dims.y * c.z));
+  return (occupancy[i >> 2] >> ((i & 3u) * 8u)) & 255u;
 }
 
 // Per ray: 1 / dir (huge along axes the ray runs parallel to) and which face it leaves by.
@@ -55,17 +58,17 @@ void cell_walk_setup(vec3 dir) {
   g_exit_side = vec3(greaterThan(dir, vec3(0.0)));
 }
 
-// Ray parameter (from `origin`) where the ray leaves cell c.
-float cell_exit(ivec3 c, vec3 origin, vec3 dir) {
-  const vec3 face = (vec3(c) + g_exit_side) / P.cells.xyz;
+// Ray parameter (from `origin`) where the ray leaves the cube of cells within r of cell c.
+float cell_exit(ivec3 c, float r, vec3 origin, vec3 dir) {
+  const vec3 face = (vec3(c) + g_exit_side + (2.0 * g_exit_side - 1.0) * r) / P.cells.xyz;
   const vec3 t = (face - origin) * g_inv_dir;
   return min(min(abs(g_inv_dir.x) < 1e38 ? t.x : 3.0e38, abs(g_inv_dir.y) < 1e38 ? t.y : 3.0e38),
              abs(g_inv_dir.z) < 1e38 ? t.z : 3.0e38);
 }
 
-// Ray parameter (from `origin`) where the ray enters cell c.
-float cell_entry(ivec3 c, vec3 origin, vec3 dir) {
-  const vec3 face = (vec3(c) + (1.0 - g_exit_side)) / P.cells.xyz;
+// Ray parameter (from `origin`) where the ray enters the cube of cells within r of cell c.
+float cell_entry(ivec3 c, float r, vec3 origin, vec3 dir) {
+  const vec3 face = (vec3(c) + (1.0 - g_exit_side) - (2.0 * g_exit_side - 1.0) * r) / P.cells.xyz;
   const vec3 t = (face - origin) * g_inv_dir;
   return max(max(abs(g_inv_dir.x) < 1e38 ? t.x : -3.0e38, abs(g_inv_dir.y) < 1e38 ? t.y : -3.0e38),
              abs(g_inv_dir.z) < 1e38 ? t.z : -3.0e38);
@@ -80,25 +83,27 @@ int prev_segment(int k, float t_entry, float step) { return min(k - 1, int(ceil(
 
 // Narrows the segments [ka, kb) to those from the first to the last sample whose cell (or the
 // twin's, at `shift` from it) is occupied: the empty space in front and behind costs one cheap
-// step a cell and no sample. Skipping inside the occupied span was measured slower twice (per-cell
-// checks in the sample loop: lavapipe runs a masked-off sample anyway, a skip step cost about three
-// samples; alternating skip and sample loops: the SIMD lanes wait for each other, 66 against 47 ms
-// on the VTK peer's scene).
+// step per cube of empty cells around the current one (the distance field) and no sample. Skipping
+// inside the occupied span was measured slower twice (per-cell checks in the sample loop: lavapipe
+// runs a masked-off sample anyway, a skip step cost about three samples; alternating skip and
+// sample loops: the SIMD lanes wait for each other, 66 against 47 ms on the VTK peer's scene).
 void occupied_segments(vec3 origin, vec3 dir, float step, vec3 shift, inout int ka, inout int kb) {
   int k = ka;
   while (k < kb) {
     const vec3 p = origin + dir * ((float(k) + 0.5) * step);
     const ivec3 c = cell_of(p), d = cell_of(p + shift);
-    if (!(cell_empty(c) && cell_empty(d))) break;
-    k = next_segment(k, min(cell_exit(c, origin, dir), cell_exit(d, origin + shift, dir)), step);
+    const uint rc = cell_distance(c), rd = cell_distance(d);
+    if (rc == 0u || rd == 0u) break;
+    k = next_segment(k, min(cell_exit(c, float(rc - 1u), origin, dir), cell_exit(d, float(rd - 1u), origin + shift, dir)), step);
   }
   ka = min(k, kb);
   k = kb - 1;
   while (k >= ka) {
     const vec3 p = origin + dir * ((float(k) + 0.5) * step);
     const ivec3 c = cell_of(p), d = cell_of(p + shift);
-    if (!(cell_empty(c) && cell_empty(d))) break;
-    k = prev_segment(k, max(cell_entry(c, origin, dir), cell_entry(d, origin + shift, dir)), step);
+    const uint rc = cell_distance(c), rd = cell_distance(d);
+    if (rc == 0u || rd == 0u) break;
+    k = prev_segment(k, max(cell_entry(c, float(rc - 1u), origin, dir), cell_entry(d, float(rd - 1u), origin + shift, dir)), step);
   }
   kb = max(k + 1, ka);
 }

@@ -151,4 +151,36 @@ std::vector<uint8_t> classify_cells(const ValueRangeGrid& g, const std::vector<s
   return occ;
 }
 
+std::vector<uint8_t> empty_distance(std::span<const uint8_t> occ, const std::array<int64_t, 3>& cells, uint8_t mask) {
+  const int64_t nx = cells[0], ny = cells[1], nz = cells[2];
+  std::vector<uint8_t> d(occ.size());
+  if (int64_t(occ.size()) != nx * ny * nz) return d;
+  for (size_t i = 0; i < occ.size(); ++i) d[i] = (occ[i] & mask) ? 0 : 255;
+  // Two raster passes over the 26 neighbours with unit steps (Rosenfeld and Pfaltz's sequential
+  // transform), which is exact for the chessboard metric: forward with the 13 neighbours visited
+  // before a cell, backward with the 13 after it.
+  auto pass = [&](int sign) {
+    for (int64_t zz = 0; zz < nz; ++zz)
+      for (int64_t yy = 0; yy < ny; ++yy)
+        for (int64_t xx = 0; xx < nx; ++xx) {
+          const int64_t x = sign > 0 ? xx : nx - 1 - xx, y = sign > 0 ? yy : ny - 1 - yy, z = sign > 0 ? zz : nz - 1 - zz;
+          uint8_t& here = d[size_t(x + nx * (y + ny * z))];
+          if (here == 0) continue;
+          int best = here;
+          for (int dz = -1; dz <= 0; ++dz)
+            for (int dy = -1; dy <= 1; ++dy)
+              for (int dx = -1; dx <= 1; ++dx) {
+                if (dz == 0 && (dy > 0 || (dy == 0 && dx >= 0))) continue;  // not visited yet (or itself)
+                const int64_t qx = x + sign * dx, qy = y + sign * dy, qz = z + sign * dz;
+                if (qx < 0 || qy < 0 || qz < 0 || qx >= nx || qy >= ny || qz >= nz) continue;
+                best = std::min(best, int(d[size_t(qx + nx * (qy + ny * qz))]) + 1);
+              }
+          here = uint8_t(std::min(best, 255));
+        }
+  };
+  pass(+1);
+  pass(-1);
+  return d;
+}
+
 }  // namespace interfero::render

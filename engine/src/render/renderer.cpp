@@ -22,6 +22,7 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
+#include <set>
 
 namespace interfero::render {
 
@@ -320,6 +321,9 @@ Status Renderer::Impl::add_ray_cast(graph::FrameGraph& graph_, const FrameSettin
       p.cell_dims[a] = int32_t(g.cells[a]);
     }
     p.cells[3] = float(mask);
+    const auto section = I.distance_offset.find(uint8_t(mask));
+    IFO_CHECK(section != I.distance_offset.end(), "a skipping cast's mask has its distance field");
+    p.cell_dims[3] = int32_t(section->second);
   }
   auto pipe = I.raycast_pipeline(prog, rc.channels.size(), step_is_ref, s.bare_sampling, s.slab.has_value(), brick_axis,
                                  skip_cast);
@@ -839,7 +843,12 @@ Result<Frame> Renderer::render(const FrameSettings& s, const FrameOutputs& out) 
   // Each distinct empty map of the frame's channels gets a bit of the occupancy grid (8 at most;
   // a channel beyond them, or without an empty map, keeps its cast from skipping).
   const EmptyMaps empty = assign_empty_maps(casts);
-  if (skip && !empty.maps.empty()) IFO_TRY_STATUS(I.update_occupancy(empty.maps));
+  if (skip && !empty.maps.empty()) {
+    std::set<uint8_t> masks;
+    for (const auto& [key, mask] : empty.mask)
+      if (mask > 0) masks.insert(uint8_t(mask));
+    IFO_TRY_STATUS(I.update_occupancy(empty.maps, masks));
+  }
   for (auto& [cast_name, rc] : casts) IFO_TRY_STATUS(I.add_ray_cast(graph_, s, g, cast_name, rc, empty, skip));
   IFO_TRY_STATUS(I.add_mode_passes(graph_, s, g, plans));
 

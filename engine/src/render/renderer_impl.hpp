@@ -26,6 +26,7 @@
 #include <functional>
 #include <fstream>
 #include <optional>
+#include <set>
 
 namespace interfero::render {
 
@@ -157,9 +158,12 @@ struct Renderer::Impl {
   gpu::Sampler linear, nearest;  // (made by Renderer::create)
   std::optional<VolumeTexture> volume;
   BrickBudget budget;
-  gpu::Buffer occupancy;  // one byte a cell, bit k for the frame's k-th empty map, four to a word
-  std::array<uint64_t, 2> occupancy_for{~0ull, ~0ull};  // the volume version and the maps' hash it holds
-  std::vector<uint8_t> occupancy_bytes;                 // the same on the host
+  // For each cast's mask of empty maps, its cells' distance to the nearest occupied cell
+  // (empty_distance), a byte a cell, four to a word, one section a mask.
+  gpu::Buffer occupancy;
+  std::map<uint8_t, uint32_t> distance_offset;          // a mask's section, in bytes
+  std::array<uint64_t, 2> occupancy_for{~0ull, ~0ull};  // the volume version and the maps' and masks' hash it holds
+  std::vector<uint8_t> occupancy_bytes;                 // a byte a cell, bit k for the frame's k-th empty map (host)
   std::map<uint8_t, double> empty_fraction;             // by mask: the share of cells a cast could skip
   scene::Volume volume_info;  // dims, spacing, unit (no data)
   // A split render (scene::Volume::share): the processes the ray casts' partial states reduce over,
@@ -329,17 +333,27 @@ struct Renderer::Impl {
   }
 
   // The occupancy grid for the current volume and the frame's empty maps (classified on the host,
-  // a byte a cell, bit k for map k, uploaded when the volume or a map changed).
-  Status update_occupancy(const std::vector<std::vector<IfoMapPoint>>& maps) {
+  // a byte a cell, bit k for map k) and, on the device, each cast mask's distance field; made when
+  // the volume, a map or the set of masks changed.
+  Status update_occupancy(const std::vector<std::vector<IfoMapPoint>>& maps, const std::set<uint8_t>& masks) {
     uint64_t h = 0;
     for (const auto& m : maps) h = graph::hash_bytes(m.data(), m.size() * sizeof(IfoMapPoint), h ^ m.size());
+    const std::vector<uint8_t> mask_list(masks.begin(), masks.end());
+    h = graph::hash_bytes(mask_list.data(), mask_list.size(), h);
     const std::array<uint64_t, 2> key = {volume_version, h};
     if (key == occupancy_for && occupancy) return Ok{};
     const auto& g = volume->ranges();
     const auto t0 = std::chrono::steady_clock::now();
     occupancy_bytes = classify_cells(g, maps);
-    const auto& bytes = occupancy_bytes;
-    const VkDeviceSize size = (bytes.size() + 3) / 4 * 4;
+    std::vector<uint8_t> bytes;
+    distance_offset.clear();
+    for (uint8_t m : mask_list) {
+      distance_offset[m] = uint32_t(bytes.size());
+      const auto d = empty_distance(occupancy_bytes, g.cells, m);
+      bytes.insert(bytes.end(), d.begin(), d.end());
+      bytes.resize((bytes.size() + 3) / 4 * 4, 0);
+    }
+    const VkDeviceSize size = std::max<VkDeviceSize>(4, bytes.size());
     if (!occupancy || occupancy.size() != size) {
       occupancy = {};  // (the old grid's memory goes first)
       IFO_TRY(made, gpu::Buffer::create(ctx, size, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true));
@@ -347,13 +361,14 @@ struct Renderer::Impl {
     }
     // Host-visible: written before the frame's commands are submitted, read by them.
     std::memset(occupancy.mapped(), 0, size_t(size));
-    std::memcpy(occupancy.mapped(), bytes.data(), bytes.size());
+    if (!bytes.empty()) std::memcpy(occupancy.mapped(), bytes.data(), bytes.size());
     occupancy_for = key;
     empty_fraction.clear();
     std::string shares;
     for (size_t k = 0; k < maps.size(); ++k) shares += fmt::format("{}map {}: {:.1f} % empty", k ? ", " : "", k, 100 * empty_share(uint8_t(1u << k)));
-    spdlog::debug("empty-space grid: {} cells classified and uploaded in {:.2f} ms; {}", bytes.size(),
-                  std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(), shares);
+    spdlog::debug("empty-space grid: {} cells classified, {} distance fields, uploaded in {:.2f} ms; {}", occupancy_bytes.size(),
+                  mask_list.size(), std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(),
+                  shares);
     return Ok{};
   }
   // The share of cells empty for every map in `mask`.
