@@ -45,7 +45,7 @@ std::vector<uint8_t> classify_cells(const ValueRangeGrid& g, const std::vector<s
 // whose byte in `occ` has a bit of `mask`: 0 there, d where every cell within d - 1 of it (a cube of
 // 2d - 1 cells a side) is empty for the mask; 255 at most (also when no cell is occupied), which
 // only shortens a jump. The ray loop's trim jumps such a cube at one lookup: walking the empty
-// cells one by one cost 11 of 58 ms on the peer's scene and 23-33 of 125 on the default scene.
+// cells one by one cost 11 of 58 ms on the peer's scene and 23-32 of 125 on the default scene.
 std::vector<uint8_t> empty_distance(std::span<const uint8_t> occ, const std::array<int64_t, 3>& cells, uint8_t mask);
 
 }  // namespace interfero::render
