@@ -58,8 +58,8 @@ layout(set = 0, binding = 2, std140) uniform RayParams {
   // pixel of the region gets what a ray that misses the box leaves); w > 0.5: store only (a split
   // render's reduced states, render/split_cast.cpp: each pixel's state is read and stored, no ray).
   vec4 brick_sweep;
-  // SKIP_EMPTY: xyz: cells per length unit along each axis; w: the occupancy bits that matter here
-  // (cell_dims.w: the byte where this cast's distance field starts in the occupancy buffer).
+  // SKIP_EMPTY: cells.xyz: cells per length unit along each axis; cell_dims.xyz: the grid's cells,
+  // cell_dims.w: the byte where this cast's distance field starts in the occupancy buffer.
   vec4 cells;
   ivec4 cell_dims;
 } P;

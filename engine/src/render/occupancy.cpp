@@ -154,7 +154,7 @@ std::vector<uint8_t> classify_cells(const ValueRangeGrid& g, const std::vector<s
 std::vector<uint8_t> empty_distance(std::span<const uint8_t> occ, const std::array<int64_t, 3>& cells, uint8_t mask) {
   const int64_t nx = cells[0], ny = cells[1], nz = cells[2];
   std::vector<uint8_t> d(occ.size());
-  if (int64_t(occ.size()) != nx * ny * nz) return d;
+  if (int64_t(occ.size()) != nx * ny * nz) return d;  // (all 0: every cell occupied, nothing skipped)
   for (size_t i = 0; i < occ.size(); ++i) d[i] = (occ[i] & mask) ? 0 : 255;
   // Two raster passes over the 26 neighbours with unit steps (Rosenfeld and Pfaltz's sequential
   // transform), which is exact for the chessboard metric: forward with the 13 neighbours visited

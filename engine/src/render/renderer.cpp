@@ -320,7 +320,6 @@ Status Renderer::Impl::add_ray_cast(graph::FrameGraph& graph_, const FrameSettin
       p.cells[a] = float(1.0 / (double(ValueRangeGrid::kCell) * I.volume_info.spacing[a]));
       p.cell_dims[a] = int32_t(g.cells[a]);
     }
-    p.cells[3] = float(mask);
     const auto section = I.distance_offset.find(uint8_t(mask));
     IFO_CHECK(section != I.distance_offset.end(), "a skipping cast's mask has its distance field");
     p.cell_dims[3] = int32_t(section->second);

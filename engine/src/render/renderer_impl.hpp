@@ -338,8 +338,7 @@ struct Renderer::Impl {
   Status update_occupancy(const std::vector<std::vector<IfoMapPoint>>& maps, const std::set<uint8_t>& masks) {
     uint64_t h = 0;
     for (const auto& m : maps) h = graph::hash_bytes(m.data(), m.size() * sizeof(IfoMapPoint), h ^ m.size());
-    const std::vector<uint8_t> mask_list(masks.begin(), masks.end());
-    h = graph::hash_bytes(mask_list.data(), mask_list.size(), h);
+    for (uint8_t m : masks) h = graph::hash_bytes(&m, 1, h);
     const std::array<uint64_t, 2> key = {volume_version, h};
     if (key == occupancy_for && occupancy) return Ok{};
     const auto& g = volume->ranges();
@@ -347,7 +346,7 @@ struct Renderer::Impl {
     occupancy_bytes = classify_cells(g, maps);
     std::vector<uint8_t> bytes;
     distance_offset.clear();
-    for (uint8_t m : mask_list) {
+    for (uint8_t m : masks) {
       distance_offset[m] = uint32_t(bytes.size());
       const auto d = empty_distance(occupancy_bytes, g.cells, m);
       bytes.insert(bytes.end(), d.begin(), d.end());
@@ -367,7 +366,7 @@ struct Renderer::Impl {
     std::string shares;
     for (size_t k = 0; k < maps.size(); ++k) shares += fmt::format("{}map {}: {:.1f} % empty", k ? ", " : "", k, 100 * empty_share(uint8_t(1u << k)));
     spdlog::debug("empty-space grid: {} cells classified, {} distance fields, uploaded in {:.2f} ms; {}", occupancy_bytes.size(),
-                  mask_list.size(), std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(),
+                  masks.size(), std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(),
                   shares);
     return Ok{};
   }
