@@ -18,6 +18,7 @@ add_library(interfero_core STATIC
   src/core/error.cpp
   src/core/paths.cpp
   src/core/mapped_file.cpp
+  src/core/atomic_file.cpp
   src/core/collective.cpp
   src/scene/volume.cpp
   src/scene/texels.cpp

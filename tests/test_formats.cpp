@@ -381,7 +381,7 @@ TEST_CASE("large NIfTI and TIFF files: used in place where their samples lie as 
   REQUIRE_FALSE(cut.ok());
   CHECK_THAT(cut.error().message, Catch::Contains("cut.nii.gz") && Catch::Contains("gzip data"));
   for (const auto& e : fs::directory_iterator(dir / "cache")) {
-    CHECK(e.path().extension() == ".voxels");
+    CHECK((e.path().extension() == ".voxels" || e.path().extension() == ".sum"));
     CHECK(e.path().filename().string().rfind("cut.nii.gz", 0) == std::string::npos);
   }
 }

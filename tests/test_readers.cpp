@@ -250,8 +250,10 @@ TEST_CASE("large MRC and NRRD files are mapped where their voxels lie as kept, e
   // left half-written.
   size_t cached = 0;
   for (const auto& e : fs::directory_iterator(dir / "cache")) {
-    CHECK(e.path().extension() == ".voxels");
-    ++cached;
+    // (each decoded file beside its checksums)
+    CHECK((e.path().extension() == ".voxels" || e.path().extension() == ".sum"));
+    if (e.path().extension() == ".voxels") CHECK(fs::exists(e.path().string() + ".sum"));
+    cached += e.path().extension() == ".voxels";
   }
   CHECK(cached == 6);
   // NRRD: raw uint16 in the native order (attached and detached) is mapped; gzip or the other byte

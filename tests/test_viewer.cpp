@@ -5,6 +5,7 @@
 
 #include <unistd.h>
 
+#include <interfero/core/atomic_file.hpp>
 #include <interfero/io/image_io.hpp>
 
 #include <nlohmann/json.hpp>
@@ -33,10 +34,18 @@ std::string xvfb_server_num() {
 // The X authority file is the test's own (-f): without one, xvfb-run makes a temporary folder and
 // exits 5 when it cannot remove it afterwards, which a fresh Debian root showed once — a failure of
 // the harness that read as the viewer's exit code. Xvfb's own messages go to xvfb.log.
-int run_viewer(const std::string& args, const fs::path& dir) {
+// `wrap`: a command the binary runs under (a shell setting a limit), its output then through a pipe.
+int run_viewer(const std::string& args, const fs::path& dir, const std::string& wrap = "") {
   const std::string cmd = "xvfb-run -a -n " + xvfb_server_num() + " -f " + (dir / "Xauthority").string() + " -e " +
-                          (dir / "xvfb.log").string() + " -s '-screen 0 1280x800x24' " + std::string(INTERFERO_BIN) +
-                          " --validate view --window 640 " + args + " >" + (dir / "log").string() + " 2>&1";
+                          (dir / "xvfb.log").string() + " -s '-screen 0 1280x800x24' " + wrap + std::string(INTERFERO_BIN) +
+                          " --validate view --window 640 " + args + (wrap.empty() ? " >" : " 2>&1 | cat >") +
+                          (dir / "log").string() + " 2>&1";
+  if (!wrap.empty()) {
+    // (a script run with pipefail: the viewer's exit status, not cat's)
+    std::ofstream(dir / "run.sh") << cmd << "\n";
+    const int status = std::system(("bash -o pipefail " + (dir / "run.sh").string()).c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
   const int status = std::system(cmd.c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
@@ -412,13 +421,16 @@ TEST_CASE("viewer: a save that cannot complete leaves the old scene file whole",
   const fs::path scene = dir / "scene.json";
   const std::string old_text = "{\"interfero_scene\": 1}\n";
   { std::ofstream(scene) << old_text; }
-  // The temporary file's place is taken by a folder: writing it fails, as a full disk would.
-  fs::create_directories(dir / "scene.json.part");
   { std::ofstream(dir / "save.txt") << "wait 1\norbit 30 0\nsave " << scene.string() << "\n"; }
-  const int code = run_viewer(scene.string() + " --script " + (dir / "save.txt").string(), dir);
+  // A file-size limit of 512 bytes (SIGXFSZ ignored: a write past it fails as on a full disk); the
+  // log goes through a pipe, which the limit does not touch.
+  const int code = run_viewer(scene.string() + " --script " + (dir / "save.txt").string(), dir,
+                              "sh -c 'trap \"\" XFSZ; ulimit -f 1; exec \"$0\" \"$@\"' ");
   CHECK(code == 1);
-  CHECK_THAT(slurp(dir / "log"), Catch::Contains("cannot be written"));
+  CHECK_THAT(slurp(dir / "log"), Catch::Contains("cannot be written") && Catch::Contains("File too large"));
   CHECK(slurp(scene) == old_text);
+  // No temporary left beside it.
+  for (const auto& e : fs::directory_iterator(dir)) CHECK_FALSE(is_temporary_name(e.path().filename().string()));
 }
 
 TEST_CASE("viewer: a saved scene names its volume relative to itself and loads from another folder", "[viewer]") {

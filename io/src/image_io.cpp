@@ -7,11 +7,16 @@
 #include <ImfOutputFile.h>
 #include <ImfStringAttribute.h>
 #include <png.h>
+#include <unistd.h>
+
+#include <interfero/core/atomic_file.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <csetjmp>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 
 namespace interfero::io {
 
@@ -32,40 +37,36 @@ Status check_protected(const fs::path& file, const std::vector<fs::path>& inputs
   return Ok{};
 }
 
-Status commit(const fs::path& tmp, const fs::path& file) {
-  std::error_code ec;
-  fs::rename(tmp, file, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    return input_error(fmt::format("{}: cannot be written ({})", file.string(), ec.message()));
-  }
-  return Ok{};
-}
-
 uint8_t srgb8(double linear) {
   const double c = std::clamp(linear, 0.0, 1.0);
   const double s = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055;
   return uint8_t(std::lround(s * 255.0));
 }
 
+// libpng reports an error by calling this, which must not return: the message is kept for the one
+// line the caller reports (libpng's default prints its own line first).
+struct PngFailure {
+  std::jmp_buf jump;
+  std::string message;
+};
+extern "C" void png_failed(png_structp png, png_const_charp message) {
+  auto* f = static_cast<PngFailure*>(png_get_error_ptr(png));
+  f->message = message ? message : "libpng failed";
+  std::longjmp(f->jump, 1);
+}
+extern "C" void png_warned(png_structp, png_const_charp) {}
+
 Status write_png_rows(const fs::path& file, int width, int height, const std::vector<uint8_t>& rgba8,
                       const std::map<std::string, std::string>& text) {
-  const fs::path tmp = file.string() + ".part";
-  FILE* fp = std::fopen(tmp.c_str(), "wb");
-  if (!fp) return input_error(fmt::format("{}: cannot be written", file.string()));
-  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-  png_infop info = png ? png_create_info_struct(png) : nullptr;
-  if (!png || !info || setjmp(png_jmpbuf(png))) {
-    png_destroy_write_struct(&png, &info);
-    std::fclose(fp);
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    return internal_error(fmt::format("{}: libpng failed", file.string()));
+  IFO_TRY(out, AtomicFile::create(file));
+  // (its own descriptor for stdio, so that fclose's failure is seen before the commit)
+  const int dup_fd = ::dup(out.fd());
+  FILE* fp = dup_fd >= 0 ? ::fdopen(dup_fd, "wb") : nullptr;
+  if (!fp) {
+    if (dup_fd >= 0) ::close(dup_fd);
+    return input_error(fmt::format("{}: cannot be written ({})", file.string(), std::strerror(errno)));
   }
-  png_init_io(png, fp);
-  png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), 8, PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE,
-               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  png_set_sRGB_gAMA_and_cHRM(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
+  // (made before setjmp: nothing with a destructor is created between it and a longjmp)
   std::vector<png_text> texts;
   for (const auto& [k, v] : text) {
     png_text t{};
@@ -74,14 +75,34 @@ Status write_png_rows(const fs::path& file, int width, int height, const std::ve
     t.text = const_cast<char*>(v.c_str());
     texts.push_back(t);
   }
+  PngFailure failure;
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &failure, png_failed, png_warned);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  if (!png || !info || setjmp(failure.jump)) {
+    png_destroy_write_struct(&png, &info);
+    // (a write that failed sets errno: "File too large", "No space left on device")
+    const int e = errno;
+    std::fclose(fp);
+    const std::string why = failure.message.empty() ? "libpng failed" : failure.message;
+    return input_error(fmt::format("{}: cannot be written ({}{}{})", file.string(), why, e ? ": " : "", e ? std::strerror(e) : ""));
+  }
+  png_init_io(png, fp);
+  png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), 8, PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_set_sRGB_gAMA_and_cHRM(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
   if (!texts.empty()) png_set_text(png, info, texts.data(), int(texts.size()));
+  errno = 0;
   png_write_info(png, info);
   for (int y = 0; y < height; ++y)
     png_write_row(png, const_cast<png_bytep>(rgba8.data() + size_t(4) * width * y));
   png_write_end(png, nullptr);
   png_destroy_write_struct(&png, &info);
-  if (std::fclose(fp) != 0) return input_error(fmt::format("{}: write failed", file.string()));
-  return commit(tmp, file);
+  // (stdio buffers: the last bytes reach the file here, and so may its failure)
+  const bool flushed = std::fflush(fp) == 0;
+  const int e = errno;
+  if (std::fclose(fp) != 0 || !flushed)
+    return input_error(fmt::format("{}: cannot be written ({})", file.string(), std::strerror(flushed ? errno : e)));
+  return out.commit();
 }
 
 }  // namespace
@@ -123,8 +144,9 @@ Status write_exr(const fs::path& file, int width, int height, const std::vector<
   for (const auto& ch : channels)
     IFO_CHECK(ch.values.size() == size_t(width) * height, "EXR channel {} has {} values for {}x{}", ch.name,
               ch.values.size(), width, height);
-  const fs::path tmp = file.string() + ".part";
-  // OpenEXR reports failures by throwing: this one spot turns them into a value.
+  IFO_TRY(out, AtomicFile::create(file));
+  // OpenEXR reports failures by throwing: this one spot turns them into a value. It opens the
+  // temporary by name (the same inode, whose lock `out` holds).
   try {
     Imf::Header header(width, height);
     header.compression() = Imf::ZIP_COMPRESSION;
@@ -137,15 +159,13 @@ Status write_exr(const fs::path& file, int width, int height, const std::vector<
     for (const auto& ch : channels) {
       fb.insert(ch.name, Imf::Slice(Imf::FLOAT, (char*)ch.values.data(), sizeof(float), sizeof(float) * width));
     }
-    Imf::OutputFile out(tmp.c_str(), header);
-    out.setFrameBuffer(fb);
-    out.writePixels(height);
+    Imf::OutputFile exr(out.temporary().c_str(), header);
+    exr.setFrameBuffer(fb);
+    exr.writePixels(height);
   } catch (const std::exception& e) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
     return input_error(fmt::format("{}: cannot be written as EXR: {}", file.string(), e.what()));
   }
-  return commit(tmp, file);
+  return out.commit();
 }
 
 Result<ExrImage> read_exr(const fs::path& file) {

@@ -6,10 +6,13 @@ extern "C" {
 #include <libavutil/opt.h>
 }
 
+#include <interfero/core/atomic_file.hpp>
+
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 namespace fs = std::filesystem;
 
@@ -33,7 +36,8 @@ inline uint8_t clamp8(double v) { return uint8_t(std::clamp(std::lround(v), 0L, 
 }  // namespace
 
 struct MovieWriter::Impl {
-  fs::path file, part;
+  fs::path file;
+  std::optional<AtomicFile> out;  // libavformat writes its temporary by name; removed unless finished
   int width = 0, height = 0;  // the frames'; the movie's are cropped to even
   AVFormatContext* fmt = nullptr;
   AVCodecContext* enc = nullptr;
@@ -50,10 +54,6 @@ struct MovieWriter::Impl {
     if (fmt) {
       if (fmt->pb) avio_closep(&fmt->pb);
       avformat_free_context(fmt);
-    }
-    if (!finished && !part.empty()) {
-      std::error_code ec;
-      fs::remove(part, ec);
     }
   }
 
@@ -86,11 +86,13 @@ Result<std::unique_ptr<MovieWriter>> MovieWriter::open(const fs::path& file, int
   I->file = file;
   I->width = width;
   I->height = height;
-  I->part = file.string() + ".part";
+  IFO_TRY(out, AtomicFile::create(file));
+  I->out.emplace(std::move(out));
+  const std::string part = I->out->temporary().string();
   const AVCodec* codec = avcodec_find_encoder_by_name("libx264");
   if (!codec) codec = avcodec_find_encoder(AV_CODEC_ID_H264);
   if (!codec) return internal_error("this libavcodec has no H.264 encoder (Debian's is built with libx264)");
-  if (avformat_alloc_output_context2(&I->fmt, nullptr, "mp4", I->part.c_str()) < 0 || !I->fmt)
+  if (avformat_alloc_output_context2(&I->fmt, nullptr, "mp4", part.c_str()) < 0 || !I->fmt)
     return internal_error("libavformat has no MP4 muxer");
   I->stream = avformat_new_stream(I->fmt, nullptr);
   I->enc = avcodec_alloc_context3(codec);
@@ -114,7 +116,7 @@ Result<std::unique_ptr<MovieWriter>> MovieWriter::open(const fs::path& file, int
     return internal_error(fmt::format("the H.264 encoder does not open ({})", av_message(rc)));
   if (avcodec_parameters_from_context(I->stream->codecpar, I->enc) < 0) return internal_error("movie stream parameters");
   I->stream->time_base = I->enc->time_base;
-  if (const int rc = avio_open(&I->fmt->pb, I->part.c_str(), AVIO_FLAG_WRITE); rc < 0)
+  if (const int rc = avio_open(&I->fmt->pb, part.c_str(), AVIO_FLAG_WRITE); rc < 0)
     return input_error(fmt::format("{}: cannot be written ({})", file.string(), av_message(rc)));
   if (const int rc = avformat_write_header(I->fmt, nullptr); rc < 0)
     return input_error(fmt::format("{}: cannot be written ({})", file.string(), av_message(rc)));
@@ -160,10 +162,9 @@ Status MovieWriter::finish() {
   IFO_TRY_STATUS(I.drain());
   if (const int rc = av_write_trailer(I.fmt); rc < 0)
     return input_error(fmt::format("{}: writing failed ({})", I.file.string(), av_message(rc)));
-  avio_closep(&I.fmt->pb);
-  std::error_code ec;
-  fs::rename(I.part, I.file, ec);
-  if (ec) return input_error(fmt::format("{}: cannot be written ({})", I.file.string(), ec.message()));
+  if (const int rc = avio_closep(&I.fmt->pb); rc < 0)
+    return input_error(fmt::format("{}: writing failed ({})", I.file.string(), av_message(rc)));
+  IFO_TRY_STATUS(I.out->commit());
   I.finished = true;
   return Ok{};
 }

@@ -1,6 +1,7 @@
 #include <interfero/core/parse_number.hpp>
 #include <interfero/io/nrrd.hpp>
 
+#include <interfero/core/atomic_file.hpp>
 #include <interfero/core/mapped_file.hpp>
 
 #include "byte_stream.hpp"
@@ -319,44 +320,36 @@ Result<scene::Volume> read_nrrd(const fs::path& file, ReadProgress* progress, st
 }
 
 Status write_nrrd(const fs::path& file, const scene::Volume& v, bool gzip) {
-  const fs::path tmp = file.string() + ".part";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) return input_error(fmt::format("{}: cannot be written", file.string()));
-    const char* type = v.type == scene::VoxelType::U8 ? "uchar" : v.type == scene::VoxelType::U16 ? "ushort" : "float";
-    std::string header = fmt::format("NRRD0004\n# written by interfero\ntype: {}\ndimension: 3\nsizes: {} {} {}\n", type,
-                                     v.dims[0], v.dims[1], v.dims[2]) +
-                         fmt::format("spacings: {} {} {}\n", v.spacing[0], v.spacing[1], v.spacing[2]);
-    if (v.unit != "voxel" && v.unit != "unit")
-      header += fmt::format("space units: \"{}\" \"{}\" \"{}\"\n", v.unit, v.unit, v.unit);
-    header += fmt::format("endian: {}\nencoding: {}\n", std::endian::native == std::endian::little ? "little" : "big",
-                          gzip ? "gzip" : "raw");
-    // A comment pads the header so the data starts at a multiple of 8 bytes: a large file is then
-    // mapped with its voxels aligned (read_nrrd maps only aligned voxels).
-    const size_t end = header.size() + 3;  // "#" + "\n" + the blank line's "\n"
-    header += "#" + std::string((8 - end % 8) % 8, ' ') + "\n\n";
-    f << header;
-    if (!gzip) {
-      f.write(reinterpret_cast<const char*>(v.voxels().data()), std::streamsize(v.voxels().size()));
-    } else {
-      uLongf cap = compressBound(uLong(v.voxels().size()));
-      std::vector<Bytef> out(cap);
-      z_stream zs{};
-      deflateInit2(&zs, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY);
-      zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(v.voxels().data()));
-      zs.avail_in = uInt(v.voxels().size());
-      zs.next_out = out.data();
-      zs.avail_out = uInt(out.size());
-      deflate(&zs, Z_FINISH);
-      f.write(reinterpret_cast<const char*>(out.data()), std::streamsize(zs.total_out));
-      deflateEnd(&zs);
-    }
-    if (!f) return input_error(fmt::format("{}: write failed", file.string()));
+  IFO_TRY(f, AtomicFile::create(file));
+  const char* type = v.type == scene::VoxelType::U8 ? "uchar" : v.type == scene::VoxelType::U16 ? "ushort" : "float";
+  std::string header = fmt::format("NRRD0004\n# written by interfero\ntype: {}\ndimension: 3\nsizes: {} {} {}\n", type,
+                                   v.dims[0], v.dims[1], v.dims[2]) +
+                       fmt::format("spacings: {} {} {}\n", v.spacing[0], v.spacing[1], v.spacing[2]);
+  if (v.unit != "voxel" && v.unit != "unit")
+    header += fmt::format("space units: \"{}\" \"{}\" \"{}\"\n", v.unit, v.unit, v.unit);
+  header += fmt::format("endian: {}\nencoding: {}\n", std::endian::native == std::endian::little ? "little" : "big",
+                        gzip ? "gzip" : "raw");
+  // A comment pads the header so the data starts at a multiple of 8 bytes: a large file is then
+  // mapped with its voxels aligned (read_nrrd maps only aligned voxels).
+  const size_t end = header.size() + 3;  // "#" + "\n" + the blank line's "\n"
+  header += "#" + std::string((8 - end % 8) % 8, ' ') + "\n\n";
+  IFO_TRY_STATUS(f.write(header));
+  if (!gzip) {
+    IFO_TRY_STATUS(f.write(v.voxels()));
+  } else {
+    uLongf cap = compressBound(uLong(v.voxels().size()));
+    std::vector<Bytef> out(cap);
+    z_stream zs{};
+    deflateInit2(&zs, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY);
+    zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(v.voxels().data()));
+    zs.avail_in = uInt(v.voxels().size());
+    zs.next_out = out.data();
+    zs.avail_out = uInt(out.size());
+    deflate(&zs, Z_FINISH);
+    deflateEnd(&zs);
+    IFO_TRY_STATUS(f.write(std::as_bytes(std::span(out.data(), size_t(zs.total_out)))));
   }
-  std::error_code ec;
-  fs::rename(tmp, file, ec);
-  if (ec) return input_error(fmt::format("{}: cannot be written ({})", file.string(), ec.message()));
-  return Ok{};
+  return f.commit();
 }
 
 }  // namespace interfero::io

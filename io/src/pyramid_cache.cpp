@@ -5,12 +5,21 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
-
-#include <fstream>
+#include <spdlog/spdlog.h>
 
 #include <memory>
 
 namespace interfero::io {
+
+namespace {
+// What a level or the statistics are made from: the file opened, and the file level 0 is mapped
+// from (its data file, or its own decode cache, whose name already holds every input of its decode).
+CacheKey derived_key(const std::filesystem::path& source, const scene::Volume& full) {
+  CacheKey key{{source}, {}};
+  if (full.mapped && !full.mapped->path().empty() && full.mapped->path() != source) key.files.push_back(full.mapped->path());
+  return key;
+}
+}  // namespace
 
 Result<scene::Volume> volume_level(const std::filesystem::path& source, const scene::Volume& full, int level,
                                    const std::filesystem::path& cache_dir, std::vector<std::string>* notes) {
@@ -30,7 +39,7 @@ Result<scene::Volume> volume_level(const std::filesystem::path& source, const sc
         scene::downsample_slice(*from, z, out);
         return Ok{};
       };
-      IFO_TRY(next, decode_through_cache(source, scene::coarser_geometry(*fine), decode, cache_dir, notes, fmt::format("L{}", k)));
+      IFO_TRY(next, decode_through_cache(derived_key(source, full), scene::coarser_geometry(*fine), decode, cache_dir, notes, fmt::format("L{}", k)));
       current = std::make_shared<scene::Volume>(std::move(next));
     } else {
       current = std::make_shared<scene::Volume>(scene::downsample(*fine));
@@ -45,12 +54,12 @@ Result<scene::VolumeStats> full_resolution_stats(const std::filesystem::path& so
                                                  const std::filesystem::path& cache_dir, std::vector<std::string>* notes) {
   if (!full.mapped || source.empty()) return scene::compute_stats(full);
   namespace fs = std::filesystem;
-  const fs::path file = cache_path(source, full, cache_dir, "stats", ".json");
+  const fs::path file = cache_path(derived_key(source, full), full, cache_dir, "stats", ".json");
   std::error_code ec;
   if (fs::exists(file, ec)) {
-    // (a damaged file is computed again and replaced)
-    std::ifstream in(file);
-    const auto j = nlohmann::json::parse(in, nullptr, false);
+    // (a damaged or edited file is computed again and replaced)
+    auto text = read_checked_json(file);
+    const auto j = text ? nlohmann::json::parse(*text, nullptr, false) : nlohmann::json();
     if (j.is_object() && j.contains("min") && j.contains("max") && j.contains("mean") && j.contains("std") &&
         j.contains("nonfinite")) {
       scene::VolumeStats st;
@@ -62,18 +71,16 @@ Result<scene::VolumeStats> full_resolution_stats(const std::filesystem::path& so
       if (notes) notes->push_back(fmt::format("the full resolution's statistics from {}", file.string()));
       return st;
     }
+    spdlog::warn("{}: its statistics in the decode cache do not match their checksum ({}): computed again", source.string(),
+                 text ? std::string("not the statistics") : text.error().message);
   }
   const scene::VolumeStats st = scene::compute_stats(full);
   fs::create_directories(cache_dir, ec);
-  const fs::path part = file.string() + ".part";
-  {
-    std::ofstream out(part, std::ios::trunc);
-    // (nlohmann writes the shortest digits that read back as the same double)
-    out << nlohmann::json{{"min", st.min}, {"max", st.max}, {"mean", st.mean}, {"std", st.std}, {"nonfinite", st.nonfinite}}.dump();
-    if (!out) return input_error(fmt::format("{}: its statistics cannot be written to {}", source.string(), part.string()));
-  }
-  fs::rename(part, file, ec);
-  if (ec) return input_error(fmt::format("{}: its statistics cannot be written to {}", source.string(), file.string()));
+  // (nlohmann writes the shortest digits that read back as the same double)
+  const std::string json =
+      nlohmann::json{{"min", st.min}, {"max", st.max}, {"mean", st.mean}, {"std", st.std}, {"nonfinite", st.nonfinite}}.dump();
+  if (Status s = write_checked_json(file, json); !s)
+    return input_error(fmt::format("{}: its statistics cannot be kept: {}", source.string(), s.error().message));
   if (notes) notes->push_back(fmt::format("the full resolution's statistics computed and kept in {}", file.string()));
   return st;
 }

@@ -24,20 +24,21 @@ Result<std::filesystem::path> sidecar_data_file(const std::string& text, const s
 
 namespace {
 Result<scene::Volume> parse_raw(const std::string& text, std::span<const std::byte> data, const std::string& name,
-                                const std::shared_ptr<const MappedFile>& mapping);
+                                const std::shared_ptr<const MappedFile>& mapping, const DecodeCache* cache);
 }  // namespace
 
 Result<scene::Volume> read_raw(const std::string& text, std::span<const std::byte> data, const std::string& name) {
-  return parse_raw(text, data, name, nullptr);
+  return parse_raw(text, data, name, nullptr, nullptr);
 }
 
-Result<scene::Volume> read_raw(const std::string& text, const std::shared_ptr<const MappedFile>& data, const std::string& name) {
-  return parse_raw(text, data->bytes(), name, data);
+Result<scene::Volume> read_raw(const std::string& text, const std::shared_ptr<const MappedFile>& data, const std::string& name,
+                               const DecodeCache* cache) {
+  return parse_raw(text, data->bytes(), name, data, cache);
 }
 
 namespace {
 Result<scene::Volume> parse_raw(const std::string& text, std::span<const std::byte> data, const std::string& name,
-                                const std::shared_ptr<const MappedFile>& mapping) {
+                                const std::shared_ptr<const MappedFile>& mapping, const DecodeCache* cache) {
   auto parsed = parse_json(text);
   if (!parsed) return input_error(fmt::format("{}: the sidecar is {}", name, parsed.error().message));
   nlohmann::json j = std::move(parsed).value();
@@ -98,6 +99,19 @@ Result<scene::Volume> parse_raw(const std::string& text, std::span<const std::by
     v.mapped = mapping;
     v.mapped_offset = size_t(hb);
     return v;
+  }
+  if (mapping && cache) {
+    // Not usable as it lies (the other byte order, a type the engine converts): decoded a slice at a
+    // time from the mapping into the decode cache, each slice's pages let go behind it, so memory
+    // holds one slice whatever the volume's size.
+    const uint64_t slice_values = uint64_t(v.dims[0]) * uint64_t(v.dims[1]);
+    const SliceDecoder decode = [&, sample, swap](int64_t z, std::byte* out) -> Status {
+      const uint64_t from = uint64_t(hb) + uint64_t(z) * slice_values * uint64_t(bytes);
+      detail::decode_samples_to(out, v.type, data.data() + from, slice_values, sample, swap, {});
+      mapping->release(size_t(from), size_t(slice_values * uint64_t(bytes)));
+      return Ok{};
+    };
+    return (*cache)(v, decode, mapping->path());
   }
   v.data.resize(count * scene::voxel_type_size(v.type));
   detail::decode_samples(v, 0, data.data() + hb, count, sample, swap, {});

@@ -99,15 +99,19 @@ bool is_gzip(std::span<const std::byte> b) {
 
 // A raw data file: mapped when larger than options.map_above (the volume then refers to the mapping
 // where its voxels can be used as they lie: read_raw), else read.
-Result<scene::Volume> read_raw_file(const std::string& sidecar, const fs::path& data_file, const std::string& name,
-                                    ReadProgress* progress, const VolumeReadOptions& options, VolumeFileInfo& fi) {
+Result<scene::Volume> read_raw_file(const std::string& sidecar, const fs::path& sidecar_file, const fs::path& data_file,
+                                    const std::string& name, ReadProgress* progress, const VolumeReadOptions& options,
+                                    VolumeFileInfo& fi, const fs::path& cache_dir) {
   std::error_code ec;
   const uint64_t size = fs::file_size(data_file, ec);
   if (!ec && options.map_above > 0 && size > options.map_above) {
     IFO_TRY(mapping, MappedFile::open(data_file));
-    IFO_TRY(v, read_raw(sidecar, mapping, name));
-    // (decoded from the mapping when not usable as it lies: read either way)
-    note_mapped(data_file, size, v.mapped ? &fi.notes : nullptr, progress);
+    // (not usable as it lies: decoded through the cache, keyed by the data and its sidecar)
+    const DecodeCache cache = [&](scene::Volume geometry, const SliceDecoder& decode, const fs::path&) {
+      return decode_through_cache(CacheKey{{data_file, sidecar_file}, {}}, std::move(geometry), decode, cache_dir, &fi.notes);
+    };
+    IFO_TRY(v, read_raw(sidecar, mapping, name, &cache));
+    note_mapped(data_file, size, v.mapped == mapping ? &fi.notes : nullptr, progress);
     return v;
   }
   IFO_TRY(data, read_all(data_file, progress));
@@ -205,7 +209,10 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
   // mapped (io/decode_cache.hpp).
   const fs::path cache_dir = options.cache_dir.empty() ? default_cache_dir() : options.cache_dir;
   const DecodeCache cache = [&](scene::Volume geometry, const SliceDecoder& decode, const fs::path& source) {
-    return decode_through_cache(source, std::move(geometry), decode, cache_dir, &fi.notes);
+    // (keyed by the data file and the file opened, its header: an edit of either is a new decode)
+    CacheKey key{{source}, fmt::format("channel {}", options.channel)};
+    if (!fs::equivalent(source, file, ec)) key.files.push_back(file);
+    return decode_through_cache(key, std::move(geometry), decode, cache_dir, &fi.notes);
   };
   if (std::string(magic, 4) == "NRRD") {
     fi.format = "NRRD";
@@ -216,7 +223,7 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
                                                       fs::file_size(file, ec) > options.map_above) {
     IFO_TRY(side, read_all(beside, progress));
     fi.format = "raw";
-    return read_raw_file(as_text(side), file, name, progress, options, fi);
+    return read_raw_file(as_text(side), beside, file, name, progress, options, fi, cache_dir);
   }
   // A large MRC, NIfTI or TIFF file: mapped rather than read (the reader adopts the mapping where
   // its voxels lie as the engine keeps them, else decodes from it through the cache: no second copy
@@ -355,7 +362,7 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
     if (!fs::exists(data_file, ec))
       return input_error(fmt::format("{}: its data file {} does not exist", name, data_file.string()));
     fi.format = "raw";
-    return read_raw_file(text, data_file, name, progress, options, fi);
+    return read_raw_file(text, file, data_file, name, progress, options, fi, cache_dir);
   }
   const fs::path sidecar = file.string() + ".json";
   if (fs::exists(sidecar, ec)) {

@@ -309,8 +309,10 @@ Result<scene::Volume> read_zarr(const fs::path& dir, const VolumeReadOptions& op
     // next open maps the cache at once. The cache is keyed by the store, the level, t and c, and a
     // hash of the metadata's and every selected chunk's name, size and modification time (a
     // rewritten chunk or `.zarray` is decoded again).
-    IFO_TRY(key, rows.fingerprint());
+    // (bounded first: a hostile shape is refused before a chunk is listed or a byte written)
     const fs::path cache_dir = options.cache_dir.empty() ? default_cache_dir() : options.cache_dir;
+    IFO_TRY_STATUS(check_cache_room(cache_dir, bytes, name));
+    IFO_TRY(key, rows.fingerprint());
     const std::string tag = fmt::format("L{}.t{}c{}.{:016x}", info.level, t_index, c_index, key);
     std::vector<std::byte> row;
     const SliceDecoder decode = [&](int64_t z, std::byte* out) -> Status {
@@ -323,7 +325,7 @@ Result<scene::Volume> read_zarr(const fs::path& dir, const VolumeReadOptions& op
       return Ok{};
     };
     scene::Volume geometry = v;
-    IFO_TRY(mapped, decode_through_cache(dir, std::move(geometry), decode, cache_dir, &info.notes, tag));
+    IFO_TRY(mapped, decode_through_cache(CacheKey{{dir}, {}}, std::move(geometry), decode, cache_dir, &info.notes, tag));
     info.notes.insert(info.notes.begin(),
                       rows.read + rows.missing > 0
                           ? fmt::format("{}: {:.0f} MiB of voxels, {} chunks read a row at a time, {} missing (the fill value), {}",

@@ -117,24 +117,51 @@ Status ChunkRows::decode(int64_t r, std::span<std::byte> out) {
 }
 
 Result<uint64_t> ChunkRows::fingerprint() const {
-  // A file of the array as "name|size|mtime;", or "" when it is not there.
-  auto file_key = [&](const std::string& name) -> std::string {
+  // A file of the array as "name|size|mtime;".
+  auto file_key = [&](const std::string& name, const fs::path& file) -> std::string {
     std::error_code ec;
-    const fs::path file = dir_ / name;
     const auto size = fs::file_size(file, ec);
     if (ec) return "";
     return fmt::format("{}|{}|{};", name, size, fs::last_write_time(file, ec).time_since_epoch().count());
   };
   uint64_t h = cache_hash("");
-  for (const char* meta : {".zarray", ".zattrs"}) h = cache_hash(file_key(meta), h);
-  const int64_t rows = ax_z_ >= 0 ? last_[size_t(ax_z_)] + 1 : 1;
-  for (int64_t r = 0; r < rows; ++r) {
-    IFO_TRY_STATUS(for_each_chunk(r, [&](const std::vector<int64_t>& at) -> Status {
-      const std::string k = key(at), stat = file_key(k);
-      h = cache_hash(stat.empty() ? k + "|absent;" : stat, h);
-      return Ok{};
-    }));
+  for (const char* meta : {".zarray", ".zattrs"}) h = cache_hash(file_key(meta, dir_ / meta), h);
+  // One listing of the array's folder (its sub-folders too for the "/" separator): the selected
+  // chunks that exist, each stat'ed once; an absent one is absent from the list. (A stat per
+  // possible chunk name costs the shape's chunk count, a billion for a hostile .zarray.)
+  const bool nested = m_.separator == "/";
+  std::vector<std::string> present;
+  std::error_code ec;
+  auto consider = [&](const fs::path& file) {
+    const std::string rel = file.lexically_relative(dir_).generic_string();
+    std::vector<int64_t> at;
+    size_t pos = 0;
+    for (size_t a = 0; a < nd_; ++a) {
+      const size_t end = a + 1 < nd_ ? rel.find(m_.separator, pos) : rel.size();
+      if (end == std::string::npos || end == pos || end - pos > 9) return;
+      int64_t i = 0;
+      for (size_t c = pos; c < end; ++c) {
+        if (rel[c] < '0' || rel[c] > '9') return;
+        i = i * 10 + (rel[c] - '0');
+      }
+      if (i < first_[a] || i > last_[a]) return;
+      at.push_back(i);
+      pos = end + m_.separator.size();
+    }
+    if (key(at) == rel) present.push_back(file_key(rel, file));
+  };
+  if (nested) {
+    for (auto it = fs::recursive_directory_iterator(dir_, ec); !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+      if (it.depth() >= int(nd_)) it.disable_recursion_pending();
+      if (it->is_regular_file(ec)) consider(it->path());
+    }
+  } else {
+    for (const auto& e : fs::directory_iterator(dir_, ec))
+      if (e.is_regular_file(ec)) consider(e.path());
   }
+  if (ec) return input_error(fmt::format("{}: its folder {} cannot be listed ({})", name_, dir_.string(), ec.message()));
+  std::sort(present.begin(), present.end());
+  for (const auto& p : present) h = cache_hash(p, h);
   return h;
 }
 

@@ -1,5 +1,6 @@
 #include "bench_readers.hpp"
 
+#include <interfero/core/atomic_file.hpp>
 #include <interfero/core/byte_buffer.hpp>
 #include <interfero/io/nrrd.hpp>
 #include <interfero/io/volume_io.hpp>
@@ -12,7 +13,6 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 
 namespace interfero::tool {
 
@@ -25,12 +25,12 @@ double median(std::vector<double> v) {
   return v.empty() ? 0 : v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
+// (through the one writer: a full disk leaves the old file, or none, never a truncated specimen)
 Status write_bytes(const fs::path& p, const std::vector<std::byte>& header, const scene::Volume& v) {
-  std::ofstream f(p, std::ios::binary);
-  f.write(reinterpret_cast<const char*>(header.data()), std::streamsize(header.size()));
-  f.write(reinterpret_cast<const char*>(v.data.data()), std::streamsize(v.data.size()));
-  if (!f) return input_error(fmt::format("{}: cannot be written", p.string()));
-  return Ok{};
+  IFO_TRY(f, AtomicFile::create(p));
+  IFO_TRY_STATUS(f.write(header));
+  IFO_TRY_STATUS(f.write(v.voxels()));
+  return f.commit();
 }
 
 // MRC2014, mode 2, 1 angstrom voxels.
@@ -114,7 +114,8 @@ Status cmd_bench_readers(const std::string& dir_name, int runs, bool json) {
   IFO_TRY_STATUS(write_bytes(formats[1].file, mrc_header(v), v));
   IFO_TRY_STATUS(write_bytes(formats[2].file, nifti_header(v), v));
   IFO_TRY_STATUS(write_bytes(formats[3].file, {}, v));
-  { std::ofstream(dir / "specimen.raw.json") << R"({"dims": [512, 512, 192], "type": "float32", "spacing": [1, 1, 1], "unit": "nm"})"; }
+  IFO_TRY_STATUS(write_file_atomically(dir / "specimen.raw.json",
+                                       R"({"dims": [512, 512, 192], "type": "float32", "spacing": [1, 1, 1], "unit": "nm"})"));
 
   std::vector<char> buf(v.data.size() + (1u << 20));
   nlohmann::json rows = nlohmann::json::array();

@@ -1,5 +1,6 @@
 #include "bench_table.hpp"
 
+#include <interfero/core/atomic_file.hpp>
 #include <interfero/ui/assets.hpp>
 
 #include <nlohmann/json.hpp>
@@ -7,7 +8,6 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 
 namespace interfero::tool {
 
@@ -47,7 +47,7 @@ Status cmd_bench_table(const GlobalOptions& g, const BenchOptions& b, const std:
     nlohmann::ordered_json scene = {{"interfero_scene", 1}, {"volume", sp.volume}, {"size", {640, 480}},
                                     {"camera", {{"fit", "box"}}}, {"step_voxels", 1.0}, {"modes", modes}};
     const fs::path file = fs::path(dir) / "table-scene.json";
-    { std::ofstream(file) << scene.dump(2); }
+    IFO_TRY_STATUS(write_file_atomically(file, scene.dump(2)));
     RenderOptions r;
     r.scene_file = file.string();
     spdlog::info("bench --table: {}", sp.label);

@@ -35,8 +35,9 @@ Status cmd_render(const GlobalOptions& g, const RenderOptions& r, const std::str
                   int turntable = 0, const std::string& movie = "", const io::MovieOptions& movie_options = {});
 // `channel`: --channel (a channel of a multi-channel image: an index, or R, G, B).
 Status cmd_info(const std::string& file, bool json, const std::string& channel = "");
-// `interfero cache [--clear]`: what the decode cache holds, or empty it (cache_command.cpp).
-Status cmd_cache(bool clear);
+// `interfero cache [--clear | --verify]`: what the decode cache holds, empty it, or check it
+// (cache_command.cpp).
+Status cmd_cache(bool clear, bool verify);
 Status cmd_phantom(const std::string& name, int64_t size, const std::string& out);
 Result<std::vector<BenchResult>> run_bench(Session& s, const BenchOptions& b);
 Status cmd_bench(const GlobalOptions& g, const RenderOptions& r, const BenchOptions& b);

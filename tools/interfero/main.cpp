@@ -7,6 +7,7 @@
 #include "mpi_collective.hpp"
 
 #include <CLI/CLI.hpp>
+#include <interfero/core/atomic_file.hpp>
 #include <interfero/plugin/mode_registry.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -121,6 +122,8 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Ctrl-C or a kill: this process's temporaries go with it (core/atomic_file.hpp).
+  remove_temporaries_on_signals();
   // Under mpirun: the processes of a split render (render and bench only).
   const auto world = tool::MpiWorld::start_if_launched(argc, argv);
   CLI::App app{"Interfero: volumes seen the way phase-contrast and DIC microscopes see transparent specimens"};
@@ -214,7 +217,12 @@ int main(int argc, char** argv) {
   auto* cache = app.add_subcommand("cache",
                                    "The decode cache ($XDG_CACHE_HOME/interfero): the files large volumes were decoded "
                                    "into and their pyramid levels, with their sizes; it is never trimmed by itself");
-  cache->add_flag("--clear", cache_clear, "Remove them (Interfero's own files there only)");
+  bool cache_verify = false;
+  cache->add_flag("--clear", cache_clear,
+                  "Remove them (Interfero's own files there only; never a temporary a running process is writing)");
+  cache->add_flag("--verify", cache_verify,
+                  "Check every byte of every decoded file against its checksums (an open checks 16 blocks of 256 KiB); "
+                  "remove what does not match");
   std::string phantom_name, phantom_out;
   int64_t phantom_size = 160;
   auto* phantom = app.add_subcommand("phantom", "Write a bundled synthetic specimen as NRRD (.nrrd, or .nrrd.gz)");
@@ -288,7 +296,7 @@ int main(int argc, char** argv) {
     else if (*bench) st = tool::cmd_bench(g, ro, bo);
     else if (*info) st = tool::cmd_info(info_file, info_json, info_channel);
     else if (*phantom) st = tool::cmd_phantom(phantom_name, phantom_size, phantom_out);
-    else if (*cache) st = tool::cmd_cache(cache_clear);
+    else if (*cache) st = tool::cmd_cache(cache_clear, cache_verify);
     else if (*demo) st = tool::cmd_demo(g, ro, demo_out);
     if (!st) return report(st.error());
   } catch (const Failure& f) {

@@ -5,6 +5,7 @@
 // DIR/sweep.csv and DIR/sweep.svg and prints the observed convergence order.
 #include "commands.hpp"
 
+#include <interfero/core/atomic_file.hpp>
 #include <interfero/ui/assets.hpp>
 
 #include <interfero/optics/interference.hpp>
@@ -261,12 +262,11 @@ Status cmd_sweep(const GlobalOptions& g, const RenderOptions& ro, const BenchOpt
 
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
-  std::ofstream csv(std::filesystem::path(out_dir) / "sweep.csv");
-  csv << "mode,step_voxels,median_ms,field_rms,field_max,field_rel_rms,image_rms,image_max\n";
+  std::string csv = "mode,step_voxels,median_ms,field_rms,field_max,field_rel_rms,image_rms,image_max\n";
   std::printf("%-7s %6s %10s %12s %12s %12s %12s %12s\n", "mode", "step", "ms/frame", "field RMS", "field max",
               "field relRMS", "image RMS", "image max");
   for (const auto& r : rows) {
-    csv << fmt::format("{},{},{:.4f},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}\n", r.mode, r.step, r.median_ms, r.field_rms,
+    csv += fmt::format("{},{},{:.4f},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}\n", r.mode, r.step, r.median_ms, r.field_rms,
                        r.field_max, r.field_rel_rms, r.image_rms, r.image_max);
     std::printf("%-7s %6g %10.2f %12.3e %12.3e %12.3e %12.3e %12.3e\n", r.mode.c_str(), r.step, r.median_ms, r.field_rms,
                 r.field_max, r.field_rel_rms, r.image_rms, r.image_max);
@@ -278,10 +278,12 @@ Status cmd_sweep(const GlobalOptions& g, const RenderOptions& ro, const BenchOpt
                   sweep_field(m).c_str(), order(rows, m, false));
     std::printf("observed convergence order, %s image: %.2f\n", m.c_str(), order(rows, m, true));
   }
-  std::ofstream svg(std::filesystem::path(out_dir) / "sweep.svg");
-  svg << svg_plot(rows, names,
-                  fmt::format("Error against run time: {}, {}x{}, step 2 to 1/4 voxel", s.volume_label, s.frame.width,
-                              s.frame.height));
+  IFO_TRY_STATUS(write_file_atomically(std::filesystem::path(out_dir) / "sweep.csv", csv));
+  IFO_TRY_STATUS(write_file_atomically(
+      std::filesystem::path(out_dir) / "sweep.svg",
+      svg_plot(rows, names,
+               fmt::format("Error against run time: {}, {}x{}, step 2 to 1/4 voxel", s.volume_label, s.frame.width,
+                           s.frame.height))));
   spdlog::info("sweep: wrote {}/sweep.csv and {}/sweep.svg", out_dir, out_dir);
   return check_validation(s);
 }

@@ -1,5 +1,6 @@
 #include "viewer_model.hpp"
 
+#include <interfero/core/atomic_file.hpp>
 #include <interfero/io/image_io.hpp>
 #include <interfero/render/composite.hpp>
 #include <interfero/ui/phase_check.hpp>
@@ -13,26 +14,6 @@
 namespace interfero::ui {
 
 namespace fs = std::filesystem;
-
-namespace {
-
-// Writes `text` to `file` so that a crash mid-save leaves the old file whole: a sibling temporary,
-// flushed, then renamed over it (rename is atomic on one file system).
-Status save_atomically(const fs::path& file, const std::string& text) {
-  const fs::path part = file.string() + ".part";
-  {
-    std::ofstream f(part, std::ios::binary | std::ios::trunc);
-    f << text;
-    f.flush();
-    if (!f) return input_error(fmt::format("{}: cannot be written", part.string()));
-  }
-  std::error_code ec;
-  fs::rename(part, file, ec);
-  if (ec) return input_error(fmt::format("{}: cannot replace it ({})", file.string(), ec.message()));
-  return Ok{};
-}
-
-}  // namespace
 
 std::string ViewerModel::title() const {
   return fmt::format("Interfero - {} - {}", scene_file_.empty() ? "default cell specimen" : scene_file_, s_.context);
@@ -325,7 +306,7 @@ Status ViewerModel::save_scene(const fs::path& file) {
     const fs::path volume = fs::absolute(out.volume.file, ec), base = fs::absolute(file, ec).parent_path();
     if (!ec) out.volume.file = volume.lexically_proximate(base).string();
   }
-  IFO_TRY_STATUS(save_atomically(file, scene::scene_to_json(out).dump(2) + "\n"));
+  IFO_TRY_STATUS(write_file_atomically(file, scene::scene_to_json(out).dump(2) + "\n"));
   spdlog::info("saved the scene to {}", file.string());
   return Ok{};
 }

@@ -23,6 +23,7 @@ Result<std::shared_ptr<const MappedFile>> MappedFile::open(const std::filesystem
   }
   std::shared_ptr<MappedFile> m(new MappedFile());
   m->size_ = size_t(st.st_size);
+  m->path_ = file;
   if (m->size_ > 0) {
     void* p = mmap(nullptr, m->size_, PROT_READ, MAP_PRIVATE, fd, 0);
     if (p == MAP_FAILED) {

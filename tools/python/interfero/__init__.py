@@ -13,6 +13,7 @@ same one-line message the command line prints.
 """
 import json as _json
 import os as _os
+import tempfile as _tempfile
 
 from . import _paths
 
@@ -70,10 +71,23 @@ class Scene:
     def save(self, path):
         # (checked first: a scene the engine refuses is not written)
         Renderer._check_scene(self.to_json())
-        tmp = f"{path}.part"
-        with open(tmp, "w") as f:
-            f.write(self.to_json() + "\n")
-        _os.replace(tmp, path)
+        # (as the engine writes every file: a temporary of its own beside the target, created
+        # exclusively, flushed to disk, renamed over it; a failure leaves the old file and no temporary)
+        folder = _os.path.dirname(_os.path.abspath(path))
+        fd, tmp = _tempfile.mkstemp(prefix=_os.path.basename(path) + ".", suffix=".part", dir=folder)
+        try:
+            _os.fchmod(fd, 0o644)  # (mkstemp's 0600 would hide a scene from its other readers)
+            with _os.fdopen(fd, "w") as f:
+                f.write(self.to_json() + "\n")
+                f.flush()
+                _os.fsync(f.fileno())
+            _os.replace(tmp, path)
+        except BaseException:
+            try:
+                _os.unlink(tmp)
+            except OSError:
+                pass
+            raise
 
 
 class Renderer:

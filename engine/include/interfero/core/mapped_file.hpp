@@ -28,11 +28,15 @@ class MappedFile {
   // Lets the pages wholly inside [offset, offset + length) go from this process's memory (they are
   // read from the file again if touched): after a pass over them that will not come back soon.
   void release(size_t offset, size_t length) const;
+  // The file mapped (empty for borrowed bytes): what a cache of something derived from these bytes
+  // keys on.
+  const std::filesystem::path& path() const { return path_; }
 
  private:
   MappedFile() = default;
   void* base_ = nullptr;
   size_t size_ = 0;
+  std::filesystem::path path_;
   std::shared_ptr<const void> owner_;  // borrowed bytes: their owner (nothing is unmapped)
 };
 

@@ -1,6 +1,6 @@
 #pragma once
-// Image writers. Both write to "<file>.part" and rename, so a crash never leaves half a file, and
-// both refuse a path in `protected_inputs` (an output never overwrites an input).
+// Image writers. Both write through an AtomicFile (core/atomic_file.hpp: a temporary of their
+// own, fsync, rename), so a crash never leaves half a file and two writers never mix, and both refuse a path in `protected_inputs` (an output never overwrites an input).
 
 #include <filesystem>
 #include <map>

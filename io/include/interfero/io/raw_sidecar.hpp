@@ -12,6 +12,7 @@
 
 #include <interfero/core/error.hpp>
 #include <interfero/core/mapped_file.hpp>
+#include <interfero/io/decode_cache.hpp>
 #include <interfero/scene/volume.hpp>
 
 namespace interfero::io {
@@ -20,9 +21,10 @@ namespace interfero::io {
 Result<scene::Volume> read_raw(const std::string& sidecar_json, std::span<const std::byte> data, const std::string& name);
 // The same from a mapped data file (`data` its bytes): where the voxels can be used as they lie (the
 // native byte order and a type the engine keeps: uint8, uint16, float32) the volume refers to the
-// mapping instead of copying it (scene::Volume::mapped); else they are decoded as above.
+// mapping instead of copying it (scene::Volume::mapped); else they are decoded a slice at a time into
+// `cache` (io/decode_cache.hpp) and mapped from there, or, without a cache, into memory.
 Result<scene::Volume> read_raw(const std::string& sidecar_json, const std::shared_ptr<const MappedFile>& data,
-                               const std::string& name);
+                               const std::string& name, const DecodeCache* cache = nullptr);
 // The data file a sidecar names ("raw"), resolved against the sidecar's folder; empty if none.
 Result<std::filesystem::path> sidecar_data_file(const std::string& sidecar_json, const std::filesystem::path& sidecar);
 
