@@ -142,10 +142,17 @@ TEST_CASE("faults: a full disk while writing the images is one error line, exit 
   const fs::path dir = test::scratch_dir("faults_full_disk");
   const fs::path out = dir / "out";
   fs::create_directories(out);
+  // The EXR is written first; turntable frames are PNGs only (libpng's failure path).
+  std::string extra, first;
+  SECTION("the EXR") { first = "dvr.exr"; }
+  SECTION("a PNG") {
+    extra = " --turntable 2";
+    first = "dvr-000.png";
+  }
   // 4 blocks of 512 bytes (dash's unit): every image of 160x120 is larger. The log goes through a
   // pipe, which the limit does not touch; pipefail gives the render's exit status.
   std::ofstream(dir / "run.sh") << "trap '' XFSZ\n(ulimit -f 4; exec " << INTERFERO_BIN << " render --mode dvr --size 160x120 --out "
-                                << out.string() << ") 2>&1 | cat >" << (dir / "log").string() << "\n";
+                                << out.string() << extra << ") 2>&1 | cat >" << (dir / "log").string() << "\n";
   const int status = std::system(("bash -o pipefail " + (dir / "run.sh").string()).c_str());
   const std::string log = slurp(dir / "log");
   INFO(log);
@@ -154,8 +161,9 @@ TEST_CASE("faults: a full disk while writing the images is one error line, exit 
   for (size_t at = log.find("error"); at != std::string::npos; at = log.find("error", at + 1)) ++errors;
   CHECK(errors == 1);
   CHECK_THAT(log, Catch::Contains("File too large"));
+  CHECK_THAT(log, Catch::Contains(first));
   CHECK(temporaries_in(out) == 0);
-  CHECK_FALSE(fs::exists(out / "dvr.png"));
+  CHECK(fs::is_empty(out));
 }
 
 TEST_CASE("faults: kill -9 and SIGINT in the middle of a decode leave no temporary after the next run", "[faults][gpu]") {
