@@ -276,7 +276,7 @@ TEST_CASE("a mapped raw file is used where it lies, renders as the read one, and
       CHECK(a.dopd == b.dopd);
     }
   }
-  // The other byte order is decoded, not mapped; a repair of a mapped volume is a copy, and the
+  // The other byte order is decoded (through the cache), not mapped in place; a repair of a mapped volume is a copy, and the
   // file stays as it was.
   {
     std::vector<float> f(8, 1.0f);
@@ -297,10 +297,13 @@ TEST_CASE("a mapped raw file is used where it lies, renders as the read one, and
     CHECK(std::isnan(back[3]));
     { std::ofstream(dir / "big.raw.json") << R"({"dims": [2, 2, 2], "type": "float32", "endian": "big"})"; }
     std::filesystem::copy_file(dir / "nan.raw", dir / "big.raw", std::filesystem::copy_options::overwrite_existing);
+    // (decoded a slice at a time into the decode cache and mapped from there: the source is not it)
+    map.cache_dir = dir / "cache";
     auto big = io::open_volume(dir / "big.raw", nullptr, nullptr, map);
     REQUIRE(big.ok());
-    CHECK_FALSE(big->mapped);
-    CHECK(big->data.size() == 32);
+    REQUIRE(big->mapped);
+    CHECK(big->mapped->path().parent_path() == dir / "cache");
+    CHECK(big->data.empty());
   }
   REQUIRE_VALIDATION_CLEAN();
 }

@@ -188,9 +188,12 @@ TEST_CASE("a split render of a file decoded into the cache equals one process's 
   unsetenv("XDG_CACHE_HOME");
   std::vector<std::string> files;
   for (const auto& e : fs::directory_iterator(cache / "interfero")) files.push_back(e.path().filename().string());
+  std::sort(files.begin(), files.end());
   INFO("cache: " << files.size() << " files");
-  REQUIRE(files.size() == 1);
+  // (one decoded file and its checksums)
+  REQUIRE(files.size() == 2);
   CHECK(files[0].substr(files[0].size() - 7) == ".voxels");
+  CHECK(files[1] == files[0] + ".sum");
   for (const auto& [channel, diff] : compare_outputs(dir / "one", dir / "np3")) {
     INFO(channel << ": largest difference " << diff.max_abs << " (largest value " << diff.max_value << ")");
     const bool opd = channel.find(":opd") != std::string::npos, dopd = channel.find(":dopd") != std::string::npos;

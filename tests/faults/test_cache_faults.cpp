@@ -224,12 +224,14 @@ TEST_CASE("decode cache: a cache file edited after it was made is decoded again"
   SECTION("valid floats written over it") {
     std::vector<float> other(64 * 64 * 64, 0.5f);
     write_file(voxels, other.data(), other.size() * 4);
+    CHECK(fs::file_size(voxels) == other.size() * 4);  // (the same size: only the sum tells)
   }
   SECTION("one NaN in its middle") {
     std::fstream f(voxels, std::ios::binary | std::ios::in | std::ios::out);
     const float nan = std::nanf("");
     f.seekp(std::streamoff(4 * (64 * 64 * 64 / 2)));
     f.write(reinterpret_cast<const char*>(&nan), 4);
+    CHECK(f.good());
   }
   CHECK_FALSE(io::verify_cache_file(voxels, true).ok());
   io::VolumeFileInfo f2;

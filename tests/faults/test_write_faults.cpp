@@ -144,10 +144,14 @@ TEST_CASE("faults: a full disk while writing the images is one error line, exit 
   fs::create_directories(out);
   // The EXR is written first; turntable frames are PNGs only (libpng's failure path).
   std::string extra, first;
-  SECTION("the EXR") { first = "dvr.exr"; }
+  SECTION("the EXR") {
+    first = "dvr.exr";
+    CHECK(extra.empty());
+  }
   SECTION("a PNG") {
     extra = " --turntable 2";
     first = "dvr-000.png";
+    CHECK_FALSE(extra.empty());
   }
   // 4 blocks of 512 bytes (dash's unit): every image of 160x120 is larger. The log goes through a
   // pipe, which the limit does not touch; pipefail gives the render's exit status.
