@@ -300,3 +300,27 @@ TEST_CASE("faults: the 1 GiB big-endian raw under --host-memory 64", "[.slow][fa
   // (measured 205 MB against a baseline of about 162: before the fix, 2.14 GB and a refusal)
   CHECK(peak <= base + 128);
 }
+
+TEST_CASE("faults: cache --verify finds a changed byte the sampled check may miss, and removes the file", "[faults][gpu]") {
+  const fs::path dir = test::scratch_dir("faults_verify");
+  write_big_endian_raw(dir / "be.raw", 64);  // 64 MB: 256 blocks, 16 sampled at an open
+  const std::string env = "XDG_CACHE_HOME=" + (dir / "xdg").string();
+  REQUIRE(run("render --volume " + (dir / "be.raw").string() + " --host-memory 16 --mode dvr --size 32x24 --out " +
+                  (dir / "out").string(),
+              dir / "log", env) == 0);
+  CHECK(run("cache --verify", dir / "verify1.log", env) == 0);
+  CHECK_THAT(slurp(dir / "verify1.log"), Catch::Contains("1 decoded files checked") && Catch::Contains("0 did not match"));
+  fs::path voxels;
+  for (const auto& e : fs::directory_iterator(dir / "xdg" / "interfero"))
+    if (e.path().extension() == ".voxels") voxels = e.path();
+  REQUIRE(!voxels.empty());
+  {
+    // One byte of block 100 (of 256).
+    std::fstream f(voxels, std::ios::binary | std::ios::in | std::ios::out);
+    f.seekp(std::streamoff(100) * (256 << 10) + 12345);
+    f.put('\x7f');
+  }
+  CHECK(run("cache --verify", dir / "verify2.log", env) == 0);
+  CHECK_THAT(slurp(dir / "verify2.log"), Catch::Contains("block 100 of 256") && Catch::Contains("1 did not match"));
+  CHECK_FALSE(fs::exists(voxels));
+}

@@ -42,11 +42,6 @@ Status cmd_cache(bool clear, bool verify) {
   std::sort(files.begin(), files.end(), [](const auto& a, const auto& b) { return a.path() < b.path(); });
   uint64_t total = 0;
   for (const auto& f : files) total += f.file_size(ec);
-  if (!clear) {
-    std::printf("decode cache %s: %zu files, %.1f MB\n", dir.string().c_str(), files.size(), double(total) / 1e6);
-    for (const auto& f : files) std::printf("  %10.1f MB  %s\n", double(f.file_size(ec)) / 1e6, f.path().filename().string().c_str());
-    return Ok{};
-  }
   if (verify) {
     // (every byte read and hashed: about the disk's read speed; XXH3 itself runs at several GB/s)
     size_t bad = 0, checked = 0;
@@ -65,6 +60,11 @@ Status cmd_cache(bool clear, bool verify) {
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::printf("decode cache %s: %zu decoded files checked (%.1f MB in %.2f s), %zu did not match their checksums%s\n",
                 dir.string().c_str(), checked, double(bytes) / 1e6, s, bad, bad ? " (removed)" : "");
+    return Ok{};
+  }
+  if (!clear) {
+    std::printf("decode cache %s: %zu files, %.1f MB\n", dir.string().c_str(), files.size(), double(total) / 1e6);
+    for (const auto& f : files) std::printf("  %10.1f MB  %s\n", double(f.file_size(ec)) / 1e6, f.path().filename().string().c_str());
     return Ok{};
   }
   uint64_t freed = 0;
