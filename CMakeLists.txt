@@ -64,7 +64,8 @@ set(INTERFERO_MODE_INCLUDE_DIR ${PROJECT_SOURCE_DIR}/engine/sdk/include)
 include(cmake/InterferoMode.cmake)
 
 if(INTERFERO_TESTS)
-  enable_testing()  # before the modes, whose folders may add tests of their own
+  enable_testing()  # before the modes, whose folders add tests of their own
+  include(cmake/InterferoTests.cmake)
 endif()
 
 add_subdirectory(engine)
@@ -104,7 +105,5 @@ install(FILES ${CMAKE_BINARY_DIR}/InterferoConfig.cmake ${CMAKE_BINARY_DIR}/Inte
   cmake/InterferoMode.cmake cmake/EmbedShaders.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Interfero)
 
 if(INTERFERO_TESTS)
-  find_package(Catch2 REQUIRED)
-  include(Catch)
   add_subdirectory(tests)
 endif()

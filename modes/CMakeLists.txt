@@ -1,6 +1,4 @@
 add_subdirectory(optics)
 add_subdirectory(dvr)
 add_subdirectory(pcvr)
-add_subdirectory(pcvr-mw)
 add_subdirectory(dicvr)
-add_subdirectory(dicvr-mw)

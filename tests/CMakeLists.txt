@@ -1,5 +1,5 @@
-# Test plugins: built beside the tests, never into the product's modes folder.
-set(INTERFERO_TEST_PLUGIN_DIR ${CMAKE_BINARY_DIR}/test-plugins)
+# Test plugins (cmake/InterferoTests.cmake names them): built beside the tests, never into the
+# product's modes folder.
 foreach(p badabi oldabi smalltable noentry culltest weights)
   if(p STREQUAL "badabi")
     set(src plugins/bad_abi_mode.cpp)
@@ -22,28 +22,7 @@ foreach(p badabi oldabi smalltable noentry culltest weights)
   endif()
   set_target_properties(ifo-test-mode-${p} PROPERTIES PREFIX "lib" OUTPUT_NAME "ifo-mode-${p}"
     LIBRARY_OUTPUT_DIRECTORY ${INTERFERO_TEST_PLUGIN_DIR} CXX_VISIBILITY_PRESET hidden)
-  list(APPEND _test_plugins ifo-test-mode-${p})
 endforeach()
-
-# Each mode folder keeps its own tests; they build into the one test binary.
-file(GLOB INTERFERO_MODE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/modes/*/tests/*.cpp)
-
-# A test binary: test_main.cpp and SOURCES against the engine and the readers, with its own scratch
-# folder; GPU ones also know the test plugins, the modes and the interfero binary (which they start).
-function(interfero_test_binary name scratch)
-  cmake_parse_arguments(T "GPU" "" "SOURCES" ${ARGN})
-  add_executable(${name} test_main.cpp ${T_SOURCES})
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_include_directories(${name} SYSTEM PRIVATE ${NIFTI_INCLUDE_DIR} ${GDCM_INCLUDE_DIRS})
-  target_link_libraries(${name} PRIVATE interfero_io interfero_engine interfero_reference interfero_mode_optics Catch2::Catch2 ZLIB::ZLIB ${INTERFERO_FORMAT_LIBS})
-  target_compile_definitions(${name} PRIVATE INTERFERO_TEST_SCRATCH="${CMAKE_BINARY_DIR}/${scratch}"
-                             INTERFERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  if(T_GPU)
-    target_compile_definitions(${name} PRIVATE INTERFERO_TEST_PLUGIN_DIR="${INTERFERO_TEST_PLUGIN_DIR}"
-                               INTERFERO_MODE_DIR="${INTERFERO_MODE_DIR}" INTERFERO_BIN="$<TARGET_FILE:interfero>")
-    add_dependencies(${name} interfero ${_test_plugins})
-  endif()
-endfunction()
 
 interfero_test_binary(interfero_tests test-scratch GPU SOURCES
   render_helpers.cpp
@@ -53,8 +32,8 @@ interfero_test_binary(interfero_tests test-scratch GPU SOURCES
   test_split.cpp test_split_reduce.cpp test_pyramid.cpp test_movie.cpp movie_check.cpp test_zarr.cpp
   faults/test_cache_faults.cpp
   faults/test_write_faults.cpp
-  ${INTERFERO_MODE_TESTS})
-target_link_libraries(interfero_tests PRIVATE interfero_warnings PkgConfig::LIBAV)
+  test_opd_exact.cpp test_dopd_exact.cpp)
+target_link_libraries(interfero_tests PRIVATE PkgConfig::LIBAV)
 # The split render's test starts the tool under Open MPI's launcher.
 find_package(MPI REQUIRED COMPONENTS C)
 target_compile_definitions(interfero_tests PRIVATE INTERFERO_MPIEXEC="${MPIEXEC_EXECUTABLE}")

@@ -1,2 +1,5 @@
 interfero_add_mode(dvr SOURCES dvr_mode.cpp)
 target_link_libraries(ifo-mode-dvr PRIVATE interfero_mode_optics)
+if(INTERFERO_TESTS)
+  interfero_plugin_tests(dvr SOURCES tests/test_dvr.cpp)
+endif()

@@ -31,3 +31,7 @@ foreach(s ${_optics_glsl})
 endforeach()
 add_custom_target(interfero_mode_optics_shaders ALL DEPENDS ${_copied})
 add_dependencies(interfero_mode_optics interfero_mode_optics_shaders)
+
+if(INTERFERO_TESTS)
+  interfero_plugin_tests(optics SOURCES tests/test_white_light.cpp)
+endif()

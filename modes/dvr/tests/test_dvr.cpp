@@ -3,7 +3,7 @@
 // device's trilinear filter; tolerance: max |error| <= 1e-4 and RMS <= 2e-5 per RGBA channel
 // (linear units, colour in [0, 1]). Measured on lavapipe: max 1.7e-5, RMS below 1e-6. lavapipe
 // filters R16 and R32F in full float; a GPU with 8-bit filter weights needs about 1 % of the local
-// corner spread instead (LAVAPIPE.md).
+// corner spread instead (docs/numerics.md, "Which claim holds on which device").
 #include "render_helpers.hpp"
 #include "test_support.hpp"
 

@@ -3,7 +3,7 @@
 // device's 3D image side, its largest allocation or the brick budget; plus the affine map from
 // texel values to the normalised data value t = (v - lo)/(hi - lo) that the transfer function and
 // index map read. uint8 and uint16 data go to R16_UNORM (lossless, and on lavapipe as fast as R8
-// while R8's filter rounds to 8 bits, see LAVAPIPE.md); float data to R32_SFLOAT.
+// while R8's filter rounds to 8 bits: docs/numerics.md); float data to R32_SFLOAT.
 //
 // Bricks stay resident while they fit the resident budget (3/4 of the device's largest heap by
 // default); beyond it they are streamed: a brick is converted from the volume's voxels and uploaded
