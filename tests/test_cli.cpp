@@ -205,7 +205,7 @@ TEST_CASE("mode parameters from the command line: --param by the schema, an alia
   CHECK(help.code == 0);
   CHECK_THAT(help.out, Catch::Contains("pcvr:") && Catch::Contains("length_or_auto") && Catch::Contains("shear_voxels") &&
                            Catch::Contains("dvr: no parameters"));
-  expect_input_error("render --mode pcvr --param pcvr.modulation=2", "param_range", "--param pcvr.modulation=2: modulation must be at most 1");
+  expect_input_error("render --mode pcvr --param pcvr.modulation=2", "param_range", "--param pcvr.modulation=2: modulation 2 is out of range [0, 1]");
   expect_input_error("render --mode pcvr --param pcvr.nosuch=1", "param_unknown", "mode pcvr has no parameter nosuch (it takes wavelength");
   expect_input_error("render --mode dvr --param pcvr.modulation=1", "param_nomode", "this scene has no mode pcvr (it has dvr)");
   expect_input_error("render --mode pcvr --param pcvr", "param_form", "expected MODE.KEY=VALUE");

@@ -107,7 +107,7 @@ TEST_CASE("the built-in modes describe their parameters, and a malformed schema 
   CHECK(dvr.value()->schema().params().empty());
 
   // Checks of values and of scene objects, with the JSON path.
-  CHECK_THAT(plugin::ModeSchema::check(*ps.find("modulation"), 1.5), Catch::Contains("at most 1"));
+  CHECK(plugin::ModeSchema::check(*ps.find("modulation"), 1.5) == "1.5 is out of range [0, 1]");
   CHECK(plugin::ModeSchema::check(*ps.find("wavelength"), "auto").empty());
   CHECK_THAT(plugin::ModeSchema::check(*ps.find("wavelength"), -1.0), Catch::Contains("positive length"));
   auto bad = ps.validate(nlohmann::json{{"gian", 1}}, "$.modes.pcvr");
@@ -119,7 +119,7 @@ TEST_CASE("the built-in modes describe their parameters, and a malformed schema 
   CHECK_THAT(plugin::ModeSchema::parse(R"([{"name": "x", "type": "vector"}])", "m").error().message,
              Catch::Contains("unknown type vector"));
   CHECK_THAT(plugin::ModeSchema::parse(R"([{"name": "x", "type": "number", "range": [0, 1], "default": 3}])", "m").error().message,
-             Catch::Contains("a default that must be at most 1"));
+             Catch::Contains("a default that is not valid: 3 is out of range [0, 1]"));
   CHECK_FALSE(plugin::ModeSchema::parse(nullptr, "m").value().described());
 }
 

@@ -128,7 +128,7 @@ class DicvrMode final : public Mode {
     static const std::string s = "[" + InterferenceParams::schema_items(MultiWavelength) + R"ifo(,
       {"name": "shear_voxels", "type": "number", "unit": "voxel", "range": [-1e4, 1e4], "default": 1, "ui": {"min": 0.01, "max": 5},
        "doc": "the shear's amount in voxels of the smallest spacing"},
-      {"name": "shear_angle_deg", "type": "number", "unit": "deg", "default": 45, "ui": {"min": -180, "max": 180},
+      {"name": "shear_angle_deg", "type": "number", "unit": "deg", "range": [-36000, 36000], "default": 45, "ui": {"min": -180, "max": 180},
        "doc": "the shear's direction, counter-clockwise from the image's +x axis as seen on screen"},
       {"name": "form", "type": "choice", "choices": ["sheared-pair", "pixel-difference"], "default": "sheared-pair",
        "doc": "the sheared pair of rays (exact at sub-voxel shears) or the method's difference of OPD pixels"},

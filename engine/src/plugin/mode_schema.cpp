@@ -11,6 +11,10 @@ namespace {
 
 const char* const kTypes[] = {"number", "number_or_auto", "bool", "choice", "length_or_auto", "screen_points", "map", "color"};
 
+// The range of a number whose schema gives none (mode_schema.hpp).
+constexpr double kDefaultLimit = 1e30, kDefaultMinPositive = 1e-30;
+constexpr double kMaxScreenCoordinate = 10;
+
 bool finite_number(const nlohmann::json& v) { return v.is_number() && std::isfinite(v.get<double>()); }
 
 }  // namespace
@@ -44,6 +48,7 @@ Result<ModeSchema> ModeSchema::parse(const char* text, const std::string& mode) 
       p.hi = r[1].get<double>();
     }
     p.positive = e.value("positive", false);
+    if (p.lo && p.hi && !(*p.lo <= *p.hi)) return bad(fmt::format("gives {} a range whose low end is above its high end", p.name));
     if (p.type == "choice") {
       if (!e.contains("choices") || !e["choices"].is_array() || e["choices"].empty())
         return bad(fmt::format("gives the choice {} no choices", p.name));
@@ -55,8 +60,18 @@ Result<ModeSchema> ModeSchema::parse(const char* text, const std::string& mode) 
     p.ui_min = ui.value("min", p.lo.value_or(0.0));
     p.ui_max = ui.value("max", p.hi.value_or(std::max(1.0, 2.0 * std::abs(p.default_value.is_number() ? p.default_value.get<double>() : 1.0))));
     p.ui_log = ui.value("log", false);
+    // A number the schema gives no range is kept to what the device's float arithmetic can carry
+    // (float's largest is 3.4e38; a length of 1e-45 is a denormal and 1 / it infinite): |x| <= 1e30,
+    // and >= 1e-30 where it must be positive (lengths). After the slider's bounds, which keep the
+    // schema's own.
+    if (p.type == "number" || p.type == "number_or_auto" || p.type == "length_or_auto" || p.type == "screen_points" ||
+        p.type == "map") {
+      const bool positive = p.positive || p.type == "length_or_auto";
+      if (!p.lo) p.lo = positive ? kDefaultMinPositive : -kDefaultLimit;
+      if (!p.hi) p.hi = kDefaultLimit;
+    }
     if (!p.default_value.is_null())
-      if (auto why = check(p, p.default_value); !why.empty()) return bad(fmt::format("gives {} a default that {}", p.name, why));
+      if (auto why = check(p, p.default_value); !why.empty()) return bad(fmt::format("gives {} a default that is not valid: {}", p.name, why));
     s.params_.push_back(std::move(p));
   }
   return s;
@@ -69,10 +84,14 @@ const ParamSchema* ModeSchema::find(const std::string& name) const {
 }
 
 std::string ModeSchema::check(const ParamSchema& p, const nlohmann::json& v) {
+  // "[lo, hi] (unit)", "(0, hi]" for a positive number whose range starts at 0 (the bounds in %g:
+  // 1e+15 rather than fifteen zeros).
+  const bool open_low = p.positive && !(p.lo && *p.lo > 0);
+  const std::string range = fmt::format("{}{:g}, {:g}]{}", open_low ? "(" : "[", p.lo.value_or(open_low ? 0.0 : -kDefaultLimit),
+                                        p.hi.value_or(kDefaultLimit),
+                                        p.unit.empty() ? "" : p.unit == "length" ? " (length units)" : " (" + p.unit + ")");
   auto in_range = [&](double x) -> std::string {
-    if (p.positive && !(x > 0)) return "must be positive";
-    if (p.lo && x < *p.lo) return fmt::format("must be at least {}", *p.lo);
-    if (p.hi && x > *p.hi) return fmt::format("must be at most {}", *p.hi);
+    if ((p.positive && !(x > 0)) || (p.lo && x < *p.lo) || (p.hi && x > *p.hi)) return fmt::format("{} is out of range {}", x, range);
     return "";
   };
   if (p.type == "number") return finite_number(v) ? in_range(v.get<double>()) : "must be a number";
@@ -89,7 +108,8 @@ std::string ModeSchema::check(const ParamSchema& p, const nlohmann::json& v) {
   }
   if (p.type == "length_or_auto") {
     if (v.is_string()) return v.get<std::string>() == "auto" ? "" : "must be a positive length or \"auto\"";
-    return finite_number(v) && v.get<double>() > 0 ? in_range(v.get<double>()) : "must be a positive length or \"auto\"";
+    return finite_number(v) && v.get<double>() > 0 ? in_range(v.get<double>())
+                                                    : "must be a positive length in " + range + " or \"auto\"";
   }
   if (p.type == "color") {
     if (!v.is_array() || v.size() != 3) return "must be [r, g, b]";
@@ -107,6 +127,12 @@ std::string ModeSchema::check(const ParamSchema& p, const nlohmann::json& v) {
       if (!q.is_array() || q.size() != width) return fmt::format("point {} must be {}", i, width == 2 ? "[v, y]" : "[x, y, value]");
       for (const auto& c : q)
         if (!finite_number(c)) return fmt::format("point {} must hold finite numbers", i);
+      // A screen point's x and y are normalised image coordinates (the lenses' range: the image
+      // and nine of its sizes around it); a map's v is the normalised data value.
+      const double lo = width == 2 ? 0.0 : -kMaxScreenCoordinate, hi = width == 2 ? 1.0 : kMaxScreenCoordinate;
+      for (size_t c = 0; c + 1 < width; ++c)
+        if (const double x = q[c].get<double>(); x < lo || x > hi)
+          return fmt::format("point {}'s {} {} is out of range [{}, {}]", i, width == 2 ? "v" : c == 0 ? "x" : "y", x, lo, hi);
       if (auto why = in_range(q[width - 1].get<double>()); !why.empty()) return fmt::format("point {}'s value {}", i, why);
     }
     return "";
@@ -134,9 +160,14 @@ std::string ModeSchema::help(const std::string& mode) const {
   if (!described_) return fmt::format("  {}: (its parameters are not described)\n", mode);
   if (params_.empty()) return fmt::format("  {}: no parameters\n", mode);
   std::string s = fmt::format("  {}:\n", mode);
-  for (const auto& p : params_)
-    s += fmt::format("    {:<22} {:<15} {}{}{}\n", p.name, p.type + (p.unit.empty() ? "" : " [" + p.unit + "]"),
-                     p.doc, p.default_value.is_null() ? "" : " (default ", p.default_value.is_null() ? "" : p.default_value.dump() + ")");
+  for (const auto& p : params_) {
+    std::string extra;
+    if (!p.default_value.is_null()) extra += "default " + p.default_value.dump();
+    if (p.lo && p.hi)
+      extra += fmt::format("{}range {}{:g}, {:g}]", extra.empty() ? "" : "; ", p.positive && *p.lo <= 0 ? "(" : "[", *p.lo, *p.hi);
+    s += fmt::format("    {:<22} {:<15} {}{}\n", p.name, p.type + (p.unit.empty() ? "" : " [" + p.unit + "]"), p.doc,
+                     extra.empty() ? "" : " (" + extra + ")");
+  }
   return s;
 }
 

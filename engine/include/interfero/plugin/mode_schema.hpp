@@ -11,6 +11,11 @@
 //        number in range, or "auto"), screen_points
 //        ([[x, y, value], ...], x and y normalised image coordinates; min_points, max_points; the
 //        viewer places them with Ctrl+click), map ([[v, y], ...], v ascending in [0, 1]), color ([r, g, b]).
+// A number (a number, number_or_auto, length_or_auto, a point's value) whose schema gives no range
+// is held to what the device's float arithmetic carries: [-1e30, 1e30], or [1e-30, 1e30] when it
+// must be positive (a length_or_auto always); lo and hi are then set. A screen point's x and y lie
+// in [-10, 10] (the lenses' range), a map's v in [0, 1]. A value outside is "<v> is out of range
+// [lo, hi] (unit)".
 #include <optional>
 #include <string>
 #include <vector>

@@ -145,25 +145,32 @@ struct InterferenceParams {
   }
 
   // The parameters above as mode_abi.h's params_schema entries (a JSON array's items, no brackets).
+  // The ranges keep the interference pass's float arithmetic finite (float's largest is 3.4e38) for
+  // an OPD up to 1e15 length units (1e5 voxels of 1e9 units at |f| <= 10, the index map's bound):
+  // lambda in [1e-20, 1e20] length units puts u = d / lambda below 1e35, with room for the fringe
+  // filter's differences times its 16-pixel footprint; |bias| <= 1e15 length units keeps
+  // 2 pi bias / lambda (and bias times nm_per_unit, in [1e-20, 1e20] nm) below 1e36; |phi| <= 1e6 rad
+  // keeps phi / 2 pi's fraction to about 0.1 rad in float. Beyond them (wavelength 1e39 is infinite
+  // in float, 1e-45 a denormal whose inverse is) three quarters of the pixels were NaN, silently.
   static std::string schema_items(bool multi_wavelength) {
     std::string s;
     if (multi_wavelength)
       s += R"ifo({"name": "wavelength_points", "type": "screen_points", "unit": "length", "min_points": 1, "max_points": 32,
-               "positive": true, "default": [[0.5, 0.5, 1.0]],
+               "positive": true, "range": [1e-20, 1e20], "default": [[0.5, 0.5, 1.0]],
                "doc": "control points [x, y, lambda]: x, y normalised image coordinates, lambda a length; lambda(x) is interpolated over the screen"},)ifo";
     else
-      s += R"ifo({"name": "wavelength", "type": "length_or_auto", "unit": "length", "positive": true, "default": "auto",
+      s += R"ifo({"name": "wavelength", "type": "length_or_auto", "unit": "length", "positive": true, "range": [1e-20, 1e20], "default": "auto",
                "ui": {"min": 0.01, "max": 20, "log": true},
                "doc": "wavelength lambda in the volume's length unit, or auto: the OPD range (1st to 99th percentile) spans lambda/4"},)ifo";
-    s += R"ifo({"name": "phase_rad", "type": "number_or_auto", "unit": "rad", "default": 1.5707963267948966, "ui": {"min": 0, "max": 6.2831853},
+    s += R"ifo({"name": "phase_rad", "type": "number_or_auto", "unit": "rad", "range": [-1e6, 1e6], "default": 1.5707963267948966, "ui": {"min": 0, "max": 6.2831853},
              "doc": "phase-plate offset phi; pi/2 (a quarter-wave plate) makes the response to a small OPD linear; auto puts the specimen's OPD midpoint there"},
-            {"name": "bias_retardation", "type": "number", "unit": "length", "optional": true,
+            {"name": "bias_retardation", "type": "number", "unit": "length", "range": [-1e15, 1e15], "optional": true, "ui": {"min": 0, "max": 1},
              "doc": "DIC bias retardation (de Senarmont): phi = 2 pi bias / lambda at each pixel's lambda; instead of phase_rad"},
             {"name": "amplitude_ratio", "type": "number", "unit": "", "range": [0, 1], "default": 1,
              "doc": "t, the two beams' amplitude ratio (a phase ring's transmittance): I = 2 (1 + t^2 + 2 t cos delta) / (1 + t)^2"},
             {"name": "spectrum", "type": "choice", "choices": ["monochromatic", "D65", "A"], "default": "monochromatic",
              "doc": "monochromatic at lambda, or white light under CIE illuminant D65 or A (380-780 nm, the CIE 1931 observer)"},
-            {"name": "nm_per_unit", "type": "number", "unit": "nm", "optional": true, "positive": true,
+            {"name": "nm_per_unit", "type": "number", "unit": "nm", "range": [1e-20, 1e20], "optional": true, "positive": true, "ui": {"min": 0, "max": 1},
              "doc": "white light: the volume's length unit in nm, so the OPD is a real retardation"},
             {"name": "crossed_polars", "type": "bool", "default": false,
              "doc": "white light between crossed polars: sin^2(pi retardation / lambda), the Michel-Levy colours"},
