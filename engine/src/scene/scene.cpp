@@ -94,31 +94,37 @@ Status parse_volume(const json& j, const std::filesystem::path& base, Scene& s) 
   return r.finish();
 }
 
-Status parse_camera(const json& j, Scene& s) {
-  IFO_TRY(r, ObjectReader::of(j, "$.camera"));
-  IFO_TRY(view, r.string("view", ""));
-  IFO_TRY(proj, r.string("projection", "perspective"));
-  IFO_TRY(az, r.number("azimuth_deg", 45, -36000, 36000));
-  IFO_TRY(el, r.number("elevation_deg", 30, -90, 90));
-  IFO_TRY(fov, r.number("fov_deg", 30, 0.01, 179));
-  IFO_TRY(zoom, r.number("zoom", 1, 0.01, 1000));
-  std::array<double, 2> pan{0, 0};
+// Every camera value, whichever path it comes by (a scene file, the Python module's camera dict),
+// is checked here. The field of view's bounds keep the frame showing the specimen, not merely
+// finite: at 0 the view has no height, and past 160 degrees the box's near corners take the frame
+// while the specimen at its centre shrinks to nothing (the 48^3 cell at 64x48 covered 24 % of the
+// pixels at 30 degrees, 2.8 % at 150, 1.3 % at 160, 0.4 % at 170 and none at 179, which the scene
+// file took). An elevation of exactly +-90 is fine (look_at picks another up axis there).
+Result<CameraSpec> read_camera(const json& j, const CameraSpec& base, const std::string& where) {
+  IFO_TRY(r, ObjectReader::of(j, where));
+  IFO_TRY(view, r.string("view", base.view));
+  IFO_TRY(proj, r.string("projection", base.orthographic ? "orthographic" : "perspective"));
+  IFO_TRY(az, r.number("azimuth_deg", base.azimuth_deg, -36000, 36000));
+  IFO_TRY(el, r.number("elevation_deg", base.elevation_deg, -90, 90));
+  IFO_TRY(fov, r.number("fov_deg", base.fov_deg, kMinFovDeg, kMaxFovDeg));
+  IFO_TRY(zoom, r.number("zoom", base.zoom, 0.01, 1000));
+  std::array<double, 2> pan = base.pan;
   if (r.has("pan")) {
-    IFO_TRY(p, number_array(r.at("pan"), "$.camera.pan", 2, -100, 100));
+    IFO_TRY(p, number_array(r.at("pan"), where + ".pan", 2, -100, 100));
     pan = {p[0], p[1]};
   }
-  IFO_TRY(fit, r.string("fit", "occupied"));
+  IFO_TRY(fit, r.string("fit", base.fit));
   if (fit != "occupied" && fit != "box")
-    return input_error(fmt::format("$.camera.fit: '{}' is neither \"occupied\" nor \"box\"", fit));
+    return input_error(fmt::format("{}.fit: '{}' is neither \"occupied\" nor \"box\"", where, fit));
   if (proj != "perspective" && proj != "orthographic")
-    return input_error(fmt::format("$.camera.projection: '{}' is neither \"perspective\" nor \"orthographic\"", proj));
+    return input_error(fmt::format("{}.projection: '{}' is neither \"perspective\" nor \"orthographic\"", where, proj));
   static const std::set<std::string> views = {"", "+x", "-x", "+y", "-y", "+z", "-z"};
-  if (!views.count(view)) return input_error(fmt::format("$.camera.view: '{}' is not one of +x -x +y -y +z -z", view));
+  if (!views.count(view)) return input_error(fmt::format("{}.view: '{}' is not one of +x -x +y -y +z -z", where, view));
   if (!view.empty() && (r.has("azimuth_deg") || r.has("elevation_deg") || r.has("fov_deg") || r.has("projection") ||
                         r.has("fit")))
-    return input_error("$.camera: an axis \"view\" is orthographic, one pixel a voxel, and takes no angles, projection or fit");
-  s.camera = {view, proj == "orthographic", az, el, fov, zoom, pan, fit};
-  return r.finish();
+    return input_error(where + ": an axis \"view\" is orthographic, one pixel a voxel, and takes no angles, projection or fit");
+  IFO_TRY_STATUS(r.finish());
+  return CameraSpec{view, proj == "orthographic", az, el, fov, zoom, pan, fit};
 }
 
 Status parse_tf(const json& j, Scene& s) {
@@ -140,16 +146,22 @@ Status parse_tf(const json& j, Scene& s) {
   return Ok{};
 }
 
+// Data values (lo, hi, a curve's D) are mapped to t = (D - min) / (max - min) and reach the device
+// as float: beyond 1e30 data units a point's t leaves float's range for any data range above 1e-8.
+// The index difference f (n - 1 of the specimen less the medium's) is IndexMap's |f| <= 10, checked
+// here to name the key.
+constexpr double kMaxDataValue = 1e30, kMaxIndexDifference = 10;
+
 Status parse_index_map(const json& j, Scene& s) {
   IFO_TRY(r, ObjectReader::of(j, "$.index_map"));
-  IFO_TRY(dn, r.number("delta_n", 0.03, -10, 10));
+  IFO_TRY(dn, r.number("delta_n", 0.03, -kMaxIndexDifference, kMaxIndexDifference));
   s.index_map.delta_n = dn;
   if (r.has("lo")) {
-    IFO_TRY(lo, r.number("lo", 0, -1e300, 1e300));
+    IFO_TRY(lo, r.number("lo", 0, -kMaxDataValue, kMaxDataValue));
     s.index_map.lo = lo;
   }
   if (r.has("hi")) {
-    IFO_TRY(hi, r.number("hi", 0, -1e300, 1e300));
+    IFO_TRY(hi, r.number("hi", 0, -kMaxDataValue, kMaxDataValue));
     s.index_map.hi = hi;
   }
   IFO_TRY(from, r.string("from", "medium"));
@@ -161,7 +173,11 @@ Status parse_index_map(const json& j, Scene& s) {
     const json& pts = r.at("points");
     if (!pts.is_array() || pts.empty()) return input_error("$.index_map.points: must be a non-empty array of [D, f] pairs");
     for (size_t i = 0; i < pts.size(); ++i) {
-      IFO_TRY(pair, number_array(pts[i], fmt::format("$.index_map.points[{}]", i), 2, -1e300, 1e300));
+      const std::string at = fmt::format("$.index_map.points[{}]", i);
+      IFO_TRY(pair, number_array(pts[i], at, 2, -kMaxDataValue, kMaxDataValue));
+      if (std::abs(pair[1]) > kMaxIndexDifference)
+        return input_error(fmt::format("{}[1]: {} is out of range [{}, {}] (the index difference f)", at, pair[1],
+                                       -kMaxIndexDifference, kMaxIndexDifference));
       if (i > 0 && pair[0] < s.index_map.points.back().first)
         return input_error(fmt::format("$.index_map.points[{}]: data values must not decrease", i));
       s.index_map.points.emplace_back(pair[0], pair[1]);
@@ -231,6 +247,10 @@ Status parse_lenses(const json& j, Scene& s) {
 
 }  // namespace
 
+Result<CameraSpec> parse_camera(const nlohmann::json& j, const CameraSpec& base, const std::string& path) {
+  return read_camera(json(j), base, path);
+}
+
 Result<Scene> parse_scene(const std::string& text, const std::filesystem::path& base_dir) {
   auto parsed = parse_json<json>(text);
   if (!parsed) return input_error("$: " + parsed.error().message);
@@ -247,7 +267,10 @@ Result<Scene> parse_scene(const std::string& text, const std::filesystem::path& 
   if (nonfinite != "error" && nonfinite != "zero")
     return input_error(fmt::format("$.nonfinite: '{}' is neither \"error\" nor \"zero\"", nonfinite));
   s.nonfinite = nonfinite == "zero" ? NonFinitePolicy::Zero : NonFinitePolicy::Error;
-  if (r.has("camera")) IFO_TRY_STATUS(parse_camera(r.at("camera"), s));
+  if (r.has("camera")) {
+    IFO_TRY(camera, read_camera(r.at("camera"), CameraSpec{}, "$.camera"));
+    s.camera = std::move(camera);
+  }
   if (r.has("transfer_function")) IFO_TRY_STATUS(parse_tf(r.at("transfer_function"), s));
   if (r.has("index_map")) IFO_TRY_STATUS(parse_index_map(r.at("index_map"), s));
   if (r.has("background")) {

@@ -8,9 +8,12 @@
 //   "camera": {"projection": "perspective"|"orthographic", "azimuth_deg": 45, "elevation_deg": 30,
 //              "fov_deg": 30, "fit": "occupied"|"box"}   or   {"view": "+z"},   either with "zoom": 1,
 //              "pan": [x, y] (image heights)
-//   "transfer_function": [{"t": 0.1, "rgba": [r, g, b, opacity_per_voxel]}, ...],
+//              (azimuth_deg within +-36000, elevation_deg within +-90, fov_deg in [0.01, 160],
+//              zoom in [0.01, 1000], pan within +-100)
+//   "transfer_function": [{"t": 0.1, "rgba": [r, g, b, opacity_per_voxel]}, ...],   (t, rgba in [0, 1])
 //   "index_map": {"delta_n": 0.03, "lo": D0, "hi": D1}   (lo/hi default: the data range)
 //             or {"points": [[D, f], ...]}            (f = n - 1 of the specimen minus the medium's)
+//             (data values within +-1e30, so t reaches the device as a finite float; delta_n, f within +-10)
 //   "background": [r, g, b],
 //   "png": {"auto_contrast": [0.1, 99.9]}   (or true: those percentiles; PNGs only, the EXR stays linear)
 //   "step_voxels": 1.0,
@@ -62,6 +65,9 @@ struct CameraSpec {
   std::string fit = "occupied";
 };
 
+// The orbit's vertical field of view, degrees (scene/scene.cpp, read_camera: why these bounds).
+constexpr double kMinFovDeg = 0.01, kMaxFovDeg = 160;
+
 struct IndexMapSpec {
   double delta_n = 0.03;  // index difference at hi: cytoplasm vs water is about 0.02-0.05
   std::optional<double> lo, hi;  // data units; default lo: the medium's level (`from`), hi: the data's max
@@ -105,6 +111,12 @@ struct Scene {
   std::vector<LensSpec> lenses;
   std::string context;  // empty = the first mode
 };
+
+// A camera object over `base`: the keys `j` gives replace base's, each checked as the scene file's
+// "camera" is (types, ranges, names, an axis view taking no angles, no unknown key); errors name
+// `path` and the key ("$.camera.fov_deg: 0 is out of range [0.01, 179]"). The one check of camera
+// values: the scene file and the Python module's camera dict both come through it.
+Result<CameraSpec> parse_camera(const nlohmann::json& j, const CameraSpec& base, const std::string& path);
 
 Result<Scene> parse_scene(const std::string& json_text, const std::filesystem::path& base_dir);
 Result<Scene> load_scene(const std::filesystem::path& file);
