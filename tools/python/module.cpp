@@ -14,6 +14,7 @@
 
 #include <cstring>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -145,22 +146,29 @@ class Renderer {
   }
 
   // The modes' parameters as the scene holds them, {mode: {key: value}}, as JSON text.
-  std::string params() const {
+  std::string params() {
+    py::gil_scoped_release nogil;
+    std::lock_guard lock(mutex_);
     nlohmann::json j = nlohmann::json::object();
     for (const auto& m : session_->scene.modes) j[m.name] = m.params;
     return j.dump();
   }
 
   // `camera_json`: "" (as it is), or {"view": "+z"} or {"azimuth_deg", "elevation_deg", "fov_deg",
-  // "projection"} merged into the scene's camera; `params_json`: {mode: {key: value}} merged into the
-  // modes' parameters (checked against their schemas).
+  // "projection"} merged into the scene's camera (checked as a scene file's camera is); `params_json`:
+  // {mode: {key: value}} merged into the modes' parameters (checked against their schemas).
+  // One call at a time: the edits, the frame and its read-back run under the renderer's lock, taken
+  // only once the GIL is released (a thread holding the lock never waits for the GIL while another
+  // holds the GIL and waits for the lock), so threads sharing a renderer queue on it instead of
+  // recording into one command pool and queue at once (lavapipe crashed or hung in submit_and_wait).
   py::dict render(const std::string& camera_json, const std::string& params_json) {
-    ui::Session& s = *session_;
-    if (!camera_json.empty()) apply_camera(nlohmann::json::parse(camera_json));
-    if (!params_json.empty()) apply_params(nlohmann::json::parse(params_json));
     render::Frame frame;
     {
       py::gil_scoped_release nogil;
+      std::lock_guard lock(mutex_);
+      ui::Session& s = *session_;
+      if (!camera_json.empty()) apply_camera(nlohmann::json::parse(camera_json));
+      if (!params_json.empty()) apply_params(nlohmann::json::parse(params_json));
       frame = take(s.renderer->render(s.frame, ui::written_outputs(s)));
       check(ui::check_validation(s));
     }
@@ -193,27 +201,21 @@ class Renderer {
     return out;
   }
 
+  // (no lock: the volume is the construction's, never replaced)
   std::vector<int64_t> dims() const {
     const auto& d = session_->volume->dims;
     return {d[2], d[1], d[0]};  // (z, y, x)
   }
 
  private:
+  // The scene file's own camera check (scene::parse_camera) over the camera as it is, the axis view
+  // cleared unless the dict names one; a camera it refuses leaves the camera as it was.
   void apply_camera(const nlohmann::json& j) {
     ui::Session& s = *session_;
-    auto& c = s.scene.camera;
     if (!j.is_object()) throw PyError{"camera: a view (\"+z\", ...) or a dict of azimuth_deg, elevation_deg, fov_deg"};
-    if (j.contains("view")) {
-      const std::string view = j["view"].get<std::string>();
-      take(scene::axis_view({1, 1, 1}, view));  // (checked: "+q" is one error)
-      c.view = view;
-    } else {
-      c.view.clear();
-    }
-    if (j.contains("azimuth_deg")) c.azimuth_deg = j["azimuth_deg"].get<double>();
-    if (j.contains("elevation_deg")) c.elevation_deg = j["elevation_deg"].get<double>();
-    if (j.contains("fov_deg")) c.fov_deg = j["fov_deg"].get<double>();
-    if (j.contains("projection")) c.orthographic = j["projection"].get<std::string>() == "orthographic";
+    scene::CameraSpec base = s.scene.camera;
+    base.view.clear();
+    s.scene.camera = take(scene::parse_camera(j, base, "camera"));
     s.set_azimuth_offset(0);
   }
 
@@ -239,6 +241,7 @@ class Renderer {
   }
 
   std::unique_ptr<ui::Session> session_;
+  std::mutex mutex_;  // one call at a time on the session (render, params)
 };
 
 }  // namespace
