@@ -32,6 +32,7 @@ interfero_test_binary(interfero_tests test-scratch GPU SOURCES
   test_split.cpp test_split_reduce.cpp test_pyramid.cpp test_movie.cpp movie_check.cpp test_zarr.cpp
   faults/test_cache_faults.cpp
   faults/test_write_faults.cpp
+  faults/test_values.cpp
   test_opd_exact.cpp test_dopd_exact.cpp)
 target_link_libraries(interfero_tests PRIVATE PkgConfig::LIBAV)
 # The split render's test starts the tool under Open MPI's launcher.
