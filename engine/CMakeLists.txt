@@ -53,6 +53,7 @@ add_library(interfero_engine STATIC
   src/render/cast_plan.cpp
   src/render/plan_host.cpp
   src/render/renderer.cpp
+  src/render/frame_limits.cpp
   src/render/composite_pass.cpp
   src/render/composite.cpp
   src/render/split_reduce.cpp

@@ -4,9 +4,13 @@
 
 #include <spdlog/spdlog.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
+#include <limits>
 
 #include <dlfcn.h>
 #include <link.h>
@@ -232,6 +236,8 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& options) 
   ctx->queue_family_ = pick.family;
   ctx->device_name_ = pick.props.deviceName;
   ctx->timestamp_period_ns_ = pick.props.limits.timestampPeriod;
+  ctx->cpu_device_ = pick.props.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
+  ctx->limits_.max_image_dimension_2d = pick.props.limits.maxImageDimension2D;
   ctx->limits_.max_image_dimension_3d = pick.props.limits.maxImageDimension3D;
   vkGetPhysicalDeviceMemoryProperties(pick.dev, &ctx->memory_props_);
   for (uint32_t i = 0; i < ctx->memory_props_.memoryHeapCount; ++i)
@@ -275,6 +281,16 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& options) 
       }
     if (import_host) device_ext.push_back(VK_EXT_EXTERNAL_MEMORY_HOST_EXTENSION_NAME);
   }
+  {
+    // What memory the device can still give (memory_budget): the driver knows other processes'.
+    uint32_t n_ext = 0;
+    vkEnumerateDeviceExtensionProperties(pick.dev, nullptr, &n_ext, nullptr);
+    std::vector<VkExtensionProperties> exts(n_ext);
+    vkEnumerateDeviceExtensionProperties(pick.dev, nullptr, &n_ext, exts.data());
+    for (const auto& e : exts)
+      if (std::string(e.extensionName) == VK_EXT_MEMORY_BUDGET_EXTENSION_NAME) ctx->memory_budget_ext_ = true;
+    if (ctx->memory_budget_ext_) device_ext.push_back(VK_EXT_MEMORY_BUDGET_EXTENSION_NAME);
+  }
   dci.enabledExtensionCount = uint32_t(device_ext.size());
   dci.ppEnabledExtensionNames = device_ext.data();
   dci.queueCreateInfoCount = 1;
@@ -296,6 +312,92 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& options) 
   IFO_VK_TRY(vkCreateFence(ctx->device_, &fci, nullptr, &ctx->fence_));
   ctx->memory_limit_ = options.memory_limit;
   return ctx;
+}
+
+namespace {
+// The host's MemAvailable (free memory and what the kernel can reclaim), bytes; 0 when unknown.
+uint64_t host_available_bytes() {
+  std::ifstream f("/proc/meminfo");
+  std::string key;
+  uint64_t kib = 0;
+  while (f >> key >> kib) {
+    if (key == "MemAvailable:") return kib * 1024;
+    f.ignore(std::numeric_limits<std::streamsize>::max(), '\n');
+  }
+  const long pages = sysconf(_SC_AVPHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+  return pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) : 0;
+}
+}  // namespace
+
+ImageFormatLimits Context::image_format_limits(VkFormat format, VkImageUsageFlags usage) const {
+  ImageFormatLimits l;
+  VkImageFormatProperties p{};
+  if (vkGetPhysicalDeviceImageFormatProperties(physical_, format, VK_IMAGE_TYPE_2D, VK_IMAGE_TILING_OPTIMAL, usage, 0,
+                                               &p) != VK_SUCCESS)
+    return l;
+  l.supported = true;
+  l.max_width = p.maxExtent.width;
+  l.max_height = p.maxExtent.height;
+  l.max_bytes = p.maxResourceSize;
+  return l;
+}
+
+uint64_t Context::image_memory_bytes(VkFormat format, VkImageUsageFlags usage, uint32_t width, uint32_t height) const {
+  // (an image without memory bound costs nothing; vkGetDeviceImageMemoryRequirements would need
+  // Vulkan 1.3)
+  VkImageCreateInfo ci{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
+  ci.imageType = VK_IMAGE_TYPE_2D;
+  ci.format = format;
+  ci.extent = {width, height, 1};
+  ci.mipLevels = 1;
+  ci.arrayLayers = 1;
+  ci.samples = VK_SAMPLE_COUNT_1_BIT;
+  ci.tiling = VK_IMAGE_TILING_OPTIMAL;
+  ci.usage = usage;
+  ci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+  ci.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+  VkImage image = VK_NULL_HANDLE;
+  if (vkCreateImage(device_, &ci, nullptr, &image) != VK_SUCCESS) return 0;
+  VkMemoryRequirements req;
+  vkGetImageMemoryRequirements(device_, image, &req);
+  vkDestroyImage(device_, image, nullptr);
+  return req.size;
+}
+
+MemoryBudget Context::memory_budget() const {
+  MemoryBudget b;
+  if (cpu_device_) {
+    if (const uint64_t host = host_available_bytes(); host > 0) {
+      b.available = host;
+      b.source = "the host's available memory";
+    }
+  }
+  VkPhysicalDeviceMemoryBudgetPropertiesEXT mb{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MEMORY_BUDGET_PROPERTIES_EXT};
+  VkPhysicalDeviceMemoryProperties2 mp{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MEMORY_PROPERTIES_2};
+  if (memory_budget_ext_) mp.pNext = &mb;
+  vkGetPhysicalDeviceMemoryProperties2(physical_, &mp);
+  const VkPhysicalDeviceMemoryProperties& p = mp.memoryProperties;
+  const bool from_host = *b.source != '\0';
+  for (uint32_t i = 0; i < p.memoryHeapCount && !from_host; ++i) {
+    if (!(p.memoryHeaps[i].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT)) continue;
+    uint64_t avail = 0;
+    if (memory_budget_ext_) {
+      avail = mb.heapBudget[i] > mb.heapUsage[i] ? mb.heapBudget[i] - mb.heapUsage[i] : 0;
+    } else {
+      const uint64_t held = memory_in_use();
+      avail = p.memoryHeaps[i].size > held ? p.memoryHeaps[i].size - held : 0;
+    }
+    if (avail > b.available) {
+      b.available = avail;
+      b.source = memory_budget_ext_ ? "the driver's memory budget" : "the device heap";
+    }
+  }
+  if (memory_limit_ > 0) {
+    const uint64_t held = memory_in_use();
+    const uint64_t left = memory_limit_ > held ? memory_limit_ - held : 0;
+    if (left < b.available) b.available = left, b.source = "the memory limit";
+  }
+  return b;
 }
 
 Context::~Context() {

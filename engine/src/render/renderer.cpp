@@ -1,5 +1,7 @@
 #include <interfero/render/renderer.hpp>
 
+#include <interfero/render/frame_limits.hpp>
+
 #include "renderer_impl.hpp"
 
 #include <interfero/core/paths.hpp>
@@ -805,6 +807,25 @@ Result<Frame> Renderer::render(const FrameSettings& s, const FrameOutputs& out) 
   if (!I.volume) return internal_error("render: no volume was set");
   if (s.width <= 0 || s.height <= 0 || s.width > 16384 || s.height > 16384)
     return input_error(fmt::format("image size {}x{} is out of range (1 to 16384 pixels a side)", s.width, s.height));
+  {
+    // What the device can hold, before anything of the frame is allocated. The pools' images and
+    // buffers count as available: this frame reuses them or frees them.
+    const gpu::MemoryBudget budget = I.ctx.memory_budget();
+    const gpu::ImageFormatLimits rgba = I.ctx.image_format_limits(VK_FORMAT_R32G32B32A32_SFLOAT, Impl::kGraphImageUsage);
+    FrameDeviceLimits device{I.ctx.device_name(), I.ctx.limits().max_image_dimension_2d, rgba.max_bytes,
+                             I.ctx.limits().max_memory_allocation,
+                             budget.available + I.images.bytes() + I.readback.bytes(), budget.source};
+    if (rgba.supported)
+      device.max_image_dimension_2d = std::min({device.max_image_dimension_2d, rgba.max_width, rgba.max_height});
+    // (the image's own requirement only where the device may create it at all: past its limits
+    // even a trial image is a validation error; there the pixels' bytes are refused anyway)
+    uint64_t image_memory = frame_image_bytes(s.width, s.height);
+    if (uint32_t(std::max(s.width, s.height)) <= device.max_image_dimension_2d &&
+        (device.max_image_bytes == 0 || image_memory <= device.max_image_bytes))
+      image_memory = I.ctx.image_memory_bytes(VK_FORMAT_R32G32B32A32_SFLOAT, Impl::kGraphImageUsage, uint32_t(s.width),
+                                              uint32_t(s.height));
+    IFO_TRY_STATUS(check_frame_fits(s.width, s.height, image_memory, device));
+  }
   const auto extent = [&] {
     std::array<double, 3> e;
     for (int a = 0; a < 3; ++a) e[a] = double(I.volume_info.dims[a]) * I.volume_info.spacing[a];

@@ -268,13 +268,14 @@ struct Renderer::Impl {
     return off;
   }
 
+  static constexpr VkImageUsageFlags kGraphImageUsage = VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT |
+                                                        VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
   static Result<gpu::Image> make_graph_image(gpu::Context& c, const ImageShape& shape) {
     gpu::ImageDesc d;
     d.format = shape.format;
     d.width = uint32_t(shape.width);
     d.height = uint32_t(shape.height);
-    d.usage = VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT |
-              VK_IMAGE_USAGE_TRANSFER_DST_BIT;
+    d.usage = kGraphImageUsage;
     return gpu::Image::create(c, d);
   }
 

@@ -33,9 +33,28 @@ struct ContextOptions {
 };
 
 struct DeviceLimits {
+  uint32_t max_image_dimension_2d = 0;  // texels a side of a 2-D image (a frame's images)
   uint32_t max_image_dimension_3d = 0;
-  uint64_t max_memory_allocation = 0;
-  uint64_t largest_heap = 0;
+  uint64_t max_memory_allocation = 0;   // bytes of one allocation (maxMemoryAllocationSize)
+  uint64_t largest_heap = 0;            // bytes
+};
+
+// Device-local memory this process may still allocate, bytes: on a CPU device (lavapipe), whose
+// device memory is host memory, the host's available memory (its heap's size is a nominal 2 GiB
+// that it does not hold anyone to: an 8192x8192 frame's 2 GiB of images render); else the
+// driver's budget less its usage (VK_EXT_memory_budget), or without that extension the largest
+// device-local heap less what this context holds; and ContextOptions::memory_limit's figure when
+// one is set and lower.
+struct MemoryBudget {
+  uint64_t available = 0;
+  const char* source = "";  // what bounds it, for a message ("the host's available memory", ...)
+};
+
+// What one image of a format and usage may be (vkGetPhysicalDeviceImageFormatProperties).
+struct ImageFormatLimits {
+  bool supported = false;
+  uint32_t max_width = 0, max_height = 0;  // texels
+  uint64_t max_bytes = 0;                  // maxResourceSize, bytes (lavapipe: 4 GiB less 1 byte for RGBA float)
 };
 
 class Context {
@@ -79,6 +98,14 @@ class Context {
   uint64_t memory_in_use() const { return memory_in_use_.load(std::memory_order_relaxed); }
   uint64_t memory_limit() const { return memory_limit_; }
   void set_memory_limit(uint64_t bytes) { memory_limit_ = bytes; }
+  // Queried anew each call (the budget moves as this and other processes allocate).
+  MemoryBudget memory_budget() const;
+  // 2-D, optimal tiling.
+  ImageFormatLimits image_format_limits(VkFormat format, VkImageUsageFlags usage) const;
+  // The device memory one such image of width x height texels needs (its memory requirements: a
+  // driver may pad rows or tiles, as lavapipe does), found without allocating any; 0 when the
+  // device would not even create it.
+  uint64_t image_memory_bytes(VkFormat format, VkImageUsageFlags usage, uint32_t width, uint32_t height) const;
   std::atomic<uint64_t>& memory_counter() { return memory_in_use_; }
 
   // The first memory type among `type_bits` with `props`, or none (the caller decides what that means).
@@ -113,6 +140,8 @@ class Context {
   VkPhysicalDeviceMemoryProperties memory_props_{};
   bool validation_ = false;
   bool float64_ = false;
+  bool memory_budget_ext_ = false;  // VK_EXT_memory_budget enabled
+  bool cpu_device_ = false;         // device memory is host memory
   PFN_vkGetMemoryHostPointerPropertiesEXT host_import_ = nullptr;
   VkDeviceSize host_import_alignment_ = 0;
   float timestamp_period_ns_ = 1.0f;
