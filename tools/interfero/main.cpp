@@ -4,6 +4,7 @@
 #include "bench_table.hpp"
 #include <interfero/ui/viewer.hpp>
 #include "commands.hpp"
+#include "fault_signals.hpp"
 #include "mpi_collective.hpp"
 
 #include <CLI/CLI.hpp>
@@ -121,6 +122,7 @@ void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  tool::install_fault_signals();  // a mapped file truncated under us: one error line, not SIGBUS
   // Under mpirun: the processes of a split render (render and bench only).
   const auto world = tool::MpiWorld::start_if_launched(argc, argv);
   CLI::App app{"Interfero: volumes seen the way phase-contrast and DIC microscopes see transparent specimens"};

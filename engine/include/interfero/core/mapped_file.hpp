@@ -29,10 +29,18 @@ class MappedFile {
   // read from the file again if touched): after a pass over them that will not come back soon.
   void release(size_t offset, size_t length) const;
 
+  // The file of the live mapping that holds `address`, or null when no mapping made by open() does.
+  // Async-signal-safe (a fixed table read with atomics: no lock, no allocation), for a SIGBUS
+  // handler: a mapped file truncated under us faults on its next touch of a page past the new end
+  // (tools/interfero/fault_signals.cpp). The name is the path open() was given, cut to 1023 bytes;
+  // past 64 live mappings at once a mapping is not listed (its fault then stays the default's).
+  static const char* path_at(const void* address) noexcept;
+
  private:
   MappedFile() = default;
   void* base_ = nullptr;
   size_t size_ = 0;
+  int slot_ = -1;  // its entry in the table path_at reads, or -1 (borrowed, empty, or the table full)
   std::shared_ptr<const void> owner_;  // borrowed bytes: their owner (nothing is unmapped)
 };
 
