@@ -7,6 +7,8 @@
 #include <memory>
 #include <vector>
 
+#include <spdlog/spdlog.h>
+
 namespace interfero::io {
 
 namespace {
@@ -108,13 +110,27 @@ Result<scene::Volume> decode_mrc(std::span<const std::byte> bytes, const std::st
   // File axis k (0 = columns, 1 = rows, 2 = sections) is volume axis order[k] - 1.
   scene::Volume v;
   for (int k = 0; k < 3; ++k) v.dims[order[k] - 1] = n[k];
-  // Spacing: the cell edge over the grid sampling, along each volume axis (angstrom).
-  for (int a = 0; a < 3; ++a) {
-    const double sp = grid[a] > 0 && cell[a] > 0 && std::isfinite(cell[a]) ? cell[a] / double(grid[a]) : 1.0;
-    v.spacing[a] = sp;
+  // Spacing: the cell edge over the grid sampling, along each volume axis (angstrom). CELLA 0 0 0
+  // is a cell left unset (no length at all: voxel units, a note); an axis without a length among
+  // axes with one is a broken header, warned of, and takes the spacing of the first axis with one
+  // (as a one-slice NRRD or a TIFF without slice spacing does) rather than an arbitrary 1 angstrom.
+  bool has_length[3];
+  for (int a = 0; a < 3; ++a) has_length[a] = grid[a] > 0 && cell[a] > 0 && std::isfinite(cell[a]);
+  const int first = has_length[0] ? 0 : has_length[1] ? 1 : has_length[2] ? 2 : -1;
+  for (int a = 0; a < 3; ++a)
+    v.spacing[a] = has_length[a] ? cell[a] / double(grid[a]) : first >= 0 ? cell[first] / double(grid[first]) : 1.0;
+  v.unit = first >= 0 ? "angstrom" : "voxel";
+  if (first < 0 && cell[0] == 0 && cell[1] == 0 && cell[2] == 0) {
+    info.notes.push_back("CELLA is 0 0 0 (unset): spacing 1 voxel");
+  } else if (first < 0 || !has_length[0] || !has_length[1] || !has_length[2]) {
+    std::string without;
+    for (int a = 0; a < 3; ++a)
+      if (!has_length[a]) without += std::string(without.empty() ? "" : ", ") + "xyz"[a];
+    const std::string taken = first >= 0 ? fmt::format("the {} axis's {:.6g} angstrom", "xyz"[first], v.spacing[first])
+                                         : std::string("1 voxel");
+    spdlog::warn("{}: CELLA {:g} {:g} {:g} over MX MY MZ {} {} {} gives no length along {}; spacing there taken as {}",
+                 name, cell[0], cell[1], cell[2], grid[0], grid[1], grid[2], without, taken);
   }
-  const bool has_cell = grid[0] > 0 && cell[0] > 0;
-  v.unit = has_cell ? "angstrom" : "voxel";
   // NXSTART.. count along the file's columns, rows and sections.
   for (int k = 0; k < 3; ++k) v.origin[order[k] - 1] = double(info.start[k]) * v.spacing[order[k] - 1];
   const bool as_u16 = info.mode == 6;

@@ -231,6 +231,7 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
       const uint64_t gather = std::clamp<uint64_t>(options.map_above / 4, 1, uint64_t(64) << 20);
       IFO_TRY(v, read_mrc(mapping, name, &mi, &cache, gather));
       fi.header_stats = mi.stats;
+      fi.notes.insert(fi.notes.end(), mi.notes.begin(), mi.notes.end());
       // (as it lies; the cache said its own note)
       note_mapped(file, size, v.mapped == mapping ? &fi.notes : nullptr, progress);
       return v;
@@ -298,7 +299,7 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
     fi.format = "MRC";
     MrcInfo mi;
     auto v = read_mrc(bytes, name, &mi);
-    if (v) fi.header_stats = mi.stats;
+    if (v) fi.header_stats = mi.stats, fi.notes.insert(fi.notes.end(), mi.notes.begin(), mi.notes.end());
     return v;
   }
   if (looks_like_nifti(bytes)) {

@@ -351,6 +351,9 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     s.volume_label = pd[0] > 0 ? fmt::format("phantom {} {}x{}x{}", s.scene.volume.phantom, pd[0], pd[1], pd[2])
                                : fmt::format("phantom {} {}", s.scene.volume.phantom, s.scene.volume.phantom_size);
   }
+  // (before a pyramid level is built from it or anything reads its voxels; a level's spacing is
+  // the checked one's times at most its halvings)
+  IFO_TRY_STATUS(scene::check_spacing(*s.volume, s.volume_label));
   int level = store ? 0 : r.level;  // (a store's own level is read as it is)
   if (level < 0) {
     // The viewer's preview: each pyramid level's bytes, down to the coarsest bench --levels shows.

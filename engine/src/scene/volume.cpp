@@ -189,6 +189,19 @@ VolumeStats compute_stats(const Volume& v) {
   return s;
 }
 
+Status check_spacing(const Volume& v, const std::string& what) {
+  for (int a = 0; a < 3; ++a) {
+    const double sp = v.spacing[a];
+    if (!(sp > 0) || !std::isfinite(sp))
+      return input_error(fmt::format("{}: spacing along {} is {}, it must be a positive finite length", what, "xyz"[a], sp));
+    if (sp < kMinSpacing || sp > kMaxSpacing)
+      return input_error(fmt::format("{}: spacing along {} is {} {}, outside {:g} to {:g} {} (a render's float arithmetic "
+                                     "would overflow or underflow)",
+                                     what, "xyz"[a], sp, v.unit, kMinSpacing, kMaxSpacing, v.unit));
+  }
+  return Ok{};
+}
+
 Result<VolumeStats> sanitize_volume(Volume& v, NonFinitePolicy policy, const std::string& what) {
   if (v.dims[0] <= 0 || v.dims[1] <= 0 || v.dims[2] <= 0)
     return input_error(fmt::format("{}: the volume is empty ({}x{}x{} voxels)", what, v.dims[0], v.dims[1], v.dims[2]));

@@ -106,6 +106,17 @@ std::vector<uint64_t> value_histogram(const Volume& v, const VolumeStats& s, int
 
 enum class NonFinitePolicy { Error, Zero };
 
+// The spacings a volume may have, in its own length unit: within them every length the device
+// computes from them (the box, dims x spacing up to 1e6 x 1e9 = 1e15, its square, a ray's step and
+// its reciprocal) stays far inside float's 1e-38 .. 3e38; outside them a render goes non-finite
+// and gives an empty image (a sidecar's spacing of 1e38 did, with exit 0).
+constexpr double kMinSpacing = 1e-9, kMaxSpacing = 1e9;
+// Every axis's spacing positive, finite and within [kMinSpacing, kMaxSpacing], or an input error
+// naming `what` (the file), the axis, the value and the range. Every volume a session renders is
+// checked where it enters (from any reader, a numpy array or a phantom), before anything reads
+// its voxels.
+Status check_spacing(const Volume& v, const std::string& what);
+
 // Volume sanity, decided once for every mode: empty/zero-sized volumes and non-positive or
 // non-finite spacing are errors; NaN/Inf voxels are an error naming their count unless the policy
 // replaces them by 0 (with a warning); a constant volume renders (normalised value 0) with a warning.

@@ -11,6 +11,7 @@
 #include <span>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <interfero/core/error.hpp>
 #include <interfero/core/mapped_file.hpp>
@@ -31,6 +32,7 @@ struct MrcInfo {
   std::string exttyp;
   bool big_endian = false;
   MrcHeaderStats stats;
+  std::vector<std::string> notes;  // how the header was read, for `info` (an unset cell, ...)
 };
 
 Result<scene::Volume> read_mrc(std::span<const std::byte> bytes, const std::string& name, MrcInfo* info = nullptr);
