@@ -392,11 +392,6 @@ MemoryBudget Context::memory_budget() const {
       b.source = memory_budget_ext_ ? "the driver's memory budget" : "the device heap";
     }
   }
-  if (memory_limit_ > 0) {
-    const uint64_t held = memory_in_use();
-    const uint64_t left = memory_limit_ > held ? memory_limit_ - held : 0;
-    if (left < b.available) b.available = left, b.source = "the memory limit";
-  }
   return b;
 }
 

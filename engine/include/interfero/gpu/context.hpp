@@ -43,8 +43,9 @@ struct DeviceLimits {
 // device memory is host memory, the host's available memory (its heap's size is a nominal 2 GiB
 // that it does not hold anyone to: an 8192x8192 frame's 2 GiB of images render); else the
 // driver's budget less its usage (VK_EXT_memory_budget), or without that extension the largest
-// device-local heap less what this context holds; and ContextOptions::memory_limit's figure when
-// one is set and lower.
+// device-local heap less what this context holds. ContextOptions::memory_limit is not in it: an
+// allocation past that limit is refused where it is made, as the driver's own refusal would be
+// (what the limit is for: tests/test_renderer.cpp walks it through every allocation of a frame).
 struct MemoryBudget {
   uint64_t available = 0;
   const char* source = "";  // what bounds it, for a message ("the host's available memory", ...)
