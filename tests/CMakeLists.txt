@@ -33,6 +33,7 @@ interfero_test_binary(interfero_tests test-scratch GPU SOURCES
   faults/test_cache_faults.cpp
   faults/test_write_faults.cpp
   faults/test_values.cpp
+  faults/test_device_and_geometry.cpp faults/test_geometry_readers.cpp
   test_opd_exact.cpp test_dopd_exact.cpp)
 target_link_libraries(interfero_tests PRIVATE PkgConfig::LIBAV)
 # The split render's test starts the tool under Open MPI's launcher.
@@ -78,4 +79,4 @@ set_target_properties(interfero_sanitized_tests PROPERTIES EXCLUDE_FROM_ALL ON)
 interfero_test_binary(interfero_reader_tests test-scratch-readers SOURCES
   test_readers.cpp test_formats.cpp test_dicom_quirks.cpp test_nrrd.cpp test_volume.cpp test_scene.cpp test_metaimage.cpp
   test_pyramid.cpp test_zarr.cpp
-  faults/test_cache_faults.cpp)
+  faults/test_cache_faults.cpp faults/test_geometry_readers.cpp)

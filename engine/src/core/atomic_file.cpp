@@ -49,9 +49,14 @@ void release_slot(int i) {
   if (i >= 0) g_slots[i].state.store(0);
 }
 
+}  // namespace
+
+void remove_live_temporaries() noexcept;
+
+namespace {
+
 extern "C" void remove_temporaries_and_reraise(int sig) {
-  for (auto& s : g_slots)
-    if (s.state.load() == 2) ::unlink(s.path);
+  remove_live_temporaries();
   ::signal(sig, SIG_DFL);
   ::raise(sig);
 }
@@ -221,6 +226,11 @@ Status write_file_atomically(const fs::path& target, std::string_view text) {
   IFO_TRY(f, AtomicFile::create(target));
   IFO_TRY_STATUS(f.write(text));
   return f.commit();
+}
+
+void remove_live_temporaries() noexcept {
+  for (auto& s : g_slots)
+    if (s.state.load() == 2) ::unlink(s.path);
 }
 
 void remove_temporaries_on_signals() {

@@ -70,6 +70,10 @@ bool temporary_in_use(const std::filesystem::path& temporary);
 // Removes the temporaries in `dir` whose writers are gone; returns how many bytes that freed.
 uint64_t reclaim_orphans(const std::filesystem::path& dir);
 
+// Removes this process's live temporaries (async-signal-safe: unlink(2) over a fixed table), for a
+// handler that ends the process (SIGBUS on a truncated mapping).
+void remove_live_temporaries() noexcept;
+
 // Installs SIGINT and SIGTERM handlers that remove this process's live temporaries, then let the
 // signal end the process as it would have.
 void remove_temporaries_on_signals();
