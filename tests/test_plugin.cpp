@@ -124,11 +124,19 @@ TEST_CASE("the built-in modes describe their parameters, and a malformed schema 
 }
 
 TEST_CASE("no mode name remains in tools/: what the tools choose is data, what they offer comes from schemas", "[plugin]") {
-  // The modes this tree builds, by their folders; a name in quotes ("dvr", "pcvr.", "dicvr@") in a
-  // source of tools/ (the mode template aside) would mean a tool knows that mode.
+  // The modes this tree builds, by the interfero_add_mode(NAME …) calls of their folders (a family's
+  // folder builds several); a name in quotes ("dvr", "pcvr.", "dicvr@") in a source of tools/ (the
+  // mode template aside) would mean a tool knows that mode.
   std::vector<std::string> names;
-  for (const auto& e : fs::directory_iterator(test::source_dir() / "modes"))
-    if (fs::exists(e.path() / "CMakeLists.txt") && e.path().filename() != "optics") names.push_back(e.path().filename());
+  for (const auto& e : fs::directory_iterator(test::source_dir() / "modes")) {
+    std::ifstream cm(e.path() / "CMakeLists.txt");
+    const std::string text((std::istreambuf_iterator<char>(cm)), std::istreambuf_iterator<char>());
+    const std::string call = "interfero_add_mode(";
+    for (size_t at = text.find(call); at != std::string::npos; at = text.find(call, at + 1)) {
+      const size_t from = at + call.size(), to = text.find_first_of(" )", from);
+      names.push_back(text.substr(from, to - from));
+    }
+  }
   REQUIRE(names.size() >= 5);
   std::vector<std::string> hits;
   for (const auto& e : fs::recursive_directory_iterator(test::source_dir() / "tools")) {

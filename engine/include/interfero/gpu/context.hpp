@@ -32,11 +32,12 @@ struct ContextOptions {
   uint64_t memory_limit = 0;
 };
 
+// (new fields go last: tests and tools initialise the first three in order)
 struct DeviceLimits {
-  uint32_t max_image_dimension_2d = 0;  // texels a side of a 2-D image (a frame's images)
   uint32_t max_image_dimension_3d = 0;
   uint64_t max_memory_allocation = 0;   // bytes of one allocation (maxMemoryAllocationSize)
   uint64_t largest_heap = 0;            // bytes
+  uint32_t max_image_dimension_2d = 0;  // texels a side of a 2-D image (a frame's images)
 };
 
 // Device-local memory this process may still allocate, bytes: on a CPU device (lavapipe), whose
