@@ -632,3 +632,14 @@ TEST_CASE("viewer: an OME-Zarr store previews from its own coarse level, then sh
   CHECK_THAT(log, Catch::Contains("the store's own level 1, 12x12x12 voxels"));
   CHECK_THAT(log, Catch::Contains("refined from level 1 to full resolution (24x24x24 voxels)"));
 }
+
+TEST_CASE("viewer: the panel's load, clicked, loads the scene the panel just saved", "[viewer][input]") {
+  const fs::path dir = test::scratch_dir("viewer_panel_load");
+  const std::string cmd = (test::source_dir() / "tests/viewer_panel_load.sh").string() + " " + INTERFERO_BIN + " " +
+                          dir.string() + " >" + (dir.string() + ".log") + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  INFO(slurp(dir.string() + ".log") << slurp(dir / "log"));
+  REQUIRE((WIFEXITED(status) && WEXITSTATUS(status) == 0));
+  CHECK(fs::exists(dir / "out/view/scene.json"));
+  CHECK_THAT(slurp(dir / "log"), !Catch::Contains("error"));
+}

@@ -109,6 +109,25 @@ bool Panel::section(const char* name) {
   return ImGui::CollapsingHeader(name);
 }
 
+bool Panel::button(const char* label) {
+  const bool pressed = ImGui::Button(label);
+  const ImVec2 lo = ImGui::GetItemRectMin(), hi = ImGui::GetItemRectMax();
+  places_[label] = {0.5 * double(lo.x + hi.x), 0.5 * double(lo.y + hi.y)};
+  return pressed;
+}
+
+std::optional<std::array<double, 2>> Panel::place_of(const std::string& label) const {
+  const auto it = places_.find(label);
+  if (it == places_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::optional<std::filesystem::path> Panel::take_load_request() {
+  std::optional<std::filesystem::path> r;
+  r.swap(load_request_);
+  return r;
+}
+
 bool Panel::covers(double x, int window_width) const {
   const double x0 = dock_left_ ? 0.0 : double(window_width) - kWidth;
   return (show_panel_ && x >= x0 && x < x0 + kWidth) || show_help_ || ImGui::IsAnyItemActive();
@@ -163,12 +182,12 @@ void Panel::scene_file() {
     std::snprintf(scene_path_.data(), scene_path_.size(), "%s", def.c_str());
   }
   ImGui::InputText("file", scene_path_.data(), scene_path_.size());
-  if (ImGui::Button("load")) {
-    const Status st = load_(scene_path_.data());
-    scene_io_message_ = st ? "loaded" : st.error().message;
+  if (button("load")) {
+    load_request_ = std::filesystem::path(scene_path_.data());
+    scene_io_message_ = "loading";
   }
   ImGui::SameLine();
-  if (ImGui::Button("save")) {
+  if (button("save")) {
     const Status st = m_.save_scene(scene_path_.data());
     scene_io_message_ = st ? "saved" : st.error().message;
   }
@@ -272,6 +291,7 @@ void Panel::edit_slicer() {
 }
 
 void Panel::draw(int window_width, int window_height) {
+  places_.clear();
   if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Tab))) show_panel_ = !show_panel_;
   draw_wavelength_markers(window_width, window_height);
   if (show_panel_) {

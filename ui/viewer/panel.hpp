@@ -5,7 +5,9 @@
 // histogram, the camera, the lenses and the specimen slicer; the λ markers on the image and the
 // keys' help. Every change goes through the viewer model.
 #include <array>
-#include <functional>
+#include <filesystem>
+#include <map>
+#include <optional>
 #include <set>
 #include <string>
 
@@ -17,10 +19,7 @@ namespace interfero::ui {
 
 class Panel {
  public:
-  // What the panel asks of the viewer that is not the model's: loading another scene file (its
-  // volume loads behind the viewer's progress bar).
-  using LoadScene = std::function<Status(const std::filesystem::path&)>;
-  Panel(ViewerModel& model, LoadScene load) : m_(model), load_(std::move(load)) {}
+  explicit Panel(ViewerModel& model) : m_(model) {}
 
   // Draws this frame's panel, markers and help (between the presenter's begin_ui and ImGui::Render).
   void draw(int window_width, int window_height);
@@ -32,10 +31,21 @@ class Panel {
   void dock_left(bool left) { dock_left_ = left; }
   // Opens a section on the next frame (tests and demos: the editors start closed).
   void open(const std::string& section) { open_sections_.insert(section); }
+  // The scene file the user asked to load ("load" in the Scene file section), taken once. The
+  // viewer loads it after the frame has ended: a load shows progress frames of its own, and Dear
+  // ImGui cannot begin one inside the frame the panel is drawing.
+  std::optional<std::filesystem::path> take_load_request();
+  // What came of it, shown under the file field.
+  void set_scene_message(std::string text) { scene_io_message_ = std::move(text); }
+  // The centre of the button labelled `label` as last drawn (window pixels), for tests that click
+  // it through the window system; null when it was not drawn.
+  std::optional<std::array<double, 2>> place_of(const std::string& label) const;
   static constexpr double kWidth = 330;
 
  private:
   bool section(const char* name);
+  // ImGui::Button that remembers where it was drawn (place_of).
+  bool button(const char* label);
   void edit_transfer_function();
   void edit_index_map();
   void edit_wavelength_points();
@@ -46,7 +56,8 @@ class Panel {
   void scene_file();
 
   ViewerModel& m_;
-  LoadScene load_;
+  std::optional<std::filesystem::path> load_request_;
+  std::map<std::string, std::array<double, 2>> places_;
   bool show_help_ = false, show_panel_ = true, dock_left_ = false;
   std::set<std::string> open_sections_;
   std::array<char, 1024> scene_path_{};  // the scene file field

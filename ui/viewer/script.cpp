@@ -1,5 +1,6 @@
 #include "script.hpp"
 
+#include <interfero/core/atomic_file.hpp>
 #include <interfero/core/parse_number.hpp>
 #include <interfero/gpu/resources.hpp>
 #include <interfero/scene/camera.hpp>
@@ -308,6 +309,14 @@ Status Script::run(const std::string& line) {
     std::string f;
     if (!(in >> f)) return bad();
     return m_.save_scene(f);
+  } else if (cmd == "locate") {
+    // Tests that click the panel through the window system: where a button is (window pixels,
+    // "x y" written to FILE).
+    std::string label, f;
+    if (!(in >> label >> f)) return bad();
+    const auto at = host_.panel().place_of(label);
+    if (!at) return input_error(fmt::format("{}: the panel shows no button '{}'", file_, label));
+    return write_file_atomically(f, fmt::format("{} {}\n", std::lround((*at)[0]), std::lround((*at)[1])));
   } else if (cmd == "load") {
     std::string f;
     if (!(in >> f)) return bad();

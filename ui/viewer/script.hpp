@@ -13,6 +13,7 @@
 //   dock left|right | panel on|off | open SECTION | grab FILE (the window as shown) |
 //   screenshot FILE | save FILE | measure-drag N | measure-frame N | measure-lambda |
 //   record FILE.mp4 (every frame shown, until) | record stop |
+//   locate BUTTON FILE (where the panel drew it, "x y" window pixels) |
 //   copy FROM TO | sleep MS | expect-error TEXT | memory LABEL | quit
 #include <chrono>
 #include <filesystem>

@@ -39,7 +39,7 @@ class Viewer final : public ScriptHost {
  public:
   Viewer(GLFWwindow* w, Session& s, const ViewOptions& o, std::string scene_file)
       : window_(w), opt_(o), model_(s, std::move(scene_file), o.shader_dir),
-        panel_(model_, [this](const fs::path& f) { return load_scene_file(f); }) {}
+        panel_(model_) {}
   // The window's swapchain and Dear ImGui: everything that needs the device but not the scene.
   Status init_display();
   // Reads the scene's volume on a worker thread while this one draws a progress bar, then starts
@@ -393,6 +393,13 @@ Status Viewer::run() {
     IFO_TRY_STATUS(present());
     if (rendered) model_.adapt_drag_size(std::chrono::duration<double, std::milli>(Clock::now() - frame_start).count());
     ++frame_count_;
+    // The panel's "load", now that the frame is over (the load presents progress frames of its own).
+    // A file that cannot be loaded leaves the scene shown, and says why in the panel.
+    if (auto file = panel_.take_load_request()) {
+      const Status st = load_scene_file(*file);
+      if (!st) spdlog::error("{}", st.error().message);
+      panel_.set_scene_message(st ? "loaded" : st.error().message);
+    }
     // The script advances one command a frame, unless it waits.
     IFO_TRY_STATUS(script_->step());
     // (a screenshot is of the full resolution: a pending one is waited for)
