@@ -643,3 +643,25 @@ TEST_CASE("viewer: the panel's load, clicked, loads the scene the panel just sav
   CHECK(fs::exists(dir / "out/view/scene.json"));
   CHECK_THAT(slurp(dir / "log"), !Catch::Contains("error"));
 }
+
+TEST_CASE("viewer: the window shows the same picture after a screenshot (no red and blue swapped)", "[viewer]") {
+  const fs::path dir = test::scratch_dir("viewer_shot_window");
+  {
+    std::ofstream s(dir / "s.txt");
+    s << "panel off\nwait 2\ngrab " << (dir / "before.png").string() << "\nwait 1\nscreenshot "
+      << (dir / "shot.png").string() << "\ngrab " << (dir / "after.png").string() << "\nwait 1\nquit\n";
+  }
+  const int code = run_viewer("--script " + (dir / "s.txt").string(), dir);
+  INFO(slurp(dir / "log"));
+  REQUIRE(code == 0);
+  // Grabbed on the frame after the screenshot, before anything renders again; above the notices of
+  // the files written (the bottom 100 rows), the same pixels.
+  const auto before = io::read_png(dir / "before.png").take(), after = io::read_png(dir / "after.png").take();
+  REQUIRE(before.height == after.height);
+  const double image_rows = 1.0 - 100.0 / before.height;
+  const auto above_notices = [&](double, double y) { return y < image_rows; };
+  const double diff = mean_diff(before, after, above_notices, true);
+  INFO("mean |diff| above the notices " << diff);
+  const size_t bytes = 4 * size_t(before.width) * size_t(before.height - 100);
+  CHECK(std::equal(before.rgba.begin(), before.rgba.begin() + long(bytes), after.rgba.begin()));
+}

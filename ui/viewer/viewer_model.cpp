@@ -289,6 +289,10 @@ Status ViewerModel::screenshot(const fs::path& png) {
   exr.replace_extension(".exr");
   IFO_TRY_STATUS(write_composite(s_, frame, png.has_parent_path() ? png.parent_path() : fs::path("."),
                                  png.stem().string()));
+  // The files' compositor pass wrote the display image in R, G, B, A order with the files' display
+  // ranges; the window presents that image as it is, so the window's own composite is made again
+  // (only the compositor's pass runs) or a B8G8R8A8 window shows red and blue swapped.
+  IFO_TRY_STATUS(compose(true));
   spdlog::info("screenshot: {} and {}", png.string(), exr.string());
   return Ok{};
 }
