@@ -338,7 +338,9 @@ TEST_CASE("viewer: the panel docks on either side and hides", "[viewer]") {
   const auto r = io::read_png(dir / "right.png").take(), l = io::read_png(dir / "left.png").take(),
              none = io::read_png(dir / "none.png").take();
   // The panel is 330 pixels wide: each strip shows the panel in one grab and the image in the other.
-  auto left_strip = [](double x, double) { return x < 300.0 / 640.0; };
+  // (the left one above the bottom 100 rows, where the notices of the grabs before show)
+  const double above_notices = 1.0 - 100.0 / r.height;
+  auto left_strip = [=](double x, double y) { return x < 300.0 / 640.0 && y < above_notices; };
   auto right_strip = [](double x, double) { return x > 1.0 - 300.0 / 640.0; };
   const double left_vs_none = mean_diff(l, none, left_strip, true), right_vs_none = mean_diff(r, none, right_strip, true);
   const double right_left_side = mean_diff(r, none, left_strip, true);
@@ -664,4 +666,31 @@ TEST_CASE("viewer: the window shows the same picture after a screenshot (no red 
   INFO("mean |diff| above the notices " << diff);
   const size_t bytes = 4 * size_t(before.width) * size_t(before.height - 100);
   CHECK(std::equal(before.rgba.begin(), before.rgba.begin() + long(bytes), after.rgba.begin()));
+}
+
+TEST_CASE("viewer: a key does one thing a press, held long or pressed briefly, and says what it wrote", "[viewer][input]") {
+  const fs::path dir = test::scratch_dir("viewer_keys");
+  const std::string cmd = (test::source_dir() / "tests/viewer_keys.sh").string() + " " + INTERFERO_BIN + " " +
+                          dir.string() + " >" + (dir.string() + ".log") + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  const std::string log = slurp(dir / "log");
+  INFO(slurp(dir.string() + ".log") << log);
+  REQUIRE((WIFEXITED(status) && WEXITSTATUS(status) == 0));
+  const auto count = [&](const std::string& text) {
+    size_t n = 0;
+    for (size_t at = log.find(text); at != std::string::npos; at = log.find(text, at + 1)) ++n;
+    return n;
+  };
+  // F12 held 2.5 s: one screenshot (once, four).
+  CHECK(fs::exists(dir / "out/view/screenshot-1.png"));
+  CHECK_FALSE(fs::exists(dir / "out/view/screenshot-2.png"));
+  // Ctrl+S held 120 ms: saved once (once, twice).
+  CHECK(count("saved the scene to out/view/scene.json") == 1);
+  // A short Tab hides the panel (once, ignored), a long one shows it again (once, toggled twice).
+  CHECK(count("keys: Tab: the panel") == 2);
+  CHECK(count("keys: Tab: the panel hidden") == 1);
+  // A notice on screen for each file written (the script's own screenshot included).
+  CHECK(count("notice: screenshot out/view/screenshot-1.png") == 1);
+  CHECK(count("notice: saved to out/view/scene.json") == 1);
+  CHECK(count("notice: screenshot " + (dir / "before.png").string()) == 1);
 }

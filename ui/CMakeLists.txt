@@ -34,5 +34,5 @@ target_link_libraries(interfero_imgui_backends PUBLIC ${IMGUI_LIBRARY} ${STB_LIB
 
 add_library(interfero_viewer STATIC viewer/viewer.cpp viewer/presenter.cpp viewer/viewer_model.cpp
             viewer/interaction.cpp viewer/panel.cpp viewer/script.cpp
-            viewer/curve_editor.cpp viewer/slicer_view.cpp)
+            viewer/curve_editor.cpp viewer/slicer_view.cpp viewer/notices.cpp)
 target_link_libraries(interfero_viewer PUBLIC interfero_session PRIVATE interfero_imgui_backends interfero_warnings)

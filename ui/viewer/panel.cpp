@@ -292,7 +292,6 @@ void Panel::edit_slicer() {
 
 void Panel::draw(int window_width, int window_height) {
   places_.clear();
-  if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Tab))) show_panel_ = !show_panel_;
   draw_wavelength_markers(window_width, window_height);
   if (show_panel_) {
     const double x0 = dock_left_ ? 0.0 : double(window_width) - kWidth;

@@ -27,7 +27,8 @@ class Panel {
   bool covers(double x, int window_width) const;
   void show(bool on) { show_panel_ = on; }
   void toggle() { show_panel_ = !show_panel_; }
-  void show_help() { show_help_ = true; }
+  bool shown() const { return show_panel_; }
+  void toggle_help() { show_help_ = !show_help_; }
   void dock_left(bool left) { dock_left_ = left; }
   // Opens a section on the next frame (tests and demos: the editors start closed).
   void open(const std::string& section) { open_sections_.insert(section); }

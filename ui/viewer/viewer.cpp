@@ -6,6 +6,7 @@
 #include <interfero/ui/viewer.hpp>
 
 #include "interaction.hpp"
+#include "notices.hpp"
 #include "panel.hpp"
 #include "presenter.hpp"
 #include "script.hpp"
@@ -24,6 +25,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <deque>
 #include <future>
 
 #include <malloc.h>
@@ -55,6 +57,7 @@ class Viewer final : public ScriptHost {
   void on_scroll(double dy) {
     if (loaded_) input_.scroll(dy, panel_.covers(input_.x(), int(extent_.width)));
   }
+  void on_key(int key, int action, int mods);
 
   // ScriptHost
   Result<double> frame() override;
@@ -76,6 +79,8 @@ class Viewer final : public ScriptHost {
   // modes, tools), and what the preview differed from it by is logged.
   Status refine(Result<Session> loaded);
   Status show_progress(const std::string& text, float fraction);
+  // The keys pressed since the last frame, each acted on once (outside the ImGui frame).
+  Status run_keys();
   Status follow_window();
   void draw_ui();
   Status present();
@@ -101,7 +106,11 @@ class Viewer final : public ScriptHost {
   std::unique_ptr<io::MovieWriter> recording_;
   std::string recording_file_;
   int recordings_ = 0;
-  bool f9_down_ = false;
+  // The window's own keys, one action per press (GLFW_PRESS: a key held repeats, and is not
+  // pressed again).
+  enum class Key { Screenshot, Save, Record, Panel, Help, Quit };
+  std::deque<Key> keys_;
+  Notices notices_;
   Clock::time_point last_shader_poll_ = Clock::now();
   int frame_count_ = 0;
   bool quit_ = false;
@@ -285,10 +294,55 @@ void Viewer::on_mouse_button(int button, int action, int mods) {
                 panel_.covers(input_.x(), int(extent_.width)));
 }
 
+void Viewer::on_key(int key, int action, int mods) {
+  if (!loaded_ || action != GLFW_PRESS) return;
+  // (Tab moves between fields while one is edited, and a letter is the field's)
+  const bool typing = ImGui::GetIO().WantTextInput;
+  if (key == GLFW_KEY_F12) keys_.push_back(Key::Screenshot);
+  else if (key == GLFW_KEY_S && (mods & GLFW_MOD_CONTROL)) keys_.push_back(Key::Save);
+  else if (key == GLFW_KEY_F9) keys_.push_back(Key::Record);
+  else if (key == GLFW_KEY_TAB && !typing) keys_.push_back(Key::Panel);
+  else if (key == GLFW_KEY_F1) keys_.push_back(Key::Help);
+  else if (key == GLFW_KEY_ESCAPE) keys_.push_back(Key::Quit);
+}
+
+Status Viewer::run_keys() {
+  while (!keys_.empty()) {
+    const Key k = keys_.front();
+    keys_.pop_front();
+    switch (k) {
+      case Key::Screenshot:
+        IFO_TRY_STATUS(model_.screenshot(fmt::format("out/view/screenshot-{}.png", ++screenshots_)));
+        break;
+      case Key::Save:
+        IFO_TRY_STATUS(model_.save_scene(model_.scene_file().empty() ? fs::path("out/view/scene.json")
+                                                                     : fs::path(model_.scene_file())));
+        break;
+      case Key::Record:
+        // F9 starts a recording and stops it.
+        if (presenter_->can_grab())
+          IFO_TRY_STATUS(record(recording_ ? std::string() : fmt::format("out/view/recording-{}.mp4", ++recordings_)));
+        break;
+      case Key::Panel:
+        panel_.toggle();
+        spdlog::debug("keys: Tab: the panel {}", panel_.shown() ? "shown" : "hidden");
+        break;
+      case Key::Help:
+        panel_.toggle_help();
+        break;
+      case Key::Quit:
+        quit_ = true;
+        break;
+    }
+  }
+  return Ok{};
+}
+
 void Viewer::draw_ui() {
   presenter_->begin_ui();
-  if (glfwGetKey(window_, GLFW_KEY_F1) == GLFW_PRESS) panel_.show_help();
   panel_.draw(int(extent_.width), int(extent_.height));
+  for (auto& text : model_.take_written()) notices_.add(std::move(text));
+  notices_.draw(int(extent_.height));
   ImGui::Render();
 }
 
@@ -296,6 +350,7 @@ Status Viewer::record(const std::string& mp4) {
   if (recording_) {
     IFO_TRY_STATUS(recording_->finish());
     spdlog::info("recorded {}: {} frames", recording_file_, recording_->frames());
+    notices_.add(fmt::format("recorded {} ({} frames)", recording_file_, recording_->frames()));
     recording_.reset();
   }
   if (mp4.empty()) return Ok{};
@@ -333,6 +388,7 @@ Status Viewer::present() {
       if (io::same_file(in, file)) return input_error(fmt::format("{}: is an input of this session", file.string()));
     IFO_TRY_STATUS(io::write_png_rgba8(file, grabbed));
     spdlog::info("window grabbed: {}", file.string());
+    notices_.add(fmt::format("window grabbed to {}", file.string()));
   }
   return Ok{};
 }
@@ -350,7 +406,6 @@ Status Viewer::run() {
   while (!glfwWindowShouldClose(window_) && !quit_) {
     const auto frame_start = Clock::now();
     glfwPollEvents();
-    if (glfwGetKey(window_, GLFW_KEY_ESCAPE) == GLFW_PRESS) break;
     int fw = 0, fh = 0;
     glfwGetFramebufferSize(window_, &fw, &fh);
     if (fw == 0 || fh == 0) {
@@ -375,19 +430,9 @@ Status Viewer::run() {
       last_shader_poll_ = Clock::now();
       model_.invalidate();
     }
+    IFO_TRY_STATUS(run_keys());
+    if (quit_) break;
     draw_ui();
-    if (ImGui::GetIO().KeyCtrl && glfwGetKey(window_, GLFW_KEY_S) == GLFW_PRESS)
-      IFO_TRY_STATUS(model_.save_scene(model_.scene_file().empty() ? fs::path("out/view/scene.json")
-                                                                   : fs::path(model_.scene_file())));
-    if (glfwGetKey(window_, GLFW_KEY_F9) == GLFW_PRESS && presenter_->can_grab()) {
-      // F9 starts a recording and stops it (one press: held, it does not toggle every frame).
-      if (!f9_down_) IFO_TRY_STATUS(record(recording_ ? std::string() : fmt::format("out/view/recording-{}.mp4", ++recordings_)));
-      f9_down_ = true;
-    } else {
-      f9_down_ = false;
-    }
-    if (glfwGetKey(window_, GLFW_KEY_F12) == GLFW_PRESS)
-      IFO_TRY_STATUS(model_.screenshot(fmt::format("out/view/screenshot-{}.png", ++screenshots_)));
     const bool rendered = model_.dirty() || !model_.has_frame();
     IFO_TRY_STATUS(model_.compose());
     IFO_TRY_STATUS(present());
@@ -474,6 +519,9 @@ Status cmd_view(const GlobalOptions& g, const RenderOptions& r, const ViewOption
   });
   glfwSetScrollCallback(window, [](GLFWwindow*, double, double y) {
     if (g_viewer) g_viewer->on_scroll(y);
+  });
+  glfwSetKeyCallback(window, [](GLFWwindow*, int key, int, int action, int mods) {
+    if (g_viewer) g_viewer->on_key(key, action, mods);
   });
   Status st = viewer.init_display();
   if (st) st = viewer.load(g, ro);

@@ -294,6 +294,7 @@ Status ViewerModel::screenshot(const fs::path& png) {
   // (only the compositor's pass runs) or a B8G8R8A8 window shows red and blue swapped.
   IFO_TRY_STATUS(compose(true));
   spdlog::info("screenshot: {} and {}", png.string(), exr.string());
+  written_.push_back(fmt::format("screenshot {} (and .exr)", png.string()));
   return Ok{};
 }
 
@@ -312,6 +313,7 @@ Status ViewerModel::save_scene(const fs::path& file) {
   }
   IFO_TRY_STATUS(write_file_atomically(file, scene::scene_to_json(out).dump(2) + "\n"));
   spdlog::info("saved the scene to {}", file.string());
+  written_.push_back(fmt::format("saved to {}", file.string()));
   return Ok{};
 }
 

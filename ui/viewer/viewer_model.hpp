@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -60,6 +61,8 @@ class ViewerModel {
   // The full-size frame's files: the composite (PNG and EXR), as `render` writes them.
   Status screenshot(const std::filesystem::path& png);
   Status save_scene(const std::filesystem::path& file);
+  // What the model has written since the last call, one line a file (the viewer's notices).
+  std::vector<std::string> take_written() { return std::exchange(written_, {}); }
 
   // What the panel, the mouse and the script read.
   const Session& session() const { return s_; }
@@ -113,6 +116,7 @@ class ViewerModel {
   Clock::time_point last_input_ = Clock::now();
   std::string render_error_;  // the last frame's error (a shader that does not compile): shown, not fatal
   std::string edit_error_;    // why the last edit was refused: shown, not fatal
+  std::vector<std::string> written_;  // take_written
   scene::Scene good_scene_;   // the scene and context mode of the last rebuild that succeeded
   std::string good_context_;
 };
