@@ -178,3 +178,20 @@ TEST_CASE("the camera's zoom and pan round-trip through the scene file", "[scene
   CHECK_THAT(error_of(R"({"interfero_scene": 1, "camera": {"zoom": 0}})"), Catch::StartsWith("$.camera.zoom: 0 is out of range"));
   CHECK_THAT(error_of(R"({"interfero_scene": 1, "camera": {"pan": [0]}})"), Catch::StartsWith("$.camera.pan: must be an array of 2"));
 }
+
+TEST_CASE("the angles an orbit was framed from round-trip through the scene file", "[scene][camera]") {
+  auto s = scene::parse_scene(R"({"interfero_scene": 1, "camera": {"azimuth_deg": 75, "fit_at_deg": [45, 30]}})", ".");
+  REQUIRE(s.ok());
+  REQUIRE(s->camera.fit_at_deg);
+  CHECK((*s->camera.fit_at_deg)[1] == 30.0);
+  auto again = scene::parse_scene(scene::scene_to_json(*s).dump(), ".");
+  REQUIRE(again.ok());
+  CHECK(again->camera.fit_at_deg == s->camera.fit_at_deg);
+  // Without it, none is written.
+  auto plain = scene::parse_scene(R"({"interfero_scene": 1})", ".");
+  CHECK_FALSE(scene::scene_to_json(*plain)["camera"].contains("fit_at_deg"));
+  CHECK_THAT(error_of(R"({"interfero_scene": 1, "camera": {"fit_at_deg": [0, 95]}})"),
+             Catch::StartsWith("$.camera.fit_at_deg[1]: an elevation must lie in [-90, 90]"));
+  CHECK_THAT(error_of(R"({"interfero_scene": 1, "camera": {"view": "+z", "fit_at_deg": [0, 0]}})"),
+             Catch::StartsWith("$.camera: an axis \"view\""));
+}

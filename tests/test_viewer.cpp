@@ -694,3 +694,34 @@ TEST_CASE("viewer: a key does one thing a press, held long or pressed briefly, a
   CHECK(count("notice: saved to out/view/scene.json") == 1);
   CHECK(count("notice: screenshot " + (dir / "before.png").string()) == 1);
 }
+
+TEST_CASE("viewer: a saved scene, loaded, gives the same pixels: the mode, the turned camera, an index-map edit", "[viewer]") {
+  const fs::path dir = test::scratch_dir("viewer_round_trip");
+  const auto shot = [&](const char* name) { return "wait 1\nscreenshot " + (dir / name).string() + "\n"; };
+  {
+    std::ofstream s(dir / "s.txt");
+    s << "mode pcvr\norbit 30 10\n" << shot("turned.png") << "index-scale 1\n" << shot("edited.png")
+      << "lens add dvr 0.3 0.5 0.12\ntf-opacity 4 0.2\nslab 0 40\n" << shot("saved.png")
+      << "save " << (dir / "saved.json").string() << "\n"
+      << "mode dvr\norbit -50 5\nindex-scale 2\nlens remove 0\nslab off\n" << shot("changed.png")
+      << "load " << (dir / "saved.json").string() << "\n" << shot("loaded.png") << "quit\n";
+  }
+  const int code = run_viewer("--script " + (dir / "s.txt").string(), dir);
+  INFO(slurp(dir / "log"));
+  REQUIRE(code == 0);
+  const auto img = [&](const char* n) { return io::read_png(dir / n).take(); };
+  const auto all = [](double, double) { return true; };
+  // The first index-map edit keeps f = 0 at the medium's level: a scale of 1 changes nothing.
+  INFO("index-scale 1: mean |diff| " << mean_diff(img("turned.png"), img("edited.png"), all, true));
+  CHECK(img("turned.png").rgba == img("edited.png").rgba);
+  // The scene changed, then the saved one loaded: the picture as it was saved, byte for byte.
+  INFO("changed: " << mean_diff(img("saved.png"), img("changed.png"), all, true)
+                   << ", loaded: " << mean_diff(img("saved.png"), img("loaded.png"), all, true));
+  CHECK(mean_diff(img("saved.png"), img("changed.png"), all, true) > 2.0);
+  CHECK(img("saved.png").rgba == img("loaded.png").rgba);
+  const auto j = nlohmann::json::parse(slurp(dir / "saved.json"));
+  CHECK(j.value("context", "") == "pcvr");
+  // (framed at the start's angles, shown 30 degrees further round)
+  CHECK(j["camera"].value("fit_at_deg", nlohmann::json()) == nlohmann::json::array({45.0, 30.0}));
+  CHECK(j["camera"]["azimuth_deg"].get<double>() == Approx(75.0));
+}

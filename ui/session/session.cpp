@@ -164,27 +164,37 @@ Status apply_optics_overrides(const RenderOptions& r, scene::Scene& sc, plugin::
   return apply_overrides(overrides, sc, registry);
 }
 
+namespace {
+// A linear map's ends (data units). Without a lo, f = 0 ends at the medium's level (optical path
+// differences are relative to it), or at the data's minimum when asked or when the border is no medium.
+std::array<double, 2> linear_ends(const scene::IndexMapSpec& spec, const scene::MediumEstimate& medium,
+                                  const scene::VolumeStats& stats) {
+  const double lo = spec.lo ? *spec.lo : spec.from == "medium" && medium.usable ? medium.level : stats.min;
+  return {lo, spec.hi.value_or(stats.max > stats.min ? stats.max : stats.min + 1)};
+}
+}  // namespace
+
+std::vector<std::pair<double, double>> index_map_curve(const scene::IndexMapSpec& spec,
+                                                       const scene::MediumEstimate& medium,
+                                                       const scene::VolumeStats& stats) {
+  if (!spec.points.empty()) return spec.points;
+  const auto [lo, hi] = linear_ends(spec, medium, stats);
+  return {{lo, 0.0}, {hi, spec.delta_n}};
+}
+
 Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const scene::MediumEstimate& medium,
                                           const scene::VolumeStats& stats) {
-  // Without a lo, f = 0 ends at the medium's level (optical path differences are relative to it), or
-  // at the data's minimum when asked or when the border is no medium.
-  double lo = stats.min;
-  if (spec.lo) {
-    lo = *spec.lo;
-  } else if (spec.points.empty() && spec.from == "medium") {
-    if (medium.usable) {
-      lo = medium.level;
+  if (spec.points.empty() && !spec.lo && spec.from == "medium") {
+    if (medium.usable)
       spdlog::info("index map: {}", medium.describe());
-    } else {
+    else
       spdlog::warn("index map: the volume's border (median {:.6g}) is no medium below the specimen; f = 0 at the "
                    "data's minimum instead",
                    medium.median);
-    }
   }
-  auto m = spec.points.empty()
-               ? scene::IndexMap::linear(spec.delta_n, lo, spec.hi.value_or(stats.max > stats.min ? stats.max : stats.min + 1),
-                                         stats)
-               : scene::IndexMap::curve(spec.points, stats);
+  const auto [lo, hi] = linear_ends(spec, medium, stats);
+  auto m = spec.points.empty() ? scene::IndexMap::linear(spec.delta_n, lo, hi, stats)
+                               : scene::IndexMap::curve(spec.points, stats);
   if (!m) return input_error("$.index_map: " + m.error().message);
   return m;
 }
@@ -572,9 +582,12 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
     // afterwards (turntables, the viewer's drag) keeps this distance.
     IFO_TRY(occ, s.renderer->occupied_extent(s.frame));
     if (occ) {
+      // (at the angles a saved scene was framed from, if it says: the viewer saves a scene orbited
+      // after its framing, and the same framing reproduces its picture)
       const auto& c = s.scene.camera;
-      s.framed = scene::fit_orbit(occ->corners, 0.5 * (occ->lo + occ->hi), c.azimuth_deg, c.elevation_deg, c.fov_deg,
-                                  double(s.frame.width) / double(s.frame.height), 0.05);
+      s.framed_at_deg = c.fit_at_deg.value_or(std::array<double, 2>{c.azimuth_deg, c.elevation_deg});
+      s.framed = scene::fit_orbit(occ->corners, 0.5 * (occ->lo + occ->hi), s.framed_at_deg[0], s.framed_at_deg[1],
+                                  c.fov_deg, double(s.frame.width) / double(s.frame.height), 0.05);
       const auto e = s.volume->extent();
       spdlog::debug("camera: framing the occupied extent [{:.4g}, {:.4g}] x [{:.4g}, {:.4g}] x [{:.4g}, {:.4g}] of the box "
                     "{:.4g} x {:.4g} x {:.4g} ({} hull corners; {} occupied cells in groups too small to frame): "

@@ -74,13 +74,10 @@ void Panel::edit_transfer_function() {
 }
 
 void Panel::edit_index_map() {
-  // The curve in data units: the linear default becomes its two end points on the first edit.
-  std::vector<std::pair<double, double>> curve = m_.scene().index_map.points;
+  // The curve in data units: the linear default becomes its two end points on the first edit (f = 0
+  // where the map in use puts it: the medium's level, so the edit alone changes nothing).
+  std::vector<std::pair<double, double>> curve = m_.index_curve();
   const double dmin = m_.session().stats.min, dmax = m_.session().stats.max > m_.session().stats.min ? m_.session().stats.max : m_.session().stats.min + 1;
-  if (curve.empty()) {
-    const auto& sp = m_.scene().index_map;
-    curve = {{sp.lo.value_or(dmin), 0.0}, {sp.hi.value_or(dmax), sp.delta_n}};
-  }
   double fmax = 0;
   for (const auto& [D, f] : curve) fmax = std::max(fmax, std::abs(f));
   if (!index_editor_.dragging() || index_range_ <= 0) index_range_ = std::max(0.01, 1.5 * fmax);

@@ -236,10 +236,7 @@ Status Script::run(const std::string& line) {
   } else if (cmd == "index-scale") {
     double f = 0;
     if (!(in >> f) || !std::isfinite(f)) return bad();
-    const auto& sp = m_.scene().index_map;
-    std::vector<std::pair<double, double>> curve = sp.points;
-    if (curve.empty())
-      curve = {{sp.lo.value_or(m_.session().stats.min), 0.0}, {sp.hi.value_or(m_.session().stats.max), sp.delta_n}};
+    std::vector<std::pair<double, double>> curve = m_.index_curve();
     for (auto& [D, v] : curve) v *= f;
     return m_.set_index_map(curve);
   } else if (cmd == "wl-point") {

@@ -156,11 +156,12 @@ void ViewerModel::zoom(double factor) {
 Status ViewerModel::set_context(const std::string& mode) {
   if (std::none_of(s_.scene.modes.begin(), s_.scene.modes.end(), [&](const auto& x) { return x.name == mode; }))
     return input_error(fmt::format("the scene has no mode '{}'", mode));
+  // (the scene's own too: what a screenshot's metadata and a saved scene name)
   const std::string before = s_.context;
-  s_.context = mode;
+  s_.context = s_.scene.context = mode;
   Status st = rebuild();
   if (!st) {
-    s_.context = before;
+    s_.context = s_.scene.context = before;
     if (Status again = rebuild(); !again.ok()) spdlog::error("{}", again.error().message);
   }
   return st;
@@ -306,7 +307,14 @@ Status ViewerModel::save_scene(const fs::path& file) {
   if (file.has_parent_path()) fs::create_directories(file.parent_path(), ec);
   // A scene file names its volume relative to its own folder (load_scene resolves it so): the path
   // held here is relative to the working folder, so it is rewritten for where the file goes.
+  // What reproduces the picture shown: the mode under the lenses, and the angles the orbit was
+  // framed from when the camera has turned since (a load frames at them, not at the new angles).
   scene::Scene out = s_.scene;
+  out.context = s_.context;
+  out.camera.fit_at_deg.reset();
+  if (s_.framed && out.camera.view.empty() &&
+      s_.framed_at_deg != std::array<double, 2>{out.camera.azimuth_deg, out.camera.elevation_deg})
+    out.camera.fit_at_deg = s_.framed_at_deg;
   if (!out.volume.file.empty()) {
     const fs::path volume = fs::absolute(out.volume.file, ec), base = fs::absolute(file, ec).parent_path();
     if (!ec) out.volume.file = volume.lexically_proximate(base).string();

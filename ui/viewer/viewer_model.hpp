@@ -37,6 +37,10 @@ class ViewerModel {
   Status set_transfer_function(std::vector<scene::TfPoint> points);
   // `points`: (data value, f) as the scene file stores them.
   Status set_index_map(std::vector<std::pair<double, double>> points);
+  // The index map in use as (data value, f) points (a linear map's two ends), for editing.
+  std::vector<std::pair<double, double>> index_curve() const {
+    return index_map_curve(s_.scene.index_map, s_.medium, s_.stats);
+  }
   // A new wavelength control point at (u, v) (normalised) with the λ of the nearest point: the image
   // does not change until the new point gets its own λ.
   Status add_wavelength_point(double u, double v);

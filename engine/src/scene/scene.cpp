@@ -114,10 +114,16 @@ Status parse_camera(const json& j, Scene& s) {
     return input_error(fmt::format("$.camera.projection: '{}' is neither \"perspective\" nor \"orthographic\"", proj));
   static const std::set<std::string> views = {"", "+x", "-x", "+y", "-y", "+z", "-z"};
   if (!views.count(view)) return input_error(fmt::format("$.camera.view: '{}' is not one of +x -x +y -y +z -z", view));
+  std::optional<std::array<double, 2>> fit_at;
+  if (r.has("fit_at_deg")) {
+    IFO_TRY(a, number_array(r.at("fit_at_deg"), "$.camera.fit_at_deg", 2, -36000, 36000));
+    if (a[1] < -90 || a[1] > 90) return input_error("$.camera.fit_at_deg[1]: an elevation must lie in [-90, 90]");
+    fit_at = std::array<double, 2>{a[0], a[1]};
+  }
   if (!view.empty() && (r.has("azimuth_deg") || r.has("elevation_deg") || r.has("fov_deg") || r.has("projection") ||
-                        r.has("fit")))
+                        r.has("fit") || r.has("fit_at_deg")))
     return input_error("$.camera: an axis \"view\" is orthographic, one pixel a voxel, and takes no angles, projection or fit");
-  s.camera = {view, proj == "orthographic", az, el, fov, zoom, pan, fit};
+  s.camera = {view, proj == "orthographic", az, el, fov, zoom, pan, fit, fit_at};
   return r.finish();
 }
 
@@ -329,6 +335,7 @@ nlohmann::ordered_json scene_to_json(const Scene& s) {
   if (s.camera.zoom != 1) j["camera"]["zoom"] = s.camera.zoom;
   if (s.camera.pan != std::array<double, 2>{0, 0}) j["camera"]["pan"] = s.camera.pan;
   if (s.camera.view.empty() && s.camera.fit != "occupied") j["camera"]["fit"] = s.camera.fit;
+  if (s.camera.view.empty() && s.camera.fit_at_deg) j["camera"]["fit_at_deg"] = *s.camera.fit_at_deg;
   nlohmann::json tf = nlohmann::json::array();
   for (const auto& p : s.transfer_function.points()) tf.push_back({{"t", p.t}, {"rgba", p.rgba}});
   j["transfer_function"] = tf;

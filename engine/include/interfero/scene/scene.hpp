@@ -6,7 +6,8 @@
 //   "volume": {"phantom": "cell", "size": 160}   or   {"file": "specimen.nrrd"},
 //   "nonfinite": "error" | "zero",
 //   "camera": {"projection": "perspective"|"orthographic", "azimuth_deg": 45, "elevation_deg": 30,
-//              "fov_deg": 30, "fit": "occupied"|"box"}   or   {"view": "+z"},   either with "zoom": 1,
+//              "fov_deg": 30, "fit": "occupied"|"box", "fit_at_deg": [az, el]}   or   {"view": "+z"},
+//              either with "zoom": 1,
 //              "pan": [x, y] (image heights)
 //   "transfer_function": [{"t": 0.1, "rgba": [r, g, b, opacity_per_voxel]}, ...],
 //   "index_map": {"delta_n": 0.03, "lo": D0, "hi": D1}   (lo/hi default: the data range)
@@ -60,6 +61,10 @@ struct CameraSpec {
   // something, 5 % of the half frame free around it) or "box" (the volume's bounding sphere fills
   // the view: the benchmark's and the peer's camera).
   std::string fit = "occupied";
+  // The angles (azimuth, elevation; degrees) the "occupied" framing is fitted from; absent: the
+  // camera's own. The viewer fits once and keeps that distance while the camera turns, so a scene it
+  // saves after turning names the angles it was framed from.
+  std::optional<std::array<double, 2>> fit_at_deg;
 };
 
 struct IndexMapSpec {

@@ -123,6 +123,9 @@ struct Session final {
   // What the orbit camera frames (camera.fit "occupied"): the full-frame modes' occupied extent,
   // found when the session starts; empty: the volume's box.
   std::optional<scene::OrbitFit> framed;
+  // The angles (azimuth, elevation; degrees) `framed` was fitted from: the scene's camera.fit_at_deg,
+  // or its own angles when it gives none.
+  std::array<double, 2> framed_at_deg{0, 0};
 
   // Rebuilds the camera for an azimuth offset (bench turns the camera 1 degree a frame).
   void set_azimuth_offset(double degrees);
@@ -158,6 +161,11 @@ Status apply_optics_overrides(const RenderOptions& r, scene::Scene& sc, plugin::
 // The scene's index map on this volume's data range.
 Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const scene::MediumEstimate& medium,
                                           const scene::VolumeStats& stats);
+// The same map as the curve of (data value, f) points an editor starts from: the scene's points, or
+// the linear map's two ends (f = 0 at the medium's level, or where resolve_index_map puts it).
+std::vector<std::pair<double, double>> index_map_curve(const scene::IndexMapSpec& spec,
+                                                       const scene::MediumEstimate& medium,
+                                                       const scene::VolumeStats& stats);
 Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r);
 // The same on a device the caller made (the viewer's, which presents to a window).
 Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r, std::unique_ptr<gpu::Context> ctx);
