@@ -725,3 +725,16 @@ TEST_CASE("viewer: a saved scene, loaded, gives the same pixels: the mode, the t
   CHECK(j["camera"].value("fit_at_deg", nlohmann::json()) == nlohmann::json::array({45.0, 30.0}));
   CHECK(j["camera"]["azimuth_deg"].get<double>() == Approx(75.0));
 }
+
+TEST_CASE("viewer: the window's title names the volume shown and its mode", "[viewer]") {
+  const fs::path dir = test::scratch_dir("viewer_title");
+  test::write_ball_nrrd(dir / "ball.nrrd", 24);
+  { std::ofstream(dir / "s.txt") << "wait 1\nmode pcvr\nwait 1\nquit\n"; }
+  REQUIRE(run_viewer("--log-level debug --volume " + (dir / "ball.nrrd").string() + " --script " + (dir / "s.txt").string(),
+                     dir) == 0);
+  const std::string log = slurp(dir / "log");
+  INFO(log);
+  // (once, "default cell specimen" whatever was loaded)
+  CHECK_THAT(log, Catch::Contains("window title: Interfero - ball.nrrd - pcvr"));
+  CHECK_THAT(log, !Catch::Contains("default cell specimen"));
+}

@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <cstdio>
 
@@ -339,44 +340,58 @@ void Panel::draw(int window_width, int window_height) {
 bool edit_mode_params(const plugin::ModeSchema& schema, nlohmann::json& p) {
   bool changed = false;
   for (const auto& q : schema.params()) {
-    const char* name = q.name.c_str();
     const nlohmann::json value = p.contains(q.name) ? p[q.name] : q.default_value;
-    const std::string label = q.unit.empty() ? q.name : q.name + " (" + q.unit + ")";
+    // The schemas give identifiers and units, no display names: the identifier's words, with the
+    // unit, on a line of their own above a full-width widget (beside it, ImGui clipped them to
+    // about 14 characters: "amplitude_rati").
+    std::string words = q.name;
+    std::replace(words.begin(), words.end(), '_', ' ');
+    const std::string shown = q.unit.empty() ? words : words + " (" + q.unit + ")";
+    const std::string id = "##" + q.name;
+    const char* label = id.c_str();
+    const auto heading = [&] {
+      ImGui::TextUnformatted(shown.c_str());
+      ImGui::SetNextItemWidth(-FLT_MIN);
+    };
     if (q.type == "number" && value.is_number()) {
       float x = value.get<float>();
-      if (ImGui::SliderFloat(label.c_str(), &x, float(q.ui_min), float(q.ui_max), "%.3f",
+      heading();
+      if (ImGui::SliderFloat(label, &x, float(q.ui_min), float(q.ui_max), "%.3f",
                              q.ui_log ? ImGuiSliderFlags_Logarithmic : 0) &&
           plugin::ModeSchema::check(q, x).empty())
         p[q.name] = x, changed = true;
     } else if (q.type == "bool" && value.is_boolean()) {
       bool b = value.get<bool>();
-      if (ImGui::Checkbox(label.c_str(), &b)) p[q.name] = b, changed = true;
+      if (ImGui::Checkbox(shown.c_str(), &b)) p[q.name] = b, changed = true;
     } else if (q.type == "choice" && value.is_string()) {
       const std::string cur = value.get<std::string>();
-      if (ImGui::BeginCombo(label.c_str(), cur.c_str())) {
+      heading();
+      if (ImGui::BeginCombo(label, cur.c_str())) {
         for (const auto& c : q.choices)
           if (ImGui::Selectable(c.c_str(), c == cur) && c != cur) p[q.name] = c, changed = true;
         ImGui::EndCombo();
       }
     } else if (q.type == "length_or_auto" || q.type == "number_or_auto") {
       bool autol = !value.is_number();
-      if (ImGui::Checkbox(fmt::format("automatic {}", name).c_str(), &autol)) {
+      if (ImGui::Checkbox(fmt::format("automatic {}", words).c_str(), &autol)) {
         // Leaving "auto": the schema's default if it is a number, else 1.
         p[q.name] = autol ? nlohmann::json("auto") : q.default_value.is_number() ? q.default_value : nlohmann::json(1.0);
         changed = true;
       }
       if (!autol && value.is_number()) {
         float x = value.get<float>();
-        if (ImGui::SliderFloat(label.c_str(), &x, float(q.ui_min), float(q.ui_max), "%.3f",
+        ImGui::SetNextItemWidth(-FLT_MIN);
+        if (ImGui::SliderFloat(label, &x, float(q.ui_min), float(q.ui_max), "%.3f",
                                q.ui_log ? ImGuiSliderFlags_Logarithmic : 0) &&
             plugin::ModeSchema::check(q, x).empty())
           p[q.name] = x, changed = true;
       }
     } else if (q.type == "color" && value.is_array() && value.size() == 3) {
       float c[3] = {value[0].get<float>(), value[1].get<float>(), value[2].get<float>()};
-      if (ImGui::ColorEdit3(label.c_str(), c)) p[q.name] = {c[0], c[1], c[2]}, changed = true;
+      heading();
+      if (ImGui::ColorEdit3(label, c)) p[q.name] = {c[0], c[1], c[2]}, changed = true;
     } else if (q.type == "map") {
-      ImGui::TextWrapped("%s: %s", name, value.dump().c_str());
+      ImGui::TextWrapped("%s: %s", shown.c_str(), value.dump().c_str());
     }
     if (!q.doc.empty() && ImGui::IsItemHovered()) ImGui::SetTooltip("%s", q.doc.c_str());
   }

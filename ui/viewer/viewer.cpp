@@ -111,6 +111,7 @@ class Viewer final : public ScriptHost {
   enum class Key { Screenshot, Save, Record, Panel, Help, Quit };
   std::deque<Key> keys_;
   Notices notices_;
+  std::string title_;  // the window's, as last set by the loop
   Clock::time_point last_shader_poll_ = Clock::now();
   int frame_count_ = 0;
   bool quit_ = false;
@@ -432,6 +433,12 @@ Status Viewer::run() {
     }
     IFO_TRY_STATUS(run_keys());
     if (quit_) break;
+    // (the title names the mode shown, which the panel and the script change)
+    if (std::string t = model_.title(); t != title_) {
+      glfwSetWindowTitle(window_, t.c_str());
+      spdlog::debug("window title: {}", t);
+      title_ = std::move(t);
+    }
     draw_ui();
     const bool rendered = model_.dirty() || !model_.has_frame();
     IFO_TRY_STATUS(model_.compose());

@@ -16,7 +16,12 @@ namespace interfero::ui {
 namespace fs = std::filesystem;
 
 std::string ViewerModel::title() const {
-  return fmt::format("Interfero - {} - {}", scene_file_.empty() ? "default cell specimen" : scene_file_, s_.context);
+  // What is shown: the volume by its file's name (or the phantom), the scene file when there is one,
+  // and the mode under the lenses.
+  const std::string volume = s_.scene.volume.file.empty() ? s_.volume_label
+                                                          : fs::path(s_.scene.volume.file).filename().string();
+  if (scene_file_.empty()) return fmt::format("Interfero - {} - {}", volume, s_.context);
+  return fmt::format("Interfero - {} ({}) - {}", fs::path(scene_file_).filename().string(), volume, s_.context);
 }
 
 const nlohmann::json* ViewerModel::context_params() const {
