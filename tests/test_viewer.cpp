@@ -338,7 +338,9 @@ TEST_CASE("viewer: the panel docks on either side and hides", "[viewer]") {
   const auto r = io::read_png(dir / "right.png").take(), l = io::read_png(dir / "left.png").take(),
              none = io::read_png(dir / "none.png").take();
   // The panel is 330 pixels wide: each strip shows the panel in one grab and the image in the other.
-  auto left_strip = [](double x, double) { return x < 300.0 / 640.0; };
+  // (the left one above the bottom 100 rows, where the notices of the grabs before show)
+  const double above_notices = 1.0 - 100.0 / r.height;
+  auto left_strip = [=](double x, double y) { return x < 300.0 / 640.0 && y < above_notices; };
   auto right_strip = [](double x, double) { return x > 1.0 - 300.0 / 640.0; };
   const double left_vs_none = mean_diff(l, none, left_strip, true), right_vs_none = mean_diff(r, none, right_strip, true);
   const double right_left_side = mean_diff(r, none, left_strip, true);
@@ -631,4 +633,108 @@ TEST_CASE("viewer: an OME-Zarr store previews from its own coarse level, then sh
   INFO(log);
   CHECK_THAT(log, Catch::Contains("the store's own level 1, 12x12x12 voxels"));
   CHECK_THAT(log, Catch::Contains("refined from level 1 to full resolution (24x24x24 voxels)"));
+}
+
+TEST_CASE("viewer: the panel's load, clicked, loads the scene the panel just saved", "[viewer][input]") {
+  const fs::path dir = test::scratch_dir("viewer_panel_load");
+  const std::string cmd = (test::source_dir() / "tests/viewer_panel_load.sh").string() + " " + INTERFERO_BIN + " " +
+                          dir.string() + " >" + (dir.string() + ".log") + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  INFO(slurp(dir.string() + ".log") << slurp(dir / "log"));
+  REQUIRE((WIFEXITED(status) && WEXITSTATUS(status) == 0));
+  CHECK(fs::exists(dir / "out/view/scene.json"));
+  CHECK_THAT(slurp(dir / "log"), !Catch::Contains("error"));
+}
+
+TEST_CASE("viewer: the window shows the same picture after a screenshot (no red and blue swapped)", "[viewer]") {
+  const fs::path dir = test::scratch_dir("viewer_shot_window");
+  {
+    std::ofstream s(dir / "s.txt");
+    s << "panel off\nwait 2\ngrab " << (dir / "before.png").string() << "\nwait 1\nscreenshot "
+      << (dir / "shot.png").string() << "\ngrab " << (dir / "after.png").string() << "\nwait 1\nquit\n";
+  }
+  const int code = run_viewer("--script " + (dir / "s.txt").string(), dir);
+  INFO(slurp(dir / "log"));
+  REQUIRE(code == 0);
+  // Grabbed on the frame after the screenshot, before anything renders again; above the notices of
+  // the files written (the bottom 100 rows), the same pixels.
+  const auto before = io::read_png(dir / "before.png").take(), after = io::read_png(dir / "after.png").take();
+  REQUIRE(before.height == after.height);
+  const double image_rows = 1.0 - 100.0 / before.height;
+  const auto above_notices = [&](double, double y) { return y < image_rows; };
+  const double diff = mean_diff(before, after, above_notices, true);
+  INFO("mean |diff| above the notices " << diff);
+  const size_t bytes = 4 * size_t(before.width) * size_t(before.height - 100);
+  CHECK(std::equal(before.rgba.begin(), before.rgba.begin() + long(bytes), after.rgba.begin()));
+}
+
+TEST_CASE("viewer: a key does one thing a press, held long or pressed briefly, and says what it wrote", "[viewer][input]") {
+  const fs::path dir = test::scratch_dir("viewer_keys");
+  const std::string cmd = (test::source_dir() / "tests/viewer_keys.sh").string() + " " + INTERFERO_BIN + " " +
+                          dir.string() + " >" + (dir.string() + ".log") + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  const std::string log = slurp(dir / "log");
+  INFO(slurp(dir.string() + ".log") << log);
+  REQUIRE((WIFEXITED(status) && WEXITSTATUS(status) == 0));
+  const auto count = [&](const std::string& text) {
+    size_t n = 0;
+    for (size_t at = log.find(text); at != std::string::npos; at = log.find(text, at + 1)) ++n;
+    return n;
+  };
+  // F12 held 2.5 s: one screenshot (once, four).
+  CHECK(fs::exists(dir / "out/view/screenshot-1.png"));
+  CHECK_FALSE(fs::exists(dir / "out/view/screenshot-2.png"));
+  // Ctrl+S held 120 ms: saved once (once, twice).
+  CHECK(count("saved the scene to out/view/scene.json") == 1);
+  // A short Tab hides the panel (once, ignored), a long one shows it again (once, toggled twice).
+  CHECK(count("keys: Tab: the panel") == 2);
+  CHECK(count("keys: Tab: the panel hidden") == 1);
+  // A notice on screen for each file written (the script's own screenshot included).
+  CHECK(count("notice: screenshot out/view/screenshot-1.png") == 1);
+  CHECK(count("notice: saved to out/view/scene.json") == 1);
+  CHECK(count("notice: screenshot " + (dir / "before.png").string()) == 1);
+}
+
+TEST_CASE("viewer: a saved scene, loaded, gives the same pixels: the mode, the turned camera, an index-map edit", "[viewer]") {
+  const fs::path dir = test::scratch_dir("viewer_round_trip");
+  const auto shot = [&](const char* name) { return "wait 1\nscreenshot " + (dir / name).string() + "\n"; };
+  {
+    std::ofstream s(dir / "s.txt");
+    s << "mode pcvr\norbit 30 10\n" << shot("turned.png") << "index-scale 1\n" << shot("edited.png")
+      << "lens add dvr 0.3 0.5 0.12\ntf-opacity 4 0.2\nslab 0 40\n" << shot("saved.png")
+      << "save " << (dir / "saved.json").string() << "\n"
+      << "mode dvr\norbit -50 5\nindex-scale 2\nlens remove 0\nslab off\n" << shot("changed.png")
+      << "load " << (dir / "saved.json").string() << "\n" << shot("loaded.png") << "quit\n";
+  }
+  const int code = run_viewer("--script " + (dir / "s.txt").string(), dir);
+  INFO(slurp(dir / "log"));
+  REQUIRE(code == 0);
+  const auto img = [&](const char* n) { return io::read_png(dir / n).take(); };
+  const auto all = [](double, double) { return true; };
+  // The first index-map edit keeps f = 0 at the medium's level: a scale of 1 changes nothing.
+  INFO("index-scale 1: mean |diff| " << mean_diff(img("turned.png"), img("edited.png"), all, true));
+  CHECK(img("turned.png").rgba == img("edited.png").rgba);
+  // The scene changed, then the saved one loaded: the picture as it was saved, byte for byte.
+  INFO("changed: " << mean_diff(img("saved.png"), img("changed.png"), all, true)
+                   << ", loaded: " << mean_diff(img("saved.png"), img("loaded.png"), all, true));
+  CHECK(mean_diff(img("saved.png"), img("changed.png"), all, true) > 2.0);
+  CHECK(img("saved.png").rgba == img("loaded.png").rgba);
+  const auto j = nlohmann::json::parse(slurp(dir / "saved.json"));
+  CHECK(j.value("context", "") == "pcvr");
+  // (framed at the start's angles, shown 30 degrees further round)
+  CHECK(j["camera"].value("fit_at_deg", nlohmann::json()) == nlohmann::json::array({45.0, 30.0}));
+  CHECK(j["camera"]["azimuth_deg"].get<double>() == Approx(75.0));
+}
+
+TEST_CASE("viewer: the window's title names the volume shown and its mode", "[viewer]") {
+  const fs::path dir = test::scratch_dir("viewer_title");
+  test::write_ball_nrrd(dir / "ball.nrrd", 24);
+  { std::ofstream(dir / "s.txt") << "wait 1\nmode pcvr\nwait 1\nquit\n"; }
+  REQUIRE(run_viewer("--log-level debug --volume " + (dir / "ball.nrrd").string() + " --script " + (dir / "s.txt").string(),
+                     dir) == 0);
+  const std::string log = slurp(dir / "log");
+  INFO(log);
+  // (once, "default cell specimen" whatever was loaded)
+  CHECK_THAT(log, Catch::Contains("window title: Interfero - ball.nrrd - pcvr"));
+  CHECK_THAT(log, !Catch::Contains("default cell specimen"));
 }

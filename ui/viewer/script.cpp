@@ -1,5 +1,6 @@
 #include "script.hpp"
 
+#include <interfero/core/atomic_file.hpp>
 #include <interfero/core/parse_number.hpp>
 #include <interfero/gpu/resources.hpp>
 #include <interfero/scene/camera.hpp>
@@ -235,10 +236,7 @@ Status Script::run(const std::string& line) {
   } else if (cmd == "index-scale") {
     double f = 0;
     if (!(in >> f) || !std::isfinite(f)) return bad();
-    const auto& sp = m_.scene().index_map;
-    std::vector<std::pair<double, double>> curve = sp.points;
-    if (curve.empty())
-      curve = {{sp.lo.value_or(m_.session().stats.min), 0.0}, {sp.hi.value_or(m_.session().stats.max), sp.delta_n}};
+    std::vector<std::pair<double, double>> curve = m_.index_curve();
     for (auto& [D, v] : curve) v *= f;
     return m_.set_index_map(curve);
   } else if (cmd == "wl-point") {
@@ -308,6 +306,14 @@ Status Script::run(const std::string& line) {
     std::string f;
     if (!(in >> f)) return bad();
     return m_.save_scene(f);
+  } else if (cmd == "locate") {
+    // Tests that click the panel through the window system: where a button is (window pixels,
+    // "x y" written to FILE).
+    std::string label, f;
+    if (!(in >> label >> f)) return bad();
+    const auto at = host_.panel().place_of(label);
+    if (!at) return input_error(fmt::format("{}: the panel shows no button '{}'", file_, label));
+    return write_file_atomically(f, fmt::format("{} {}\n", std::lround((*at)[0]), std::lround((*at)[1])));
   } else if (cmd == "load") {
     std::string f;
     if (!(in >> f)) return bad();

@@ -16,7 +16,12 @@ namespace interfero::ui {
 namespace fs = std::filesystem;
 
 std::string ViewerModel::title() const {
-  return fmt::format("Interfero - {} - {}", scene_file_.empty() ? "default cell specimen" : scene_file_, s_.context);
+  // What is shown: the volume by its file's name (or the phantom), the scene file when there is one,
+  // and the mode under the lenses.
+  const std::string volume = s_.scene.volume.file.empty() ? s_.volume_label
+                                                          : fs::path(s_.scene.volume.file).filename().string();
+  if (scene_file_.empty()) return fmt::format("Interfero - {} - {}", volume, s_.context);
+  return fmt::format("Interfero - {} ({}) - {}", fs::path(scene_file_).filename().string(), volume, s_.context);
 }
 
 const nlohmann::json* ViewerModel::context_params() const {
@@ -156,11 +161,12 @@ void ViewerModel::zoom(double factor) {
 Status ViewerModel::set_context(const std::string& mode) {
   if (std::none_of(s_.scene.modes.begin(), s_.scene.modes.end(), [&](const auto& x) { return x.name == mode; }))
     return input_error(fmt::format("the scene has no mode '{}'", mode));
+  // (the scene's own too: what a screenshot's metadata and a saved scene name)
   const std::string before = s_.context;
-  s_.context = mode;
+  s_.context = s_.scene.context = mode;
   Status st = rebuild();
   if (!st) {
-    s_.context = before;
+    s_.context = s_.scene.context = before;
     if (Status again = rebuild(); !again.ok()) spdlog::error("{}", again.error().message);
   }
   return st;
@@ -289,7 +295,12 @@ Status ViewerModel::screenshot(const fs::path& png) {
   exr.replace_extension(".exr");
   IFO_TRY_STATUS(write_composite(s_, frame, png.has_parent_path() ? png.parent_path() : fs::path("."),
                                  png.stem().string()));
+  // The files' compositor pass wrote the display image in R, G, B, A order with the files' display
+  // ranges; the window presents that image as it is, so the window's own composite is made again
+  // (only the compositor's pass runs) or a B8G8R8A8 window shows red and blue swapped.
+  IFO_TRY_STATUS(compose(true));
   spdlog::info("screenshot: {} and {}", png.string(), exr.string());
+  written_.push_back(fmt::format("screenshot {} (and .exr)", png.string()));
   return Ok{};
 }
 
@@ -301,13 +312,21 @@ Status ViewerModel::save_scene(const fs::path& file) {
   if (file.has_parent_path()) fs::create_directories(file.parent_path(), ec);
   // A scene file names its volume relative to its own folder (load_scene resolves it so): the path
   // held here is relative to the working folder, so it is rewritten for where the file goes.
+  // What reproduces the picture shown: the mode under the lenses, and the angles the orbit was
+  // framed from when the camera has turned since (a load frames at them, not at the new angles).
   scene::Scene out = s_.scene;
+  out.context = s_.context;
+  out.camera.fit_at_deg.reset();
+  if (s_.framed && out.camera.view.empty() &&
+      s_.framed_at_deg != std::array<double, 2>{out.camera.azimuth_deg, out.camera.elevation_deg})
+    out.camera.fit_at_deg = s_.framed_at_deg;
   if (!out.volume.file.empty()) {
     const fs::path volume = fs::absolute(out.volume.file, ec), base = fs::absolute(file, ec).parent_path();
     if (!ec) out.volume.file = volume.lexically_proximate(base).string();
   }
   IFO_TRY_STATUS(write_file_atomically(file, scene::scene_to_json(out).dump(2) + "\n"));
   spdlog::info("saved the scene to {}", file.string());
+  written_.push_back(fmt::format("saved to {}", file.string()));
   return Ok{};
 }
 

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -36,6 +37,10 @@ class ViewerModel {
   Status set_transfer_function(std::vector<scene::TfPoint> points);
   // `points`: (data value, f) as the scene file stores them.
   Status set_index_map(std::vector<std::pair<double, double>> points);
+  // The index map in use as (data value, f) points (a linear map's two ends), for editing.
+  std::vector<std::pair<double, double>> index_curve() const {
+    return index_map_curve(s_.scene.index_map, s_.medium, s_.stats);
+  }
   // A new wavelength control point at (u, v) (normalised) with the λ of the nearest point: the image
   // does not change until the new point gets its own λ.
   Status add_wavelength_point(double u, double v);
@@ -60,6 +65,8 @@ class ViewerModel {
   // The full-size frame's files: the composite (PNG and EXR), as `render` writes them.
   Status screenshot(const std::filesystem::path& png);
   Status save_scene(const std::filesystem::path& file);
+  // What the model has written since the last call, one line a file (the viewer's notices).
+  std::vector<std::string> take_written() { return std::exchange(written_, {}); }
 
   // What the panel, the mouse and the script read.
   const Session& session() const { return s_; }
@@ -113,6 +120,7 @@ class ViewerModel {
   Clock::time_point last_input_ = Clock::now();
   std::string render_error_;  // the last frame's error (a shader that does not compile): shown, not fatal
   std::string edit_error_;    // why the last edit was refused: shown, not fatal
+  std::vector<std::string> written_;  // take_written
   scene::Scene good_scene_;   // the scene and context mode of the last rebuild that succeeded
   std::string good_context_;
 };

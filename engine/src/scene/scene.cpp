@@ -120,11 +120,19 @@ Result<CameraSpec> read_camera(const json& j, const CameraSpec& base, const std:
     return input_error(fmt::format("{}.projection: '{}' is neither \"perspective\" nor \"orthographic\"", where, proj));
   static const std::set<std::string> views = {"", "+x", "-x", "+y", "-y", "+z", "-z"};
   if (!views.count(view)) return input_error(fmt::format("{}.view: '{}' is not one of +x -x +y -y +z -z", where, view));
+  // (the angles the framing was fitted at, when the camera has turned since: a saved view frames
+  // as it did)
+  std::optional<std::array<double, 2>> fit_at = base.fit_at_deg;
+  if (r.has("fit_at_deg")) {
+    IFO_TRY(a, number_array(r.at("fit_at_deg"), where + ".fit_at_deg", 2, -36000, 36000));
+    if (a[1] < -90 || a[1] > 90) return input_error(where + ".fit_at_deg[1]: an elevation must lie in [-90, 90]");
+    fit_at = std::array<double, 2>{a[0], a[1]};
+  }
   if (!view.empty() && (r.has("azimuth_deg") || r.has("elevation_deg") || r.has("fov_deg") || r.has("projection") ||
-                        r.has("fit")))
+                        r.has("fit") || r.has("fit_at_deg")))
     return input_error(where + ": an axis \"view\" is orthographic, one pixel a voxel, and takes no angles, projection or fit");
   IFO_TRY_STATUS(r.finish());
-  return CameraSpec{view, proj == "orthographic", az, el, fov, zoom, pan, fit};
+  return CameraSpec{view, proj == "orthographic", az, el, fov, zoom, pan, fit, fit_at};
 }
 
 Status parse_tf(const json& j, Scene& s) {
@@ -352,6 +360,7 @@ nlohmann::ordered_json scene_to_json(const Scene& s) {
   if (s.camera.zoom != 1) j["camera"]["zoom"] = s.camera.zoom;
   if (s.camera.pan != std::array<double, 2>{0, 0}) j["camera"]["pan"] = s.camera.pan;
   if (s.camera.view.empty() && s.camera.fit != "occupied") j["camera"]["fit"] = s.camera.fit;
+  if (s.camera.view.empty() && s.camera.fit_at_deg) j["camera"]["fit_at_deg"] = *s.camera.fit_at_deg;
   nlohmann::json tf = nlohmann::json::array();
   for (const auto& p : s.transfer_function.points()) tf.push_back({{"t", p.t}, {"rgba", p.rgba}});
   j["transfer_function"] = tf;

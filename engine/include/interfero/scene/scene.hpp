@@ -6,7 +6,8 @@
 //   "volume": {"phantom": "cell", "size": 160}   or   {"file": "specimen.nrrd"},
 //   "nonfinite": "error" | "zero",
 //   "camera": {"projection": "perspective"|"orthographic", "azimuth_deg": 45, "elevation_deg": 30,
-//              "fov_deg": 30, "fit": "occupied"|"box"}   or   {"view": "+z"},   either with "zoom": 1,
+//              "fov_deg": 30, "fit": "occupied"|"box", "fit_at_deg": [az, el]}   or   {"view": "+z"},
+//              either with "zoom": 1,
 //              "pan": [x, y] (image heights)
 //              (azimuth_deg within +-36000, elevation_deg within +-90, fov_deg in [0.01, 160],
 //              zoom in [0.01, 1000], pan within +-100)
@@ -63,6 +64,10 @@ struct CameraSpec {
   // something, 5 % of the half frame free around it) or "box" (the volume's bounding sphere fills
   // the view: the benchmark's and the peer's camera).
   std::string fit = "occupied";
+  // The angles (azimuth, elevation; degrees) the "occupied" framing is fitted from; absent: the
+  // camera's own. The viewer fits once and keeps that distance while the camera turns, so a scene it
+  // saves after turning names the angles it was framed from.
+  std::optional<std::array<double, 2>> fit_at_deg;
 };
 
 // The orbit's vertical field of view, degrees (scene/scene.cpp, read_camera: why these bounds).
