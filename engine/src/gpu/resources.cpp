@@ -36,6 +36,28 @@ void count(Context& ctx, uint64_t bytes, uint64_t& memory_bytes, std::atomic<uin
   g_device_bytes += bytes;
   *counted += bytes;
 }
+
+// A resource's memory: imported host memory where asked and the device takes it (host_ then points
+// at it), else allocated of a type with `props`. `what` names the resource in an error.
+Status allocate_or_import(Context& ctx, const VkMemoryRequirements& req, VkMemoryPropertyFlags props, bool import,
+                          const std::string& what, VkDeviceMemory& memory, void*& host, size_t& host_bytes) {
+  detail::HostMapping m;
+  if (import && detail::allocate_imported(ctx, req, props, memory, m)) {
+    host = m.ptr;
+    host_bytes = m.bytes;
+    return Ok{};
+  }
+  VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+  ai.allocationSize = req.size;
+  const std::optional<uint32_t> type = ctx.find_memory_type(req.memoryTypeBits, props);
+  if (!type) return internal_error(fmt::format("no Vulkan memory type for {} with the required properties", what));
+  ai.memoryTypeIndex = *type;
+  if (VkResult r = vkAllocateMemory(ctx.device(), &ai, nullptr, &memory); r != VK_SUCCESS)
+    return internal_error(fmt::format("cannot allocate {} MiB of device memory for {}: {}", (req.size + (1 << 20) - 1) >> 20,
+                                      what, vk_result_name(r)));
+  return Ok{};
+}
+
 }  // namespace
 
 Result<Buffer> Buffer::create(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, bool host_visible) {
@@ -57,20 +79,7 @@ Result<Buffer> Buffer::create(Context& ctx, VkDeviceSize size, VkBufferUsageFlag
   const VkMemoryPropertyFlags props = host_visible
                                           ? (VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT)
                                           : VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT;
-  detail::HostMapping m;
-  if (import && detail::allocate_imported(ctx, req, props, b.memory_, m)) {
-    b.host_ = m.ptr;
-    b.host_bytes_ = m.bytes;
-  } else {
-    VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-    ai.allocationSize = req.size;
-    const std::optional<uint32_t> type = ctx.find_memory_type(req.memoryTypeBits, props);
-    if (!type) return internal_error("no Vulkan memory type for a buffer with the required properties");
-    ai.memoryTypeIndex = *type;
-    if (VkResult r = vkAllocateMemory(b.device_, &ai, nullptr, &b.memory_); r != VK_SUCCESS)
-      return internal_error(fmt::format("cannot allocate {} MiB of device memory for a buffer: {}",
-                                        (req.size + (1 << 20) - 1) >> 20, vk_result_name(r)));
-  }
+  IFO_TRY_STATUS(allocate_or_import(ctx, req, props, import, "a buffer", b.memory_, b.host_, b.host_bytes_));
   count(ctx, b.host_ ? b.host_bytes_ : req.size, b.memory_bytes_, b.counted_);
   IFO_VK_TRY(vkBindBufferMemory(b.device_, b.buffer_, b.memory_, 0));
   if (host_visible) IFO_VK_TRY(vkMapMemory(b.device_, b.memory_, 0, VK_WHOLE_SIZE, 0, &b.mapped_));
@@ -180,22 +189,9 @@ Result<Image> Image::create(Context& ctx, const ImageDesc& desc) {
   VkMemoryRequirements req;
   vkGetImageMemoryRequirements(im.device_, im.image_, &req);
   IFO_TRY_STATUS(within_limit(ctx, req.size, fmt::format("a {}x{}x{} image", desc.width, desc.height, desc.depth).c_str()));
-  detail::HostMapping m;
-  if (import && req.size >= detail::kImportThreshold &&
-      detail::allocate_imported(ctx, req, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, im.memory_, m)) {
-    im.host_ = m.ptr;
-    im.host_bytes_ = m.bytes;
-  } else {
-    VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-    ai.allocationSize = req.size;
-    const std::optional<uint32_t> type = ctx.find_memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
-    if (!type) return internal_error("no device-local Vulkan memory type for an image");
-    ai.memoryTypeIndex = *type;
-    if (VkResult r = vkAllocateMemory(im.device_, &ai, nullptr, &im.memory_); r != VK_SUCCESS)
-      return internal_error(fmt::format("cannot allocate {} MiB of device memory for a {}x{}x{} image: {}",
-                                        (req.size + (1 << 20) - 1) >> 20, desc.width, desc.height, desc.depth,
-                                        vk_result_name(r)));
-  }
+  IFO_TRY_STATUS(allocate_or_import(ctx, req, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, import && req.size >= detail::kImportThreshold,
+                                     fmt::format("a {}x{}x{} image", desc.width, desc.height, desc.depth), im.memory_, im.host_,
+                                     im.host_bytes_));
   count(ctx, im.host_ ? im.host_bytes_ : req.size, im.memory_bytes_, im.counted_);
   IFO_VK_TRY(vkBindImageMemory(im.device_, im.image_, im.memory_, 0));
   IFO_TRY(view, create_color_view(im.device_, im.image_,

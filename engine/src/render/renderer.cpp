@@ -111,6 +111,16 @@ void Renderer::set_transfer_function(const scene::TransferFunction& tf) {
   impl_->tf = tf;
 }
 
+namespace {
+// A mode's refusal as the user's one line: a message about a parameter ("$.wavelength: …") placed
+// under the scene's path of that mode ("$.modes.pcvr.wavelength: …"), any other named after the mode.
+Error mode_error(IfoStatus st, const std::string& mode, std::string msg, const char* fallback) {
+  if (msg.rfind("$", 0) == 0) msg = "$.modes." + mode + msg.substr(1);
+  else msg = fmt::format("mode {}: {}", mode, msg.empty() ? fallback : msg);
+  return st == IFO_ERROR_INPUT ? input_error(msg) : internal_error(msg);
+}
+}  // namespace
+
 Status Renderer::add_mode(const plugin::LoadedMode& mode, const std::string& params_json) {
   return add_mode(mode, params_json, IfoRegion{IFO_REGION_FULL, 0, 0, 1, 1, 0});
 }
@@ -121,10 +131,7 @@ Status Renderer::add_mode(const plugin::LoadedMode& mode, const std::string& par
   IfoStatus st = mode.table().create(&impl_->host, params_json.c_str(), &instance, &err);
   const std::string name = mode.table().name;
   if (st != IFO_OK || !instance) {
-    std::string msg = err.text;
-    if (msg.rfind("$", 0) == 0) msg = "$.modes." + name + msg.substr(1);
-    else msg = fmt::format("mode {}: {}", name, msg.empty() ? "could not be created" : msg);
-    return st == IFO_ERROR_INPUT ? input_error(msg) : internal_error(msg);
+    return mode_error(st, name, err.text, "could not be created");
   }
   // A lens is "<mode>@lens<k>", k counting the lenses from 1; a full-image instance is the mode's
   // name (a second one of the same mode "<mode>@2").
@@ -235,10 +242,7 @@ Result<std::vector<IfoPlanBuilder>> Renderer::Impl::plan_modes(const FrameSettin
     IfoMessage err{};
     IfoStatus st = I.modes[m].loaded->table().plan(I.modes[m].mode, &info, &b, &err);
     if (st != IFO_OK) {
-      std::string msg = err.text;
-      if (msg.rfind("$", 0) == 0) msg = "$.modes." + b.mode + msg.substr(1);
-      else msg = fmt::format("mode {}: {}", b.mode, msg.empty() ? "planning failed" : msg);
-      return st == IFO_ERROR_INPUT ? input_error(msg) : internal_error(msg);
+      return mode_error(st, b.mode, err.text, "planning failed");
     }
     if (!b.output) return internal_error(fmt::format("mode {} named no output image", b.mode));
   }
