@@ -2,6 +2,7 @@
 
 #include "test_support.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace interfero::test {
@@ -120,6 +121,26 @@ ImageError compare_rgba(const std::vector<float>& gpu, const std::vector<double>
   }
   e.rms = std::sqrt(sum2 / double(gpu.size()));
   return e;
+}
+
+void check_multi_wavelength(const RenderCase& c, const std::string& multi, const std::string& single) {
+  auto max_difference = [](const std::vector<float>& a, const std::vector<float>& b) {
+    REQUIRE(a.size() == b.size());
+    double d = 0;
+    for (size_t i = 0; i < a.size(); ++i) d = std::max(d, double(std::abs(a[i] - b[i])));
+    return d;
+  };
+  const std::string optics = R"("phase_rad": 1.0, "modulation": 0.8)";
+  for (double lambda : {0.7, 2.0}) {
+    INFO(multi << " against " << single << " at lambda " << lambda);
+    const auto mw = render_one(c, multi, fmt::format(R"({{"wavelength_points": [[0.5, 0.5, {}]], {}}})", lambda, optics));
+    const auto one = render_one(c, single, fmt::format(R"({{"wavelength": {}, {}}})", lambda, optics));
+    // (the same OPD and the same interference arithmetic: equal to float rounding of λ's weights)
+    CHECK(max_difference(mw.rgba, one.rgba) <= 1e-6);
+  }
+  const auto two = render_one(c, multi, fmt::format(R"({{"wavelength_points": [[0.1, 0.5, 0.7], [0.9, 0.5, 2.0]], {}}})", optics));
+  CHECK(max_difference(two.rgba, render_one(c, single, fmt::format(R"({{"wavelength": 0.7, {}}})", optics)).rgba) > 1e-3);
+  CHECK(max_difference(two.rgba, render_one(c, single, fmt::format(R"({{"wavelength": 2.0, {}}})", optics)).rgba) > 1e-3);
 }
 
 }  // namespace interfero::test

@@ -52,4 +52,10 @@ struct ImageError {
 };
 ImageError compare_rgba(const std::vector<float>& gpu, const std::vector<double>& ref);
 
+// A multi-wavelength mode against its single-wavelength sibling (the same mode class): with one
+// control point at (0.5, 0.5, λ) every pixel equals `single` at λ within 1e-6 (λ 0.7 and 2; phase 1
+// rad, modulation 0.8); with points at λ 0.7 and 2 far apart the image is neither's (> 1e-3 from
+// both).
+void check_multi_wavelength(const RenderCase& c, const std::string& multi, const std::string& single);
+
 }  // namespace interfero::test

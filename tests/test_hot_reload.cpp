@@ -16,12 +16,7 @@ using namespace interfero;
 namespace fs = std::filesystem;
 
 namespace {
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using test::slurp;
 // Writes and makes sure the modification time moves (file systems with coarse clocks).
 void write(const fs::path& p, const std::string& text) {
   const auto before = fs::exists(p) ? fs::last_write_time(p) : fs::file_time_type{};

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <sstream>
 #include <vector>
 #include <memory>
 
@@ -47,6 +48,13 @@ std::filesystem::path scratch_dir(const std::string& name) {
 }
 
 std::filesystem::path source_dir() { return INTERFERO_SOURCE_DIR; }
+
+std::string slurp(const std::filesystem::path& file) {
+  std::ifstream f(file);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
 
 }  // namespace interfero::test
 

@@ -20,6 +20,9 @@ std::filesystem::path scratch_dir(const std::string& name);
 // The source tree (for golden images and assets).
 std::filesystem::path source_dir();
 
+// A whole text file ("" when it cannot be read): a log, a scene.
+std::string slurp(const std::filesystem::path& file);
+
 // A float32 NRRD of n^3 voxels: a ball of radius n / 3 about the centre, 1 inside and 0 outside with
 // a two-voxel ramp (the CLI's and the viewer's storage tests).
 void write_ball_nrrd(const std::filesystem::path& file, int n);

@@ -28,12 +28,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using test::slurp;
 
 std::vector<std::string> lines_starting(const std::string& s, const std::string& prefix) {
   std::istringstream in(s);
