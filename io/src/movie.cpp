@@ -37,7 +37,7 @@ inline uint8_t clamp8(double v) { return uint8_t(std::clamp(std::lround(v), 0L, 
 
 struct MovieWriter::Impl {
   fs::path file;
-  std::optional<AtomicFile> out;  // libavformat writes its temporary by name; removed unless finished
+  std::optional<AtomicFile> out;  // libavformat writes its temporary by name; removed unless committed
   int width = 0, height = 0;  // the frames'; the movie's are cropped to even
   AVFormatContext* fmt = nullptr;
   AVCodecContext* enc = nullptr;
@@ -45,7 +45,6 @@ struct MovieWriter::Impl {
   AVFrame* frame = nullptr;
   AVPacket* packet = nullptr;
   int64_t next_pts = 0;
-  bool finished = false;
 
   ~Impl() {
     av_frame_free(&frame);
@@ -165,7 +164,6 @@ Status MovieWriter::finish() {
   if (const int rc = avio_closep(&I.fmt->pb); rc < 0)
     return input_error(fmt::format("{}: writing failed ({})", I.file.string(), av_message(rc)));
   IFO_TRY_STATUS(I.out->commit());
-  I.finished = true;
   return Ok{};
 }
 

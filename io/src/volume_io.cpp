@@ -97,6 +97,20 @@ bool is_gzip(std::span<const std::byte> b) {
 }
 
 
+// The decode cache bound for a reader: a decode of `source` is keyed by it and by `header`, the file
+// opened (a detached header, a sidecar; the same file for most formats), so that an edit of either
+// is a new decode, and by the read options that change the voxels.
+DecodeCache decode_cache_for(const fs::path& header, const fs::path& cache_dir, const VolumeReadOptions& options,
+                             VolumeFileInfo& fi) {
+  return [header, cache_dir, channel = options.channel, &fi](scene::Volume geometry, const SliceDecoder& decode,
+                                                              const fs::path& source) {
+    std::error_code ec;
+    CacheKey key{{source}, fmt::format("channel {}", channel)};
+    if (!fs::equivalent(source, header, ec)) key.files.push_back(header);
+    return decode_through_cache(key, std::move(geometry), decode, cache_dir, &fi.notes);
+  };
+}
+
 // A raw data file: mapped when larger than options.map_above (the volume then refers to the mapping
 // where its voxels can be used as they lie: read_raw), else read.
 Result<scene::Volume> read_raw_file(const std::string& sidecar, const fs::path& sidecar_file, const fs::path& data_file,
@@ -107,9 +121,7 @@ Result<scene::Volume> read_raw_file(const std::string& sidecar, const fs::path& 
   if (!ec && options.map_above > 0 && size > options.map_above) {
     IFO_TRY(mapping, MappedFile::open(data_file));
     // (not usable as it lies: decoded through the cache, keyed by the data and its sidecar)
-    const DecodeCache cache = [&](scene::Volume geometry, const SliceDecoder& decode, const fs::path&) {
-      return decode_through_cache(CacheKey{{data_file, sidecar_file}, {}}, std::move(geometry), decode, cache_dir, &fi.notes);
-    };
+    const DecodeCache cache = decode_cache_for(sidecar_file, cache_dir, options, fi);
     IFO_TRY(v, read_raw(sidecar, mapping, name, &cache));
     note_mapped(data_file, size, v.mapped == mapping ? &fi.notes : nullptr, progress);
     return v;
@@ -208,12 +220,7 @@ Result<scene::Volume> open_volume(const fs::path& file, VolumeFileInfo* info, Re
   // A file too large to hold that cannot be used as it lies is decoded once into the cache, then
   // mapped (io/decode_cache.hpp).
   const fs::path cache_dir = options.cache_dir.empty() ? default_cache_dir() : options.cache_dir;
-  const DecodeCache cache = [&](scene::Volume geometry, const SliceDecoder& decode, const fs::path& source) {
-    // (keyed by the data file and the file opened, its header: an edit of either is a new decode)
-    CacheKey key{{source}, fmt::format("channel {}", options.channel)};
-    if (!fs::equivalent(source, file, ec)) key.files.push_back(file);
-    return decode_through_cache(key, std::move(geometry), decode, cache_dir, &fi.notes);
-  };
+  const DecodeCache cache = decode_cache_for(file, cache_dir, options, fi);
   if (std::string(magic, 4) == "NRRD") {
     fi.format = "NRRD";
     return read_nrrd(file, progress, &fi.notes, options.map_above, &cache);
