@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <sys/wait.h>
 
@@ -129,7 +130,8 @@ TEST_CASE("viewer: --screenshot FILE --frames N renders N frames, writes the las
   INFO(slurp(dir / "log"));
   REQUIRE(code == 0);
   auto img = io::read_png(dir / "shot.png").take();
-  CHECK(img.width == 640);
+  // The image beside the panel: 640 less the panel's 256 (40 % of a window under 825 pixels).
+  CHECK(img.width == 640 - 256);
   CHECK(fs::exists(dir / "shot.exr"));
   // Not a blank frame: the specimen is in the middle.
   const size_t mid = 4 * (size_t(img.height / 2) * size_t(img.width) + size_t(img.width / 2));
@@ -223,7 +225,8 @@ TEST_CASE("viewer: pan, zoom and the editors change the image as they should and
   auto shot = [&](const char* name) { return "wait 1\nscreenshot " + (dir / name).string() + "\n"; };
   {
     std::ofstream s(dir / "tools.txt");
-    s << "ortho on\n" << shot("a.png") << "pan 0.125 0\n" << shot("b.png") << "pan -0.125 0\nzoom 1.5\n"
+    // (the panel hidden: the zoom's area is measured on the whole image)
+    s << "panel off\northo on\n" << shot("a.png") << "pan 0.125 0\n" << shot("b.png") << "pan -0.125 0\nzoom 1.5\n"
       << shot("c.png") << "zoom 0.6666666666666666\ntf-opacity 4 0\n" << shot("d.png")
       << "mode pcvr\nset wavelength 3.0\n" << shot("e.png") << "index-scale 0.25\n" << shot("f.png")
       << "mode pcvr-mw\n" << shot("g.png") << "wl-point 0.5 0.5\nwl-set 2 0.8\n" << shot("h.png")
@@ -289,10 +292,11 @@ TEST_CASE("viewer: real X input orbits, places a wavelength point (Ctrl+click) a
   const auto saved = nlohmann::json::parse(slurp(dir / "saved.json"));
   // The drag turned the camera from its 45 degrees.
   CHECK(saved["camera"]["azimuth_deg"].get<double>() != Approx(45.0));
-  // The point sits where the click was: (200, 360) in an 800x720 window.
+  // The point sits where the click was: (200, 360) in an 800x720 window, whose image is the 480
+  // columns left of the panel's 320.
   const auto& pts = saved["modes"]["pcvr-mw"]["wavelength_points"];
   REQUIRE(pts.size() == 3);
-  CHECK(pts[2][0].get<double>() == Approx(0.25).margin(0.002));
+  CHECK(pts[2][0].get<double>() == Approx(200.0 / 480.0).margin(0.002));
   CHECK(pts[2][1].get<double>() == Approx(0.5).margin(0.002));
   // 80 pixels to the right in a 720-pixel-high image.
   CHECK(saved["camera"]["pan"][0].get<double>() == Approx(80.0 / 720.0).margin(0.003));
@@ -324,31 +328,57 @@ TEST_CASE("viewer: a volume file loads behind a progress bar that counts its byt
   CHECK_THAT(slurp(dir / "log"), Catch::Contains("error: "));
 }
 
-TEST_CASE("viewer: the panel docks on either side and hides", "[viewer]") {
+TEST_CASE("viewer: the image is laid out beside the panel, docked on either side or hidden", "[viewer]") {
   const fs::path dir = test::scratch_dir("viewer_dock");
   {
     std::ofstream s(dir / "dock.txt");
-    s << "wait 2\ngrab " << (dir / "right.png").string() << "\nwait 1\ndock left\nwait 1\ngrab "
-      << (dir / "left.png").string() << "\nwait 1\npanel off\nwait 1\ngrab " << (dir / "none.png").string()
-      << "\nwait 1\nquit\n";
+    s << "wait 2\nscreenshot " << (dir / "right_shot.png").string() << "\ngrab " << (dir / "right.png").string()
+      << "\nwait 1\ndock left\nwait 2\nscreenshot " << (dir / "left_shot.png").string() << "\ngrab "
+      << (dir / "left.png").string() << "\nwait 1\npanel off\nwait 2\nscreenshot " << (dir / "none_shot.png").string()
+      << "\ngrab " << (dir / "none.png").string() << "\nresize 400 300\nwait 3\nscreenshot "
+      << (dir / "small_shot.png").string() << "\npanel on\nwait 2\nscreenshot " << (dir / "small_panel.png").string()
+      << "\nquit\n";
   }
   const int code = run_viewer("--script " + (dir / "dock.txt").string(), dir);
   INFO(slurp(dir / "log"));
   REQUIRE(code == 0);
-  const auto r = io::read_png(dir / "right.png").take(), l = io::read_png(dir / "left.png").take(),
-             none = io::read_png(dir / "none.png").take();
-  // The panel is 330 pixels wide: each strip shows the panel in one grab and the image in the other.
-  // (the left one above the bottom 100 rows, where the notices of the grabs before show)
-  const double above_notices = 1.0 - 100.0 / r.height;
-  auto left_strip = [=](double x, double y) { return x < 300.0 / 640.0 && y < above_notices; };
-  auto right_strip = [](double x, double) { return x > 1.0 - 300.0 / 640.0; };
-  const double left_vs_none = mean_diff(l, none, left_strip, true), right_vs_none = mean_diff(r, none, right_strip, true);
-  const double right_left_side = mean_diff(r, none, left_strip, true);
-  INFO("panel on the left: " << left_vs_none << ", on the right: " << right_vs_none
-                             << ", the right-docked grab's left strip: " << right_left_side);
-  CHECK(left_vs_none > 5.0);
-  CHECK(right_vs_none > 5.0);
-  CHECK(right_left_side < 0.5);  // with the panel on the right, the left strip is the bare image
+  const auto png = [&](const char* n) { return io::read_png(dir / n).take(); };
+  // The window's pixels at x0.. beside the panel are the screenshot's (the frame is rendered at the
+  // area's size and blitted 1:1), above the notices of the files written (the bottom 160 rows:
+  // up to six lines of them by the last grab).
+  const auto area_matches = [&](const io::PngImage& window, const io::PngImage& shot, int x0) {
+    REQUIRE(shot.height == window.height);
+    double sum = 0;
+    size_t n = 0;
+    for (int y = 0; y < window.height - 160; ++y)
+      for (int x = 0; x < shot.width; ++x)
+        for (int c = 0; c < 3; ++c) {
+          sum += std::abs(int(window.rgba[4 * (size_t(y) * size_t(window.width) + size_t(x0 + x)) + size_t(c)]) -
+                          int(shot.rgba[4 * (size_t(y) * size_t(shot.width) + size_t(x)) + size_t(c)]));
+          ++n;
+        }
+    return sum / double(n);
+  };
+  const auto right = png("right.png"), right_shot = png("right_shot.png"), left = png("left.png"),
+             left_shot = png("left_shot.png"), none = png("none.png"), none_shot = png("none_shot.png");
+  // 640 wide: the panel takes 256 (40 %), the image the other 384; hidden, the image takes all.
+  CHECK(right_shot.width == 384);
+  CHECK(left_shot.width == 384);
+  CHECK(none_shot.width == 640);
+  const double r = area_matches(right, right_shot, 0), l = area_matches(left, left_shot, 256),
+               h = area_matches(none, none_shot, 0);
+  INFO("window against screenshot, mean |diff|: docked right " << r << ", docked left " << l << ", hidden " << h);
+  CHECK(r < 0.5);
+  CHECK(l < 0.5);
+  CHECK(h < 0.5);
+  // And the panel is where the image is not: the left-docked window's first 256 columns are no
+  // part of the screenshot (placed there, they differ).
+  CHECK(area_matches(left, left_shot, 0) > 5.0);
+  // A 400x300 window keeps 240 columns for the image beside a 160-pixel panel (it once showed only
+  // the panel over the image).
+  CHECK(png("small_shot.png").width == 400);
+  CHECK(png("small_panel.png").width == 240);
+  CHECK(png("small_panel.png").height == 300);
 }
 
 TEST_CASE("viewer: a lens's own parameters, and a scene saved and loaded again restores the image", "[viewer]") {
@@ -401,7 +431,7 @@ TEST_CASE("viewer: lenses keep their place when the window is resized", "[viewer
   REQUIRE(code == 0);
   const auto a0 = io::read_png(dir / "a0.png").take(), a1 = io::read_png(dir / "a1.png").take(),
              b0 = io::read_png(dir / "b0.png").take(), b1 = io::read_png(dir / "b1.png").take();
-  REQUIRE(b1.width == 900);
+  REQUIRE(b1.width == 900 - 330);  // (beside the panel)
   REQUIRE(b1.height == 500);
   // In each size, the lens is where its normalised centre and radius (image heights) say. (It sits
   // on the specimen: in the medium, where the OPD is zero, DICVR and PCVR look the same.)
@@ -593,24 +623,38 @@ TEST_CASE("viewer: a large volume shows a coarse level at once, then refines to 
   CHECK(mean_diff(refined, direct, everywhere, true) < 0.5);
 }
 
-TEST_CASE("viewer: a recorded camera path is an H.264 movie of the frames shown", "[viewer][movie]") {
+TEST_CASE("viewer: a recording is timed, of the image alone at full quality, and quiet", "[viewer][movie]") {
   const fs::path dir = test::scratch_dir("viewer_record");
   const fs::path mp4 = dir / "path.mp4";
+  // Four camera steps, then 1.5 s in which nothing is drawn: a timed movie holds the last picture
+  // for those 1.5 s (once, 35 frames over 9.5 s played in 1.5 s: one movie frame a frame shown).
   std::ofstream(dir / "record.txt") << "wait 2\nrecord " << mp4.string()
-                                     << "\norbit 20 0\norbit 20 0\norbit 20 0\norbit 20 5\nrecord stop\nquit\n";
+                                     << "\norbit 20 0\norbit 20 0\norbit 20 0\norbit 20 5\nsleep 1500\nrecord stop\n"
+                                     << "screenshot " << (dir / "end.png").string() << "\nquit\n";
   REQUIRE(run_viewer("--script " + (dir / "record.txt").string(), dir) == 0);
   const std::string log = slurp(dir / "log");
   INFO(log);
   const auto at = log.find("recorded " + mp4.string() + ": ");
   REQUIRE(at != std::string::npos);
-  const int frames = std::stoi(log.substr(at + mp4.string().size() + 11));
-  CHECK(frames >= 4);  // (one a command, at least)
+  int frames = 0;
+  double secs = 0;
+  REQUIRE(std::sscanf(log.c_str() + at + mp4.string().size() + 11, "%d frames, %lf s", &frames, &secs) == 2);
+  INFO(frames << " frames over " << secs << " s");
+  CHECK(secs >= 1.5);
+  CHECK(std::abs(frames - 24.0 * secs) <= 1.5);  // 24 frames a second of what was shown
   const auto decoded = test::decode_movie(mp4);
   CHECK(int(decoded.size()) == frames);
   REQUIRE(decoded.size() >= 2);
-  CHECK(decoded.front().width == 640);
-  // The camera moved: the last frame is not the first.
+  // The image's area, not the window with its panel (640 wide, the panel 256 of it).
+  const auto end = io::read_png(dir / "end.png").take();
+  CHECK(decoded.front().width == 384);
+  CHECK(decoded.front().width == end.width);
+  CHECK(decoded.front().height == end.height);
+  // The camera moved: the last frame is not the first; and the last is the picture left on screen.
   CHECK(test::psnr(decoded.front(), decoded.back()) < 30.0);
+  CHECK(test::psnr(decoded.back(), end) > 35.0);
+  // libx264's settings and statistics are not printed.
+  CHECK_THAT(log, !Catch::Contains("x264"));
 }
 
 TEST_CASE("viewer: an OME-Zarr store previews from its own coarse level, then shows level 0", "[viewer][zarr]") {
@@ -737,4 +781,112 @@ TEST_CASE("viewer: the window's title names the volume shown and its mode", "[vi
   // (once, "default cell specimen" whatever was loaded)
   CHECK_THAT(log, Catch::Contains("window title: Interfero - ball.nrrd - pcvr"));
   CHECK_THAT(log, !Catch::Contains("default cell specimen"));
+}
+
+TEST_CASE("viewer: the automatic wavelength and phase are shown, and taking them over changes no pixel", "[viewer][input]") {
+  const fs::path dir = test::scratch_dir("viewer_auto_values");
+  const std::string cmd = (test::source_dir() / "tests/viewer_auto_values.sh").string() + " " + INTERFERO_BIN + " " +
+                          dir.string() + " >" + (dir.string() + ".log") + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  const std::string log = slurp(dir / "log");
+  INFO(slurp(dir.string() + ".log") << log);
+  REQUIRE((WIFEXITED(status) && WEXITSTATUS(status) == 0));
+  // Each box, unticked through the window system, starts from the value the automatic rule chose
+  // (the mode's scalars of the same name), which the panel showed while automatic.
+  double lambda = 0, phase = 0;
+  const auto lw = log.find("wavelength: taken over from the automatic value in use, ");
+  const auto lp = log.find("phase_rad: taken over from the automatic value in use, ");
+  REQUIRE(lw != std::string::npos);
+  REQUIRE(lp != std::string::npos);
+  REQUIRE(std::sscanf(log.c_str() + lw + 56, "%lf", &lambda) == 1);
+  REQUIRE(std::sscanf(log.c_str() + lp + 55, "%lf", &phase) == 1);
+  const auto scene = nlohmann::json::parse(slurp(dir / "scene.json"));
+  const auto& pcvr = scene["modes"]["pcvr"];
+  REQUIRE(pcvr["wavelength"].is_number());
+  REQUIRE(pcvr["phase_rad"].is_number());
+  CHECK(pcvr["wavelength"].get<double>() == Approx(lambda).epsilon(1e-8));
+  CHECK(pcvr["phase_rad"].get<double>() == Approx(phase).epsilon(1e-8));
+  CHECK(lambda > 0);
+  // The picture is the one the automatic values gave (once, lambda 1.000 and phi 1.571 instead).
+  const auto before = io::read_png(dir / "before.png").take(), after = io::read_png(dir / "after.png").take();
+  CHECK(before.rgba == after.rgba);
+}
+
+TEST_CASE("viewer: new lenses go where no lens is, say their mode, and a slider's drag renders reduced frames", "[viewer][input]") {
+  const fs::path dir = test::scratch_dir("viewer_lenses_editors");
+  const std::string cmd = (test::source_dir() / "tests/viewer_lenses_editors.sh").string() + " " + INTERFERO_BIN + " " +
+                          dir.string() + " >" + (dir.string() + ".log") + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  const std::string log = slurp(dir / "log");
+  INFO(slurp(dir.string() + ".log") << log);
+  REQUIRE((WIFEXITED(status) && WEXITSTATUS(status) == 0));
+  // Three lenses from "add a lens": apart (once, all at (0.5, 0.5) with r 0.15), inside the image,
+  // each a mode the context (pcvr) and the others do not show.
+  const auto scene = nlohmann::json::parse(slurp(dir / "lenses.json"));
+  REQUIRE(scene["lenses"].size() == 3);
+  const auto shot = io::read_png(dir / "lenses.png").take(), window = io::read_png(dir / "lenses_window.png").take();
+  const double aspect = double(shot.width) / shot.height;
+  std::set<std::string> modes = {"pcvr"};
+  std::vector<std::array<double, 3>> circles;
+  for (const auto& l : scene["lenses"]) {
+    const auto c = l["circle"];
+    circles.push_back({c[0].get<double>(), c[1].get<double>(), c[2].get<double>()});
+    CHECK(modes.insert(l["mode"].get<std::string>()).second);
+  }
+  for (size_t i = 0; i < circles.size(); ++i) {
+    const auto [x, y, r] = circles[i];
+    CHECK(y - r >= 0);
+    CHECK(y + r <= 1);
+    CHECK((x - 0.0) * aspect >= r);
+    CHECK((1.0 - x) * aspect >= r);
+    for (size_t j = 0; j < i; ++j) {
+      const double d = std::hypot((x - circles[j][0]) * aspect, y - circles[j][1]);
+      INFO("lenses " << j << " and " << i << ": centres " << d << " apart, radii " << r << " and " << circles[j][2]);
+      CHECK(d >= r + circles[j][2]);
+    }
+  }
+  // Each lens's mode is written on the image at its top: there the window differs from the
+  // screenshot (which has no labels); in a strip across the lens's middle, it does not.
+  const auto mean_box = [&](double u0, double v0, double u1, double v1) {
+    double sum = 0;
+    size_t n = 0;
+    for (int y = int(v0 * shot.height); y < int(v1 * shot.height); ++y)
+      for (int x = int(u0 * shot.width); x < int(u1 * shot.width); ++x)
+        for (int c = 0; c < 3; ++c, ++n)
+          sum += std::abs(int(window.rgba[4 * (size_t(y) * size_t(window.width) + size_t(x)) + size_t(c)]) -
+                          int(shot.rgba[4 * (size_t(y) * size_t(shot.width) + size_t(x)) + size_t(c)]));
+    return n ? sum / double(n) : 0.0;
+  };
+  for (const auto& [x, y, r] : circles) {
+    const double label_v = y - r + 12.0 / shot.height, half_w = 20.0 / shot.width, half_h = 6.0 / shot.height;
+    INFO("lens at " << x << ", " << y);
+    CHECK(mean_box(x - half_w, label_v - half_h, x + half_w, label_v + half_h) > 20.0);
+    CHECK(mean_box(x - 0.5 * r / aspect, y - 0.1 * r, x + 0.5 * r / aspect, y + 0.1 * r) < 0.5);
+  }
+  // The slab's thickness dragged on the panel: once a full frame of it took over 95 ms, reduced
+  // frames while it moved (once, full frames at about 1 frame/s under load), and full size again
+  // after it stopped.
+  const auto press = log.find("mouse press", log.find("window grabbed: "));
+  REQUIRE(press != std::string::npos);
+  const auto done = log.find("screenshot: " + (dir / "after_drag.png").string());
+  REQUIRE(done != std::string::npos);
+  std::istringstream lines(log.substr(press, done - press));
+  int reduced = 0, slow_full = 0;
+  std::string line, last_frame;
+  for (; std::getline(lines, line);) {
+    int w = 0, h = 0;
+    double ms = 0;
+    if (line.rfind("debug: frame ", 0) != 0) continue;
+    last_frame = line;
+    if (line.find("(reduced: a drag)") != std::string::npos) {
+      ++reduced;
+    } else if (std::sscanf(line.c_str(), "debug: frame %dx%d in %lf ms", &w, &h, &ms) == 3 && ms > 95) {
+      ++slow_full;
+    }
+  }
+  INFO(reduced << " reduced frames, " << slow_full << " full frames over 95 ms; the last: " << last_frame);
+  CHECK((reduced > 0 || slow_full == 0));
+  CHECK(slow_full <= 2 + 1);  // (the one that decided, the refine after the drag, and a first)
+  CHECK(last_frame.find("reduced") == std::string::npos);
+  CHECK(io::read_png(dir / "after_drag.png").take().width == shot.width);
 }

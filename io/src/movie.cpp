@@ -3,6 +3,7 @@
 extern "C" {
 #include <libavcodec/avcodec.h>
 #include <libavformat/avformat.h>
+#include <libavutil/log.h>
 #include <libavutil/opt.h>
 }
 
@@ -62,6 +63,9 @@ struct MovieWriter::Impl {
       const int rc = avcodec_receive_packet(enc, packet);
       if (rc == AVERROR(EAGAIN) || rc == AVERROR_EOF) return Ok{};
       if (rc < 0) return internal_error(fmt::format("{}: the H.264 encoder failed ({})", file.string(), av_message(rc)));
+      // (every frame lasts one frame time: a packet of duration 0 lets the MP4 muxer give the last
+      // sample no time, and a demuxer then drops it — 54 of 55 frames decoded, seen 2026-12-22)
+      if (packet->duration <= 0) packet->duration = 1;
       av_packet_rescale_ts(packet, enc->time_base, stream->time_base);
       packet->stream_index = stream->index;
       const int w = av_interleaved_write_frame(fmt, packet);
@@ -88,6 +92,9 @@ Result<std::unique_ptr<MovieWriter>> MovieWriter::open(const fs::path& file, int
   IFO_TRY(out, AtomicFile::create(file));
   I->out.emplace(std::move(out));
   const std::string part = I->out->temporary().string();
+  // libx264 reports its settings and statistics through libav's log (about 20 lines a movie, on the
+  // console of a viewer that records): only errors are printed.
+  av_log_set_level(AV_LOG_ERROR);
   const AVCodec* codec = avcodec_find_encoder_by_name("libx264");
   if (!codec) codec = avcodec_find_encoder(AV_CODEC_ID_H264);
   if (!codec) return internal_error("this libavcodec has no H.264 encoder (Debian's is built with libx264)");

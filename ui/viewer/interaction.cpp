@@ -14,7 +14,7 @@ void Interaction::button(Button b, bool pressed, bool shift, bool ctrl, bool ove
     my_ = y_;
     spdlog::debug("mouse press {} at {:.0f},{:.0f}", int(b), mx_, my_);
     if (over_ui || dragging_) return;
-    const double u = mx_ / std::max(1, m_.window_width()), v = my_ / std::max(1, m_.window_height());
+    const auto [u, v] = m_.to_image(mx_, my_);
     // Ctrl+click on a multi-wavelength image places a control point there.
     if (b == Button::Left && ctrl && m_.wavelength_points()) {
       if (const Status st = m_.add_wavelength_point(u, v); !st) spdlog::error("{}", st.error().message);
@@ -43,7 +43,7 @@ void Interaction::cursor(double x, double y) {
   my_ = y;
   if (dx == 0 && dy == 0) return;
   m_.set_interacting(true);
-  const double W = std::max(1, m_.window_width()), H = std::max(1, m_.window_height());
+  const double W = std::max(1, m_.image_width()), H = std::max(1, m_.image_height());
   if (panning_) {
     // The specimen follows the mouse: pan is in image heights, the image fills the window.
     m_.pan(dx / H, dy / H);

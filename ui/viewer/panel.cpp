@@ -8,6 +8,7 @@
 #include <cfloat>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 namespace interfero::ui {
 
@@ -101,10 +102,11 @@ void Panel::edit_index_map() {
   }
 }
 
-// A collapsing panel section, closed at first (unless a script opened it).
-bool Panel::section(const char* name) {
+// A collapsing panel section, closed at first unless `open` (and as a script opened or closed it).
+bool Panel::section(const char* name, bool open) {
   if (open_sections_.erase(name)) ImGui::SetNextItemOpen(true);
-  return ImGui::CollapsingHeader(name);
+  if (closed_sections_.erase(name)) ImGui::SetNextItemOpen(false);
+  return ImGui::CollapsingHeader(name, open ? ImGuiTreeNodeFlags_DefaultOpen : 0);
 }
 
 bool Panel::button(const char* label) {
@@ -114,8 +116,22 @@ bool Panel::button(const char* label) {
   return pressed;
 }
 
+bool Panel::slider(const char* label, float* v, float lo, float hi) {
+  const bool changed = ImGui::SliderFloat(label, v, lo, hi);
+  const ImVec2 a = ImGui::GetItemRectMin(), b = ImGui::GetItemRectMax();
+  // (the frame, not the label beside it: CalcItemWidth is the frame's width)
+  const double x1 = double(a.x) + double(ImGui::CalcItemWidth());
+  places_[std::string(label) + " left"] = {double(a.x) + 6.0, 0.5 * double(a.y + b.y)};
+  places_[std::string(label) + " right"] = {std::min(double(b.x), x1) - 6.0, 0.5 * double(a.y + b.y)};
+  return changed;
+}
+
 std::optional<std::array<double, 2>> Panel::place_of(const std::string& label) const {
-  const auto it = places_.find(label);
+  // (a script's word: '_' for the label's spaces)
+  std::string spaced = label;
+  std::replace(spaced.begin(), spaced.end(), '_', ' ');
+  auto it = places_.find(label);
+  if (it == places_.end()) it = places_.find(spaced);
   if (it == places_.end()) return std::nullopt;
   return it->second;
 }
@@ -127,8 +143,9 @@ std::optional<std::filesystem::path> Panel::take_load_request() {
 }
 
 bool Panel::covers(double x, int window_width) const {
-  const double x0 = dock_left_ ? 0.0 : double(window_width) - kWidth;
-  return (show_panel_ && x >= x0 && x < x0 + kWidth) || show_help_ || ImGui::IsAnyItemActive();
+  const int w = width(window_width);
+  const double x0 = dock_left_ ? 0.0 : double(window_width - w);
+  return (show_panel_ && x >= x0 && x < x0 + w) || show_help_ || ImGui::IsAnyItemActive();
 }
 
 void Panel::edit_wavelength_points() {
@@ -160,13 +177,27 @@ void Panel::edit_wavelength_points() {
   if (changed) (void)m_.edit([&](scene::Scene& sc) { *m_.wavelength_points_in(sc) = pts; }, Edit::Modes);
 }
 
+// Each lens's mode, written on the image at the top of its region.
+void Panel::draw_lens_labels() {
+  ImDrawList* dl = ImGui::GetBackgroundDrawList();
+  const double W = m_.image_width(), H = m_.image_height();
+  for (const auto& l : m_.scene().lenses) {
+    const double cx = l.circle ? l.cx * W : (l.x + 0.5 * l.w) * W, top = l.circle ? (l.cy - l.r) * H : l.y * H;
+    const ImVec2 size = ImGui::CalcTextSize(l.mode.c_str());
+    const ImVec2 at(float(m_.image_x0() + cx - 0.5 * size.x), float(m_.image_y0() + std::max(0.0, top + 4.0)));
+    dl->AddRectFilled(ImVec2(at.x - 3, at.y - 1), ImVec2(at.x + size.x + 3, at.y + size.y + 1), IM_COL32(0, 0, 0, 170), 3.0f);
+    dl->AddText(at, IM_COL32(255, 255, 255, 255), l.mode.c_str());
+  }
+}
+
 // Each control point's marker on the image, with its λ.
-void Panel::draw_wavelength_markers(int window_width, int window_height) {
+void Panel::draw_wavelength_markers() {
   const nlohmann::json* pts = m_.wavelength_points();
   if (!pts) return;
   ImDrawList* dl = ImGui::GetBackgroundDrawList();
   for (size_t i = 0; i < pts->size(); ++i) {
-    const ImVec2 p(float((*pts)[i][0].get<double>() * window_width), float((*pts)[i][1].get<double>() * window_height));
+    const ImVec2 p(float(m_.image_x0() + (*pts)[i][0].get<double>() * m_.image_width()),
+                   float(m_.image_y0() + (*pts)[i][1].get<double>() * m_.image_height()));
     dl->AddCircle(p, 7.0f, IM_COL32(0, 0, 0, 255), 0, 3.0f);
     dl->AddCircle(p, 7.0f, IM_COL32(255, 255, 255, 255), 0, 1.5f);
     const std::string label = fmt::format("{:.3g}", (*pts)[i][2].get<double>());
@@ -210,6 +241,13 @@ void Panel::edit_lenses() {
   std::vector<scene::LensSpec> lenses = m_.scene().lenses;
   const auto& modes = m_.scene().modes;
   bool changed = false;
+  // (first: it stays where it is as lenses are added below it)
+  if (button("add a lens")) {
+    const scene::LensSpec l = m_.new_lens();
+    spdlog::info("lens {} added: {} at ({:.3f}, {:.3f}), radius {:.3f}", lenses.size() + 1, l.mode, l.cx, l.cy, l.r);
+    lenses.push_back(l);
+    changed = true;
+  }
   for (size_t i = 0; i < lenses.size(); ++i) {
     auto& l = lenses[i];
     ImGui::PushID(int(i));
@@ -228,7 +266,7 @@ void Panel::edit_lenses() {
     }
     const plugin::ModeSchema* ls = m_.schema_of(l.mode);
     if (ls && !ls->params().empty() && ImGui::TreeNode("parameters")) {
-      changed |= edit_mode_params(*ls, l.params);
+      changed |= edit_mode_params(*ls, l.params, {m_.scalars_of(i + 1), m_.session().volume->unit, &places_});
       ImGui::TreePop();
     }
     if (ImGui::Button("remove")) {
@@ -238,21 +276,6 @@ void Panel::edit_lenses() {
       break;
     }
     ImGui::PopID();
-  }
-  if (ImGui::Button("add a lens")) {
-    scene::LensSpec l;
-    // The scene's first mode other than the context (the context itself when it is the only one).
-    l.mode = m_.context();
-    for (const auto& m : modes)
-      if (m.name != m_.context()) {
-        l.mode = m.name;
-        break;
-      }
-    for (const auto& m : modes)
-      if (m.name == l.mode) l.params = m.params;
-    l.r = 0.15;
-    lenses.push_back(l);
-    changed = true;
   }
   if (changed) (void)m_.edit([&](scene::Scene& sc) { sc.lenses = lenses; }, Edit::Modes);
 }
@@ -276,8 +299,8 @@ void Panel::edit_slicer() {
     const float ext = float(std::max({volume.extent()[0], volume.extent()[1], volume.extent()[2]}));
     float centre = float(sp.center), thick = float(sp.thickness);
     float rot[3] = {float(sp.rotation_deg[0]), float(sp.rotation_deg[1]), float(sp.rotation_deg[2])};
-    if (ImGui::SliderFloat("centre", &centre, -0.5f * ext, 0.5f * ext)) sp.center = centre, changed = true;
-    if (ImGui::SliderFloat("thickness", &thick, 0.5f, ext)) sp.thickness = thick, changed = true;
+    if (slider("centre", &centre, -0.5f * ext, 0.5f * ext)) sp.center = centre, changed = true;
+    if (slider("thickness", &thick, 0.5f, ext)) sp.thickness = thick, changed = true;
     if (ImGui::SliderFloat3("rotation", rot, -180.0f, 180.0f)) {
       sp.rotation_deg = {rot[0], rot[1], rot[2]};
       sp.normal.reset();
@@ -290,11 +313,13 @@ void Panel::edit_slicer() {
 
 void Panel::draw(int window_width, int window_height) {
   places_.clear();
-  draw_wavelength_markers(window_width, window_height);
+  draw_lens_labels();
+  draw_wavelength_markers();
   if (show_panel_) {
-    const double x0 = dock_left_ ? 0.0 : double(window_width) - kWidth;
+    const int w = width(window_width);
+    const double x0 = dock_left_ ? 0.0 : double(window_width - w);
     ImGui::SetNextWindowPos(ImVec2(float(x0), 0.0f), ImGuiCond_Always);
-    ImGui::SetNextWindowSize(ImVec2(float(kWidth), float(window_height)), ImGuiCond_Always);
+    ImGui::SetNextWindowSize(ImVec2(float(w), float(window_height)), ImGuiCond_Always);
     ImGui::Begin("Interfero", nullptr, ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize);
     ImGui::Text("%dx%d%s: %.1f ms", m_.frame_width(), m_.frame_height(), m_.low_res_shown() ? " (dragging: reduced)" : "",
                 m_.render_ms());
@@ -306,14 +331,14 @@ void Panel::draw(int window_width, int window_height) {
       ImGui::TextWrapped("%s", e->c_str());
       ImGui::PopStyleColor();
     }
-    if (ImGui::CollapsingHeader("Mode", ImGuiTreeNodeFlags_DefaultOpen)) {
+    if (section("Mode", true)) {
       for (const auto& m : m_.scene().modes)
         if (ImGui::RadioButton(m.name.c_str(), m_.context() == m.name) && m.name != m_.context())
           if (const Status st = m_.set_context(m.name); !st) spdlog::error("{}", st.error().message);
       const plugin::ModeSchema* schema = m_.schema_of(m_.context());
       if (const nlohmann::json* shown = m_.context_params(); shown && schema) {
         nlohmann::json p = *shown;
-        if (edit_mode_params(*schema, p))
+        if (edit_mode_params(*schema, p, {m_.scalars_of(0), m_.session().volume->unit, &places_}))
           (void)m_.edit([&](scene::Scene& sc) { *m_.context_params_in(sc) = p; }, Edit::Modes);
         if (m_.wavelength_points()) edit_wavelength_points();
       }
@@ -321,8 +346,8 @@ void Panel::draw(int window_width, int window_height) {
     if (section("Scene file")) scene_file();
     if (section("Transfer function (DVR)")) edit_transfer_function();
     if (section("Refractive index map")) edit_index_map();
-    if (ImGui::CollapsingHeader("Camera", ImGuiTreeNodeFlags_DefaultOpen)) edit_camera();
-    if (ImGui::CollapsingHeader("Lenses", ImGuiTreeNodeFlags_DefaultOpen)) edit_lenses();
+    if (section("Camera", true)) edit_camera();
+    if (section("Lenses", true)) edit_lenses();
     if (section("Specimen slicer")) edit_slicer();
     ImGui::End();
   }
@@ -337,16 +362,17 @@ void Panel::draw(int window_width, int window_height) {
   }
 }
 
-bool edit_mode_params(const plugin::ModeSchema& schema, nlohmann::json& p) {
+bool edit_mode_params(const plugin::ModeSchema& schema, nlohmann::json& p, const ParamDisplay& display) {
   bool changed = false;
   for (const auto& q : schema.params()) {
+    const std::string unit = q.unit == "length" && !display.length_unit.empty() ? display.length_unit : q.unit;
     const nlohmann::json value = p.contains(q.name) ? p[q.name] : q.default_value;
     // The schemas give identifiers and units, no display names: the identifier's words, with the
     // unit, on a line of their own above a full-width widget (beside it, ImGui clipped them to
     // about 14 characters: "amplitude_rati").
     std::string words = q.name;
     std::replace(words.begin(), words.end(), '_', ' ');
-    const std::string shown = q.unit.empty() ? words : words + " (" + q.unit + ")";
+    const std::string shown = unit.empty() ? words : words + " (" + unit + ")";
     const std::string id = "##" + q.name;
     const char* label = id.c_str();
     const auto heading = [&] {
@@ -360,6 +386,13 @@ bool edit_mode_params(const plugin::ModeSchema& schema, nlohmann::json& p) {
                              q.ui_log ? ImGuiSliderFlags_Logarithmic : 0) &&
           plugin::ModeSchema::check(q, x).empty())
         p[q.name] = x, changed = true;
+      if (display.places) {
+        // (the slider's left and right ends, as "x0 y" and "x1 y" under the parameter's words)
+        const ImVec2 lo = ImGui::GetItemRectMin(), hi = ImGui::GetItemRectMax();
+        (*display.places)[words] = {0.5 * double(lo.x + hi.x), 0.5 * double(lo.y + hi.y)};
+        (*display.places)[words + " left"] = {double(lo.x) + 6.0, 0.5 * double(lo.y + hi.y)};
+        (*display.places)[words + " right"] = {double(hi.x) - 6.0, 0.5 * double(lo.y + hi.y)};
+      }
     } else if (q.type == "bool" && value.is_boolean()) {
       bool b = value.get<bool>();
       if (ImGui::Checkbox(shown.c_str(), &b)) p[q.name] = b, changed = true;
@@ -373,10 +406,38 @@ bool edit_mode_params(const plugin::ModeSchema& schema, nlohmann::json& p) {
       }
     } else if (q.type == "length_or_auto" || q.type == "number_or_auto") {
       bool autol = !value.is_number();
-      if (ImGui::Checkbox(fmt::format("automatic {}", words).c_str(), &autol)) {
-        // Leaving "auto": the schema's default if it is a number, else 1.
-        p[q.name] = autol ? nlohmann::json("auto") : q.default_value.is_number() ? q.default_value : nlohmann::json(1.0);
+      std::optional<double> in_use;
+      if (display.in_use)
+        if (const auto it = display.in_use->find(q.name); it != display.in_use->end() && std::isfinite(it->second))
+          in_use = it->second;
+      const std::string box = fmt::format("automatic {}", words);
+      const bool clicked = ImGui::Checkbox(box.c_str(), &autol);
+      if (display.places) {
+        const ImVec2 lo = ImGui::GetItemRectMin(), hi = ImGui::GetItemRectMax();
+        // (the box itself, at the item's left: a frame's height square)
+        (*display.places)[box] = {double(lo.x) + 0.5 * double(hi.y - lo.y), 0.5 * double(lo.y + hi.y)};
+      }
+      if (clicked) {
+        // Leaving "auto": the value in use (an angle within the slider's turn), else the schema's
+        // default if it is a number, else 1.
+        nlohmann::json start = q.default_value.is_number() ? q.default_value : nlohmann::json(1.0);
+        if (in_use) {
+          double x = *in_use;
+          if (q.unit == "rad" && q.ui_max - q.ui_min >= 6.283185307179586 - 1e-6)
+            x = q.ui_min + std::fmod(std::fmod(x - q.ui_min, 2 * M_PI) + 2 * M_PI, 2 * M_PI);
+          if (plugin::ModeSchema::check(q, x).empty()) start = x;
+        }
+        p[q.name] = autol ? nlohmann::json("auto") : start;
+        if (!autol)
+          spdlog::info("{}: taken over from the automatic value {}", q.name,
+                       in_use ? fmt::format("in use, {:.9g} (starts at {:.9g})", *in_use, start.get<double>())
+                              : fmt::format("(none known; starts at {:.9g})", start.get<double>()));
         changed = true;
+      }
+      if (autol) {
+        // (what the automatic rule chose, on the frame shown)
+        const std::string v = in_use ? fmt::format("{:.4g}{}{}", *in_use, unit.empty() ? "" : " ", unit) : "(not known yet)";
+        ImGui::TextDisabled("  in use: %s", v.c_str());
       }
       if (!autol && value.is_number()) {
         float x = value.get<float>();

@@ -185,7 +185,7 @@ void Presenter::begin_ui() {
   ImGui::NewFrame();
 }
 
-Result<bool> Presenter::present(gpu::Image* frame, io::PngImage* grab) {
+Result<bool> Presenter::present(gpu::Image* frame, VkRect2D area, io::PngImage* grab, Grab what) {
   if (!swapchain_) return false;
   uint32_t index = 0;
   VkResult r = vkAcquireNextImageKHR(dev_, swapchain_.get(), UINT64_MAX, acquired_.get(), VK_NULL_HANDLE, &index);
@@ -196,9 +196,17 @@ Result<bool> Presenter::present(gpu::Image* frame, io::PngImage* grab) {
   }
   // What the frame needs is made before its commands are begun, so that a refusal leaves none behind.
   if (grab && !can_grab_) return input_error("this window system's swapchain cannot be read back (grab)");
+  // (the area within the window: a frame's area follows the window's size a frame late)
+  area.offset.x = std::clamp(area.offset.x, 0, int32_t(extent_.width));
+  area.offset.y = std::clamp(area.offset.y, 0, int32_t(extent_.height));
+  area.extent.width = std::min(area.extent.width, extent_.width - uint32_t(area.offset.x));
+  area.extent.height = std::min(area.extent.height, extent_.height - uint32_t(area.offset.y));
+  if (!frame || area.extent.width == 0 || area.extent.height == 0) what = Grab::Window;
+  const VkRect2D grabbed_rect = what == Grab::Image ? area : VkRect2D{{0, 0}, extent_};
   gpu::Buffer grabbed;
   if (grab) {
-    IFO_TRY(made, gpu::Buffer::create(ctx_, size_t(extent_.width) * extent_.height * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true));
+    IFO_TRY(made, gpu::Buffer::create(ctx_, size_t(grabbed_rect.extent.width) * grabbed_rect.extent.height * 4,
+                                      VK_BUFFER_USAGE_TRANSFER_DST_BIT, true));
     grabbed = std::move(made);
   }
   if (frame && wants_bgra()) {
@@ -241,23 +249,46 @@ Result<bool> Presenter::present(gpu::Image* frame, io::PngImage* grab) {
   to_dst.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
   vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0, nullptr, 1,
                        &to_dst);
-  if (frame) {
+  // The whole window dark grey (under the panel, and around an image that has not yet followed a
+  // resize), then the frame into its area.
+  const VkClearColorValue grey{{0.08f, 0.08f, 0.1f, 1.0f}};
+  const VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+  vkCmdClearColorImage(cb, images_[index], VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &grey, 1, &range);
+  VkImageMemoryBarrier transfer_to_transfer = to_dst;
+  transfer_to_transfer.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+  transfer_to_transfer.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+  if (frame && area.extent.width > 0 && area.extent.height > 0) {
+    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0, nullptr, 1,
+                         &transfer_to_transfer);
     VkImageBlit blit{};
     blit.srcSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
     blit.srcOffsets[1] = {int32_t(frame->desc().width), int32_t(frame->desc().height), 1};
     blit.dstSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-    blit.dstOffsets[1] = {int32_t(extent_.width), int32_t(extent_.height), 1};
+    blit.dstOffsets[0] = {area.offset.x, area.offset.y, 0};
+    blit.dstOffsets[1] = {area.offset.x + int32_t(area.extent.width), area.offset.y + int32_t(area.extent.height), 1};
     vkCmdBlitImage(cb, frame->handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, images_[index],
                    VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &blit, VK_FILTER_LINEAR);
-  } else {
-    const VkClearColorValue grey{{0.08f, 0.08f, 0.1f, 1.0f}};
-    const VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-    vkCmdClearColorImage(cb, images_[index], VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &grey, 1, &range);
+  }
+  VkBufferImageCopy gc{};
+  gc.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+  gc.imageOffset = {grabbed_rect.offset.x, grabbed_rect.offset.y, 0};
+  gc.imageExtent = {grabbed_rect.extent.width, grabbed_rect.extent.height, 1};
+  VkImageLayout before_ui = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+  if (grab && what == Grab::Image) {
+    // The image area as blitted, before the panel and markers are drawn over it.
+    VkImageMemoryBarrier b = to_dst;
+    b.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+    b.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
+    b.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+    b.newLayout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;
+    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0, nullptr, 1, &b);
+    vkCmdCopyImageToBuffer(cb, images_[index], VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, grabbed.handle(), 1, &gc);
+    before_ui = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;
   }
   VkImageMemoryBarrier to_att = to_dst;
-  to_att.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+  to_att.srcAccessMask = before_ui == VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL ? VK_ACCESS_TRANSFER_READ_BIT : VK_ACCESS_TRANSFER_WRITE_BIT;
   to_att.dstAccessMask = VK_ACCESS_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
-  to_att.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+  to_att.oldLayout = before_ui;
   to_att.newLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
   vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, 0, 0, nullptr,
                        0, nullptr, 1, &to_att);
@@ -268,7 +299,7 @@ Result<bool> Presenter::present(gpu::Image* frame, io::PngImage* grab) {
   vkCmdBeginRenderPass(cb, &rb, VK_SUBPASS_CONTENTS_INLINE);
   ImGui_ImplVulkan_RenderDrawData(ImGui::GetDrawData(), cb);
   vkCmdEndRenderPass(cb);
-  if (grab) {
+  if (grab && what == Grab::Window) {
     VkImageMemoryBarrier b = to_dst;
     b.srcAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
     b.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
@@ -276,9 +307,6 @@ Result<bool> Presenter::present(gpu::Image* frame, io::PngImage* grab) {
     b.newLayout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;
     vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr,
                          0, nullptr, 1, &b);
-    VkBufferImageCopy gc{};
-    gc.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-    gc.imageExtent = {extent_.width, extent_.height, 1};
     vkCmdCopyImageToBuffer(cb, images_[index], VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, grabbed.handle(), 1, &gc);
     b.srcAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
     b.dstAccessMask = 0;
@@ -315,10 +343,10 @@ Result<bool> Presenter::present(gpu::Image* frame, io::PngImage* grab) {
   ctx_.free_commands(cb);
   if (grab) {
     // The swapchain's 8-bit values are already display-encoded: taken as they are.
-    const size_t n = size_t(extent_.width) * extent_.height;
+    const size_t n = size_t(grabbed_rect.extent.width) * grabbed_rect.extent.height;
     const auto* px = static_cast<const uint8_t*>(grabbed.mapped());
     const bool bgra = format_ == VK_FORMAT_B8G8R8A8_UNORM;
-    *grab = io::PngImage{int(extent_.width), int(extent_.height), std::vector<uint8_t>(n * 4)};
+    *grab = io::PngImage{int(grabbed_rect.extent.width), int(grabbed_rect.extent.height), std::vector<uint8_t>(n * 4)};
     for (size_t i = 0; i < n; ++i) {
       for (size_t c = 0; c < 3; ++c) grab->rgba[4 * i + c] = px[4 * i + (bgra ? 2 - c : c)];
       grab->rgba[4 * i + 3] = 255;

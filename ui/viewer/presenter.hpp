@@ -34,10 +34,14 @@ class Presenter {
   bool wants_bgra() const { return format_ == VK_FORMAT_B8G8R8A8_UNORM; }
   // Begins Dear ImGui's frame (the backends' and the context's).
   void begin_ui();
-  // `frame` (null: a dark grey clear, as while the volume loads) blitted, scaled, to the window and
-  // ImGui's draw data over it. With `grab`, also the window as shown, RGBA8 display-encoded.
+  // What a grab reads back: the window as shown (panels, markers, notices), or the image area
+  // alone, before Dear ImGui draws over it (a recording's frames).
+  enum class Grab { Window, Image };
+  // The window cleared dark grey, `frame` (null: none, as while the volume loads) blitted, scaled,
+  // into `area` (window pixels: the part of the window beside the panel), and ImGui's draw data
+  // over both. With `grab`, also what `what` names, RGBA8 display-encoded.
   // True when the swapchain was out of date and was made again (the next frame should render).
-  Result<bool> present(gpu::Image* frame, io::PngImage* grab = nullptr);
+  Result<bool> present(gpu::Image* frame, VkRect2D area, io::PngImage* grab = nullptr, Grab what = Grab::Window);
 
  private:
   Presenter(GLFWwindow* window, gpu::Context& ctx) : window_(window), ctx_(ctx) {}

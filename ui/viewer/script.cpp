@@ -52,6 +52,22 @@ Status Script::load(const std::string& file) {
 }
 
 Status Script::step() {
+  if (edits_at_start_ < 0) edits_at_start_ = m_.edits();
+  if (!wait_file_.empty()) {
+    std::error_code ec;
+    if (std::filesystem::exists(wait_file_, ec) || Clock::now() - waiting_since_ > std::chrono::seconds(60)) {
+      if (!std::filesystem::exists(wait_file_, ec)) spdlog::warn("wait-file: gave up after 60 s ({})", wait_file_);
+      wait_file_.clear();
+    }
+    return Ok{};
+  }
+  if (wait_edits_ >= 0) {
+    if (m_.edits() >= wait_edits_ || Clock::now() - waiting_since_ > std::chrono::seconds(30)) {
+      if (m_.edits() < wait_edits_) spdlog::warn("wait-edits: gave up after 30 s ({} edits)", m_.edits());
+      wait_edits_ = -1;
+    }
+    return Ok{};
+  }
   if (waiting_input_) {
     const bool done = wait_inputs_ > 0 ? input_.inputs() >= wait_inputs_ : input_.drags() > 0;
     if (done || Clock::now() - waiting_since_ > std::chrono::seconds(30)) {
@@ -146,6 +162,13 @@ Status Script::run(const std::string& line) {
   } else if (cmd == "wait-drag") {
     waiting_input_ = true;
     wait_inputs_ = 0;
+    waiting_since_ = Clock::now();
+  } else if (cmd == "wait-edits") {
+    // Until N edits of the scene in all were made since the script began, by the panel or the
+    // mouse (at most 30 s): a count, so that an edit made before the wait is reached still counts.
+    int n = 0;
+    if (!(in >> n) || n < 1) return bad();
+    wait_edits_ = edits_at_start_ + n;
     waiting_since_ = Clock::now();
   } else if (cmd == "wait-input") {
     // Until the window system has delivered N drags or placed points in all (at most 30 s).
@@ -273,20 +296,24 @@ Status Script::run(const std::string& line) {
     if (!host_.can_grab()) return input_error("this window system's swapchain cannot be read back (grab)");
     host_.grab_next(f);
   } else if (cmd == "record") {
-    std::string f;
+    // The image's area alone, unless `window` asks for the window as shown (the panel too).
+    std::string f, what;
     if (!(in >> f)) return bad();
+    in >> what;
+    if (!what.empty() && what != "window") return bad();
     if (!host_.can_grab()) return input_error("this window system's swapchain cannot be read back (record)");
-    IFO_TRY_STATUS(host_.record(f == "stop" ? std::string() : f));
+    IFO_TRY_STATUS(host_.record(f == "stop" ? std::string() : f, what == "window"));
   } else if (cmd == "panel") {
     std::string a;
     in >> a;
     if (a != "on" && a != "off") return bad();
     host_.panel().show(a == "on");
-  } else if (cmd == "open") {
+  } else if (cmd == "open" || cmd == "close") {
     std::string section;
     std::getline(in, section);
     section.erase(0, section.find_first_not_of(' '));
-    host_.panel().open(section);
+    if (cmd == "open") host_.panel().open(section);
+    else host_.panel().close(section);
   } else if (cmd == "dock") {
     std::string side;
     in >> side;
@@ -333,6 +360,12 @@ Status Script::run(const std::string& line) {
     fs::copy_file(from, to, fs::copy_options::overwrite_existing, ec);
     if (ec) return input_error(fmt::format("{}: cannot copy {} to {} ({})", file_, from, to, ec.message()));
     if (fs::last_write_time(to, ec) <= before) fs::last_write_time(to, before + std::chrono::seconds(1), ec);
+  } else if (cmd == "wait-file") {
+    // Until FILE exists (at most 60 s): a test's driver says so when its clicks are done.
+    std::string f;
+    if (!(in >> f)) return bad();
+    wait_file_ = f;
+    waiting_since_ = Clock::now();
   } else if (cmd == "sleep") {
     int ms = 0;
     if (!(in >> ms) || ms < 0 || ms > 60000) return bad();

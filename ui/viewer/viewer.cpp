@@ -65,7 +65,7 @@ class Viewer final : public ScriptHost {
   void resize_window(int width, int height) override { glfwSetWindowSize(window_, width, height); }
   bool can_grab() const override { return presenter_->can_grab(); }
   void grab_next(const std::string& png) override { grab_file_ = png; }
-  Status record(const std::string& mp4) override;
+  Status record(const std::string& mp4, bool window = false) override;
   Panel& panel() override { return panel_; }
   void quit() override { quit_ = true; }
 
@@ -82,6 +82,9 @@ class Viewer final : public ScriptHost {
   // The keys pressed since the last frame, each acted on once (outside the ImGui frame).
   Status run_keys();
   Status follow_window();
+  // The image's area: the window beside the panel (all of it when the panel is hidden).
+  VkRect2D image_area() const;
+  void layout();
   void draw_ui();
   Status present();
 
@@ -102,13 +105,21 @@ class Viewer final : public ScriptHost {
   GlobalOptions g_;      // what the session was opened with (a scene loaded later reuses them)
   RenderOptions r_;
   std::string grab_file_;  // the next present also writes the window's image here (PNG)
-  // Recording (F9, or the script's `record`): every frame presented, as the window shows it.
+  // Recording (F9, Shift+F9 with the panel, or the script's `record`), timed: movie frame k (at
+  // kRecordFps) is the image shown at k / kRecordFps seconds after the start. A frame is written
+  // once the next one is shown (or the recording stops), as many times as it stayed on screen.
+  static constexpr double kRecordFps = 24;
+  void add_to_recording(io::PngImage shown);
   std::unique_ptr<io::MovieWriter> recording_;
   std::string recording_file_;
+  bool recording_window_ = false;  // the window as shown (else the image's area)
+  Clock::time_point recording_start_;
+  io::PngImage recording_held_;    // the image on screen, not yet written
+  int64_t recording_written_ = 0;  // movie frames written
   int recordings_ = 0;
   // The window's own keys, one action per press (GLFW_PRESS: a key held repeats, and is not
   // pressed again).
-  enum class Key { Screenshot, Save, Record, Panel, Help, Quit };
+  enum class Key { Screenshot, Save, Record, RecordWindow, Panel, Help, Quit };
   std::deque<Key> keys_;
   Notices notices_;
   std::string title_;  // the window's, as last set by the loop
@@ -138,9 +149,20 @@ Status Viewer::show_progress(const std::string& text, float fraction) {
   if (fraction >= 0) ImGui::ProgressBar(fraction, ImVec2(-1.0f, 0.0f));
   ImGui::End();
   ImGui::Render();
-  IFO_TRY(remade, presenter_->present(nullptr));
+  IFO_TRY(remade, presenter_->present(nullptr, {}));
   if (remade) extent_ = presenter_->extent();
   return Ok{};
+}
+
+VkRect2D Viewer::image_area() const {
+  const int W = int(extent_.width), H = int(extent_.height);
+  const int pw = panel_.width(W);
+  return VkRect2D{{panel_.docked_left() ? pw : 0, 0}, {uint32_t(std::max(16, W - pw)), uint32_t(std::max(16, H))}};
+}
+
+void Viewer::layout() {
+  const VkRect2D a = image_area();
+  model_.set_viewport(a.offset.x, a.offset.y, int(a.extent.width), int(a.extent.height));
 }
 
 Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
@@ -180,7 +202,7 @@ Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
   IFO_TRY_STATUS(start_session(s, g, r, nullptr));
   spdlog::info("loaded {} in {:.2f} s (read and checked in {:.2f} s, {:.1f} MB; {} progress frames shown)", s.volume_label,
                std::chrono::duration<double>(Clock::now() - t0).count(), read_s, double(progress.done) / 1e6, frames + 1);
-  model_.set_window(int(extent_.width), int(extent_.height));
+  layout();
   IFO_TRY_STATUS(model_.session_started());
   loaded_ = true;
   glfwSetWindowTitle(window_, model_.title().c_str());
@@ -230,9 +252,13 @@ Status Viewer::refine(Result<Session> loaded) {
   Session full = std::move(loaded).value();
   full.scene = s.scene;  // (the user's edits of the preview)
   const auto preview_framing = s.framed;
+  const int shown_w = s.frame.width, shown_h = s.frame.height;
   full.ctx = std::move(s.ctx);
   s = std::move(full);
   IFO_TRY_STATUS(start_session(s, g_, r_, nullptr));
+  // (at the size shown: the image's area, which the options' window size is not)
+  s.frame.width = shown_w;
+  s.frame.height = shown_h;
   // The full resolution at the preview's camera, for the comparison; then framed anew (its occupied
   // extent is a little tighter than the level's), so that what is shown is what a direct load shows.
   const auto own_framing = s.framed;
@@ -267,8 +293,9 @@ Status Viewer::load_scene_file(const fs::path& file) {
   r.scene_file = file.string();
   r.volume_file.clear();
   r.modes.clear();
-  // (the window's size, as at the start)
-  r.size = fmt::format("{}x{}", std::max(16u, extent_.width), std::max(16u, extent_.height));
+  // (the image's size, beside the panel)
+  const VkRect2D area = image_area();
+  r.size = fmt::format("{}x{}", area.extent.width, area.extent.height);
   IFO_TRY_STATUS(load(g_, r));
   model_.set_scene_file(file.string());
   glfwSetWindowTitle(window_, model_.title().c_str());
@@ -279,7 +306,7 @@ Status Viewer::load_scene_file(const fs::path& file) {
 Status Viewer::follow_window() {
   IFO_TRY(changed, presenter_->follow_window());
   extent_ = presenter_->extent();
-  model_.set_window(int(extent_.width), int(extent_.height));
+  layout();
   if (changed) model_.invalidate();
   return Ok{};
 }
@@ -301,7 +328,7 @@ void Viewer::on_key(int key, int action, int mods) {
   const bool typing = ImGui::GetIO().WantTextInput;
   if (key == GLFW_KEY_F12) keys_.push_back(Key::Screenshot);
   else if (key == GLFW_KEY_S && (mods & GLFW_MOD_CONTROL)) keys_.push_back(Key::Save);
-  else if (key == GLFW_KEY_F9) keys_.push_back(Key::Record);
+  else if (key == GLFW_KEY_F9) keys_.push_back((mods & GLFW_MOD_SHIFT) ? Key::RecordWindow : Key::Record);
   else if (key == GLFW_KEY_TAB && !typing) keys_.push_back(Key::Panel);
   else if (key == GLFW_KEY_F1) keys_.push_back(Key::Help);
   else if (key == GLFW_KEY_ESCAPE) keys_.push_back(Key::Quit);
@@ -320,9 +347,11 @@ Status Viewer::run_keys() {
                                                                      : fs::path(model_.scene_file())));
         break;
       case Key::Record:
-        // F9 starts a recording and stops it.
+      case Key::RecordWindow:
+        // F9 starts a recording and stops it (Shift: the window with the panel).
         if (presenter_->can_grab())
-          IFO_TRY_STATUS(record(recording_ ? std::string() : fmt::format("out/view/recording-{}.mp4", ++recordings_)));
+          IFO_TRY_STATUS(record(recording_ ? std::string() : fmt::format("out/view/recording-{}.mp4", ++recordings_),
+                                k == Key::RecordWindow));
         break;
       case Key::Panel:
         panel_.toggle();
@@ -341,45 +370,99 @@ Status Viewer::run_keys() {
 
 void Viewer::draw_ui() {
   presenter_->begin_ui();
+  const int edits = model_.edits();
   panel_.draw(int(extent_.width), int(extent_.height));
+  // A panel widget dragged (an editor's point, a slider) is a continuous edit: once a full frame of
+  // it takes more than 95 ms (under 10 frames/s), reduced frames while it changes the scene, refined
+  // 0.25 s after it stops, as a camera drag is. An edit whose frames are cheap at full size (a
+  // wavelength or a modulation: the rays are cached, only the interference pass runs) stays at full
+  // size: a reduced frame would cast every ray again, once at the reduced size and once to refine.
+  if (model_.edits() != edits && ImGui::IsAnyItemActive() && ImGui::IsMouseDragging(ImGuiMouseButton_Left) &&
+      (model_.low_res_shown() || model_.render_ms() > 95))
+    model_.set_interacting(true);
   for (auto& text : model_.take_written()) notices_.add(std::move(text));
   notices_.draw(int(extent_.height));
   ImGui::Render();
 }
 
-Status Viewer::record(const std::string& mp4) {
+void Viewer::add_to_recording(io::PngImage shown) {
+  // The held image covers every movie frame whose time has come before this one's.
+  const double t = std::chrono::duration<double>(Clock::now() - recording_start_).count();
+  const auto due = int64_t(std::ceil(t * kRecordFps));
+  while (recording_held_.width > 0 && recording_written_ < due) {
+    if (auto st = recording_->add(recording_held_); !st) {
+      // (a window resized while recording: the movie ends with the frames it has)
+      spdlog::warn("recording stopped: {}", st.error().message);
+      recording_held_ = {};
+      if (auto done = record(""); !done) spdlog::error("{}", done.error().message);
+      return;
+    }
+    ++recording_written_;
+  }
+  recording_held_ = std::move(shown);
+}
+
+Status Viewer::record(const std::string& mp4, bool window) {
   if (recording_) {
+    // The image on screen at the stop, for the time it was shown (one frame at least).
+    const double t = std::chrono::duration<double>(Clock::now() - recording_start_).count();
+    io::PngImage last = std::move(recording_held_);
+    recording_held_ = {};
+    for (int64_t due = std::max<int64_t>(recording_written_ + 1, int64_t(std::ceil(t * kRecordFps)));
+         last.width > 0 && recording_written_ < due; ++recording_written_)
+      IFO_TRY_STATUS(recording_->add(last));
     IFO_TRY_STATUS(recording_->finish());
-    spdlog::info("recorded {}: {} frames", recording_file_, recording_->frames());
-    notices_.add(fmt::format("recorded {} ({} frames)", recording_file_, recording_->frames()));
+    spdlog::info("recorded {}: {} frames, {:.2f} s at {:g} frames/s", recording_file_, recording_->frames(), t, kRecordFps);
+    notices_.add(fmt::format("recorded {} ({} frames, {:.1f} s)", recording_file_, recording_->frames(), t));
     recording_.reset();
+    model_.set_full_quality(false);
   }
   if (mp4.empty()) return Ok{};
   std::error_code ec;
   if (fs::path(mp4).has_parent_path()) fs::create_directories(fs::path(mp4).parent_path(), ec);
-  // (24 frames a second: the viewer's frames are shown as they come, so the movie is their sequence)
-  IFO_TRY(writer, io::MovieWriter::open(mp4, int(extent_.width), int(extent_.height), io::MovieOptions{},
-                                        model_.session().inputs));
+  const VkRect2D area = image_area();
+  const int w = window ? int(extent_.width) : int(area.extent.width), h = window ? int(extent_.height) : int(area.extent.height);
+  io::MovieOptions mo;
+  mo.fps = kRecordFps;
+  IFO_TRY(writer, io::MovieWriter::open(mp4, w, h, mo, model_.session().inputs));
   recording_ = std::move(writer);
   recording_file_ = mp4;
-  spdlog::info("recording the window to {} ({}x{})", mp4, extent_.width, extent_.height);
+  recording_window_ = window;
+  recording_start_ = Clock::now();
+  recording_held_ = {};
+  recording_written_ = 0;
+  // (what is recorded is what a finished picture shows: no reduced drag frames)
+  model_.set_full_quality(true);
+  model_.invalidate();
+  spdlog::info("recording {} to {} ({}x{}, {:g} frames/s by the time each image is shown)",
+               window ? "the window" : "the image", mp4, w, h, kRecordFps);
   return Ok{};
 }
 
 Status Viewer::present() {
   io::PngImage grabbed;
   const bool grab = !grab_file_.empty() || recording_;
-  IFO_TRY(remade, presenter_->present(model_.shown(), grab ? &grabbed : nullptr));
+  // (one grab a frame: a recording of the image's area takes that, a window grab the window)
+  const bool window_grab = !grab_file_.empty() || recording_window_;
+  IFO_TRY(remade, presenter_->present(model_.shown(), image_area(), grab ? &grabbed : nullptr,
+                                      window_grab ? Presenter::Grab::Window : Presenter::Grab::Image));
   if (recording_ && grabbed.width > 0) {
-    if (auto st = recording_->add(grabbed); !st) {
-      // (a window resized while recording: the movie ends with the frames it has)
-      spdlog::warn("recording stopped: {}", st.error().message);
-      IFO_TRY_STATUS(record(""));
+    io::PngImage shown = grabbed;
+    if (!recording_window_ && window_grab) {
+      // (this frame's grab is the window's: the image's area cut from it)
+      const VkRect2D a = image_area();
+      shown = io::PngImage{int(a.extent.width), int(a.extent.height), std::vector<uint8_t>(size_t(a.extent.width) * a.extent.height * 4)};
+      for (int y = 0; y < shown.height && y + a.offset.y < grabbed.height; ++y)
+        for (int x = 0; x < shown.width && x + a.offset.x < grabbed.width; ++x)
+          for (int c = 0; c < 4; ++c)
+            shown.rgba[4 * (size_t(y) * size_t(shown.width) + size_t(x)) + size_t(c)] =
+                grabbed.rgba[4 * (size_t(y + a.offset.y) * size_t(grabbed.width) + size_t(x + a.offset.x)) + size_t(c)];
     }
+    add_to_recording(std::move(shown));
   }
   if (remade) {
     extent_ = presenter_->extent();
-    model_.set_window(int(extent_.width), int(extent_.height));
+    layout();
     model_.invalidate();
   }
   if (!grab_file_.empty()) {
@@ -397,6 +480,7 @@ Status Viewer::present() {
 Result<double> Viewer::frame() {
   const auto t0 = Clock::now();
   glfwPollEvents();
+  layout();
   draw_ui();
   IFO_TRY_STATUS(model_.compose(true));
   IFO_TRY_STATUS(present());
@@ -506,7 +590,8 @@ Status cmd_view(const GlobalOptions& g, const RenderOptions& r, const ViewOption
   ro.default_params = true;
   int fw = 0, fh = 0;
   glfwGetFramebufferSize(window, &fw, &fh);
-  ro.size = fmt::format("{}x{}", std::max(fw, 16), std::max(fh, 16));
+  // (the image's area beside the panel, shown at the start: the specimen is framed for its aspect)
+  ro.size = fmt::format("{}x{}", std::max(fw - Panel::width_when_shown(fw), 16), std::max(fh, 16));
   if (!v.shader_dir.empty()) {
     std::error_code ec;
     if (!fs::is_directory(v.shader_dir, ec))

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <map>
 
 namespace interfero::ui {
 
@@ -68,7 +69,7 @@ const nlohmann::json* ViewerModel::wavelength_points() const {
 }
 
 int ViewerModel::lens_at(double x, double y) const {
-  const double u = x / std::max(1, window_w_), v = y / std::max(1, window_h_);
+  const auto [u, v] = to_image(x, y);
   for (int i = int(s_.scene.lenses.size()) - 1; i >= 0; --i) {
     const auto& l = s_.scene.lenses[size_t(i)];
     if (l.circle) {
@@ -86,7 +87,8 @@ int ViewerModel::wavelength_point_at(double x, double y) const {
   const nlohmann::json* pts = wavelength_points();
   if (!pts) return -1;
   for (size_t i = 0; i < pts->size(); ++i) {
-    const double px = (*pts)[i][0].get<double>() * window_w_, py = (*pts)[i][1].get<double>() * window_h_;
+    const double px = image_x0_ + (*pts)[i][0].get<double>() * window_w_,
+                 py = image_y0_ + (*pts)[i][1].get<double>() * window_h_;
     if (std::hypot(px - x, py - y) <= 10.0) return int(i);
   }
   return -1;
@@ -121,6 +123,7 @@ Status ViewerModel::rebuild() {
 }
 
 Status ViewerModel::edit(const std::function<void(scene::Scene&)>& change, Edit how) {
+  ++edits_;
   change(s_.scene);
   if (how == Edit::View) {
     s_.set_azimuth_offset(0);
@@ -174,6 +177,7 @@ Status ViewerModel::set_context(const std::string& mode) {
 
 Status ViewerModel::set_transfer_function(std::vector<scene::TfPoint> points) {
   IFO_TRY(tf, scene::TransferFunction::create(std::move(points)));
+  ++edits_;
   s_.scene.transfer_function = tf;
   s_.renderer->set_transfer_function(tf);
   dirty_ = true;
@@ -184,11 +188,59 @@ Status ViewerModel::set_index_map(std::vector<std::pair<double, double>> points)
   scene::IndexMapSpec spec;
   spec.points = std::move(points);
   IFO_TRY(m, resolve_index_map(spec, s_.medium, s_.stats));
+  ++edits_;
   s_.scene.index_map = spec;
   s_.index_map = m;
   s_.renderer->set_index_map(m);
   dirty_ = true;
   return Ok{};
+}
+
+scene::LensSpec ViewerModel::new_lens() const {
+  scene::LensSpec l;
+  l.r = 0.15;
+  // The mode: the least shown one, the scene's order breaking ties (the context counts as shown).
+  std::map<std::string, int> shown;
+  for (const auto& m : s_.scene.modes) shown[m.name] = m.name == s_.context ? 1 : 0;
+  for (const auto& other : s_.scene.lenses) ++shown[other.mode];
+  int fewest = 1 << 30;
+  for (const auto& m : s_.scene.modes)
+    if (shown[m.name] < fewest) fewest = shown[m.name], l.mode = m.name, l.params = m.params;
+  // The place, in image heights (x scaled by the aspect, as a circle's radius is): candidates from
+  // the centre outwards on a grid of half a lens, the first that clears every lens by 0.02 and stays inside
+  // the image, else the one farthest from every lens.
+  const double aspect = double(window_w_) / double(std::max(1, window_h_));
+  const auto clearance = [&](double cx, double cy) {
+    double c = 1e300;
+    for (const auto& o : s_.scene.lenses) {
+      const double ox = o.circle ? o.cx : o.x + 0.5 * o.w, oy = o.circle ? o.cy : o.y + 0.5 * o.h;
+      const double orad = o.circle ? o.r : 0.5 * std::hypot(o.w * aspect, o.h);
+      c = std::min(c, std::hypot((cx - ox) * aspect, cy - oy) - orad - l.r);
+    }
+    return c;
+  };
+  std::vector<std::array<double, 2>> candidates;
+  const double step = 0.5 * l.r;
+  for (int j = -int(0.5 / step); j <= int(0.5 / step); ++j)
+    for (int i = -int(0.5 * aspect / step); i <= int(0.5 * aspect / step); ++i) {
+      const double cx = 0.5 + i * step / aspect, cy = 0.5 + j * step;
+      if ((cx - 0.5) * aspect + 0.5 * aspect < l.r || (0.5 - cx) * aspect + 0.5 * aspect < l.r || cy < l.r || cy > 1 - l.r)
+        continue;
+      candidates.push_back({cx, cy});
+    }
+  std::stable_sort(candidates.begin(), candidates.end(), [&](const auto& a, const auto& b) {
+    return std::hypot((a[0] - 0.5) * aspect, a[1] - 0.5) < std::hypot((b[0] - 0.5) * aspect, b[1] - 0.5);
+  });
+  double best = -1e300;
+  for (const auto& [cx, cy] : candidates) {
+    const double c = clearance(cx, cy);
+    if (c >= 0.02) {  // (a gap the outlines do not close)
+      l.cx = cx, l.cy = cy;
+      return l;
+    }
+    if (c > best) best = c, l.cx = cx, l.cy = cy;
+  }
+  return l;
 }
 
 Status ViewerModel::add_wavelength_point(double u, double v) {
@@ -216,10 +268,14 @@ Status ViewerModel::session_started() {
   return rebuild();
 }
 
-void ViewerModel::set_window(int width, int height) {
+void ViewerModel::set_viewport(int x0, int y0, int width, int height) {
+  width = std::max(16, width);
+  height = std::max(16, height);
   if (width != window_w_ || height != window_h_) dirty_ = true;
   window_w_ = width;
   window_h_ = height;
+  image_x0_ = x0;
+  image_y0_ = y0;
 }
 
 void ViewerModel::set_interacting(bool on) {
@@ -246,7 +302,7 @@ Status ViewerModel::compose(bool force) {
   if (!dirty_ && !force && have_frame_) return Ok{};
   // A reduced size while the user drags, full once idle: half a side to start, a third or a quarter
   // when dragged frames take more than 95 ms on screen (10 frames/s), see adapt_drag_size.
-  const bool low = interacting_;
+  const bool low = interacting_ && !full_quality_;
   const int div = low ? drag_divisor_ : 1;
   const int w = std::max(16, window_w_ / div), h = std::max(16, window_h_ / div);
   if (w != s_.frame.width || h != s_.frame.height) {
@@ -272,7 +328,10 @@ Status ViewerModel::compose(bool force) {
     return Ok{};
   }
   render_error_.clear();
+  scalars_.clear();
+  for (const auto& img : frame->images) scalars_.push_back(img.scalars);
   render_ms_ = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  spdlog::debug("frame {}x{}{} in {:.1f} ms", w, h, low ? " (reduced: a drag)" : "", render_ms_);
   render_w_ = w;
   render_h_ = h;
   low_res_shown_ = low;

@@ -3,9 +3,12 @@
 // and the script all change the scene through it (edit), and compose() turns the scene as it is
 // into the frame on the device: rendered at the window's size (reduced while the user drags), the
 // lenses composited by the renderer's compositor pass, nothing of the modes' images read back.
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -41,14 +44,20 @@ class ViewerModel {
   std::vector<std::pair<double, double>> index_curve() const {
     return index_map_curve(s_.scene.index_map, s_.medium, s_.stats);
   }
+  // A new lens, as "add a lens" makes it (not yet in the scene): a circle of radius 0.15 image
+  // heights where it overlaps no lens (the image's centre first, then around it; the freest
+  // place when the image is full), showing the scene's first mode that neither the context nor a
+  // lens shows (the least shown one when every mode is).
+  scene::LensSpec new_lens() const;
   // A new wavelength control point at (u, v) (normalised) with the λ of the nearest point: the image
   // does not change until the new point gets its own λ.
   Status add_wavelength_point(double u, double v);
 
   // The session took a new scene (loaded behind the viewer's progress bar): start showing it.
   Status session_started();
-  // The window's size in pixels: full frames are rendered at it.
-  void set_window(int width, int height);
+  // The image's area in the window (window pixels: beside the panel): full frames are rendered at
+  // its size, and the mouse's window coordinates are taken relative to it.
+  void set_viewport(int x0, int y0, int width, int height);
   // A drag is under way (frames at a reduced size) or has ended; after 0.25 s without input the
   // next frame refines to full size.
   void set_interacting(bool on);
@@ -56,6 +65,8 @@ class ViewerModel {
   // After a dragged frame shown in `frame_ms` (render, compose, present): the next one's size.
   void adapt_drag_size(double frame_ms);
   void invalidate() { dirty_ = true; }
+  // Every frame at full size, drags too (a recording stores what is shown: not the reduced frames).
+  void set_full_quality(bool on) { full_quality_ = on; }
   // The window's images are B8G8R8A8 (render::FrameOutputs::display_bgra).
   void set_display_bgra(bool on) { display_bgra_ = on; }
 
@@ -85,19 +96,32 @@ class ViewerModel {
   // schema's default when absent), for edit()'s changes.
   nlohmann::json* context_params_in(scene::Scene& sc) const;
   nlohmann::json* wavelength_points_in(scene::Scene& sc) const;
+  // A window pixel in the image's normalised coordinates (0..1 across the image area).
+  std::array<double, 2> to_image(double x, double y) const {
+    return {(x - image_x0_) / std::max(1, window_w_), (y - image_y0_) / std::max(1, window_h_)};
+  }
   // The lens under a window pixel (the last drawn wins), or -1.
   int lens_at(double x, double y) const;
   // The control point whose marker is within 10 pixels of a window pixel, or -1.
   int wavelength_point_at(double x, double y) const;
   const std::vector<uint64_t>& histogram() const { return histogram_; }
+  // The last frame's scalars, per mode in the order the renderer holds them (0 the context mode,
+  // then each lens): a scalar named like an automatic parameter is the value in use.
+  const std::map<std::string, double>* scalars_of(size_t mode) const {
+    return mode < scalars_.size() ? &scalars_[mode] : nullptr;
+  }
   bool dirty() const { return dirty_; }
+  // Edits made so far (edit(), the transfer function, the index map): a script waits for them.
+  int edits() const { return edits_; }
   bool interacting() const { return interacting_; }
   bool low_res_shown() const { return low_res_shown_; }
   int frame_width() const { return render_w_; }
   int frame_height() const { return render_h_; }
   double render_ms() const { return render_ms_; }
-  int window_width() const { return window_w_; }
-  int window_height() const { return window_h_; }
+  int image_x0() const { return image_x0_; }
+  int image_y0() const { return image_y0_; }
+  int image_width() const { return window_w_; }
+  int image_height() const { return window_h_; }
   const std::string& render_error() const { return render_error_; }
   const std::string& edit_error() const { return edit_error_; }
   bool has_frame() const { return have_frame_; }
@@ -107,16 +131,20 @@ class ViewerModel {
   const plugin::ParamSchema* screen_points_param() const;
   Session& s_;
   std::string scene_file_, shader_dir_;
-  int window_w_ = 16, window_h_ = 16;
-  std::vector<uint64_t> histogram_;  // of the normalised data value, behind both editors' curves
+  int window_w_ = 16, window_h_ = 16;  // the image area's size
+  int image_x0_ = 0, image_y0_ = 0;
+  std::vector<uint64_t> histogram_;
+  std::vector<std::map<std::string, double>> scalars_;  // of the normalised data value, behind both editors' curves
   bool have_frame_ = false;
   bool display_bgra_ = false;
   int render_w_ = 0, render_h_ = 0;
   double render_ms_ = 0;
   bool dirty_ = true;         // the scene changed: render again
   bool interacting_ = false;  // a drag is under way: render at a reduced size
+  bool full_quality_ = false;
   bool low_res_shown_ = false;
   int drag_divisor_ = 2;
+  int edits_ = 0;
   Clock::time_point last_input_ = Clock::now();
   std::string render_error_;  // the last frame's error (a shader that does not compile): shown, not fatal
   std::string edit_error_;    // why the last edit was refused: shown, not fatal

@@ -378,6 +378,16 @@ TEST_CASE("automatic phase: the specimen's OPD midpoint sits where the cosine is
   const auto e = test::compare_rgba(img.rgba, ref);
   INFO("max |error| against the reference " << e.max_abs << " (tolerance 1e-4)");
   CHECK(e.max_abs <= 1e-4);
+  // The phase in use, as the scalar a viewer shows: the same rule, reduced to (-3 pi/2, pi/2].
+  REQUIRE(img.scalars.count("phase_rad") == 1);
+  const double u = mid / lambda, phi = std::numbers::pi / 2 - 2 * std::numbers::pi * (u - std::floor(u));
+  INFO("phase_rad " << img.scalars.at("phase_rad") << ", the rule " << phi);
+  CHECK(img.scalars.at("phase_rad") == Approx(phi).margin(1e-5));
+  // A given wavelength: the same rule at that wavelength.
+  auto given = test::render_one(c, "pcvr", R"({"wavelength": 0.37, "phase_rad": "auto", "modulation": 1})");
+  const double ug = given.scalars.at("phase_centre_opd") / 0.37;
+  CHECK(given.scalars.at("phase_rad") == Approx(std::numbers::pi / 2 - 2 * std::numbers::pi * (ug - std::floor(ug))).margin(1e-5));
+  CHECK(given.scalars.count("wavelength") == 0);
   REQUIRE_VALIDATION_CLEAN();
 }
 

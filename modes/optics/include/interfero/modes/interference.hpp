@@ -221,12 +221,12 @@ inline std::array<int, 4> region_pixels(const IfoFrameInfo& f) {
 // handles are this frame's; the sources must outlive the plan call: keep this object in the mode.
 struct InterferencePasses {
   IfoResource color = IFO_RESOURCE_NONE, lambda = IFO_RESOURCE_NONE, field = IFO_RESOURCE_NONE,
-              phase_mid = IFO_RESOURCE_NONE;
-  std::string source_interfere, source_lambda, source_field;
+              phase_mid = IFO_RESOURCE_NONE, phase = IFO_RESOURCE_NONE;
+  std::string source_interfere, source_lambda, source_field, source_phase;
 
   void add(Planner& planner, const IfoFrameInfo& frame, IfoResource value, IfoResource dvr, const InterferenceParams& ip) {
     const auto rect = region_pixels(frame);
-    lambda = field = phase_mid = IFO_RESOURCE_NONE;
+    lambda = field = phase_mid = phase = IFO_RESOURCE_NONE;
     if (ip.multi_wavelength) {
       // The wavelength image: once per frame, cached while the points and the size stay.
       source_field = "#version 450\n#extension GL_GOOGLE_include_directive : require\n#include \"wavelength_field.glsl\"\n";
@@ -271,6 +271,20 @@ struct InterferencePasses {
       const auto outs = planner.add_pass(range.params(range_params).size(1, 1));
       if (want_lambda) lambda = outs[0];
       if (ip.auto_phase) phase_mid = outs[want_lambda ? 1 : 0];
+    }
+    if (ip.auto_phase && !ip.multi_wavelength) {
+      // The phase in use as one value (one wavelength for the whole image): the scalar `phase_rad`.
+      source_phase = "#version 450\n#extension GL_GOOGLE_include_directive : require\n";
+      source_phase += want_lambda ? "#define AUTO_LAMBDA 1\n#define B_OUT 2\n" : "#define B_OUT 1\n";
+      source_phase += "#include \"auto_phase.glsl\"\n";
+      Pass phase_pass("auto_phase", source_phase.c_str(), "auto_phase.glsl");
+      phase_pass.input(phase_mid);
+      if (want_lambda) phase_pass.input(lambda);
+      const double given = ip.wavelength.value_or(0.0);
+      struct {
+        float lambda[4];
+      } phase_params = {{float(given), float(given - double(float(given))), 0.0f, 0.0f}};
+      phase = planner.add_pass(phase_pass.output("phase", IFO_FORMAT_R32F).params(phase_params).size(1, 1))[0];
     }
     std::vector<IfoResource> inputs = {value};
     std::string defines;
@@ -319,8 +333,9 @@ struct InterferencePasses {
 
   // The interference image as the mode's output: display range [0, 1 + mu]; the value (OPD or dOPD) as
   // the EXR channel `value_name` in `unit`, the wavelength field as `wavelength` in the
-  // multi-wavelength variants, the automatic wavelength as the scalar `wavelength`, and the automatic
-  // phase's OPD midpoint (length units) as the scalar `phase_centre_opd`.
+  // multi-wavelength variants, the automatic wavelength as the scalar `wavelength`, the automatic
+  // phase's OPD midpoint (length units) as the scalar `phase_centre_opd`, and, with one wavelength
+  // for the image, the automatic phase itself (rad) as the scalar `phase_rad`.
   void set_output(Planner& planner, const InterferenceParams& ip, IfoResource value, const char* value_name,
                   const std::string& unit) const {
     // The image's range: mu I + (1 - mu) I_dvr with I in [0, 2] reaches 1 + mu, so mu -> 0 shows
@@ -331,6 +346,7 @@ struct InterferencePasses {
     if (ip.multi_wavelength) out.extra(field, "wavelength", unit);
     if (!ip.wavelength && !ip.white()) out.scalar(lambda, "wavelength");
     if (ip.auto_phase) out.scalar(phase_mid, "phase_centre_opd");
+    if (phase != IFO_RESOURCE_NONE) out.scalar(phase, "phase_rad");
     planner.set_output(out);
   }
 };
