@@ -890,3 +890,23 @@ TEST_CASE("viewer: new lenses go where no lens is, say their mode, and a slider'
   CHECK(last_frame.find("reduced") == std::string::npos);
   CHECK(io::read_png(dir / "after_drag.png").take().width == shot.width);
 }
+
+TEST_CASE("viewer: closing while a volume loads cancels the load and ends the viewer at once", "[viewer][input]") {
+  const fs::path dir = test::scratch_dir("viewer_close_loading");
+  const fs::path out = dir.string() + ".out";
+  const std::string cmd = (test::source_dir() / "tests/viewer_close_loading.sh").string() + " " + INTERFERO_BIN + " " +
+                          dir.string() + " >" + out.string() + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  const std::string printed = slurp(out), log = slurp(dir / "log");
+  INFO(printed << log);
+  REQUIRE((WIFEXITED(status) && WEXITSTATUS(status) == 0));
+  int code = -1;
+  double secs = 1e9;
+  REQUIRE(std::sscanf(printed.c_str() + printed.find("exit "), "exit %d after %lf s", &code, &secs) == 2);
+  // The read stops at its next 16 MiB piece (600 ms here); read to the end, it takes about 2 s, and
+  // the key was once ignored until the load and the upload had finished.
+  CHECK(code == 0);
+  CHECK(secs < 1.5);
+  CHECK_THAT(log, Catch::Contains("the load was cancelled"));
+  fs::remove(dir / "big.nrrd");
+}

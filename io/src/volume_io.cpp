@@ -17,6 +17,9 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <thread>
 #include <cctype>
 #include <cstring>
 #include <fstream>
@@ -63,8 +66,15 @@ Result<ByteBuffer> inflate_bounded(std::span<const std::byte> in, uint64_t limit
 
 uint64_t read_counted(std::istream& in, std::byte* dst, uint64_t n, ReadProgress* progress) {
   constexpr uint64_t kPiece = uint64_t(16) << 20;
+  // (tests of a cancelled load: a read slow enough to be cancelled in its middle)
+  static const int delay_ms = [] {
+    const char* e = std::getenv("INTERFERO_TEST_READ_PIECE_DELAY_MS");
+    return e ? std::clamp(std::atoi(e), 0, 10000) : 0;
+  }();
   uint64_t got = 0;
   while (got < n) {
+    if (progress && progress->cancelled) break;
+    if (delay_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
     const uint64_t want = std::min(kPiece, n - got);
     in.read(reinterpret_cast<char*>(dst + got), std::streamsize(want));
     const uint64_t r = uint64_t(in.gcount());
@@ -86,7 +96,9 @@ Result<ByteBuffer> read_all(const fs::path& file, ReadProgress* progress, bool c
   ByteBuffer bytes(static_cast<size_t>(size));
   f.seekg(0);
   if (progress && !counted) progress->total += uint64_t(size);
-  if (read_counted(f, bytes.data(), uint64_t(size), progress) != uint64_t(size))
+  const uint64_t got = read_counted(f, bytes.data(), uint64_t(size), progress);
+  if (progress && progress->cancelled) return input_error(fmt::format("{}: the read was cancelled", file.string()));
+  if (got != uint64_t(size))
     return input_error(fmt::format("{}: read failed", file.string()));
   return bytes;
 }

@@ -58,6 +58,8 @@ class Viewer final : public ScriptHost {
     if (loaded_) input_.scroll(dy, panel_.covers(input_.x(), int(extent_.width)));
   }
   void on_key(int key, int action, int mods);
+  // The window was closed, or Esc pressed while loading.
+  bool closing() const { return glfwWindowShouldClose(window_) || quit_; }
 
   // ScriptHost
   Result<double> frame() override;
@@ -182,6 +184,17 @@ Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
   int frames = 0;
   do {
     glfwPollEvents();
+    if (closing()) {
+      // Closed (or Esc) while loading: the read stops at its next piece, and the viewer ends.
+      progress.cancelled = true;
+      IFO_TRY_STATUS(show_progress(fmt::format("Cancelling the load of {}", what), -1.0f));
+      const auto t_cancel = Clock::now();
+      (void)worker.get();
+      spdlog::info("closed while loading {}: the load was cancelled ({:.2f} s after the close, {:.1f} of {:.1f} MB read)",
+                   what, std::chrono::duration<double>(Clock::now() - t_cancel).count(), double(progress.done) / 1e6,
+                   double(progress.total) / 1e6);
+      return Ok{};
+    }
     const uint64_t done = progress.done, total = progress.total;
     const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
     const std::string text =
@@ -191,6 +204,7 @@ Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
     ++frames;
   } while (worker.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready);
   IFO_TRY(session, worker.get());
+  if (closing()) return Ok{};  // (closed as the read ended: nothing is uploaded)
   const double read_s = std::chrono::duration<double>(Clock::now() - t0).count();
   Session& s = model_.session_for_loading();
   vkDeviceWaitIdle(s.ctx->device());  // (a scene loaded in the viewer replaces a session whose work is done)
@@ -223,6 +237,7 @@ void Viewer::load_level(int level, std::future<Result<Session>>& into, io::ReadP
   finer.level = level;
   progress.done = 0;
   progress.total = 0;
+  progress.cancelled = false;
   into = std::async(std::launch::async, [finer, &progress] {
     const auto t0 = Clock::now();
     auto loaded = load_session(finer, &progress);
@@ -323,7 +338,11 @@ void Viewer::on_mouse_button(int button, int action, int mods) {
 }
 
 void Viewer::on_key(int key, int action, int mods) {
-  if (!loaded_ || action != GLFW_PRESS) return;
+  if (action != GLFW_PRESS) return;
+  if (!loaded_) {
+    if (key == GLFW_KEY_ESCAPE) quit_ = true;  // (Esc while loading: as closing the window)
+    return;
+  }
   // (Tab moves between fields while one is edited, and a letter is the field's)
   const bool typing = ImGui::GetIO().WantTextInput;
   if (key == GLFW_KEY_F12) keys_.push_back(Key::Screenshot);
@@ -547,6 +566,9 @@ Status Viewer::run() {
       glfwWaitEventsTimeout(0.1);  // nothing to do: sleep until input (or the full resolution)
   }
   IFO_TRY_STATUS(record(""));  // (a recording under way is finished)
+  // Levels still loading behind the preview are not waited for to the end.
+  full_progress_.cancelled = true;
+  finer_progress_.cancelled = true;
   return check_validation(model_.session());
 }
 

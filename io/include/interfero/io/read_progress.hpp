@@ -12,6 +12,9 @@ namespace interfero::io {
 struct ReadProgress {
   std::atomic<uint64_t> done{0};   // bytes read so far
   std::atomic<uint64_t> total{0};  // bytes this open reads (grows as it finds files to read)
+  // Set by the one who asked for the read (a viewer closed while loading): the read stops at its
+  // next piece and the open fails with "cancelled".
+  std::atomic<bool> cancelled{false};
 };
 
 // Reads `n` bytes into `dst` in 16 MiB pieces, counting each in `progress` (may be null). Returns
