@@ -135,6 +135,25 @@ TEST_CASE("MRC: bad files are one clear error", "[mrc]") {
   CHECK_FALSE(io::read_mrc(std::vector<std::byte>(100), "tiny.mrc").ok());
 }
 
+TEST_CASE("MRC: a file cut in its header says it is truncated, and a short permuted map gives info's dimensions", "[mrc]") {
+  const fs::path dir = test::scratch_dir("mrc_truncated");
+  MrcBuilder b;
+  b.header(4, 3, 2, 2, {3, 1, 2});
+  {
+    // 600 bytes of a 1024-byte header (once: "not a volume format Interfero reads").
+    std::ofstream(dir / "cut.mrc", std::ios::binary).write(reinterpret_cast<const char*>(b.bytes.data()), 600);
+    auto cut = io::open_volume(dir / "cut.mrc");
+    REQUIRE_FALSE(cut.ok());
+    CHECK_THAT(cut.error().message, Catch::Contains("truncated: 600 bytes, shorter than the 1024-byte MRC header"));
+  }
+  // Columns along z, rows along x, sections along y: 3 x 2 x 4 voxels (x y z), as `info` and the
+  // reader's volume give them (once, the file's 4x3x2).
+  b.push(1.0f);
+  auto t = io::read_mrc(b.bytes, "short.mrc");
+  REQUIRE_FALSE(t.ok());
+  CHECK_THAT(t.error().message, Catch::Contains("where 3 x 2 x 4 voxels (x y z; the file's columns, rows, sections: 4 x 3 x 2)"));
+}
+
 TEST_CASE("open_volume picks MRC, gzip-compressed MRC and raw+sidecar by content", "[mrc][raw]") {
   auto dir = test::scratch_dir("readers");
   MrcBuilder b;

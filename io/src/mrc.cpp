@@ -41,7 +41,9 @@ double half_to_double(uint16_t h) {
 }  // namespace
 
 bool looks_like_mrc(std::span<const std::byte> bytes) {
-  return bytes.size() >= 1024 && std::memcmp(bytes.data() + 208, "MAP", 3) == 0;
+  // (a file cut inside its header is an MRC file too, so that the reader says it is truncated:
+  // "MAP" at 208 is all the sniff reads)
+  return bytes.size() >= 211 && std::memcmp(bytes.data() + 208, "MAP", 3) == 0;
 }
 
 namespace {
@@ -49,7 +51,7 @@ Result<scene::Volume> decode_mrc(std::span<const std::byte> bytes, const std::st
                                  const std::shared_ptr<const MappedFile>& mapping, const MrcCache* cache,
                                  uint64_t gather_bytes) {
   if (bytes.size() < 1024)
-    return input_error(fmt::format("{}: {} bytes, shorter than the 1024-byte MRC header", name, bytes.size()));
+    return input_error(fmt::format("{}: truncated: {} bytes, shorter than the 1024-byte MRC header", name, bytes.size()));
   Reader r{bytes};
   // MACHST: 0x44 0x44 (or 0x44 0x41) little endian, 0x11 0x11 big endian. Files without it are
   // judged by whether MODE and the dimensions make sense either way.
@@ -103,11 +105,19 @@ Result<scene::Volume> decode_mrc(std::span<const std::byte> bytes, const std::st
   const uint64_t count = uint64_t(n[0]) * uint64_t(n[1]) * uint64_t(n[2]);
   const uint64_t offset = 1024 + uint64_t(info.extended_header_bytes);
   const uint64_t need = count * uint64_t(voxel_bytes);
-  if (bytes.size() - offset < need)
-    return input_error(fmt::format("{}: truncated: {} data bytes where {}x{}x{} mode {} needs {}", name,
-                                   bytes.size() - offset, n[0], n[1], n[2], info.mode, need));
-
   // File axis k (0 = columns, 1 = rows, 2 = sections) is volume axis order[k] - 1.
+  if (bytes.size() - offset < need) {
+    // (the dimensions as `info` gives them, x y z; the file's own order beside them when it differs)
+    int64_t d[3];
+    for (int k = 0; k < 3; ++k) d[order[k] - 1] = n[k];
+    const bool permuted = order != std::array<int, 3>{1, 2, 3};
+    return input_error(fmt::format("{}: truncated: {} data bytes where {} x {} x {} voxels{} of mode {} need {}", name,
+                                   bytes.size() - offset, d[0], d[1], d[2],
+                                   permuted ? fmt::format(" (x y z; the file's columns, rows, sections: {} x {} x {})",
+                                                          n[0], n[1], n[2])
+                                            : std::string(),
+                                   info.mode, need));
+  }
   scene::Volume v;
   for (int k = 0; k < 3; ++k) v.dims[order[k] - 1] = n[k];
   // Spacing: the cell edge over the grid sampling, along each volume axis (angstrom). CELLA 0 0 0
