@@ -252,6 +252,78 @@ TEST_CASE("the device's lens compositor equals composite_lenses, and reads back 
   REQUIRE_VALIDATION_CLEAN();
 }
 
+TEST_CASE("the device's automatic display ranges are the luminance percentiles of each image over its region", "[lens][gpu]") {
+  auto c = test::make_case(scene::make_phantom("cell", 40).take(), 96, 72);
+  auto r = render::Renderer::create(test::gpu_context()).take();
+  REQUIRE(r->set_volume(c.volume, c.stats).ok());
+  r->set_index_map(c.index_map);
+  REQUIRE(r->add_mode(*test::test_registry().load("pcvr").value(), R"({"wavelength": 0.8, "modulation": 0.7})").ok());
+  REQUIRE(r->add_mode(*test::test_registry().load("dvr").value(), "{}", render::circle_region(0.45, 0.5, 0.3, 0.05, 96, 72)).ok());
+  REQUIRE(r->add_mode(*test::test_registry().load("dicvr").value(), R"({"wavelength": 0.3})",
+                      render::rect_region(0.6, 0.1, 0.35, 0.4, 0.0)).ok());
+  // (a lens of no size: nothing to take percentiles of, so its mode's own range)
+  REQUIRE(r->add_mode(*test::test_registry().load("pcvr").value(), "{}", render::circle_region(0.2, 0.2, 0.0, 0.0, 96, 72)).ok());
+  render::FrameOutputs out;
+  out.composite = true;
+  out.read_composite = true;
+  out.auto_display_range = std::array<float, 2>{0.1f, 99.9f};
+  auto frame = r->render(c.frame, out).take();
+  REQUIRE(frame.display_ranges.size() == 4);
+  // The CPU rule over the same samples: every second pixel each way of the region's box, a pixel
+  // counted when its centre is inside the circle or the rectangle; the element at floor(p n).
+  for (size_t k = 0; k < 3; ++k) {
+    const auto& img = frame.images[k];
+    const IfoRegion g = img.region;
+    int x0 = 0, y0 = 0, x1 = 96, y1 = 72;
+    if (g.kind != IFO_REGION_FULL) {
+      x0 = std::clamp(int(std::floor(g.x0 * 96)), 0, 96), y0 = std::clamp(int(std::floor(g.y0 * 72)), 0, 72);
+      x1 = std::clamp(int(std::ceil(g.x1 * 96)), 0, 96), y1 = std::clamp(int(std::ceil(g.y1 * 72)), 0, 72);
+    }
+    std::vector<float> lum;
+    for (int y = y0; y < y1; y += 2)
+      for (int x = x0; x < x1; x += 2) {
+        const double cx = x + 0.5, cy = y + 0.5;
+        if (g.kind == IFO_REGION_CIRCLE &&
+            std::hypot(cx - 0.5 * (g.x0 + g.x1) * 96, cy - 0.5 * (g.y0 + g.y1) * 72) > 0.5 * (g.y1 - g.y0) * 72)
+          continue;
+        if (g.kind == IFO_REGION_RECT && (cx < g.x0 * 96 || cx > g.x1 * 96 || cy < g.y0 * 72 || cy > g.y1 * 72)) continue;
+        const float* q = &img.rgba[4 * (size_t(y) * 96 + size_t(x))];
+        lum.push_back(0.2126f * q[0] + 0.7152f * q[1] + 0.0722f * q[2]);
+      }
+    REQUIRE(lum.size() > 50);
+    std::sort(lum.begin(), lum.end());
+    const auto at = [&](float p) { return lum[std::min(lum.size() - 1, size_t(uint32_t(p * float(lum.size()))))]; };
+    const float lo = at(0.1f / 100.0f), hi = at(99.9f / 100.0f);
+    const double tol = 2.0 * (lum.back() - lum.front()) / (1024.0 * 1024.0) + 1e-6;
+    INFO("image " << k << ": device " << frame.display_ranges[k][0] << ".." << frame.display_ranges[k][1] << ", CPU " << lo
+                  << ".." << hi << " (tolerance " << tol << ")");
+    CHECK(std::abs(frame.display_ranges[k][0] - lo) <= tol);
+    CHECK(std::abs(frame.display_ranges[k][1] - hi) <= tol);
+    CHECK(hi > lo);
+  }
+  CHECK(frame.display_ranges[3][0] == frame.images[3].display_lo);
+  CHECK(frame.display_ranges[3][1] == frame.images[3].display_hi);
+  // The composite is composite_lenses with those ranges.
+  auto ranged = frame.images;
+  for (size_t i = 0; i < ranged.size(); ++i) {
+    ranged[i].display_lo = frame.display_ranges[i][0];
+    ranged[i].display_hi = frame.display_ranges[i][1];
+  }
+  const auto ref = render::composite_lenses(ranged[0], {&ranged[1], &ranged[2], &ranged[3]});
+  double d = 0;
+  for (size_t i = 0; i < ref.size(); ++i) d = std::max(d, double(std::abs(frame.composite[i] - ref[i])));
+  INFO("max |device - reference| " << d);
+  CHECK(d < 2e-5);
+  // And it differs from the modes' own ranges' composite (the contrast was stretched).
+  out.auto_display_range.reset();
+  const auto plain = r->render(c.frame, out).take();
+  CHECK(plain.display_ranges.empty());
+  double moved = 0;
+  for (size_t i = 0; i < ref.size(); ++i) moved = std::max(moved, double(std::abs(frame.composite[i] - plain.composite[i])));
+  CHECK(moved > 0.05);
+  REQUIRE_VALIDATION_CLEAN();
+}
+
 TEST_CASE("multi-wavelength: the wavelength image equals the CPU evaluation of the weights", "[mw][gpu]") {
   auto c = test::make_case(scene::make_phantom("blobs", 24).take(), 64, 48);
   auto img = test::render_one(c, "pcvr-mw", R"({"wavelength_points": [[0.1, 0.2, 2.0], [0.8, 0.9, 9.0], [0.5, 0.1, 4.0]]})");

@@ -745,9 +745,9 @@ TEST_CASE("viewer: a saved scene, loaded, gives the same pixels: the mode, the t
   {
     std::ofstream s(dir / "s.txt");
     s << "mode pcvr\norbit 30 10\n" << shot("turned.png") << "index-scale 1\n" << shot("edited.png")
-      << "lens add dvr 0.3 0.5 0.12\ntf-opacity 4 0.2\nslab 0 40\n" << shot("saved.png")
+      << "lens add dvr 0.3 0.5 0.12\ntf-opacity 4 0.2\nslab 0 40\ncontrast 0.4 1.3\n" << shot("saved.png")
       << "save " << (dir / "saved.json").string() << "\n"
-      << "mode dvr\norbit -50 5\nindex-scale 2\nlens remove 0\nslab off\n" << shot("changed.png")
+      << "mode dvr\norbit -50 5\nindex-scale 2\nlens remove 0\nslab off\ncontrast auto\n" << shot("changed.png")
       << "load " << (dir / "saved.json").string() << "\n" << shot("loaded.png") << "quit\n";
   }
   const int code = run_viewer("--script " + (dir / "s.txt").string(), dir);
@@ -909,4 +909,51 @@ TEST_CASE("viewer: closing while a volume loads cancels the load and ends the vi
   CHECK(secs < 1.5);
   CHECK_THAT(log, Catch::Contains("the load was cancelled"));
   fs::remove(dir / "big.nrrd");
+}
+
+TEST_CASE("viewer: the contrast on screen is the PNG auto-contrast's rule by default, and the screenshot is what the window shows", "[viewer]") {
+  const fs::path dir = test::scratch_dir("viewer_contrast");
+  {
+    std::ofstream s(dir / "s.txt");
+    s << "panel off\nmode pcvr\nwait 2\ngrab " << (dir / "auto_window.png").string() << "\nwait 1\nscreenshot "
+      << (dir / "auto.png").string() << "\ncontrast mode\nwait 1\nscreenshot " << (dir / "mode.png").string()
+      << "\ncontrast 0.9 1.1\nwait 1\nscreenshot " << (dir / "window.png").string() << "\nsave "
+      << (dir / "s.json").string() << "\nquit\n";
+  }
+  REQUIRE(run_viewer("--script " + (dir / "s.txt").string(), dir) == 0);
+  const auto png = [&](const char* n) { return io::read_png(dir / n).take(); };
+  // The linear luminance's P0.1 and P99.9 over the image (the PNG's bytes are sRGB-encoded).
+  const auto spread = [](const io::PngImage& im) {
+    const auto lin = [](uint8_t b) {
+      const double c = b / 255.0;
+      return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
+    };
+    std::vector<double> l;
+    for (size_t i = 0; i < im.rgba.size(); i += 4)
+      l.push_back(0.2126 * lin(im.rgba[i]) + 0.7152 * lin(im.rgba[i + 1]) + 0.0722 * lin(im.rgba[i + 2]));
+    std::sort(l.begin(), l.end());
+    return std::array<double, 2>{l[size_t(0.001 * double(l.size()))], l[size_t(0.999 * double(l.size()))]};
+  };
+  const auto a = spread(png("auto.png")), m = spread(png("mode.png"));
+  INFO("luminance P0.1..P99.9: automatic " << a[0] << ".." << a[1] << ", the mode's range " << m[0] << ".." << m[1]);
+  // Stretched to about the display's whole range (each channel is mapped by the luminance's range
+  // and clipped, so the result's luminance percentiles sit near 0 and 1, not on them: measured 0.035
+  // and 0.94), where the mode's own [0, 1 + mu] range left PCVR a washed-out grey (0.25 to 0.63).
+  CHECK(a[0] <= 0.06);
+  CHECK(a[1] >= 0.9);
+  CHECK(m[1] - m[0] < 0.8 * (a[1] - a[0]));
+  // The window, grabbed, is the screenshot (above the notices).
+  const auto w = png("auto_window.png"), shot = png("auto.png");
+  REQUIRE(w.width == shot.width);
+  double d = 0;
+  size_t n = 0;
+  for (int y = 0; y < w.height - 160; ++y)
+    for (int x = 0; x < w.width; ++x, ++n)
+      for (int c = 0; c < 3; ++c) d += std::abs(int(w.rgba[4 * (size_t(y) * size_t(w.width) + size_t(x)) + size_t(c)]) -
+                                               int(shot.rgba[4 * (size_t(y) * size_t(w.width) + size_t(x)) + size_t(c)]));
+  INFO("window against screenshot: mean |diff| " << d / double(3 * n));
+  CHECK(d / double(3 * n) < 0.1);
+  CHECK(png("window.png").rgba != png("mode.png").rgba);
+  const auto j = nlohmann::json::parse(slurp(dir / "s.json"));
+  CHECK(j["display"]["contrast"] == nlohmann::json::array({0.9, 1.1}));
 }

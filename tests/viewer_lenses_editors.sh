@@ -10,6 +10,7 @@ bin="$(cd "$(dirname "$1")" && pwd)/$(basename "$1")"
 rm -rf "$2"; mkdir -p "$2"; out="$(cd "$2" && pwd)"
 cat >"$out/input.txt" <<SCRIPT
 mode pcvr
+close Camera
 wait 3
 locate add_a_lens $out/add1.txt
 screenshot $out/before.png
@@ -25,7 +26,6 @@ save $out/lenses.json
 screenshot $out/lenses.png
 grab $out/lenses_window.png
 close Mode
-close Camera
 close Lenses
 open Specimen slicer
 slab 0 20

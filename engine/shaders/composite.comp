@@ -8,7 +8,8 @@
 layout(local_size_x = 8, local_size_y = 8) in;
 
 // Compiled in (render/composite_pass.cpp): the lens count and the flags (1 outline, 2 the display
-// image in B, G, R order). The frame's size is the output image's.
+// image in B, G, R order, 4 the display ranges from `ranges`: display_range.comp's, found on the
+// device, instead of Params'). The frame's size is the output image's.
 #ifndef IFO_LENSES
 #error "composite.comp is compiled with IFO_LENSES and IFO_FLAGS"
 #endif
@@ -24,6 +25,9 @@ layout(binding = 7) uniform sampler2D lens6;
 layout(binding = 8) uniform sampler2D lens7;
 layout(binding = 9, rgba32f) uniform writeonly image2D composed;
 layout(binding = 10, rgba8) uniform writeonly image2D display;
+#if (IFO_FLAGS & 4) != 0
+layout(binding = 11) uniform sampler2D ranges;  // texel (k, 0): image k's range (0 the context)
+#endif
 
 const int kMaxLenses = 8;  // render::kMaxCompositeLenses
 const int REGION_FULL = 0, REGION_CIRCLE = 2;
@@ -87,11 +91,20 @@ void main() {
   const ivec2 p = ivec2(gl_GlobalInvocationID.xy);
   if (any(greaterThanEqual(p, imageSize(composed)))) return;
   const vec2 px = vec2(p) + 0.5;
+#if (IFO_FLAGS & 4) != 0
+  vec3 c = normalised(texelFetch(context_image, p, 0).rgb, texelFetch(ranges, ivec2(0, 0), 0).xy);
+#else
   vec3 c = normalised(texelFetch(context_image, p, 0).rgb, P.context_range.xy);
+#endif
   for (int k = 0; k < IFO_LENSES; ++k) {
     const float w = lens_weight(k, px);
     if (w <= 0.0) continue;
-    c = (1.0 - w) * c + w * normalised(lens_texel(k, p).rgb, P.look[k].zw);
+#if (IFO_FLAGS & 4) != 0
+    const vec2 lens_range = texelFetch(ranges, ivec2(k + 1, 0), 0).xy;
+#else
+    const vec2 lens_range = P.look[k].zw;
+#endif
+    c = (1.0 - w) * c + w * normalised(lens_texel(k, p).rgb, lens_range);
   }
   if ((IFO_FLAGS & 1) != 0)
     for (int k = 0; k < IFO_LENSES; ++k) {

@@ -223,6 +223,39 @@ void Panel::scene_file() {
   if (!scene_io_message_.empty()) ImGui::TextWrapped("%s", scene_io_message_.c_str());
 }
 
+// The contrast on screen (and in screenshots): automatic, the mode's own range, or a window.
+void Panel::edit_contrast() {
+  using C = scene::Scene::Contrast;
+  const C now = m_.scene().display_contrast;
+  const auto& shown = m_.shown_ranges();
+  const std::array<float, 2> in_use = shown.empty() ? std::array<float, 2>{0, 1} : shown[0];
+  ImGui::TextUnformatted("contrast");
+  C want = now;
+  if (ImGui::RadioButton("auto", now == C::Auto)) want = C::Auto;
+  ImGui::SameLine();
+  if (ImGui::RadioButton("mode's range", now == C::Mode)) want = C::Mode;
+  ImGui::SameLine();
+  if (ImGui::RadioButton("window", now == C::Window)) want = C::Window;
+  std::array<double, 2> window = m_.scene().display_window;
+  if (want != now && want == C::Window) window = {in_use[0], in_use[1]};  // (from what is shown)
+  if (now == C::Window && want == C::Window) {
+    float lo = float(window[0]), hi = float(window[1]);
+    const float speed = std::max(1e-6f, (hi - lo) / 200.0f);
+    ImGui::SetNextItemWidth(-FLT_MIN);
+    if (ImGui::DragFloatRange2("##window", &lo, &hi, speed, 0.0f, 0.0f, "%.4g", "%.4g") && hi > lo) window = {lo, hi};
+  } else {
+    ImGui::TextDisabled(now == C::Auto ? "  P0.1..P99.9 of the luminance: %.4g .. %.4g" : "  %.4g .. %.4g", in_use[0],
+                        in_use[1]);
+  }
+  if (want != now || window != m_.scene().display_window)
+    (void)m_.edit(
+        [&](scene::Scene& sc) {
+          sc.display_contrast = want;
+          sc.display_window = window;
+        },
+        Edit::View);
+}
+
 void Panel::edit_camera() {
   scene::CameraSpec c = m_.scene().camera;
   bool changed = ImGui::Checkbox("orthographic", &c.orthographic);
@@ -342,6 +375,7 @@ void Panel::draw(int window_width, int window_height) {
           (void)m_.edit([&](scene::Scene& sc) { *m_.context_params_in(sc) = p; }, Edit::Modes);
         if (m_.wavelength_points()) edit_wavelength_points();
       }
+      edit_contrast();
     }
     if (section("Scene file")) scene_file();
     if (section("Transfer function (DVR)")) edit_transfer_function();

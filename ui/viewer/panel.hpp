@@ -62,6 +62,7 @@ class Panel {
   void edit_wavelength_points();
   void draw_wavelength_markers();
   void draw_lens_labels();
+  void edit_contrast();
   void edit_camera();
   void edit_lenses();
   void edit_slicer();

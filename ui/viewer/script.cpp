@@ -360,6 +360,22 @@ Status Script::run(const std::string& line) {
     fs::copy_file(from, to, fs::copy_options::overwrite_existing, ec);
     if (ec) return input_error(fmt::format("{}: cannot copy {} to {} ({})", file_, from, to, ec.message()));
     if (fs::last_write_time(to, ec) <= before) fs::last_write_time(to, before + std::chrono::seconds(1), ec);
+  } else if (cmd == "contrast") {
+    // auto | mode | LO HI (the context's window), as the panel sets it.
+    std::string a;
+    if (!(in >> a)) return bad();
+    if (a == "auto" || a == "mode") {
+      const auto c = a == "auto" ? scene::Scene::Contrast::Auto : scene::Scene::Contrast::Mode;
+      IFO_TRY_STATUS(view([&](scene::Scene& sc) { sc.display_contrast = c; }));
+    } else {
+      double hi = 0;
+      const double lo = std::strtod(a.c_str(), nullptr);
+      if (!(in >> hi) || !(hi > lo)) return bad();
+      IFO_TRY_STATUS(view([&](scene::Scene& sc) {
+        sc.display_contrast = scene::Scene::Contrast::Window;
+        sc.display_window = {lo, hi};
+      }));
+    }
   } else if (cmd == "wait-file") {
     // Until FILE exists (at most 60 s): a test's driver says so when its clicks are done.
     std::string f;

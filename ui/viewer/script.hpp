@@ -9,7 +9,7 @@
 //   slab-plane 0|1 POS | orbit DAZ DEL | view +x | ortho on|off | zoom FACTOR | pan DX DY (image
 //   heights) | set KEY VALUE (a context-mode parameter; a failure stops the script) | edit KEY VALUE
 //   (the same as the panel makes it: a refusal is shown and undone) | drag DX DY |
-//   tf-opacity I A | index-scale F | wl-point U V | wl-set I LAMBDA | load FILE | resize W H |
+//   tf-opacity I A | index-scale F | contrast auto|mode|LO HI | wl-point U V | wl-set I LAMBDA | load FILE | resize W H |
 //   dock left|right | panel on|off | open SECTION | close SECTION | grab FILE (the window as shown) |
 //   screenshot FILE | save FILE | measure-drag N | measure-frame N | measure-lambda |
 //   record FILE.mp4 [window] (what is shown, timed, until) | record stop |

@@ -318,7 +318,24 @@ Status ViewerModel::compose(bool force) {
   out.composite = true;
   out.context = 0;  // (the context mode is added first, rebuild)
   out.display_bgra = display_bgra_;
+  // The contrast (the scene's "display"): the percentiles found on the device from the frame, the
+  // modes' own ranges, or the user's window over the context (the lenses keep their modes').
+  const size_t n_images = 1 + s_.scene.lenses.size();
+  const auto contrast = s_.scene.display_contrast;
+  if (contrast == scene::Scene::Contrast::Auto) out.auto_display_range = std::array<float, 2>{0.1f, 99.9f};
+  if (contrast == scene::Scene::Contrast::Window && mode_ranges_.size() == n_images) {
+    out.display_ranges = mode_ranges_;
+    out.display_ranges[0] = {float(s_.scene.display_window[0]), float(s_.scene.display_window[1])};
+  }
   auto frame = s_.renderer->render(s_.frame, out);
+  if (frame && contrast == scene::Scene::Contrast::Window && out.display_ranges.empty()) {
+    // (the lenses' own ranges were not known yet: once more with them, only the compositor runs)
+    mode_ranges_.clear();
+    for (const auto& img : frame->images) mode_ranges_.push_back({img.display_lo, img.display_hi});
+    out.display_ranges = mode_ranges_;
+    out.display_ranges[0] = {float(s_.scene.display_window[0]), float(s_.scene.display_window[1])};
+    frame = s_.renderer->render(s_.frame, out);
+  }
   if (!frame) {
     // With hot reload, an edit that does not compile keeps the last good image and says why.
     if (shader_dir_.empty() || !have_frame_) return frame.error();
@@ -329,7 +346,14 @@ Status ViewerModel::compose(bool force) {
   }
   render_error_.clear();
   scalars_.clear();
-  for (const auto& img : frame->images) scalars_.push_back(img.scalars);
+  mode_ranges_.clear();
+  for (const auto& img : frame->images) {
+    scalars_.push_back(img.scalars);
+    mode_ranges_.push_back({img.display_lo, img.display_hi});
+  }
+  shown_ranges_ = contrast == scene::Scene::Contrast::Auto     ? frame->display_ranges
+                  : contrast == scene::Scene::Contrast::Window ? out.display_ranges
+                                                               : mode_ranges_;
   render_ms_ = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   spdlog::debug("frame {}x{}{} in {:.1f} ms", w, h, low ? " (reduced: a drag)" : "", render_ms_);
   render_w_ = w;
@@ -348,8 +372,15 @@ Status ViewerModel::screenshot(const fs::path& png) {
   }
   // The same files as `render`'s composite: the lenses over the context mode, PNG and EXR. The
   // frame is on the device: rendering it again with its images read back runs no pass.
-  IFO_TRY(frame, s_.renderer->render(s_.frame));
+  IFO_TRY(rendered, s_.renderer->render(s_.frame));
+  std::vector<render::ModeImage> frame = std::move(rendered);
   for (const auto& img : frame) warn_if_phase_lost(img);
+  // (with the ranges the window shows them with: the PNG is what the window shows)
+  if (shown_ranges_.size() == frame.size())
+    for (size_t i = 0; i < frame.size(); ++i) {
+      frame[i].display_lo = shown_ranges_[i][0];
+      frame[i].display_hi = shown_ranges_[i][1];
+    }
   fs::path exr = png;
   exr.replace_extension(".exr");
   IFO_TRY_STATUS(write_composite(s_, frame, png.has_parent_path() ? png.parent_path() : fs::path("."),

@@ -107,6 +107,9 @@ class ViewerModel {
   const std::vector<uint64_t>& histogram() const { return histogram_; }
   // The last frame's scalars, per mode in the order the renderer holds them (0 the context mode,
   // then each lens): a scalar named like an automatic parameter is the value in use.
+  // The display range each image was last shown with (0 the context, then each lens): what the
+  // window shows and a screenshot writes.
+  const std::vector<std::array<float, 2>>& shown_ranges() const { return shown_ranges_; }
   const std::map<std::string, double>* scalars_of(size_t mode) const {
     return mode < scalars_.size() ? &scalars_[mode] : nullptr;
   }
@@ -134,7 +137,8 @@ class ViewerModel {
   int window_w_ = 16, window_h_ = 16;  // the image area's size
   int image_x0_ = 0, image_y0_ = 0;
   std::vector<uint64_t> histogram_;
-  std::vector<std::map<std::string, double>> scalars_;  // of the normalised data value, behind both editors' curves
+  std::vector<std::map<std::string, double>> scalars_;
+  std::vector<std::array<float, 2>> shown_ranges_, mode_ranges_;  // of the normalised data value, behind both editors' curves
   bool have_frame_ = false;
   bool display_bgra_ = false;
   int render_w_ = 0, render_h_ = 0;

@@ -891,6 +891,8 @@ Result<Frame> Renderer::render(const FrameSettings& s, const FrameOutputs& out) 
     sinks.push_back(Impl::kCompositeDisplay);
     sinks.push_back(Impl::kCompositeImage);
     if (out.read_composite) read.push_back(Impl::kCompositeImage);
+    // (a few bytes: the viewer shows the ranges in use)
+    if (out.auto_display_range) read.push_back(Impl::kDisplayRanges);
   }
   for (auto* v : {&read, &sinks}) {
     std::sort(v->begin(), v->end());
@@ -909,6 +911,13 @@ Result<Frame> Renderer::render(const FrameSettings& s, const FrameOutputs& out) 
     const size_t n = size_t(4) * size_t(s.width) * size_t(s.height);
     frame.composite.resize(n);
     std::memcpy(frame.composite.data(), I.readback.find(Impl::kCompositeImage)->mapped(), n * sizeof(float));
+  }
+  if (out.composite && out.auto_display_range) {
+    const gpu::Image* ranges = I.images.find(Impl::kDisplayRanges);
+    IFO_CHECK(ranges, "the display ranges were not made");
+    frame.display_ranges.resize(ranges->desc().width);
+    std::memcpy(frame.display_ranges.data(), I.readback.find(Impl::kDisplayRanges)->mapped(),
+                frame.display_ranges.size() * sizeof(std::array<float, 2>));
   }
   return frame;
 }

@@ -218,8 +218,16 @@ struct Renderer::Impl {
   static constexpr const char* kCompositePass = "ifo.composite";
   static constexpr const char* kCompositeImage = "ifo.composite.linear";
   static constexpr const char* kCompositeDisplay = "ifo.composite.display";
+  // The automatic display ranges (FrameOutputs::auto_display_range): one RG32F texel an image.
+  static constexpr const char* kDisplayRangesPass = "ifo.display_ranges";
+  static constexpr const char* kDisplayRanges = "ifo.display_ranges.values";
+  Status add_display_ranges(graph::FrameGraph& graph_, const std::vector<std::string>& shown,
+                            const std::vector<IfoRegion>& regions, const std::vector<std::array<float, 2>>& own,
+                            std::array<float, 2> percentiles);
   std::map<uint64_t, CachedPipeline> composite_pipelines;  // by lens count and flags
   gpu::Buffer composite_params;  // the compositor's parameters (composite_pass.cpp says why not uniforms)
+  std::map<uint64_t, CachedPipeline> display_range_pipelines;  // one (keyed 0)
+  gpu::Buffer display_range_params;
   bool composited = false;  // the last frame ran the compositor (composite_display)
   // Runs the stale passes that reach `sinks`, then copies `read` (a subset) to read-back buffers.
   // A device refusal part-way (memory, a lost device) is the frame's error; nothing is submitted.

@@ -285,6 +285,25 @@ Result<Scene> parse_scene(const std::string& text, const std::filesystem::path& 
     IFO_TRY(bg, number_array(r.at("background"), "$.background", 3, 0, 1));
     s.background = {bg[0], bg[1], bg[2]};
   }
+  if (r.has("display")) {
+    IFO_TRY(dr, ObjectReader::of(r.at("display"), "$.display"));
+    if (dr.has("contrast")) {
+      const json& c = dr.at("contrast");
+      if (c.is_string() && c.get<std::string>() == "auto") {
+        s.display_contrast = Scene::Contrast::Auto;
+      } else if (c.is_string() && c.get<std::string>() == "mode") {
+        s.display_contrast = Scene::Contrast::Mode;
+      } else if (c.is_array()) {
+        IFO_TRY(w, number_array(c, "$.display.contrast", 2, -1e30, 1e30));
+        if (!(w[0] < w[1])) return input_error("$.display.contrast: the window's low end must be below its high end");
+        s.display_contrast = Scene::Contrast::Window;
+        s.display_window = {w[0], w[1]};
+      } else {
+        return input_error("$.display.contrast: \"auto\", \"mode\" or a window [lo, hi]");
+      }
+    }
+    IFO_TRY_STATUS(dr.finish());
+  }
   if (r.has("png")) {
     IFO_TRY(pr, ObjectReader::of(r.at("png"), "$.png"));
     if (pr.has("auto_contrast")) {
@@ -377,6 +396,8 @@ nlohmann::ordered_json scene_to_json(const Scene& s) {
   }
   j["background"] = s.background;
   if (s.png_auto_contrast) j["png"] = {{"auto_contrast", *s.png_auto_contrast}};
+  if (s.display_contrast == Scene::Contrast::Mode) j["display"] = {{"contrast", "mode"}};
+  if (s.display_contrast == Scene::Contrast::Window) j["display"] = {{"contrast", s.display_window}};
   j["step_voxels"] = s.step_voxels;
   if (s.size) j["size"] = *s.size;
   nlohmann::ordered_json modes = nlohmann::ordered_json::object();

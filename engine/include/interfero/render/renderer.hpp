@@ -108,6 +108,11 @@ struct FrameOutputs {
   // Per image (in the order added): display ranges that replace the modes' own in the composite
   // (the PNG auto-contrast); empty: the modes' own.
   std::vector<std::array<float, 2>> display_ranges;
+  // The composite's display ranges found on the device instead (engine/shaders/display_range.comp):
+  // percentiles [lo, hi] (%) of each image's luminance over its region, every second pixel each
+  // way; an image flat over its region keeps its mode's range. Frame::display_ranges brings them
+  // back. (The viewer's contrast: the PNG auto-contrast's rule without reading the images back.)
+  std::optional<std::array<float, 2>> auto_display_range;
 };
 inline constexpr size_t kMaxCompositeLenses = 8;
 
@@ -116,6 +121,9 @@ inline constexpr size_t kMaxCompositeLenses = 8;
 struct Frame {
   std::vector<ModeImage> images;
   std::vector<float> composite;
+  // With FrameOutputs::auto_display_range: the range each composited image was shown with, the
+  // context first, then the lenses in order.
+  std::vector<std::array<float, 2>> display_ranges;
 };
 
 struct ResourceStats {

@@ -17,6 +17,9 @@
 //             (data values within +-1e30, so t reaches the device as a finite float; delta_n, f within +-10)
 //   "background": [r, g, b],
 //   "png": {"auto_contrast": [0.1, 99.9]}   (or true: those percentiles; PNGs only, the EXR stays linear)
+//   "display": {"contrast": "auto" | "mode" | [lo, hi]}   (the viewer's screen and screenshots:
+//              "auto", the default, P0.1..P99.9 of each image's luminance, found on the device;
+//              "mode", the modes' own ranges; [lo, hi], the context image's window, within +-1e30)
 //   "step_voxels": 1.0,
 //   "size": [640, 480],              (omit: 640x480, or the volume's cross-section for an axis view)
 //   "modes": {"dvr": {}, ...}        (each mode's own parameters, in order)
@@ -109,6 +112,11 @@ struct Scene {
   // PNG auto-contrast: each image's display range becomes these percentiles (%) of its pixels'
   // luminance; empty: the mode's own range.
   std::optional<std::array<double, 2>> png_auto_contrast;
+  // How the viewer shows the images: the percentiles found on the device (the default), the modes'
+  // own ranges, or a window [lo, hi] for the context image (the lenses keep their modes' ranges).
+  enum class Contrast { Auto, Mode, Window };
+  Contrast display_contrast = Contrast::Auto;
+  std::array<double, 2> display_window{0, 1};
   double step_voxels = 1.0;
   std::optional<std::array<int, 2>> size;
   std::vector<ModeSpec> modes{{"dvr", nlohmann::json::object()}};
