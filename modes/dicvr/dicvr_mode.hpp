@@ -7,7 +7,8 @@
 //   dd = OPD(x) - OPD(x + s) over the OPD image (the method's pixel-difference form, for comparison).
 //
 // Inputs:  the sheared-pair dOPD channel (or OPD) and, for mu < 1, DVR colour over this region.
-// Outputs: RGBA in [0, 2]; EXR channel `dopd` in the volume's length unit; scalar `wavelength`.
+// Outputs: RGBA in [0, 2]; EXR channel `dopd` in the volume's length unit; scalars `wavelength`
+//          (automatic) and `phase_rad` (an automatic phase), as PCVR's.
 // Parameters: shear_voxels (amount, voxels of the smallest spacing, default 1), shear_angle_deg
 //             (counter-clockwise from the image's +x axis as seen on screen, default 45), form
 //             ("sheared-pair" | "pixel-difference"), grid_twin (default true: in an orthographic frame

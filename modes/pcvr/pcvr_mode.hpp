@@ -6,12 +6,15 @@
 //
 // Inputs:  channels OPD and (for mu < 1) DVR colour over this mode's region.
 // Outputs: RGBA in [0, 1 + mu] (the display range); EXR channel `opd` in the volume's length unit;
-//          the wavelength used (chosen by the auto rule or given) as the scalar `wavelength`.
+//          the automatic wavelength as the scalar `wavelength`, and with phase_rad "auto" the phase
+//          in use as the scalar `phase_rad` (a viewer shows both, and starts from them when the
+//          user takes over).
 // Parameters: wavelength (length units, or "auto"), phase_rad, modulation, fringe_filter,
 //             fringe_footprint_px (see interfero/modes/interference.hpp for units, defaults and why).
 // PCVR-MW: wavelength_points [[x, y, lambda], ...] (normalised image coordinates, length units)
 //          instead of wavelength; lambda(x) is interpolated over the screen with the method's weights
-//          and the EXR carries the `wavelength` channel.
+//          and the EXR carries the `wavelength` channel; an automatic phase is one phi for the
+//          image, at the geometric mean of the points' lambda (one phase plate).
 #include <interfero/modes/interference.hpp>
 #include <interfero/modes/scene_channels.hpp>
 

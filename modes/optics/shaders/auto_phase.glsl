@@ -1,6 +1,8 @@
 // The automatic phase in use, as one value (1x1 R32F, rad): phi = pi/2 - 2 pi fract(d_mid / lambda),
 // the rule interfere_pass.glsl applies at every pixel (AUTO_PHASE), for a mode with one wavelength
-// for the whole image. It is the mode's scalar `phase_rad`: what a viewer shows while the phase is
+// for the whole image, or at a multi-wavelength mode's reference wavelength (the geometric mean of
+// its control points'), whose every pixel then takes this one phi (interfere_pass.glsl's
+// PHASE_IMAGE). It is the mode's scalar `phase_rad`: what a viewer shows while the phase is
 // automatic, and where a user who takes it over starts from. Bindings: 0 the specimen's OPD midpoint
 // (1x1, length units), 1 the automatic wavelength (1x1, with AUTO_LAMBDA), B_OUT the output; 15 Params.
 // Include after `#version 450`.

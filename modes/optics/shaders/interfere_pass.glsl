@@ -20,8 +20,8 @@ layout(set = 0, binding = B_DVR) uniform sampler2D in_dvr;
 #if defined(AUTO_LAMBDA) || defined(LAMBDA_IMAGE)
 layout(set = 0, binding = B_LAMBDA) uniform sampler2D in_lambda;
 #endif
-#ifdef AUTO_PHASE
-layout(set = 0, binding = B_PHASE) uniform sampler2D in_phase_mid;
+#if defined(AUTO_PHASE) || defined(PHASE_IMAGE)
+layout(set = 0, binding = B_PHASE) uniform sampler2D in_phase_mid;  // (PHASE_IMAGE: phi itself, rad)
 #endif
 layout(set = 0, binding = B_OUT, rgba32f) uniform writeonly image2D out_color;
 layout(set = 0, binding = 15, std140) uniform Params {
@@ -133,6 +133,10 @@ void main() {
   // is no change). Intensity then falls as the OPD grows through d_mid: positive phase contrast.
   const float r_mid = ifo_reduced_phase(vec2(texelFetch(in_phase_mid, ivec2(0), 0).r, 0.0), lambda2, 0.0) + 0.5;
   const float phi = 0.5 * IFO_PI - 2.0 * IFO_PI * r_mid;
+#elif defined(PHASE_IMAGE)
+  // One phi for the image (a multi-wavelength mode's automatic phase, auto_phase.glsl at the
+  // reference wavelength): one phase plate, so the medium's intensity is the same at every lambda.
+  const float phi = texelFetch(in_phase_mid, ivec2(0), 0).r;
 #else
   const float phi = P.beams.z > 0.5 ? 2.0 * IFO_PI * P.beams.y / lambda : P.optics.y;
 #endif

@@ -391,6 +391,37 @@ TEST_CASE("automatic phase: the specimen's OPD midpoint sits where the cosine is
   REQUIRE_VALIDATION_CLEAN();
 }
 
+TEST_CASE("automatic phase, multi-wavelength: one phase at the points' reference wavelength, so the medium is one grey", "[pcvr][mw][gpu]") {
+  auto c = test::make_case(scene::make_phantom("cell", 40).take(), 64, 48);
+  const auto medium = scene::estimate_medium(c.volume, c.stats);
+  REQUIRE(medium.usable);
+  c.index_map = scene::IndexMap::linear(0.03, medium.level, c.stats.max, c.stats).take();
+  auto img = test::render_one(c, "pcvr-mw",
+                              R"({"wavelength_points": [[0.3, 0.35, 2.5], [0.7, 0.65, 10.0]], "phase_rad": "auto",
+                                  "modulation": 1, "fringe_filter": false})");
+  const auto opd = test::channel(img, "opd");
+  // The medium (OPD 0): one intensity, wherever lambda is (once 2 cos^2(phi(x)/2) with phi at each
+  // pixel's lambda: a dark halo around a control point).
+  float lo = 1e30f, hi = -1e30f;
+  size_t medium_pixels = 0;
+  for (size_t i = 0; i < opd.size(); ++i)
+    if (opd[i] == 0.0f) {
+      lo = std::min(lo, img.rgba[4 * i]);
+      hi = std::max(hi, img.rgba[4 * i]);
+      ++medium_pixels;
+    }
+  REQUIRE(medium_pixels > opd.size() / 10);
+  INFO("the medium's intensity over " << medium_pixels << " pixels: " << lo << " to " << hi);
+  CHECK(hi - lo <= 1e-6f);
+  // phi is the single-wavelength rule at the geometric mean of the points' lambda (5 here).
+  REQUIRE(img.scalars.count("phase_rad") == 1);
+  const double u = img.scalars.at("phase_centre_opd") / 5.0;
+  const double phi = std::numbers::pi / 2 - 2 * std::numbers::pi * (u - std::floor(u));
+  CHECK(img.scalars.at("phase_rad") == Approx(phi).margin(1e-5));
+  CHECK(lo == Approx(2 * std::pow(std::cos(phi / 2), 2)).margin(1e-5));
+  REQUIRE_VALIDATION_CLEAN();
+}
+
 TEST_CASE("automatic phase: refused where one pixel has no single wavelength, and a bad word is one error", "[pcvr]") {
   auto loaded = test::test_registry().load("pcvr");
   REQUIRE(loaded.ok());

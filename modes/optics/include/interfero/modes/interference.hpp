@@ -272,15 +272,24 @@ struct InterferencePasses {
       if (want_lambda) lambda = outs[0];
       if (ip.auto_phase) phase_mid = outs[want_lambda ? 1 : 0];
     }
-    if (ip.auto_phase && !ip.multi_wavelength) {
-      // The phase in use as one value (one wavelength for the whole image): the scalar `phase_rad`.
+    if (ip.auto_phase) {
+      // The phase in use as one value (the scalar `phase_rad`), at the one wavelength of the image,
+      // or at a multi-wavelength mode's reference wavelength: the geometric mean of its points'.
+      // (Once each pixel took its own phi at its own lambda: the medium's intensity, 2 mu cos^2(phi/2)
+      // at an OPD of 0, then changed with lambda, a dark halo around a control point in empty
+      // background.)
       source_phase = "#version 450\n#extension GL_GOOGLE_include_directive : require\n";
       source_phase += want_lambda ? "#define AUTO_LAMBDA 1\n#define B_OUT 2\n" : "#define B_OUT 1\n";
       source_phase += "#include \"auto_phase.glsl\"\n";
       Pass phase_pass("auto_phase", source_phase.c_str(), "auto_phase.glsl");
       phase_pass.input(phase_mid);
       if (want_lambda) phase_pass.input(lambda);
-      const double given = ip.wavelength.value_or(0.0);
+      double given = ip.wavelength.value_or(0.0);
+      if (ip.multi_wavelength && !ip.wavelength_points.empty()) {
+        double log_sum = 0;
+        for (const auto& q : ip.wavelength_points) log_sum += std::log(q[2]);
+        given = std::exp(log_sum / double(ip.wavelength_points.size()));
+      }
       struct {
         float lambda[4];
       } phase_params = {{float(given), float(given - double(float(given))), 0.0f, 0.0f}};
@@ -301,7 +310,10 @@ struct InterferencePasses {
       defines += "#define LAMBDA_IMAGE 1\n#define B_LAMBDA " + std::to_string(inputs.size()) + "\n";
       inputs.push_back(field);
     }
-    if (ip.auto_phase) {
+    if (ip.auto_phase && ip.multi_wavelength) {
+      defines += "#define PHASE_IMAGE 1\n#define B_PHASE " + std::to_string(inputs.size()) + "\n";
+      inputs.push_back(phase);
+    } else if (ip.auto_phase) {
       defines += "#define AUTO_PHASE 1\n#define B_PHASE " + std::to_string(inputs.size()) + "\n";
       inputs.push_back(phase_mid);
     }
