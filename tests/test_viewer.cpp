@@ -320,6 +320,9 @@ TEST_CASE("viewer: a volume file loads behind a progress bar that counts its byt
   // "loaded FILE in X s (read and checked in Y s, 28.3 MB; N progress frames shown)"
   CHECK_THAT(log, Catch::Contains("28.3 MB;"));
   CHECK_THAT(log, Catch::Contains("progress frames shown"));
+  // The upload shows its progress too, a slab of about 16 MiB at a time (once one static frame for
+  // all of it): 28.3 MB of R32F texels in two.
+  CHECK_THAT(log, Catch::Contains("upload: 16.") && Catch::Contains("upload: 28.3 of 28.3 MB shown"));
   // A damaged file: one error line and exit code 1, no crash, no window left open.
   { std::ofstream(dir / "bad.raw.json") << R"({"dims": [192, 192, 192], "type": "float32"})"; }
   { std::ofstream(dir / "bad.raw", std::ios::binary) << "short"; }

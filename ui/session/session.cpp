@@ -574,7 +574,9 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
   }
   s.budget = budget;
   s.renderer->set_brick_budget(budget);
+  s.renderer->set_upload_progress(s.upload_progress);
   IFO_TRY_STATUS(procs.agree(s.renderer->set_volume(s.volume, s.stats)));
+  s.renderer->set_upload_progress({});  // (later uploads, a storage change's, are not shown)
   s.renderer->set_transfer_function(s.scene.transfer_function);
   s.renderer->set_index_map(s.index_map);
   IFO_TRY_STATUS(add_scene_modes(s));

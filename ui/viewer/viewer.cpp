@@ -212,8 +212,29 @@ Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
   s = std::move(session);
   g_ = g;
   r_ = r;
-  IFO_TRY_STATUS(show_progress(fmt::format("Uploading {} to the device", s.volume_label), -1.0f));
-  IFO_TRY_STATUS(start_session(s, g, r, nullptr));
+  // The upload in slabs, each shown as it reaches the device; a close stops it.
+  const auto t_upload = Clock::now();
+  Status shown = Ok{};
+  s.upload_progress = [&](uint64_t done, uint64_t total) {
+    glfwPollEvents();
+    if (closing()) return false;
+    const double secs = std::chrono::duration<double>(Clock::now() - t_upload).count();
+    const std::string text = fmt::format("Uploading {} to the device: {:.0f} of {:.0f} MB ({:.1f} s)", s.volume_label,
+                                         double(done) / 1e6, double(total) / 1e6, secs);
+    if (shown) shown = show_progress(text, total > 0 ? float(double(done) / double(total)) : -1.0f);
+    spdlog::debug("upload: {:.1f} of {:.1f} MB shown", double(done) / 1e6, double(total) / 1e6);
+    ++frames;
+    return bool(shown);
+  };
+  IFO_TRY_STATUS(show_progress(fmt::format("Uploading {} to the device", s.volume_label), 0.0f));
+  const Status started = start_session(s, g, r, nullptr);
+  s.upload_progress = {};
+  IFO_TRY_STATUS(shown);
+  if (!started && closing()) {
+    spdlog::info("closed while uploading {}: the upload was cancelled", s.volume_label);
+    return Ok{};
+  }
+  IFO_TRY_STATUS(started);
   spdlog::info("loaded {} in {:.2f} s (read and checked in {:.2f} s, {:.1f} MB; {} progress frames shown)", s.volume_label,
                std::chrono::duration<double>(Clock::now() - t0).count(), read_s, double(progress.done) / 1e6, frames + 1);
   layout();

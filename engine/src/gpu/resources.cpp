@@ -263,6 +263,32 @@ Status Image::upload_from(Context& ctx, const Buffer& staging, VkImageLayout fin
   });
 }
 
+Status Image::upload_slices(Context& ctx, std::span<const std::byte> bytes, uint32_t z0, uint32_t depth,
+                           VkImageLayout final_layout) {
+  const VkDeviceSize size = VkDeviceSize(desc_.width) * desc_.height * depth * texel_size(desc_.format);
+  IFO_CHECK(bytes.size() == size && z0 + depth <= desc_.depth, "slices {}..{} of {} bytes into an image of depth {}", z0,
+            z0 + depth, bytes.size(), desc_.depth);
+  Buffer wrapped = Buffer::wrap_host(ctx, bytes.data(), size, VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
+  Buffer staging;
+  if (!wrapped) {
+    IFO_TRY(made, Buffer::create(ctx, size, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true));
+    staging = std::move(made);
+    std::memcpy(staging.mapped(), bytes.data(), size);
+  }
+  const Buffer& from = wrapped ? wrapped : staging;
+  return ctx.submit_and_wait([&](VkCommandBuffer cb) {
+    // (from the layout it is in: only the first upload, from UNDEFINED, may discard texels, and it
+    // writes none yet)
+    transition(cb, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
+    VkBufferImageCopy region{};
+    region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    region.imageOffset = {0, 0, int32_t(z0)};
+    region.imageExtent = {desc_.width, desc_.height, depth};
+    vkCmdCopyBufferToImage(cb, from.handle(), image_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
+    transition(cb, final_layout);
+  });
+}
+
 Status Image::readback(Context& ctx, std::span<std::byte> out) {
   const VkDeviceSize size = VkDeviceSize(desc_.width) * desc_.height * desc_.depth * texel_size(desc_.format);
   IFO_CHECK(out.size() == size, "image readback of {} bytes from an image of {}", out.size(), size);

@@ -49,6 +49,7 @@ Result<std::unique_ptr<Renderer>> Renderer::create(gpu::Context& ctx) {
 }
 
 void Renderer::set_brick_budget(const BrickBudget& budget) { impl_->budget = budget; }
+void Renderer::set_upload_progress(UploadProgress progress) { impl_->upload_progress = std::move(progress); }
 void Renderer::force_float_float(bool on) { impl_->force_float_float = on; }
 
 ResourceStats Renderer::resource_stats() const {
@@ -91,7 +92,7 @@ uint64_t Renderer::volume_own_bytes() const { return impl_->volume ? impl_->volu
 Status Renderer::set_volume(const scene::Volume& volume, const scene::VolumeStats& stats,
                             std::shared_ptr<const scene::Volume> owner) {
   impl_->volume.reset();  // (before the new one is allocated: the budget holds one volume)
-  auto tex = VolumeTexture::create(ctx_, volume, stats, impl_->budget, std::move(owner));
+  auto tex = VolumeTexture::create(ctx_, volume, stats, impl_->budget, std::move(owner), impl_->upload_progress);
   if (!tex) return tex.error();
   impl_->volume.emplace(std::move(tex).value());
   impl_->volume_info.dims = volume.dims;

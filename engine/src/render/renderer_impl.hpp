@@ -158,6 +158,7 @@ struct Renderer::Impl {
   gpu::Sampler linear, nearest;  // (made by Renderer::create)
   std::optional<VolumeTexture> volume;
   BrickBudget budget;
+  UploadProgress upload_progress;
   // For each cast's mask of empty maps, its cells' distance to the nearest occupied cell
   // (empty_distance), a byte a cell, four to a word, one section a mask.
   gpu::Buffer occupancy;

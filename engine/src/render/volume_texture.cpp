@@ -119,7 +119,8 @@ void TexelMap::convert(const std::byte* src, uint64_t n, std::byte* out) const {
 }
 
 Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volume& v, const scene::VolumeStats& stats,
-                                            const BrickBudget& budget, std::shared_ptr<const scene::Volume> owner) {
+                                            const BrickBudget& budget, std::shared_ptr<const scene::Volume> owner,
+                                            const UploadProgress& progress) {
   IFO_CHECK(!owner || owner.get() == &v, "the volume's owner holds another volume");
   VolumeTexture t;
   IFO_TRY(plan, plan_device_volume(ctx.limits(), v, budget));
@@ -158,12 +159,31 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
     d.depth = uint32_t(v.dims[2]);
     d.usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
     IFO_TRY(image, gpu::Image::create(ctx, d));
-    if (t.map_.kind == TexelMap::Kind::AsRead) {
-      IFO_TRY_STATUS(image.upload(ctx, v.voxels(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL));
+    const uint64_t slice = uint64_t(v.dims[0]) * uint64_t(v.dims[1]), total = v.voxel_count() * t.texel_size_;
+    if (!progress) {
+      if (t.map_.kind == TexelMap::Kind::AsRead) {
+        IFO_TRY_STATUS(image.upload(ctx, v.voxels(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL));
+      } else {
+        ByteBuffer texels(v.voxel_count() * t.texel_size_);
+        t.map_.convert(v.voxels().data(), v.voxel_count(), texels.data());
+        IFO_TRY_STATUS(image.upload(ctx, texels, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL));
+      }
     } else {
-      ByteBuffer texels(v.voxel_count() * t.texel_size_);
-      t.map_.convert(v.voxels().data(), v.voxel_count(), texels.data());
-      IFO_TRY_STATUS(image.upload(ctx, texels, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL));
+      // Someone is shown the upload (the viewer's progress bar): slabs of about 16 MiB of texels,
+      // each converted and copied, then reported. The texels are the same as one upload's.
+      const uint64_t slab = std::max<uint64_t>(1, (uint64_t(16) << 20) / std::max<uint64_t>(1, slice * t.texel_size_));
+      const uint64_t vs = scene::voxel_type_size(v.type);
+      ByteBuffer texels(t.map_.kind == TexelMap::Kind::AsRead ? 0 : std::min<uint64_t>(uint64_t(v.dims[2]), slab) * slice * t.texel_size_);
+      for (uint64_t z0 = 0; z0 < uint64_t(v.dims[2]); z0 += slab) {
+        const uint64_t nz = std::min<uint64_t>(slab, uint64_t(v.dims[2]) - z0), n = nz * slice;
+        std::span<const std::byte> bytes = v.voxels().subspan(z0 * slice * vs, n * vs);
+        if (t.map_.kind != TexelMap::Kind::AsRead) {
+          t.map_.convert(bytes.data(), n, texels.data());
+          bytes = std::span<const std::byte>(texels.data(), n * t.texel_size_);
+        }
+        IFO_TRY_STATUS(image.upload_slices(ctx, bytes, uint32_t(z0), uint32_t(nz), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL));
+        if (!progress((z0 + nz) * slice * t.texel_size_, total)) return input_error("the upload was cancelled");
+      }
     }
     t.slots_.push_back(std::move(image));
     t.slot_brick_ = {0};
@@ -190,7 +210,12 @@ Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volu
   t.slot_used_.assign(t.plan_.slots, 0);
   t.slots_.resize(t.plan_.slots);
   if (!t.plan_.streamed) {
-    for (size_t k = t.plan_.owned_lo; k < t.plan_.owned_hi; ++k) IFO_TRY_STATUS(t.make_resident(ctx, k));
+    for (size_t k = t.plan_.owned_lo; k < t.plan_.owned_hi; ++k) {
+      IFO_TRY_STATUS(t.make_resident(ctx, k));
+      // (bytes: this process's share of the texels, a brick's worth at a time)
+      const uint64_t n = t.plan_.owned_hi - t.plan_.owned_lo, share = t.plan_.texel_bytes / std::max<uint64_t>(1, L.pieces()) * n;
+      if (progress && !progress(share * (k + 1 - t.plan_.owned_lo) / n, share)) return input_error("the upload was cancelled");
+    }
     t.source_.reset();
     t.staging_ = gpu::Buffer();
   }

@@ -109,6 +109,10 @@ class Image {
   Status upload(Context& ctx, std::span<const std::byte> bytes, VkImageLayout final_layout);
   // The same from a staging buffer the caller keeps (and has filled): no allocation per upload.
   Status upload_from(Context& ctx, const Buffer& staging, VkImageLayout final_layout);
+  // Slices [z0, z0 + depth) of a 3-D image from `bytes` (those slices' texels, tightly packed); the
+  // slices already uploaded keep their texels.
+  Status upload_slices(Context& ctx, std::span<const std::byte> bytes, uint32_t z0, uint32_t depth,
+                       VkImageLayout final_layout);
   Status readback(Context& ctx, std::span<std::byte> out);
   static uint32_t texel_size(VkFormat f);
 

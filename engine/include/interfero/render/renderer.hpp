@@ -140,6 +140,9 @@ class Renderer {
 
   // Bricks (render/volume_texture.hpp): the budget applies from the next set_volume on.
   void set_brick_budget(const BrickBudget& budget);
+  // Told as the next set_volume's texels reach the device (render/volume_texture.hpp); empty: one
+  // upload, nothing told.
+  void set_upload_progress(UploadProgress progress);
   // Mode passes that take digits in double where the device has shaderFloat64 take their
   // float-float fallback instead (IFO_FORCE_FLOAT_FLOAT): so a device with float64 tests that path.
   void force_float_float(bool on);

@@ -11,6 +11,7 @@
 // texel copy of the whole volume is made on the host when it is bricked.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -69,12 +70,17 @@ struct TexelMap {
   void convert(const std::byte* src, uint64_t n, std::byte* out) const;
 };
 
+// Called as a volume's texels reach the device (bytes of texels done, of the total); false stops the upload (the
+// texture is then not made: "the upload was cancelled").
+using UploadProgress = std::function<bool(uint64_t done, uint64_t total)>;
+
 class VolumeTexture {
  public:
   // A streamed volume's bricks are read from `v` whenever they are uploaded: with `owner` (which
   // holds `v`) the texture shares it, else it keeps a copy of the voxels (own_bytes()).
   static Result<VolumeTexture> create(gpu::Context& ctx, const scene::Volume& v, const scene::VolumeStats& stats,
-                                      const BrickBudget& budget = {}, std::shared_ptr<const scene::Volume> owner = {});
+                                      const BrickBudget& budget = {}, std::shared_ptr<const scene::Volume> owner = {},
+                                      const UploadProgress& progress = {});
   // Host bytes the texture holds of its own (a streamed volume's copy; 0 when it shares the caller's).
   uint64_t own_bytes() const { return own_bytes_; }
   const VolumeNormalisation& norm() const { return norm_; }

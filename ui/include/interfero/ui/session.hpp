@@ -113,6 +113,8 @@ struct Session final {
   std::unique_ptr<gpu::Context> ctx;
   std::unique_ptr<plugin::ModeRegistry> registry;
   std::unique_ptr<render::Renderer> renderer;
+  // Told as start_session uploads the volume (the viewer's progress bar); false cancels it.
+  render::UploadProgress upload_progress;
   render::FrameSettings frame;
   scene::IndexMap index_map;
   // The medium's estimate (scene/medium.hpp), made once when the session starts: the default index
