@@ -106,6 +106,13 @@ TEST_CASE("the built-in modes describe their parameters, and a malformed schema 
   CHECK(dvr.value()->schema().described());
   CHECK(dvr.value()->schema().params().empty());
 
+  // Display names: the schema's own ("fringe footprint", not the clipped "fringe_footprin"), else
+  // the identifier's words.
+  CHECK(ps.find("fringe_footprint_px")->label == "fringe footprint");
+  CHECK(ps.find("phase_rad")->label == "phase");
+  CHECK(plugin::ModeSchema::parse(R"([{"name": "two_words", "type": "bool"}])", "m").value().find("two_words")->label ==
+        "two words");
+
   // Checks of values and of scene objects, with the JSON path.
   CHECK(plugin::ModeSchema::check(*ps.find("modulation"), 1.5) == "1.5 is out of range [0, 1]");
   CHECK(plugin::ModeSchema::check(*ps.find("wavelength"), "auto").empty());

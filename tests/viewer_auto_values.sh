@@ -12,7 +12,7 @@ cat >"$out/input.txt" <<SCRIPT
 mode pcvr
 wait 3
 locate automatic_wavelength $out/wavelength_at.txt
-locate automatic_phase_rad $out/phase_at.txt
+locate automatic_phase $out/phase_at.txt
 grab $out/auto_panel.png
 wait 1
 screenshot $out/before.png

@@ -127,13 +127,13 @@ class DicvrMode final : public Mode {
 
   static const char* schema() {
     static const std::string s = "[" + InterferenceParams::schema_items(MultiWavelength) + R"ifo(,
-      {"name": "shear_voxels", "type": "number", "unit": "voxel", "range": [-1e4, 1e4], "default": 1, "ui": {"min": 0.01, "max": 5},
+      {"name": "shear_voxels", "label": "shear", "type": "number", "unit": "voxel", "range": [-1e4, 1e4], "default": 1, "ui": {"min": 0.01, "max": 5},
        "doc": "the shear's amount in voxels of the smallest spacing"},
-      {"name": "shear_angle_deg", "type": "number", "unit": "deg", "range": [-36000, 36000], "default": 45, "ui": {"min": -180, "max": 180},
+      {"name": "shear_angle_deg", "label": "shear angle", "type": "number", "unit": "deg", "range": [-36000, 36000], "default": 45, "ui": {"min": -180, "max": 180},
        "doc": "the shear's direction, counter-clockwise from the image's +x axis as seen on screen"},
-      {"name": "form", "type": "choice", "choices": ["sheared-pair", "pixel-difference"], "default": "sheared-pair",
+      {"name": "form", "label": "DIC form", "type": "choice", "choices": ["sheared-pair", "pixel-difference"], "default": "sheared-pair",
        "doc": "the sheared pair of rays (exact at sub-voxel shears) or the method's difference of OPD pixels"},
-      {"name": "grid_twin", "type": "bool", "default": true,
+      {"name": "grid_twin", "label": "grid twin", "type": "bool", "default": true,
        "doc": "sheared pair: where every ray is parallel and the shear is whole pixel steps, take the twin from the neighbouring pixel's own ray (the same rays, one cast)"}])ifo";
     return s.c_str();
   }

@@ -401,11 +401,9 @@ bool edit_mode_params(const plugin::ModeSchema& schema, nlohmann::json& p, const
   for (const auto& q : schema.params()) {
     const std::string unit = q.unit == "length" && !display.length_unit.empty() ? display.length_unit : q.unit;
     const nlohmann::json value = p.contains(q.name) ? p[q.name] : q.default_value;
-    // The schemas give identifiers and units, no display names: the identifier's words, with the
-    // unit, on a line of their own above a full-width widget (beside it, ImGui clipped them to
-    // about 14 characters: "amplitude_rati").
-    std::string words = q.name;
-    std::replace(words.begin(), words.end(), '_', ' ');
+    // The schema's display name, with the unit, on a line of its own above a full-width widget
+    // (beside it, ImGui clipped identifiers to about 14 characters: "amplitude_rati").
+    const std::string words = q.label;
     const std::string shown = unit.empty() ? words : words + " (" + unit + ")";
     const std::string id = "##" + q.name;
     const char* label = id.c_str();

@@ -39,6 +39,11 @@ Result<ModeSchema> ModeSchema::parse(const char* text, const std::string& mode) 
       return bad(fmt::format("gives {} the unknown type {}", p.name, p.type));
     p.unit = e.value("unit", "");
     p.doc = e.value("doc", "");
+    p.label = e.value("label", "");
+    if (p.label.empty()) {
+      p.label = p.name;
+      std::replace(p.label.begin(), p.label.end(), '_', ' ');
+    }
     p.default_value = e.value("default", nlohmann::json());
     if (e.contains("range")) {
       const auto& r = e["range"];

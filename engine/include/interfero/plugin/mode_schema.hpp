@@ -4,8 +4,9 @@
 // aliases, render --help, scene checks and defaults, and the viewer's panel come from it.
 //
 // A schema is a JSON array of parameters:
-//   {"name": "modulation", "type": "number", "unit": "", "range": [0, 1], "default": 0.5,
-//    "ui": {"min": 0, "max": 1, "log": false}, "doc": "one line"}
+//   {"name": "modulation", "label": "modulation", "type": "number", "unit": "", "range": [0, 1],
+//    "default": 0.5, "ui": {"min": 0, "max": 1, "log": false}, "doc": "one line"}
+// ("label": the name a panel shows, with the unit beside it; default: the name's words)
 // types: number (range [lo, hi] inclusive, "positive": true for > 0), bool, choice ("choices"),
 //        length_or_auto (a positive length in the volume's unit, or "auto"), number_or_auto (a
 //        number in range, or "auto"), screen_points
@@ -27,7 +28,7 @@
 namespace interfero::plugin {
 
 struct ParamSchema {
-  std::string name, type, unit, doc;
+  std::string name, label, type, unit, doc;  // (label: the name's words when the schema gives none)
   nlohmann::json default_value;
   std::optional<double> lo, hi;
   bool positive = false;

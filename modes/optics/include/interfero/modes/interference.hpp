@@ -155,30 +155,30 @@ struct InterferenceParams {
   static std::string schema_items(bool multi_wavelength) {
     std::string s;
     if (multi_wavelength)
-      s += R"ifo({"name": "wavelength_points", "type": "screen_points", "unit": "length", "min_points": 1, "max_points": 32,
+      s += R"ifo({"name": "wavelength_points", "label": "wavelength points", "type": "screen_points", "unit": "length", "min_points": 1, "max_points": 32,
                "positive": true, "range": [1e-20, 1e20], "default": [[0.5, 0.5, 1.0]],
                "doc": "control points [x, y, lambda]: x, y normalised image coordinates, lambda a length; lambda(x) is interpolated over the screen"},)ifo";
     else
-      s += R"ifo({"name": "wavelength", "type": "length_or_auto", "unit": "length", "positive": true, "range": [1e-20, 1e20], "default": "auto",
+      s += R"ifo({"name": "wavelength", "label": "wavelength", "type": "length_or_auto", "unit": "length", "positive": true, "range": [1e-20, 1e20], "default": "auto",
                "ui": {"min": 0.01, "max": 20, "log": true},
                "doc": "wavelength lambda in the volume's length unit, or auto: the OPD range (1st to 99th percentile) spans lambda/4"},)ifo";
-    s += R"ifo({"name": "phase_rad", "type": "number_or_auto", "unit": "rad", "range": [-1e6, 1e6], "default": 1.5707963267948966, "ui": {"min": 0, "max": 6.2831853},
+    s += R"ifo({"name": "phase_rad", "label": "phase", "type": "number_or_auto", "unit": "rad", "range": [-1e6, 1e6], "default": 1.5707963267948966, "ui": {"min": 0, "max": 6.2831853},
              "doc": "phase-plate offset phi; pi/2 (a quarter-wave plate) makes the response to a small OPD linear; auto puts the specimen's OPD midpoint there"},
-            {"name": "bias_retardation", "type": "number", "unit": "length", "range": [-1e15, 1e15], "optional": true, "ui": {"min": 0, "max": 1},
+            {"name": "bias_retardation", "label": "bias retardation", "type": "number", "unit": "length", "range": [-1e15, 1e15], "optional": true, "ui": {"min": 0, "max": 1},
              "doc": "DIC bias retardation (de Senarmont): phi = 2 pi bias / lambda at each pixel's lambda; instead of phase_rad"},
-            {"name": "amplitude_ratio", "type": "number", "unit": "", "range": [0, 1], "default": 1,
+            {"name": "amplitude_ratio", "label": "amplitude ratio", "type": "number", "unit": "", "range": [0, 1], "default": 1,
              "doc": "t, the two beams' amplitude ratio (a phase ring's transmittance): I = 2 (1 + t^2 + 2 t cos delta) / (1 + t)^2"},
-            {"name": "spectrum", "type": "choice", "choices": ["monochromatic", "D65", "A"], "default": "monochromatic",
+            {"name": "spectrum", "label": "spectrum", "type": "choice", "choices": ["monochromatic", "D65", "A"], "default": "monochromatic",
              "doc": "monochromatic at lambda, or white light under CIE illuminant D65 or A (380-780 nm, the CIE 1931 observer)"},
-            {"name": "nm_per_unit", "type": "number", "unit": "nm", "range": [1e-20, 1e20], "optional": true, "positive": true, "ui": {"min": 0, "max": 1},
+            {"name": "nm_per_unit", "label": "nanometres per length unit", "type": "number", "unit": "nm", "range": [1e-20, 1e20], "optional": true, "positive": true, "ui": {"min": 0, "max": 1},
              "doc": "white light: the volume's length unit in nm, so the OPD is a real retardation"},
-            {"name": "crossed_polars", "type": "bool", "default": false,
+            {"name": "crossed_polars", "label": "crossed polars", "type": "bool", "default": false,
              "doc": "white light between crossed polars: sin^2(pi retardation / lambda), the Michel-Levy colours"},
-            {"name": "modulation", "type": "number", "unit": "", "range": [0, 1], "default": 0.5,
+            {"name": "modulation", "label": "modulation", "type": "number", "unit": "", "range": [0, 1], "default": 0.5,
              "doc": "mu: the interference image's weight against the DVR image (1: no DVR)"},
-            {"name": "fringe_filter", "type": "bool", "default": true,
+            {"name": "fringe_filter", "label": "fringe filter", "type": "bool", "default": true,
              "doc": "fringes finer than a pixel fade to their mean instead of aliasing"},
-            {"name": "fringe_footprint_px", "type": "number", "unit": "px", "range": [0, 16], "positive": true, "default": 1,
+            {"name": "fringe_footprint_px", "label": "fringe footprint", "type": "number", "unit": "px", "range": [0, 16], "positive": true, "default": 1,
              "ui": {"min": 0.5, "max": 4}, "doc": "the fringe filter's averaging box (1: the detector pixel; 2: band-limited at Nyquist)"})ifo";
     return s;
   }
