@@ -2,7 +2,13 @@
 
 #include "test_support.hpp"
 
+#include <interfero/io/image_io.hpp>
+
 #include <algorithm>
+#include <cctype>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
 #include <cmath>
 
 namespace interfero::test {
@@ -10,6 +16,31 @@ namespace interfero::test {
 plugin::ModeRegistry& test_registry() {
   static plugin::ModeRegistry reg({INTERFERO_TEST_PLUGIN_DIR, INTERFERO_MODE_DIR});
   return reg;
+}
+
+void dump_for_identity(const render::ModeImage& img) {
+  const char* dir = std::getenv("INTERFERO_PIXEL_DUMP");
+  if (!dir || !*dir || img.rgba.empty()) return;
+  static std::map<std::string, int> counts;
+  std::string test = Catch::getResultCapture().getCurrentTestName();
+  for (char& ch : test)
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-') ch = '_';
+  const int n = ++counts[test];
+  const auto file = std::filesystem::path(dir) / test / fmt::format("{:03}-{}.exr", n, img.instance.empty() ? img.mode : img.instance);
+  std::filesystem::create_directories(file.parent_path());
+  const size_t px = size_t(img.width) * size_t(img.height);
+  std::vector<io::ImageChannel> chans;
+  const char* names[4] = {"R", "G", "B", "A"};
+  for (int k = 0; k < 4; ++k) {
+    io::ImageChannel ch{names[k], "", std::vector<float>(px)};
+    for (size_t i = 0; i < px; ++i) ch.values[i] = img.rgba[4 * i + size_t(k)];
+    chans.push_back(std::move(ch));
+  }
+  for (const auto& e : img.extra) {
+    chans.push_back({e.name, e.unit, e.values});
+    if (!e.low.empty()) chans.push_back({e.name + "_lo", e.unit, e.low});
+  }
+  REQUIRE(io::write_exr(file, img.width, img.height, chans, {}).ok());
 }
 
 render::ModeImage render_one(const RenderCase& c, const std::string& mode, const std::string& params) {
@@ -26,6 +57,7 @@ render::ModeImage render_one(const RenderCase& c, const std::string& mode, const
   INFO((images.ok() ? "" : images.error().message));
   REQUIRE(images.ok());
   REQUIRE(images->size() == 1);
+  dump_for_identity(images->front());
   return std::move(images->front());
 }
 
@@ -45,6 +77,7 @@ ThreeChannels render_dvr_pcvr_dicvr(const RenderCase& c, const render::BrickBudg
   INFO((images.ok() ? "" : images.error().message));
   REQUIRE(images.ok());
   ThreeChannels o;
+  for (const auto& img : *images) dump_for_identity(img);
   o.dvr = (*images)[0].rgba;
   o.opd = channel((*images)[1], "opd");
   o.dopd = channel((*images)[2], "dopd");

@@ -22,6 +22,10 @@ struct RenderCase {
 };
 
 render::ModeImage render_one(const RenderCase& c, const std::string& mode, const std::string& params = "{}");
+// With INTERFERO_PIXEL_DUMP=DIR: the image as an EXR (colour and extra channels) at
+// DIR/<test name>/<n>-<mode>.exr, the n-th of the test; tools/pixel-identity compares two such
+// folders, before and after a change that must leave every image as it was. Else nothing.
+void dump_for_identity(const render::ModeImage& img);
 
 // DVR, PCVR and DICVR (shear 0.7 voxel) in one frame on a renderer of its own, with a brick budget:
 // the DVR colour, the OPD and the dOPD, and how the volume sat on the device.

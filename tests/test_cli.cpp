@@ -546,3 +546,35 @@ TEST_CASE("render reads an OME-Zarr store: its own levels with --level, a time p
                          (store.parent_path() / "bad").string(),
                      "zarr_bad_time", "2 time points");
 }
+
+TEST_CASE("compare: two renders of one scene are the same by value; one changed value is found and named", "[cli]") {
+  const fs::path dir = interfero::test::scratch_dir("cli_compare");
+  for (const char* name : {"a", "b"}) {
+    Run r = run("render --mode pcvr --size 32x24 --out " + (dir / name).string(), std::string("compare_") + name);
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+  }
+  Run same = run("compare " + (dir / "a").string() + " " + (dir / "b").string(), "compare_same");
+  INFO(same.out << same.err);
+  CHECK(same.code == 0);
+  CHECK_THAT(same.out, Catch::Contains("1 of 1 images the same (every value)"));
+  // One value of the opd channel moved by a float's last bit.
+  auto img = interfero::io::read_exr(dir / "b/pcvr.exr").take();
+  std::vector<interfero::io::ImageChannel> chans;
+  for (auto& [name, values] : img.channels) {
+    if (name == "opd") values[100] = std::nextafter(values[100], 1e30f);
+    chans.push_back({name, "", values});
+  }
+  fs::remove(dir / "b/pcvr.exr");
+  REQUIRE(interfero::io::write_exr(dir / "b/pcvr.exr", img.width, img.height, chans, {}).ok());
+  Run differs = run("compare " + (dir / "a").string() + " " + (dir / "b").string(), "compare_differs");
+  INFO(differs.out << differs.err);
+  CHECK(differs.code == 1);
+  CHECK_THAT(differs.out, Catch::Contains("channel opd: 1 values differ"));
+  // Within a tolerance, the same; a file without a twin, not.
+  CHECK(run("compare --tolerance 1e-3 " + (dir / "a").string() + " " + (dir / "b").string(), "compare_tol").code == 0);
+  fs::copy_file(dir / "a/pcvr.exr", dir / "a/extra.exr");
+  Run missing = run("compare " + (dir / "a").string() + " " + (dir / "b").string(), "compare_missing");
+  CHECK(missing.code == 1);
+  CHECK_THAT(missing.out, Catch::Contains("extra.exr: missing"));
+}

@@ -34,6 +34,7 @@ Tolerance tolerance_for(const std::string& name) {
 }
 
 void check_golden(const std::string& name, const render::ModeImage& img) {
+  test::dump_for_identity(img);
   const fs::path out_dir = fs::path(INTERFERO_TEST_SCRATCH) / "../test-output/golden";
   fs::create_directories(out_dir);
   const fs::path actual = out_dir / (name + ".actual.png");

@@ -1,5 +1,5 @@
 # The command line: render, view, bench, info, phantom, demo (the session and the viewer are ui/).
-add_executable(interfero main.cpp commands.cpp sweep.cpp bench_readers.cpp bench_table.cpp bench_split.cpp bench_levels.cpp cache_command.cpp mpi_collective.cpp)
+add_executable(interfero main.cpp commands.cpp sweep.cpp bench_readers.cpp bench_table.cpp bench_split.cpp bench_levels.cpp cache_command.cpp compare_command.cpp mpi_collective.cpp)
 target_sources(interfero PRIVATE fault_signals.cpp)  # (SIGBUS on a truncated mapped file)
 # A render split over processes runs under Open MPI's mpirun (Debian's libopenmpi-dev, openmpi-bin).
 find_package(MPI REQUIRED COMPONENTS C)

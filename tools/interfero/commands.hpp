@@ -38,6 +38,8 @@ Status cmd_info(const std::string& file, bool json, const std::string& channel =
 // `interfero cache [--clear | --verify]`: what the decode cache holds, empty it, or check it
 // (cache_command.cpp).
 Status cmd_cache(bool clear, bool verify);
+// `interfero compare A B [--tolerance T]`: EXR images (or folders of them) by value (compare_command.cpp).
+Status cmd_compare(const std::string& a, const std::string& b, double tolerance);
 Status cmd_phantom(const std::string& name, int64_t size, const std::string& out);
 Result<std::vector<BenchResult>> run_bench(Session& s, const BenchOptions& b);
 Status cmd_bench(const GlobalOptions& g, const RenderOptions& r, const BenchOptions& b);

@@ -232,6 +232,16 @@ int main(int argc, char** argv) {
   phantom->add_option("--out", phantom_out, "Output file")->required();
   phantom->add_option("--size", phantom_size, "Voxels per axis (default 160)");
 
+  std::string compare_a, compare_b;
+  double compare_tolerance = 0;
+  auto* compare = app.add_subcommand("compare",
+                                     "Compare two EXR images, or two folders of them, channel by channel by value; exit 1 "
+                                     "when any differs");
+  compare->add_option("a", compare_a, "Image or folder")->required();
+  compare->add_option("b", compare_b, "Image or folder")->required();
+  compare->add_option("--tolerance", compare_tolerance, "Largest |difference| counted as equal (default 0: every bit)")
+      ->check(CLI::Range(0.0, 1e30));
+
   std::string demo_out = "out/demo";
   auto* demo = app.add_subcommand("demo", "Render every mode of the default scene into out/demo with a timing table");
   add_render_options(demo, ro, false);
@@ -300,6 +310,7 @@ int main(int argc, char** argv) {
     else if (*phantom) st = tool::cmd_phantom(phantom_name, phantom_size, phantom_out);
     else if (*cache) st = tool::cmd_cache(cache_clear, cache_verify);
     else if (*demo) st = tool::cmd_demo(g, ro, demo_out);
+    else if (*compare) st = tool::cmd_compare(compare_a, compare_b, compare_tolerance);
     if (!st) return report(st.error());
   } catch (const Failure& f) {
     return report(f.error());
