@@ -45,6 +45,7 @@ add_library(interfero_engine STATIC
   src/gpu/host_memory.cpp
   src/gpu/shader_compiler.cpp
   src/gpu/compute_pipeline.cpp
+  src/gpu/commands.cpp
   src/graph/frame_graph.cpp
   src/plugin/mode_registry.cpp
   src/plugin/mode_schema.cpp
@@ -54,6 +55,9 @@ add_library(interfero_engine STATIC
   src/render/cast_plan.cpp
   src/render/plan_host.cpp
   src/render/renderer.cpp
+  src/render/passes/ray_cast.cpp
+  src/render/passes/fill_outside.cpp
+  src/render/passes/brick_sweep.cpp
   src/render/frame_limits.cpp
   src/render/composite_pass.cpp
   src/render/composite.cpp

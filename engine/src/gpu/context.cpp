@@ -239,6 +239,7 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& options) 
   ctx->cpu_device_ = pick.props.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
   ctx->limits_.max_image_dimension_2d = pick.props.limits.maxImageDimension2D;
   ctx->limits_.max_image_dimension_3d = pick.props.limits.maxImageDimension3D;
+  ctx->limits_.min_uniform_offset_alignment = pick.props.limits.minUniformBufferOffsetAlignment;
   vkGetPhysicalDeviceMemoryProperties(pick.dev, &ctx->memory_props_);
   for (uint32_t i = 0; i < ctx->memory_props_.memoryHeapCount; ++i)
     ctx->limits_.largest_heap = std::max<uint64_t>(ctx->limits_.largest_heap, ctx->memory_props_.memoryHeaps[i].size);

@@ -11,6 +11,7 @@
 #include <interfero/render/occupancy.hpp>
 #include <interfero/render/resource_pool.hpp>
 #include <interfero/render/split_reduce.hpp>
+#include <interfero/gpu/commands.hpp>
 #include <interfero/gpu/vk_check.hpp>
 #include <interfero/plugin/mode_abi.h>
 
@@ -260,9 +261,7 @@ struct Renderer::Impl {
         readback([&c](VkDeviceSize bytes) { return gpu::Buffer::create(c, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true); },
                  [](VkDeviceSize bytes) { return uint64_t(bytes); }) {
     // (the uniform ring is made by Renderer::create, which can report its failure)
-    VkPhysicalDeviceProperties p;
-    vkGetPhysicalDeviceProperties(c.physical_device(), &p);
-    uniform_align = std::max<VkDeviceSize>(p.limits.minUniformBufferOffsetAlignment, 16);
+    uniform_align = std::max<VkDeviceSize>(c.limits().min_uniform_offset_alignment, 16);
   }
 
   ~Impl() {
@@ -318,10 +317,7 @@ struct Renderer::Impl {
   std::map<VkFormat, bool> blit_ok;
   bool can_blit(VkFormat f) {
     if (auto it = blit_ok.find(f); it != blit_ok.end()) return it->second;
-    VkFormatProperties props{};
-    vkGetPhysicalDeviceFormatProperties(ctx.physical_device(), f, &props);
-    const VkFormatFeatureFlags need = VK_FORMAT_FEATURE_BLIT_SRC_BIT | VK_FORMAT_FEATURE_BLIT_DST_BIT;
-    return blit_ok[f] = (props.optimalTilingFeatures & need) == need;
+    return blit_ok[f] = gpu::can_blit(ctx, f);
   }
 
   // Every graph image lives in GENERAL: storage writes, sampled reads and copies all accept it.
@@ -330,17 +326,7 @@ struct Renderer::Impl {
   }
 
   // Pixels outside a cast's region hold 0 (the region's mode composites only inside it).
-  void clear(gpu::Image& im, const std::array<float, 4>& value = {0, 0, 0, 0}) {
-    VkClearColorValue zero{};
-    for (int c = 0; c < 4; ++c) zero.float32[c] = value[c];
-    VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-    vkCmdClearColorImage(cb, im.handle(), VK_IMAGE_LAYOUT_GENERAL, &zero, 1, &range);
-    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-    mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-    mb.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_SHADER_READ_BIT;  // (bricks read what they add to)
-    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0,
-                         nullptr, 0, nullptr);
-  }
+  void clear(gpu::Image& im, const std::array<float, 4>& value = {0, 0, 0, 0}) { gpu::clear_for_compute(cb, im, value); }
 
   // The occupancy grid for the current volume and the frame's empty maps (classified on the host,
   // a byte a cell, bit k for map k) and, on the device, each cast mask's distance field; made when
@@ -398,15 +384,7 @@ struct Renderer::Impl {
     return Ok{};
   }
 
-  void barrier() {
-    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-    // (writes too: a brick's pass reads and rewrites what the previous brick's pass wrote)
-    mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT;
-    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                         VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &mb, 0, nullptr,
-                         0, nullptr);
-  }
+  void barrier() { gpu::compute_barrier(cb); }
 
   // The pipeline `cache` holds under `key`, or the one `make` compiles, kept from now on (the least
   // recently used ones are trimmed after the frame, run()).

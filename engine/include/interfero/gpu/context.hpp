@@ -38,6 +38,7 @@ struct DeviceLimits {
   uint64_t max_memory_allocation = 0;   // bytes of one allocation (maxMemoryAllocationSize)
   uint64_t largest_heap = 0;            // bytes
   uint32_t max_image_dimension_2d = 0;  // texels a side of a 2-D image (a frame's images)
+  uint64_t min_uniform_offset_alignment = 256;  // bytes (minUniformBufferOffsetAlignment)
 };
 
 // Device-local memory this process may still allocate, bytes: on a CPU device (lavapipe), whose

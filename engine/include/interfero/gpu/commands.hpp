@@ -1,0 +1,26 @@
+#pragma once
+// The transfer and barrier commands the renderer records between its dispatches: the one place
+// besides the RAII owners where render/ reaches Vulkan's vkCmd* (render/ records through these).
+// Every graph image sits in GENERAL between passes (render/renderer_impl.hpp: Impl::ready).
+#include <array>
+
+#include <interfero/gpu/context.hpp>
+#include <interfero/gpu/resources.hpp>
+
+namespace interfero::gpu {
+
+// Clears `image` (in GENERAL) to `value`, then orders the clear before later compute reads and
+// writes (bricks add to what the clear left).
+void clear_for_compute(VkCommandBuffer cb, Image& image, const std::array<float, 4>& value);
+// Orders every compute write before later compute reads and writes and transfer reads.
+void compute_barrier(VkCommandBuffer cb);
+// `src` (1x1) stretched over `rect` = {x0, y0, x1, y1} of `dst`, nearest; both back in GENERAL after.
+void blit_fill(VkCommandBuffer cb, Image& src, Image& dst, const std::array<int, 4>& rect);
+// Whether images of `format` can be blitted (optimal tiling, source and destination).
+bool can_blit(Context& ctx, VkFormat format);
+// `image`'s texels into `buffer` (tightly packed); the image is left in TRANSFER_SRC.
+void copy_to_buffer(VkCommandBuffer cb, Image& image, const Buffer& buffer);
+// Orders the transfers before the host reads their buffers.
+void host_read_barrier(VkCommandBuffer cb);
+
+}  // namespace interfero::gpu
