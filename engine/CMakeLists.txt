@@ -58,8 +58,11 @@ add_library(interfero_engine STATIC
   src/render/passes/ray_cast.cpp
   src/render/passes/fill_outside.cpp
   src/render/passes/brick_sweep.cpp
+  src/render/passes/mode_pass.cpp
+  src/render/readback.cpp
   src/render/frame_limits.cpp
-  src/render/composite_pass.cpp
+  src/render/passes/composite.cpp
+  src/render/passes/display_range.cpp
   src/render/composite.cpp
   src/render/split_reduce.cpp
   src/render/split_cast.cpp)

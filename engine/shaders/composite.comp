@@ -7,7 +7,7 @@
 // (RGBA8, what the viewer presents).
 layout(local_size_x = 8, local_size_y = 8) in;
 
-// Compiled in (render/composite_pass.cpp): the lens count and the flags (1 outline, 2 the display
+// Compiled in (render/passes/composite.cpp): the lens count and the flags (1 outline, 2 the display
 // image in B, G, R order, 4 the display ranges from `ranges`: display_range.comp's, found on the
 // device, instead of Params'). The frame's size is the output image's.
 #ifndef IFO_LENSES
@@ -32,7 +32,7 @@ layout(binding = 11) uniform sampler2D ranges;  // texel (k, 0): image k's range
 const int kMaxLenses = 8;  // render::kMaxCompositeLenses
 const int REGION_FULL = 0, REGION_CIRCLE = 2;
 
-// (a storage buffer: composite_pass.cpp says why)
+// (a storage buffer: passes/composite.cpp says why)
 layout(std430, binding = 15) readonly buffer CompositeParams {
   vec4 outline;        // rgb, half width (pixels)
   vec4 context_range;  // the context's display range: lo, hi

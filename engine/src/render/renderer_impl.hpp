@@ -1,6 +1,7 @@
 #pragma once
-// The renderer's state between frames and the helpers its steps share (renderer.cpp builds the
-// ray casts and the modes' passes, composite_pass.cpp the lens compositor). Private to the engine.
+// The renderer's state between frames and the helpers its steps share (renderer.cpp plans and
+// assembles a frame; passes/ declares and executes its graph passes; readback.cpp runs the graph and
+// brings back what was asked for). Private to the engine.
 
 #include <interfero/render/renderer.hpp>
 
@@ -214,7 +215,7 @@ struct Renderer::Impl {
                       CastRequest& rc, const EmptyMaps& empty, bool skip);
   Status add_mode_passes(graph::FrameGraph& graph, const FrameSettings& s, const FrameGeometry& geo,
                          std::vector<IfoPlanBuilder>& plans);
-  // The lens compositor (composite_pass.cpp): outputs kCompositeImage and kCompositeDisplay.
+  // The lens compositor (passes/composite.cpp): outputs kCompositeImage and kCompositeDisplay.
   Status add_composite(graph::FrameGraph& graph, const FrameSettings& s, const std::vector<IfoPlanBuilder>& plans,
                        const FrameOutputs& out);
   static constexpr const char* kCompositePass = "ifo.composite";
@@ -227,7 +228,7 @@ struct Renderer::Impl {
                             const std::vector<IfoRegion>& regions, const std::vector<std::array<float, 2>>& own,
                             std::array<float, 2> percentiles);
   std::map<uint64_t, CachedPipeline> composite_pipelines;  // by lens count and flags
-  gpu::Buffer composite_params;  // the compositor's parameters (composite_pass.cpp says why not uniforms)
+  gpu::Buffer composite_params;  // the compositor's parameters (passes/composite.cpp says why not uniforms)
   std::map<uint64_t, CachedPipeline> display_range_pipelines;  // one (keyed 0)
   gpu::Buffer display_range_params;
   bool composited = false;  // the last frame ran the compositor (composite_display)
