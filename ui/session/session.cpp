@@ -493,9 +493,7 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
     budget.max_brick_bytes = uint64_t(*r.brick_mb * 1e6);
   }
   // A CPU device (lavapipe): its device memory is host memory.
-  VkPhysicalDeviceProperties props{};
-  vkGetPhysicalDeviceProperties(s.ctx->physical_device(), &props);
-  const bool cpu = props.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
+  const bool cpu = s.ctx->cpu_device();
   {
     // The host budget (--host-memory): on a CPU device the bricks' slots and their upload buffer are
     // host memory too, beside what the volume holds in memory (a mapped volume: nothing of its own).
@@ -506,24 +504,13 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
                    "and folders of TIFF slices are read whole; the other formats are mapped or decoded into the decode "
                    "cache)",
                    s.volume_label, double(held) / 1e6, double(host_budget) / 1e6);
-    if (cpu) {
-      if (held >= host_budget)
-        return input_error(fmt::format("--host-memory {:.0f} MB: the volume alone holds {:.0f} MB in memory, and this "
-                                       "CPU device's bricks need host memory beside it",
-                                       double(host_budget) / 1e6, double(held) / 1e6));
-      // Three quarters for the resident slots, a quarter for the largest brick (the upload buffer
-      // holds one): slots and buffer together stay within what is left.
-      const uint64_t left = host_budget - held;
-      const auto& lim = s.ctx->limits();  // (the device's own defaults, render/volume_texture.cpp)
-      const uint64_t resident = budget.resident_bytes ? budget.resident_bytes : lim.largest_heap / 4 * 3;
-      const uint64_t brick = budget.max_brick_bytes ? budget.max_brick_bytes : lim.max_memory_allocation;
-      budget.resident_bytes = std::min(resident ? resident : left, left / 4 * 3);
-      budget.max_brick_bytes = std::min(brick ? brick : left, left / 4);
+    IFO_TRY(limited, render::host_limited_budget(budget, s.ctx->limits(), cpu, host_budget, held));
+    budget = limited;
+    if (cpu)
       spdlog::debug("host memory: {:.0f} MB, of which the volume holds {:.0f} MB; this CPU device's bricks get {:.0f} MB "
                     "of resident slots, bricks of at most {:.0f} MB",
                     double(host_budget) / 1e6, double(held) / 1e6, double(budget.resident_bytes) / 1e6,
                     double(budget.max_brick_bytes) / 1e6);
-    }
   }
   s.medium = s.full_resolution ? s.full_resolution->medium : scene::estimate_medium(*s.volume, s.stats);
   if (!s.scene.transfer_function_given && s.scene.index_map.from == "medium" && s.stats.max > s.stats.min) {

@@ -118,6 +118,22 @@ void TexelMap::convert(const std::byte* src, uint64_t n, std::byte* out) const {
   }
 }
 
+Result<BrickBudget> host_limited_budget(const BrickBudget& given, const gpu::DeviceLimits& limits, bool cpu_device,
+                                        uint64_t host_budget, uint64_t held) {
+  if (!cpu_device) return given;
+  if (held >= host_budget)
+    return input_error(fmt::format("--host-memory {:.0f} MB: the volume alone holds {:.0f} MB in memory, and this CPU "
+                                   "device's bricks need host memory beside it",
+                                   double(host_budget) / 1e6, double(held) / 1e6));
+  BrickBudget b = given;
+  const uint64_t left = host_budget - held;
+  const uint64_t resident = b.resident_bytes ? b.resident_bytes : limits.largest_heap / 4 * 3;
+  const uint64_t brick = b.max_brick_bytes ? b.max_brick_bytes : limits.max_memory_allocation;
+  b.resident_bytes = std::min(resident ? resident : left, left / 4 * 3);
+  b.max_brick_bytes = std::min(brick ? brick : left, left / 4);
+  return b;
+}
+
 Result<VolumeTexture> VolumeTexture::create(gpu::Context& ctx, const scene::Volume& v, const scene::VolumeStats& stats,
                                             const BrickBudget& budget, std::shared_ptr<const scene::Volume> owner,
                                             const UploadProgress& progress) {

@@ -75,6 +75,8 @@ class Context {
   uint32_t queue_family() const { return queue_family_; }
   const std::string& device_name() const { return device_name_; }
   const DeviceLimits& limits() const { return limits_; }
+  // A CPU device (lavapipe): its device memory is host memory.
+  bool cpu_device() const { return cpu_device_; }
   bool validation_enabled() const { return validation_; }
   float timestamp_period_ns() const { return timestamp_period_ns_; }
   // shaderFloat64 is supported and enabled (the ray loop's per-ray setup then runs in double).

@@ -42,6 +42,14 @@ struct BrickBudget {
   bool integers_as_float = false;
 };
 
+// The bricks' budget under a host budget (--host-memory) on a CPU device, whose bricks' slots and
+// upload buffer are host memory beside the `held` bytes the volume keeps in memory: three quarters
+// of what is left for the resident slots, a quarter for the largest brick (the upload buffer holds
+// one), each also within what `given` asks (0: the device's defaults from `limits`). On another
+// device, `given` as it is. An input error when the volume alone takes the host budget.
+Result<BrickBudget> host_limited_budget(const BrickBudget& given, const gpu::DeviceLimits& limits, bool cpu_device,
+                                        uint64_t host_budget, uint64_t held);
+
 // What a volume will take on a device, before anything is allocated (for `info`).
 struct DevicePlan {
   scene::BrickLayout layout;

@@ -356,10 +356,28 @@ const char* schema_of() {
   else return nullptr;
 }
 
+// The exception firewall of a table entry: `body` returns the entry's status; whatever it throws
+// becomes the status and message the host reads (an InputError the user's, anything else internal).
+template <class F>
+IfoStatus firewall(const char* entry, IfoMessage* err, F&& body) noexcept {
+  try {
+    return body();
+  } catch (const InputError& e) {
+    write_error(err, e.what());
+    return IFO_ERROR_INPUT;
+  } catch (const std::exception& e) {
+    write_error(err, e.what());
+    return IFO_ERROR_INTERNAL;
+  } catch (...) {
+    write_error(err, (std::string("unknown exception in mode ") + entry).c_str());
+    return IFO_ERROR_INTERNAL;
+  }
+}
+
 template <class T>
 struct Exporter {
   static IfoStatus create(const IfoHostApi* host, const char* params_json, IfoMode** out, IfoMessage* err) {
-    try {
+    return firewall("create", err, [&] {
       if (!host || host->abi_version != IFO_MODE_ABI_VERSION || host->struct_size < sizeof(IfoHostApi)) {
         write_error(err, "host ABI does not match the mode's");
         return IFO_ERROR_INTERNAL;
@@ -371,34 +389,16 @@ struct Exporter {
       params.finish();
       *out = reinterpret_cast<IfoMode*>(static_cast<Mode*>(m.release()));
       return IFO_OK;
-    } catch (const InputError& e) {
-      write_error(err, e.what());
-      return IFO_ERROR_INPUT;
-    } catch (const std::exception& e) {
-      write_error(err, e.what());
-      return IFO_ERROR_INTERNAL;
-    } catch (...) {
-      write_error(err, "unknown exception in mode create");
-      return IFO_ERROR_INTERNAL;
-    }
+    });
   }
   static void destroy(IfoMode* mode) noexcept { delete reinterpret_cast<Mode*>(mode); }
   static IfoStatus plan(IfoMode* mode, const IfoFrameInfo* frame, IfoPlanBuilder* builder, IfoMessage* err) {
-    try {
+    return firewall("plan", err, [&] {
       auto* m = reinterpret_cast<Mode*>(mode);
       Planner planner(m->host, builder);
       m->plan(*frame, planner);
       return IFO_OK;
-    } catch (const InputError& e) {
-      write_error(err, e.what());
-      return IFO_ERROR_INPUT;
-    } catch (const std::exception& e) {
-      write_error(err, e.what());
-      return IFO_ERROR_INTERNAL;
-    } catch (...) {
-      write_error(err, "unknown exception in mode plan");
-      return IFO_ERROR_INTERNAL;
-    }
+    });
   }
   static const char* describe(IfoMode* mode) noexcept {
     auto* m = reinterpret_cast<Mode*>(mode);
