@@ -76,6 +76,16 @@ double mean_diff(const io::PngImage& a, const io::PngImage& b, F inside, bool wa
   return n ? sum / double(n) : 0;
 }
 
+// A driver of real X input (tests/viewer_*.sh NAME: the viewer under Xvfb, xdotool's clicks and
+// keys) run into the scratch folder NAME; what it printed is NAME.log beside it, the viewer's log
+// NAME/log. True when it exited 0.
+bool run_driver(const std::string& name, const fs::path& dir) {
+  const std::string cmd = (test::source_dir() / ("tests/" + name + ".sh")).string() + " " + INTERFERO_BIN + " " +
+                          dir.string() + " >" + (dir.string() + ".log") + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+}
+
 }  // namespace
 
 TEST_CASE("viewer: a scripted session with a lens and the slicer", "[viewer]") {
@@ -284,11 +294,9 @@ TEST_CASE("viewer: without a scene, the modes carry the bundled default scene's 
 
 TEST_CASE("viewer: real X input orbits, places a wavelength point (Ctrl+click) and pans (right drag)", "[viewer][input]") {
   const fs::path dir = test::scratch_dir("viewer_tools_input");
-  const std::string cmd = (test::source_dir() / "tests/viewer_tools_input.sh").string() + " " + INTERFERO_BIN + " " +
-                          dir.string() + " >" + (dir.string() + ".log") + " 2>&1";
-  const int status = std::system(cmd.c_str());
+  const bool ran = run_driver("viewer_tools_input", dir);
   INFO(slurp(dir.string() + ".log") << slurp(dir / "log"));
-  REQUIRE((WIFEXITED(status) && WEXITSTATUS(status) == 0));
+  REQUIRE(ran);
   const auto saved = nlohmann::json::parse(slurp(dir / "saved.json"));
   // The drag turned the camera from its 45 degrees.
   CHECK(saved["camera"]["azimuth_deg"].get<double>() != Approx(45.0));
@@ -684,11 +692,9 @@ TEST_CASE("viewer: an OME-Zarr store previews from its own coarse level, then sh
 
 TEST_CASE("viewer: the panel's load, clicked, loads the scene the panel just saved", "[viewer][input]") {
   const fs::path dir = test::scratch_dir("viewer_panel_load");
-  const std::string cmd = (test::source_dir() / "tests/viewer_panel_load.sh").string() + " " + INTERFERO_BIN + " " +
-                          dir.string() + " >" + (dir.string() + ".log") + " 2>&1";
-  const int status = std::system(cmd.c_str());
+  const bool ran = run_driver("viewer_panel_load", dir);
   INFO(slurp(dir.string() + ".log") << slurp(dir / "log"));
-  REQUIRE((WIFEXITED(status) && WEXITSTATUS(status) == 0));
+  REQUIRE(ran);
   CHECK(fs::exists(dir / "out/view/scene.json"));
   CHECK_THAT(slurp(dir / "log"), !Catch::Contains("error"));
 }
@@ -717,12 +723,10 @@ TEST_CASE("viewer: the window shows the same picture after a screenshot (no red 
 
 TEST_CASE("viewer: a key does one thing a press, held long or pressed briefly, and says what it wrote", "[viewer][input]") {
   const fs::path dir = test::scratch_dir("viewer_keys");
-  const std::string cmd = (test::source_dir() / "tests/viewer_keys.sh").string() + " " + INTERFERO_BIN + " " +
-                          dir.string() + " >" + (dir.string() + ".log") + " 2>&1";
-  const int status = std::system(cmd.c_str());
+  const bool ran = run_driver("viewer_keys", dir);
   const std::string log = slurp(dir / "log");
   INFO(slurp(dir.string() + ".log") << log);
-  REQUIRE((WIFEXITED(status) && WEXITSTATUS(status) == 0));
+  REQUIRE(ran);
   const auto count = [&](const std::string& text) {
     size_t n = 0;
     for (size_t at = log.find(text); at != std::string::npos; at = log.find(text, at + 1)) ++n;
@@ -788,12 +792,10 @@ TEST_CASE("viewer: the window's title names the volume shown and its mode", "[vi
 
 TEST_CASE("viewer: the automatic wavelength and phase are shown, and taking them over changes no pixel", "[viewer][input]") {
   const fs::path dir = test::scratch_dir("viewer_auto_values");
-  const std::string cmd = (test::source_dir() / "tests/viewer_auto_values.sh").string() + " " + INTERFERO_BIN + " " +
-                          dir.string() + " >" + (dir.string() + ".log") + " 2>&1";
-  const int status = std::system(cmd.c_str());
+  const bool ran = run_driver("viewer_auto_values", dir);
   const std::string log = slurp(dir / "log");
   INFO(slurp(dir.string() + ".log") << log);
-  REQUIRE((WIFEXITED(status) && WEXITSTATUS(status) == 0));
+  REQUIRE(ran);
   // Each box, unticked through the window system, starts from the value the automatic rule chose
   // (the mode's scalars of the same name), which the panel showed while automatic.
   double lambda = 0, phase = 0;
@@ -817,12 +819,10 @@ TEST_CASE("viewer: the automatic wavelength and phase are shown, and taking them
 
 TEST_CASE("viewer: new lenses go where no lens is, say their mode, and a slider's drag renders reduced frames", "[viewer][input]") {
   const fs::path dir = test::scratch_dir("viewer_lenses_editors");
-  const std::string cmd = (test::source_dir() / "tests/viewer_lenses_editors.sh").string() + " " + INTERFERO_BIN + " " +
-                          dir.string() + " >" + (dir.string() + ".log") + " 2>&1";
-  const int status = std::system(cmd.c_str());
+  const bool ran = run_driver("viewer_lenses_editors", dir);
   const std::string log = slurp(dir / "log");
   INFO(slurp(dir.string() + ".log") << log);
-  REQUIRE((WIFEXITED(status) && WEXITSTATUS(status) == 0));
+  REQUIRE(ran);
   // Three lenses from "add a lens": apart (once, all at (0.5, 0.5) with r 0.15), inside the image,
   // each a mode the context (pcvr) and the others do not show.
   const auto scene = nlohmann::json::parse(slurp(dir / "lenses.json"));
@@ -896,13 +896,10 @@ TEST_CASE("viewer: new lenses go where no lens is, say their mode, and a slider'
 
 TEST_CASE("viewer: closing while a volume loads cancels the load and ends the viewer at once", "[viewer][input]") {
   const fs::path dir = test::scratch_dir("viewer_close_loading");
-  const fs::path out = dir.string() + ".out";
-  const std::string cmd = (test::source_dir() / "tests/viewer_close_loading.sh").string() + " " + INTERFERO_BIN + " " +
-                          dir.string() + " >" + out.string() + " 2>&1";
-  const int status = std::system(cmd.c_str());
-  const std::string printed = slurp(out), log = slurp(dir / "log");
+  const bool ran = run_driver("viewer_close_loading", dir);
+  const std::string printed = slurp(dir.string() + ".log"), log = slurp(dir / "log");
   INFO(printed << log);
-  REQUIRE((WIFEXITED(status) && WEXITSTATUS(status) == 0));
+  REQUIRE(ran);
   int code = -1;
   double secs = 1e9;
   REQUIRE(std::sscanf(printed.c_str() + printed.find("exit "), "exit %d after %lf s", &code, &secs) == 2);
