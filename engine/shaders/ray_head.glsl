@@ -25,10 +25,12 @@
 #ifdef RAY_SETUP_DOUBLE
 #define real double
 #define real3 dvec3
+#define real4 dvec4
 #define RayR RayD
 #else
 #define real float
 #define real3 vec3
+#define real4 vec4
 #define RayR Ray
 #endif
 

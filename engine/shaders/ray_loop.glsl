@@ -177,31 +177,19 @@ void edge_segment(vec3 entry, vec3 dir, vec3 shear, float a, float b, float t0p,
 #endif
 
 #ifdef SLAB
-// Clips [t0, t1] to the slab {p : |dot(p, n) - plane| <= half} (see scene/slicer.cpp).
-bool clip_slab(real3 o, real3 d, vec4 s, real half_t, inout real t0, inout real t1) {
-  const real dn = dot(d, real3(s.xyz)), on = dot(o, real3(s.xyz));
-  if (abs(dn) < 1e-12) {
-    if (abs(on - real(s.w)) > half_t) return false;
-  } else {
-    const real ta = (real(s.w) - half_t - on) / dn, tb = (real(s.w) + half_t - on) / dn;
-    t0 = max(t0, min(ta, tb));
-    t1 = min(t1, max(ta, tb));
-  }
-  return t1 > t0;
-}
-#ifdef RAY_SETUP_DOUBLE
-bool clip_slab(dvec3 o, dvec3 d, dvec4 s, double half_t, inout double t0, inout double t1) {
-  const double dn = dot(d, s.xyz), on = dot(o, s.xyz);
+// Clips [t0, t1] to the slab {p : |dot(p, n) - plane| <= half} (see scene/slicer.cpp), in the ray
+// setup's precision (ray_head.glsl's real types: the slab's double words with RAY_SETUP_DOUBLE).
+bool clip_slab(real3 o, real3 d, real4 s, real half_t, inout real t0, inout real t1) {
+  const real dn = dot(d, s.xyz), on = dot(o, s.xyz);
   if (abs(dn) < 1e-12) {
     if (abs(on - s.w) > half_t) return false;
   } else {
-    const double ta = (s.w - half_t - on) / dn, tb = (s.w + half_t - on) / dn;
+    const real ta = (s.w - half_t - on) / dn, tb = (s.w + half_t - on) / dn;
     t0 = max(t0, min(ta, tb));
     t1 = min(t1, max(ta, tb));
   }
   return t1 > t0;
 }
-#endif
 #endif
 
 #ifdef BRICK_AXIS
@@ -268,9 +256,9 @@ void main() {
   const real3 extent = real3(P.extent.xyz);
 #ifdef SLAB
 #ifdef RAY_SETUP_DOUBLE
-  const dvec4 slab = P.slab64;
+  const real4 slab = P.slab64;
 #else
-  const vec4 slab = P.slab;
+  const real4 slab = P.slab;
 #endif
 #endif
 
