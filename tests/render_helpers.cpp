@@ -83,7 +83,7 @@ ThreeChannels render_dvr_pcvr_dicvr(const RenderCase& c, const render::BrickBudg
   o.dopd = channel((*images)[2], "dopd");
   o.bricks = r->device_plan()->layout.pieces();
   o.streamed = r->device_plan()->streamed;
-  o.uploads = r->brick_uploads();
+  o.uploads = r->counters().brick_uploads;
   REQUIRE_VALIDATION_CLEAN();
   return o;
 }

@@ -27,18 +27,18 @@ Status cmd_bench_split(const GlobalOptions& g, const RenderOptions& r, const Ben
   std::vector<double> ms, bytes, cast, wait, exchange, reduce, cast_cpu, reduce_cpu;
   for (int i = 0; i < b.warmup + b.frames; ++i) {
     s.set_azimuth_offset(double(i));  // nothing cached is reused
-    const uint64_t sent0 = s.renderer->bytes_sent();
-    const auto split0 = s.renderer->split_times();
+    const uint64_t sent0 = s.renderer->counters().bytes_sent;
+    const auto split0 = s.renderer->counters().split;
     const auto t0 = std::chrono::steady_clock::now();
     auto frame = s.renderer->render(s.frame, written_outputs(s));
     const auto t1 = std::chrono::steady_clock::now();
     IFO_TRY_STATUS(procs.agree_on(frame));
-    uint64_t sent[1] = {s.renderer->bytes_sent() - sent0};
+    uint64_t sent[1] = {s.renderer->counters().bytes_sent - sent0};
     procs.sum(std::span<uint64_t>(sent));
     if (i >= b.warmup) {
       ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
       bytes.push_back(double(sent[0]));
-      const auto split1 = s.renderer->split_times();
+      const auto split1 = s.renderer->counters().split;
       cast.push_back(split1.cast - split0.cast);
       wait.push_back(split1.wait - split0.wait);
       cast_cpu.push_back(split1.cast_cpu - split0.cast_cpu);

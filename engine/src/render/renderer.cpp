@@ -71,11 +71,15 @@ void Renderer::set_shader_override_dir(const std::filesystem::path& dir) {
 
 const DevicePlan* Renderer::device_plan() const { return impl_->volume ? &impl_->volume->plan() : nullptr; }
 
-uint64_t Renderer::brick_uploads() const { return impl_->volume ? impl_->volume->uploads() : 0; }
+RenderCounters Renderer::counters() const {
+  RenderCounters c;
+  c.brick_uploads = impl_->volume ? impl_->volume->uploads() : 0;
+  c.bytes_sent = impl_->bytes_sent;
+  c.split = impl_->split_times;
+  return c;
+}
 
-uint64_t Renderer::bytes_sent() const { return impl_->bytes_sent; }
 
-Renderer::SplitTimes Renderer::split_times() const { return impl_->split_times; }
 
 Status Renderer::set_volume(const scene::Volume& volume, const scene::VolumeStats& stats) {
   return set_volume(volume, stats, nullptr);

@@ -173,7 +173,7 @@ struct Renderer::Impl {
   // and the bytes this process has sent doing so.
   const Collective* processes = nullptr;
   uint64_t bytes_sent = 0;
-  SplitTimes split_times;
+  RenderCounters::SplitTimes split_times;
   uint64_t volume_version = 0;
   // The scene's shared optics, handed to the modes in the frame info; a change reaches the graph
   // through the channels that carry them in their parameters (no external version to bump).

@@ -17,6 +17,7 @@
 #include <interfero/gpu/shader_compiler.hpp>
 #include <interfero/graph/frame_graph.hpp>
 #include <interfero/plugin/mode_registry.hpp>
+#include <interfero/render/render_counters.hpp>
 #include <interfero/render/volume_texture.hpp>
 #include <interfero/scene/camera.hpp>
 #include <interfero/scene/index_map.hpp>
@@ -159,21 +160,8 @@ class Renderer {
   // How the current volume sits on the device (null before set_volume), and how many brick uploads
   // streaming has done so far.
   const DevicePlan* device_plan() const;
-  uint64_t brick_uploads() const;
-  // A split render (scene::Volume::share): the bytes this process has sent reducing its partial
-  // states (render/split_reduce.hpp), over all frames so far.
-  uint64_t bytes_sent() const;
-  // And where its time went, milliseconds summed over all frames so far (the benchmark's model).
-  struct SplitTimes {
-    double cast = 0;      // this process's own bricks' dispatches, run
-    double wait = 0;      // then waiting for the slowest process's
-    double exchange = 0;  // the states to the host and back (readback, upload)
-    double reduce = 0;    // packing, the reduction over the processes, unpacking
-    // The processor time (all of the process's threads) of the cast and of the reduction: their
-    // work, however many processes share the cores.
-    double cast_cpu = 0, reduce_cpu = 0;
-  };
-  SplitTimes split_times() const;
+  // Counts and times summed over every frame so far (the benchmark's and the tests').
+  RenderCounters counters() const;
   void set_transfer_function(const scene::TransferFunction& tf);
   void set_index_map(const scene::IndexMap& map);
   // Instantiates a mode with its parameter object (JSON text). Input errors name the JSON path
