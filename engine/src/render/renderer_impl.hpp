@@ -387,6 +387,29 @@ struct Renderer::Impl {
 
   void barrier() { gpu::compute_barrier(cb); }
 
+  // Bindings 0..kMaxCompositeLenses sampled from the first `n` of the images `names` (the slots past
+  // them take the first: a layout needs every slot filled), each made ready. (The compositor's and
+  // the display ranges' inputs: the context and its lenses.)
+  void bind_images(std::vector<gpu::BindingValue>& v, const std::vector<std::string>& names, size_t n) {
+    for (uint32_t b = 0; b <= kMaxCompositeLenses; ++b) {
+      const std::string& name = b < n ? names[b] : names[0];
+      gpu::Image* im = images.find(name);
+      IFO_CHECK(im, "input {} has no image", name);
+      ready(*im);
+      v.push_back({b, gpu::BindingKind::SampledImage, im->view(), nearest.handle(), VK_IMAGE_LAYOUT_GENERAL});
+    }
+  }
+  // `p` written into the host-visible buffer `buf` (the frame before has finished: run() waits for
+  // it), bound as the storage buffer at binding 15.
+  template <class T>
+  static gpu::BindingValue host_params(const gpu::Buffer& buf, const T& p) {
+    std::memcpy(buf.mapped(), &p, sizeof p);
+    gpu::BindingValue params{15, gpu::BindingKind::StorageBuffer};
+    params.buffer = buf.handle();
+    params.range = sizeof p;
+    return params;
+  }
+
   // The pipeline `cache` holds under `key`, or the one `make` compiles, kept from now on (the least
   // recently used ones are trimmed after the frame, run()).
   template <class Make>

@@ -108,13 +108,7 @@ Status Renderer::Impl::add_composite(graph::FrameGraph& graph_, const FrameSetti
   const size_t n_images = 1 + lenses.size();
   pass.execute = [&I, inputs = pass.inputs, p, W, H, pipeline, auto_range, n_images]() -> Status {
     std::vector<gpu::BindingValue> v;
-    for (uint32_t b = 0; b <= kMaxCompositeLenses; ++b) {
-      // (bindings past the last lens take the context: a layout needs every slot filled)
-      gpu::Image* im = I.images.find(b < n_images ? inputs[b] : inputs[0]);
-      IFO_CHECK(im, "composite input {} has no image", b < n_images ? inputs[b] : inputs[0]);
-      I.ready(*im);
-      v.push_back({b, gpu::BindingKind::SampledImage, im->view(), I.nearest.handle(), VK_IMAGE_LAYOUT_GENERAL});
-    }
+    I.bind_images(v, inputs, n_images);
     if (auto_range) {
       gpu::Image* ranges = I.images.find(kDisplayRanges);
       IFO_CHECK(ranges, "the composite's display ranges have no image");
@@ -129,13 +123,8 @@ Status Renderer::Impl::add_composite(graph::FrameGraph& graph_, const FrameSetti
     v.push_back({10, gpu::BindingKind::StorageImage, display.view(), VK_NULL_HANDLE, VK_IMAGE_LAYOUT_GENERAL});
     // (a storage buffer, not a uniform block: lavapipe 22.3 inlines a uniform block's values that
     // branches read into the shader and compiles it again whenever they are rebound, which cost a
-    // JIT compile and ~0.3 MB of resident memory every frame, measured 2026-12-18; host-visible,
-    // written here: the frame before has finished, Renderer::Impl::run waits for it)
-    std::memcpy(I.composite_params.mapped(), &p, sizeof p);
-    gpu::BindingValue params{15, gpu::BindingKind::StorageBuffer};
-    params.buffer = I.composite_params.handle();
-    params.range = sizeof p;
-    v.push_back(params);
+    // JIT compile and ~0.3 MB of resident memory every frame, measured 2026-12-18)
+    v.push_back(Renderer::Impl::host_params(I.composite_params, p));
     IFO_TRY_STATUS(pipeline->dispatch(I.cb, I.arena, v, uint32_t(W + 7) / 8, uint32_t(H + 7) / 8, 1));
     I.barrier();
     return Ok{};

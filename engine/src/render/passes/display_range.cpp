@@ -59,21 +59,11 @@ Status Renderer::Impl::add_display_ranges(graph::FrameGraph& graph_, const std::
   pass.bind_outputs = [&I, n]() -> Result<uint64_t> { return I.bind_image(kDisplayRanges, VK_FORMAT_R32G32_SFLOAT, n, 1); };
   pass.execute = [&I, inputs = pass.inputs, p, n, pipeline]() -> Status {
     std::vector<gpu::BindingValue> v;
-    for (uint32_t b = 0; b <= kMaxCompositeLenses; ++b) {
-      gpu::Image* im = I.images.find(b < inputs.size() ? inputs[b] : inputs[0]);
-      IFO_CHECK(im, "display range input {} has no image", b < inputs.size() ? inputs[b] : inputs[0]);
-      I.ready(*im);
-      v.push_back({b, gpu::BindingKind::SampledImage, im->view(), I.nearest.handle(), VK_IMAGE_LAYOUT_GENERAL});
-    }
+    I.bind_images(v, inputs, inputs.size());
     gpu::Image& ranges = I.image(kDisplayRanges, VK_FORMAT_R32G32_SFLOAT, n, 1);
     I.ready(ranges);
     v.push_back({9, gpu::BindingKind::StorageImage, ranges.view(), VK_NULL_HANDLE, VK_IMAGE_LAYOUT_GENERAL});
-    // (host-visible, written here: the frame before has finished, Renderer::Impl::run waits for it)
-    std::memcpy(I.display_range_params.mapped(), &p, sizeof p);
-    gpu::BindingValue params{15, gpu::BindingKind::StorageBuffer};
-    params.buffer = I.display_range_params.handle();
-    params.range = sizeof p;
-    v.push_back(params);
+    v.push_back(Renderer::Impl::host_params(I.display_range_params, p));
     IFO_TRY_STATUS(pipeline->dispatch(I.cb, I.arena, v, uint32_t(n), 1, 1));
     I.barrier();
     return Ok{};
