@@ -8,6 +8,7 @@
 #include <cfloat>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <optional>
 
 namespace interfero::ui {
@@ -19,6 +20,16 @@ using Edit = ViewerModel::Edit;
 namespace {
 double opacity_to_y(double a) { return a <= 1e-4 ? 0.0 : std::clamp((std::log10(a) + 4.0) / 4.0, 0.0, 1.0); }
 double y_to_opacity(double y) { return y <= 0.01 ? 0.0 : std::pow(10.0, 4.0 * y - 4.0); }
+// Where the slider just drawn is, for tests that drag it through the window system: "LABEL left"
+// and "LABEL right", its frame's two ends (6 pixels in), and "LABEL" its middle; `x1` is where its
+// frame ends (a label beside it is not part of it).
+void remember_slider(std::map<std::string, std::array<double, 2>>& places, const std::string& label, double x1) {
+  const ImVec2 lo = ImGui::GetItemRectMin(), hi = ImGui::GetItemRectMax();
+  const double y = 0.5 * double(lo.y + hi.y);
+  places[label] = {0.5 * (double(lo.x) + x1), y};
+  places[label + " left"] = {double(lo.x) + 6.0, y};
+  places[label + " right"] = {x1 - 6.0, y};
+}
 ImU32 rgb_colour(const std::array<double, 4>& c) {
   return IM_COL32(int(255 * std::clamp(c[0], 0.0, 1.0)), int(255 * std::clamp(c[1], 0.0, 1.0)),
                   int(255 * std::clamp(c[2], 0.0, 1.0)), 255);
@@ -118,11 +129,9 @@ bool Panel::button(const char* label) {
 
 bool Panel::slider(const char* label, float* v, float lo, float hi) {
   const bool changed = ImGui::SliderFloat(label, v, lo, hi);
-  const ImVec2 a = ImGui::GetItemRectMin(), b = ImGui::GetItemRectMax();
   // (the frame, not the label beside it: CalcItemWidth is the frame's width)
-  const double x1 = double(a.x) + double(ImGui::CalcItemWidth());
-  places_[std::string(label) + " left"] = {double(a.x) + 6.0, 0.5 * double(a.y + b.y)};
-  places_[std::string(label) + " right"] = {std::min(double(b.x), x1) - 6.0, 0.5 * double(a.y + b.y)};
+  remember_slider(places_, label,
+                  std::min(double(ImGui::GetItemRectMax().x), double(ImGui::GetItemRectMin().x) + double(ImGui::CalcItemWidth())));
   return changed;
 }
 
@@ -418,13 +427,8 @@ bool edit_mode_params(const plugin::ModeSchema& schema, nlohmann::json& p, const
                              q.ui_log ? ImGuiSliderFlags_Logarithmic : 0) &&
           plugin::ModeSchema::check(q, x).empty())
         p[q.name] = x, changed = true;
-      if (display.places) {
-        // (the slider's left and right ends, as "x0 y" and "x1 y" under the parameter's words)
-        const ImVec2 lo = ImGui::GetItemRectMin(), hi = ImGui::GetItemRectMax();
-        (*display.places)[words] = {0.5 * double(lo.x + hi.x), 0.5 * double(lo.y + hi.y)};
-        (*display.places)[words + " left"] = {double(lo.x) + 6.0, 0.5 * double(lo.y + hi.y)};
-        (*display.places)[words + " right"] = {double(hi.x) - 6.0, 0.5 * double(lo.y + hi.y)};
-      }
+      // (a full-width slider: its frame is the whole item)
+      if (display.places) remember_slider(*display.places, words, double(ImGui::GetItemRectMax().x));
     } else if (q.type == "bool" && value.is_boolean()) {
       bool b = value.get<bool>();
       if (ImGui::Checkbox(shown.c_str(), &b)) p[q.name] = b, changed = true;

@@ -112,6 +112,8 @@ class Viewer final : public ScriptHost {
   // once the next one is shown (or the recording stops), as many times as it stayed on screen.
   static constexpr double kRecordFps = 24;
   void add_to_recording(io::PngImage shown);
+  // The held image into the movie until `due` frames are written.
+  Status write_held(int64_t due);
   std::unique_ptr<io::MovieWriter> recording_;
   std::string recording_file_;
   bool recording_window_ = false;  // the window as shown (else the image's area)
@@ -425,19 +427,21 @@ void Viewer::draw_ui() {
   ImGui::Render();
 }
 
+Status Viewer::write_held(int64_t due) {
+  for (; recording_held_.width > 0 && recording_written_ < due; ++recording_written_)
+    IFO_TRY_STATUS(recording_->add(recording_held_));
+  return Ok{};
+}
+
 void Viewer::add_to_recording(io::PngImage shown) {
   // The held image covers every movie frame whose time has come before this one's.
   const double t = std::chrono::duration<double>(Clock::now() - recording_start_).count();
-  const auto due = int64_t(std::ceil(t * kRecordFps));
-  while (recording_held_.width > 0 && recording_written_ < due) {
-    if (auto st = recording_->add(recording_held_); !st) {
-      // (a window resized while recording: the movie ends with the frames it has)
-      spdlog::warn("recording stopped: {}", st.error().message);
-      recording_held_ = {};
-      if (auto done = record(""); !done) spdlog::error("{}", done.error().message);
-      return;
-    }
-    ++recording_written_;
+  if (auto st = write_held(int64_t(std::ceil(t * kRecordFps))); !st) {
+    // (a window resized while recording: the movie ends with the frames it has)
+    spdlog::warn("recording stopped: {}", st.error().message);
+    recording_held_ = {};
+    if (auto done = record(""); !done) spdlog::error("{}", done.error().message);
+    return;
   }
   recording_held_ = std::move(shown);
 }
@@ -446,11 +450,9 @@ Status Viewer::record(const std::string& mp4, bool window) {
   if (recording_) {
     // The image on screen at the stop, for the time it was shown (one frame at least).
     const double t = std::chrono::duration<double>(Clock::now() - recording_start_).count();
-    io::PngImage last = std::move(recording_held_);
+    const Status held = write_held(std::max<int64_t>(recording_written_ + 1, int64_t(std::ceil(t * kRecordFps))));
     recording_held_ = {};
-    for (int64_t due = std::max<int64_t>(recording_written_ + 1, int64_t(std::ceil(t * kRecordFps)));
-         last.width > 0 && recording_written_ < due; ++recording_written_)
-      IFO_TRY_STATUS(recording_->add(last));
+    IFO_TRY_STATUS(held);
     IFO_TRY_STATUS(recording_->finish());
     spdlog::info("recorded {}: {} frames, {:.2f} s at {:g} frames/s", recording_file_, recording_->frames(), t, kRecordFps);
     notices_.add(fmt::format("recorded {} ({} frames, {:.1f} s)", recording_file_, recording_->frames(), t));

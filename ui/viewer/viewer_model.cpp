@@ -73,7 +73,7 @@ int ViewerModel::lens_at(double x, double y) const {
   for (int i = int(s_.scene.lenses.size()) - 1; i >= 0; --i) {
     const auto& l = s_.scene.lenses[size_t(i)];
     if (l.circle) {
-      const double aspect = double(window_w_) / double(std::max(1, window_h_));
+      const double aspect = double(image_w_) / double(std::max(1, image_h_));
       const double dx = (u - l.cx) * aspect, dy = v - l.cy;
       if (dx * dx + dy * dy <= l.r * l.r) return i;
     } else if (u >= l.x && u <= l.x + l.w && v >= l.y && v <= l.y + l.h) {
@@ -87,8 +87,8 @@ int ViewerModel::wavelength_point_at(double x, double y) const {
   const nlohmann::json* pts = wavelength_points();
   if (!pts) return -1;
   for (size_t i = 0; i < pts->size(); ++i) {
-    const double px = image_x0_ + (*pts)[i][0].get<double>() * window_w_,
-                 py = image_y0_ + (*pts)[i][1].get<double>() * window_h_;
+    const double px = image_x0_ + (*pts)[i][0].get<double>() * image_w_,
+                 py = image_y0_ + (*pts)[i][1].get<double>() * image_h_;
     if (std::hypot(px - x, py - y) <= 10.0) return int(i);
   }
   return -1;
@@ -209,7 +209,7 @@ scene::LensSpec ViewerModel::new_lens() const {
   // The place, in image heights (x scaled by the aspect, as a circle's radius is): candidates from
   // the centre outwards on a grid of half a lens, the first that clears every lens by 0.02 and stays inside
   // the image, else the one farthest from every lens.
-  const double aspect = double(window_w_) / double(std::max(1, window_h_));
+  const double aspect = double(image_w_) / double(std::max(1, image_h_));
   const auto clearance = [&](double cx, double cy) {
     double c = 1e300;
     for (const auto& o : s_.scene.lenses) {
@@ -271,9 +271,9 @@ Status ViewerModel::session_started() {
 void ViewerModel::set_viewport(int x0, int y0, int width, int height) {
   width = std::max(16, width);
   height = std::max(16, height);
-  if (width != window_w_ || height != window_h_) dirty_ = true;
-  window_w_ = width;
-  window_h_ = height;
+  if (width != image_w_ || height != image_h_) dirty_ = true;
+  image_w_ = width;
+  image_h_ = height;
   image_x0_ = x0;
   image_y0_ = y0;
 }
@@ -304,7 +304,7 @@ Status ViewerModel::compose(bool force) {
   // when dragged frames take more than 95 ms on screen (10 frames/s), see adapt_drag_size.
   const bool low = interacting_ && !full_quality_;
   const int div = low ? drag_divisor_ : 1;
-  const int w = std::max(16, window_w_ / div), h = std::max(16, window_h_ / div);
+  const int w = std::max(16, image_w_ / div), h = std::max(16, image_h_ / div);
   if (w != s_.frame.width || h != s_.frame.height) {
     s_.frame.width = w;
     s_.frame.height = h;

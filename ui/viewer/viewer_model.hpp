@@ -98,7 +98,7 @@ class ViewerModel {
   nlohmann::json* wavelength_points_in(scene::Scene& sc) const;
   // A window pixel in the image's normalised coordinates (0..1 across the image area).
   std::array<double, 2> to_image(double x, double y) const {
-    return {(x - image_x0_) / std::max(1, window_w_), (y - image_y0_) / std::max(1, window_h_)};
+    return {(x - image_x0_) / std::max(1, image_w_), (y - image_y0_) / std::max(1, image_h_)};
   }
   // The lens under a window pixel (the last drawn wins), or -1.
   int lens_at(double x, double y) const;
@@ -123,8 +123,8 @@ class ViewerModel {
   double render_ms() const { return render_ms_; }
   int image_x0() const { return image_x0_; }
   int image_y0() const { return image_y0_; }
-  int image_width() const { return window_w_; }
-  int image_height() const { return window_h_; }
+  int image_width() const { return image_w_; }
+  int image_height() const { return image_h_; }
   const std::string& render_error() const { return render_error_; }
   const std::string& edit_error() const { return edit_error_; }
   bool has_frame() const { return have_frame_; }
@@ -134,7 +134,7 @@ class ViewerModel {
   const plugin::ParamSchema* screen_points_param() const;
   Session& s_;
   std::string scene_file_, shader_dir_;
-  int window_w_ = 16, window_h_ = 16;  // the image area's size
+  int image_w_ = 16, image_h_ = 16;  // the image area's size (window pixels)
   int image_x0_ = 0, image_y0_ = 0;
   std::vector<uint64_t> histogram_;
   std::vector<std::map<std::string, double>> scalars_;
