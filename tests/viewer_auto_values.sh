@@ -23,7 +23,6 @@ save $out/scene.json
 quit
 SCRIPT
 cat >"$out/driver.sh" <<'DRIVER'
-await() { for i in $(seq 1 600); do grep -q "$1" "$out/log" && return 0; kill -0 $pid 2>/dev/null || return 0; sleep 0.1; done; }
 read wx wy <"$out/wavelength_at.txt"
 read px py <"$out/phase_at.txt"
 xdotool mousemove --window "$wid" "$wx" "$wy" click 1

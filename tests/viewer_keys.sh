@@ -14,8 +14,6 @@ wait 2
 screenshot $out/before.png
 SCRIPT
 cat >"$out/driver.sh" <<'DRIVER'
-# (a log line, or the viewer's end: at most 60 s)
-await() { for i in $(seq 1 600); do grep -q "$1" "$out/log" && return 0; kill -0 $pid 2>/dev/null || return 0; sleep 0.1; done; }
 # (keys go to the window under the pointer: there is no window manager)
 xdotool mousemove --window "$wid" 100 100
 xdotool keydown F12; sleep 2.5; xdotool keyup F12

@@ -39,7 +39,6 @@ screenshot $out/after_drag.png
 quit
 SCRIPT
 cat >"$out/driver.sh" <<'DRIVER'
-await() { for i in $(seq 1 600); do grep -q "$1" "$out/log" && return 0; kill -0 $pid 2>/dev/null || return 0; sleep 0.1; done; }
 # (the button moves down as the lenses' rows appear above it: the script says where it is each time)
 for k in 1 2 3; do
   for i in $(seq 1 300); do [ -f "$out/add$k.txt" ] && break; sleep 0.1; done

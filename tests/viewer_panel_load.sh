@@ -18,8 +18,6 @@ locate load $out/load_at.txt
 screenshot $out/before.png
 SCRIPT
 cat >"$out/driver.sh" <<'DRIVER'
-# (the log line a step ends with, or the viewer's end: at most 60 s)
-await() { for i in $(seq 1 600); do grep -q "$1" "$out/log" && return 0; kill -0 $pid 2>/dev/null || return 0; sleep 0.1; done; }
 read sx sy <"$out/save_at.txt"
 read lx ly <"$out/load_at.txt"
 xdotool mousemove --window "$wid" "$sx" "$sy" click 1

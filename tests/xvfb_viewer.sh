@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs the viewer under Xvfb on OUT_DIR/input.txt (its script), waits for the script's first
 # screenshot OUT_DIR/before.png, then runs DRIVER (a bash file of xdotool commands; $wid is the
-# viewer's window) and waits for the viewer to finish. The viewer's log is OUT_DIR/log.
+# viewer's window, `await TEXT` waits until the viewer logs TEXT) and waits for the viewer to
+# finish. The viewer's log is OUT_DIR/log.
 # Usage: xvfb_viewer.sh INTERFERO_BIN OUT_DIR DRIVER
 set -euo pipefail
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
@@ -13,6 +14,9 @@ xvfb-run -a -n $((100 + $$ % 20000)) -f "$2/Xauthority" -e "$2/xvfb.log" -s "-sc
   for i in $(seq 1 600); do [ -f "$1/before.png" ] && break; sleep 0.1; done
   [ -f "$1/before.png" ] || { echo "error: the viewer wrote no first screenshot" >&2; cat "$1/log" >&2; kill $pid; exit 1; }
   wid=$(xdotool search --sync --name "Interfero" | head -1)
+  # (for the driver: until the viewer logs TEXT, or ends; at most 60 s)
+  viewer_log="$1/log"
+  await() { for i in $(seq 1 600); do grep -q "$1" "$viewer_log" && return 0; kill -0 $pid 2>/dev/null || return 0; sleep 0.1; done; }
   source "$2"
   wait $pid
 ' "$1" "$2" "$3"
