@@ -28,7 +28,7 @@ interfero_test_binary(interfero_tests test-scratch GPU SOURCES
   render_helpers.cpp
   test_frame_graph.cpp test_scene.cpp test_volume.cpp test_nrrd.cpp test_plugin.cpp
   test_shader_compiler.cpp test_renderer.cpp test_golden.cpp test_cli.cpp test_tools.cpp test_readers.cpp
-  test_formats.cpp test_dicom_quirks.cpp test_bricks.cpp test_filter_weights.cpp test_medium.cpp test_occupancy.cpp test_cast_plan.cpp test_metaimage.cpp test_viewer.cpp test_hot_reload.cpp
+  test_formats.cpp test_reader_registry.cpp test_dicom_quirks.cpp test_bricks.cpp test_filter_weights.cpp test_medium.cpp test_occupancy.cpp test_cast_plan.cpp test_metaimage.cpp test_viewer.cpp test_hot_reload.cpp
   test_split.cpp test_split_reduce.cpp test_pyramid.cpp test_movie.cpp movie_check.cpp test_zarr.cpp
   faults/test_cache_faults.cpp
   faults/test_write_faults.cpp
@@ -77,6 +77,6 @@ set_target_properties(interfero_sanitized_tests PROPERTIES EXCLUDE_FROM_ALL ON)
 
 # The reader and scene tests alone (no device needed): what the sanitizer build runs.
 interfero_test_binary(interfero_reader_tests test-scratch-readers SOURCES
-  test_readers.cpp test_formats.cpp test_dicom_quirks.cpp test_nrrd.cpp test_volume.cpp test_scene.cpp test_metaimage.cpp
+  test_readers.cpp test_formats.cpp test_reader_registry.cpp test_dicom_quirks.cpp test_nrrd.cpp test_volume.cpp test_scene.cpp test_metaimage.cpp
   test_pyramid.cpp test_zarr.cpp
   faults/test_cache_faults.cpp faults/test_geometry_readers.cpp)

@@ -1,4 +1,5 @@
 #include <interfero/io/dicom.hpp>
+#include "builtin_readers.hpp"
 #include <interfero/io/volume_io.hpp>
 
 #include <spdlog/spdlog.h>
@@ -244,5 +245,21 @@ Result<scene::Volume> read_series(const std::vector<DicomFile>& files, const std
 }
 
 }  // namespace
+
+Reader dicom_reader() {
+  return {"DICOM", "DICOM",
+          kChannel,
+          [](const Source& s) {
+            const auto h = s.head();
+            if (looks_like_dicom(h)) return Match::strong;
+            // The weakest signatures (a file meta group, or a data set, at offset 0): after every
+            // format that names itself.
+            return looks_like_dicom_without_preamble(h) || looks_like_dicom_dataset(h) ? Match::weak : Match::none;
+          },
+          [](Source& s) -> Result<scene::Volume> {
+            IFO_TRY(bytes, s.content());
+            return read_dicom_series({DicomFile{s.name(), bytes}}, s.name(), s.options().channel);
+          }};
+}
 
 }  // namespace interfero::io

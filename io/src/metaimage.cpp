@@ -1,4 +1,5 @@
 #include <interfero/io/metaimage.hpp>
+#include "builtin_readers.hpp"
 
 #include <interfero/io/volume_io.hpp>
 
@@ -384,6 +385,29 @@ Result<scene::Volume> read_metaimage(std::span<const std::byte> file, const std:
   }
   if (info_out) *info_out = std::move(info);
   return v;
+}
+
+Reader metaimage_reader() {
+  return {"MetaImage", "MetaImage", kChannel,
+          [](const Source& s) { return looks_like_metaimage(s.head()) ? Match::strong : Match::none; },
+          [](Source& s) -> Result<scene::Volume> {
+            namespace fs = std::filesystem;
+            IFO_TRY(bytes, s.content());
+            // Data files beside the header, by name relative to its folder; never the header itself.
+            const MetaFileReader read_beside = [&s](const std::string& data_name) -> Result<ByteBuffer> {
+              const fs::path p = s.path().parent_path() / data_name;
+              std::error_code ec;
+              if (!fs::exists(p, ec))
+                return input_error(fmt::format("{}: its data file {} does not exist", s.name(), p.string()));
+              if (fs::equivalent(p, s.path(), ec)) return input_error(fmt::format("{}: names itself as its data file", s.name()));
+              return s.read_file(p);
+            };
+            MetaImageInfo mi;
+            IFO_TRY(v, read_metaimage(bytes, s.name(), read_beside, s.options().channel, &mi));
+            s.info().notes = mi.notes;
+            s.info().metaimage = std::move(mi);
+            return v;
+          }};
 }
 
 }  // namespace interfero::io

@@ -1,4 +1,5 @@
 #include <interfero/io/mrc.hpp>
+#include "builtin_readers.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -17,7 +18,7 @@ namespace {
 uint16_t bswap(uint16_t v) { return __builtin_bswap16(v); }
 uint32_t bswap(uint32_t v) { return __builtin_bswap32(v); }
 
-struct Reader {
+struct HeaderReader {
   std::span<const std::byte> b;
   bool swap = false;
   uint32_t u32(size_t word) const {  // 1-based word index, as the format's documentation counts
@@ -52,7 +53,7 @@ Result<scene::Volume> decode_mrc(std::span<const std::byte> bytes, const std::st
                                  uint64_t gather_bytes) {
   if (bytes.size() < 1024)
     return input_error(fmt::format("{}: truncated: {} bytes, shorter than the 1024-byte MRC header", name, bytes.size()));
-  Reader r{bytes};
+  HeaderReader r{bytes};
   // MACHST: 0x44 0x44 (or 0x44 0x41) little endian, 0x11 0x11 big endian. Files without it are
   // judged by whether MODE and the dimensions make sense either way.
   const auto m0 = std::to_integer<uint8_t>(bytes[212]);
@@ -265,6 +266,33 @@ Result<scene::Volume> read_mrc(std::span<const std::byte> bytes, const std::stri
 Result<scene::Volume> read_mrc(const std::shared_ptr<const MappedFile>& mapping, const std::string& name, MrcInfo* info,
                                const MrcCache* cache, uint64_t gather_bytes) {
   return decode_mrc(mapping->bytes(), name, info, mapping, cache, gather_bytes);
+}
+
+Reader mrc_reader() {
+  return {"MRC", "MRC/CCP4", 0, [](const Source& s) { return looks_like_mrc(s.head()) ? Match::strong : Match::none; },
+          [](Source& s) -> Result<scene::Volume> {
+            VolumeFileInfo& fi = s.info();
+            MrcInfo mi;
+            auto said = [&] {
+              fi.header_stats = mi.stats;
+              fi.notes.insert(fi.notes.end(), mi.notes.begin(), mi.notes.end());
+            };
+            if (s.large() && !s.gzip()) {
+              // Mapped: adopted where its voxels lie as the engine keeps them, else decoded from the
+              // mapping through the cache (no second copy of the file in memory either way).
+              IFO_TRY(mapping, s.mapping());
+              // (a permuted file gathers its slices in chunks of at most a quarter of the budget, 64 MiB)
+              const uint64_t gather = std::clamp<uint64_t>(s.options().map_above / 4, 1, uint64_t(64) << 20);
+              IFO_TRY(v, read_mrc(mapping, s.name(), &mi, &s.cache(), gather));
+              said();
+              s.note_mapped(s.path(), s.size(), v.mapped == mapping);
+              return v;
+            }
+            IFO_TRY(bytes, s.content());
+            IFO_TRY(v, read_mrc(bytes, s.name(), &mi));
+            said();
+            return v;
+          }};
 }
 
 }  // namespace interfero::io

@@ -1,4 +1,7 @@
 #include <interfero/io/nifti.hpp>
+#include <interfero/io/volume_io.hpp>
+
+#include "builtin_readers.hpp"
 
 #include <nifti2_io.h>
 #include <spdlog/spdlog.h>
@@ -251,6 +254,74 @@ Result<scene::Volume> read_nifti(std::span<const std::byte> header, const std::s
     return Ok{};
   };
   return cache(std::move(v), decode, name);
+}
+
+namespace {
+
+// A .hdr/.img pair: the data sits beside the header (possibly gzip-compressed), used in place or
+// decoded through the cache (which it keys) when large.
+Result<scene::Volume> read_nifti_pair(Source& s, NiftiInfo& ni) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  IFO_TRY(header, s.content());
+  fs::path img = s.path();
+  if (img.extension() == ".gz") img.replace_extension();
+  img.replace_extension(".img");
+  if (!fs::exists(img, ec) && fs::exists(img.string() + ".gz", ec)) img += ".gz";
+  if (!fs::exists(img, ec))
+    return input_error(fmt::format("{}: a NIfTI .hdr whose data file {} does not exist", s.name(), img.string()));
+  const uint64_t map_above = s.options().map_above;
+  if (const uint64_t img_size = fs::file_size(img, ec); !ec && map_above > 0 && img_size > map_above) {
+    IFO_TRY(img_map, MappedFile::open(img));
+    const bool gz = is_gzip(img_map->bytes());
+    const DecodeCache& cache = s.cache();
+    const DecodeCache img_cache = [&](scene::Volume g, const SliceDecoder& d, const fs::path&) {
+      return cache(std::move(g), d, img);
+    };
+    IFO_TRY(v, read_nifti(header, s.name(), img_map, gz, img_cache, &ni));
+    s.info().data_files.push_back(img);
+    s.note_mapped(img, img_size, v.mapped == img_map);
+    return v;
+  }
+  IFO_TRY(raw, s.read_file(img));
+  if (is_gzip(raw)) {
+    IFO_TRY(plain, gunzip_bounded(raw, uint64_t(raw.size()) * 1100 + (1u << 20), img.string()));
+    raw = std::move(plain);
+  }
+  return read_nifti(header, s.name(), raw, &ni);
+}
+
+}  // namespace
+
+Reader nifti_reader() {
+  return {"NIfTI", "NIfTI-1/2", 0, [](const Source& s) { return looks_like_nifti(s.head()) ? Match::strong : Match::none; },
+          [](Source& s) -> Result<scene::Volume> {
+            const auto head = s.head();
+            const auto header = head.first(std::min<size_t>(head.size(), 540));
+            const bool pair = nifti_is_pair(head);
+            const uint64_t map_above = s.options().map_above;
+            NiftiInfo ni;
+            Result<scene::Volume> v = input_error("(not read)");
+            if (pair) {
+              v = read_nifti_pair(s, ni);
+            } else if (s.large() && !s.gzip()) {
+              // Mapped: adopted where its voxels lie as the engine keeps them, else decoded from it.
+              IFO_TRY(mapping, s.mapping());
+              v = read_nifti(header, s.name(), mapping, false, s.cache(), &ni);
+              if (v) s.note_mapped(s.path(), s.size(), v.value().mapped == mapping);
+            } else if (s.gzip() && map_above > 0 && nifti_data_end(head) > map_above) {
+              // Voxels that would take more than map_above: inflated as they are decoded, a slice at
+              // a time, into the cache (the header, at the stream's start, says how large).
+              IFO_TRY(mapping, s.mapping());
+              v = read_nifti(header, s.name(), mapping, true, s.cache(), &ni);
+              if (s.progress()) s.progress()->total += s.size(), s.progress()->done += s.size();
+            } else {
+              IFO_TRY(bytes, s.content());
+              v = read_nifti(bytes, s.name(), {}, &ni);
+            }
+            if (v) s.info().nifti = ni;
+            return v;
+          }};
 }
 
 }  // namespace interfero::io

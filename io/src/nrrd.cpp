@@ -1,4 +1,5 @@
 #include <interfero/core/parse_number.hpp>
+#include "builtin_readers.hpp"
 #include <interfero/io/nrrd.hpp>
 
 #include <interfero/core/atomic_file.hpp>
@@ -350,6 +351,16 @@ Status write_nrrd(const fs::path& file, const scene::Volume& v, bool gzip) {
     IFO_TRY_STATUS(f.write(std::as_bytes(std::span(out.data(), size_t(zs.total_out)))));
   }
   return f.commit();
+}
+
+Reader nrrd_reader() {
+  // (a gzip-compressed header is not NRRD: the format compresses its data, not itself)
+  return {"NRRD", "NRRD", 0,
+          [](const Source& s) {
+            const auto h = s.head();
+            return !s.gzip() && h.size() >= 4 && std::memcmp(h.data(), "NRRD", 4) == 0 ? Match::strong : Match::none;
+          },
+          [](Source& s) { return read_nrrd(s.path(), s.progress(), &s.info().notes, s.options().map_above, &s.cache()); }};
 }
 
 }  // namespace interfero::io

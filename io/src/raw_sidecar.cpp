@@ -1,6 +1,8 @@
 #include <interfero/core/json.hpp>
 #include <interfero/io/raw_sidecar.hpp>
 
+#include "builtin_readers.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include "samples.hpp"
@@ -118,5 +120,69 @@ Result<scene::Volume> parse_raw(const std::string& text, std::span<const std::by
   return v;
 }
 }  // namespace
+
+namespace {
+
+// The data file of a sidecar: mapped when larger than map_above (the volume then refers to the
+// mapping where its voxels can be used as they lie: read_raw; else decoded through the cache, keyed
+// by the data and its sidecar), else read. Either way it is an input of the read.
+Result<scene::Volume> read_raw_data(Source& s, const std::string& sidecar, const std::filesystem::path& sidecar_file,
+                                    const std::filesystem::path& data_file) {
+  std::error_code ec;
+  const uint64_t size = std::filesystem::file_size(data_file, ec);
+  if (!ec && s.options().map_above > 0 && size > s.options().map_above) {
+    IFO_TRY(mapping, MappedFile::open(data_file));
+    const DecodeCache cache = s.cache_keyed_by(sidecar_file);
+    IFO_TRY(v, read_raw(sidecar, mapping, s.name(), &cache));
+    s.info().data_files.push_back(data_file);
+    s.note_mapped(data_file, size, v.mapped == mapping);
+    return v;
+  }
+  IFO_TRY(data, s.read_file(data_file));
+  return read_raw(sidecar, data, s.name());
+}
+
+bool opens_with_brace(const Source& s) { return !s.head().empty() && std::to_integer<char>(s.head()[0]) == '{'; }
+
+}  // namespace
+
+Reader raw_reader() {
+  namespace fs = std::filesystem;
+  return {"raw", "raw data with a JSON sidecar (the sidecar, or data with <file>.json beside it)", 0,
+          [](const Source& s) {
+            std::error_code ec;
+            if (s.is_folder()) return Match::none;
+            return opens_with_brace(s) || fs::exists(s.path().string() + ".json", ec) ? Match::strong : Match::none;
+          },
+          [](Source& s) -> Result<scene::Volume> {
+            std::error_code ec;
+            if (opens_with_brace(s)) {
+              // The sidecar opened.
+              IFO_TRY(bytes, s.content());
+              const std::string text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+              IFO_TRY(data_file, sidecar_data_file(text, s.path()));
+              if (data_file.empty())
+                return input_error(fmt::format("{}: a JSON sidecar needs \"raw\": the data file's name", s.name()));
+              if (fs::equivalent(data_file, s.path(), ec))
+                return input_error(fmt::format("{}: the sidecar names itself as data", s.name()));
+              if (!fs::exists(data_file, ec))
+                return input_error(fmt::format("{}: its data file {} does not exist", s.name(), data_file.string()));
+              return read_raw_data(s, text, s.path(), data_file);
+            }
+            // The data opened, its sidecar beside it.
+            const fs::path beside = s.path().string() + ".json";
+            IFO_TRY(side, s.read_file(beside));
+            const std::string text(reinterpret_cast<const char*>(side.data()), side.size());
+            if (s.large() && !s.gzip()) {
+              IFO_TRY(mapping, s.mapping());
+              const DecodeCache cache = s.cache_keyed_by(beside);
+              IFO_TRY(v, read_raw(text, mapping, s.name(), &cache));
+              s.note_mapped(s.path(), s.size(), v.mapped == mapping);
+              return v;
+            }
+            IFO_TRY(data, s.content());
+            return read_raw(text, data, s.name());
+          }};
+}
 
 }  // namespace interfero::io

@@ -1,4 +1,5 @@
 #include <interfero/core/parse_number.hpp>
+#include "builtin_readers.hpp"
 #include <interfero/io/tiff.hpp>
 
 #include <spdlog/spdlog.h>
@@ -333,6 +334,21 @@ Result<scene::Volume> read_tiff(const std::shared_ptr<const MappedFile>& file, c
     return Ok{};
   };
   return cache(std::move(v), decode, name);
+}
+
+Reader tiff_reader() {
+  return {"TIFF", "TIFF", 0, [](const Source& s) { return looks_like_tiff(s.head()) ? Match::strong : Match::none; },
+          [](Source& s) -> Result<scene::Volume> {
+            if (s.large() && !s.gzip()) {
+              IFO_TRY(mapping, s.mapping());
+              bool in_place = false;
+              IFO_TRY(v, read_tiff(mapping, s.name(), s.cache(), &in_place));
+              s.note_mapped(s.path(), s.size(), in_place);
+              return v;
+            }
+            IFO_TRY(bytes, s.content());
+            return read_tiff_stack({TiffFile{s.name(), bytes}}, s.name());
+          }};
 }
 
 }  // namespace interfero::io

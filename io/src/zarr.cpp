@@ -1,4 +1,5 @@
 #include <interfero/io/zarr.hpp>
+#include "builtin_readers.hpp"
 
 #include <interfero/io/decode_cache.hpp>
 #include <interfero/io/volume_io.hpp>
@@ -344,6 +345,18 @@ Result<scene::Volume> read_zarr(const fs::path& dir, const VolumeReadOptions& op
                                    info.compressor));
   if (info_out) *info_out = info;
   return v;
+}
+
+Reader zarr_reader() {
+  return {"Zarr", "a Zarr or OME-Zarr store", kChannel | kLevel | kTime,
+          [](const Source& s) { return s.is_folder() && looks_like_zarr(s.path()) ? Match::strong : Match::none; },
+          [](Source& s) -> Result<scene::Volume> {
+            ZarrInfo zi;
+            IFO_TRY(v, read_zarr(s.path(), s.options(), &zi));
+            s.info().format = zi.ome ? "OME-Zarr" : "Zarr";
+            s.info().notes = zi.notes;
+            return v;
+          }};
 }
 
 }  // namespace interfero::io

@@ -39,7 +39,7 @@ std::string modes_help() {
 void add_render_options(CLI::App* c, tool::RenderOptions& r, bool with_view) {
   c->footer(modes_help);
   c->add_option("scene", r.scene_file, "Scene file (JSON); default: the bundled cell specimen");
-  c->add_option("--volume", r.volume_file, "Volume file (NRRD), overriding the scene's");
+  c->add_option("--volume", r.volume_file, "Volume file (any format `interfero info` reads), overriding the scene's");
   c->add_option("--mode", r.modes, "Mode to render (repeatable); the modes found and their parameters are listed below")
       ->take_all();
   c->add_option("--param", r.params,

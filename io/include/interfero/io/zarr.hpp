@@ -10,7 +10,7 @@
 #include <vector>
 
 #include <interfero/core/error.hpp>
-#include <interfero/io/volume_io.hpp>
+#include <interfero/io/volume_info.hpp>
 #include <interfero/scene/volume.hpp>
 
 namespace interfero::io {
