@@ -69,6 +69,7 @@ if(INTERFERO_TESTS)
 endif()
 
 add_subdirectory(engine)
+add_subdirectory(reference)
 add_subdirectory(io)
 if(INTERFERO_FUZZ)
   add_subdirectory(fuzz)
@@ -93,6 +94,7 @@ install(DIRECTORY ${INTERFERO_SHADER_DIR}/ DESTINATION ${CMAKE_INSTALL_BINDIR}/s
 # The public headers and the engine library (Interfero::engine): a mode needs only the plugin
 # headers (it never links the engine); a program of its own (a host, a tool) links the engine.
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/engine/include/interfero DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/reference/include/interfero DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 # The plugin SDK has an include root of its own, so that a mode's include path holds nothing else.
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/engine/sdk/include/interfero DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/interfero-mode-sdk)
 install(TARGETS interfero_engine interfero_core interfero_mode_sdk interfero_reference EXPORT InterferoTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})

@@ -5,8 +5,8 @@
 #                        map, medium, slicer, bricks, phantoms): no Vulkan, no glslang; io/ and the
 #                        fuzzers link only this;
 #   interfero_engine     the GPU layer, the frame graph, the plugin loader and the renderer;
-# and interfero_reference, the CPU references (optics/reference_*) that the tests and `bench --sweep`
-# link and the engine does not.
+# the CPU references the tests and `bench --sweep` hold the engine to are reference/'s, which the
+# engine does not link.
 add_library(interfero_mode_sdk INTERFACE)
 target_include_directories(interfero_mode_sdk INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/sdk/include>
                            $<INSTALL_INTERFACE:include/interfero-mode-sdk>)
@@ -76,10 +76,6 @@ target_link_libraries(interfero_engine
 set_target_properties(interfero_engine PROPERTIES EXPORT_NAME engine)
 add_library(Interfero::engine ALIAS interfero_engine)
 
-add_library(interfero_reference STATIC src/optics/reference_dvr.cpp src/optics/reference_opd.cpp)
-target_link_libraries(interfero_reference PUBLIC interfero_core PRIVATE $<BUILD_INTERFACE:interfero_warnings>)
-set_target_properties(interfero_reference PROPERTIES EXPORT_NAME reference)
-add_library(Interfero::reference ALIAS interfero_reference)
 
 # UBSan's vptr check needs the typeinfo of the classes it sees used; Debian builds glslang without
 # RTTI, so the one file that uses glslang's classes goes without that check.

@@ -1,7 +1,7 @@
 #pragma once
 // Rendering one mode on the test context and comparing images against references.
 
-#include <interfero/optics/reference_dvr.hpp>
+#include <interfero/reference/reference_dvr.hpp>
 #include <interfero/plugin/mode_registry.hpp>
 #include <interfero/render/renderer.hpp>
 

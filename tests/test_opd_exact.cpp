@@ -1,11 +1,11 @@
 // The exact integrator for piecewise-linear channels (engine/shaders/pl_exact.glsl) on the OPD:
 // against the exact line integral of the trilinear field through the index map
-// (engine/optics/reference_opd: Simpson on each lattice piece, which is exact for the cubic there,
+// (reference/src/reference_opd: Simpson on each lattice piece, which is exact for the cubic there,
 // adaptive where the map's kinks cut it), at steps where the midpoint rule is far off.
 #include "render_helpers.hpp"
 #include "test_support.hpp"
 
-#include <interfero/optics/reference_opd.hpp>
+#include <interfero/reference/reference_opd.hpp>
 #include <interfero/scene/phantom.hpp>
 
 #include <cmath>

@@ -3,7 +3,8 @@
 #include "test_support.hpp"
 
 #include <interfero/optics/interference.hpp>
-#include <interfero/optics/reference_opd.hpp>
+#include <interfero/reference/reference_opd.hpp>
+#include <interfero/reference/composite_lenses.hpp>
 #include <interfero/render/composite.hpp>
 #include <interfero/scene/phantom.hpp>
 

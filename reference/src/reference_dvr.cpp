@@ -1,4 +1,4 @@
-#include <interfero/optics/reference_dvr.hpp>
+#include <interfero/reference/reference_dvr.hpp>
 
 #include <algorithm>
 #include <cmath>

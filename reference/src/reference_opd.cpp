@@ -1,6 +1,6 @@
-#include <interfero/optics/reference_opd.hpp>
+#include <interfero/reference/reference_opd.hpp>
 
-#include <interfero/optics/reference_dvr.hpp>
+#include <interfero/reference/reference_dvr.hpp>
 
 #include <algorithm>
 #include <cmath>

@@ -4,7 +4,7 @@
 // (optics::ExactOpd, given kappa as its map), on lavapipe with the validation layer on.
 // usage: test_xray PLUGIN_FILE
 #include <interfero/gpu/context.hpp>
-#include <interfero/optics/reference_opd.hpp>
+#include <interfero/reference/reference_opd.hpp>
 #include <interfero/plugin/mode_registry.hpp>
 #include <interfero/render/renderer.hpp>
 #include <interfero/scene/phantom.hpp>

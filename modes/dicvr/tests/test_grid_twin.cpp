@@ -5,7 +5,7 @@
 #include "render_helpers.hpp"
 #include "test_support.hpp"
 
-#include <interfero/optics/reference_opd.hpp>
+#include <interfero/reference/reference_opd.hpp>
 #include <interfero/render/composite.hpp>
 #include <interfero/scene/phantom.hpp>
 

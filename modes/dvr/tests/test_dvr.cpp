@@ -1,5 +1,5 @@
 // DVR on lavapipe against the double-precision CPU reference of the same discrete model
-// (engine/optics/reference_dvr). The only differences are float arithmetic on the device and the
+// (reference/src/reference_dvr). The only differences are float arithmetic on the device and the
 // device's trilinear filter; tolerance: max |error| <= 1e-4 and RMS <= 2e-5 per RGBA channel
 // (linear units, colour in [0, 1]). Measured on lavapipe: max 1.7e-5, RMS below 1e-6. lavapipe
 // filters R16 and R32F in full float; a GPU with 8-bit filter weights needs about 1 % of the local

@@ -1,11 +1,11 @@
 // PCVR on lavapipe: the OPD channel against the exact line integral of the trilinear field
-// (engine/optics/reference_opd), the interference pass against its CPU reference, the stiff cases,
+// (reference/src/reference_opd), the interference pass against its CPU reference, the stiff cases,
 // and the frame graph's caching when only interference parameters change.
 #include "render_helpers.hpp"
 #include "test_support.hpp"
 
 #include <interfero/optics/interference.hpp>
-#include <interfero/optics/reference_opd.hpp>
+#include <interfero/reference/reference_opd.hpp>
 #include <interfero/scene/medium.hpp>
 #include <interfero/scene/phantom.hpp>
 

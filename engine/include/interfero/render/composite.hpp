@@ -3,7 +3,9 @@
 // style. Each image is first mapped from its mode's display range to [0, 1], then the lenses are
 // laid over the context in order (the later lens wins where they overlap), each weighted by its
 // mask: 1 inside, 0 outside, falling monotonically (smoothstep) across the feathered rim, which lies
-// inside the lens's outline. The outline is drawn last.
+// inside the lens's outline. The outline is drawn last. The device's compositor
+// (FrameOutputs::composite, engine/shaders/composite.comp) does it; its CPU reference is
+// reference/'s composite_lenses.
 
 #include <vector>
 
@@ -20,10 +22,5 @@ double lens_distance(const IfoRegion& region, int width, int height, double px, 
 // A circle of radius r (image heights) at (cx, cy) and a rectangle, as IfoRegions.
 IfoRegion circle_region(double cx, double cy, double r, double feather, int width, int height);
 IfoRegion rect_region(double x, double y, double w, double h, double feather);
-
-// RGBA (linear, [0, 1] display units) of the context with the lenses over it: the reference the
-// device's compositor (FrameOutputs::composite, engine/shaders/composite.comp) is tested against.
-std::vector<float> composite_lenses(const ModeImage& context, const std::vector<const ModeImage*>& lenses,
-                                    const CompositeOptions& options = {});
 
 }  // namespace interfero::render
