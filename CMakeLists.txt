@@ -75,6 +75,7 @@ if(INTERFERO_FUZZ)
   add_subdirectory(fuzz)
   return()
 endif()
+add_subdirectory(app)
 add_subdirectory(modes)
 add_subdirectory(ui)
 add_subdirectory(tools/interfero)
@@ -95,9 +96,13 @@ install(DIRECTORY ${INTERFERO_SHADER_DIR}/ DESTINATION ${CMAKE_INSTALL_BINDIR}/s
 # headers (it never links the engine); a program of its own (a host, a tool) links the engine.
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/engine/include/interfero DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/reference/include/interfero DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# (the application's scene types and phantoms; its session, which joins the readers, is not installed)
+install(FILES ${PROJECT_SOURCE_DIR}/app/include/interfero/app/scene_file.hpp ${PROJECT_SOURCE_DIR}/app/include/interfero/app/phantom.hpp
+  ${PROJECT_SOURCE_DIR}/app/include/interfero/app/medium.hpp ${PROJECT_SOURCE_DIR}/app/include/interfero/app/framing.hpp
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/interfero/app)
 # The plugin SDK has an include root of its own, so that a mode's include path holds nothing else.
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/engine/sdk/include/interfero DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/interfero-mode-sdk)
-install(TARGETS interfero_engine interfero_core interfero_mode_sdk interfero_reference EXPORT InterferoTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS interfero_engine interfero_core interfero_mode_sdk interfero_reference interfero_app EXPORT InterferoTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(EXPORT InterferoTargets NAMESPACE Interfero:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Interfero)
 configure_package_config_file(cmake/InterferoConfig.cmake.in ${CMAKE_BINARY_DIR}/InterferoConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Interfero

@@ -17,7 +17,7 @@ function(interfero_test_binary name scratch)
   add_executable(${name} ${PROJECT_SOURCE_DIR}/tests/test_main.cpp ${T_SOURCES})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_include_directories(${name} SYSTEM PRIVATE ${NIFTI_INCLUDE_DIR} ${GDCM_INCLUDE_DIRS})
-  target_link_libraries(${name} PRIVATE interfero_io interfero_engine interfero_reference interfero_mode_optics Catch2::Catch2
+  target_link_libraries(${name} PRIVATE interfero_io interfero_engine interfero_app interfero_reference interfero_mode_optics Catch2::Catch2
                         ZLIB::ZLIB ${INTERFERO_FORMAT_LIBS} interfero_warnings)
   target_compile_definitions(${name} PRIVATE INTERFERO_TEST_SCRATCH="${CMAKE_BINARY_DIR}/${scratch}"
                              INTERFERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

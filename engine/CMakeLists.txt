@@ -2,11 +2,12 @@
 #   interfero_mode_sdk   the plugin SDK (header only): the C ABI and its C++ helper, its own include
 #                        root (sdk/include), so that a mode's include path holds nothing else;
 #   interfero_core       errors, paths and the scene's data (volume, camera, transfer function, index
-#                        map, medium, slicer, bricks, phantoms): no Vulkan, no glslang; io/ and the
-#                        fuzzers link only this;
+#                        map, slicer, bricks, the pyramid's levels): no Vulkan, no glslang; io/ and
+#                        the fuzzers link only this;
 #   interfero_engine     the GPU layer, the frame graph, the plugin loader and the renderer;
-# the CPU references the tests and `bench --sweep` hold the engine to are reference/'s, which the
-# engine does not link.
+# the CPU references the tests and `bench --sweep` hold the engine to are reference/'s, and the
+# application (the scene file, phantoms, the medium's estimate, framing) is app/'s: the engine links
+# neither.
 add_library(interfero_mode_sdk INTERFACE)
 target_include_directories(interfero_mode_sdk INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/sdk/include>
                            $<INSTALL_INTERFACE:include/interfero-mode-sdk>)
@@ -25,12 +26,9 @@ add_library(interfero_core STATIC
   src/scene/camera.cpp
   src/scene/transfer_function.cpp
   src/scene/index_map.cpp
-  src/scene/medium.cpp
   src/scene/slicer.cpp
   src/scene/brick_layout.cpp
-  src/scene/phantom.cpp
-  src/scene/pyramid.cpp
-  src/scene/scene.cpp)
+  src/scene/pyramid.cpp)
 target_include_directories(interfero_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                            $<INSTALL_INTERFACE:include> PRIVATE src)
 target_link_libraries(interfero_core PUBLIC glm::glm fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json

@@ -8,7 +8,7 @@
 #include <interfero/io/volume_io.hpp>
 #include <interfero/render/volume_texture.hpp>
 #include <interfero/scene/brick_layout.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <cmath>
 #include <fstream>
@@ -93,7 +93,7 @@ TEST_CASE("device plan: the method's tomogram on lavapipe's limits is streamed i
 }
 
 TEST_CASE("bricked volumes render DVR, OPD and dOPD as one image does", "[bricks][gpu]") {
-  auto c = test::make_case(scene::make_phantom("cell", 56).take(), 96, 72);
+  auto c = test::make_case(app::make_phantom("cell", 56).take(), 96, 72);
   c.frame.termination_alpha = 0.99;  // termination across a cut must happen where one image's does
   const uint64_t texels = c.volume.voxel_count() * 2;
   const Outputs one = render_modes(c, {});
@@ -120,7 +120,7 @@ TEST_CASE("bricked volumes render DVR, OPD and dOPD as one image does", "[bricks
 }
 
 TEST_CASE("bricked float volumes along a non-cell-multiple axis, slab clipped", "[bricks][gpu]") {
-  auto c = test::make_case(scene::make_phantom("smooth", 50).take(), 80, 64);
+  auto c = test::make_case(app::make_phantom("smooth", 50).take(), 80, 64);
   c.frame.slab = scene::Slab{glm::normalize(glm::dvec3(0.3, 0.2, 1.0)), 25.0, 12.0};
   const uint64_t texels = c.volume.voxel_count() * 4;
   const Outputs ref = render_modes(c, {});
@@ -130,7 +130,7 @@ TEST_CASE("bricked float volumes along a non-cell-multiple axis, slab clipped", 
 TEST_CASE("bricked volumes with the exact integrator: the OPD and dOPD of one image, slab clipped", "[bricks][exact][gpu]") {
   // The exact integrator reads every cell a segment crosses, up to half a step beyond the sample
   // that decides the brick: with a step of one voxel that stays inside the half voxel of halo.
-  auto c = test::make_case(scene::make_phantom("cell", 56).take(), 96, 72);
+  auto c = test::make_case(app::make_phantom("cell", 56).take(), 96, 72);
   c.frame.integrator = render::Integrator::Exact;
   const uint64_t texels = c.volume.voxel_count() * 2;
   for (const auto& [label, azimuth, elevation] :
@@ -146,7 +146,7 @@ TEST_CASE("bricked volumes with the exact integrator: the OPD and dOPD of one im
 }
 
 TEST_CASE("a streamed volume given by its owner is shared, not copied, and renders as a copied one", "[bricks][gpu]") {
-  auto c = test::make_case(scene::make_phantom("cell", 40).take(), 64, 48);
+  auto c = test::make_case(app::make_phantom("cell", 40).take(), 64, 48);
   auto loaded = test::test_registry().load("dvr");
   REQUIRE(loaded.ok());
   const uint64_t texels = c.volume.voxel_count() * 2;
@@ -240,7 +240,7 @@ TEST_CASE("a mapped raw file is used where it lies, renders as the read one, and
   // The cell phantom (uint16) and a float copy of it, as raw files with sidecars; opened mapped
   // (any size above 1 byte) and read.
   auto dir = test::scratch_dir("mapped_raw");
-  auto cell = scene::make_phantom("cell", 40).take();
+  auto cell = app::make_phantom("cell", 40).take();
   auto as_float = scene::make_volume(cell.dims, scene::VoxelType::F32);
   for (uint64_t i = 0; i < cell.voxel_count(); ++i) reinterpret_cast<float*>(as_float.data.data())[i] = float(cell.value(i) / 7.0);
   for (const auto& [label, v] : {std::pair<std::string, const scene::Volume*>{"uint16", &cell}, {"float32", &as_float}}) {

@@ -5,7 +5,7 @@
 #include "test_support.hpp"
 
 #include <interfero/reference/reference_opd.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <cmath>
 #include <numbers>
@@ -13,7 +13,7 @@
 using namespace interfero;
 
 TEST_CASE("exact integrator: sheared-pair dOPD at 1, 0.1 and 0.01 voxel, axis-aligned and oblique", "[dicvr][exact][gpu]") {
-  auto c = test::make_case(scene::make_phantom("smooth", 40).take(), 48, 36);
+  auto c = test::make_case(app::make_phantom("smooth", 40).take(), 48, 36);
   // (a map zero at the phantom's rim: see test_opd_exact.cpp for the rays grazing the box)
   c.index_map = scene::IndexMap::create({{0.0, 0.0}, {0.3, 0.0}, {0.6, 0.02}, {1.0, 0.03}}).take();
   c.frame.integrator = render::Integrator::Exact;
@@ -49,7 +49,7 @@ TEST_CASE("a float volume on a large baseline: the sub-voxel dOPD as accurate as
   // against the exact sheared difference of its own data (in double). Uploaded as it is, the device
   // would filter texels of ~1e4 ranges, whose float rounding (1e-3 of the range) differs between
   // the ray and its twin 0.01 voxel away; stored normalised, both volumes are filtered in [0, 1].
-  auto plain = scene::make_phantom("smooth", 40).take();
+  auto plain = app::make_phantom("smooth", 40).take();
   auto stats = scene::sanitize_volume(plain, scene::NonFinitePolicy::Error, "t").take();
   REQUIRE(plain.type == scene::VoxelType::F32);
   auto shifted = plain;

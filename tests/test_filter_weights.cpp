@@ -9,7 +9,7 @@
 #include "test_support.hpp"
 
 #include <interfero/reference/reference_opd.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <cmath>
 #include <numbers>
@@ -17,7 +17,7 @@
 using namespace interfero;
 
 TEST_CASE("emulated 8-bit filter weights: the midpoint dOPD depends on them, the exact integrator does not", "[dicvr][weights][gpu]") {
-  auto c = test::make_case(scene::make_phantom("smooth", 40).take(), 40, 40);
+  auto c = test::make_case(app::make_phantom("smooth", 40).take(), 40, 40);
   // (a map zero at the phantom's rim: docs/numerics.md, the rays grazing the box)
   c.index_map = scene::IndexMap::create({{0.0, 0.0}, {0.3, 0.0}, {0.6, 0.02}, {1.0, 0.03}}).take();
   c.frame.step_voxels = 0.5;

@@ -6,7 +6,7 @@
 #include "test_support.hpp"
 
 #include <interfero/io/image_io.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -76,7 +76,7 @@ void check_golden(const std::string& name, const render::ModeImage& img) {
 
 test::RenderCase cell_case(int n, int w, int h) {
   test::RenderCase c;
-  c.volume = scene::make_phantom("cell", n).take();
+  c.volume = app::make_phantom("cell", n).take();
   c.stats = scene::sanitize_volume(c.volume, scene::NonFinitePolicy::Error, "cell").take();
   c.frame.width = w;
   c.frame.height = h;

@@ -5,7 +5,7 @@
 #include "test_support.hpp"
 
 #include <interfero/core/paths.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <chrono>
 #include <fstream>
@@ -26,7 +26,7 @@ void write(const fs::path& p, const std::string& text) {
 }  // namespace
 
 TEST_CASE("hot reload: an edited include recompiles, a broken one is an error, a fixed one recovers", "[reload][gpu]") {
-  auto c = test::make_case(scene::make_phantom("cell", 32).take(), 48, 40);
+  auto c = test::make_case(app::make_phantom("cell", 32).take(), 48, 40);
   auto r = render::Renderer::create(test::gpu_context()).take();
   REQUIRE(r->set_volume(c.volume, c.stats).ok());
   r->set_transfer_function(c.tf);

@@ -1,8 +1,8 @@
-// The medium's estimate (scene/medium.hpp), which the default index map starts from.
+// The medium's estimate (app/medium.hpp), which the default index map starts from.
 #include "test_support.hpp"
 
-#include <interfero/scene/medium.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/medium.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <random>
 
@@ -21,7 +21,7 @@ TEST_CASE("the medium: its level covers the border's noise and leaves the specim
           p[(z * 40 + y) * 40 + x] = cube ? 1000.0f + noise(rng) : noise(rng);
         }
     const auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "t").take();
-    const auto m = scene::estimate_medium(v, st);
+    const auto m = app::estimate_medium(v, st);
     INFO(m.describe());
     CHECK(m.usable);
     CHECK(m.median == Approx(50).margin(3));
@@ -29,9 +29,9 @@ TEST_CASE("the medium: its level covers the border's noise and leaves the specim
     CHECK(m.level < 200.0);   // and the specimen keeps its range
   }
   SECTION("the bundled cell specimen") {
-    auto v = scene::make_phantom("cell", 96).take();
+    auto v = app::make_phantom("cell", 96).take();
     const auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "t").take();
-    const auto m = scene::estimate_medium(v, st);
+    const auto m = app::estimate_medium(v, st);
     INFO(m.describe());
     CHECK(m.usable);
     CHECK(m.level > 0.02 * st.max);  // above the medium's noise (up to 2.6 % of the range at 160^3)
@@ -52,7 +52,7 @@ TEST_CASE("the medium: its level covers the border's noise and leaves the specim
           p[(z * 40 + y) * 40 + x] = (r2 < 100.0f ? 1.5f : 0.0f) + noise(rng);
         }
     const auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "t").take();
-    const auto m = scene::estimate_medium(v, st);
+    const auto m = app::estimate_medium(v, st);
     INFO(m.describe() << "; data " << st.min << " .. " << st.max);
     CHECK(m.level > st.min + 0.5 * (st.max - st.min));  // what the criterion from the minimum refused
     CHECK(m.usable);
@@ -64,6 +64,6 @@ TEST_CASE("the medium: its level covers the border's noise and leaves the specim
     auto* p = reinterpret_cast<float*>(v.data.data());
     for (int i = 0; i < 8000; ++i) p[i] = float(500 + (i * 37) % 500);
     const auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "t").take();
-    CHECK_FALSE(scene::estimate_medium(v, st).usable);
+    CHECK_FALSE(app::estimate_medium(v, st).usable);
   }
 }

@@ -3,9 +3,10 @@
 #include "render_helpers.hpp"
 #include "test_support.hpp"
 
+#include <interfero/app/framing.hpp>
+#include <interfero/app/phantom.hpp>
 #include <interfero/render/occupancy.hpp>
 #include <interfero/scene/camera.hpp>
-#include <interfero/scene/phantom.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -80,7 +81,7 @@ TEST_CASE("the empty cells' distance field is the chessboard distance to the nea
 
 TEST_CASE("empty-space skipping changes no channel: uint16 cell specimen, default transfer function", "[occupancy][gpu]") {
   // uint16 data (R16_UNORM): the value ranges must use the texel the filter reads, q / 65535.
-  auto c = test::make_case(scene::make_phantom("cell", 64).take(), 96, 72);
+  auto c = test::make_case(app::make_phantom("cell", 64).take(), 96, 72);
   c.tf = scene::TransferFunction::default_tf();
   c.frame.skip_empty = false;
   const Channels full = render_all(c);
@@ -94,7 +95,7 @@ TEST_CASE("empty-space skipping changes no channel: uint16 cell specimen, defaul
 
 TEST_CASE("empty-space skipping changes no channel", "[occupancy][gpu]") {
   // The peer's phantom and transfer function: most of the box is noise below t = 0.1.
-  auto c = test::make_case(scene::make_phantom("blobs", 64).take(), 96, 72);
+  auto c = test::make_case(app::make_phantom("blobs", 64).take(), 96, 72);
   c.tf = scene::TransferFunction::create({{0.0, {0.1, 0.2, 1.0, 0}}, {0.1, {0.1, 0.2, 1.0, 0}},
                                           {1.0, {1.0, 0.9, 0.3, 0.2}}}).take();
   c.index_map = scene::IndexMap::create({{0.0, 0.0}, {0.1, 0.0}, {1.0, 0.03}}).take();
@@ -135,10 +136,11 @@ TEST_CASE("the occupied extent is the cells a full-frame mode's channels can add
   r->set_transfer_function(c.tf);
   r->set_index_map(c.index_map);
   REQUIRE(r->add_mode(*test::test_registry().load("dvr").value(), "{}").ok());
-  auto occ = r->occupied_extent(c.frame);
-  REQUIRE(occ.ok());
-  REQUIRE(occ->has_value());
-  const auto& o = **occ;
+  auto cells = r->occupied_cells(c.frame);
+  REQUIRE(cells.ok());
+  const auto occ = app::occupied_extent(*cells);
+  REQUIRE(occ.has_value());
+  const auto& o = *occ;
   INFO("occupied [" << o.lo.x << ", " << o.hi.x << "] x [" << o.lo.y << ", " << o.hi.y << "] x [" << o.lo.z << ", "
                     << o.hi.z << "], " << o.corners.size() << " hull corners");
   // The ball spans [12.5, 24.5] x [14.5, 26.5] x [38.5, 50.5]: cells of 8 voxels, with the footprint's

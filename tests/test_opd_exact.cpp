@@ -6,7 +6,7 @@
 #include "test_support.hpp"
 
 #include <interfero/reference/reference_opd.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <cmath>
 
@@ -27,7 +27,7 @@ test::FieldError opd_error(test::RenderCase& c, double step, render::Integrator 
 }  // namespace
 
 TEST_CASE("exact integrator: the OPD equals the exact integral to rounding at any step, linear and kinked maps", "[pcvr][opd][exact][gpu]") {
-  auto c = test::make_case(scene::make_phantom("smooth", 48).take(), 64, 48);
+  auto c = test::make_case(app::make_phantom("smooth", 48).take(), 64, 48);
   struct Map {
     const char* name;
     std::vector<scene::IndexPoint> points;
@@ -64,7 +64,7 @@ TEST_CASE("exact integrator: oblique and axis-aligned views, camera inside, anis
   // 2.2e-5, 5.4e-6, 1.4e-6) but floors at 5.9e-5 against the reference. Here the exact integrator
   // is held to what is its own: the same image at every step (to rounding), and the reference
   // within that floor.
-  auto c = test::make_case(scene::make_phantom("cell", 40).take(), 48, 36);
+  auto c = test::make_case(app::make_phantom("cell", 40).take(), 48, 36);
   auto check = [&](const char* what, double step) {
     const auto e = opd_error(c, step, render::Integrator::Exact);
     c.frame.step_voxels = step;
@@ -87,7 +87,7 @@ TEST_CASE("exact integrator: oblique and axis-aligned views, camera inside, anis
   check("+y axis view (rays along lattice planes)", 1.0);
   c.frame.camera = scene::look_at({ext[0] * 0.5, ext[1] * 0.45, ext[2] * 0.5}, {ext[0], ext[1], ext[2] * 0.7}, {0, 0, 1}, 70);
   check("camera inside the volume", 3.0);
-  auto a = scene::make_phantom("cell", 40).take();
+  auto a = app::make_phantom("cell", 40).take();
   a.spacing = {1.0, 2.5, 0.6};
   c = test::make_case(a, 48, 36);
   check("anisotropic spacing 1 x 2.5 x 0.6", 2.0);

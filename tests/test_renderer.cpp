@@ -3,7 +3,7 @@
 #include "render_helpers.hpp"
 #include "test_support.hpp"
 
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <spdlog/sinks/ringbuffer_sink.h>
 #include <spdlog/spdlog.h>
@@ -21,7 +21,7 @@ std::unique_ptr<render::Renderer> make_renderer(const scene::Volume& v, const sc
 }  // namespace
 
 TEST_CASE("a mode's own passes run, its unread pass is culled, unchanged frames are cached", "[graph][gpu]") {
-  auto v = scene::make_phantom("blobs", 24).take();
+  auto v = app::make_phantom("blobs", 24).take();
   auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "blobs").take();
   auto r = make_renderer(v, st);
   auto mode = test::test_registry().load("culltest");
@@ -68,7 +68,7 @@ TEST_CASE("a mode's own passes run, its unread pass is culled, unchanged frames 
 }
 
 TEST_CASE("two modes asking for the same channel share one ray-cast pass", "[graph][gpu]") {
-  auto v = scene::make_phantom("blobs", 16).take();
+  auto v = app::make_phantom("blobs", 16).take();
   auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "blobs").take();
   auto r = make_renderer(v, st);
   REQUIRE(r->add_mode(*test::test_registry().load("dvr").value(), "{}").ok());
@@ -90,7 +90,7 @@ TEST_CASE("two modes asking for the same channel share one ray-cast pass", "[gra
 }
 
 TEST_CASE("mode parameter errors name the JSON path, and exceptions never cross the boundary", "[plugin][gpu]") {
-  auto v = scene::make_phantom("blobs", 8).take();
+  auto v = app::make_phantom("blobs", 8).take();
   auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "blobs").take();
   auto r = make_renderer(v, st);
   auto mode = test::test_registry().load("culltest").value();
@@ -112,7 +112,7 @@ TEST_CASE("mode parameter errors name the JSON path, and exceptions never cross 
 }
 
 TEST_CASE("a request the host refuses is logged, and its reason reaches the mode, and an input mistake stays an input error", "[plugin][gpu]") {
-  auto v = scene::make_phantom("blobs", 8).take();
+  auto v = app::make_phantom("blobs", 8).take();
   auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "blobs").take();
   auto mode = test::test_registry().load("culltest").value();
   auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(16);
@@ -154,7 +154,7 @@ TEST_CASE("a request the host refuses is logged, and its reason reaches the mode
 TEST_CASE("integer data as R32F holds the texels R16 reads: every channel the same, and bricks too", "[renderer][gpu]") {
   // uint16 (the cell) and uint8 data: R32F texels float(q / 65535) and float(q * 257 / 65535) are
   // what R16_UNORM's read gives, so only the filter's float arithmetic may differ.
-  auto u16 = scene::make_phantom("cell", 48).take();
+  auto u16 = app::make_phantom("cell", 48).take();
   auto u8 = scene::make_volume(u16.dims, scene::VoxelType::U8);
   for (uint64_t i = 0; i < u16.voxel_count(); ++i) reinterpret_cast<uint8_t*>(u8.data.data())[i] = uint8_t(u16.value(i) / 257.0);
   for (auto* v : {&u16, &u8}) {
@@ -203,7 +203,7 @@ TEST_CASE("device memory refused at any allocation is one error value, and the r
   }
   ctx.set_memory_limit(0);
 
-  auto v = scene::make_phantom("blobs", 24).take();
+  auto v = app::make_phantom("blobs", 24).take();
   auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "blobs").take();
   auto dvr = test::test_registry().load("dvr");
   REQUIRE(dvr.ok());

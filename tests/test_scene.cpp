@@ -2,7 +2,7 @@
 #include "test_support.hpp"
 
 #include <interfero/scene/camera.hpp>
-#include <interfero/scene/scene.hpp>
+#include <interfero/app/scene_file.hpp>
 
 #include <tuple>
 
@@ -10,7 +10,7 @@ using namespace interfero;
 
 namespace {
 std::string error_of(const std::string& json) {
-  auto r = scene::parse_scene(json, ".");
+  auto r = app::parse_scene(json, ".");
   REQUIRE_FALSE(r.ok());
   CHECK(r.error().kind == ErrorKind::Input);
   return r.error().message;
@@ -18,7 +18,7 @@ std::string error_of(const std::string& json) {
 }  // namespace
 
 TEST_CASE("a minimal scene takes the documented defaults", "[scene]") {
-  auto s = scene::parse_scene(R"({"interfero_scene": 1})", ".");
+  auto s = app::parse_scene(R"({"interfero_scene": 1})", ".");
   REQUIRE(s.ok());
   CHECK(s->volume.phantom == "cell");
   CHECK(s->volume.phantom_size == 160);
@@ -40,14 +40,14 @@ TEST_CASE("a full scene round-trips through JSON", "[scene]") {
     "size": [64, 32],
     "modes": {"dvr": {}}
   })";
-  auto s = scene::parse_scene(text, ".");
+  auto s = app::parse_scene(text, ".");
   REQUIRE(s.ok());
   CHECK(s->camera.orthographic);
   CHECK(s->camera.elevation_deg == -20);
   CHECK(s->nonfinite == scene::NonFinitePolicy::Zero);
-  auto again = scene::parse_scene(scene::scene_to_json(*s).dump(), ".");
+  auto again = app::parse_scene(app::scene_to_json(*s).dump(), ".");
   REQUIRE(again.ok());
-  CHECK(scene::scene_to_json(*again) == scene::scene_to_json(*s));
+  CHECK(app::scene_to_json(*again) == app::scene_to_json(*s));
 }
 
 TEST_CASE("scene errors name the JSON path", "[scene]") {
@@ -79,32 +79,32 @@ TEST_CASE("scene errors name the JSON path", "[scene]") {
 }
 
 TEST_CASE("modes keep the order the scene file gives", "[scene]") {
-  auto s = scene::parse_scene(R"({"interfero_scene": 1, "modes": {"pcvr": {}, "dvr": {}, "dicvr": {}}})", ".");
+  auto s = app::parse_scene(R"({"interfero_scene": 1, "modes": {"pcvr": {}, "dvr": {}, "dicvr": {}}})", ".");
   REQUIRE(s.ok());
   REQUIRE(s->modes.size() == 3);
   CHECK(s->modes[0].name == "pcvr");
   CHECK(s->modes[1].name == "dvr");
   CHECK(s->modes[2].name == "dicvr");
-  CHECK(scene::scene_to_json(*s)["modes"].begin().key() == "pcvr");
+  CHECK(app::scene_to_json(*s)["modes"].begin().key() == "pcvr");
 }
 
 TEST_CASE("scene file paths resolve against the scene's folder", "[scene]") {
-  auto s = scene::parse_scene(R"({"interfero_scene": 1, "volume": {"file": "data/v.nrrd"}})", "/tmp/scenes");
+  auto s = app::parse_scene(R"({"interfero_scene": 1, "volume": {"file": "data/v.nrrd"}})", "/tmp/scenes");
   REQUIRE(s.ok());
   CHECK(s->volume.file == "/tmp/scenes/data/v.nrrd");
-  auto missing = scene::load_scene("/nonexistent/scene.json");
+  auto missing = app::load_scene("/nonexistent/scene.json");
   REQUIRE_FALSE(missing.ok());
   CHECK_THAT(missing.error().message, Catch::Contains("cannot open the scene file"));
 }
 
 TEST_CASE("the bundled default scene is valid and matches the built-in defaults", "[scene]") {
-  auto s = scene::load_scene(interfero::test::source_dir() / "assets/scenes/default.json");
+  auto s = app::load_scene(interfero::test::source_dir() / "assets/scenes/default.json");
   INFO((s.ok() ? "" : s.error().message));
   REQUIRE(s.ok());
-  scene::Scene builtin;
+  app::Scene builtin;
   builtin.size = std::array<int, 2>{640, 480};
   // Everything but the modes and the lenses is the built-in default; the modes come in order.
-  auto got = scene::scene_to_json(*s), want = scene::scene_to_json(builtin);
+  auto got = app::scene_to_json(*s), want = app::scene_to_json(builtin);
   REQUIRE(s->modes.size() == 5);
   CHECK(s->modes[0].name == "dvr");
   CHECK(s->modes[1].name == "pcvr");
@@ -167,11 +167,11 @@ TEST_CASE("zoom and pan put the box centre where the pan says, for both projecti
 }
 
 TEST_CASE("the camera's zoom and pan round-trip through the scene file", "[scene][camera]") {
-  auto s = scene::parse_scene(R"({"interfero_scene": 1, "camera": {"view": "+z", "zoom": 2.5, "pan": [0.1, -0.2]}})", ".");
+  auto s = app::parse_scene(R"({"interfero_scene": 1, "camera": {"view": "+z", "zoom": 2.5, "pan": [0.1, -0.2]}})", ".");
   REQUIRE(s.ok());
   CHECK(s->camera.zoom == 2.5);
   CHECK(s->camera.pan[1] == -0.2);
-  auto again = scene::parse_scene(scene::scene_to_json(*s).dump(), ".");
+  auto again = app::parse_scene(app::scene_to_json(*s).dump(), ".");
   REQUIRE(again.ok());
   CHECK(again->camera.zoom == 2.5);
   CHECK(again->camera.pan[0] == 0.1);
@@ -180,16 +180,16 @@ TEST_CASE("the camera's zoom and pan round-trip through the scene file", "[scene
 }
 
 TEST_CASE("the angles an orbit was framed from round-trip through the scene file", "[scene][camera]") {
-  auto s = scene::parse_scene(R"({"interfero_scene": 1, "camera": {"azimuth_deg": 75, "fit_at_deg": [45, 30]}})", ".");
+  auto s = app::parse_scene(R"({"interfero_scene": 1, "camera": {"azimuth_deg": 75, "fit_at_deg": [45, 30]}})", ".");
   REQUIRE(s.ok());
   REQUIRE(s->camera.fit_at_deg);
   CHECK((*s->camera.fit_at_deg)[1] == 30.0);
-  auto again = scene::parse_scene(scene::scene_to_json(*s).dump(), ".");
+  auto again = app::parse_scene(app::scene_to_json(*s).dump(), ".");
   REQUIRE(again.ok());
   CHECK(again->camera.fit_at_deg == s->camera.fit_at_deg);
   // Without it, none is written.
-  auto plain = scene::parse_scene(R"({"interfero_scene": 1})", ".");
-  CHECK_FALSE(scene::scene_to_json(*plain)["camera"].contains("fit_at_deg"));
+  auto plain = app::parse_scene(R"({"interfero_scene": 1})", ".");
+  CHECK_FALSE(app::scene_to_json(*plain)["camera"].contains("fit_at_deg"));
   CHECK_THAT(error_of(R"({"interfero_scene": 1, "camera": {"fit_at_deg": [0, 95]}})"),
              Catch::StartsWith("$.camera.fit_at_deg[1]: an elevation must lie in [-90, 90]"));
   CHECK_THAT(error_of(R"({"interfero_scene": 1, "camera": {"view": "+z", "fit_at_deg": [0, 0]}})"),

@@ -3,7 +3,7 @@
 #include "test_support.hpp"
 
 #include <interfero/io/image_io.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -45,7 +45,7 @@ std::string mpirun(int n) { return std::string(INTERFERO_MPIEXEC) + " --oversubs
 
 // The cell phantom as a raw file with its sidecar (mapped: each process reads its own slab).
 fs::path write_raw_cell(const fs::path& dir, int64_t n) {
-  auto v = scene::make_phantom("cell", n).take();
+  auto v = app::make_phantom("cell", n).take();
   const fs::path raw = dir / "cell.raw";
   std::ofstream(raw, std::ios::binary).write(reinterpret_cast<const char*>(v.data.data()), std::streamsize(v.data.size()));
   std::ofstream(dir / "cell.raw.json") << "{\"dims\": [" << n << ", " << n << ", " << n
@@ -163,7 +163,7 @@ TEST_CASE("a split render of a file decoded into the cache equals one process's 
   allow_root();
   const fs::path dir = test::scratch_dir("split_cache");
   // The cell as big-endian uint16 NRRD: not usable as it lies, so decoded into the cache.
-  auto v = scene::make_phantom("cell", 48).take();
+  auto v = app::make_phantom("cell", 48).take();
   {
     std::ofstream f(dir / "cell_be.nrrd", std::ios::binary);
     f << "NRRD0004\ntype: ushort\ndimension: 3\nsizes: 48 48 48\nendian: big\nencoding: raw\n\n";

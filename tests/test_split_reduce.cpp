@@ -4,7 +4,7 @@
 
 #include <interfero/render/occupancy.hpp>
 #include <interfero/render/split_reduce.hpp>
-#include <interfero/scene/medium.hpp>
+#include <interfero/app/medium.hpp>
 #include <interfero/scene/volume.hpp>
 
 #include <algorithm>
@@ -118,7 +118,7 @@ TEST_CASE("a process's whole-volume passes read only its own slab", "[split]") {
   const auto st = scene::compute_stats(v);
   CHECK(st.min == 16.0);
   CHECK(st.max == 31.0 + 6.0);
-  const auto m = scene::estimate_medium(v, st);
+  const auto m = app::estimate_medium(v, st);
   CHECK(std::isfinite(m.level));
   CHECK(m.median >= 16.0);
   CHECK(m.median <= 37.0);

@@ -6,7 +6,7 @@
 #include <interfero/reference/reference_opd.hpp>
 #include <interfero/reference/composite_lenses.hpp>
 #include <interfero/render/composite.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <cmath>
 
@@ -54,7 +54,7 @@ TEST_CASE("slicer: through a uniform volume the OPD is thickness x delta_n, axis
 }
 
 TEST_CASE("slicer: DVR and OPD of the slab match the references", "[slicer][gpu]") {
-  auto c = test::make_case(scene::make_phantom("smooth", 40).take(), 48, 36);
+  auto c = test::make_case(app::make_phantom("smooth", 40).take(), 48, 36);
   scene::SlicerSpec spec;
   spec.rotation_deg = {20, 35, 0};
   spec.thickness = 8;
@@ -94,7 +94,7 @@ TEST_CASE("slicer: the normal snaps to the nearest axis within the threshold", "
 
 TEST_CASE("lenses: inside equals the standalone mode, outside the context, the rim falls monotonically",
           "[lens][gpu]") {
-  auto c = test::make_case(scene::make_phantom("cell", 40).take(), 96, 72);
+  auto c = test::make_case(app::make_phantom("cell", 40).take(), 96, 72);
   const std::string p = R"({"wavelength": 0.8, "modulation": 0.7})";
   auto standalone = test::render_one(c, "pcvr", p);
   auto context = test::render_one(c, "dvr");
@@ -170,7 +170,7 @@ TEST_CASE("lenses: inside equals the standalone mode, outside the context, the r
 }
 
 TEST_CASE("the device's lens compositor equals composite_lenses, and reads back only what is asked", "[lens][gpu]") {
-  auto c = test::make_case(scene::make_phantom("cell", 40).take(), 96, 72);
+  auto c = test::make_case(app::make_phantom("cell", 40).take(), 96, 72);
   auto r = render::Renderer::create(test::gpu_context()).take();
   REQUIRE(r->set_volume(c.volume, c.stats).ok());
   r->set_index_map(c.index_map);
@@ -254,7 +254,7 @@ TEST_CASE("the device's lens compositor equals composite_lenses, and reads back 
 }
 
 TEST_CASE("the device's automatic display ranges are the luminance percentiles of each image over its region", "[lens][gpu]") {
-  auto c = test::make_case(scene::make_phantom("cell", 40).take(), 96, 72);
+  auto c = test::make_case(app::make_phantom("cell", 40).take(), 96, 72);
   auto r = render::Renderer::create(test::gpu_context()).take();
   REQUIRE(r->set_volume(c.volume, c.stats).ok());
   r->set_index_map(c.index_map);
@@ -326,7 +326,7 @@ TEST_CASE("the device's automatic display ranges are the luminance percentiles o
 }
 
 TEST_CASE("multi-wavelength: the wavelength image equals the CPU evaluation of the weights", "[mw][gpu]") {
-  auto c = test::make_case(scene::make_phantom("blobs", 24).take(), 64, 48);
+  auto c = test::make_case(app::make_phantom("blobs", 24).take(), 64, 48);
   auto img = test::render_one(c, "pcvr-mw", R"({"wavelength_points": [[0.1, 0.2, 2.0], [0.8, 0.9, 9.0], [0.5, 0.1, 4.0]]})");
   const auto gpu = test::channel(img, "wavelength");
   const auto cpu = optics::wavelength_field({{0.1 * 64, 0.2 * 48, 2.0}, {0.8 * 64, 0.9 * 48, 9.0}, {0.5 * 64, 0.1 * 48, 4.0}}, 64, 48);
@@ -355,7 +355,7 @@ TEST_CASE("multi-wavelength: the whole interference image against an independent
           "[mw][gpu]") {
   // Three control points, the device's own OPD and DVR, and the CPU interference with the CPU's
   // wavelength field (u = d / lambda(x), the fringe filter's differences included), filter off and on.
-  auto c = test::make_case(scene::make_phantom("blobs", 24).take(), 64, 48);
+  auto c = test::make_case(app::make_phantom("blobs", 24).take(), 64, 48);
   const std::vector<std::array<double, 3>> pts = {{0.1 * 64, 0.2 * 48, 0.3}, {0.8 * 64, 0.9 * 48, 1.5}, {0.5 * 64, 0.1 * 48, 0.7}};
   const auto lambda = optics::wavelength_field(pts, 64, 48);
   auto dvr = test::render_one(c, "dvr");
@@ -380,7 +380,7 @@ TEST_CASE("multi-wavelength: the whole interference image against an independent
 }
 
 TEST_CASE("a lens mode's automatic wavelength is taken over the lens's own region", "[lens][gpu]") {
-  auto c = test::make_case(scene::make_phantom("cell", 40).take(), 96, 72);
+  auto c = test::make_case(app::make_phantom("cell", 40).take(), 96, 72);
   auto r = render::Renderer::create(test::gpu_context()).take();
   REQUIRE(r->set_volume(c.volume, c.stats).ok());
   r->set_index_map(c.index_map);
@@ -409,7 +409,7 @@ TEST_CASE("two beams of unequal amplitude, and a DIC bias retardation per pixel'
   // The method's Eq. 2 with a phase ring's transmittance t: I = 2 (1 + t^2 + 2 t cos delta) / (1 + t)^2.
   // A bias retardation b sets phi = 2 pi b / lambda at each pixel's lambda: in the multi-wavelength
   // variant it differs from any fixed phi.
-  auto c = test::make_case(scene::make_phantom("blobs", 24).take(), 64, 48);
+  auto c = test::make_case(app::make_phantom("blobs", 24).take(), 64, 48);
   auto dvr = test::render_one(c, "dvr");
   for (double t : {1.0, 0.5, 0.2, 0.0}) {
     INFO("amplitude ratio " << t);

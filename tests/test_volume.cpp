@@ -2,7 +2,7 @@
 #include "test_support.hpp"
 
 #include <interfero/render/volume_texture.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 #include <interfero/scene/volume.hpp>
 
 #include <cmath>
@@ -103,9 +103,9 @@ TEST_CASE("the value histogram counts the normalised values, strided on large vo
 }
 
 TEST_CASE("phantoms are deterministic and in range", "[volume][phantom]") {
-  for (const auto& name : scene::phantom_names()) {
-    auto a = scene::make_phantom(name, 24);
-    auto b = scene::make_phantom(name, 24);
+  for (const auto& name : app::phantom_names()) {
+    auto a = app::make_phantom(name, 24);
+    auto b = app::make_phantom(name, 24);
     REQUIRE(a.ok());
     REQUIRE(b.ok());
     CHECK(a->data == b->data);
@@ -113,13 +113,13 @@ TEST_CASE("phantoms are deterministic and in range", "[volume][phantom]") {
     CHECK(st.nonfinite == 0);
     CHECK(st.max > st.min);
   }
-  auto cell = scene::make_phantom("cell", 160);
+  auto cell = app::make_phantom("cell", 160);
   REQUIRE(cell.ok());
   CHECK(cell->type == scene::VoxelType::U16);
   auto st = scene::compute_stats(*cell);
   // The specimen has structure: medium near 0, membranes and nucleolus near the top of the range.
   CHECK(st.min < 0.05 * 65535);
   CHECK(st.max > 0.85 * 65535);
-  CHECK_FALSE(scene::make_phantom("nope", 16).ok());
-  CHECK_FALSE(scene::make_phantom("cell", 1).ok());
+  CHECK_FALSE(app::make_phantom("nope", 16).ok());
+  CHECK_FALSE(app::make_phantom("cell", 1).ok());
 }

@@ -5,8 +5,8 @@
 #include "../test_support.hpp"
 
 #include <interfero/plugin/mode_schema.hpp>
-#include <interfero/scene/phantom.hpp>
-#include <interfero/scene/scene.hpp>
+#include <interfero/app/phantom.hpp>
+#include <interfero/app/scene_file.hpp>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -107,7 +107,7 @@ TEST_CASE("faults: a schema number given no range is kept to |x| <= 1e30, a posi
 TEST_CASE("faults: every interference parameter at its range's ends renders finite pixels", "[faults][gpu]") {
   // The demanding case for u = d / lambda: long voxels (1e6 length units) and the index map's
   // largest |f| (10), so the OPD reaches ~1e8 length units.
-  auto v = scene::make_phantom("cell", 24).take();
+  auto v = app::make_phantom("cell", 24).take();
   v.spacing = {1e6, 1e6, 1e6};
   auto c = test::make_case(std::move(v), 32, 24, 10.0);
   const std::pair<const char*, const char*> cases[] = {
@@ -143,7 +143,7 @@ TEST_CASE("faults: every interference parameter at its range's ends renders fini
 
 TEST_CASE("faults: the scene's index map keeps its data values and f within float's reach", "[faults][scene]") {
   auto err = [](const std::string& im) {
-    auto r = scene::parse_scene(R"({"interfero_scene": 1, "index_map": )" + im + "}", ".");
+    auto r = app::parse_scene(R"({"interfero_scene": 1, "index_map": )" + im + "}", ".");
     REQUIRE_FALSE(r.ok());
     return r.error().message;
   };
@@ -152,7 +152,7 @@ TEST_CASE("faults: the scene's index map keeps its data values and f within floa
   CHECK(err(R"({"points": [[0, 0], [1e39, 0.1]]})") == "$.index_map.points[1][0]: 1e+39 is out of range [-1e+30, 1e+30]");
   CHECK(err(R"({"points": [[0, 0], [1, 11]]})") ==
         "$.index_map.points[1][1]: 11 is out of range [-10, 10] (the index difference f)");
-  CHECK(scene::parse_scene(R"({"interfero_scene": 1, "index_map": {"points": [[-1e30, 0], [1e30, -10]]}})", ".").ok());
+  CHECK(app::parse_scene(R"({"interfero_scene": 1, "index_map": {"points": [[-1e30, 0], [1e30, -10]]}})", ".").ok());
 }
 
 TEST_CASE("faults: the command line refuses overflowing values with one error line and exit 1", "[faults][cli]") {
@@ -182,9 +182,9 @@ TEST_CASE("faults: the command line refuses overflowing values with one error li
 }
 
 TEST_CASE("faults: one camera check for the scene file and the Python camera dict", "[faults][scene]") {
-  // The Python module merges its dict over the camera as it is, through scene::parse_camera; the
+  // The Python module merges its dict over the camera as it is, through app::parse_camera; the
   // scene file's "camera" goes through the same function over the defaults.
-  scene::CameraSpec base;
+  app::CameraSpec base;
   base.azimuth_deg = 10;
   const std::pair<const char*, const char*> bad[] = {
       {R"({"fov_deg": 0})", "camera.fov_deg: 0 is out of range [0.01, "},
@@ -198,16 +198,16 @@ TEST_CASE("faults: one camera check for the scene file and the Python camera dic
   };
   for (const auto& [j, why] : bad) {
     INFO(j);
-    auto dict = scene::parse_camera(nlohmann::json::parse(j), base, "camera");
+    auto dict = app::parse_camera(nlohmann::json::parse(j), base, "camera");
     REQUIRE_FALSE(dict.ok());
     CHECK_THAT(dict.error().message, Catch::StartsWith(why));
     // The scene file: the same message under its own path.
-    auto file = scene::parse_scene(std::string(R"({"interfero_scene": 1, "camera": )") + j + "}", ".");
+    auto file = app::parse_scene(std::string(R"({"interfero_scene": 1, "camera": )") + j + "}", ".");
     REQUIRE_FALSE(file.ok());
     CHECK(file.error().message == "$." + dict.error().message);
   }
   // What the dict does not give stays as it was.
-  auto ok = scene::parse_camera(nlohmann::json::parse(R"({"fov_deg": 50, "projection": "orthographic"})"), base, "camera");
+  auto ok = app::parse_camera(nlohmann::json::parse(R"({"fov_deg": 50, "projection": "orthographic"})"), base, "camera");
   REQUIRE(ok.ok());
   CHECK(ok->fov_deg == 50);
   CHECK(ok->orthographic);

@@ -3,12 +3,12 @@
 // costs against full resolution — the largest and the RMS difference of each OPD/dOPD image, as a
 // fraction of the full-resolution image's largest |value|, and the largest and RMS colour
 // difference. Every level renders, as `render --level` does, with the full resolution's statistics,
-// medium and reference voxel (ui::Session::FullResolution) and here with its camera too, so what
+// medium and reference voxel (app::Session::FullResolution) and here with its camera too, so what
 // differs is the sampling alone.
 #include "commands.hpp"
 
 #include <interfero/scene/pyramid.hpp>
-#include <interfero/ui/opd_difference.hpp>
+#include <interfero/app/opd_difference.hpp>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>

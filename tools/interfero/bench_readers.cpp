@@ -4,7 +4,7 @@
 #include <interfero/core/byte_buffer.hpp>
 #include <interfero/io/nrrd.hpp>
 #include <interfero/io/volume_io.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -101,7 +101,7 @@ Status cmd_bench_readers(const std::string& dir_name, int runs, bool json) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   spdlog::info("writing a 512x512x192 float32 specimen (microvilli) in four formats to {}", dir.string());
-  IFO_TRY(v, scene::make_phantom("microvilli", {512, 512, 192}));
+  IFO_TRY(v, app::make_phantom("microvilli", {512, 512, 192}));
   struct Format {
     std::string name;
     fs::path file;

@@ -1,7 +1,7 @@
 #include "bench_table.hpp"
 
 #include <interfero/core/atomic_file.hpp>
-#include <interfero/ui/assets.hpp>
+#include <interfero/app/assets.hpp>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>

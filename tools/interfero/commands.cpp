@@ -1,7 +1,7 @@
 #include "commands.hpp"
-#include <interfero/ui/phase_check.hpp>
+#include <interfero/app/phase_check.hpp>
 
-#include <interfero/ui/assets.hpp>
+#include <interfero/app/assets.hpp>
 
 #include <interfero/io/image_io.hpp>
 #include <interfero/io/nrrd.hpp>
@@ -9,8 +9,8 @@
 #include <interfero/render/composite.hpp>
 #include <interfero/render/volume_texture.hpp>
 #include <interfero/io/volume_io.hpp>
-#include <interfero/scene/medium.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/medium.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -107,7 +107,7 @@ Status cmd_info(const std::string& file, bool json, const std::string& channel) 
   IFO_TRY(ch, parse_channel(channel));
   IFO_TRY(v, io::open_volume(file, &fi, nullptr, {ch}));
   const auto st = scene::compute_stats(v);
-  const auto medium = scene::estimate_medium(v, st);
+  const auto medium = app::estimate_medium(v, st);
   // Where the format stores statistics, print both and warn when they disagree with the data.
   std::vector<std::string> disagree;
   if (fi.header_stats) {
@@ -181,7 +181,7 @@ Status cmd_info(const std::string& file, bool json, const std::string& channel) 
     std::printf("min/max     %g / %g\n", st.min, st.max);
     std::printf("mean/std    %g / %g\n", st.mean, st.std);
     if (st.nonfinite) std::printf("non-finite  %llu voxels\n", (unsigned long long)st.nonfinite);
-    // (the default index map's zero: scene/medium.hpp)
+    // (the default index map's zero: app/medium.hpp)
     if (medium.usable) std::printf("medium      %s\n", medium.describe().c_str());
     else std::printf("medium      none at the border (median %g): the default index map starts at the minimum\n", medium.median);
     if (fi.header_stats)
@@ -208,7 +208,7 @@ Status cmd_info(const std::string& file, bool json, const std::string& channel) 
 }
 
 Status cmd_phantom(const std::string& name, int64_t size, const std::string& out) {
-  IFO_TRY(v, scene::make_phantom(name, size));
+  IFO_TRY(v, app::make_phantom(name, size));
   const bool gz = out.size() > 3 && out.compare(out.size() - 3, 3, ".gz") == 0;
   IFO_TRY_STATUS(io::write_nrrd(out, v, gz));
   spdlog::info("wrote phantom {} ({}^3 {}) to {}", name, size, scene::voxel_type_name(v.type), out);

@@ -1,11 +1,11 @@
 #pragma once
 #include <interfero/io/movie.hpp>
-#include <interfero/ui/session.hpp>
+#include <interfero/app/session.hpp>
 
 namespace interfero::tool {
 
-// The session (scene, device, modes, renderer) and its helpers are the ui library's.
-using namespace interfero::ui;
+// The session (scene, device, modes, renderer) and its helpers are the application's (app/).
+using namespace interfero::app;
 
 struct BenchOptions {
   int frames = 20;

@@ -181,7 +181,7 @@ int main(int argc, char** argv) {
                   "Time opening a 512x512x192 float32 file (NRRD, MRC, NIfTI, raw) against reading its bytes; the "
                   "files go to the --out folder");
 
-  tool::ViewOptions vo;
+  ui::ViewOptions vo;
   tool::RenderOptions view_ro;
   auto* view = app.add_subcommand("view", "The interactive viewer (a window; under Xvfb in tests)");
   view->add_option("scene", view_ro.scene_file, "Scene file (JSON); default: the bundled cell specimen");
@@ -299,7 +299,7 @@ int main(int argc, char** argv) {
   try {
     Status st = Ok{};
     if (*render) st = tool::cmd_render(g, ro, out_dir, opd_map, turntable, movie, movie_options);
-    else if (*view) st = tool::cmd_view(g, view_ro, vo);
+    else if (*view) st = ui::cmd_view(g, view_ro, vo);
     else if (*bench && (bench_table || bench_table_small))
       st = tool::cmd_bench_table(g, bo, bench_out, bench_table_small);
     else if (*bench && bench_readers) st = tool::cmd_bench_readers(bench_out, std::max(bo.frames / 4, 3), bo.json);

@@ -6,11 +6,11 @@
 #include "commands.hpp"
 
 #include <interfero/core/atomic_file.hpp>
-#include <interfero/ui/assets.hpp>
+#include <interfero/app/assets.hpp>
 
 #include <interfero/optics/interference.hpp>
-#include <interfero/optics/reference_dvr.hpp>
-#include <interfero/optics/reference_opd.hpp>
+#include <interfero/reference/reference_dvr.hpp>
+#include <interfero/reference/reference_opd.hpp>
 
 #include <spdlog/spdlog.h>
 

@@ -5,7 +5,7 @@
 #include <interfero/core/error.hpp>
 #include <interfero/core/mapped_file.hpp>
 #include <interfero/io/volume_io.hpp>
-#include <interfero/ui/session.hpp>
+#include <interfero/app/session.hpp>
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -125,7 +125,7 @@ class Renderer {
   Renderer(const std::string& scene_json, const std::string& volume_path, const py::object& volume,
            const std::vector<double>& spacing, const std::string& unit, const std::vector<std::string>& modes,
            const std::vector<int>& size, const std::string& view, int level, bool validate) {
-    ui::RenderOptions r;
+    app::RenderOptions r;
     r.scene_json = scene_json;
     r.volume_file = volume_path;
     if (!volume.is_none()) {
@@ -139,10 +139,10 @@ class Renderer {
     r.view = view;
     if (level < 0) throw PyError{"level: 0 (full resolution) or a coarser pyramid level"};
     r.level = level;
-    ui::GlobalOptions g;
+    app::GlobalOptions g;
     g.validate = validate;
     py::gil_scoped_release nogil;
-    session_ = std::make_unique<ui::Session>(take(ui::open_session(g, r)));
+    session_ = std::make_unique<app::Session>(take(app::open_session(g, r)));
   }
 
   // The modes' parameters as the scene holds them, {mode: {key: value}}, as JSON text.
@@ -166,11 +166,11 @@ class Renderer {
     {
       py::gil_scoped_release nogil;
       std::lock_guard lock(mutex_);
-      ui::Session& s = *session_;
+      app::Session& s = *session_;
       if (!camera_json.empty()) apply_camera(nlohmann::json::parse(camera_json));
       if (!params_json.empty()) apply_params(nlohmann::json::parse(params_json));
-      frame = take(s.renderer->render(s.frame, ui::written_outputs(s)));
-      check(ui::check_validation(s));
+      frame = take(s.renderer->render(s.frame, app::written_outputs(s)));
+      check(app::check_validation(s));
     }
     py::dict out;
     for (const auto& img : frame.images) {
@@ -208,23 +208,23 @@ class Renderer {
   }
 
  private:
-  // The scene file's own camera check (scene::parse_camera) over the camera as it is, the axis view
+  // The scene file's own camera check (app::parse_camera) over the camera as it is, the axis view
   // cleared unless the dict names one; a camera it refuses leaves the camera as it was.
   void apply_camera(const nlohmann::json& j) {
-    ui::Session& s = *session_;
+    app::Session& s = *session_;
     if (!j.is_object()) throw PyError{"camera: a view (\"+z\", ...) or a dict of azimuth_deg, elevation_deg, fov_deg"};
-    scene::CameraSpec base = s.scene.camera;
+    app::CameraSpec base = s.scene.camera;
     base.view.clear();
-    s.scene.camera = take(scene::parse_camera(j, base, "camera"));
+    s.scene.camera = take(app::parse_camera(j, base, "camera"));
     s.set_azimuth_offset(0);
   }
 
   void apply_params(const nlohmann::json& j) {
-    ui::Session& s = *session_;
+    app::Session& s = *session_;
     if (!j.is_object()) throw PyError{"params: a dict {mode: {key: value}}"};
     auto modes = s.scene.modes;
     for (const auto& [name, kv] : j.items()) {
-      auto it = std::find_if(modes.begin(), modes.end(), [&](const scene::ModeSpec& m) { return m.name == name; });
+      auto it = std::find_if(modes.begin(), modes.end(), [&](const app::ModeSpec& m) { return m.name == name; });
       if (it == modes.end()) throw PyError{fmt::format("params: '{}' is not one of this renderer's modes", name)};
       if (!kv.is_object()) throw PyError{fmt::format("params['{}']: a dict of the mode's parameters", name)};
       for (const auto& [k, v] : kv.items()) it->params[k] = v;
@@ -233,14 +233,14 @@ class Renderer {
     // leaves the modes as they were.
     auto before = std::move(s.scene.modes);
     s.scene.modes = modes;
-    if (Status st = ui::add_scene_modes(s); !st) {
+    if (Status st = app::add_scene_modes(s); !st) {
       s.scene.modes = std::move(before);
-      check(ui::add_scene_modes(s));
+      check(app::add_scene_modes(s));
       throw PyError{st.error().message};
     }
   }
 
-  std::unique_ptr<ui::Session> session_;
+  std::unique_ptr<app::Session> session_;
   std::mutex mutex_;  // one call at a time on the session (render, params)
 };
 

@@ -53,7 +53,7 @@ void Interaction::cursor(double x, double y) {
     // Only the interference pass runs again: the rays are cached.
     const int i = drag_point_;
     (void)m_.edit(
-        [&](scene::Scene& sc) {
+        [&](app::Scene& sc) {
           nlohmann::json* pts = m_.wavelength_points_in(sc);
           if (!pts || i >= int(pts->size())) return;
           auto& q = (*pts)[size_t(i)];
@@ -67,7 +67,7 @@ void Interaction::cursor(double x, double y) {
     // Dragging a lens moves it (normalised coordinates, so it keeps its place on a resize).
     const size_t i = size_t(drag_lens_);
     (void)m_.edit(
-        [&](scene::Scene& sc) {
+        [&](app::Scene& sc) {
           auto& l = sc.lenses[i];
           if (l.circle) {
             l.cx = std::clamp(l.cx + dx / W, 0.0, 1.0);
@@ -89,7 +89,7 @@ void Interaction::scroll(double dy, bool over_ui) {
   const double f = dy > 0 ? 1.1 : 1 / 1.1;
   if (lens >= 0 && m_.scene().lenses[size_t(lens)].circle) {
     // The wheel over a lens resizes it.
-    (void)m_.edit([&](scene::Scene& sc) { sc.lenses[size_t(lens)].r = std::clamp(sc.lenses[size_t(lens)].r * f, 0.01, 0.5); },
+    (void)m_.edit([&](app::Scene& sc) { sc.lenses[size_t(lens)].r = std::clamp(sc.lenses[size_t(lens)].r * f, 0.01, 0.5); },
                   Edit::Modes);
     return;
   }

@@ -183,7 +183,7 @@ void Panel::edit_wavelength_points() {
     }
     ImGui::PopID();
   }
-  if (changed) (void)m_.edit([&](scene::Scene& sc) { *m_.wavelength_points_in(sc) = pts; }, Edit::Modes);
+  if (changed) (void)m_.edit([&](app::Scene& sc) { *m_.wavelength_points_in(sc) = pts; }, Edit::Modes);
 }
 
 // Each lens's mode, written on the image at the top of its region.
@@ -234,7 +234,7 @@ void Panel::scene_file() {
 
 // The contrast on screen (and in screenshots): automatic, the mode's own range, or a window.
 void Panel::edit_contrast() {
-  using C = scene::Scene::Contrast;
+  using C = app::Scene::Contrast;
   const C now = m_.scene().display_contrast;
   const auto& shown = m_.shown_ranges();
   const std::array<float, 2> in_use = shown.empty() ? std::array<float, 2>{0, 1} : shown[0];
@@ -258,7 +258,7 @@ void Panel::edit_contrast() {
   }
   if (want != now || window != m_.scene().display_window)
     (void)m_.edit(
-        [&](scene::Scene& sc) {
+        [&](app::Scene& sc) {
           sc.display_contrast = want;
           sc.display_window = window;
         },
@@ -266,26 +266,26 @@ void Panel::edit_contrast() {
 }
 
 void Panel::edit_camera() {
-  scene::CameraSpec c = m_.scene().camera;
+  app::CameraSpec c = m_.scene().camera;
   bool changed = ImGui::Checkbox("orthographic", &c.orthographic);
   const char* views[] = {"+x", "-x", "+y", "-y", "+z", "-z"};
   for (int i = 0; i < 6; ++i) {
     if (i) ImGui::SameLine();
     if (ImGui::Button(views[i])) c.view = views[i], changed = true;
   }
-  if (ImGui::Button("reset")) c = scene::CameraSpec{}, changed = true;
+  if (ImGui::Button("reset")) c = app::CameraSpec{}, changed = true;
   ImGui::SameLine();
   ImGui::Text("zoom %.2f, pan %.2f %.2f", c.zoom, c.pan[0], c.pan[1]);
-  if (changed) (void)m_.edit([&](scene::Scene& sc) { sc.camera = c; }, Edit::View);
+  if (changed) (void)m_.edit([&](app::Scene& sc) { sc.camera = c; }, Edit::View);
 }
 
 void Panel::edit_lenses() {
-  std::vector<scene::LensSpec> lenses = m_.scene().lenses;
+  std::vector<app::LensSpec> lenses = m_.scene().lenses;
   const auto& modes = m_.scene().modes;
   bool changed = false;
   // (first: it stays where it is as lenses are added below it)
   if (button("add a lens")) {
-    const scene::LensSpec l = m_.new_lens();
+    const app::LensSpec l = m_.new_lens();
     spdlog::info("lens {} added: {} at ({:.3f}, {:.3f}), radius {:.3f}", lenses.size() + 1, l.mode, l.cx, l.cy, l.r);
     lenses.push_back(l);
     changed = true;
@@ -319,7 +319,7 @@ void Panel::edit_lenses() {
     }
     ImGui::PopID();
   }
-  if (changed) (void)m_.edit([&](scene::Scene& sc) { sc.lenses = lenses; }, Edit::Modes);
+  if (changed) (void)m_.edit([&](app::Scene& sc) { sc.lenses = lenses; }, Edit::Modes);
 }
 
 void Panel::edit_slicer() {
@@ -350,7 +350,7 @@ void Panel::edit_slicer() {
     }
     changed |= slicer_view_.draw(sp, volume.extent(), m_.session().frame.camera.forward, volume.unit, 150.0f);
   }
-  if (changed) (void)m_.edit([&](scene::Scene& sc) { sc.slicer = slicer; }, Edit::Modes);
+  if (changed) (void)m_.edit([&](app::Scene& sc) { sc.slicer = slicer; }, Edit::Modes);
 }
 
 void Panel::draw(int window_width, int window_height) {
@@ -381,7 +381,7 @@ void Panel::draw(int window_width, int window_height) {
       if (const nlohmann::json* shown = m_.context_params(); shown && schema) {
         nlohmann::json p = *shown;
         if (edit_mode_params(*schema, p, {m_.scalars_of(0), m_.session().volume->unit, &places_}))
-          (void)m_.edit([&](scene::Scene& sc) { *m_.context_params_in(sc) = p; }, Edit::Modes);
+          (void)m_.edit([&](app::Scene& sc) { *m_.context_params_in(sc) = p; }, Edit::Modes);
         if (m_.wavelength_points()) edit_wavelength_points();
       }
       edit_contrast();

@@ -90,7 +90,7 @@ Status Script::measure_drag(int n) {
   for (int i = 0; i < n; ++i) {
     m_.set_interacting(true);
     IFO_TRY_STATUS(m_.edit(
-        [](scene::Scene& sc) {
+        [](app::Scene& sc) {
           sc.camera.view.clear();
           sc.camera.azimuth_deg += 2.0;
         },
@@ -113,7 +113,7 @@ Status Script::measure_frame(int n) {
   m_.set_interacting(false);
   for (int i = 0; i < n; ++i) {
     IFO_TRY_STATUS(m_.edit(
-        [](scene::Scene& sc) {
+        [](app::Scene& sc) {
           sc.camera.view.clear();
           sc.camera.azimuth_deg += 0.5;
         },
@@ -137,7 +137,7 @@ Status Script::measure_lambda() {
   std::vector<double> ms;
   for (int i = 0; i < 5; ++i) {
     const auto t0 = Clock::now();
-    IFO_TRY_STATUS(m_.edit([&](scene::Scene& sc) { (*m_.context_params_in(sc))["wavelength"] = 1.0 + 0.37 * i; },
+    IFO_TRY_STATUS(m_.edit([&](app::Scene& sc) { (*m_.context_params_in(sc))["wavelength"] = 1.0 + 0.37 * i; },
                            Edit::Checked));
     IFO_TRY(t, host_.frame());
     (void)t;
@@ -153,8 +153,8 @@ Status Script::run(const std::string& line) {
   std::string cmd;
   in >> cmd;
   auto bad = [&] { return input_error(fmt::format("{}: cannot run '{}'", file_, line)); };
-  auto view = [&](const std::function<void(scene::Scene&)>& f) { return m_.edit(f, Edit::View); };
-  auto modes = [&](const std::function<void(scene::Scene&)>& f) { return m_.edit(f, Edit::Checked); };
+  auto view = [&](const std::function<void(app::Scene&)>& f) { return m_.edit(f, Edit::View); };
+  auto modes = [&](const std::function<void(app::Scene&)>& f) { return m_.edit(f, Edit::Checked); };
   if (cmd == "wait") {
     int n = 0;
     if (!(in >> n) || n < 0) return bad();
@@ -183,15 +183,15 @@ Status Script::run(const std::string& line) {
     std::string what;
     in >> what;
     if (what == "add") {
-      scene::LensSpec l;
+      app::LensSpec l;
       if (!(in >> l.mode >> l.cx >> l.cy >> l.r)) return bad();
       for (const auto& m : m_.scene().modes)
         if (m.name == l.mode) l.params = m.params;
-      return modes([&](scene::Scene& sc) { sc.lenses.push_back(l); });
+      return modes([&](app::Scene& sc) { sc.lenses.push_back(l); });
     }
     size_t i = 0;
     if (!(in >> i) || i >= m_.scene().lenses.size()) return bad();
-    scene::LensSpec l = m_.scene().lenses[i];
+    app::LensSpec l = m_.scene().lenses[i];
     if (what == "move") {
       if (!(in >> l.cx >> l.cy)) return bad();
     } else if (what == "resize") {
@@ -202,25 +202,25 @@ Status Script::run(const std::string& line) {
       if (!(in >> key >> value)) return bad();
       l.params[key] = value;
     } else if (what == "remove") {
-      return modes([&](scene::Scene& sc) { sc.lenses.erase(sc.lenses.begin() + long(i)); });
+      return modes([&](app::Scene& sc) { sc.lenses.erase(sc.lenses.begin() + long(i)); });
     } else {
       return bad();
     }
-    return modes([&](scene::Scene& sc) { sc.lenses[i] = l; });
+    return modes([&](app::Scene& sc) { sc.lenses[i] = l; });
   } else if (cmd == "slab") {
     std::string a;
     in >> a;
-    if (a == "off") return modes([](scene::Scene& sc) { sc.slicer.reset(); });
+    if (a == "off") return modes([](app::Scene& sc) { sc.slicer.reset(); });
     scene::SlicerSpec sp;
     const auto centre = parse_double(a);
     if (!centre || !(in >> sp.thickness)) return bad();
     sp.center = *centre;
-    return modes([&](scene::Scene& sc) { sc.slicer = sp; });
+    return modes([&](app::Scene& sc) { sc.slicer = sp; });
   } else if (cmd == "slab-plane") {
     int k = 0;
     double pos = 0;
     if (!m_.scene().slicer || !(in >> k >> pos) || (k != 0 && k != 1)) return bad();
-    return modes([&](scene::Scene& sc) {
+    return modes([&](app::Scene& sc) {
       auto pl = slab_planes(*sc.slicer);
       pl[size_t(k)] = pos;
       set_slab_planes(*sc.slicer, pl[0], pl[1], 1e-3);
@@ -236,11 +236,11 @@ Status Script::run(const std::string& line) {
     if (!v.empty()) {
       if (auto c = scene::axis_view({1, 1, 1}, v); !c) return input_error(fmt::format("{}: {}", file_, c.error().message));
     }
-    return view([&](scene::Scene& sc) { sc.camera.view = v; });
+    return view([&](app::Scene& sc) { sc.camera.view = v; });
   } else if (cmd == "ortho") {
     std::string a;
     in >> a;
-    return view([&](scene::Scene& sc) { sc.camera.orthographic = a == "on"; });
+    return view([&](app::Scene& sc) { sc.camera.orthographic = a == "on"; });
   } else if (cmd == "zoom") {
     double f = 1;
     if (!(in >> f) || !(f > 0)) return bad();
@@ -271,7 +271,7 @@ Status Script::run(const std::string& line) {
     double l = 0;
     const nlohmann::json* pts = m_.wavelength_points();
     if (!pts || !(in >> i >> l) || i >= pts->size() || !(l > 0)) return bad();
-    return modes([&](scene::Scene& sc) { (*m_.wavelength_points_in(sc))[i][2] = l; });
+    return modes([&](app::Scene& sc) { (*m_.wavelength_points_in(sc))[i][2] = l; });
   } else if (cmd == "set" || cmd == "edit") {
     // `set`: a script's own change (a failure stops the script); `edit`: the same change as the
     // panel makes it (a failure is shown in the panel and undone).
@@ -283,7 +283,7 @@ Status Script::run(const std::string& line) {
       if (!x) return bad();
       v = *x;
     }
-    return m_.edit([&](scene::Scene& sc) { (*m_.context_params_in(sc))[key] = v; },
+    return m_.edit([&](app::Scene& sc) { (*m_.context_params_in(sc))[key] = v; },
                    cmd == "edit" ? Edit::Modes : Edit::Checked);
   } else if (cmd == "drag") {
     double dx = 0, dy = 0;
@@ -365,14 +365,14 @@ Status Script::run(const std::string& line) {
     std::string a;
     if (!(in >> a)) return bad();
     if (a == "auto" || a == "mode") {
-      const auto c = a == "auto" ? scene::Scene::Contrast::Auto : scene::Scene::Contrast::Mode;
-      IFO_TRY_STATUS(view([&](scene::Scene& sc) { sc.display_contrast = c; }));
+      const auto c = a == "auto" ? app::Scene::Contrast::Auto : app::Scene::Contrast::Mode;
+      IFO_TRY_STATUS(view([&](app::Scene& sc) { sc.display_contrast = c; }));
     } else {
       double hi = 0;
       const double lo = std::strtod(a.c_str(), nullptr);
       if (!(in >> hi) || !(hi > lo)) return bad();
-      IFO_TRY_STATUS(view([&](scene::Scene& sc) {
-        sc.display_contrast = scene::Scene::Contrast::Window;
+      IFO_TRY_STATUS(view([&](app::Scene& sc) {
+        sc.display_contrast = app::Scene::Contrast::Window;
         sc.display_window = {lo, hi};
       }));
     }

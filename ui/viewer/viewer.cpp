@@ -12,8 +12,8 @@
 #include "script.hpp"
 #include "viewer_model.hpp"
 
-#include <interfero/ui/assets.hpp>
-#include <interfero/ui/opd_difference.hpp>
+#include <interfero/app/assets.hpp>
+#include <interfero/app/opd_difference.hpp>
 
 #define GLFW_INCLUDE_VULKAN
 #include <GLFW/glfw3.h>
@@ -39,14 +39,14 @@ using Clock = std::chrono::steady_clock;
 
 class Viewer final : public ScriptHost {
  public:
-  Viewer(GLFWwindow* w, Session& s, const ViewOptions& o, std::string scene_file)
+  Viewer(GLFWwindow* w, app::Session& s, const ViewOptions& o, std::string scene_file)
       : window_(w), opt_(o), model_(s, std::move(scene_file), o.shader_dir),
         panel_(model_) {}
   // The window's swapchain and Dear ImGui: everything that needs the device but not the scene.
   Status init_display();
   // Reads the scene's volume on a worker thread while this one draws a progress bar, then starts
   // the session on the viewer's device.
-  Status load(const GlobalOptions& g, const RenderOptions& r);
+  Status load(const app::GlobalOptions& g, const app::RenderOptions& r);
   Status run();
 
   // GLFW's callbacks forward here (input before the session is complete is ignored).
@@ -76,10 +76,10 @@ class Viewer final : public ScriptHost {
   // when the file cannot be loaded.
   Status load_scene_file(const fs::path& file);
   // Level `level` loads on a worker thread into `into` while the preview is in use.
-  void load_level(int level, std::future<Result<Session>>& into, io::ReadProgress& progress);
+  void load_level(int level, std::future<Result<app::Session>>& into, io::ReadProgress& progress);
   // A finer level, loaded, takes the preview's place: the scene as the user left it (camera,
   // modes, tools), and what the preview differed from it by is logged.
-  Status refine(Result<Session> loaded);
+  Status refine(Result<app::Session> loaded);
   Status show_progress(const std::string& text, float fraction);
   // The keys pressed since the last frame, each acted on once (outside the ImGui frame).
   Status run_keys();
@@ -101,11 +101,11 @@ class Viewer final : public ScriptHost {
   bool loaded_ = false;  // the session is complete
   // Behind a preview level (worker threads; no device work): full resolution, and, while it loads,
   // the next finer level when the levels are in the decode cache (they open at once).
-  std::future<Result<Session>> full_, finer_;
+  std::future<Result<app::Session>> full_, finer_;
   io::ReadProgress full_progress_, finer_progress_;
   Clock::time_point preview_start_;
-  GlobalOptions g_;      // what the session was opened with (a scene loaded later reuses them)
-  RenderOptions r_;
+  app::GlobalOptions g_;      // what the session was opened with (a scene loaded later reuses them)
+  app::RenderOptions r_;
   std::string grab_file_;  // the next present also writes the window's image here (PNG)
   // Recording (F9, Shift+F9 with the panel, or the script's `record`), timed: movie frame k (at
   // kRecordFps) is the image shown at k / kRecordFps seconds after the start. A frame is written
@@ -169,18 +169,18 @@ void Viewer::layout() {
   model_.set_viewport(a.offset.x, a.offset.y, int(a.extent.width), int(a.extent.height));
 }
 
-Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
+Status Viewer::load(const app::GlobalOptions& g, const app::RenderOptions& r) {
   glfwSetWindowTitle(window_, "Interfero - loading");
   io::ReadProgress progress;
   const auto t0 = Clock::now();
   // A scene loaded over a preview's pending full resolution: that one is no longer wanted.
   if (full_.valid()) (void)full_.get();
   if (finer_.valid()) (void)finer_.get();
-  // A large volume's preview level first (RenderOptions::level -1: chosen from its size).
-  RenderOptions first = r;
+  // A large volume's preview level first (app::RenderOptions::level -1: chosen from its size).
+  app::RenderOptions first = r;
   first.level = opt_.preview_level;
   // The worker touches no device: the queue stays this thread's (presenting the progress frames).
-  auto worker = std::async(std::launch::async, [&first, &progress] { return load_session(first, &progress); });
+  auto worker = std::async(std::launch::async, [&first, &progress] { return app::load_session(first, &progress); });
   const std::string what = r.volume_file.empty() ? (r.scene_file.empty() ? "the default specimen" : r.scene_file)
                                                  : r.volume_file;
   int frames = 0;
@@ -208,7 +208,7 @@ Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
   IFO_TRY(session, worker.get());
   if (closing()) return Ok{};  // (closed as the read ended: nothing is uploaded)
   const double read_s = std::chrono::duration<double>(Clock::now() - t0).count();
-  Session& s = model_.session_for_loading();
+  app::Session& s = model_.session_for_loading();
   vkDeviceWaitIdle(s.ctx->device());  // (a scene loaded in the viewer replaces a session whose work is done)
   session.ctx = std::move(s.ctx);
   s = std::move(session);
@@ -229,7 +229,7 @@ Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
     return bool(shown);
   };
   IFO_TRY_STATUS(show_progress(fmt::format("Uploading {} to the device", s.volume_label), 0.0f));
-  const Status started = start_session(s, g, r, nullptr);
+  const Status started = app::start_session(s, g, r, nullptr);
   s.upload_progress = {};
   IFO_TRY_STATUS(shown);
   if (!started && closing()) {
@@ -253,30 +253,30 @@ Status Viewer::load(const GlobalOptions& g, const RenderOptions& r) {
   return Ok{};
 }
 
-void Viewer::load_level(int level, std::future<Result<Session>>& into, io::ReadProgress& progress) {
+void Viewer::load_level(int level, std::future<Result<app::Session>>& into, io::ReadProgress& progress) {
   // (a level in the decode cache opens at once; a volume read whole is read once more, for full
   // resolution only)
-  RenderOptions finer = r_;
+  app::RenderOptions finer = r_;
   finer.level = level;
   progress.done = 0;
   progress.total = 0;
   progress.cancelled = false;
   into = std::async(std::launch::async, [finer, &progress] {
     const auto t0 = Clock::now();
-    auto loaded = load_session(finer, &progress);
+    auto loaded = app::load_session(finer, &progress);
     spdlog::debug("level {} read and checked behind the preview in {:.2f} s", finer.level,
                   std::chrono::duration<double>(Clock::now() - t0).count());
     return loaded;
   });
 }
 
-Status Viewer::refine(Result<Session> loaded) {
+Status Viewer::refine(Result<app::Session> loaded) {
   if (!loaded) {
     // The preview stays; the reason is the one line the user sees.
     spdlog::error("a finer level cannot be shown: {}", loaded.error().message);
     return Ok{};
   }
-  Session& s = model_.session_for_loading();
+  app::Session& s = model_.session_for_loading();
   const int level = s.level;
   // The preview's frame as it is shown now, read back, against the full one's at the same camera;
   // both at a quarter of the pixels (a frame of a large volume streaming its bricks takes seconds).
@@ -285,15 +285,15 @@ Status Viewer::refine(Result<Session> loaded) {
     f.height = std::max(16, f.height / 2);
     return f;
   };
-  IFO_TRY(before, s.renderer->render(compared(s.frame), written_outputs(s)));
+  IFO_TRY(before, s.renderer->render(compared(s.frame), app::written_outputs(s)));
   vkDeviceWaitIdle(s.ctx->device());
-  Session full = std::move(loaded).value();
+  app::Session full = std::move(loaded).value();
   full.scene = s.scene;  // (the user's edits of the preview)
   const auto preview_framing = s.framed;
   const int shown_w = s.frame.width, shown_h = s.frame.height;
   full.ctx = std::move(s.ctx);
   s = std::move(full);
-  IFO_TRY_STATUS(start_session(s, g_, r_, nullptr));
+  IFO_TRY_STATUS(app::start_session(s, g_, r_, nullptr));
   // (at the size shown: the image's area, which the options' window size is not)
   s.frame.width = shown_w;
   s.frame.height = shown_h;
@@ -302,17 +302,17 @@ Status Viewer::refine(Result<Session> loaded) {
   const auto own_framing = s.framed;
   s.framed = preview_framing;
   s.set_azimuth_offset(0);
-  IFO_TRY(after, s.renderer->render(compared(s.frame), written_outputs(s)));
+  IFO_TRY(after, s.renderer->render(compared(s.frame), app::written_outputs(s)));
   s.framed = own_framing;
   s.set_azimuth_offset(0);
   IFO_TRY_STATUS(model_.session_started());
   std::string cost;
   // The context image's colour (linear RGBA), then each OPD/dOPD image's.
   if (!after.images.empty() && !before.images.empty() && after.images[0].rgba.size() == before.images[0].rgba.size()) {
-    const ColourDifference d = colour_difference(after.images[0], before.images[0]);
+    const app::ColourDifference d = app::colour_difference(after.images[0], before.images[0]);
     cost += fmt::format(": {} colour: largest {:.3g}, RMS {:.3g}", after.images[0].instance, d.max, d.rms);
   }
-  for (const auto& d : opd_differences(after.images, before.images))
+  for (const auto& d : app::opd_differences(after.images, before.images))
     cost += fmt::format("; {} {}: largest {:.3g}, RMS {:.3g} of its largest |value|", d.image, d.channel, d.max_rel, d.rms_rel);
   spdlog::info("refined from level {} to {} ({}x{}x{} voxels) {:.2f} s after the preview; level {} differed from it by{}", level,
                s.level > 0 ? fmt::format("level {}", s.level) : std::string("full resolution"), s.volume->dims[0],
@@ -327,7 +327,7 @@ Status Viewer::refine(Result<Session> loaded) {
 Status Viewer::load_scene_file(const fs::path& file) {
   std::error_code ec;
   if (!fs::is_regular_file(file, ec)) return input_error(fmt::format("{}: no such scene file", file.string()));
-  RenderOptions r = r_;
+  app::RenderOptions r = r_;
   r.scene_file = file.string();
   r.volume_file.clear();
   r.modes.clear();
@@ -540,7 +540,7 @@ Status Viewer::run() {
       continue;
     }
     IFO_TRY_STATUS(follow_window());
-    const auto ready = [](std::future<Result<Session>>& f) {
+    const auto ready = [](std::future<Result<app::Session>>& f) {
       return f.valid() && f.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
     };
     if (ready(full_)) {
@@ -592,14 +592,14 @@ Status Viewer::run() {
   // Levels still loading behind the preview are not waited for to the end.
   full_progress_.cancelled = true;
   finer_progress_.cancelled = true;
-  return check_validation(model_.session());
+  return app::check_validation(model_.session());
 }
 
 Viewer* g_viewer = nullptr;
 
 }  // namespace
 
-Status cmd_view(const GlobalOptions& g, const RenderOptions& r, const ViewOptions& v) {
+Status cmd_view(const app::GlobalOptions& g, const app::RenderOptions& r, const ViewOptions& v) {
   // A long session frees and makes images of every frame size it is resized to (lavapipe keeps
   // small device images in malloc'd memory). glibc raises its mmap threshold after each large free,
   // so later blocks of a few MB come from the heap, whose fragments it keeps: resident memory then
@@ -627,11 +627,11 @@ Status cmd_view(const GlobalOptions& g, const RenderOptions& r, const ViewOption
     return glfwCreateWindowSurface(inst, window, nullptr, &surface) == VK_SUCCESS ? surface : VK_NULL_HANDLE;
   };
   IFO_TRY(ctx, gpu::Context::create(co));
-  RenderOptions ro = r;
+  app::RenderOptions ro = r;
   // Without a scene, the bundled specimen with every mode to switch between, each with the default
   // scene's parameters (the multi-wavelength modes need their control points).
   if (ro.scene_file.empty() && ro.modes.empty())
-    for (const auto& m : bench_choices()["viewer_modes"]) ro.modes.push_back(m.get<std::string>());
+    for (const auto& m : app::bench_choices()["viewer_modes"]) ro.modes.push_back(m.get<std::string>());
   ro.default_params = true;
   int fw = 0, fh = 0;
   glfwGetFramebufferSize(window, &fw, &fh);
@@ -643,7 +643,7 @@ Status cmd_view(const GlobalOptions& g, const RenderOptions& r, const ViewOption
       return input_error(fmt::format("--shader-dir {}: not a folder", v.shader_dir));
   }
   // The device first (the window shows the loading), then the session on it.
-  Session s;
+  app::Session s;
   s.ctx = std::move(ctx);
   Viewer viewer(window, s, v, r.scene_file);
   g_viewer = &viewer;

@@ -3,7 +3,7 @@
 #include <interfero/core/atomic_file.hpp>
 #include <interfero/io/image_io.hpp>
 #include <interfero/render/composite.hpp>
-#include <interfero/ui/phase_check.hpp>
+#include <interfero/app/phase_check.hpp>
 
 #include <spdlog/spdlog.h>
 
@@ -31,7 +31,7 @@ const nlohmann::json* ViewerModel::context_params() const {
   return nullptr;
 }
 
-nlohmann::json* ViewerModel::context_params_in(scene::Scene& sc) const {
+nlohmann::json* ViewerModel::context_params_in(app::Scene& sc) const {
   for (auto& m : sc.modes)
     if (m.name == s_.context) return &m.params;
   return nullptr;
@@ -52,7 +52,7 @@ const plugin::ParamSchema* ViewerModel::screen_points_param() const {
   return nullptr;
 }
 
-nlohmann::json* ViewerModel::wavelength_points_in(scene::Scene& sc) const {
+nlohmann::json* ViewerModel::wavelength_points_in(app::Scene& sc) const {
   nlohmann::json* p = context_params_in(sc);
   const plugin::ParamSchema* q = screen_points_param();
   if (!p || !q) return nullptr;
@@ -122,7 +122,7 @@ Status ViewerModel::rebuild() {
   return Ok{};
 }
 
-Status ViewerModel::edit(const std::function<void(scene::Scene&)>& change, Edit how) {
+Status ViewerModel::edit(const std::function<void(app::Scene&)>& change, Edit how) {
   ++edits_;
   change(s_.scene);
   if (how == Edit::View) {
@@ -145,7 +145,7 @@ Status ViewerModel::edit(const std::function<void(scene::Scene&)>& change, Edit 
 
 void ViewerModel::orbit(double azimuth_deg, double elevation_deg) {
   (void)edit(
-      [&](scene::Scene& sc) {
+      [&](app::Scene& sc) {
         sc.camera.view.clear();
         sc.camera.azimuth_deg += azimuth_deg;
         sc.camera.elevation_deg = std::clamp(sc.camera.elevation_deg + elevation_deg, -89.0, 89.0);
@@ -154,11 +154,11 @@ void ViewerModel::orbit(double azimuth_deg, double elevation_deg) {
 }
 
 void ViewerModel::pan(double dx, double dy) {
-  (void)edit([&](scene::Scene& sc) { sc.camera.pan = {sc.camera.pan[0] + dx, sc.camera.pan[1] + dy}; }, Edit::View);
+  (void)edit([&](app::Scene& sc) { sc.camera.pan = {sc.camera.pan[0] + dx, sc.camera.pan[1] + dy}; }, Edit::View);
 }
 
 void ViewerModel::zoom(double factor) {
-  (void)edit([&](scene::Scene& sc) { sc.camera.zoom = std::clamp(sc.camera.zoom * factor, 0.05, 200.0); }, Edit::View);
+  (void)edit([&](app::Scene& sc) { sc.camera.zoom = std::clamp(sc.camera.zoom * factor, 0.05, 200.0); }, Edit::View);
 }
 
 Status ViewerModel::set_context(const std::string& mode) {
@@ -185,9 +185,9 @@ Status ViewerModel::set_transfer_function(std::vector<scene::TfPoint> points) {
 }
 
 Status ViewerModel::set_index_map(std::vector<std::pair<double, double>> points) {
-  scene::IndexMapSpec spec;
+  app::IndexMapSpec spec;
   spec.points = std::move(points);
-  IFO_TRY(m, resolve_index_map(spec, s_.medium, s_.stats));
+  IFO_TRY(m, app::resolve_index_map(spec, s_.medium, s_.stats));
   ++edits_;
   s_.scene.index_map = spec;
   s_.index_map = m;
@@ -196,8 +196,8 @@ Status ViewerModel::set_index_map(std::vector<std::pair<double, double>> points)
   return Ok{};
 }
 
-scene::LensSpec ViewerModel::new_lens() const {
-  scene::LensSpec l;
+app::LensSpec ViewerModel::new_lens() const {
+  app::LensSpec l;
   l.r = 0.15;
   // The mode: the least shown one, the scene's order breaking ties (the context counts as shown).
   std::map<std::string, int> shown;
@@ -252,7 +252,7 @@ Status ViewerModel::add_wavelength_point(double u, double v) {
     if (d < best) best = d, lambda = q[2].get<double>();
   }
   IFO_TRY_STATUS(edit(
-      [&](scene::Scene& sc) {
+      [&](app::Scene& sc) {
         wavelength_points_in(sc)->push_back({std::clamp(u, 0.0, 1.0), std::clamp(v, 0.0, 1.0), lambda});
       },
       Edit::Checked));
@@ -322,13 +322,13 @@ Status ViewerModel::compose(bool force) {
   // modes' own ranges, or the user's window over the context (the lenses keep their modes').
   const size_t n_images = 1 + s_.scene.lenses.size();
   const auto contrast = s_.scene.display_contrast;
-  if (contrast == scene::Scene::Contrast::Auto) out.auto_display_range = std::array<float, 2>{0.1f, 99.9f};
-  if (contrast == scene::Scene::Contrast::Window && mode_ranges_.size() == n_images) {
+  if (contrast == app::Scene::Contrast::Auto) out.auto_display_range = std::array<float, 2>{0.1f, 99.9f};
+  if (contrast == app::Scene::Contrast::Window && mode_ranges_.size() == n_images) {
     out.display_ranges = mode_ranges_;
     out.display_ranges[0] = {float(s_.scene.display_window[0]), float(s_.scene.display_window[1])};
   }
   auto frame = s_.renderer->render(s_.frame, out);
-  if (frame && contrast == scene::Scene::Contrast::Window && out.display_ranges.empty()) {
+  if (frame && contrast == app::Scene::Contrast::Window && out.display_ranges.empty()) {
     // (the lenses' own ranges were not known yet: once more with them, only the compositor runs)
     mode_ranges_.clear();
     for (const auto& img : frame->images) mode_ranges_.push_back({img.display_lo, img.display_hi});
@@ -351,8 +351,8 @@ Status ViewerModel::compose(bool force) {
     scalars_.push_back(img.scalars);
     mode_ranges_.push_back({img.display_lo, img.display_hi});
   }
-  shown_ranges_ = contrast == scene::Scene::Contrast::Auto     ? frame->display_ranges
-                  : contrast == scene::Scene::Contrast::Window ? out.display_ranges
+  shown_ranges_ = contrast == app::Scene::Contrast::Auto     ? frame->display_ranges
+                  : contrast == app::Scene::Contrast::Window ? out.display_ranges
                                                                : mode_ranges_;
   render_ms_ = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   spdlog::debug("frame {}x{}{} in {:.1f} ms", w, h, low ? " (reduced: a drag)" : "", render_ms_);
@@ -374,7 +374,7 @@ Status ViewerModel::screenshot(const fs::path& png) {
   // frame is on the device: rendering it again with its images read back runs no pass.
   IFO_TRY(rendered, s_.renderer->render(s_.frame));
   std::vector<render::ModeImage> frame = std::move(rendered);
-  for (const auto& img : frame) warn_if_phase_lost(img);
+  for (const auto& img : frame) app::warn_if_phase_lost(img);
   // (with the ranges the window shows them with: the PNG is what the window shows)
   if (shown_ranges_.size() == frame.size())
     for (size_t i = 0; i < frame.size(); ++i) {
@@ -383,7 +383,7 @@ Status ViewerModel::screenshot(const fs::path& png) {
     }
   fs::path exr = png;
   exr.replace_extension(".exr");
-  IFO_TRY_STATUS(write_composite(s_, frame, png.has_parent_path() ? png.parent_path() : fs::path("."),
+  IFO_TRY_STATUS(app::write_composite(s_, frame, png.has_parent_path() ? png.parent_path() : fs::path("."),
                                  png.stem().string()));
   // The files' compositor pass wrote the display image in R, G, B, A order with the files' display
   // ranges; the window presents that image as it is, so the window's own composite is made again
@@ -404,7 +404,7 @@ Status ViewerModel::save_scene(const fs::path& file) {
   // held here is relative to the working folder, so it is rewritten for where the file goes.
   // What reproduces the picture shown: the mode under the lenses, and the angles the orbit was
   // framed from when the camera has turned since (a load frames at them, not at the new angles).
-  scene::Scene out = s_.scene;
+  app::Scene out = s_.scene;
   out.context = s_.context;
   out.camera.fit_at_deg.reset();
   if (s_.framed && out.camera.view.empty() &&
@@ -414,7 +414,7 @@ Status ViewerModel::save_scene(const fs::path& file) {
     const fs::path volume = fs::absolute(out.volume.file, ec), base = fs::absolute(file, ec).parent_path();
     if (!ec) out.volume.file = volume.lexically_proximate(base).string();
   }
-  IFO_TRY_STATUS(write_file_atomically(file, scene::scene_to_json(out).dump(2) + "\n"));
+  IFO_TRY_STATUS(write_file_atomically(file, app::scene_to_json(out).dump(2) + "\n"));
   spdlog::info("saved the scene to {}", file.string());
   written_.push_back(fmt::format("saved to {}", file.string()));
   return Ok{};

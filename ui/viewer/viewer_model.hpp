@@ -15,14 +15,14 @@
 
 #include <nlohmann/json.hpp>
 
-#include <interfero/ui/session.hpp>
+#include <interfero/app/session.hpp>
 
 namespace interfero::ui {
 
 class ViewerModel {
  public:
   using Clock = std::chrono::steady_clock;
-  ViewerModel(Session& s, std::string scene_file, std::string shader_dir)
+  ViewerModel(app::Session& s, std::string scene_file, std::string shader_dir)
       : s_(s), scene_file_(std::move(scene_file)), shader_dir_(std::move(shader_dir)) {}
 
   // How an edit reaches the renderer:
@@ -30,7 +30,7 @@ class ViewerModel {
   //   Modes    the modes are built again; a failure (a parameter out of range) is shown and undone;
   //   Checked  the same, but a failure is returned and kept (a script's own change stops the script).
   enum class Edit { View, Modes, Checked };
-  Status edit(const std::function<void(scene::Scene&)>& change, Edit how);
+  Status edit(const std::function<void(app::Scene&)>& change, Edit how);
   // The camera's intents, the mouse's and the script's: an orbit by degrees (which leaves an axis
   // view; the elevation held within ±89°), a pan by image heights, a zoom by a factor (0.05 to 200).
   void orbit(double azimuth_deg, double elevation_deg);
@@ -48,7 +48,7 @@ class ViewerModel {
   // heights where it overlaps no lens (the image's centre first, then around it; the freest
   // place when the image is full), showing the scene's first mode that neither the context nor a
   // lens shows (the least shown one when every mode is).
-  scene::LensSpec new_lens() const;
+  app::LensSpec new_lens() const;
   // A new wavelength control point at (u, v) (normalised) with the λ of the nearest point: the image
   // does not change until the new point gets its own λ.
   Status add_wavelength_point(double u, double v);
@@ -80,9 +80,9 @@ class ViewerModel {
   std::vector<std::string> take_written() { return std::exchange(written_, {}); }
 
   // What the panel, the mouse and the script read.
-  const Session& session() const { return s_; }
-  Session& session_for_loading() { return s_; }
-  const scene::Scene& scene() const { return s_.scene; }
+  const app::Session& session() const { return s_; }
+  app::Session& session_for_loading() { return s_; }
+  const app::Scene& scene() const { return s_.scene; }
   const std::string& context() const { return s_.context; }
   const std::string& scene_file() const { return scene_file_; }
   void set_scene_file(std::string f) { scene_file_ = std::move(f); }
@@ -94,8 +94,8 @@ class ViewerModel {
   const nlohmann::json* wavelength_points() const;
   // The context mode's parameters inside a scene being edited (the screen points created from the
   // schema's default when absent), for edit()'s changes.
-  nlohmann::json* context_params_in(scene::Scene& sc) const;
-  nlohmann::json* wavelength_points_in(scene::Scene& sc) const;
+  nlohmann::json* context_params_in(app::Scene& sc) const;
+  nlohmann::json* wavelength_points_in(app::Scene& sc) const;
   // A window pixel in the image's normalised coordinates (0..1 across the image area).
   std::array<double, 2> to_image(double x, double y) const {
     return {(x - image_x0_) / std::max(1, image_w_), (y - image_y0_) / std::max(1, image_h_)};
@@ -132,7 +132,7 @@ class ViewerModel {
  private:
   Status rebuild();
   const plugin::ParamSchema* screen_points_param() const;
-  Session& s_;
+  app::Session& s_;
   std::string scene_file_, shader_dir_;
   int image_w_ = 16, image_h_ = 16;  // the image area's size (window pixels)
   int image_x0_ = 0, image_y0_ = 0;
@@ -153,7 +153,7 @@ class ViewerModel {
   std::string render_error_;  // the last frame's error (a shader that does not compile): shown, not fatal
   std::string edit_error_;    // why the last edit was refused: shown, not fatal
   std::vector<std::string> written_;  // take_written
-  scene::Scene good_scene_;   // the scene and context mode of the last rebuild that succeeded
+  app::Scene good_scene_;   // the scene and context mode of the last rebuild that succeeded
   std::string good_context_;
 };
 

@@ -9,7 +9,7 @@
 #include <interfero/gpu/context.hpp>
 #include <interfero/plugin/mode_registry.hpp>
 #include <interfero/render/renderer.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -29,7 +29,7 @@ int fail(const std::string& why) {
 int main(int argc, char** argv) {
   if (argc != 4) return fail("usage: bricks_and_slab_check PLUGIN_FILE MODE TOLERANCE");
   const double tolerance = std::atof(argv[3]);
-  auto v = scene::make_phantom("cell", 48).take();
+  auto v = app::make_phantom("cell", 48).take();
   auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "cell").take();
   auto ctx = gpu::Context::create({true, "", {}, {}}).take();
   auto mode = plugin::load_mode_file(argv[1], argv[2]);

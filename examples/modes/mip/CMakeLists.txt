@@ -13,7 +13,7 @@ add_test(NAME mip_wrote_its_image COMMAND ${CMAKE_COMMAND} -E cat ${CMAKE_BINARY
 set_tests_properties(mip_wrote_its_image PROPERTIES DEPENDS mip_renders_on_lavapipe)
 # The same image on a volume forced into bricks, and the slicer's slab honoured (links the engine).
 add_executable(bricks_and_slab_check ${CMAKE_CURRENT_SOURCE_DIR}/../common/bricks_and_slab_check.cpp)
-target_link_libraries(bricks_and_slab_check PRIVATE Interfero::engine)
+target_link_libraries(bricks_and_slab_check PRIVATE Interfero::engine Interfero::app)
 target_compile_features(bricks_and_slab_check PRIVATE cxx_std_20)
 add_test(NAME mip_bricked_and_sliced COMMAND ${CMAKE_COMMAND} -E env INTERFERO_SHADER_DIR=${INTERFERO_SHADER_DIR}
          $<TARGET_FILE:bricks_and_slab_check> ${INTERFERO_MODE_DIR}/libifo-mode-mip.so mip 1e-5)

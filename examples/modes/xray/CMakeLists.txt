@@ -13,7 +13,7 @@ add_test(NAME xray_wrote_its_image COMMAND ${CMAKE_COMMAND} -E cat ${CMAKE_BINAR
 set_tests_properties(xray_wrote_its_image PROPERTIES DEPENDS xray_renders_on_lavapipe)
 # Against a CPU reference on a bricked volume with the slicer on (links the installed engine).
 add_executable(test_xray test_xray.cpp)
-target_link_libraries(test_xray PRIVATE Interfero::engine Interfero::reference)
+target_link_libraries(test_xray PRIVATE Interfero::engine Interfero::app Interfero::reference)
 target_compile_features(test_xray PRIVATE cxx_std_20)
 add_test(NAME xray_matches_the_exact_integral_bricked_with_a_slab
   COMMAND ${CMAKE_COMMAND} -E env INTERFERO_SHADER_DIR=${INTERFERO_SHADER_DIR} $<TARGET_FILE:test_xray>

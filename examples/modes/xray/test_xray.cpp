@@ -7,7 +7,7 @@
 #include <interfero/reference/reference_opd.hpp>
 #include <interfero/plugin/mode_registry.hpp>
 #include <interfero/render/renderer.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -21,7 +21,7 @@ int fail(const std::string& why) {
 
 int main(int argc, char** argv) {
   if (argc != 2) return fail("usage: test_xray PLUGIN_FILE");
-  auto v = scene::make_phantom("cell", 48).take();
+  auto v = app::make_phantom("cell", 48).take();
   auto st = scene::sanitize_volume(v, scene::NonFinitePolicy::Error, "cell").take();
   auto ctx = gpu::Context::create({true, "", {}, {}}).take();
   auto r = render::Renderer::create(*ctx).take();

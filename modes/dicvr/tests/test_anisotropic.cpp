@@ -6,7 +6,7 @@
 #include "test_support.hpp"
 
 #include <interfero/reference/reference_opd.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <cmath>
 #include <numbers>
@@ -14,7 +14,7 @@
 using namespace interfero;
 
 TEST_CASE("OPD and dOPD with anisotropic spacing and oblique rays match the exact integrals", "[pcvr][dicvr][opd][gpu]") {
-  auto v = scene::make_phantom("smooth", 40).take();
+  auto v = app::make_phantom("smooth", 40).take();
   v.spacing = {0.7, 1.0, 1.6};
   auto c = test::make_case(std::move(v), 48, 36);
   c.frame.step_voxels = 0.5;

@@ -4,7 +4,7 @@
 #include "test_support.hpp"
 
 #include <interfero/reference/reference_opd.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <cmath>
 #include <numbers>
@@ -24,7 +24,7 @@ std::string params(double shear, double angle, const char* form = "sheared-pair"
 }  // namespace
 
 TEST_CASE("sheared-pair dOPD matches the exact difference of exact integrals", "[dicvr][gpu]") {
-  auto c = test::make_case(scene::make_phantom("smooth", 40).take(), 48, 36);
+  auto c = test::make_case(app::make_phantom("smooth", 40).take(), 48, 36);
   c.frame.step_voxels = 0.5;
   for (double angle : {0.0, 45.0, 200.0}) {
     auto img = test::render_one(c, "dicvr", params(1.0, angle));

@@ -4,12 +4,12 @@
 #include "render_helpers.hpp"
 #include "test_support.hpp"
 
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 using namespace interfero;
 
 TEST_CASE("DICVR-MW: one control point is DICVR at its wavelength, two make the wavelength vary", "[dicvr][gpu]") {
-  const auto c = test::make_case(scene::make_phantom("cell", 48).take(), 64, 48);
+  const auto c = test::make_case(app::make_phantom("cell", 48).take(), 64, 48);
   test::check_multi_wavelength(c, "dicvr-mw", "dicvr");
   REQUIRE_VALIDATION_CLEAN();
 }

@@ -7,7 +7,7 @@
 
 #include <interfero/reference/reference_opd.hpp>
 #include <interfero/render/composite.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -17,7 +17,7 @@
 using namespace interfero;
 
 TEST_CASE("DICVR's twin on the pixel grid: the sheared pair's dOPD from one cast, and the exact difference", "[dicvr][gpu]") {
-  auto c = test::make_case(scene::make_phantom("smooth", 40).take(), 40, 40);
+  auto c = test::make_case(app::make_phantom("smooth", 40).take(), 40, 40);
   c.index_map = scene::IndexMap::create({{0.0, 0.0}, {0.3, 0.0}, {0.6, 0.02}, {1.0, 0.03}}).take();
   c.frame.camera = scene::axis_view(c.volume.extent(), "+z").take();  // one pixel a voxel
   c.frame.integrator = render::Integrator::Exact;

@@ -7,7 +7,7 @@
 #include "render_helpers.hpp"
 #include "test_support.hpp"
 
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <cmath>
 #include <cstring>
@@ -47,7 +47,7 @@ scene::TransferFunction vivid_tf() {
 }  // namespace
 
 TEST_CASE("DVR matches the CPU reference: cell specimen, perspective three-quarter view", "[dvr][gpu]") {
-  auto c = make_case(scene::make_phantom("cell", 48).take(), 96, 72);
+  auto c = make_case(app::make_phantom("cell", 48).take(), 96, 72);
   check_against_reference(c, "cell 48^3 uint16 perspective");
   c.tf = vivid_tf();
   c.frame.background = {0.2, 0.3, 0.4};
@@ -55,7 +55,7 @@ TEST_CASE("DVR matches the CPU reference: cell specimen, perspective three-quart
 }
 
 TEST_CASE("DVR matches the CPU reference at fractional steps (partial last segment)", "[dvr][gpu]") {
-  auto c = make_case(scene::make_phantom("blobs", 40).take(), 80, 60);
+  auto c = make_case(app::make_phantom("blobs", 40).take(), 80, 60);
   c.tf = vivid_tf();
   for (double step : {0.5, 1.0, 1.7, 3.0}) {
     c.frame.step_voxels = step;
@@ -64,7 +64,7 @@ TEST_CASE("DVR matches the CPU reference at fractional steps (partial last segme
 }
 
 TEST_CASE("DVR matches the CPU reference along every axis view, anisotropic spacing", "[dvr][gpu]") {
-  auto v = scene::make_phantom("blobs", 32).take();
+  auto v = app::make_phantom("blobs", 32).take();
   v.spacing = {1.0, 0.5, 2.0};
   auto c = make_case(std::move(v), 1, 1);
   c.tf = vivid_tf();
@@ -78,7 +78,7 @@ TEST_CASE("DVR matches the CPU reference along every axis view, anisotropic spac
 }
 
 TEST_CASE("DVR with the camera inside the volume and with uint8 data", "[dvr][gpu]") {
-  auto cell = scene::make_phantom("cell", 40).take();
+  auto cell = app::make_phantom("cell", 40).take();
   // Convert to uint8: the device widens it to R16 losslessly.
   auto v8 = scene::make_volume(cell.dims, scene::VoxelType::U8);
   for (uint64_t i = 0; i < cell.voxel_count(); ++i) v8.data[i] = std::byte(uint8_t(cell.value(i) / 257.0));
@@ -122,7 +122,7 @@ TEST_CASE("a constant volume renders: normalised value 0 everywhere", "[dvr][gpu
 }
 
 TEST_CASE("rays parallel to the faces are neither lost nor NaN", "[dvr][gpu]") {
-  auto c = make_case(scene::make_phantom("blobs", 16).take(), 16, 16);
+  auto c = make_case(app::make_phantom("blobs", 16).take(), 16, 16);
   c.tf = vivid_tf();
   c.frame.camera = scene::axis_view(c.volume.extent(), "+z").take();
   // Pixel centres land exactly on the x = 0 .. 16 voxel faces when the image is 17 wide and shifted.

@@ -5,7 +5,7 @@
 #include "test_support.hpp"
 
 #include <interfero/optics/white_light.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -61,7 +61,7 @@ TEST_CASE("white light between crossed polars: the Michel-Levy chart's landmarks
 }
 
 TEST_CASE("white light: the device's interference pass against the CPU sum on the device's OPD", "[white][gpu]") {
-  auto c = test::make_case(scene::make_phantom("cell", 40).take(), 64, 48);
+  auto c = test::make_case(app::make_phantom("cell", 40).take(), 64, 48);
   for (const bool crossed : {true, false})
     for (const bool filter : {false, true})
       for (const char* illuminant : {"D65", "A"}) {

@@ -6,8 +6,8 @@
 
 #include <interfero/optics/interference.hpp>
 #include <interfero/reference/reference_opd.hpp>
-#include <interfero/scene/medium.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/medium.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -30,7 +30,7 @@ std::vector<double> exact_opd(const test::RenderCase& c) {
 }  // namespace
 
 TEST_CASE("OPD: relative RMS error <= 1e-3 at step 1 voxel, second order as the step shrinks", "[pcvr][opd][gpu]") {
-  auto c = test::make_case(scene::make_phantom("smooth", 48).take(), 64, 48);
+  auto c = test::make_case(app::make_phantom("smooth", 48).take(), 64, 48);
   const auto ref = exact_opd(c);
   std::vector<double> errors;
   for (double step : {2.0, 1.0, 0.5, 0.25}) {
@@ -62,7 +62,7 @@ TEST_CASE("OPD with an index map kinked inside cells against the exact integral 
   // f is 0 below 30 % of the range, then two slopes with a kink at 60 %: inside the smooth phantom's
   // cells, so the reference integrates across the kinks adaptively, and the midpoint rule is first
   // order on the segments a kink cuts.
-  auto c = test::make_case(scene::make_phantom("smooth", 48).take(), 64, 48);
+  auto c = test::make_case(app::make_phantom("smooth", 48).take(), 64, 48);
   c.index_map = scene::IndexMap::create({{0.0, 0.0}, {0.3, 0.0}, {0.6, 0.02}, {1.0, 0.03}}).take();
   const auto ref = exact_opd(c);
   std::vector<double> errors;
@@ -85,7 +85,7 @@ TEST_CASE("OPD with an index map kinked inside cells against the exact integral 
 }
 
 TEST_CASE("OPD matches the exact integral on the cell specimen, camera inside, face-parallel rays", "[pcvr][opd][gpu]") {
-  auto c = test::make_case(scene::make_phantom("cell", 40).take(), 48, 36);
+  auto c = test::make_case(app::make_phantom("cell", 40).take(), 48, 36);
   c.frame.step_voxels = 0.25;
   auto check = [&](const char* what) {
     auto img = test::render_one(c, "pcvr", params(1.0, 0.0, 0.5));
@@ -109,7 +109,7 @@ TEST_CASE("OPD matches the exact integral on the cell specimen, camera inside, f
 }
 
 TEST_CASE("the interference pass matches its CPU reference on the device's own OPD and DVR", "[pcvr][gpu]") {
-  auto c = test::make_case(scene::make_phantom("cell", 40).take(), 64, 48);
+  auto c = test::make_case(app::make_phantom("cell", 40).take(), 64, 48);
   for (bool filter : {false, true})
     for (double mu : {0.5, 1.0}) {
       const double lambda = 0.7, phase = 1.1;
@@ -228,7 +228,7 @@ TEST_CASE("fringes above Nyquist fade instead of aliasing", "[pcvr][stiff][gpu]"
 }
 
 TEST_CASE("automatic wavelength: the OPD range spans lambda/4", "[pcvr][gpu]") {
-  auto c = test::make_case(scene::make_phantom("cell", 40).take(), 64, 48);
+  auto c = test::make_case(app::make_phantom("cell", 40).take(), 64, 48);
   auto img = test::render_one(c, "pcvr", R"({"wavelength": "auto"})");
   REQUIRE(img.scalars.count("wavelength") == 1);
   const double gpu = img.scalars.at("wavelength");
@@ -244,7 +244,7 @@ TEST_CASE("automatic wavelength: a few gold beads do not squeeze the specimen's 
   // 1 % of the pixels see a bead, whose OPD is ~100x the specimen's, so the specimen's percentiles
   // lie in ~1 % of the OPD's full range: ten bins of a single 1024-bin histogram (an error of up to
   // 10 %), resolved by the second level to 1e-4 of the specimen's range.
-  auto cell = scene::make_phantom("cell", 40).take();
+  auto cell = app::make_phantom("cell", 40).take();
   auto v = scene::make_volume(cell.dims, scene::VoxelType::F32);
   auto* p = reinterpret_cast<float*>(v.data.data());
   double vmax = 0;
@@ -269,7 +269,7 @@ TEST_CASE("automatic wavelength: a few gold beads do not squeeze the specimen's 
 }
 
 TEST_CASE("changing lambda, phi or mu re-runs only the interference pass, and mu = 1 drops the DVR channel", "[pcvr][graph][gpu]") {
-  auto c = test::make_case(scene::make_phantom("blobs", 24).take(), 32, 24);
+  auto c = test::make_case(app::make_phantom("blobs", 24).take(), 32, 24);
   auto r = render::Renderer::create(test::gpu_context()).take();
   REQUIRE(r->set_volume(c.volume, c.stats).ok());
   r->set_index_map(c.index_map);
@@ -340,7 +340,7 @@ TEST_CASE("PCVR degenerate and extreme inputs", "[pcvr][stiff][gpu]") {
   CHECK(test::channel(simg, "opd")[2 * 4 + 2] == Approx(0.05).epsilon(1e-6));
 
   // lambda tiny and huge: finite images; tiny fades to the mean (with the filter), huge is phase 0.
-  auto b = test::make_case(scene::make_phantom("blobs", 24).take(), 32, 24);
+  auto b = test::make_case(app::make_phantom("blobs", 24).take(), 32, 24);
   auto tiny = test::render_one(b, "pcvr", R"({"wavelength": 1e-7, "modulation": 1, "phase_rad": 0})");
   auto huge = test::render_one(b, "pcvr", R"({"wavelength": 1e7, "modulation": 1, "phase_rad": 0})");
   bool finite = true;
@@ -357,8 +357,8 @@ TEST_CASE("PCVR degenerate and extreme inputs", "[pcvr][stiff][gpu]") {
 
 TEST_CASE("automatic phase: the specimen's OPD midpoint sits where the cosine is steepest", "[pcvr][gpu]") {
   // The index map referenced to the medium (the default): rays through the medium alone have an OPD of 0.
-  auto c = test::make_case(scene::make_phantom("cell", 40).take(), 64, 48);
-  const auto medium = scene::estimate_medium(c.volume, c.stats);
+  auto c = test::make_case(app::make_phantom("cell", 40).take(), 64, 48);
+  const auto medium = app::estimate_medium(c.volume, c.stats);
   REQUIRE(medium.usable);
   c.index_map = scene::IndexMap::linear(0.03, medium.level, c.stats.max, c.stats).take();
   auto img = test::render_one(c, "pcvr", R"({"wavelength": "auto", "phase_rad": "auto", "modulation": 1, "fringe_filter": false})");
@@ -392,8 +392,8 @@ TEST_CASE("automatic phase: the specimen's OPD midpoint sits where the cosine is
 }
 
 TEST_CASE("automatic phase, multi-wavelength: one phase at the points' reference wavelength, so the medium is one grey", "[pcvr][mw][gpu]") {
-  auto c = test::make_case(scene::make_phantom("cell", 40).take(), 64, 48);
-  const auto medium = scene::estimate_medium(c.volume, c.stats);
+  auto c = test::make_case(app::make_phantom("cell", 40).take(), 64, 48);
+  const auto medium = app::estimate_medium(c.volume, c.stats);
   REQUIRE(medium.usable);
   c.index_map = scene::IndexMap::linear(0.03, medium.level, c.stats.max, c.stats).take();
   auto img = test::render_one(c, "pcvr-mw",
@@ -428,7 +428,7 @@ TEST_CASE("automatic phase: refused where one pixel has no single wavelength, an
   auto bad = loaded.value()->schema().validate(nlohmann::json::parse(R"({"phase_rad": "automatic"})"), "$.modes.pcvr");
   REQUIRE(!bad.ok());
   CHECK_THAT(bad.error().message, Catch::Contains("phase_rad"));
-  auto c = test::make_case(scene::make_phantom("cell", 24).take(), 16, 12);
+  auto c = test::make_case(app::make_phantom("cell", 24).take(), 16, 12);
   auto r = render::Renderer::create(test::gpu_context()).take();
   REQUIRE(r->set_volume(c.volume, c.stats).ok());
   auto white = r->add_mode(*loaded.value(), R"({"phase_rad": "auto", "spectrum": "D65", "nm_per_unit": 50})");

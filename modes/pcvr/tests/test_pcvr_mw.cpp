@@ -4,12 +4,12 @@
 #include "render_helpers.hpp"
 #include "test_support.hpp"
 
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 using namespace interfero;
 
 TEST_CASE("PCVR-MW: one control point is PCVR at its wavelength, two make the wavelength vary", "[pcvr][gpu]") {
-  const auto c = test::make_case(scene::make_phantom("cell", 48).take(), 64, 48);
+  const auto c = test::make_case(app::make_phantom("cell", 48).take(), 64, 48);
   test::check_multi_wavelength(c, "pcvr-mw", "pcvr");
   REQUIRE_VALIDATION_CLEAN();
 }

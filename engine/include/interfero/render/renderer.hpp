@@ -182,18 +182,18 @@ class Renderer {
   gpu::Image* composite_display();
 
   // Where the full-frame modes' channels can add something: the cells of the empty-space grid where
-  // one of their empty maps is non-zero (a channel without one occupies the whole box), or nothing
-  // when every cell is empty. The framing keeps the cells with 9 or more of their 26 neighbours
-  // occupied, in connected groups of at least 4 cells and 1 % of the largest: the specimen, not the
-  // medium's noise spikes (renderer.cpp says why). Host work only: the
-  // modes plan, nothing runs. The default orbit camera frames it (lenses are left out: they show a
+  // one of their empty maps is non-zero (a channel without one occupies the whole box). Host work
+  // only: the modes plan, nothing runs. What an application frames from them is its own rule
+  // (app/framing.hpp: the specimen, not the medium's noise; lenses are left out, they show a
   // region of this frame).
-  struct Occupied {
-    glm::dvec3 lo{0}, hi{0};          // the kept cells' bounding box (world)
-    std::vector<glm::dvec3> corners;  // the corners of the kept cells on the occupancy's surface
-    size_t left_out = 0;              // occupied cells in groups too small to frame
+  struct OccupiedCells {
+    std::array<int64_t, 3> cells{0, 0, 0};  // the grid, cells along x, y, z
+    std::array<int64_t, 3> dims{0, 0, 0};   // the volume's voxels (the last cell ends at its face)
+    std::array<double, 3> spacing{1, 1, 1}; // world units per voxel
+    int64_t cell_voxels = 0;                // a cell's edge, voxels
+    std::vector<uint8_t> occupied;          // 1 where occupied, x fastest
   };
-  Result<std::optional<Occupied>> occupied_extent(const FrameSettings& settings);
+  Result<OccupiedCells> occupied_cells(const FrameSettings& settings);
 
   ResourceStats resource_stats() const;
 

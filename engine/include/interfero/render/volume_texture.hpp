@@ -33,7 +33,7 @@ struct BrickBudget {
   uint64_t max_brick_bytes = 0;  // largest image; 0: the device's largest allocation
   uint64_t resident_bytes = 0;   // all images together; 0: 3/4 of the device's largest heap
   // Float data as R16_UNORM, quantised over the data range (the error, half a step of range/65535,
-  // is logged; ui/include/interfero/ui/storage_choice.hpp decides when a scene can take it). Halves the
+  // is logged; ui/include/interfero/app/storage_choice.hpp decides when a scene can take it). Halves the
   // bytes (on lavapipe R16 filtering measured about 17 % slower: docs/numerics.md, "Storage").
   bool quantise_float_to_r16 = false;
   // Integer data as R32F holding the very texel values R16_UNORM would read (q / 65535, or

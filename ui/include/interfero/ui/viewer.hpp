@@ -10,7 +10,7 @@
 // Scripted sessions (`--script FILE`) drive it in tests under Xvfb.
 #include <string>
 
-#include <interfero/ui/session.hpp>
+#include <interfero/app/session.hpp>
 
 namespace interfero::ui {
 
@@ -26,6 +26,6 @@ struct ViewOptions {
   int preview_level = -1;
 };
 
-Status cmd_view(const GlobalOptions& g, const RenderOptions& r, const ViewOptions& v);
+Status cmd_view(const app::GlobalOptions& g, const app::RenderOptions& r, const ViewOptions& v);
 
 }  // namespace interfero::ui

@@ -7,7 +7,7 @@
 
 #include <interfero/scene/volume.hpp>
 
-namespace interfero::scene {
+namespace interfero::app {
 
 struct MediumEstimate {
   double median = 0, noise = 0;  // data units (noise: half the 16th-84th percentile spread)
@@ -16,6 +16,6 @@ struct MediumEstimate {
   std::string describe() const;
 };
 
-MediumEstimate estimate_medium(const Volume& v, const VolumeStats& stats);
+MediumEstimate estimate_medium(const scene::Volume& v, const scene::VolumeStats& stats);
 
-}  // namespace interfero::scene
+}  // namespace interfero::app

@@ -14,10 +14,10 @@
 #include <interfero/io/read_progress.hpp>
 #include <interfero/plugin/mode_registry.hpp>
 #include <interfero/render/renderer.hpp>
-#include <interfero/scene/medium.hpp>
-#include <interfero/scene/scene.hpp>
+#include <interfero/app/medium.hpp>
+#include <interfero/app/scene_file.hpp>
 
-namespace interfero::ui {
+namespace interfero::app {
 
 struct GlobalOptions {
   bool validate = false;
@@ -93,7 +93,7 @@ struct Session final {
   Session& operator=(Session&& other) noexcept;
   ~Session() = default;
 
-  scene::Scene scene;
+  app::Scene scene;
   // Shared with the renderer, which reads a streamed volume's bricks from it (no copy); replaced,
   // not edited, once the session has started.
   std::shared_ptr<scene::Volume> volume = std::make_shared<scene::Volume>();
@@ -106,7 +106,7 @@ struct Session final {
   struct FullResolution {
     double min_spacing = 0;
     scene::VolumeStats stats;
-    scene::MediumEstimate medium;
+    app::MediumEstimate medium;
   };
   std::optional<FullResolution> full_resolution;
   std::vector<std::filesystem::path> inputs;  // files that must never be overwritten
@@ -117,9 +117,9 @@ struct Session final {
   render::UploadProgress upload_progress;
   render::FrameSettings frame;
   scene::IndexMap index_map;
-  // The medium's estimate (scene/medium.hpp), made once when the session starts: the default index
+  // The medium's estimate (app/medium.hpp), made once when the session starts: the default index
   // map and the default transfer function both start at its level.
-  scene::MediumEstimate medium;
+  app::MediumEstimate medium;
   std::vector<std::string> mode_instances;  // per rendered image: "<mode>", "<mode>@lens1", ...
   std::string context;                      // the mode under the lenses
   // What the orbit camera frames (camera.fit "occupied"): the full-frame modes' occupied extent,
@@ -148,7 +148,7 @@ Result<int> parse_channel(const std::string& text);
 Result<std::vector<double>> parse_numbers(const std::string& text, size_t n, const std::string& flag,
                                           const std::string& form);
 // Writes --lens and --wavelength-point (pixels of the output size) into the scene, normalised.
-Status apply_pixel_tools(const RenderOptions& r, scene::Scene& sc, int width, int height, plugin::ModeRegistry& registry);
+Status apply_pixel_tools(const RenderOptions& r, app::Scene& sc, int width, int height, plugin::ModeRegistry& registry);
 // Writes DIR/<stem>.png and .exr: the lenses over the context mode of the frame just rendered
 // (`images`), composited on the device with each image's display range as `images` holds it (the
 // auto-contrast) and read back; only the compositor's pass runs.
@@ -159,14 +159,14 @@ Status write_composite(Session& s, const std::vector<render::ModeImage>& images,
 render::FrameOutputs written_outputs(const Session& s);
 // Writes --index-contrast, --param and its aliases (--wavelength, --phase, --modulation, --shear)
 // into the scene, each mode's by its schema.
-Status apply_optics_overrides(const RenderOptions& r, scene::Scene& sc, plugin::ModeRegistry& registry);
+Status apply_optics_overrides(const RenderOptions& r, app::Scene& sc, plugin::ModeRegistry& registry);
 // The scene's index map on this volume's data range.
-Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const scene::MediumEstimate& medium,
+Result<scene::IndexMap> resolve_index_map(const app::IndexMapSpec& spec, const app::MediumEstimate& medium,
                                           const scene::VolumeStats& stats);
 // The same map as the curve of (data value, f) points an editor starts from: the scene's points, or
 // the linear map's two ends (f = 0 at the medium's level, or where resolve_index_map puts it).
-std::vector<std::pair<double, double>> index_map_curve(const scene::IndexMapSpec& spec,
-                                                       const scene::MediumEstimate& medium,
+std::vector<std::pair<double, double>> index_map_curve(const app::IndexMapSpec& spec,
+                                                       const app::MediumEstimate& medium,
                                                        const scene::VolumeStats& stats);
 Result<Session> open_session(const GlobalOptions& g, const RenderOptions& r);
 // The same on a device the caller made (the viewer's, which presents to a window).
@@ -193,4 +193,4 @@ Result<std::array<int, 2>> parse_size(const std::string& s);
 Status write_mode_outputs(const Session& s, const render::ModeImage& img, const std::filesystem::path& dir,
                           const std::string& stem, bool opd_map = false);
 
-}  // namespace interfero::ui
+}  // namespace interfero::app

@@ -19,9 +19,9 @@
 
 #include <interfero/render/renderer.hpp>
 #include <interfero/scene/index_map.hpp>
-#include <interfero/scene/scene.hpp>
+#include <interfero/app/scene_file.hpp>
 
-namespace interfero::ui {
+namespace interfero::app {
 
 struct StorageChoice {
   bool r16 = false;
@@ -29,7 +29,7 @@ struct StorageChoice {
 };
 
 // `float_resident`: the float texels would all stay resident (no brick streamed).
-StorageChoice choose_storage(const scene::Scene& sc, const scene::Volume& v, const scene::IndexMap& map,
+StorageChoice choose_storage(const app::Scene& sc, const scene::Volume& v, const scene::IndexMap& map,
                              render::Integrator integrator, bool float_resident);
 
-}  // namespace interfero::ui
+}  // namespace interfero::app

@@ -1,9 +1,9 @@
-#include <interfero/ui/opd_difference.hpp>
+#include <interfero/app/opd_difference.hpp>
 
 #include <algorithm>
 #include <cmath>
 
-namespace interfero::ui {
+namespace interfero::app {
 
 std::vector<ChannelDifference> opd_differences(const std::vector<render::ModeImage>& reference,
                                                const std::vector<render::ModeImage>& other) {
@@ -42,4 +42,4 @@ ColourDifference colour_difference(const render::ModeImage& reference, const ren
   return {worst, std::sqrt(sum2 / double(a.size()))};
 }
 
-}  // namespace interfero::ui
+}  // namespace interfero::app

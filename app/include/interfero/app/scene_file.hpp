@@ -43,7 +43,7 @@
 #include <interfero/scene/transfer_function.hpp>
 #include <interfero/scene/volume.hpp>
 
-namespace interfero::scene {
+namespace interfero::app {
 
 constexpr int kSceneVersion = 1;
 
@@ -73,13 +73,13 @@ struct CameraSpec {
   std::optional<std::array<double, 2>> fit_at_deg;
 };
 
-// The orbit's vertical field of view, degrees (scene/scene.cpp, read_camera: why these bounds).
+// The orbit's vertical field of view, degrees (app/src/scene_file.cpp, read_camera: why these bounds).
 constexpr double kMinFovDeg = 0.01, kMaxFovDeg = 160;
 
 struct IndexMapSpec {
   double delta_n = 0.03;  // index difference at hi: cytoplasm vs water is about 0.02-0.05
   std::optional<double> lo, hi;  // data units; default lo: the medium's level (`from`), hi: the data's max
-  // Where f = 0 ends without a `lo`: "medium" (scene/medium.hpp: just above the border's noise; the
+  // Where f = 0 ends without a `lo`: "medium" (app/medium.hpp: just above the border's noise; the
   // data's minimum when the border is no medium) or "minimum" (the data's minimum).
   std::string from = "medium";
   std::vector<std::pair<double, double>> points;  // a curve (data value, f) instead
@@ -101,11 +101,11 @@ struct ModeSpec {
 
 struct Scene {
   VolumeSource volume{"", "cell", 160};
-  NonFinitePolicy nonfinite = NonFinitePolicy::Error;
+  scene::NonFinitePolicy nonfinite = scene::NonFinitePolicy::Error;
   CameraSpec camera;
-  TransferFunction transfer_function = TransferFunction::default_tf();
+  scene::TransferFunction transfer_function = scene::TransferFunction::default_tf();
   // False until a scene file names one: the default's t axis is then mapped onto [the medium's
-  // level, 1] (ui/session/session.cpp), so the medium and its noise stay transparent.
+  // level, 1] (the session), so the medium and its noise stay transparent.
   bool transfer_function_given = false;
   IndexMapSpec index_map;
   std::array<double, 3> background{0, 0, 0};
@@ -120,7 +120,7 @@ struct Scene {
   double step_voxels = 1.0;
   std::optional<std::array<int, 2>> size;
   std::vector<ModeSpec> modes{{"dvr", nlohmann::json::object()}};
-  std::optional<SlicerSpec> slicer;
+  std::optional<scene::SlicerSpec> slicer;
   std::vector<LensSpec> lenses;
   std::string context;  // empty = the first mode
 };
@@ -135,4 +135,4 @@ Result<Scene> parse_scene(const std::string& json_text, const std::filesystem::p
 Result<Scene> load_scene(const std::filesystem::path& file);
 nlohmann::ordered_json scene_to_json(const Scene& s);
 
-}  // namespace interfero::scene
+}  // namespace interfero::app

@@ -1,4 +1,4 @@
-#include <interfero/scene/medium.hpp>
+#include <interfero/app/medium.hpp>
 
 #include <fmt/format.h>
 
@@ -6,7 +6,9 @@
 #include <cmath>
 #include <vector>
 
-namespace interfero::scene {
+namespace interfero::app {
+
+using namespace interfero::scene;  // (the engine's scene types: Volume, Camera, TransferFunction, ...)
 
 MediumEstimate estimate_medium(const Volume& v, const VolumeStats& stats) {
   MediumEstimate m;
@@ -63,4 +65,4 @@ std::string MediumEstimate::describe() const {
                      noise, level);
 }
 
-}  // namespace interfero::scene
+}  // namespace interfero::app

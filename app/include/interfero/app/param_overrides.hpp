@@ -10,9 +10,9 @@
 
 #include <interfero/core/error.hpp>
 #include <interfero/plugin/mode_registry.hpp>
-#include <interfero/scene/scene.hpp>
+#include <interfero/app/scene_file.hpp>
 
-namespace interfero::ui {
+namespace interfero::app {
 
 struct RenderOptions;
 
@@ -29,6 +29,6 @@ Result<std::vector<ParamOverride>> optics_aliases(const RenderOptions& r);
 // "MODE.KEY=VALUE": VALUE is JSON when it parses as JSON, else a string.
 Result<ParamOverride> parse_param(const std::string& text);
 // Sets each override on the scene's modes (and lenses), checked against the modes' schemas.
-Status apply_overrides(const std::vector<ParamOverride>& overrides, scene::Scene& sc, plugin::ModeRegistry& registry);
+Status apply_overrides(const std::vector<ParamOverride>& overrides, app::Scene& sc, plugin::ModeRegistry& registry);
 
-}  // namespace interfero::ui
+}  // namespace interfero::app

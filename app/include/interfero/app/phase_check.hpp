@@ -4,7 +4,7 @@
 // whole fringe. Warns once a process, naming the mode and the ratio.
 #include <interfero/render/renderer.hpp>
 
-namespace interfero::ui {
+namespace interfero::app {
 
 // The largest |d| / lambda of a mode image's value channel (opd or dopd, both words) against its
 // wavelength (the `wavelength` scalar, its parameters' `wavelength`, or the `wavelength` channel
@@ -12,4 +12,4 @@ namespace interfero::ui {
 double max_fringe_order(const render::ModeImage& img);
 void warn_if_phase_lost(const render::ModeImage& img);
 
-}  // namespace interfero::ui
+}  // namespace interfero::app

@@ -4,9 +4,9 @@
 // sweep and the viewer's default set choose), embedded into the binary at build time.
 #include <nlohmann/json.hpp>
 
-namespace interfero::ui {
+namespace interfero::app {
 
 const nlohmann::ordered_json& default_scene_json();
 const nlohmann::json& bench_choices();
 
-}  // namespace interfero::ui
+}  // namespace interfero::app

@@ -1,10 +1,12 @@
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/phantom.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 
-namespace interfero::scene {
+namespace interfero::app {
+
+using namespace interfero::scene;  // (the engine's scene types: Volume, Camera, TransferFunction, ...)
 
 namespace {
 
@@ -267,4 +269,4 @@ Result<Volume> make_phantom(const std::string& name, const std::array<int64_t, 3
   return input_error(fmt::format("phantom '{}' is cubic; only microvilli takes three dimensions", name));
 }
 
-}  // namespace interfero::scene
+}  // namespace interfero::app

@@ -7,7 +7,7 @@
 
 #include <interfero/render/renderer.hpp>
 
-namespace interfero::ui {
+namespace interfero::app {
 
 struct ChannelDifference {
   std::string image, channel;  // the image's instance ("pcvr", "dicvr@lens1") and "opd" or "dopd"
@@ -26,4 +26,4 @@ struct ColourDifference {
 };
 ColourDifference colour_difference(const render::ModeImage& reference, const render::ModeImage& other);
 
-}  // namespace interfero::ui
+}  // namespace interfero::app

@@ -1,4 +1,4 @@
-#include <interfero/ui/storage_choice.hpp>
+#include <interfero/app/storage_choice.hpp>
 
 #include <fmt/format.h>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <vector>
 
-namespace interfero::ui {
+namespace interfero::app {
 
 namespace {
 
@@ -29,7 +29,7 @@ double relative_slope(const Points& pts, Value value) {
 }
 
 // Every mode's and lens's parameter objects, the context's and the lenses' alike.
-std::vector<const nlohmann::json*> all_params(const scene::Scene& sc) {
+std::vector<const nlohmann::json*> all_params(const app::Scene& sc) {
   std::vector<const nlohmann::json*> out;
   for (const auto& m : sc.modes) out.push_back(&m.params);
   for (const auto& l : sc.lenses) out.push_back(&l.params);
@@ -38,7 +38,7 @@ std::vector<const nlohmann::json*> all_params(const scene::Scene& sc) {
 
 }  // namespace
 
-StorageChoice choose_storage(const scene::Scene& sc, const scene::Volume& v, const scene::IndexMap& map,
+StorageChoice choose_storage(const app::Scene& sc, const scene::Volume& v, const scene::IndexMap& map,
                              render::Integrator integrator, bool float_resident) {
   StorageChoice c;
   if (v.type != scene::VoxelType::F32) {
@@ -100,4 +100,4 @@ StorageChoice choose_storage(const scene::Scene& sc, const scene::Volume& v, con
   return c;
 }
 
-}  // namespace interfero::ui
+}  // namespace interfero::app

@@ -1,8 +1,8 @@
-#include <interfero/ui/assets.hpp>
+#include <interfero/app/assets.hpp>
 
 #include "embedded_assets.hpp"
 
-namespace interfero::ui {
+namespace interfero::app {
 
 const nlohmann::ordered_json& default_scene_json() {
   static const nlohmann::ordered_json j = nlohmann::ordered_json::parse(embedded_assets::k_default);
@@ -14,4 +14,4 @@ const nlohmann::json& bench_choices() {
   return j;
 }
 
-}  // namespace interfero::ui
+}  // namespace interfero::app

@@ -1,11 +1,11 @@
 #include <interfero/core/parse_number.hpp>
-#include <interfero/ui/session.hpp>
+#include <interfero/app/session.hpp>
 
 #include <interfero/scene/brick_layout.hpp>
 
-#include <interfero/ui/assets.hpp>
-#include <interfero/ui/param_overrides.hpp>
-#include <interfero/ui/storage_choice.hpp>
+#include <interfero/app/assets.hpp>
+#include <interfero/app/param_overrides.hpp>
+#include <interfero/app/storage_choice.hpp>
 
 #include <interfero/io/image_io.hpp>
 #include <interfero/render/composite.hpp>
@@ -14,8 +14,9 @@
 #include <interfero/io/pyramid_cache.hpp>
 #include <interfero/io/volume_io.hpp>
 #include <interfero/io/zarr.hpp>
-#include <interfero/scene/medium.hpp>
-#include <interfero/scene/phantom.hpp>
+#include <interfero/app/framing.hpp>
+#include <interfero/app/medium.hpp>
+#include <interfero/app/phantom.hpp>
 #include <interfero/scene/pyramid.hpp>
 
 #include <spdlog/spdlog.h>
@@ -27,7 +28,7 @@
 #include <algorithm>
 #include <regex>
 
-namespace interfero::ui {
+namespace interfero::app {
 
 Result<std::array<int, 2>> parse_size(const std::string& s) {
   static const std::regex re(R"(^(\d{1,5})x(\d{1,5})$)");
@@ -107,14 +108,14 @@ Result<std::vector<double>> parse_numbers(const std::string& text, size_t n, con
   return out;
 }
 
-Status apply_pixel_tools(const RenderOptions& r, scene::Scene& sc, int width, int height, plugin::ModeRegistry& registry) {
+Status apply_pixel_tools(const RenderOptions& r, app::Scene& sc, int width, int height, plugin::ModeRegistry& registry) {
   if (!r.lenses.empty()) {
     sc.lenses.clear();
     for (const auto& text : r.lenses) {
       const auto c1 = text.find(':'), c2 = c1 == std::string::npos ? c1 : text.find(':', c1 + 1);
       if (c2 == std::string::npos)
         return input_error(fmt::format("--lens '{}': expected MODE:circle:CX,CY,R or MODE:rect:X,Y,W,H (pixels)", text));
-      scene::LensSpec l;
+      app::LensSpec l;
       l.mode = text.substr(0, c1);
       const std::string shape = text.substr(c1 + 1, c2 - c1 - 1), nums = text.substr(c2 + 1);
       if (shape == "circle") {
@@ -149,7 +150,7 @@ Status apply_pixel_tools(const RenderOptions& r, scene::Scene& sc, int width, in
   return Ok{};
 }
 
-Status apply_optics_overrides(const RenderOptions& r, scene::Scene& sc, plugin::ModeRegistry& registry) {
+Status apply_optics_overrides(const RenderOptions& r, app::Scene& sc, plugin::ModeRegistry& registry) {
   if (r.index_contrast) {
     if (!std::isfinite(*r.index_contrast) || std::abs(*r.index_contrast) > 10)
       return input_error("--index-contrast: must be a finite index difference of at most 10");
@@ -167,22 +168,22 @@ Status apply_optics_overrides(const RenderOptions& r, scene::Scene& sc, plugin::
 namespace {
 // A linear map's ends (data units). Without a lo, f = 0 ends at the medium's level (optical path
 // differences are relative to it), or at the data's minimum when asked or when the border is no medium.
-std::array<double, 2> linear_ends(const scene::IndexMapSpec& spec, const scene::MediumEstimate& medium,
+std::array<double, 2> linear_ends(const app::IndexMapSpec& spec, const app::MediumEstimate& medium,
                                   const scene::VolumeStats& stats) {
   const double lo = spec.lo ? *spec.lo : spec.from == "medium" && medium.usable ? medium.level : stats.min;
   return {lo, spec.hi.value_or(stats.max > stats.min ? stats.max : stats.min + 1)};
 }
 }  // namespace
 
-std::vector<std::pair<double, double>> index_map_curve(const scene::IndexMapSpec& spec,
-                                                       const scene::MediumEstimate& medium,
+std::vector<std::pair<double, double>> index_map_curve(const app::IndexMapSpec& spec,
+                                                       const app::MediumEstimate& medium,
                                                        const scene::VolumeStats& stats) {
   if (!spec.points.empty()) return spec.points;
   const auto [lo, hi] = linear_ends(spec, medium, stats);
   return {{lo, 0.0}, {hi, spec.delta_n}};
 }
 
-Result<scene::IndexMap> resolve_index_map(const scene::IndexMapSpec& spec, const scene::MediumEstimate& medium,
+Result<scene::IndexMap> resolve_index_map(const app::IndexMapSpec& spec, const app::MediumEstimate& medium,
                                           const scene::VolumeStats& stats) {
   if (spec.points.empty() && !spec.lo && spec.from == "medium") {
     if (medium.usable)
@@ -248,11 +249,11 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
   const Collective& procs = r.processes ? *r.processes : Collective::single();
   const bool split = procs.size() > 1;
   if (!r.scene_file.empty()) {
-    IFO_TRY(sc, scene::load_scene(r.scene_file));
+    IFO_TRY(sc, app::load_scene(r.scene_file));
     s.scene = std::move(sc);
     s.inputs.push_back(r.scene_file);
   } else if (!r.scene_json.empty()) {
-    IFO_TRY(sc, scene::parse_scene(r.scene_json, std::filesystem::current_path()));
+    IFO_TRY(sc, app::parse_scene(r.scene_json, std::filesystem::current_path()));
     s.scene = std::move(sc);
   }
   if (!r.volume_file.empty()) s.scene.volume = {r.volume_file, "", 0};
@@ -260,7 +261,7 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     const auto from_scene = std::move(s.scene.modes);
     s.scene.modes.clear();
     for (const auto& m : r.modes) {
-      scene::ModeSpec spec{m, nlohmann::json::object()};
+      app::ModeSpec spec{m, nlohmann::json::object()};
       if (r.default_params && default_mode_params().contains(m)) spec.params = default_mode_params()[m];
       // Keep the scene's parameters for a mode the command line names again.
       for (const auto& old : from_scene)
@@ -354,8 +355,8 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     for (const auto& n : fi.notes) spdlog::info("{}: {}", s.scene.volume.file, n);
   } else {
     const auto& pd = s.scene.volume.phantom_dims;
-    auto v = pd[0] > 0 ? scene::make_phantom(s.scene.volume.phantom, pd)
-                       : scene::make_phantom(s.scene.volume.phantom, s.scene.volume.phantom_size);
+    auto v = pd[0] > 0 ? app::make_phantom(s.scene.volume.phantom, pd)
+                       : app::make_phantom(s.scene.volume.phantom, s.scene.volume.phantom_size);
     if (!v) return v.error();
     s.volume = std::make_shared<scene::Volume>(std::move(v).value());
     s.volume_label = pd[0] > 0 ? fmt::format("phantom {} {}x{}x{}", s.scene.volume.phantom, pd[0], pd[1], pd[2])
@@ -386,7 +387,7 @@ Result<Session> load_session(const RenderOptions& r, io::ReadProgress* progress)
     // (a volume given in memory has no file to key a cache: its levels are made in memory)
     const std::filesystem::path source = r.volume ? std::filesystem::path() : std::filesystem::path(s.scene.volume.file);
     IFO_TRY(full_stats, io::full_resolution_stats(source, *s.volume, io::default_cache_dir(), &notes));
-    s.full_resolution = Session::FullResolution{s.volume->min_spacing(), full_stats, scene::estimate_medium(*s.volume, full_stats)};
+    s.full_resolution = Session::FullResolution{s.volume->min_spacing(), full_stats, app::estimate_medium(*s.volume, full_stats)};
     IFO_TRY(coarse, io::volume_level(source, *s.volume, level, io::default_cache_dir(), &notes));
     for (const auto& n : notes) spdlog::info("{}: level {}: {}", s.volume_label, level, n);
     s.volume = std::make_shared<scene::Volume>(std::move(coarse));
@@ -512,7 +513,7 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
                     double(host_budget) / 1e6, double(held) / 1e6, double(budget.resident_bytes) / 1e6,
                     double(budget.max_brick_bytes) / 1e6);
   }
-  s.medium = s.full_resolution ? s.full_resolution->medium : scene::estimate_medium(*s.volume, s.stats);
+  s.medium = s.full_resolution ? s.full_resolution->medium : app::estimate_medium(*s.volume, s.stats);
   if (!s.scene.transfer_function_given && s.scene.index_map.from == "medium" && s.stats.max > s.stats.min) {
     // The default transfer function, tuned to the bundled cell whose medium sits at the data's
     // minimum, starts its opacity at t = 0.18 of the data range. Another volume's medium (CT's air
@@ -572,8 +573,8 @@ Status start_session(Session& s, const GlobalOptions& g, const RenderOptions& r,
   if (s.scene.camera.view.empty() && s.scene.camera.fit == "occupied") {
     // Fitted once, at the scene's own angles, with 5 % of the half frame free: turning the camera
     // afterwards (turntables, the viewer's drag) keeps this distance.
-    IFO_TRY(occ, s.renderer->occupied_extent(s.frame));
-    if (occ) {
+    IFO_TRY(cells, s.renderer->occupied_cells(s.frame));
+    if (const auto occ = occupied_extent(cells)) {
       // (at the angles a saved scene was framed from, if it says: the viewer saves a scene orbited
       // after its framing, and the same framing reproduces its picture)
       const auto& c = s.scene.camera;
@@ -652,7 +653,7 @@ Status write_mode_outputs(const Session& s, const render::ModeImage& img, const 
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) return input_error(fmt::format("{}: cannot create the output folder ({})", dir.string(), ec.message()));
-  const std::string scene_json = scene::scene_to_json(s.scene).dump();
+  const std::string scene_json = app::scene_to_json(s.scene).dump();
   std::map<std::string, std::string> attrs = {
       {"interfero.mode", img.mode},
       {"interfero.mode_params", img.params_json},
@@ -733,9 +734,9 @@ Status write_mode_outputs(const Session& s, const render::ModeImage& img, const 
   return Ok{};
 }
 
-}  // namespace interfero::ui
+}  // namespace interfero::app
 
-namespace interfero::ui {
+namespace interfero::app {
 
 render::FrameOutputs written_outputs(const Session& s) {
   render::FrameOutputs out;
@@ -772,7 +773,7 @@ Status write_composite(Session& s, const std::vector<render::ModeImage>& images,
   std::map<std::string, std::string> attrs = {{"interfero.mode", "composite"},
                                               {"interfero.context", s.context},
                                               {"interfero.lenses", lens_list},
-                                              {"interfero.scene", scene::scene_to_json(s.scene).dump()},
+                                              {"interfero.scene", app::scene_to_json(s.scene).dump()},
                                               {"interfero.display_range", "0 1"}};
   if (exr) {
     const size_t n = size_t(context->width) * context->height;
@@ -790,4 +791,4 @@ Status write_composite(Session& s, const std::vector<render::ModeImage>& images,
                        {{"Software", "interfero"}, {"interfero.lenses", lens_list}}, s.inputs);
 }
 
-}  // namespace interfero::ui
+}  // namespace interfero::app

@@ -1,4 +1,4 @@
-#include <interfero/ui/phase_check.hpp>
+#include <interfero/app/phase_check.hpp>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -6,7 +6,7 @@
 #include <atomic>
 #include <cmath>
 
-namespace interfero::ui {
+namespace interfero::app {
 
 double max_fringe_order(const render::ModeImage& img) {
   const render::ExtraChannel *value = nullptr, *lambda_field = nullptr;
@@ -42,4 +42,4 @@ void warn_if_phase_lost(const render::ModeImage& img) {
                  img.instance.empty() ? img.mode : img.instance, u);
 }
 
-}  // namespace interfero::ui
+}  // namespace interfero::app

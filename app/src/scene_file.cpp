@@ -1,5 +1,5 @@
 #include <interfero/core/json.hpp>
-#include <interfero/scene/scene.hpp>
+#include <interfero/app/scene_file.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,9 @@
 #include <set>
 #include <sstream>
 
-namespace interfero::scene {
+namespace interfero::app {
+
+using namespace interfero::scene;  // (the engine's scene types: Volume, Camera, TransferFunction, ...)
 
 namespace {
 
@@ -429,4 +431,4 @@ nlohmann::ordered_json scene_to_json(const Scene& s) {
   return j;
 }
 
-}  // namespace interfero::scene
+}  // namespace interfero::app

@@ -1,15 +1,15 @@
 #include <interfero/core/json.hpp>
 #include <interfero/core/parse_number.hpp>
-#include <interfero/ui/param_overrides.hpp>
+#include <interfero/app/param_overrides.hpp>
 
-#include <interfero/ui/session.hpp>
+#include <interfero/app/session.hpp>
 
 #include <spdlog/spdlog.h>
 
 #include <cmath>
 #include <regex>
 
-namespace interfero::ui {
+namespace interfero::app {
 
 namespace {
 // A flag's value that is a finite number (positive when asked) or the word auto: as JSON, for the
@@ -68,7 +68,7 @@ Result<ParamOverride> parse_param(const std::string& text) {
   return o;
 }
 
-Status apply_overrides(const std::vector<ParamOverride>& overrides, scene::Scene& sc, plugin::ModeRegistry& registry) {
+Status apply_overrides(const std::vector<ParamOverride>& overrides, app::Scene& sc, plugin::ModeRegistry& registry) {
   for (const auto& o : overrides) {
     struct Target {
       const std::string& mode;
@@ -107,4 +107,4 @@ Status apply_overrides(const std::vector<ParamOverride>& overrides, scene::Scene
   return Ok{};
 }
 
-}  // namespace interfero::ui
+}  // namespace interfero::app
