@@ -24,7 +24,8 @@ add_custom_command(OUTPUT ${_assets_header}
   DEPENDS ${_assets} ${PROJECT_SOURCE_DIR}/cmake/EmbedShaders.cmake
   COMMENT "embedding the default scene and the benchmark's choices")
 
-add_library(interfero_session STATIC src/session/session.cpp src/session/storage_choice.cpp
+add_library(interfero_session STATIC src/session/session.cpp src/session/options.cpp src/session/load.cpp
+            src/session/start.cpp src/session/outputs.cpp src/session/index_map_spec.cpp src/session/storage_choice.cpp
             src/session/param_overrides.cpp src/session/phase_check.cpp src/session/assets.cpp
             src/session/opd_difference.cpp ${_assets_header})
 target_include_directories(interfero_session PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)

@@ -309,12 +309,7 @@ Result<std::vector<BenchResult>> run_bench(Session& s, const BenchOptions& b) {
         IFO_TRY(loaded, s.registry->load(m.name));
         IFO_TRY_STATUS(s.renderer->add_mode(*loaded, m.params.dump()));
       }
-    for (const auto& l : s.scene.lenses) {
-      IFO_TRY(loaded, s.registry->load(l.mode));
-      const IfoRegion region = l.circle ? render::circle_region(l.cx, l.cy, l.r, l.feather, s.frame.width, s.frame.height)
-                                        : render::rect_region(l.x, l.y, l.w, l.h, l.feather);
-      IFO_TRY_STATUS(s.renderer->add_mode(*loaded, l.params.dump(), region));
-    }
+    IFO_TRY_STATUS(add_lenses(s));
     IFO_TRY(comp, time_frames(s, "composite", b));
     results.push_back(comp);
     const auto ctx = timed(s.context);

@@ -1,5 +1,6 @@
 #pragma once
 #include <interfero/io/movie.hpp>
+#include <interfero/app/outputs.hpp>
 #include <interfero/app/session.hpp>
 
 namespace interfero::tool {

@@ -5,6 +5,7 @@
 #include <interfero/core/error.hpp>
 #include <interfero/core/mapped_file.hpp>
 #include <interfero/io/volume_io.hpp>
+#include <interfero/app/outputs.hpp>
 #include <interfero/app/session.hpp>
 
 #include <pybind11/numpy.h>

@@ -103,12 +103,7 @@ Status ViewerModel::rebuild() {
   const nlohmann::json* params = context_params();
   IFO_TRY(loaded, s_.registry->load(s_.context));
   IFO_TRY_STATUS(s_.renderer->add_mode(*loaded, params ? params->dump() : "{}"));
-  for (const auto& l : s_.scene.lenses) {
-    IFO_TRY(lm, s_.registry->load(l.mode));
-    const IfoRegion region = l.circle ? render::circle_region(l.cx, l.cy, l.r, l.feather, s_.frame.width, s_.frame.height)
-                                      : render::rect_region(l.x, l.y, l.w, l.h, l.feather);
-    IFO_TRY_STATUS(s_.renderer->add_mode(*lm, l.params.dump(), region));
-  }
+  IFO_TRY_STATUS(app::add_lenses(s_));
   if (s_.scene.slicer) {
     IFO_TRY(slab, scene::make_slab(*s_.scene.slicer, s_.volume->extent()));
     s_.frame.slab = slab;

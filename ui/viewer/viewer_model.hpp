@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <interfero/app/outputs.hpp>
 #include <interfero/app/session.hpp>
 
 namespace interfero::ui {
