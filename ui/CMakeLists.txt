@@ -13,7 +13,7 @@ add_library(interfero_imgui_backends STATIC ${IMGUI_BACKENDS_DIR}/imgui_impl_glf
 target_include_directories(interfero_imgui_backends SYSTEM PUBLIC /usr/include/imgui PRIVATE /usr/include/imgui/backends)
 target_link_libraries(interfero_imgui_backends PUBLIC ${IMGUI_LIBRARY} ${STB_LIBRARY} glfw Vulkan::Vulkan)
 
-add_library(interfero_viewer STATIC viewer/viewer.cpp viewer/presenter.cpp viewer/viewer_model.cpp
+add_library(interfero_viewer STATIC viewer/viewer.cpp viewer/viewer_loading.cpp viewer/viewer_recording.cpp viewer/presenter.cpp viewer/viewer_model.cpp
             viewer/interaction.cpp viewer/panel.cpp viewer/script.cpp
             viewer/curve_editor.cpp viewer/slicer_view.cpp viewer/notices.cpp)
 target_include_directories(interfero_viewer PUBLIC include)
