@@ -4,6 +4,8 @@
 #include <interfero/graph/frame_graph.hpp>
 #include <interfero/render/resource_pool.hpp>
 
+#include <algorithm>
+
 using interfero::graph::FrameGraph;
 using interfero::graph::PassDesc;
 
@@ -282,4 +284,52 @@ TEST_CASE("a pool whose factory fails leaves the name unbound and its counts unc
   refuse = false;
   REQUIRE(pool.bind("b", 8).ok());
   CHECK(pool.bytes() == 12);
+}
+
+TEST_CASE("the frame graph orders passes by their declared reads and writes, with a barrier only at a hazard",
+          "[graph][barrier]") {
+  FrameGraph g;
+  // What was recorded, in order: a pass's name, or "|" for a barrier.
+  std::vector<std::string> log;
+  g.set_barrier([&log] { log.push_back("|"); });
+  auto records = [&log](std::string name) {
+    return [&log, name]() -> interfero::Status {
+      log.push_back(name);
+      return interfero::Ok{};
+    };
+  };
+  g.set_external("volume", 1);
+  auto frame = [&](uint64_t lens_params) {
+    log.clear();
+    g.begin_frame();
+    // Two casts that share only the volume (a context and a lens), a pass reading both, one reading
+    // that: the casts need no barrier between them.
+    g.add_pass({"cast", {"volume"}, {"dvr"}, 1, records("cast")});
+    g.add_pass({"lens", {"volume"}, {"opd"}, lens_params, records("lens")});
+    g.add_pass({"interfere", {"opd", "dvr"}, {"final"}, 1, records("interfere")});
+    g.add_pass({"composite", {"final", "dvr"}, {"shown"}, 1, records("composite")});
+    REQUIRE(g.compile({"shown"}).ok());
+    REQUIRE(g.execute().ok());
+  };
+  frame(1);
+  REQUIRE(log.size() == 6);
+  // (the two casts in either order, with nothing between them)
+  CHECK(std::is_permutation(log.begin(), log.begin() + 2, std::vector<std::string>{"cast", "lens"}.begin()));
+  CHECK(std::vector<std::string>(log.begin() + 2, log.end()) == std::vector<std::string>{"|", "interfere", "|", "composite"});
+  CHECK(g.barriers_last_frame() == 2);
+  // Only the lens runs again: it writes what no pass of this frame touched before it, and the
+  // passes after it read what it wrote.
+  frame(2);
+  CHECK(log == std::vector<std::string>{"lens", "|", "interfere", "|", "composite"});
+  CHECK(g.barriers_last_frame() == 2);
+  // A chain and a pass beside it: one barrier, inside the chain.
+  log.clear();
+  g.begin_frame();
+  g.add_pass({"a", {"volume"}, {"x"}, 1, records("a")});
+  g.add_pass({"b", {"x"}, {"y"}, 1, records("b")});
+  g.add_pass({"c", {"volume"}, {"z"}, 1, records("c")});
+  REQUIRE(g.compile({"y", "z"}).ok());
+  REQUIRE(g.execute().ok());
+  CHECK(g.barriers_last_frame() == 1);  // (c shares nothing with a or b)
+  CHECK(std::count(log.begin(), log.end(), "|") == 1);
 }

@@ -186,6 +186,15 @@ TEST_CASE("the device's lens compositor equals composite_lenses, and reads back 
   auto frame = r->render(c.frame, out).take();
   REQUIRE(frame.images.size() == 4);
   REQUIRE(frame.composite.size() == size_t(4) * 96 * 72);
+  // The frame graph orders the passes by what they read and write: the four instances' casts share
+  // only the volume, so fewer compute barriers are recorded than dispatches (one after every
+  // dispatch before), and the synchronisation validation (INTERFERO_SYNC_VALIDATION=1, the quick
+  // set) finds no hazard.
+  const auto counts = r->counters();
+  INFO("barriers " << counts.barriers_last_frame << ", of them compute " << counts.compute_barriers_last_frame
+                   << "; dispatches " << counts.dispatches_last_frame);
+  CHECK(counts.dispatches_last_frame >= 8);
+  CHECK(counts.compute_barriers_last_frame + 3 <= counts.dispatches_last_frame);
   auto max_diff = [](const std::vector<float>& a, const std::vector<float>& b) {
     double d = 0;
     for (size_t i = 0; i < a.size(); ++i) d = std::max(d, double(std::abs(a[i] - b[i])));

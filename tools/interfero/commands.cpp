@@ -239,7 +239,9 @@ Result<BenchResult> time_frames(Session& s, const std::string& label, const Benc
     if (i >= b.warmup) ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
     if (last && i == b.warmup) *last = std::move(images);
   }
-  return BenchResult{label, percentile(ms, 0.5), percentile(ms, 0.9), b.frames};
+  const render::RenderCounters c = s.renderer->counters();
+  return BenchResult{label, percentile(ms, 0.5), percentile(ms, 0.9), b.frames, c.barriers_last_frame,
+                     c.barriers_last_frame - c.compute_barriers_last_frame + c.dispatches_last_frame};
 }
 }  // namespace
 
@@ -357,7 +359,9 @@ Status cmd_bench(const GlobalOptions& g, const RenderOptions& r, const BenchOpti
       j["modes"][res.mode] = {{"median_ms", res.median_ms},
                               {"p90_ms", res.p90_ms},
                               {"frames", res.frames},
-                              {"ratio_to_ceiling", res.median_ms / ceiling.timing.median_ms}};
+                              {"ratio_to_ceiling", res.median_ms / ceiling.timing.median_ms},
+                              {"barriers_per_frame", res.barriers},
+                              {"barriers_per_frame_one_per_dispatch", res.barriers_one_per_dispatch}};
     j["ceiling"] = {{"median_ms", ceiling.timing.median_ms},
                     {"p90_ms", ceiling.timing.p90_ms},
                     {"samples_per_frame", ceiling.samples_per_frame},
@@ -370,10 +374,13 @@ Status cmd_bench(const GlobalOptions& g, const RenderOptions& r, const BenchOpti
   } else {
     std::printf("%dx%d, %s, step %g voxel, %d frames after %d warm-up, device %s\n", s.frame.width, s.frame.height,
                 s.volume_label.c_str(), s.frame.step_voxels, b.frames, b.warmup, s.ctx->device_name().c_str());
-    std::printf("%-11s %10s %10s %12s\n", "mode", "median ms", "p90 ms", "/ ceiling");
+    // (barriers: a frame's; "1/dispatch": as many with one after every dispatch, as before the frame
+    // graph ordered the passes)
+    std::printf("%-11s %10s %10s %12s %9s %11s\n", "mode", "median ms", "p90 ms", "/ ceiling", "barriers", "1/dispatch");
     for (const auto& res : results)
-      std::printf("%-11s %10.2f %10.2f %12.2f\n", res.mode.c_str(), res.median_ms, res.p90_ms,
-                  res.median_ms / ceiling.timing.median_ms);
+      std::printf("%-11s %10.2f %10.2f %12.2f %9llu %11llu\n", res.mode.c_str(), res.median_ms, res.p90_ms,
+                  res.median_ms / ceiling.timing.median_ms, static_cast<unsigned long long>(res.barriers),
+                  static_cast<unsigned long long>(res.barriers_one_per_dispatch));
     std::printf("%-11s %10.2f %10.2f %12s  bare trilinear sampling of the same rays: %.0f M samples/s\n", "ceiling",
                 ceiling.timing.median_ms, ceiling.timing.p90_ms, "1.00", ceiling.msamples_per_s());
   }

@@ -18,6 +18,9 @@ struct BenchResult {
   std::string mode;
   double median_ms = 0, p90_ms = 0;
   int frames = 0;
+  // The last frame's pipeline barriers, and what they were with one after every dispatch (the
+  // renderer before its frame graph ordered the passes by their declared reads and writes).
+  uint64_t barriers = 0, barriers_one_per_dispatch = 0;
 };
 
 // The same rays and samples with nothing but the volume reads: lavapipe's (or the GPU's) ceiling.

@@ -2,6 +2,14 @@
 
 namespace interfero::gpu {
 
+namespace {
+thread_local RecordedCounts counts;
+}  // namespace
+
+RecordedCounts recorded_counts() { return counts; }
+void count_barrier() { ++counts.barriers; }
+void count_dispatch() { ++counts.dispatches; }
+
 void clear_for_compute(VkCommandBuffer cb, Image& image, const std::array<float, 4>& value) {
   VkClearColorValue v{};
   for (int c = 0; c < 4; ++c) v.float32[c] = value[size_t(c)];
@@ -10,6 +18,7 @@ void clear_for_compute(VkCommandBuffer cb, Image& image, const std::array<float,
   VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
   mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
   mb.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_SHADER_READ_BIT;
+  count_barrier();
   vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0, nullptr, 0,
                        nullptr);
 }
@@ -18,7 +27,11 @@ void compute_barrier(VkCommandBuffer cb) {
   VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
   mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
   // (writes too: a brick's pass reads and rewrites what the previous brick's pass wrote)
-  mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT;
+  // (and a transfer's write after them: a clear of what a pass wrote)
+  mb.dstAccessMask =
+      VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+  ++counts.compute_barriers;
+  count_barrier();
   vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                        VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &mb, 0, nullptr, 0,
                        nullptr);
@@ -58,6 +71,7 @@ void host_read_barrier(VkCommandBuffer cb) {
   VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
   mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
   mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+  count_barrier();
   vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
 }
 

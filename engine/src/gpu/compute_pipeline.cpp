@@ -1,5 +1,7 @@
 #include <interfero/gpu/compute_pipeline.hpp>
 
+#include <interfero/gpu/commands.hpp>
+
 #include <interfero/gpu/context.hpp>
 #include <interfero/gpu/vk_check.hpp>
 
@@ -134,6 +136,7 @@ Status ComputePipeline::dispatch(VkCommandBuffer cb, DescriptorArena& arena, std
   vkUpdateDescriptorSets(device_, static_cast<uint32_t>(writes.size()), writes.data(), 0, nullptr);
   vkCmdBindPipeline(cb, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
   vkCmdBindDescriptorSets(cb, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set, 0, nullptr);
+  count_dispatch();
   vkCmdDispatch(cb, gx, gy, gz);
   return Ok{};
 }

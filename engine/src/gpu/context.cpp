@@ -169,6 +169,22 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& options) 
   ici.enabledExtensionCount = static_cast<uint32_t>(extensions.size());
   ici.ppEnabledExtensionNames = extensions.data();
   if (options.validation) ici.pNext = &dbg;
+  // The layer's synchronisation validation (hazards between commands that no barrier orders), on
+  // with INTERFERO_SYNC_VALIDATION=1: `./interfero test --quick` runs its tests under it; it slows a
+  // frame several-fold, too much for the whole suite.
+  const VkValidationFeatureEnableEXT sync_check = VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT;
+  VkValidationFeaturesEXT features{VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT};
+  features.enabledValidationFeatureCount = 1;
+  features.pEnabledValidationFeatures = &sync_check;
+  const char* sync_env = std::getenv("INTERFERO_SYNC_VALIDATION");
+  const bool sync = options.validation && sync_env && std::string(sync_env) == "1";
+  if (sync) {
+    extensions.push_back(VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME);
+    ici.enabledExtensionCount = static_cast<uint32_t>(extensions.size());
+    ici.ppEnabledExtensionNames = extensions.data();
+    features.pNext = &dbg;
+    ici.pNext = &features;
+  }
   if (VkResult r = vkCreateInstance(&ici, nullptr, &ctx->instance_); r != VK_SUCCESS)
     return internal_error(fmt::format("cannot create a Vulkan instance ({}); is a Vulkan driver installed "
                                       "(Debian package mesa-vulkan-drivers)?",

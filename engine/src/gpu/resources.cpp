@@ -1,5 +1,7 @@
 #include <interfero/gpu/resources.hpp>
 
+#include <interfero/gpu/commands.hpp>
+
 #include <interfero/gpu/context.hpp>
 #include <interfero/gpu/vk_check.hpp>
 
@@ -234,6 +236,7 @@ void Image::transition(VkCommandBuffer cb, VkImageLayout layout) {
   b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
   b.image = image_;
   b.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+  count_barrier();
   vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, 0, 0, nullptr, 0,
                        nullptr, 1, &b);
   layout_ = layout;

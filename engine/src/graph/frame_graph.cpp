@@ -77,6 +77,12 @@ Status FrameGraph::compile(const std::vector<std::string>& sinks) {
 }
 
 Status FrameGraph::execute() {
+  // What the frame's passes wrote and read since the last barrier: a hazard is a read after a
+  // write (RAW), a write after a write (WAW) or after a read (WAR) of one resource. (A resource has
+  // one producer and the order is topological, so only the first occurs within a frame; the others
+  // are checked all the same.)
+  std::set<std::string> written, read;
+  barriers_ = 0;
   for (auto& pass : passes_) {
     Record& rec = records_[pass.name];
     uint64_t token = 0;
@@ -98,8 +104,19 @@ Status FrameGraph::execute() {
       stats_[pass.name].cached++;
       continue;
     }
+    bool hazard = false;
+    for (const auto& in : distinct) hazard = hazard || written.count(in);
+    for (const auto& out : pass.outputs) hazard = hazard || written.count(out) || read.count(out);
+    if (hazard && barrier_) {
+      barrier_();
+      ++barriers_;
+      written.clear();
+      read.clear();
+    }
     // (a failure leaves the record as it was: whatever made the pass stale still does next frame)
     IFO_TRY_STATUS(pass.execute());
+    read.insert(distinct.begin(), distinct.end());
+    written.insert(pass.outputs.begin(), pass.outputs.end());
     stats_[pass.name].executed++;
     executed_this_frame_.push_back(pass.name);
     rec.valid = true;

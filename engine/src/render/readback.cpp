@@ -14,6 +14,7 @@ namespace interfero::render {
 Status Renderer::Impl::run(graph::FrameGraph& graph_, const std::vector<std::string>& sinks) {
   // (`sinks`: what is read back; the graph was compiled for these and any shown on the device)
   Impl& I = *this;
+  const gpu::RecordedCounts before = gpu::recorded_counts();
   I.arena.reset();
   I.uniform_cursor = 0;
   {
@@ -27,6 +28,7 @@ Status Renderer::Impl::run(graph::FrameGraph& graph_, const std::vector<std::str
       return e;
     };
     if (Status st = graph_.execute(); !st.ok()) return abandon(st.error());
+    I.sync();  // (the copies below read what the passes wrote)
     VkCommandBuffer out_cb = I.cb;  // (a streamed volume's passes may have moved on to a new one)
     for (const auto& sink : sinks) {
       gpu::Image* found = I.images.find(sink);
@@ -45,6 +47,9 @@ Status Renderer::Impl::run(graph::FrameGraph& graph_, const std::vector<std::str
       gpu::copy_to_buffer(out_cb, im, buf);
     }
     gpu::host_read_barrier(out_cb);
+    const gpu::RecordedCounts after = gpu::recorded_counts();
+    I.counts_last_frame = {after.barriers - before.barriers, after.compute_barriers - before.compute_barriers,
+                           after.dispatches - before.dispatches};
     I.cb = VK_NULL_HANDLE;
     IFO_TRY_STATUS(ctx.submit_and_wait(out_cb));
   }

@@ -43,6 +43,7 @@ Result<std::unique_ptr<Renderer>> Renderer::create(gpu::Context& ctx) {
   IFO_TRY(uniforms, gpu::Buffer::create(ctx, 1 << 20, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true));
   r->impl_->uniforms = std::move(uniforms);
   r->impl_->host = plan_host();
+  r->graph_.set_barrier([impl = r->impl_.get()] { impl->sync(); });
   r->set_transfer_function(scene::TransferFunction::default_tf());
   r->set_index_map(scene::IndexMap());
   return r;
@@ -74,6 +75,9 @@ const DevicePlan* Renderer::device_plan() const { return impl_->volume ? &impl_-
 RenderCounters Renderer::counters() const {
   RenderCounters c;
   c.brick_uploads = impl_->volume ? impl_->volume->uploads() : 0;
+  c.barriers_last_frame = impl_->counts_last_frame.barriers;
+  c.compute_barriers_last_frame = impl_->counts_last_frame.compute_barriers;
+  c.dispatches_last_frame = impl_->counts_last_frame.dispatches;
   c.bytes_sent = impl_->bytes_sent;
   c.split = impl_->split_times;
   return c;

@@ -380,12 +380,25 @@ struct Renderer::Impl {
     const VkCommandBuffer done = cb;
     cb = VK_NULL_HANDLE;  // (submitted or released: no longer the frame's)
     IFO_TRY_STATUS(ctx.submit_and_wait(done));
+    unsynced = false;  // (the wait ordered everything recorded)
     IFO_TRY(next, ctx.begin_commands());
     cb = next;
     return Ok{};
   }
 
-  void barrier() { gpu::compute_barrier(cb); }
+  // Compute writes recorded since the last barrier. The frame graph orders the passes by what they
+  // declare they read and write (graph::FrameGraph::set_barrier: sync()); a pass orders its own
+  // steps (barrier()) and says what it wrote (wrote()); the read-back syncs what is left.
+  bool unsynced = false;
+  gpu::RecordedCounts counts_last_frame;  // RenderCounters::barriers_last_frame ...
+  void barrier() {
+    gpu::compute_barrier(cb);
+    unsynced = false;
+  }
+  void sync() {
+    if (unsynced) barrier();
+  }
+  void wrote() { unsynced = true; }
 
   // Bindings 0..kMaxCompositeLenses sampled from the first `n` of the images `names` (the slots past
   // them take the first: a layout needs every slot filled), each made ready. (The compositor's and

@@ -22,5 +22,15 @@ bool can_blit(Context& ctx, VkFormat format);
 void copy_to_buffer(VkCommandBuffer cb, Image& image, const Buffer& buffer);
 // Orders the transfers before the host reads their buffers.
 void host_read_barrier(VkCommandBuffer cb);
+// Pipeline barriers recorded on this thread so far (every one above and Image::transition's): what
+// a frame's recording costs in them, for the benchmark and the tests.
+struct RecordedCounts {
+  uint64_t barriers = 0;          // every pipeline barrier
+  uint64_t compute_barriers = 0;  // of them compute_barrier's (compute writes before what follows)
+  uint64_t dispatches = 0;
+};
+RecordedCounts recorded_counts();
+void count_barrier();
+void count_dispatch();
 
 }  // namespace interfero::gpu

@@ -53,6 +53,13 @@ class FrameGraph {
   Status execute();
   // Forgets every cached result (e.g. after the device images were recreated).
   void invalidate();
+  // How execute() orders the passes' reads and writes: `barrier` is called before a pass that reads
+  // or writes a resource an earlier pass of the frame wrote, or writes one it read, since the last
+  // call (one whole-memory barrier orders everything recorded before it). Passes order their own
+  // steps; none records a barrier after itself.
+  void set_barrier(std::function<void()> barrier) { barrier_ = std::move(barrier); }
+  // Barriers execute() asked for in the last frame.
+  uint64_t barriers_last_frame() const { return barriers_; }
 
   const std::vector<std::string>& order() const { return order_; }
   const std::vector<std::string>& culled() const { return culled_; }
@@ -77,6 +84,8 @@ class FrameGraph {
   std::map<std::string, uint64_t> versions_;
   std::map<std::string, PassStats> stats_;
   uint64_t clock_ = 0;
+  std::function<void()> barrier_;
+  uint64_t barriers_ = 0;
 };
 
 // FNV-1a over bytes, for parameter hashes.

@@ -7,6 +7,11 @@ namespace interfero::render {
 
 struct RenderCounters {
   uint64_t brick_uploads = 0;  // bricks made resident (a streamed volume's uploads)
+  // The last frame's pipeline barriers (gpu::barriers_recorded): the frame graph's, between passes
+  // that share a resource, and the passes' own (a brick after a brick, clears, layout transitions).
+  uint64_t barriers_last_frame = 0;
+  uint64_t compute_barriers_last_frame = 0;  // of them the compute-to-what-follows ones
+  uint64_t dispatches_last_frame = 0;
   // A split render (scene::Volume::share): the bytes this process has sent reducing its partial
   // states (render/split_reduce.hpp).
   uint64_t bytes_sent = 0;

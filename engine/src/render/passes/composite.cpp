@@ -126,7 +126,7 @@ Status Renderer::Impl::add_composite(graph::FrameGraph& graph_, const FrameSetti
     // JIT compile and ~0.3 MB of resident memory every frame, measured 2026-12-18)
     v.push_back(Renderer::Impl::host_params(I.composite_params, p));
     IFO_TRY_STATUS(pipeline->dispatch(I.cb, I.arena, v, uint32_t(W + 7) / 8, uint32_t(H + 7) / 8, 1));
-    I.barrier();
+    I.wrote();
     return Ok{};
   };
   graph_.add_pass(std::move(pass));

@@ -65,7 +65,7 @@ Status Renderer::Impl::add_display_ranges(graph::FrameGraph& graph_, const std::
     v.push_back({9, gpu::BindingKind::StorageImage, ranges.view(), VK_NULL_HANDLE, VK_IMAGE_LAYOUT_GENERAL});
     v.push_back(Renderer::Impl::host_params(I.display_range_params, p));
     IFO_TRY_STATUS(pipeline->dispatch(I.cb, I.arena, v, uint32_t(n), 1, 1));
-    I.barrier();
+    I.wrote();
     return Ok{};
   };
   graph_.add_pass(std::move(pass));

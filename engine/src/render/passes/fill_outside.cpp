@@ -35,6 +35,9 @@ Status RayCastPass::fill_outside(const std::vector<gpu::BindingValue>& b) {
   IFO_TRY_STATUS(dispatch(vm, fill, {0, 0, 1, 1}, I.volume->image().view()));
   for (size_t i = 0; i < outputs.size(); ++i)
     gpu::blit_fill(I.cb, *miss[i], I.image(outputs[i].name, outputs[i].format, W, H), region_px);
+  // (the blits' layout transitions ordered the miss images' dispatch before them, and the blits
+  // before what follows on the outputs)
+  pending = false;
   return Ok{};
 }
 

@@ -95,7 +95,7 @@ Status ModePass::execute() {
     v.push_back(ubo);
   }
   IFO_TRY_STATUS(pipeline->dispatch(I.cb, I.arena, v, uint32_t(OW + 7) / 8, uint32_t(OH + 7) / 8, 1));
-  I.barrier();
+  I.wrote();
   return Ok{};
 }
 

@@ -190,12 +190,16 @@ Status RayCastPass::dispatch(std::vector<gpu::BindingValue>& b, const RayParamsG
   b[0].view = view;
   b[1].offset = I.push_uniform(&params, sizeof params);
   const uint32_t gx = uint32_t(r[2] - r[0] + 7) / 8, gy = uint32_t(r[3] - r[1] + 7) / 8;
+  // (a brick adds to what the previous brick's dispatch wrote: ordered after it)
+  if (pending) I.barrier();
   if (gx > 0 && gy > 0) IFO_TRY_STATUS(pipeline->dispatch(I.cb, I.arena, b, gx, gy, 1));
-  I.barrier();
+  pending = true;
+  I.wrote();
   return Ok{};
 }
 
 Status RayCastPass::execute() {
+  pending = false;
   std::vector<gpu::BindingValue> v = bindings();
   if (!brick_passes.empty()) return sweep_bricks(v);
   if (rect != region_px) IFO_TRY_STATUS(fill_outside(v));

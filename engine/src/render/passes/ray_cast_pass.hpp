@@ -30,6 +30,7 @@ struct RayCastPass {
   std::vector<std::array<float, 4>> channel_params;
   std::vector<PartialChannel> partials;  // a split render's channels, as the reduction sees them
   std::array<glm::dvec3, 3> dirs{};
+  bool pending = false;  // a dispatch of this pass is recorded and not yet ordered before the next
 
   Status execute();
   // The bindings every dispatch of the cast shares: the volume (its view set per dispatch), the
