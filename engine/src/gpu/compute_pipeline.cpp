@@ -81,11 +81,11 @@ Result<ComputePipeline> ComputePipeline::create(Context& ctx, std::span<const ui
   VkDescriptorSetLayoutCreateInfo lci{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
   lci.bindingCount = static_cast<uint32_t>(bindings.size());
   lci.pBindings = bindings.data();
-  IFO_VK_TRY(vkCreateDescriptorSetLayout(p.device_, &lci, nullptr, &p.set_layout_));
+  IFO_VK_TRY(vkCreateDescriptorSetLayout(p.device_, &lci, nullptr, p.set_layout_.out()));
   VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
   pli.setLayoutCount = 1;
-  pli.pSetLayouts = &p.set_layout_;
-  IFO_VK_TRY(vkCreatePipelineLayout(p.device_, &pli, nullptr, &p.layout_));
+  pli.pSetLayouts = p.set_layout_.out();
+  IFO_VK_TRY(vkCreatePipelineLayout(p.device_, &pli, nullptr, p.layout_.out()));
 
   VkShaderModuleCreateInfo mci{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
   mci.codeSize = spirv.size() * sizeof(uint32_t);
@@ -98,7 +98,7 @@ Result<ComputePipeline> ComputePipeline::create(Context& ctx, std::span<const ui
   ci.stage.module = module;
   ci.stage.pName = "main";
   ci.layout = p.layout_;
-  VkResult r = vkCreateComputePipelines(p.device_, VK_NULL_HANDLE, 1, &ci, nullptr, &p.pipeline_);
+  VkResult r = vkCreateComputePipelines(p.device_, VK_NULL_HANDLE, 1, &ci, nullptr, p.pipeline_.out());
   vkDestroyShaderModule(p.device_, module, nullptr);
   IFO_VK_TRY(r);
   return p;

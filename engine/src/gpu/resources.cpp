@@ -21,6 +21,14 @@ std::atomic<uint64_t> g_device_bytes{0};
 uint64_t device_memory_in_use() { return g_device_bytes.load(std::memory_order_relaxed); }
 
 namespace {
+// Adds an allocation to the process's and the context's counts (its destructor takes it off).
+void count(Context& ctx, uint64_t bytes, detail::DeviceMemory& dm) {
+  dm.bytes = bytes;
+  dm.counted = &ctx.memory_counter();
+  g_device_bytes += bytes;
+  *dm.counted.get() += bytes;
+}
+
 // The context's memory limit (ContextOptions::memory_limit) as the driver's own refusal would be:
 // an error value naming what was asked.
 Status within_limit(const Context& ctx, uint64_t bytes, const char* what) {
@@ -31,33 +39,30 @@ Status within_limit(const Context& ctx, uint64_t bytes, const char* what) {
                                     (bytes + (1 << 20) - 1) >> 20, what, limit >> 20, used >> 20));
 }
 
-// Adds an allocation to the process's and the context's counts (the owner's destructor takes it off).
-void count(Context& ctx, uint64_t bytes, uint64_t& memory_bytes, std::atomic<uint64_t>*& counted) {
-  memory_bytes = bytes;
-  counted = &ctx.memory_counter();
-  g_device_bytes += bytes;
-  *counted += bytes;
-}
-
-// A resource's memory: imported host memory where asked and the device takes it (host_ then points
-// at it), else allocated of a type with `props`. `what` names the resource in an error.
-Status allocate_or_import(Context& ctx, const VkMemoryRequirements& req, VkMemoryPropertyFlags props, bool import,
-                          const std::string& what, VkDeviceMemory& memory, void*& host, size_t& host_bytes) {
+// A resource's memory: imported host memory where asked and the device takes it (`host` then points
+// at it), else allocated of a type with `props`; counted from then on. `what` names the resource in
+// an error.
+Result<detail::DeviceMemory> allocate_or_import(Context& ctx, const VkMemoryRequirements& req, VkMemoryPropertyFlags props,
+                                                bool import, const std::string& what) {
+  IFO_TRY_STATUS(within_limit(ctx, req.size, what.c_str()));
+  detail::DeviceMemory dm;
+  dm.device = ctx.device();
   detail::HostMapping m;
-  if (import && detail::allocate_imported(ctx, req, props, memory, m)) {
-    host = m.ptr;
-    host_bytes = m.bytes;
-    return Ok{};
+  if (import && detail::allocate_imported(ctx, req, props, *dm.memory.out(), m)) {
+    dm.host = m.ptr;
+    dm.host_bytes = m.bytes;
+  } else {
+    VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+    ai.allocationSize = req.size;
+    const std::optional<uint32_t> type = ctx.find_memory_type(req.memoryTypeBits, props);
+    if (!type) return internal_error(fmt::format("no Vulkan memory type for {} with the required properties", what));
+    ai.memoryTypeIndex = *type;
+    if (VkResult r = vkAllocateMemory(ctx.device(), &ai, nullptr, dm.memory.out()); r != VK_SUCCESS)
+      return internal_error(fmt::format("cannot allocate {} MiB of device memory for {}: {}",
+                                        (req.size + (1 << 20) - 1) >> 20, what, vk_result_name(r)));
   }
-  VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-  ai.allocationSize = req.size;
-  const std::optional<uint32_t> type = ctx.find_memory_type(req.memoryTypeBits, props);
-  if (!type) return internal_error(fmt::format("no Vulkan memory type for {} with the required properties", what));
-  ai.memoryTypeIndex = *type;
-  if (VkResult r = vkAllocateMemory(ctx.device(), &ai, nullptr, &memory); r != VK_SUCCESS)
-    return internal_error(fmt::format("cannot allocate {} MiB of device memory for {}: {}", (req.size + (1 << 20) - 1) >> 20,
-                                      what, vk_result_name(r)));
-  return Ok{};
+  count(ctx, dm.host ? dm.host_bytes : req.size, dm);
+  return dm;
 }
 
 }  // namespace
@@ -74,17 +79,16 @@ Result<Buffer> Buffer::create(Context& ctx, VkDeviceSize size, VkBufferUsageFlag
   ext.handleTypes = detail::kHostHandle;
   const bool import = detail::import_wanted(ctx, size);
   if (import) ci.pNext = &ext;
-  IFO_VK_TRY(vkCreateBuffer(b.device_, &ci, nullptr, &b.buffer_));
+  IFO_VK_TRY(vkCreateBuffer(b.device_, &ci, nullptr, b.buffer_.out()));
   VkMemoryRequirements req;
   vkGetBufferMemoryRequirements(b.device_, b.buffer_, &req);
-  IFO_TRY_STATUS(within_limit(ctx, req.size, "a buffer"));
   const VkMemoryPropertyFlags props = host_visible
                                           ? (VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT)
                                           : VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT;
-  IFO_TRY_STATUS(allocate_or_import(ctx, req, props, import, "a buffer", b.memory_, b.host_, b.host_bytes_));
-  count(ctx, b.host_ ? b.host_bytes_ : req.size, b.memory_bytes_, b.counted_);
-  IFO_VK_TRY(vkBindBufferMemory(b.device_, b.buffer_, b.memory_, 0));
-  if (host_visible) IFO_VK_TRY(vkMapMemory(b.device_, b.memory_, 0, VK_WHOLE_SIZE, 0, &b.mapped_));
+  IFO_TRY(memory, allocate_or_import(ctx, req, props, import, "a buffer"));
+  b.memory_ = std::move(memory);
+  IFO_VK_TRY(vkBindBufferMemory(b.device_, b.buffer_, b.memory_.memory, 0));
+  if (host_visible) IFO_VK_TRY(vkMapMemory(b.device_, b.memory_.memory, 0, VK_WHOLE_SIZE, 0, b.mapped_.out()));
   return b;
 }
 
@@ -105,7 +109,7 @@ Buffer Buffer::wrap_host(Context& ctx, const void* data, VkDeviceSize size, VkBu
   ci.usage = usage;
   ci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
   // (Any refusal here is an empty Buffer: the caller then stages the bytes as it would without import.)
-  if (vkCreateBuffer(b.device_, &ci, nullptr, &b.buffer_) != VK_SUCCESS) return {};
+  if (vkCreateBuffer(b.device_, &ci, nullptr, b.buffer_.out()) != VK_SUCCESS) return {};
   VkMemoryRequirements req;
   vkGetBufferMemoryRequirements(b.device_, b.buffer_, &req);
   VkImportMemoryHostPointerInfoEXT imp{VK_STRUCTURE_TYPE_IMPORT_MEMORY_HOST_POINTER_INFO_EXT};
@@ -119,19 +123,23 @@ Buffer Buffer::wrap_host(Context& ctx, const void* data, VkDeviceSize size, VkBu
   if (!type) return {};
   ai.memoryTypeIndex = *type;
   if (!within_limit(ctx, ai.allocationSize, "imported host memory").ok()) return {};
-  if (vkAllocateMemory(b.device_, &ai, nullptr, &b.memory_) != VK_SUCCESS) return {};
-  count(ctx, ai.allocationSize, b.memory_bytes_, b.counted_);
-  if (vkBindBufferMemory(b.device_, b.buffer_, b.memory_, 0) != VK_SUCCESS) return {};
+  b.memory_.device = ctx.device();
+  if (vkAllocateMemory(b.device_, &ai, nullptr, b.memory_.memory.out()) != VK_SUCCESS) return {};
+  count(ctx, ai.allocationSize, b.memory_);
+  if (vkBindBufferMemory(b.device_, b.buffer_, b.memory_.memory, 0) != VK_SUCCESS) return {};
   return b;
 }
 
+detail::DeviceMemory::~DeviceMemory() {
+  if (!device) return;
+  if (memory) vkFreeMemory(device, memory, nullptr);  // unmaps implicitly
+  g_device_bytes -= bytes;
+  if (counted) *counted.get() -= bytes;
+  detail::HostMapping{host, host_bytes}.release();
+}
+
 Buffer::~Buffer() {
-  if (!device_) return;
-  if (buffer_) vkDestroyBuffer(device_, buffer_, nullptr);
-  if (memory_) vkFreeMemory(device_, memory_, nullptr);  // unmaps implicitly
-  g_device_bytes -= memory_bytes_;
-  if (counted_) *counted_ -= memory_bytes_;
-  detail::HostMapping{host_, host_bytes_}.release();
+  if (device_ && buffer_) vkDestroyBuffer(device_, buffer_, nullptr);  // (its memory_ goes after)
 }
 
 uint32_t Image::texel_size(VkFormat f) {
@@ -185,17 +193,15 @@ Result<Image> Image::create(Context& ctx, const ImageDesc& desc) {
              (xp.externalMemoryProperties.externalMemoryFeatures & VK_EXTERNAL_MEMORY_FEATURE_IMPORTABLE_BIT);
     if (import) ci.pNext = &ext;
   }
-  if (VkResult r = vkCreateImage(im.device_, &ci, nullptr, &im.image_); r != VK_SUCCESS)
+  if (VkResult r = vkCreateImage(im.device_, &ci, nullptr, im.image_.out()); r != VK_SUCCESS)
     return internal_error(fmt::format("cannot create a {}x{}x{} image: {}", desc.width, desc.height, desc.depth,
                                       vk_result_name(r)));
   VkMemoryRequirements req;
   vkGetImageMemoryRequirements(im.device_, im.image_, &req);
-  IFO_TRY_STATUS(within_limit(ctx, req.size, fmt::format("a {}x{}x{} image", desc.width, desc.height, desc.depth).c_str()));
-  IFO_TRY_STATUS(allocate_or_import(ctx, req, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, import && req.size >= detail::kImportThreshold,
-                                     fmt::format("a {}x{}x{} image", desc.width, desc.height, desc.depth), im.memory_, im.host_,
-                                     im.host_bytes_));
-  count(ctx, im.host_ ? im.host_bytes_ : req.size, im.memory_bytes_, im.counted_);
-  IFO_VK_TRY(vkBindImageMemory(im.device_, im.image_, im.memory_, 0));
+  IFO_TRY(memory, allocate_or_import(ctx, req, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, import && req.size >= detail::kImportThreshold,
+                                      fmt::format("a {}x{}x{} image", desc.width, desc.height, desc.depth)));
+  im.memory_ = std::move(memory);
+  IFO_VK_TRY(vkBindImageMemory(im.device_, im.image_, im.memory_.memory, 0));
   IFO_TRY(view, create_color_view(im.device_, im.image_,
                                   desc.type == VK_IMAGE_TYPE_3D   ? VK_IMAGE_VIEW_TYPE_3D
                                   : desc.type == VK_IMAGE_TYPE_1D ? VK_IMAGE_VIEW_TYPE_1D
@@ -219,11 +225,7 @@ Result<VkImageView> create_color_view(VkDevice device, VkImage image, VkImageVie
 Image::~Image() {
   if (!device_) return;
   if (view_) vkDestroyImageView(device_, view_, nullptr);
-  if (image_) vkDestroyImage(device_, image_, nullptr);
-  if (memory_) vkFreeMemory(device_, memory_, nullptr);
-  g_device_bytes -= memory_bytes_;
-  if (counted_) *counted_ -= memory_bytes_;
-  detail::HostMapping{host_, host_bytes_}.release();
+  if (image_) vkDestroyImage(device_, image_, nullptr);  // (its memory_ goes after)
 }
 
 void Image::transition(VkCommandBuffer cb, VkImageLayout layout) {
@@ -320,7 +322,7 @@ Result<Sampler> Sampler::create(Context& ctx, VkFilter filter) {
   ci.addressModeV = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
   ci.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
   ci.maxLod = 0.0f;
-  IFO_VK_TRY(vkCreateSampler(s.device_, &ci, nullptr, &s.sampler_));
+  IFO_VK_TRY(vkCreateSampler(s.device_, &ci, nullptr, s.sampler_.out()));
   return s;
 }
 

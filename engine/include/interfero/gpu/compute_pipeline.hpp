@@ -7,6 +7,7 @@
 #include <span>
 
 #include <interfero/core/error.hpp>
+#include <interfero/gpu/moved.hpp>
 #include <vector>
 
 namespace interfero::gpu {
@@ -54,12 +55,8 @@ class ComputePipeline {
   // (a driver refusal is an error value; what was made before it is released)
   static Result<ComputePipeline> create(Context& ctx, std::span<const uint32_t> spirv, std::vector<BindingSlot> slots);
   ~ComputePipeline();
-  ComputePipeline(ComputePipeline&& o) noexcept { swap(o); }
-  ComputePipeline& operator=(ComputePipeline&& o) noexcept {
-    ComputePipeline tmp(std::move(o));
-    swap(tmp);
-    return *this;
-  }
+  ComputePipeline(ComputePipeline&&) noexcept = default;
+  ComputePipeline& operator=(ComputePipeline&& o) noexcept { return replace(*this, std::move(o)); }
   ComputePipeline(const ComputePipeline&) = delete;
   ComputePipeline& operator=(const ComputePipeline&) = delete;
   explicit operator bool() const { return pipeline_ != VK_NULL_HANDLE; }
@@ -69,17 +66,10 @@ class ComputePipeline {
                   uint32_t gy, uint32_t gz) const;
 
  private:
-  void swap(ComputePipeline& o) noexcept {
-    std::swap(device_, o.device_);
-    std::swap(set_layout_, o.set_layout_);
-    std::swap(layout_, o.layout_);
-    std::swap(pipeline_, o.pipeline_);
-    std::swap(slots_, o.slots_);
-  }
-  VkDevice device_ = VK_NULL_HANDLE;
-  VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
-  VkPipelineLayout layout_ = VK_NULL_HANDLE;
-  VkPipeline pipeline_ = VK_NULL_HANDLE;
+  Moved<VkDevice> device_;
+  Moved<VkDescriptorSetLayout> set_layout_;
+  Moved<VkPipelineLayout> layout_;
+  Moved<VkPipeline> pipeline_;
   std::vector<BindingSlot> slots_;
 };
 

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include <interfero/core/error.hpp>
+#include <interfero/gpu/moved.hpp>
 
 namespace interfero::gpu {
 
@@ -18,6 +19,23 @@ class Context;
 // Bytes of device memory held by every live Buffer and Image of the process (the engine's own
 // count; on a CPU device this memory is host memory).
 uint64_t device_memory_in_use();
+
+namespace detail {
+// A Buffer's or Image's memory: allocated, or imported host memory (gpu/host_memory.hpp), counted in
+// device_memory_in_use() and its context's memory_in_use() while it lives. resources.cpp makes it.
+struct DeviceMemory {
+  DeviceMemory() = default;
+  DeviceMemory(DeviceMemory&&) noexcept = default;
+  DeviceMemory& operator=(DeviceMemory&& o) noexcept { return replace(*this, std::move(o)); }
+  ~DeviceMemory();
+  Moved<VkDevice> device;
+  Moved<VkDeviceMemory> memory;
+  Moved<void*> host;  // the engine's own mapping behind imported memory
+  size_t host_bytes = 0;
+  uint64_t bytes = 0;                         // counted
+  Moved<std::atomic<uint64_t>*> counted;      // the context's count
+};
+}  // namespace detail
 
 // A VkBuffer with its own memory. Host-visible buffers stay mapped for their lifetime.
 class Buffer {
@@ -31,12 +49,8 @@ class Buffer {
   // alignment is part of the same page, so the import never reaches beyond what is mapped.
   static Buffer wrap_host(Context& ctx, const void* data, VkDeviceSize size, VkBufferUsageFlags usage);
   ~Buffer();
-  Buffer(Buffer&& o) noexcept { swap(o); }
-  Buffer& operator=(Buffer&& o) noexcept {
-    Buffer tmp(std::move(o));
-    swap(tmp);
-    return *this;
-  }
+  Buffer(Buffer&&) noexcept = default;
+  Buffer& operator=(Buffer&& o) noexcept { return replace(*this, std::move(o)); }
   Buffer(const Buffer&) = delete;
   Buffer& operator=(const Buffer&) = delete;
 
@@ -46,26 +60,11 @@ class Buffer {
   explicit operator bool() const { return buffer_ != VK_NULL_HANDLE; }
 
  private:
-  void swap(Buffer& o) noexcept {
-    std::swap(device_, o.device_);
-    std::swap(buffer_, o.buffer_);
-    std::swap(memory_, o.memory_);
-    std::swap(size_, o.size_);
-    std::swap(mapped_, o.mapped_);
-    std::swap(host_, o.host_);
-    std::swap(host_bytes_, o.host_bytes_);
-    std::swap(memory_bytes_, o.memory_bytes_);
-    std::swap(counted_, o.counted_);
-  }
-  VkDevice device_ = VK_NULL_HANDLE;
-  VkBuffer buffer_ = VK_NULL_HANDLE;
-  VkDeviceMemory memory_ = VK_NULL_HANDLE;
+  Moved<VkDevice> device_;
+  Moved<VkBuffer> buffer_;
   VkDeviceSize size_ = 0;
-  void* mapped_ = nullptr;
-  void* host_ = nullptr;  // the engine's own mapping behind imported memory (gpu/host_memory.hpp)
-  size_t host_bytes_ = 0;
-  uint64_t memory_bytes_ = 0;  // counted in device_memory_in_use() and its context's memory_in_use()
-  std::atomic<uint64_t>* counted_ = nullptr;  // the context's count
+  Moved<void*> mapped_;
+  detail::DeviceMemory memory_;  // (freed after the destructor's body destroyed the buffer)
 };
 
 struct ImageDesc {
@@ -86,12 +85,8 @@ class Image {
   Image() = default;
   static Result<Image> create(Context& ctx, const ImageDesc& desc);  // as Buffer::create
   ~Image();
-  Image(Image&& o) noexcept { swap(o); }
-  Image& operator=(Image&& o) noexcept {
-    Image tmp(std::move(o));
-    swap(tmp);
-    return *this;
-  }
+  Image(Image&&) noexcept = default;
+  Image& operator=(Image&& o) noexcept { return replace(*this, std::move(o)); }
   Image(const Image&) = delete;
   Image& operator=(const Image&) = delete;
 
@@ -117,28 +112,12 @@ class Image {
   static uint32_t texel_size(VkFormat f);
 
  private:
-  void swap(Image& o) noexcept {
-    std::swap(device_, o.device_);
-    std::swap(image_, o.image_);
-    std::swap(memory_, o.memory_);
-    std::swap(view_, o.view_);
-    std::swap(desc_, o.desc_);
-    std::swap(layout_, o.layout_);
-    std::swap(host_, o.host_);
-    std::swap(host_bytes_, o.host_bytes_);
-    std::swap(memory_bytes_, o.memory_bytes_);
-    std::swap(counted_, o.counted_);
-  }
-  VkDevice device_ = VK_NULL_HANDLE;
-  VkImage image_ = VK_NULL_HANDLE;
-  VkDeviceMemory memory_ = VK_NULL_HANDLE;
-  VkImageView view_ = VK_NULL_HANDLE;
+  Moved<VkDevice> device_;
+  Moved<VkImage> image_;
+  Moved<VkImageView> view_;
   ImageDesc desc_{};
   VkImageLayout layout_ = VK_IMAGE_LAYOUT_UNDEFINED;
-  void* host_ = nullptr;  // as in Buffer
-  size_t host_bytes_ = 0;
-  uint64_t memory_bytes_ = 0;
-  std::atomic<uint64_t>* counted_ = nullptr;
+  detail::DeviceMemory memory_;  // (as in Buffer)
 };
 
 class Sampler {
@@ -147,20 +126,15 @@ class Sampler {
   // Linear or nearest filtering, clamp to edge on every axis, unnormalised = false.
   static Result<Sampler> create(Context& ctx, VkFilter filter);
   ~Sampler();
-  Sampler(Sampler&& o) noexcept { std::swap(device_, o.device_), std::swap(sampler_, o.sampler_); }
-  Sampler& operator=(Sampler&& o) noexcept {
-    Sampler tmp(std::move(o));
-    std::swap(device_, tmp.device_);
-    std::swap(sampler_, tmp.sampler_);
-    return *this;
-  }
+  Sampler(Sampler&&) noexcept = default;
+  Sampler& operator=(Sampler&& o) noexcept { return replace(*this, std::move(o)); }
   Sampler(const Sampler&) = delete;
   Sampler& operator=(const Sampler&) = delete;
   VkSampler handle() const { return sampler_; }
 
  private:
-  VkDevice device_ = VK_NULL_HANDLE;
-  VkSampler sampler_ = VK_NULL_HANDLE;
+  Moved<VkDevice> device_;
+  Moved<VkSampler> sampler_;
 };
 
 }  // namespace interfero::gpu
