@@ -1,5 +1,7 @@
 #include <interfero/render/plan_host.hpp>
 
+#include <interfero/plugin/region_pixels.hpp>
+
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -8,12 +10,7 @@
 
 namespace interfero::render {
 
-std::array<int, 4> region_rect(const IfoRegion& r, int w, int h) {
-  if (r.kind == IFO_REGION_FULL) return {0, 0, w, h};
-  auto clampi = [](int v, int lo, int hi) { return std::min(std::max(v, lo), hi); };
-  return {clampi(int(std::floor(r.x0 * w)), 0, w), clampi(int(std::floor(r.y0 * h)), 0, h),
-          clampi(int(std::ceil(r.x1 * w)), 0, w), clampi(int(std::ceil(r.y1 * h)), 0, h)};
-}
+std::array<int, 4> region_rect(const IfoRegion& r, int w, int h) { return mode::region_pixels(r, w, h); }
 
 namespace {
 

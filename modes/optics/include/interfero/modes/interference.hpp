@@ -11,6 +11,7 @@
 
 #include <interfero/optics/white_light.hpp>
 #include <interfero/plugin/mode_helper.hpp>
+#include <interfero/plugin/region_pixels.hpp>
 
 #include <algorithm>
 #include <array>
@@ -208,13 +209,10 @@ struct InterferenceParams {
   }
 };
 
-// The mode's region in pixels, [x0, x1) x [y0, y1), rounded as the host rounds it.
+// The mode's region in pixels, [x0, x1) x [y0, y1), rounded as the host rounds it (one rounding:
+// plugin/region_pixels.hpp).
 inline std::array<int, 4> region_pixels(const IfoFrameInfo& f) {
-  const int w = int(f.width), h = int(f.height);
-  if (f.region.kind == IFO_REGION_FULL) return {0, 0, w, h};
-  auto c = [](int v, int lo, int hi) { return std::min(std::max(v, lo), hi); };
-  return {c(int(std::floor(f.region.x0 * w)), 0, w), c(int(std::floor(f.region.y0 * h)), 0, h),
-          c(int(std::ceil(f.region.x1 * w)), 0, w), c(int(std::ceil(f.region.y1 * h)), 0, h)};
+  return region_pixels(f.region, int(f.width), int(f.height));
 }
 
 // Declares [wavelength_field], [autorange] and interfere. `dvr` is IFO_RESOURCE_NONE when mu = 1 (no DVR input). The
