@@ -197,9 +197,12 @@ class Renderer {
 
   ResourceStats resource_stats() const;
 
-  graph::FrameGraph& graph() { return graph_; }
+  // What the frame graph ran, cached and culled (the tests count executions by it); read only: the
+  // renderer alone declares and runs passes.
+  const graph::FrameGraph& graph() const { return graph_; }
   gpu::Context& context() { return ctx_; }
 
+  // (declared here so that the passes in engine/src/render name it; complete only there)
   struct Impl;
 
  private:
