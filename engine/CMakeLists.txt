@@ -53,6 +53,7 @@ add_library(interfero_engine STATIC
   src/render/cast_plan.cpp
   src/render/plan_host.cpp
   src/render/renderer.cpp
+  src/render/pipeline_cache.cpp
   src/render/passes/ray_cast.cpp
   src/render/passes/fill_outside.cpp
   src/render/passes/brick_sweep.cpp

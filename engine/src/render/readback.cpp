@@ -56,9 +56,7 @@ Status Renderer::Impl::run(graph::FrameGraph& graph_, const std::vector<std::str
   // The frame's work is done: what it did not use can go (render/resource_pool.hpp).
   I.images.end_frame();
   I.readback.end_frame();
-  trim_pipelines(I.raycast_pipelines, kMaxPipelines, I.frames);
-  trim_pipelines(I.pass_pipelines, kMaxPipelines, I.frames);
-  trim_pipelines(I.composite_pipelines, kMaxCompositePipelines, I.frames);
+  I.pipelines.trim(I.frames);
   ++I.frames;
   return Ok{};
 }

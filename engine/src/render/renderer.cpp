@@ -59,15 +59,13 @@ ResourceStats Renderer::resource_stats() const {
   st.image_bytes = impl_->images.bytes();
   st.buffers = impl_->readback.allocated();
   st.buffer_bytes = impl_->readback.bytes();
-  st.pipelines = impl_->raycast_pipelines.size() + impl_->pass_pipelines.size() + impl_->composite_pipelines.size();
+  st.pipelines = impl_->pipelines.size();
   st.graph_records = graph_.records();
   return st;
 }
 
 void Renderer::set_shader_override_dir(const std::filesystem::path& dir) {
-  impl_->override_dir = dir;
-  impl_->override_compiler =
-      dir.empty() ? nullptr : std::make_unique<gpu::ShaderCompiler>(std::vector<std::filesystem::path>{dir, shader_dir()});
+  impl_->pipelines.set_override_dir(dir);
 }
 
 const DevicePlan* Renderer::device_plan() const { return impl_->volume ? &impl_->volume->plan() : nullptr; }
@@ -299,7 +297,7 @@ Result<Frame> Renderer::render(const FrameSettings& s, const FrameOutputs& out) 
     for (int a = 0; a < 3; ++a) e[a] = double(I.volume_info.dims[a]) * I.volume_info.spacing[a];
     return e;
   }();
-  I.scan_overrides();
+  I.pipelines.scan();
 
   const Impl::FrameGeometry g{extent, I.volume_info.min_spacing(), s.camera.ray_basis(s.width, s.height)};
   IFO_TRY(plans, I.plan_modes(s, g));

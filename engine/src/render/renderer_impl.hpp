@@ -5,6 +5,8 @@
 
 #include <interfero/render/renderer.hpp>
 
+#include "pipeline_cache.hpp"
+
 #include <interfero/core/paths.hpp>
 #include <interfero/render/cast_plan.hpp>
 #include <interfero/render/plan_host.hpp>
@@ -108,28 +110,8 @@ struct ImageShape {
   bool operator==(const ImageShape&) const = default;
 };
 
-// Compiled pipelines kept per kind, least recently used dropped first: the modes' passes are
-// compiled per frame size (IFO_WIDTH/IFO_HEIGHT), so every window size and reduced drag size
-// makes one, and the ray cast per variant (channels, segment counts, flags). On lavapipe a compiled
-// pipeline holds about 3-5 MB of host memory (its JIT code), so the cap is what bounds a long
-// session's growth: 16 of each covers the four sizes of a drag for a few lenses' passes.
-constexpr size_t kMaxPipelines = 16;
-constexpr size_t kMaxCompositePipelines = 4;
 
 inline VkFormat pass_format(uint32_t f) { return f == IFO_FORMAT_R32F ? VK_FORMAT_R32_SFLOAT : VK_FORMAT_R32G32B32A32_SFLOAT; }
-
-// Never what `frame` itself used: a frame of more passes than the cap would compile them all again
-// every frame.
-template <class Map>
-inline void trim_pipelines(Map& pipelines, size_t keep, uint64_t frame) {
-  while (pipelines.size() > keep) {
-    auto oldest = std::min_element(pipelines.begin(), pipelines.end(),
-                                   [](const auto& a, const auto& b) { return a.second.last_used < b.second.last_used; });
-    if (oldest->second.last_used == frame) break;
-    pipelines.erase(oldest);
-  }
-}
-
 
 }  // namespace detail
 
@@ -137,25 +119,10 @@ using namespace detail;
 
 struct Renderer::Impl {
   gpu::Context& ctx;
-  gpu::ShaderCompiler compiler;
-  // Shader hot reload (a mode writer's edit-see loop): files in this folder replace a pass's source
-  // of the same name and are searched first for includes; any edit there recompiles every pass.
-  std::filesystem::path override_dir;
-  std::unique_ptr<gpu::ShaderCompiler> override_compiler;
-  uint64_t override_stamp = 0;  // hash of the folder's file names, sizes and times
+  // The compiled pipelines, the shader compiler and the hot reload's folder (render/pipeline_cache.hpp).
+  PipelineCache pipelines{ctx};
   bool force_float_float = false;  // passes take the float-float path even with float64 (tests)
-  gpu::ShaderCompiler& pass_compiler() { return override_compiler ? *override_compiler : compiler; }
-  void scan_overrides() {
-    override_stamp = 0;
-    if (override_dir.empty()) return;
-    std::error_code ec;
-    for (const auto& e : std::filesystem::directory_iterator(override_dir, ec)) {
-      const std::string name = e.path().filename().string();
-      const auto t = e.last_write_time(ec).time_since_epoch().count();
-      const auto size = e.is_regular_file(ec) ? e.file_size(ec) : 0;
-      override_stamp = graph::hash_bytes(name.data(), name.size(), override_stamp ^ uint64_t(t) ^ (uint64_t(size) << 20));
-    }
-  }
+  uint64_t frames = 0;             // frames run (the pipelines' last use is counted in them)
   gpu::DescriptorArena arena;
   gpu::Sampler linear, nearest;  // (made by Renderer::create)
   std::optional<VolumeTexture> volume;
@@ -179,13 +146,6 @@ struct Renderer::Impl {
   // through the channels that carry them in their parameters (no external version to bump).
   scene::TransferFunction tf = scene::TransferFunction::default_tf();
   scene::IndexMap index_map;
-  struct CachedPipeline {
-    gpu::ComputePipeline pipeline;
-    uint64_t last_used = 0;  // the frame count when a frame last used it
-  };
-  uint64_t frames = 0;
-  std::map<uint64_t, CachedPipeline> raycast_pipelines;  // by variant (channels, TF segments, step)
-  std::map<uint64_t, CachedPipeline> pass_pipelines;     // by source hash and sizes
   // Frame-graph images and read-back buffers, bound to resource names and pooled by shape. A
   // read-back buffer's tag is the graph version of the image it holds a copy of.
   ResourcePool<gpu::Image, ImageShape> images;
@@ -227,9 +187,7 @@ struct Renderer::Impl {
   Status add_display_ranges(graph::FrameGraph& graph_, const std::vector<std::string>& shown,
                             const std::vector<IfoRegion>& regions, const std::vector<std::array<float, 2>>& own,
                             std::array<float, 2> percentiles);
-  std::map<uint64_t, CachedPipeline> composite_pipelines;  // by lens count and flags
   gpu::Buffer composite_params;  // the compositor's parameters (passes/composite.cpp says why not uniforms)
-  std::map<uint64_t, CachedPipeline> display_range_pipelines;  // one (keyed 0)
   gpu::Buffer display_range_params;
   bool composited = false;  // the last frame ran the compositor (composite_display)
   // Runs the stale passes that reach `sinks`, then copies `read` (a subset) to read-back buffers.
@@ -253,7 +211,6 @@ struct Renderer::Impl {
 
   explicit Impl(gpu::Context& c)
       : ctx(c),
-        compiler({shader_dir()}),
         arena(c),
         images([&c](const ImageShape& shape) { return make_graph_image(c, shape); },
                [](const ImageShape& shape) {
@@ -423,83 +380,7 @@ struct Renderer::Impl {
     return params;
   }
 
-  // The pipeline `cache` holds under `key`, or the one `make` compiles, kept from now on (the least
-  // recently used ones are trimmed after the frame, run()).
-  template <class Make>
-  Result<gpu::ComputePipeline*> cached_pipeline(std::map<uint64_t, CachedPipeline>& cache, uint64_t key, Make&& make) {
-    if (auto it = cache.find(key); it != cache.end()) {
-      it->second.last_used = frames;
-      return &it->second.pipeline;
-    }
-    IFO_TRY(made, make());
-    auto [it, _] = cache.emplace(key, CachedPipeline{std::move(made), frames});
-    return &it->second.pipeline;
-  }
 
-  // The fused loop for a cast's channels: ray_head.glsl, the channels' hooks and glue, ray_loop.glsl.
-  Result<gpu::ComputePipeline*> raycast_pipeline(const ChannelProgram& prog, size_t channels, bool step_is_ref,
-                                                 bool bare, bool slab, int brick_axis, bool skip) {
-    const uint32_t flags = uint32_t(step_is_ref) | (uint32_t(bare) << 1) | (uint32_t(slab) << 2) | (uint32_t(skip) << 3) |
-                           (uint32_t(brick_axis + 1) << 4);
-    const uint64_t key = graph::hash_bytes(prog.glsl.data(), prog.glsl.size(), graph::hash_bytes(&flags, sizeof flags)) ^
-                         (uint64_t(prog.params.size()) << 40);
-    return cached_pipeline(raycast_pipelines, key, [&]() -> Result<gpu::ComputePipeline> {
-    RayCastVariant variant;
-    variant.step_is_ref = step_is_ref;
-    variant.bare = bare;
-    variant.slab = slab;
-    variant.skip = skip;
-    variant.brick_axis = brick_axis;
-    variant.float64 = ctx.has_float64();
-    const std::string src = ray_cast_source(prog, channels, variant);
-    auto spirv = compiler.compile_compute({"ray cast (ray_head.glsl + channels + ray_loop.glsl)", src}, {});
-    if (!spirv) return spirv.error();
-    std::vector<gpu::BindingSlot> slots = {{0, gpu::BindingKind::SampledImage},
-                                           {2, gpu::BindingKind::UniformBuffer},
-                                           {7, gpu::BindingKind::UniformBuffer}};
-    for (size_t i = 0; i < channels; ++i) slots.push_back({uint32_t(kFirstOutputBinding + i), gpu::BindingKind::StorageImage});
-    if (skip) slots.push_back({6, gpu::BindingKind::StorageBuffer});
-    return gpu::ComputePipeline::create(ctx, spirv.value(), slots);
-    });
-  }
-
-  Result<gpu::ComputePipeline*> pass_pipeline(const IfoPlanBuilder::Pass& pass, int w, int h, int ow, int oh) {
-    // The layout depends on the input and output counts, the defines on the sizes.
-    const int shape[7] = {w, h, ow, oh, int(pass.inputs.size()), int(pass.outputs.size() + 100 * !pass.params.empty()),
-                          int(force_float_float)};
-    const uint64_t key = graph::hash_bytes(shape, sizeof shape, graph::hash_bytes(pass.source.data(), pass.source.size())) ^
-                         override_stamp;
-    return cached_pipeline(pass_pipelines, key, [&]() -> Result<gpu::ComputePipeline> {
-    std::string source = pass.source;
-    if (!override_dir.empty()) {
-      const auto file = override_dir / std::filesystem::path(pass.source_name).filename();
-      std::error_code ec;
-      if (std::filesystem::is_regular_file(file, ec) && file.extension() == ".comp") {
-        std::ifstream f(file);
-        source.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-      }
-    }
-    // IFO_HAS_FLOAT64: the device has shaderFloat64 (enabled on the context), so a pass may take
-    // its last digits in double; IFO_FORCE_FLOAT_FLOAT asks for the float-float fallback instead
-    // (tests of that path on a device with float64).
-    std::map<std::string, std::string> defines = {{"IFO_ABI_VERSION", std::to_string(IFO_MODE_ABI_VERSION)},
-                                                                {"IFO_WIDTH", std::to_string(w)},
-                                                                {"IFO_HEIGHT", std::to_string(h)},
-                                                                {"IFO_OUT_WIDTH", std::to_string(ow)},
-                                                                {"IFO_OUT_HEIGHT", std::to_string(oh)}};
-    if (ctx.has_float64()) defines["IFO_HAS_FLOAT64"] = "1";
-    if (force_float_float) defines["IFO_FORCE_FLOAT_FLOAT"] = "1";
-    auto spirv = pass_compiler().compile_compute({pass.source_name, source}, defines);
-    if (!spirv) return spirv.error();
-    std::vector<gpu::BindingSlot> slots;
-    uint32_t b = 0;
-    for (size_t i = 0; i < pass.inputs.size(); ++i) slots.push_back({b++, gpu::BindingKind::SampledImage});
-    for (size_t i = 0; i < pass.outputs.size(); ++i) slots.push_back({b++, gpu::BindingKind::StorageImage});
-    slots.push_back({14, gpu::BindingKind::UniformBuffer});  // IfoFrame (ifo_frame.glsl)
-    if (!pass.params.empty()) slots.push_back({15, gpu::BindingKind::UniformBuffer});
-    return gpu::ComputePipeline::create(ctx, spirv.value(), slots);
-    });
-  }
 };
 
 }  // namespace interfero::render

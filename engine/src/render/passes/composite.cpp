@@ -75,10 +75,10 @@ Status Renderer::Impl::add_composite(graph::FrameGraph& graph_, const FrameSetti
   // compile nothing more.
   const int32_t shape[2] = {int32_t(lenses.size()), flags};
   const uint64_t key = graph::hash_bytes(shape, sizeof shape);
-  IFO_TRY(pipeline, cached_pipeline(composite_pipelines, key, [&]() -> Result<gpu::ComputePipeline> {
+  IFO_TRY(pipeline, pipelines.get(PipelineCache::Kind::Composite, key, frames, [&]() -> Result<gpu::ComputePipeline> {
     const std::map<std::string, std::string> defines = {{"IFO_LENSES", std::to_string(lenses.size())},
                                                         {"IFO_FLAGS", std::to_string(flags)}};
-    auto spirv = compiler.compile_compute_file(shader_dir() / "composite.comp", defines);
+    auto spirv = pipelines.compiler().compile_compute_file(shader_dir() / "composite.comp", defines);
     if (!spirv) return spirv.error();
     std::vector<gpu::BindingSlot> slots;
     for (uint32_t b = 0; b <= kMaxCompositeLenses; ++b) slots.push_back({b, gpu::BindingKind::SampledImage});

@@ -37,8 +37,8 @@ Status Renderer::Impl::add_display_ranges(graph::FrameGraph& graph_, const std::
     std::copy(region, region + 4, p.region[k]);
     std::copy(look, look + 4, p.look[k]);
   }
-  IFO_TRY(pipeline, cached_pipeline(display_range_pipelines, 0, [&]() -> Result<gpu::ComputePipeline> {
-    auto spirv = compiler.compile_compute_file(shader_dir() / "display_range.comp", {});
+  IFO_TRY(pipeline, pipelines.get(PipelineCache::Kind::DisplayRange, 0, frames, [&]() -> Result<gpu::ComputePipeline> {
+    auto spirv = pipelines.compiler().compile_compute_file(shader_dir() / "display_range.comp", {});
     if (!spirv) return spirv.error();
     std::vector<gpu::BindingSlot> slots;
     for (uint32_t b = 0; b <= kMaxCompositeLenses; ++b) slots.push_back({b, gpu::BindingKind::SampledImage});

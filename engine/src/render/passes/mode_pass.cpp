@@ -34,7 +34,7 @@ Status Renderer::Impl::add_mode_passes(graph::FrameGraph& graph_, const FrameSet
   for (auto& b : plans)
     for (auto& mp : b.passes) {
       const int OW = mp.out_w ? int(mp.out_w) : s.width, OH = mp.out_h ? int(mp.out_h) : s.height;
-      auto pipe = I.pass_pipeline(mp, s.width, s.height, OW, OH);
+      auto pipe = I.pipelines.pass(mp, s.width, s.height, OW, OH, I.force_float_float, I.frames);
       if (!pipe) return pipe.error();
       gpu::ComputePipeline* pipeline = pipe.value();
       graph::PassDesc pass;
@@ -46,7 +46,7 @@ Status Renderer::Impl::add_mode_passes(graph::FrameGraph& graph_, const FrameSet
       h = graph::hash_bytes(&s.width, sizeof s.width, h);
       h = graph::hash_bytes(&s.height, sizeof s.height, h);
       h = graph::hash_bytes(&OW, sizeof OW, graph::hash_bytes(&OH, sizeof OH, h));
-      pass.param_hash = h ^ frame_hash ^ I.override_stamp;
+      pass.param_hash = h ^ frame_hash ^ I.pipelines.stamp();
       pass.bind_outputs = [&I, mp, OW, OH]() -> Result<uint64_t> {
         uint64_t token = 0;
         for (size_t o = 0; o < mp.outputs.size(); ++o) {

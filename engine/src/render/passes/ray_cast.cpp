@@ -115,8 +115,13 @@ Status Renderer::Impl::add_ray_cast(graph::FrameGraph& graph_, const FrameSettin
     IFO_CHECK(section != I.distance_offset.end(), "a skipping cast's mask has its distance field");
     p.cell_dims[3] = int32_t(section->second);
   }
-  auto pipe = I.raycast_pipeline(prog, rc.channels.size(), step_is_ref, s.bare_sampling, s.slab.has_value(), brick_axis,
-                                 skip_cast);
+  RayCastVariant variant;
+  variant.step_is_ref = step_is_ref;
+  variant.bare = s.bare_sampling;
+  variant.slab = s.slab.has_value();
+  variant.skip = skip_cast;
+  variant.brick_axis = brick_axis;
+  auto pipe = I.pipelines.ray_cast(prog, rc.channels.size(), variant, I.frames);
   if (!pipe) return pipe.error();
   gpu::ComputePipeline* pipeline = pipe.value();
   std::vector<RayCastPass::OutputImage> outputs;
