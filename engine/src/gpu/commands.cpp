@@ -11,10 +11,18 @@ void count_barrier() { ++counts.barriers; }
 void count_dispatch() { ++counts.dispatches; }
 
 void clear_for_compute(VkCommandBuffer cb, Image& image, const std::array<float, 4>& value) {
-  VkClearColorValue v{};
-  for (int c = 0; c < 4; ++c) v.float32[c] = value[size_t(c)];
+  const std::pair<Image*, std::array<float, 4>> one{&image, value};
+  clear_for_compute(cb, std::span(&one, 1));
+}
+
+void clear_for_compute(VkCommandBuffer cb, std::span<const std::pair<Image*, std::array<float, 4>>> images) {
+  if (images.empty()) return;
   const VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-  vkCmdClearColorImage(cb, image.handle(), VK_IMAGE_LAYOUT_GENERAL, &v, 1, &range);
+  for (const auto& [image, value] : images) {
+    VkClearColorValue v{};
+    for (int c = 0; c < 4; ++c) v.float32[c] = value[size_t(c)];
+    vkCmdClearColorImage(cb, image->handle(), VK_IMAGE_LAYOUT_GENERAL, &v, 1, &range);
+  }
   VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
   mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
   mb.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_SHADER_READ_BIT;

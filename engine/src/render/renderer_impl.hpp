@@ -283,8 +283,6 @@ struct Renderer::Impl {
     if (im.layout() != VK_IMAGE_LAYOUT_GENERAL) im.transition(cb, VK_IMAGE_LAYOUT_GENERAL);
   }
 
-  // Pixels outside a cast's region hold 0 (the region's mode composites only inside it).
-  void clear(gpu::Image& im, const std::array<float, 4>& value = {0, 0, 0, 0}) { gpu::clear_for_compute(cb, im, value); }
 
   // The occupancy grid for the current volume and the frame's empty maps (classified on the host,
   // a byte a cell, bit k for map k) and, on the device, each cast mask's distance field; made when

@@ -3,6 +3,8 @@
 // besides the RAII owners where render/ reaches Vulkan's vkCmd* (render/ records through these).
 // Every graph image sits in GENERAL between passes (render/renderer_impl.hpp: Impl::ready).
 #include <array>
+#include <span>
+#include <utility>
 
 #include <interfero/gpu/context.hpp>
 #include <interfero/gpu/resources.hpp>
@@ -12,6 +14,8 @@ namespace interfero::gpu {
 // Clears `image` (in GENERAL) to `value`, then orders the clear before later compute reads and
 // writes (bricks add to what the clear left).
 void clear_for_compute(VkCommandBuffer cb, Image& image, const std::array<float, 4>& value);
+// The same for several images, with one barrier after all the clears.
+void clear_for_compute(VkCommandBuffer cb, std::span<const std::pair<Image*, std::array<float, 4>>> images);
 // Orders every compute write before later compute reads and writes and transfer reads.
 void compute_barrier(VkCommandBuffer cb);
 // `src` (1x1) stretched over `rect` = {x0, y0, x1, y1} of `dst`, nearest; both back in GENERAL after.

@@ -173,14 +173,16 @@ std::vector<gpu::BindingValue> RayCastPass::bindings() {
   // Bricks accumulate into the outputs: they start at each combine's identity everywhere. A
   // lens's image outside its region is never shown; it is cleared so that it holds no old frame.
   const bool partial = region_px != std::array<int, 4>{0, 0, W, H};
+  std::vector<std::pair<gpu::Image*, std::array<float, 4>>> clears;  // (one barrier after them all)
   for (size_t i = 0; i < outputs.size(); ++i) {
     gpu::Image& out = I.image(outputs[i].name, outputs[i].format, W, H);
     I.ready(out);
-    if (!brick_passes.empty()) I.clear(out, outputs[i].identity);
-    else if (partial) I.clear(out);
+    if (!brick_passes.empty()) clears.emplace_back(&out, outputs[i].identity);
+    else if (partial) clears.emplace_back(&out, std::array<float, 4>{0, 0, 0, 0});
     v.push_back({uint32_t(kFirstOutputBinding + i), gpu::BindingKind::StorageImage, out.view(), VK_NULL_HANDLE,
                  VK_IMAGE_LAYOUT_GENERAL});
   }
+  gpu::clear_for_compute(I.cb, clears);
   if (skip_cast) {
     gpu::BindingValue occ{6, gpu::BindingKind::StorageBuffer};
     occ.buffer = I.occupancy.handle();
