@@ -44,6 +44,7 @@ add_library(interfero_engine STATIC
   src/gpu/shader_compiler.cpp
   src/gpu/compute_pipeline.cpp
   src/gpu/commands.cpp
+  src/gpu/swapchain.cpp
   src/graph/frame_graph.cpp
   src/plugin/mode_registry.cpp
   src/plugin/mode_schema.cpp

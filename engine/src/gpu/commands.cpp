@@ -75,6 +75,24 @@ void copy_to_buffer(VkCommandBuffer cb, Image& image, const Buffer& buffer) {
   vkCmdCopyImageToBuffer(cb, image.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, buffer.handle(), 1, &region);
 }
 
+void copy_image(VkCommandBuffer cb, const Image& src, const Image& dst) {
+  VkImageCopy copy{};
+  copy.srcSubresource = copy.dstSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+  copy.extent = {src.desc().width, src.desc().height, 1};
+  vkCmdCopyImage(cb, src.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, dst.handle(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1,
+                 &copy);
+}
+
+void begin_render_pass(VkCommandBuffer cb, VkRenderPass pass, VkFramebuffer framebuffer, VkExtent2D extent) {
+  VkRenderPassBeginInfo rb{VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO};
+  rb.renderPass = pass;
+  rb.framebuffer = framebuffer;
+  rb.renderArea.extent = extent;
+  vkCmdBeginRenderPass(cb, &rb, VK_SUBPASS_CONTENTS_INLINE);
+}
+
+void end_render_pass(VkCommandBuffer cb) { vkCmdEndRenderPass(cb); }
+
 void host_read_barrier(VkCommandBuffer cb) {
   VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
   mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;

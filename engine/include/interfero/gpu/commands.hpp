@@ -24,6 +24,11 @@ void blit_fill(VkCommandBuffer cb, Image& src, Image& dst, const std::array<int,
 bool can_blit(Context& ctx, VkFormat format);
 // `image`'s texels into `buffer` (tightly packed); the image is left in TRANSFER_SRC.
 void copy_to_buffer(VkCommandBuffer cb, Image& image, const Buffer& buffer);
+// `src`'s texels as they are into `dst` of the same size (TRANSFER_SRC and TRANSFER_DST).
+void copy_image(VkCommandBuffer cb, const Image& src, const Image& dst);
+// A render pass over `framebuffer` (the whole `extent`), inline contents; and its end.
+void begin_render_pass(VkCommandBuffer cb, VkRenderPass pass, VkFramebuffer framebuffer, VkExtent2D extent);
+void end_render_pass(VkCommandBuffer cb);
 // Orders the transfers before the host reads their buffers.
 void host_read_barrier(VkCommandBuffer cb);
 // Pipeline barriers recorded on this thread so far (every one above and Image::transition's): what
