@@ -133,14 +133,12 @@ VKAPI_ATTR VkBool32 VKAPI_CALL Context::debug_callback(VkDebugUtilsMessageSeveri
   return VK_FALSE;
 }
 
-Result<std::unique_ptr<Context>> Context::create(const ContextOptions& options) {
-  std::unique_ptr<Context> ctx(new Context());
-  ctx->validation_ = options.validation;
+namespace {
 
-  if (options.validation && !has_layer(kValidationLayer))
-    return internal_error(
-        "the Khronos validation layer is not installed (Debian package vulkan-validationlayers)");
-
+// The instance (with the validation layer, its messenger and, asked by INTERFERO_SYNC_VALIDATION=1,
+// its synchronisation validation) that `callback` hears the layer through.
+Status create_instance(const ContextOptions& options, PFN_vkDebugUtilsMessengerCallbackEXT callback, void* user_data,
+                       VkInstance& instance, VkDebugUtilsMessengerEXT& messenger) {
   VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
   app.pApplicationName = "interfero";
   app.applicationVersion = VK_MAKE_VERSION(0, 1, 0);
@@ -159,8 +157,8 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& options) 
   dbg.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
   dbg.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
                     VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
-  dbg.pfnUserCallback = &Context::debug_callback;
-  dbg.pUserData = ctx.get();
+  dbg.pfnUserCallback = callback;
+  dbg.pUserData = user_data;
 
   VkInstanceCreateInfo ici{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
   ici.pApplicationInfo = &app;
@@ -185,17 +183,31 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& options) 
     features.pNext = &dbg;
     ici.pNext = &features;
   }
-  if (VkResult r = vkCreateInstance(&ici, nullptr, &ctx->instance_); r != VK_SUCCESS)
+  if (VkResult r = vkCreateInstance(&ici, nullptr, &instance); r != VK_SUCCESS)
     return internal_error(fmt::format("cannot create a Vulkan instance ({}); is a Vulkan driver installed "
                                       "(Debian package mesa-vulkan-drivers)?",
                                       vk_result_name(r)));
 
   if (options.validation) {
     auto fn = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
-        vkGetInstanceProcAddr(ctx->instance_, "vkCreateDebugUtilsMessengerEXT"));
-    if (!fn || fn(ctx->instance_, &dbg, nullptr, &ctx->messenger_) != VK_SUCCESS)
+        vkGetInstanceProcAddr(instance, "vkCreateDebugUtilsMessengerEXT"));
+    if (!fn || fn(instance, &dbg, nullptr, &messenger) != VK_SUCCESS)
       return internal_error("cannot create the Vulkan debug messenger");
   }
+  return Ok{};
+}
+
+}  // namespace
+
+Result<std::unique_ptr<Context>> Context::create(const ContextOptions& options) {
+  std::unique_ptr<Context> ctx(new Context());
+  ctx->validation_ = options.validation;
+
+  if (options.validation && !has_layer(kValidationLayer))
+    return internal_error(
+        "the Khronos validation layer is not installed (Debian package vulkan-validationlayers)");
+
+  IFO_TRY_STATUS(create_instance(options, &Context::debug_callback, ctx.get(), ctx->instance_, ctx->messenger_));
 
   if (options.make_surface) {
     ctx->surface_ = options.make_surface(ctx->instance_);
