@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cstring>
+#include <vector>
 
 namespace interfero::gpu {
 
@@ -226,6 +227,27 @@ Image::~Image() {
   if (!device_) return;
   if (view_) vkDestroyImageView(device_, view_, nullptr);
   if (image_) vkDestroyImage(device_, image_, nullptr);  // (its memory_ goes after)
+}
+
+void Image::transition_all(VkCommandBuffer cb, std::span<Image* const> images, VkImageLayout layout) {
+  std::vector<VkImageMemoryBarrier> barriers;
+  for (Image* im : images) {
+    if (im->layout_ == layout) continue;
+    VkImageMemoryBarrier b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
+    b.srcAccessMask = VK_ACCESS_MEMORY_WRITE_BIT;
+    b.dstAccessMask = VK_ACCESS_MEMORY_READ_BIT | VK_ACCESS_MEMORY_WRITE_BIT;
+    b.oldLayout = im->layout_;
+    b.newLayout = layout;
+    b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+    b.image = im->image_;
+    b.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    barriers.push_back(b);
+    im->layout_ = layout;
+  }
+  if (barriers.empty()) return;
+  count_barrier();
+  vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, 0, 0, nullptr, 0,
+                       nullptr, uint32_t(barriers.size()), barriers.data());
 }
 
 void Image::transition(VkCommandBuffer cb, VkImageLayout layout) {

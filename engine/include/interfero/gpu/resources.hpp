@@ -98,6 +98,8 @@ class Image {
 
   // Records a barrier moving the whole image to `layout`, ordering all prior work before later work.
   void transition(VkCommandBuffer cb, VkImageLayout layout);
+  // The same for every image of `images` not yet in `layout`, in one barrier (none when all are).
+  static void transition_all(VkCommandBuffer cb, std::span<Image* const> images, VkImageLayout layout);
 
   // Blocking helpers for uploads and readback through a staging buffer (whole image).
   // (An error leaves the image's contents undefined.)
