@@ -122,7 +122,8 @@ Status Presenter::make_swapchain() {
 
 void Presenter::drop_swapchain() {
   if (!dev_) return;
-  framebuffers_.clear();  // (drop() waits for the device first; the framebuffers are not in use)
+  vkDeviceWaitIdle(dev_);  // (before the framebuffers go: no frame may still use them)
+  framebuffers_.clear();
   swapchain_->drop();
 }
 

@@ -20,12 +20,6 @@ Status Renderer::Impl::run(graph::FrameGraph& graph_, const std::vector<std::str
   {
     IFO_TRY(begun, ctx.begin_commands());
     I.cb = begun;
-    // What the last frame read back, back to GENERAL for the passes, in one barrier (a pass that
-    // binds one still in another layout moves it itself: Impl::ready).
-    std::vector<gpu::Image*> back;
-    for (const auto& name : I.read_back_last_frame)
-      if (gpu::Image* im = I.images.find(name)) back.push_back(im);
-    gpu::Image::transition_all(I.cb, back, VK_IMAGE_LAYOUT_GENERAL);
     // A refusal part-way: what was recorded is dropped unsubmitted (a pass that failed runs again
     // next frame, graph/frame_graph.hpp); the pools and pipelines keep what they hold.
     auto abandon = [&](const Error& e) {
@@ -38,7 +32,6 @@ Status Renderer::Impl::run(graph::FrameGraph& graph_, const std::vector<std::str
     VkCommandBuffer out_cb = I.cb;  // (a streamed volume's passes may have moved on to a new one)
     // The sinks that changed, moved to TRANSFER_SRC in one barrier, then copied.
     std::vector<std::pair<gpu::Image*, gpu::Buffer*>> copies;
-    I.read_back_last_frame.clear();
     for (const auto& sink : sinks) {
       gpu::Image* found = I.images.find(sink);
       IFO_CHECK(found, "output {} was never produced", sink);
@@ -52,13 +45,14 @@ Status Renderer::Impl::run(graph::FrameGraph& graph_, const std::vector<std::str
       if (*bound.tag == version) continue;
       *bound.tag = version;
       copies.emplace_back(&im, bound.resource);
-      I.read_back_last_frame.push_back(sink);
     }
     std::vector<gpu::Image*> sources;
     for (const auto& c : copies) sources.push_back(c.first);
     gpu::Image::transition_all(out_cb, sources, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
-    // (left in TRANSFER_SRC; the next frame moves them back to GENERAL in one barrier, run())
     for (const auto& [im, buf] : copies) gpu::copy_to_buffer(out_cb, *im, *buf);
+    // Back to GENERAL for the next frame's passes, in one barrier, in the commands that are
+    // submitted (a frame dropped unsubmitted later must not have moved them only on paper).
+    gpu::Image::transition_all(out_cb, sources, VK_IMAGE_LAYOUT_GENERAL);
     gpu::host_read_barrier(out_cb);
     const gpu::RecordedCounts after = gpu::recorded_counts();
     I.counts_last_frame = {after.barriers - before.barriers, after.compute_barriers - before.compute_barriers,

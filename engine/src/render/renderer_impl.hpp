@@ -346,7 +346,6 @@ struct Renderer::Impl {
   // steps (barrier()) and says what it wrote (wrote()); the read-back syncs what is left.
   bool unsynced = false;
   gpu::RecordedCounts counts_last_frame;  // RenderCounters::barriers_last_frame ...
-  std::vector<std::string> read_back_last_frame;  // the sinks the last frame copied (left in TRANSFER_SRC)
   void barrier() {
     gpu::compute_barrier(cb);
     unsynced = false;
